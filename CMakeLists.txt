@@ -1,0 +1,61 @@
+cmake_minimum_required(VERSION 3.25)
+project(spirl VERSION 0.1.0 LANGUAGES CXX)
+
+# Build configuration -------------------------------------------------------
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# Binaries land in the build root: build/spirl, build/spirl_bench, build/spirl_*_tests.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+option(SPIRL_NATIVE "Tune for the build machine (-march=native) instead of portable x86-64-v3" OFF)
+option(SPIRL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(SPIRL_BUILD_TESTS "Build the unit and integration tests" ON)
+option(SPIRL_BUILD_BENCH "Build the spirl_bench benchmark binary" ON)
+
+if(SPIRL_NATIVE)
+  add_compile_options(-march=native)
+else()
+  add_compile_options(-march=x86-64-v3)
+endif()
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O3 -g -DNDEBUG")
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+
+if(SPIRL_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# Dependencies (all from Debian bookworm packages; see scripts/install-deps.sh)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Protobuf REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(cppzmq REQUIRED)
+find_package(mujoco REQUIRED)
+find_package(Threads REQUIRED)
+
+# Libraries, one per folder; dependencies run one way:
+# proto <- common <- {actor, replay} <- learner <- cli
+add_subdirectory(proto)
+add_subdirectory(common)
+add_subdirectory(actor)
+add_subdirectory(replay)
+add_subdirectory(learner)
+add_subdirectory(cli)
+
+if(SPIRL_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  enable_testing()
+  include(GoogleTest)
+  add_subdirectory(tests)
+endif()
+if(SPIRL_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,18 @@
+# One test binary per library folder; every *_test.cc in a folder joins its binary.
+function(spirl_test_binary name folder)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*_test.cc)
+  if(NOT sources)
+    return()
+  endif()
+  add_executable(${name} ${sources})
+  target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest_main GTest::gmock)
+  target_compile_definitions(${name} PRIVATE SPIRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                             SPIRL_BINARY="$<TARGET_FILE:spirl>")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${folder})
+endfunction()
+
+spirl_test_binary(spirl_common_tests common spirl_common)
+spirl_test_binary(spirl_actor_tests actor spirl_actor)
+spirl_test_binary(spirl_replay_tests replay spirl_replay)
+spirl_test_binary(spirl_learner_tests learner spirl_learner)
+spirl_test_binary(spirl_integration_tests integration spirl_learner)
