@@ -1,0 +1,362 @@
+#include "common/nn/ops.h"
+
+#include <cmath>
+#include <string>
+
+#include "common/status.h"
+
+namespace spirl::nn {
+namespace {
+
+std::string ShapeString(const Matrix& m) {
+  return std::to_string(m.rows()) + "x" + std::to_string(m.cols());
+}
+
+// How the second operand of a broadcasting op is laid out relative to the first.
+enum class Broadcast { kSame, kColumn, kRow, kScalar };
+
+Broadcast BroadcastKind(const Matrix& a, const Matrix& b, const char* op) {
+  if (b.rows() == a.rows() && b.cols() == a.cols()) return Broadcast::kSame;
+  if (b.rows() == 1 && b.cols() == 1) return Broadcast::kScalar;
+  if (b.rows() == a.rows() && b.cols() == 1) return Broadcast::kColumn;
+  if (b.rows() == 1 && b.cols() == a.cols()) return Broadcast::kRow;
+  CheckFailed(__FILE__, __LINE__, op,
+              "cannot broadcast " + ShapeString(b) + " against " + ShapeString(a));
+}
+
+// b expanded to a's shape.
+Matrix Expand(const Matrix& b, Broadcast kind, Eigen::Index rows, Eigen::Index cols) {
+  switch (kind) {
+    case Broadcast::kSame: return b;
+    case Broadcast::kScalar: return Matrix::Constant(rows, cols, b(0, 0));
+    case Broadcast::kColumn: return b.replicate(1, cols);
+    case Broadcast::kRow: return b.replicate(rows, 1);
+  }
+  return b;
+}
+
+// Sums a full-shape gradient back down to the broadcast operand's shape.
+Matrix Reduce(const Matrix& g, Broadcast kind) {
+  switch (kind) {
+    case Broadcast::kSame: return g;
+    case Broadcast::kScalar: return Matrix::Constant(1, 1, g.sum());
+    case Broadcast::kColumn: return g.rowwise().sum();
+    case Broadcast::kRow: return g.colwise().sum();
+  }
+  return g;
+}
+
+// Records y = f(x) elementwise with dy/dx = df(x, y).
+template <typename F, typename DF>
+Var Unary(const Var& x, F f, DF df) {
+  Matrix y = x.value().unaryExpr(f);
+  return x.tape()->Record(std::move(y), {x}, [x, df](Tape& t, const Var& out) {
+    t.AccumulateGrad(x, out.grad().cwiseProduct(x.value().binaryExpr(out.value(), df)));
+  });
+}
+
+}  // namespace
+
+// --- linear algebra ---
+
+Var MatMul(const Var& a, const Var& b) {
+  SPIRL_CHECK(a.cols() == b.rows(), "MatMul " + ShapeString(a.value()) + " * " + ShapeString(b.value()));
+  Matrix y;
+  y.noalias() = a.value() * b.value();
+  return a.tape()->Record(std::move(y), {a, b}, [a, b](Tape& t, const Var& out) {
+    if (a.requires_grad()) t.AccumulateGrad(a, out.grad() * b.value().transpose());
+    if (b.requires_grad()) t.AccumulateGrad(b, a.value().transpose() * out.grad());
+  });
+}
+
+Var Affine(const Var& w, const Var& x, const Var& bias) {
+  SPIRL_CHECK(w.cols() == x.rows(), "Affine weight " + ShapeString(w.value()) + " input " + ShapeString(x.value()));
+  SPIRL_CHECK(bias.rows() == w.rows() && bias.cols() == 1, "Affine bias must be out x 1");
+  Matrix y;
+  y.noalias() = w.value() * x.value();
+  y.colwise() += bias.value().col(0);
+  return w.tape()->Record(std::move(y), {w, x, bias}, [w, x, bias](Tape& t, const Var& out) {
+    const Matrix& g = out.grad();
+    if (w.requires_grad()) t.AccumulateGrad(w, g * x.value().transpose());
+    if (x.requires_grad()) t.AccumulateGrad(x, w.value().transpose() * g);
+    if (bias.requires_grad()) t.AccumulateGrad(bias, g.rowwise().sum());
+  });
+}
+
+Var Affine(const Var& w, const Var& x) {
+  SPIRL_CHECK(w.cols() == x.rows(), "Affine weight " + ShapeString(w.value()) + " input " + ShapeString(x.value()));
+  Matrix y;
+  y.noalias() = w.value() * x.value();
+  return w.tape()->Record(std::move(y), {w, x}, [w, x](Tape& t, const Var& out) {
+    const Matrix& g = out.grad();
+    if (w.requires_grad()) t.AccumulateGrad(w, g * x.value().transpose());
+    if (x.requires_grad()) t.AccumulateGrad(x, w.value().transpose() * g);
+  });
+}
+
+// --- broadcasting arithmetic ---
+
+Var Add(const Var& a, const Var& b) {
+  const Broadcast kind = BroadcastKind(a.value(), b.value(), "Add");
+  Matrix y = a.value() + Expand(b.value(), kind, a.rows(), a.cols());
+  return a.tape()->Record(std::move(y), {a, b}, [a, b, kind](Tape& t, const Var& out) {
+    t.AccumulateGrad(a, out.grad());
+    if (b.requires_grad()) t.AccumulateGrad(b, Reduce(out.grad(), kind));
+  });
+}
+
+Var Sub(const Var& a, const Var& b) {
+  const Broadcast kind = BroadcastKind(a.value(), b.value(), "Sub");
+  Matrix y = a.value() - Expand(b.value(), kind, a.rows(), a.cols());
+  return a.tape()->Record(std::move(y), {a, b}, [a, b, kind](Tape& t, const Var& out) {
+    t.AccumulateGrad(a, out.grad());
+    if (b.requires_grad()) t.AccumulateGrad(b, -Reduce(out.grad(), kind));
+  });
+}
+
+Var Mul(const Var& a, const Var& b) {
+  const Broadcast kind = BroadcastKind(a.value(), b.value(), "Mul");
+  Matrix bx = Expand(b.value(), kind, a.rows(), a.cols());
+  Matrix y = a.value().cwiseProduct(bx);
+  return a.tape()->Record(std::move(y), {a, b}, [a, b, kind, bx = std::move(bx)](Tape& t, const Var& out) {
+    if (a.requires_grad()) t.AccumulateGrad(a, out.grad().cwiseProduct(bx));
+    if (b.requires_grad()) t.AccumulateGrad(b, Reduce(out.grad().cwiseProduct(a.value()), kind));
+  });
+}
+
+Var Div(const Var& a, const Var& b) {
+  const Broadcast kind = BroadcastKind(a.value(), b.value(), "Div");
+  Matrix bx = Expand(b.value(), kind, a.rows(), a.cols());
+  Matrix y = a.value().cwiseQuotient(bx);
+  return a.tape()->Record(std::move(y), {a, b}, [a, b, kind, bx = std::move(bx)](Tape& t, const Var& out) {
+    if (a.requires_grad()) t.AccumulateGrad(a, out.grad().cwiseQuotient(bx));
+    if (b.requires_grad()) {
+      // d(a/b)/db = -a / b^2 = -y / b
+      Matrix gb = -out.grad().cwiseProduct(out.value()).cwiseQuotient(bx);
+      t.AccumulateGrad(b, Reduce(gb, kind));
+    }
+  });
+}
+
+namespace {
+Var MinOrMax(const Var& a, const Var& b, bool take_min) {
+  const Broadcast kind = BroadcastKind(a.value(), b.value(), take_min ? "Min" : "Max");
+  Matrix bx = Expand(b.value(), kind, a.rows(), a.cols());
+  // mask = 1 where a is chosen.
+  Matrix mask;
+  if (take_min) {
+    mask = (a.value().array() <= bx.array()).cast<float>().matrix();
+  } else {
+    mask = (a.value().array() >= bx.array()).cast<float>().matrix();
+  }
+  Matrix y = mask.cwiseProduct(a.value()) + (1.0f - mask.array()).matrix().cwiseProduct(bx);
+  return a.tape()->Record(std::move(y), {a, b}, [a, b, kind, mask = std::move(mask)](Tape& t, const Var& out) {
+    if (a.requires_grad()) t.AccumulateGrad(a, out.grad().cwiseProduct(mask));
+    if (b.requires_grad()) {
+      t.AccumulateGrad(b, Reduce(out.grad().cwiseProduct((1.0f - mask.array()).matrix()), kind));
+    }
+  });
+}
+}  // namespace
+
+Var Min(const Var& a, const Var& b) { return MinOrMax(a, b, /*take_min=*/true); }
+Var Max(const Var& a, const Var& b) { return MinOrMax(a, b, /*take_min=*/false); }
+
+Var Scale(const Var& a, float s) {
+  return a.tape()->Record(a.value() * s, {a}, [a, s](Tape& t, const Var& out) {
+    t.AccumulateGrad(a, out.grad() * s);
+  });
+}
+
+Var AddScalar(const Var& a, float s) {
+  return a.tape()->Record(a.value().array() + s, {a}, [a](Tape& t, const Var& out) {
+    t.AccumulateGrad(a, out.grad());
+  });
+}
+
+Var Neg(const Var& a) { return Scale(a, -1.0f); }
+
+// --- elementwise nonlinearities ---
+
+Var Relu(const Var& x) {
+  return Unary(x, [](float v) { return v > 0.0f ? v : 0.0f; },
+               [](float v, float) { return v > 0.0f ? 1.0f : 0.0f; });
+}
+
+Var LeakyRelu(const Var& x, float slope) {
+  return Unary(x, [slope](float v) { return v > 0.0f ? v : slope * v; },
+               [slope](float v, float) { return v > 0.0f ? 1.0f : slope; });
+}
+
+Var Tanh(const Var& x) {
+  Matrix y = x.value().array().tanh();
+  return x.tape()->Record(std::move(y), {x}, [x](Tape& t, const Var& out) {
+    t.AccumulateGrad(x, out.grad().cwiseProduct((1.0f - out.value().array().square()).matrix()));
+  });
+}
+
+Var Sigmoid(const Var& x) {
+  Matrix y = x.value().array().logistic();
+  return x.tape()->Record(std::move(y), {x}, [x](Tape& t, const Var& out) {
+    const auto& s = out.value().array();
+    t.AccumulateGrad(x, (out.grad().array() * s * (1.0f - s)).matrix());
+  });
+}
+
+Var Exp(const Var& x) {
+  Matrix y = x.value().array().exp();
+  return x.tape()->Record(std::move(y), {x}, [x](Tape& t, const Var& out) {
+    t.AccumulateGrad(x, out.grad().cwiseProduct(out.value()));
+  });
+}
+
+Var Log(const Var& x) {
+  Matrix y = x.value().array().log();
+  return x.tape()->Record(std::move(y), {x}, [x](Tape& t, const Var& out) {
+    t.AccumulateGrad(x, out.grad().cwiseQuotient(x.value()));
+  });
+}
+
+Var Square(const Var& x) {
+  Matrix y = x.value().array().square();
+  return x.tape()->Record(std::move(y), {x}, [x](Tape& t, const Var& out) {
+    t.AccumulateGrad(x, 2.0f * out.grad().cwiseProduct(x.value()));
+  });
+}
+
+Var Softplus(const Var& x) {
+  return Unary(
+      x, [](float v) { return v > 20.0f ? v : std::log1p(std::exp(v)); },
+      [](float v, float) { return 1.0f / (1.0f + std::exp(-v)); });
+}
+
+Var Clamp(const Var& x, float lo, float hi) {
+  SPIRL_CHECK(lo <= hi, "Clamp needs lo <= hi");
+  return Unary(x, [lo, hi](float v) { return v < lo ? lo : (v > hi ? hi : v); },
+               [lo, hi](float v, float) { return (v >= lo && v <= hi) ? 1.0f : 0.0f; });
+}
+
+// --- structure ---
+
+Var ConcatRows(const std::vector<Var>& parts) {
+  SPIRL_CHECK(!parts.empty(), "ConcatRows of nothing");
+  Eigen::Index rows = 0;
+  const Eigen::Index cols = parts[0].cols();
+  for (const Var& p : parts) {
+    SPIRL_CHECK(p.cols() == cols, "ConcatRows parts differ in column count");
+    rows += p.rows();
+  }
+  Matrix y(rows, cols);
+  Eigen::Index r = 0;
+  for (const Var& p : parts) {
+    y.middleRows(r, p.rows()) = p.value();
+    r += p.rows();
+  }
+  return parts[0].tape()->Record(std::move(y), parts, [parts](Tape& t, const Var& out) {
+    Eigen::Index r = 0;
+    for (const Var& p : parts) {
+      if (p.requires_grad()) t.AccumulateGrad(p, out.grad().middleRows(r, p.rows()));
+      r += p.rows();
+    }
+  });
+}
+
+Var SliceRows(const Var& x, int start, int count) {
+  SPIRL_CHECK(start >= 0 && count >= 0 && start + count <= x.rows(), "SliceRows out of range");
+  Matrix y = x.value().middleRows(start, count);
+  return x.tape()->Record(std::move(y), {x}, [x, start, count](Tape& t, const Var& out) {
+    Matrix g = Matrix::Zero(x.rows(), x.cols());
+    g.middleRows(start, count) = out.grad();
+    t.AccumulateGrad(x, g);
+  });
+}
+
+Var ConcatCols(const std::vector<Var>& parts) {
+  SPIRL_CHECK(!parts.empty(), "ConcatCols of nothing");
+  Eigen::Index cols = 0;
+  const Eigen::Index rows = parts[0].rows();
+  for (const Var& p : parts) {
+    SPIRL_CHECK(p.rows() == rows, "ConcatCols parts differ in row count");
+    cols += p.cols();
+  }
+  Matrix y(rows, cols);
+  Eigen::Index c = 0;
+  for (const Var& p : parts) {
+    y.middleCols(c, p.cols()) = p.value();
+    c += p.cols();
+  }
+  return parts[0].tape()->Record(std::move(y), parts, [parts](Tape& t, const Var& out) {
+    Eigen::Index c = 0;
+    for (const Var& p : parts) {
+      if (p.requires_grad()) t.AccumulateGrad(p, out.grad().middleCols(c, p.cols()));
+      c += p.cols();
+    }
+  });
+}
+
+Var SliceCols(const Var& x, int start, int count) {
+  SPIRL_CHECK(start >= 0 && count >= 0 && start + count <= x.cols(), "SliceCols out of range");
+  Matrix y = x.value().middleCols(start, count);
+  return x.tape()->Record(std::move(y), {x}, [x, start, count](Tape& t, const Var& out) {
+    Matrix g = Matrix::Zero(x.rows(), x.cols());
+    g.middleCols(start, count) = out.grad();
+    t.AccumulateGrad(x, g);
+  });
+}
+
+Var StopGradient(const Var& x) { return x.tape()->Constant(x.value()); }
+
+// --- reductions ---
+
+Var Sum(const Var& x) {
+  return x.tape()->Record(Matrix::Constant(1, 1, x.value().sum()), {x}, [x](Tape& t, const Var& out) {
+    t.AccumulateGrad(x, Matrix::Constant(x.rows(), x.cols(), out.grad()(0, 0)));
+  });
+}
+
+Var Mean(const Var& x) {
+  const float n = static_cast<float>(x.value().size());
+  return x.tape()->Record(Matrix::Constant(1, 1, x.value().sum() / n), {x}, [x, n](Tape& t, const Var& out) {
+    t.AccumulateGrad(x, Matrix::Constant(x.rows(), x.cols(), out.grad()(0, 0) / n));
+  });
+}
+
+Var SumFeatures(const Var& x) {
+  Matrix y = x.value().colwise().sum();
+  return x.tape()->Record(std::move(y), {x}, [x](Tape& t, const Var& out) {
+    t.AccumulateGrad(x, out.grad().replicate(x.rows(), 1));
+  });
+}
+
+Var MeanFeatures(const Var& x) { return Scale(SumFeatures(x), 1.0f / static_cast<float>(x.rows())); }
+
+Var SumBatch(const Var& x) {
+  Matrix y = x.value().rowwise().sum();
+  return x.tape()->Record(std::move(y), {x}, [x](Tape& t, const Var& out) {
+    t.AccumulateGrad(x, out.grad().replicate(1, x.cols()));
+  });
+}
+
+Var MeanBatch(const Var& x) { return Scale(SumBatch(x), 1.0f / static_cast<float>(x.cols())); }
+
+Var LogSumExpFeatures(const Var& x) {
+  RowVector max = x.value().colwise().maxCoeff();
+  Matrix shifted = x.value() - max.replicate(x.rows(), 1);
+  Matrix e = shifted.array().exp();
+  RowVector s = e.colwise().sum();
+  Matrix y = (s.array().log() + max.array()).matrix();
+  Matrix softmax = e.array().rowwise() / s.array();
+  return x.tape()->Record(std::move(y), {x}, [x, softmax = std::move(softmax)](Tape& t, const Var& out) {
+    t.AccumulateGrad(x, softmax.cwiseProduct(out.grad().replicate(x.rows(), 1)));
+  });
+}
+
+// --- losses ---
+
+Var MseLoss(const Var& prediction, const Var& target) {
+  SPIRL_CHECK(prediction.rows() == target.rows() && prediction.cols() == target.cols(),
+              "MseLoss shapes differ");
+  return Mean(Square(Sub(prediction, target)));
+}
+
+}  // namespace spirl::nn
