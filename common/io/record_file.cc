@@ -148,7 +148,8 @@ StatusOr<size_t> RecordFileReader::Read(char* out, size_t n) {
         offset_ += static_cast<uint64_t>(got);
         continue;
       }
-      buffer_.resize(kReadBufferBytes);
+      // Small files get a small buffer; resize() keeps the capacity between refills.
+      buffer_.resize(static_cast<size_t>(std::min<uint64_t>(kReadBufferBytes, file_size_)) + 1);
       const ssize_t got = ::read(fd_, buffer_.data(), buffer_.size());
       if (got < 0) {
         buffer_.clear();
