@@ -1,0 +1,67 @@
+#include "actor/envs/builtin_layouts.h"
+
+#include <cstdio>
+
+#include "actor/envs/maze_generator.h"
+
+namespace spirl::actor {
+namespace {
+
+constexpr const char* kUMaze =
+    "#####\n"
+    "#S..#\n"
+    "###.#\n"
+    "#G..#\n"
+    "#####\n";
+
+constexpr const char* kDemo =
+    "#########\n"
+    "#S....#.#\n"
+    "###.#.#.#\n"
+    "#...#...#\n"
+    "#.#####.#\n"
+    "#...#...#\n"
+    "#.#.#.###\n"
+    "#.#....G#\n"
+    "#########\n";
+
+StatusOr<MazeLayout> Generated(int rows, int cols, uint64_t seed, const std::string& name) {
+  MazeGeneratorOptions options;
+  options.rows = rows;
+  options.cols = cols;
+  SPIRL_ASSIGN_OR_RETURN(MazeLayout layout, GenerateMaze(options, seed));
+  layout.set_name(name);
+  return layout;
+}
+
+}  // namespace
+
+std::vector<std::string> BuiltinLayoutNames() { return {"umaze", "demo", "random20", "target40"}; }
+
+StatusOr<MazeLayout> BuiltinLayout(const std::string& name) {
+  if (name == "umaze") return MazeLayout::Parse(kUMaze, "umaze");
+  if (name == "demo") return MazeLayout::Parse(kDemo, "demo");
+  if (name == "random20") return Generated(20, 20, 1, "random20");
+  if (name == "target40") return Generated(40, 40, kTargetMazeSeed, "target40");
+  std::string names;
+  for (const std::string& known : BuiltinLayoutNames()) names += (names.empty() ? "" : ", ") + known;
+  return NotFoundError("no built-in maze layout '" + name + "' (built-in: " + names + ")");
+}
+
+StatusOr<MazeLayout> ResolveLayout(const std::string& spec) {
+  for (const std::string& known : BuiltinLayoutNames()) {
+    if (spec == known) return BuiltinLayout(spec);
+  }
+  if (spec.rfind("random:", 0) == 0) {
+    int rows = 0, cols = 0;
+    unsigned long long seed = 0;
+    char tail = 0;
+    if (std::sscanf(spec.c_str(), "random:%dx%d:%llu%c", &rows, &cols, &seed, &tail) != 3) {
+      return InvalidArgumentError("layout '" + spec + "': expected random:ROWSxCOLS:SEED, e.g. random:20x20:7");
+    }
+    return Generated(rows, cols, seed, spec);
+  }
+  return MazeLayout::Load(spec);
+}
+
+}  // namespace spirl::actor
