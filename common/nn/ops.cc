@@ -1,5 +1,6 @@
 #include "common/nn/ops.h"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -178,14 +179,57 @@ Var Neg(const Var& a) { return Scale(a, -1.0f); }
 
 // --- elementwise nonlinearities ---
 
+// Piecewise-linear activations are plain loops in forms GCC vectorises (checked with
+// -fopt-info-vec); Eigen 3.4's select() and some ternary forms stay scalar and branchy,
+// which cost ~30% of an MLP step.
+namespace {
+void ReluForward(const float* __restrict x, float* __restrict y, Eigen::Index n) {
+  for (Eigen::Index i = 0; i < n; ++i) y[i] = std::max(x[i], 0.0f);
+}
+void ReluBackward(const float* __restrict x, const float* __restrict g, float* __restrict dx, Eigen::Index n) {
+  for (Eigen::Index i = 0; i < n; ++i) dx[i] = x[i] > 0.0f ? g[i] : 0.0f;
+}
+void LeakyReluForward(const float* __restrict x, float* __restrict y, Eigen::Index n, float slope) {
+  for (Eigen::Index i = 0; i < n; ++i) y[i] = std::max(x[i], 0.0f) + slope * std::min(x[i], 0.0f);
+}
+void LeakyReluBackward(const float* __restrict x, const float* __restrict g, float* __restrict dx, Eigen::Index n,
+                       float slope) {
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const float m = x[i] > 0.0f ? 1.0f : slope;
+    dx[i] = g[i] * m;
+  }
+}
+void ClampForward(const float* __restrict x, float* __restrict y, Eigen::Index n, float lo, float hi) {
+  for (Eigen::Index i = 0; i < n; ++i) y[i] = std::min(std::max(x[i], lo), hi);
+}
+void ClampBackward(const float* __restrict x, const float* __restrict g, float* __restrict dx, Eigen::Index n,
+                   float lo, float hi) {
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const float m = (x[i] >= lo && x[i] <= hi) ? 1.0f : 0.0f;
+    dx[i] = g[i] * m;
+  }
+}
+Matrix SameShape(const Matrix& x) { return Matrix(x.rows(), x.cols()); }
+}  // namespace
+
 Var Relu(const Var& x) {
-  return Unary(x, [](float v) { return v > 0.0f ? v : 0.0f; },
-               [](float v, float) { return v > 0.0f ? 1.0f : 0.0f; });
+  Matrix y = SameShape(x.value());
+  ReluForward(x.value().data(), y.data(), y.size());
+  return x.tape()->Record(std::move(y), {x}, [x](Tape& t, const Var& out) {
+    Matrix dx = SameShape(x.value());
+    ReluBackward(x.value().data(), out.grad().data(), dx.data(), dx.size());
+    t.AccumulateGrad(x, std::move(dx));
+  });
 }
 
 Var LeakyRelu(const Var& x, float slope) {
-  return Unary(x, [slope](float v) { return v > 0.0f ? v : slope * v; },
-               [slope](float v, float) { return v > 0.0f ? 1.0f : slope; });
+  Matrix y = SameShape(x.value());
+  LeakyReluForward(x.value().data(), y.data(), y.size(), slope);
+  return x.tape()->Record(std::move(y), {x}, [x, slope](Tape& t, const Var& out) {
+    Matrix dx = SameShape(x.value());
+    LeakyReluBackward(x.value().data(), out.grad().data(), dx.data(), dx.size(), slope);
+    t.AccumulateGrad(x, std::move(dx));
+  });
 }
 
 Var Tanh(const Var& x) {
@@ -232,8 +276,13 @@ Var Softplus(const Var& x) {
 
 Var Clamp(const Var& x, float lo, float hi) {
   SPIRL_CHECK(lo <= hi, "Clamp needs lo <= hi");
-  return Unary(x, [lo, hi](float v) { return v < lo ? lo : (v > hi ? hi : v); },
-               [lo, hi](float v, float) { return (v >= lo && v <= hi) ? 1.0f : 0.0f; });
+  Matrix y = SameShape(x.value());
+  ClampForward(x.value().data(), y.data(), y.size(), lo, hi);
+  return x.tape()->Record(std::move(y), {x}, [x, lo, hi](Tape& t, const Var& out) {
+    Matrix dx = SameShape(x.value());
+    ClampBackward(x.value().data(), out.grad().data(), dx.data(), dx.size(), lo, hi);
+    t.AccumulateGrad(x, std::move(dx));
+  });
 }
 
 // --- structure ---
@@ -267,7 +316,7 @@ Var SliceRows(const Var& x, int start, int count) {
   return x.tape()->Record(std::move(y), {x}, [x, start, count](Tape& t, const Var& out) {
     Matrix g = Matrix::Zero(x.rows(), x.cols());
     g.middleRows(start, count) = out.grad();
-    t.AccumulateGrad(x, g);
+    t.AccumulateGrad(x, std::move(g));
   });
 }
 
@@ -300,7 +349,7 @@ Var SliceCols(const Var& x, int start, int count) {
   return x.tape()->Record(std::move(y), {x}, [x, start, count](Tape& t, const Var& out) {
     Matrix g = Matrix::Zero(x.rows(), x.cols());
     g.middleCols(start, count) = out.grad();
-    t.AccumulateGrad(x, g);
+    t.AccumulateGrad(x, std::move(g));
   });
 }
 

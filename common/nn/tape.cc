@@ -107,6 +107,17 @@ void Tape::Backward(const Var& output, const Matrix& seed) {
   }
 }
 
+void Tape::AccumulateGrad(const Var& v, Matrix&& g) {
+  Node& node = *nodes_[v.index_];
+  if (!node.requires_grad) return;
+  if (node.param_grad == nullptr && !node.has_grad) {
+    node.grad = std::move(g);
+    node.has_grad = true;
+    return;
+  }
+  AccumulateGrad<Matrix>(v, g);
+}
+
 void Tape::Clear() {
   for (size_t i = 0; i < size_; ++i) {
     nodes_[i]->backward = nullptr;

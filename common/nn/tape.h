@@ -68,6 +68,8 @@ class Tape {
   // Adds `g` to the gradient of `v` (no-op when v needs none). g must have v's shape.
   template <typename Expr>
   void AccumulateGrad(const Var& v, const Expr& g);
+  // Same, taking ownership of a gradient computed into its own matrix (saves a copy).
+  void AccumulateGrad(const Var& v, Matrix&& g);
 
   // Drops every node (Vars become invalid) but keeps the node storage for reuse.
   void Clear();
