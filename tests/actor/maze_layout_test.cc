@@ -1,0 +1,114 @@
+#include "actor/envs/maze_layout.h"
+
+#include <gtest/gtest.h>
+
+#include "actor/envs/builtin_layouts.h"
+#include "actor/envs/grid_distance.h"
+
+namespace spirl::actor {
+namespace {
+
+TEST(MazeLayoutTest, ParsesWallsFreeCellsStartAndGoal) {
+  auto layout = MazeLayout::Parse("####\n#S.#\n#.G#\n####\n");
+  ASSERT_TRUE(layout.ok()) << layout.status().ToString();
+  EXPECT_EQ(layout->rows(), 4);
+  EXPECT_EQ(layout->cols(), 4);
+  EXPECT_TRUE(layout->IsWall(0, 0));
+  EXPECT_FALSE(layout->IsWall(1, 2));
+  EXPECT_EQ(*layout->start(), (GridCell{1, 1}));
+  EXPECT_EQ(*layout->goal(), (GridCell{2, 2}));
+  EXPECT_EQ(layout->CountFree(), 4);
+}
+
+TEST(MazeLayoutTest, TreatsCellsOutsideTheGridAsWalls) {
+  auto layout = MazeLayout::Parse("..\n..\n");
+  ASSERT_TRUE(layout.ok());
+  EXPECT_TRUE(layout->IsWall(-1, 0));
+  EXPECT_TRUE(layout->IsWall(0, 2));
+  EXPECT_FALSE(layout->IsWall(1, 1));
+}
+
+TEST(MazeLayoutTest, RoundTripsThroughText) {
+  const std::string text = "#####\n#S..#\n#.#G#\n#####\n";
+  auto layout = MazeLayout::Parse(text);
+  ASSERT_TRUE(layout.ok());
+  EXPECT_EQ(layout->ToText(), text);
+  auto again = MazeLayout::Parse(layout->ToText());
+  ASSERT_TRUE(again.ok());
+  EXPECT_EQ(*again, *layout);
+}
+
+TEST(MazeLayoutTest, AcceptsWindowsLineEndingsAndTrailingBlankLines) {
+  auto layout = MazeLayout::Parse("###\r\n#S#\r\n###\r\n\r\n\n");
+  ASSERT_TRUE(layout.ok()) << layout.status().ToString();
+  EXPECT_EQ(layout->rows(), 3);
+  EXPECT_EQ(layout->cols(), 3);
+}
+
+TEST(MazeLayoutTest, RejectsUnknownCharacterWithLineAndColumn) {
+  auto layout = MazeLayout::Parse("####\n#.x#\n####\n", "tiny.maze");
+  ASSERT_FALSE(layout.ok());
+  EXPECT_EQ(layout.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(layout.status().message().find("tiny.maze:2:3:"), std::string::npos) << layout.status().message();
+  EXPECT_NE(layout.status().message().find("'x'"), std::string::npos);
+}
+
+TEST(MazeLayoutTest, RejectsRaggedRowWithLineAndColumn) {
+  auto layout = MazeLayout::Parse("####\n#.#\n####\n", "ragged");
+  ASSERT_FALSE(layout.ok());
+  EXPECT_NE(layout.status().message().find("ragged:2:4:"), std::string::npos) << layout.status().message();
+}
+
+TEST(MazeLayoutTest, RejectsSecondStartAndSecondGoal) {
+  auto two_starts = MazeLayout::Parse("#S#\n#S#\n");
+  ASSERT_FALSE(two_starts.ok());
+  EXPECT_NE(two_starts.status().message().find(":2:2:"), std::string::npos);
+  auto two_goals = MazeLayout::Parse("G.G\n");
+  ASSERT_FALSE(two_goals.ok());
+  EXPECT_NE(two_goals.status().message().find(":1:3:"), std::string::npos);
+}
+
+TEST(MazeLayoutTest, RejectsEmptyAndAllWallLayouts) {
+  EXPECT_FALSE(MazeLayout::Parse("").ok());
+  EXPECT_FALSE(MazeLayout::Parse("\n\n").ok());
+  EXPECT_FALSE(MazeLayout::Parse("###\n###\n").ok());
+}
+
+TEST(MazeLayoutTest, LoadReportsAMissingFileAsNotFound) {
+  auto layout = MazeLayout::Load("/nonexistent/dir/layout.maze");
+  ASSERT_FALSE(layout.ok());
+  EXPECT_EQ(layout.status().code(), StatusCode::kNotFound);
+}
+
+TEST(BuiltinLayoutsTest, EveryBuiltinLayoutIsConnectedWithStartAndGoal) {
+  for (const std::string& name : BuiltinLayoutNames()) {
+    auto layout = BuiltinLayout(name);
+    ASSERT_TRUE(layout.ok()) << name << ": " << layout.status().ToString();
+    EXPECT_TRUE(IsConnected(*layout)) << name;
+    ASSERT_TRUE(layout->start() && layout->goal()) << name;
+    EXPECT_NE(*layout->start(), *layout->goal()) << name;
+  }
+}
+
+TEST(BuiltinLayoutsTest, TargetIsFortyByFortyWithStartAndGoalFarApart) {
+  auto layout = BuiltinLayout("target40");
+  ASSERT_TRUE(layout.ok());
+  EXPECT_EQ(layout->rows(), 40);
+  EXPECT_EQ(layout->cols(), 40);
+  const int path = GridDistances(*layout, *layout->start()).At(*layout->goal());
+  EXPECT_GE(path, 100);  // far beyond one 500-step dataset episode
+}
+
+TEST(BuiltinLayoutsTest, ResolvesNamesRandomSpecsAndRejectsUnknownNames) {
+  EXPECT_TRUE(ResolveLayout("demo").ok());
+  auto random = ResolveLayout("random:12x15:3");
+  ASSERT_TRUE(random.ok()) << random.status().ToString();
+  EXPECT_EQ(random->rows(), 12);
+  EXPECT_EQ(random->cols(), 15);
+  EXPECT_FALSE(ResolveLayout("random:12x:3").ok());
+  EXPECT_EQ(ResolveLayout("no-such-layout-file.maze").status().code(), StatusCode::kNotFound);
+  EXPECT_EQ(BuiltinLayout("nope").status().code(), StatusCode::kNotFound);
+}
+
+}  // namespace
+}  // namespace spirl::actor
