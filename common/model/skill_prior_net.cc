@@ -1,0 +1,34 @@
+#include "common/model/skill_prior_net.h"
+
+#include "common/nn/init.h"
+
+namespace spirl::model {
+
+nn::MlpSpec SkillPriorNet::Spec(const proto::SkillModelConfig& c, int input_dim) {
+  const int nz = static_cast<int>(c.latent_dim());
+  const int out = c.prior() == proto::SkillModelConfig::GMM
+                      ? nn::GaussianMixture::OutputRows(static_cast<int>(c.gmm_components()), nz)
+                      : 2 * nz;
+  return nn::MlpSpec{.input = input_dim,
+                     .hidden = std::vector<int>(c.prior_layers(), static_cast<int>(c.hidden())),
+                     .output = out,
+                     .activation = nn::Activation::kLeakyRelu,
+                     .leaky_slope = 0.2f,
+                     .batch_norm_from = 1};
+}
+
+SkillPriorNet::SkillPriorNet(const std::string& name, const proto::SkillModelConfig& config, int input_dim,
+                             nn::Rng* rng)
+    : config_(config), latent_dim_(static_cast<int>(config.latent_dim())), mlp_(name, Spec(config, input_dim), rng) {}
+
+PriorDistribution SkillPriorNet::Forward(nn::Tape& tape, const nn::Var& s, bool training) {
+  nn::Var out = mlp_.Forward(tape, s, training);
+  const nn::LogStdBounds bounds{config_.log_std_min(), config_.log_std_max()};
+  if (config_.prior() == proto::SkillModelConfig::GMM) {
+    return PriorDistribution(
+        nn::GaussianMixture::FromNetworkOutput(out, static_cast<int>(config_.gmm_components()), latent_dim_, bounds));
+  }
+  return PriorDistribution(nn::DiagGaussian::FromMeanLogStd(out, bounds));
+}
+
+}  // namespace spirl::model

@@ -1,0 +1,38 @@
+#pragma once
+// SkillPriorNet: p(z | s) as in the SPiRL reference: Linear(in -> W) + LeakyReLU(0.2), then
+// (layers - 1) x [Linear(W -> W, no bias) + BatchNorm + LeakyReLU(0.2)], then a linear head
+// giving (mean, log-std) for the Gaussian prior or K components plus logits for the GMM.
+// The SAC policy is a copy of this network (same class), initialised from its weights.
+
+#include <memory>
+#include <string>
+
+#include "common/model/prior_distribution.h"
+#include "common/nn/mlp.h"
+#include "proto/skill_model.pb.h"
+
+namespace spirl::model {
+
+// State-conditioned distribution over skills; input is the selected prior features.
+class SkillPriorNet : public nn::Module {
+ public:
+  SkillPriorNet(const std::string& name, const proto::SkillModelConfig& config, int input_dim, nn::Rng* rng);
+
+  // s: input_dim x batch. training selects BatchNorm's mode (batch statistics + running
+  // update) versus frozen running statistics.
+  PriorDistribution Forward(nn::Tape& tape, const nn::Var& s, bool training);
+
+  void CollectParameters(nn::ParameterList* out) override { mlp_.CollectParameters(out); }
+  void CollectBuffers(nn::ParameterList* out) override { mlp_.CollectBuffers(out); }
+
+  int input_dim() const { return mlp_.spec().input; }
+  int latent_dim() const { return latent_dim_; }
+
+ private:
+  static nn::MlpSpec Spec(const proto::SkillModelConfig& config, int input_dim);
+  proto::SkillModelConfig config_;
+  int latent_dim_;
+  nn::Mlp mlp_;
+};
+
+}  // namespace spirl::model
