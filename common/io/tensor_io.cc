@@ -14,7 +14,12 @@
 namespace spirl::io {
 namespace {
 
-std::string Quoted(std::string_view name) { return "\"" + std::string(name) + "\""; }
+std::string Quoted(std::string_view name) {
+  std::string quoted;
+  quoted.reserve(name.size() + 2);
+  quoted.append("\"").append(name).append("\"");
+  return quoted;
+}
 
 std::string ShapeString(const proto::Tensor& tensor) {
   std::string s = "[";
