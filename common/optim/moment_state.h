@@ -21,6 +21,7 @@ int64_t DecodeStep(const nn::Matrix& encoded);
 // Moments and step counts for a list of parameters, created zero (as torch's lazy init).
 class MomentState {
  public:
+  // The state of one parameter.
   struct Slots {
     nn::Matrix step;        // 1 x 2, see EncodeStep
     nn::Matrix exp_avg;     // parameter-shaped

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <vector>
 
@@ -138,20 +139,24 @@ TEST(OptimRAdamTest, MatchesTheTorchUpdateRuleOverManySteps) {
   ExpectMatchesReference(&radam, p.get(), ReferenceOptimizer{.radam = true, .lr = 1e-2}, 60);
 }
 
-TEST(OptimRAdamTest, MatchesTheTorchUpdateRuleWithBothWeightDecayModes) {
+TEST(OptimRAdamTest, MatchesTheTorchUpdateRuleWithBothWeightDecayModesAndLargeEps) {
   for (bool decoupled : {false, true}) {
     SCOPED_TRACE(decoupled ? "decoupled" : "L2");
     nn::Rng rng(4);
     auto p = MakeParam("w", rng.NormalMatrix(2, 3));
-    RAdam radam(
-        {p.get()},
-        RAdamOptions{
-            .lr = 2e-2, .beta2 = 0.98, .weight_decay = 0.05, .decoupled_weight_decay = decoupled});
-    ExpectMatchesReference(
-        &radam, p.get(),
-        ReferenceOptimizer{
-            .radam = true, .lr = 2e-2, .beta2 = 0.98, .weight_decay = 0.05, .decoupled = decoupled},
-        40);
+    RAdam radam({p.get()}, RAdamOptions{.lr = 2e-2,
+                                        .beta2 = 0.98,
+                                        .eps = 1e-2,
+                                        .weight_decay = 0.05,
+                                        .decoupled_weight_decay = decoupled});
+    ExpectMatchesReference(&radam, p.get(),
+                           ReferenceOptimizer{.radam = true,
+                                              .lr = 2e-2,
+                                              .beta2 = 0.98,
+                                              .eps = 1e-2,
+                                              .weight_decay = 0.05,
+                                              .decoupled = decoupled},
+                           40);
   }
 }
 
@@ -342,9 +347,17 @@ TEST(OptimClipGradNormTest, IgnoresFrozenParametersAndPropagatesNonFiniteNorms) 
   EXPECT_NEAR(a->grad(0, 0), 2.0 / (2.0 + 1e-6), 1e-7);
   EXPECT_EQ(frozen->grad(0, 0), 100.0f);
 
+  // As torch with error_if_nonfinite = false: a non-finite norm poisons every gradient.
+  auto b = MakeParam("b", Matrix::Zero(1, 1));
   a->grad << std::numeric_limits<float>::infinity();
-  EXPECT_TRUE(std::isinf(ClipGradNorm({a.get()}, 1.0)));
-  EXPECT_FALSE(std::isfinite(a->grad(0, 0)));  // as torch with error_if_nonfinite = false
+  b->grad << 1.0f;
+  EXPECT_TRUE(std::isinf(ClipGradNorm({a.get(), b.get()}, 1.0)));
+  EXPECT_FALSE(std::isfinite(a->grad(0, 0)));
+  EXPECT_EQ(b->grad(0, 0), 0.0f);  // scaled by 1 / inf
+  a->grad << std::numeric_limits<float>::quiet_NaN();
+  b->grad << 1.0f;
+  EXPECT_TRUE(std::isnan(ClipGradNorm({a.get(), b.get()}, 1.0)));
+  EXPECT_TRUE(std::isnan(b->grad(0, 0)));
 }
 
 TEST(OptimPolyakTest, BlendsOnlineIntoTarget) {

@@ -17,9 +17,11 @@ Var SampledKl(const DiagGaussian& q, const LogProbFn& p_log_prob, int num_sample
 Var SampledKlWithNoise(const DiagGaussian& q, const LogProbFn& p_log_prob,
                        const std::vector<Matrix>& noise, const KlClamp& clamp) {
   SPIRL_CHECK(!noise.empty(), "SampledKlWithNoise needs at least one noise matrix");
+  const Var std = q.Std();  // shared by all samples
   Var total;
   for (const Matrix& eps : noise) {
-    const Var u = q.SampleWithNoise(eps);
+    SPIRL_CHECK(eps.rows() == q.latent_dim() && eps.cols() == q.batch(), "noise shape differs");
+    const Var u = q.mean + std * q.tape()->Constant(eps);  // q.SampleWithNoise(eps)
     const Var log_p = p_log_prob(u);
     SPIRL_CHECK(log_p.rows() == 1 && log_p.cols() == q.batch(), "p's LogProb must be 1 x batch");
     const Var term = q.LogProb(u) - log_p;
