@@ -14,7 +14,6 @@ Adam::Adam(nn::ParameterList params, const AdamOptions& options)
 }
 
 void Adam::Step() {
-  const float beta1 = static_cast<float>(options_.beta1);
   const float beta2 = static_cast<float>(options_.beta2);
   const float one_minus_beta1 = static_cast<float>(1.0 - options_.beta1);
   const float one_minus_beta2 = static_cast<float>(1.0 - options_.beta2);

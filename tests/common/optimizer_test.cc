@@ -29,7 +29,7 @@ struct ReferenceOptimizer {
   double lr = 1e-3, beta1 = 0.9, beta2 = 0.999, eps = 1e-8, weight_decay = 0.0;
   bool decoupled = false;
   int t = 0;
-  Eigen::MatrixXd m, v;
+  Eigen::MatrixXd m = Eigen::MatrixXd(), v = Eigen::MatrixXd();  // created at the first step
 
   void Step(Eigen::MatrixXd* param, Eigen::MatrixXd grad) {
     if (m.size() == 0) {
