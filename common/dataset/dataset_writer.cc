@@ -43,7 +43,8 @@ Status DatasetWriter::Append(const Episode& episode) {
   if (!record_.SerializeToString(&payload_)) {
     return InternalError(path_ + ": cannot serialise episode " + std::to_string(episodes_));
   }
-  SPIRL_RETURN_IF_ERROR(records_->Append(payload_));
+  SPIRL_RETURN_IF_ERROR(
+      records_->Append(payload_).WithContext("episode " + std::to_string(episodes_)));
   ++episodes_;
   steps_ += episode.length();
   return OkStatus();

@@ -23,6 +23,7 @@ struct Episode {
   // Number of steps; there is one reward per step, so this is rewards.size().
   int length() const { return static_cast<int>(rewards.size()); }
 
+  // Observation and action of step t (0 <= t < length()).
   std::span<const float> observation(int t, int obs_dim) const {
     return std::span<const float>(observations).subspan(static_cast<size_t>(t) * obs_dim, obs_dim);
   }

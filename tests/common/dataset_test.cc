@@ -16,6 +16,7 @@
 #include "common/dataset/dataset_reader.h"
 #include "common/dataset/dataset_writer.h"
 #include "common/dataset/episode.h"
+#include "common/dataset/load_dataset.h"
 #include "common/io/atomic_file.h"
 #include "common/io/little_endian.h"
 #include "common/io/record_file.h"
@@ -542,6 +543,31 @@ TEST(DatasetReaderTest, RejectsRecordsThatDisagreeWithTheHeaderAsDataLoss) {
   status = ReadAll(path, &read);
   EXPECT_THAT(status.message(), HasSubstr("length field says 4 but it holds 3 rewards"));
   EXPECT_EQ(read.size(), 1u);
+}
+
+TEST(LoadDatasetTest, LoadsEveryEpisodeOrFailsWithTheFirstError) {
+  io::TempDirectory dir = MakeTempDir();
+  const std::string path = dir.File("d.spirlds");
+  const std::vector<Episode> episodes = MakeEpisodes(5);
+  const std::vector<uint64_t> offsets = WriteDataset(path, episodes);
+  StatusOr<LoadedDataset> loaded = LoadDataset(path);
+  ASSERT_TRUE(loaded.ok()) << loaded.status().ToString();
+  EXPECT_EQ(loaded->header.domain, "maze");
+  ASSERT_EQ(loaded->episodes.size(), episodes.size());
+  int64_t steps = 0;
+  for (size_t i = 0; i < episodes.size(); ++i) {
+    ExpectSameEpisode(loaded->episodes[i], episodes[i]);
+    steps += episodes[i].length();
+  }
+  EXPECT_EQ(loaded->steps, steps);
+
+  std::string bytes = ReadBytes(path);
+  bytes.resize(offsets[1 + 4] + 10);
+  WriteBytes(path, bytes);
+  loaded = LoadDataset(path);
+  ASSERT_FALSE(loaded.ok());
+  EXPECT_THAT(loaded.status().message(),
+              HasSubstr("truncated record at byte " + std::to_string(offsets[1 + 4])));
 }
 
 TEST(EpisodeTest, ViewsStepsOfObservationsAndActions) {
