@@ -22,8 +22,6 @@ std::function<int()> NotBuilt(CLI::App* app, const char* what) {
 
 }  // namespace
 
-SPIRL_REGISTER_COMMAND(pretrain, "pretrain", "Learn the skill VAE and the skill prior from a dataset", 20,
-                       [](CLI::App* a) { return NotBuilt(a, "skill-prior pretraining issue"); });
 SPIRL_REGISTER_COMMAND(train, "train", "Prior-regularised SAC in one process (sampler + replay + learner)", 30,
                        [](CLI::App* a) { return NotBuilt(a, "SAC issue"); });
 SPIRL_REGISTER_COMMAND(replay, "replay", "Run the replay server daemon", 40,
