@@ -10,8 +10,8 @@ namespace {
 
 // Picks a start and a goal whose shortest-path distance lies in the options' range; falls
 // back to the farthest cell from the start when no cell is in range.
-void PickStartGoal(const MazeLayout& layout, const MazeCollectOptions& options, std::mt19937_64& rng,
-                   GridCell* start, GridCell* goal) {
+void PickStartGoal(const MazeLayout& layout, const MazeCollectOptions& options,
+                   std::mt19937_64& rng, GridCell* start, GridCell* goal) {
   const std::vector<GridCell> free = layout.FreeCells();
   std::vector<GridCell> candidates;
   for (int attempt = 0; attempt < 16; ++attempt) {
@@ -20,7 +20,8 @@ void PickStartGoal(const MazeLayout& layout, const MazeCollectOptions& options, 
     candidates.clear();
     for (const GridCell& cell : free) {
       const int d = distances.At(cell);
-      if (d >= options.min_goal_distance && d <= options.max_goal_distance) candidates.push_back(cell);
+      if (d >= options.min_goal_distance && d <= options.max_goal_distance)
+        candidates.push_back(cell);
     }
     if (!candidates.empty()) {
       *goal = candidates[UniformIndex(rng, static_cast<int>(candidates.size()))];
@@ -36,7 +37,8 @@ uint64_t CollectLayoutId(uint64_t seed, int64_t layout_index) {
   return DeriveSeed(seed, static_cast<uint64_t>(layout_index));
 }
 
-StatusOr<LayoutEpisodes> RunLayoutEpisodes(const MazeCollectOptions& options, int64_t layout_index) {
+StatusOr<LayoutEpisodes> RunLayoutEpisodes(const MazeCollectOptions& options,
+                                           int64_t layout_index) {
   LayoutEpisodes out;
   out.layout_index = layout_index;
   out.layout_id = CollectLayoutId(options.seed, layout_index);

@@ -21,9 +21,9 @@ constexpr int64_t kLookaheadPerWorker = 3;
 struct CollectState {
   std::mutex mutex;
   std::condition_variable changed;
-  int64_t next_claim = 0;     // next layout index to hand to a worker
-  int64_t next_drain = 0;     // next layout index the sink needs
-  int64_t window = 0;         // claims may not pass next_drain + window
+  int64_t next_claim = 0;  // next layout index to hand to a worker
+  int64_t next_drain = 0;  // next layout index the sink needs
+  int64_t window = 0;      // claims may not pass next_drain + window
   bool stop = false;
   std::map<int64_t, StatusOr<LayoutEpisodes>> done;
 };
@@ -33,7 +33,8 @@ void WorkerLoop(const MazeCollectOptions& options, CollectState& state) {
     int64_t index;
     {
       std::unique_lock<std::mutex> lock(state.mutex);
-      state.changed.wait(lock, [&] { return state.stop || state.next_claim < state.next_drain + state.window; });
+      state.changed.wait(
+          lock, [&] { return state.stop || state.next_claim < state.next_drain + state.window; });
       if (state.stop) return;
       index = state.next_claim++;
     }
@@ -50,16 +51,22 @@ void WorkerLoop(const MazeCollectOptions& options, CollectState& state) {
 
 Status ValidateCollectOptions(const MazeCollectOptions& o) {
   if (o.num_episodes <= 0) return InvalidArgumentError("collect: episodes must be positive");
-  if (o.maze.rows < 3 || o.maze.cols < 3) return InvalidArgumentError("collect: maze size must be at least 3 x 3");
-  if (o.episodes_per_layout <= 0) return InvalidArgumentError("collect: episodes_per_layout must be positive");
+  if (o.maze.rows < 3 || o.maze.cols < 3)
+    return InvalidArgumentError("collect: maze size must be at least 3 x 3");
+  if (o.episodes_per_layout <= 0)
+    return InvalidArgumentError("collect: episodes_per_layout must be positive");
   if (o.max_steps <= 0) return InvalidArgumentError("collect: max_steps must be positive");
-  if (o.min_steps > o.max_steps) return InvalidArgumentError("collect: min_steps must not exceed max_steps");
+  if (o.min_steps > o.max_steps)
+    return InvalidArgumentError("collect: min_steps must not exceed max_steps");
   if (o.min_goal_distance < 1 || o.max_goal_distance < o.min_goal_distance) {
     return InvalidArgumentError("collect: need 1 <= min_goal_distance <= max_goal_distance");
   }
-  if (!(o.goal_tolerance > 0.0)) return InvalidArgumentError("collect: goal_tolerance must be positive");
-  if (!(o.controller.action_noise >= 0.0)) return InvalidArgumentError("collect: action_noise must be >= 0");
-  if (o.num_workers < 1 || o.num_workers > 256) return InvalidArgumentError("collect: workers must be in [1, 256]");
+  if (!(o.goal_tolerance > 0.0))
+    return InvalidArgumentError("collect: goal_tolerance must be positive");
+  if (!(o.controller.action_noise >= 0.0))
+    return InvalidArgumentError("collect: action_noise must be >= 0");
+  if (o.num_workers < 1 || o.num_workers > 256)
+    return InvalidArgumentError("collect: workers must be in [1, 256]");
   return OkStatus();
 }
 
@@ -86,20 +93,24 @@ dataset::DatasetHeader MazeDatasetHeader(const MazeCollectOptions& options) {
   std::ostringstream line;
   line << "spirl collect maze rows=" << options.maze.rows << " cols=" << options.maze.cols
        << " loop_probability=" << options.maze.loop_probability
-       << " edge_open_probability=" << options.maze.edge_open_probability << " seed=" << options.seed
-       << " episodes=" << options.num_episodes << " episodes_per_layout=" << options.episodes_per_layout
+       << " edge_open_probability=" << options.maze.edge_open_probability
+       << " seed=" << options.seed << " episodes=" << options.num_episodes
+       << " episodes_per_layout=" << options.episodes_per_layout
        << " max_steps=" << options.max_steps << " min_steps=" << options.min_steps
        << " goal_distance=" << options.min_goal_distance << ".." << options.max_goal_distance
        << " goal_tolerance=" << options.goal_tolerance << " kp=" << options.controller.kp
-       << " kd=" << options.controller.kd << " waypoint_radius=" << options.controller.waypoint_radius
-       << " action_noise=" << options.controller.action_noise << " wall_rays=" << options.env.num_wall_rays
+       << " kd=" << options.controller.kd
+       << " waypoint_radius=" << options.controller.waypoint_radius
+       << " action_noise=" << options.controller.action_noise
+       << " wall_rays=" << options.env.num_wall_rays
        << " wall_ray_range=" << options.env.wall_ray_range << " layout_id=generator_seed";
   header.generator = line.str();
   return header;
 }
 
 StatusOr<MazeGeneratorOptions> MazeGeneratorFromHeader(const dataset::DatasetHeader& header) {
-  if (header.domain != "maze") return InvalidArgumentError("dataset domain is '" + header.domain + "', not maze");
+  if (header.domain != "maze")
+    return InvalidArgumentError("dataset domain is '" + header.domain + "', not maze");
   MazeGeneratorOptions maze;
   std::istringstream tokens(header.generator);
   std::string token;
@@ -113,18 +124,22 @@ StatusOr<MazeGeneratorOptions> MazeGeneratorFromHeader(const dataset::DatasetHea
     if (key == "loop_probability") maze.loop_probability = std::atof(value.c_str());
     if (key == "edge_open_probability") maze.edge_open_probability = std::atof(value.c_str());
   }
-  if (found < 2) return InvalidArgumentError("dataset generator line names no maze size: '" + header.generator + "'");
+  if (found < 2)
+    return InvalidArgumentError("dataset generator line names no maze size: '" + header.generator +
+                                "'");
   return maze;
 }
 
-StatusOr<MazeCollectSummary> CollectMazeEpisodes(const MazeCollectOptions& options, const EpisodeSink& sink,
+StatusOr<MazeCollectSummary> CollectMazeEpisodes(const MazeCollectOptions& options,
+                                                 const EpisodeSink& sink,
                                                  const CollectProgress& progress) {
   SPIRL_RETURN_IF_ERROR(ValidateCollectOptions(options));
   const auto started = std::chrono::steady_clock::now();
   CollectState state;
   state.window = kLookaheadPerWorker * options.num_workers;
   std::vector<std::thread> workers;
-  for (int w = 0; w < options.num_workers; ++w) workers.emplace_back(WorkerLoop, std::cref(options), std::ref(state));
+  for (int w = 0; w < options.num_workers; ++w)
+    workers.emplace_back(WorkerLoop, std::cref(options), std::ref(state));
   auto stop_workers = [&] {
     {
       std::lock_guard<std::mutex> lock(state.mutex);
@@ -163,12 +178,14 @@ StatusOr<MazeCollectSummary> CollectMazeEpisodes(const MazeCollectOptions& optio
     summary.attempts += batch.attempts;
     summary.reached_goal += batch.reached_goal;
     summary.dropped_short += batch.dropped_short;
-    summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    summary.seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     if (progress && status.ok()) progress(summary);
   }
   stop_workers();
   if (!status.ok()) return status;
-  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  summary.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   return summary;
 }
 

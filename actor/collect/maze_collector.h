@@ -22,11 +22,11 @@ struct MazeCollectOptions {
   int64_t num_episodes = 3600;  // episodes kept (after dropping short ones); ~1M steps
   MazeGeneratorOptions maze;    // 20 x 20 random layouts
   int episodes_per_layout = 10;
-  int max_steps = 500;          // an episode ends at the goal or after this many steps
-  int min_steps = 21;           // shorter episodes (<= 20 steps) are dropped
+  int max_steps = 500;  // an episode ends at the goal or after this many steps
+  int min_steps = 21;   // shorter episodes (<= 20 steps) are dropped
   // Goals are drawn among cells at this shortest-path distance (in cells) from the start.
   int min_goal_distance = 6;
-  int max_goal_distance = 25;  // ~14 steps per cell: reachable within max_steps
+  int max_goal_distance = 25;   // ~14 steps per cell: reachable within max_steps
   double goal_tolerance = 0.5;  // the goal is reached within this distance of its centre
   WaypointControllerOptions controller;
   MazeEnvOptions env;  // observation settings; episode length and radius come from above
@@ -65,7 +65,8 @@ dataset::DatasetHeader MazeDatasetHeader(const MazeCollectOptions& options);
 StatusOr<MazeGeneratorOptions> MazeGeneratorFromHeader(const dataset::DatasetHeader& header);
 
 // Runs the collection on options.num_workers threads.
-StatusOr<MazeCollectSummary> CollectMazeEpisodes(const MazeCollectOptions& options, const EpisodeSink& sink,
+StatusOr<MazeCollectSummary> CollectMazeEpisodes(const MazeCollectOptions& options,
+                                                 const EpisodeSink& sink,
                                                  const CollectProgress& progress = nullptr);
 
 }  // namespace spirl::actor

@@ -48,7 +48,8 @@ void WaypointController::Act(double x, double y, double vx, double vy, std::mt19
                              float* action) {
   const GridCell cell{static_cast<int>(std::floor(y)), static_cast<int>(std::floor(x))};
   // On path: the ball is in the cell it left (next_ - 1) or the one it approaches (next_).
-  const bool on_path = !path_.empty() && (path_[next_] == cell || (next_ > 0 && path_[next_ - 1] == cell));
+  const bool on_path =
+      !path_.empty() && (path_[next_] == cell || (next_ > 0 && path_[next_ - 1] == cell));
   if (!on_path && !layout_.IsWall(cell)) Replan(cell);
   if (!path_.empty()) {
     auto centre_distance = [&](size_t i) {

@@ -26,7 +26,8 @@ struct WaypointControllerOptions {
 class WaypointController {
  public:
   // `goal` must be a free cell of `layout` (checked); the layout must outlive the controller.
-  WaypointController(const MazeLayout& layout, GridCell goal, const WaypointControllerOptions& options);
+  WaypointController(const MazeLayout& layout, GridCell goal,
+                     const WaypointControllerOptions& options);
 
   // Steps on the shortest path from `from` to the goal; kUnreachable when there is none.
   int DistanceToGoal(GridCell from) const { return to_goal_.At(from); }

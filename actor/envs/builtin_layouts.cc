@@ -44,7 +44,8 @@ StatusOr<MazeLayout> BuiltinLayout(const std::string& name) {
   if (name == "random20") return Generated(20, 20, 1, "random20");
   if (name == "target40") return Generated(40, 40, kTargetMazeSeed, "target40");
   std::string names;
-  for (const std::string& known : BuiltinLayoutNames()) names += (names.empty() ? "" : ", ") + known;
+  for (const std::string& known : BuiltinLayoutNames())
+    names += (names.empty() ? "" : ", ") + known;
   return NotFoundError("no built-in maze layout '" + name + "' (built-in: " + names + ")");
 }
 
@@ -57,7 +58,8 @@ StatusOr<MazeLayout> ResolveLayout(const std::string& spec) {
     unsigned long long seed = 0;
     char tail = 0;
     if (std::sscanf(spec.c_str(), "random:%dx%d:%llu%c", &rows, &cols, &seed, &tail) != 3) {
-      return InvalidArgumentError("layout '" + spec + "': expected random:ROWSxCOLS:SEED, e.g. random:20x20:7");
+      return InvalidArgumentError("layout '" + spec +
+                                  "': expected random:ROWSxCOLS:SEED, e.g. random:20x20:7");
     }
     return Generated(rows, cols, seed, spec);
   }

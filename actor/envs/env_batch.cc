@@ -32,10 +32,13 @@ std::span<const float> EnvBatch::observation(int i) const {
 }
 
 std::span<const float> EnvBatch::final_observation(int i) const {
-  return std::span<const float>(final_observations_).subspan(static_cast<size_t>(i) * obs_dim_, obs_dim_);
+  return std::span<const float>(final_observations_)
+      .subspan(static_cast<size_t>(i) * obs_dim_, obs_dim_);
 }
 
-void EnvBatch::ResetOne(int i) { envs_[i]->Reset(DeriveSeed(env_seed_[i], episode_index_[i]++), Row(observations_, i)); }
+void EnvBatch::ResetOne(int i) {
+  envs_[i]->Reset(DeriveSeed(env_seed_[i], episode_index_[i]++), Row(observations_, i));
+}
 
 void EnvBatch::Reset(int i, uint64_t seed) {
   envs_[i]->Reset(seed, Row(observations_, i));
@@ -52,9 +55,11 @@ void EnvBatch::ResetAll(uint64_t seed) {
 }
 
 void EnvBatch::Step(std::span<const float> actions) {
-  SPIRL_CHECK(actions.size() >= envs_.size() * action_dim_, "EnvBatch::Step needs N x action_dim actions");
+  SPIRL_CHECK(actions.size() >= envs_.size() * action_dim_,
+              "EnvBatch::Step needs N x action_dim actions");
   for (int i = 0; i < size(); ++i) {
-    SPIRL_CHECK(!results_[i].done || auto_reset_, "EnvBatch::Step on a done environment; Reset it first");
+    SPIRL_CHECK(!results_[i].done || auto_reset_,
+                "EnvBatch::Step on a done environment; Reset it first");
     results_[i] = envs_[i]->Step(actions.subspan(static_cast<size_t>(i) * action_dim_, action_dim_),
                                  Row(observations_, i));
     rewards_[i] = results_[i].reward;

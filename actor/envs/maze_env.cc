@@ -21,8 +21,10 @@ Status ValidateOptions(const MazeEnvOptions& o) {
   if (o.episode_length <= 0) return InvalidArgumentError("maze episode_length must be positive");
   if (!(o.goal_radius > 0.0)) return InvalidArgumentError("maze goal_radius must be positive");
   if (o.num_wall_rays <= 0) return InvalidArgumentError("maze num_wall_rays must be positive");
-  if (!(o.wall_ray_range > 0.0)) return InvalidArgumentError("maze wall_ray_range must be positive");
-  if (!(o.reset_position_noise >= 0.0 && o.reset_position_noise < 0.5) || !(o.reset_velocity_noise >= 0.0)) {
+  if (!(o.wall_ray_range > 0.0))
+    return InvalidArgumentError("maze wall_ray_range must be positive");
+  if (!(o.reset_position_noise >= 0.0 && o.reset_position_noise < 0.5) ||
+      !(o.reset_velocity_noise >= 0.0)) {
     return InvalidArgumentError("maze reset noise must be >= 0 (position noise < 0.5)");
   }
   return OkStatus();
@@ -40,13 +42,16 @@ SharedMjModel MazeEnv::LocalWallModel() {
 }
 
 StatusOr<std::unique_ptr<MazeEnv>> MazeEnv::Create(std::shared_ptr<const MazeLayout> layout,
-                                                   const MazeEnvOptions& options, SharedMjModel model) {
+                                                   const MazeEnvOptions& options,
+                                                   SharedMjModel model) {
   SPIRL_CHECK(layout != nullptr, "MazeEnv needs a layout");
   SPIRL_RETURN_IF_ERROR(ValidateOptions(options));
   if (options.random_start_goal) {
-    if (layout->CountFree() < 2) return InvalidArgumentError("maze layout needs two free cells for random start/goal");
+    if (layout->CountFree() < 2)
+      return InvalidArgumentError("maze layout needs two free cells for random start/goal");
   } else if (!layout->start() || !layout->goal()) {
-    return InvalidArgumentError("maze layout '" + layout->name() + "' has no start 'S' and goal 'G'");
+    return InvalidArgumentError("maze layout '" + layout->name() +
+                                "' has no start 'S' and goal 'G'");
   }
   if (model == nullptr) {
     if (options.physics == WallPhysics::kLocal) {
@@ -56,12 +61,14 @@ StatusOr<std::unique_ptr<MazeEnv>> MazeEnv::Create(std::shared_ptr<const MazeLay
     }
   }
   if (options.physics == WallPhysics::kLocal && model->nmocap != kLocalWallSlots) {
-    return InvalidArgumentError("local-wall maze physics needs the model of BuildLocalWallMazeMjcf");
+    return InvalidArgumentError(
+        "local-wall maze physics needs the model of BuildLocalWallMazeMjcf");
   }
   return std::unique_ptr<MazeEnv>(new MazeEnv(std::move(layout), options, std::move(model)));
 }
 
-MazeEnv::MazeEnv(std::shared_ptr<const MazeLayout> layout, const MazeEnvOptions& options, SharedMjModel model)
+MazeEnv::MazeEnv(std::shared_ptr<const MazeLayout> layout, const MazeEnvOptions& options,
+                 SharedMjModel model)
     : layout_(std::move(layout)),
       options_(options),
       model_(std::move(model)),
@@ -91,7 +98,8 @@ MazeEnv::MazeEnv(std::shared_ptr<const MazeLayout> layout, const MazeEnvOptions&
 }
 
 void MazeEnv::SetStartGoal(GridCell start, GridCell goal) {
-  SPIRL_CHECK(!layout_->IsWall(start) && !layout_->IsWall(goal), "start and goal must be free cells");
+  SPIRL_CHECK(!layout_->IsWall(start) && !layout_->IsWall(goal),
+              "start and goal must be free cells");
   start_ = start;
   goal_ = goal;
 }
@@ -161,7 +169,8 @@ void MazeEnv::PlaceLocalWalls(bool force) {
 }
 
 void MazeEnv::WriteObservation(std::span<float> obs) const {
-  SPIRL_CHECK(obs.size() >= static_cast<size_t>(obs_spec_.dim), "maze observation buffer too small");
+  SPIRL_CHECK(obs.size() >= static_cast<size_t>(obs_spec_.dim),
+              "maze observation buffer too small");
   float* out = obs.data();
   out[0] = static_cast<float>(x());
   out[1] = static_cast<float>(y());

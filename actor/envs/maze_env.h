@@ -70,7 +70,8 @@ class MazeEnv : public Env {
   const mjData* data() const { return data_.get(); }
 
  private:
-  MazeEnv(std::shared_ptr<const MazeLayout> layout, const MazeEnvOptions& options, SharedMjModel model);
+  MazeEnv(std::shared_ptr<const MazeLayout> layout, const MazeEnvOptions& options,
+          SharedMjModel model);
 
   void PlaceLocalWalls(bool force);
   void WriteObservation(std::span<float> obs) const;

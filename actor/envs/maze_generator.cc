@@ -88,10 +88,12 @@ void PlaceStartGoalFarApart(MazeLayout& layout) {
 StatusOr<MazeLayout> GenerateMaze(const MazeGeneratorOptions& options, uint64_t seed) {
   if (options.rows < 3 || options.cols < 3) {
     return InvalidArgumentError("a random maze needs at least 3 x 3 cells, got " +
-                                std::to_string(options.rows) + " x " + std::to_string(options.cols));
+                                std::to_string(options.rows) + " x " +
+                                std::to_string(options.cols));
   }
   for (double p : {options.loop_probability, options.edge_open_probability}) {
-    if (!(p >= 0.0 && p <= 1.0)) return InvalidArgumentError("maze generator probabilities must be in [0, 1]");
+    if (!(p >= 0.0 && p <= 1.0))
+      return InvalidArgumentError("maze generator probabilities must be in [0, 1]");
   }
   std::mt19937_64 rng(seed);
   MazeLayout layout(options.rows, options.cols);

@@ -15,7 +15,7 @@ struct MazeGeneratorOptions {
   int rows = 20;
   int cols = 20;
   // Probability that a wall between two corridor cells is removed after carving.
-  double loop_probability = 0.1;
+  double loop_probability = 0.2;
   // For even sizes the last inner row/column is off the lattice; each cell next to a
   // corridor there opens with this probability (dead-end nooks), else stays wall.
   double edge_open_probability = 0.5;

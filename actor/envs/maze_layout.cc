@@ -89,11 +89,13 @@ StatusOr<MazeLayout> MazeLayout::Parse(std::string_view text, std::string_view s
         case '.':
           break;
         case 'S':
-          if (layout.start_) return InvalidArgumentError(Where(source, r + 1, c + 1) + "second start 'S'");
+          if (layout.start_)
+            return InvalidArgumentError(Where(source, r + 1, c + 1) + "second start 'S'");
           layout.start_ = GridCell{r, c};
           break;
         case 'G':
-          if (layout.goal_) return InvalidArgumentError(Where(source, r + 1, c + 1) + "second goal 'G'");
+          if (layout.goal_)
+            return InvalidArgumentError(Where(source, r + 1, c + 1) + "second goal 'G'");
           layout.goal_ = GridCell{r, c};
           break;
         default:
@@ -102,7 +104,8 @@ StatusOr<MazeLayout> MazeLayout::Parse(std::string_view text, std::string_view s
       }
     }
   }
-  if (layout.CountFree() == 0) return InvalidArgumentError(std::string(source) + ": layout has no free cell");
+  if (layout.CountFree() == 0)
+    return InvalidArgumentError(std::string(source) + ": layout has no free cell");
   layout.name_ = std::string(source);
   return layout;
 }

@@ -39,7 +39,9 @@ class MazeLayout {
 
   int rows() const { return rows_; }
   int cols() const { return cols_; }
-  bool InBounds(int row, int col) const { return row >= 0 && col >= 0 && row < rows_ && col < cols_; }
+  bool InBounds(int row, int col) const {
+    return row >= 0 && col >= 0 && row < rows_ && col < cols_;
+  }
   bool IsWall(int row, int col) const {
     return !InBounds(row, col) || walls_[static_cast<size_t>(row) * cols_ + col] != 0;
   }
@@ -62,8 +64,8 @@ class MazeLayout {
 
   // Same grid, start and goal (the name is not compared).
   friend bool operator==(const MazeLayout& a, const MazeLayout& b) {
-    return a.rows_ == b.rows_ && a.cols_ == b.cols_ && a.walls_ == b.walls_ && a.start_ == b.start_ &&
-           a.goal_ == b.goal_;
+    return a.rows_ == b.rows_ && a.cols_ == b.cols_ && a.walls_ == b.walls_ &&
+           a.start_ == b.start_ && a.goal_ == b.goal_;
   }
 
  private:

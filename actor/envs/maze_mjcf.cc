@@ -18,7 +18,8 @@ std::string Document(const std::string& walls) {
       "  </default>\n"
       "  <worldbody>\n"
       "    <body name=\"particle\" pos=\"0 0 0\">\n"
-      "      <geom name=\"particle_geom\" type=\"sphere\" size=\"0.1\" contype=\"1\" conaffinity=\"0\"/>\n"
+      "      <geom name=\"particle_geom\" type=\"sphere\" size=\"0.1\" contype=\"1\" "
+      "conaffinity=\"0\"/>\n"
       "      <joint name=\"ball_x\" type=\"slide\" pos=\"0 0 0\" axis=\"1 0 0\"/>\n"
       "      <joint name=\"ball_y\" type=\"slide\" pos=\"0 0 0\" axis=\"0 1 0\"/>\n"
       "    </body>\n";
@@ -41,9 +42,10 @@ std::string BuildFullMazeMjcf(const MazeLayout& layout) {
   for (int r = 0; r < layout.rows(); ++r) {
     for (int c = 0; c < layout.cols(); ++c) {
       if (!layout.IsWall(r, c)) continue;
-      std::snprintf(line, sizeof(line),
-                    "    <geom name=\"wall_%d_%d\" type=\"box\" pos=\"%d.5 %d.5 0\" size=\"0.5 0.5 0.2\"/>\n",
-                    r, c, c, r);
+      std::snprintf(
+          line, sizeof(line),
+          "    <geom name=\"wall_%d_%d\" type=\"box\" pos=\"%d.5 %d.5 0\" size=\"0.5 0.5 0.2\"/>\n",
+          r, c, c, r);
       walls += line;
     }
   }

@@ -23,7 +23,8 @@ StatusOr<SharedMjModel> CompileMjcf(const std::string& xml) {
     raw = mj_loadXML(kFileName, vfs.get(), error, sizeof(error));
   }
   mj_deleteVFS(vfs.get());
-  if (raw == nullptr) return InvalidArgumentError(std::string("MuJoCo rejected the model: ") + error);
+  if (raw == nullptr)
+    return InvalidArgumentError(std::string("MuJoCo rejected the model: ") + error);
   return SharedMjModel(raw, [](const mjModel* m) { mj_deleteModel(const_cast<mjModel*>(m)); });
 }
 

@@ -12,7 +12,8 @@ void ObsSpec::Add(const std::string& name, int size) {
 }
 
 const ObsPart* ObsSpec::Find(const std::string& name) const {
-  auto it = std::find_if(parts.begin(), parts.end(), [&](const ObsPart& p) { return p.name == name; });
+  auto it =
+      std::find_if(parts.begin(), parts.end(), [&](const ObsPart& p) { return p.name == name; });
   return it == parts.end() ? nullptr : &*it;
 }
 
@@ -25,7 +26,8 @@ std::string ObsSpec::ToString() const {
   return out;
 }
 
-StatusOr<ObsSelector> ObsSelector::Create(const ObsSpec& spec, const std::vector<std::string>& names) {
+StatusOr<ObsSelector> ObsSelector::Create(const ObsSpec& spec,
+                                          const std::vector<std::string>& names) {
   ObsSelector selector;
   if (names.empty()) {
     selector.source_parts_ = spec.parts;
@@ -33,7 +35,8 @@ StatusOr<ObsSelector> ObsSelector::Create(const ObsSpec& spec, const std::vector
     for (const std::string& name : names) {
       const ObsPart* part = spec.Find(name);
       if (part == nullptr) {
-        return NotFoundError("observation has no part '" + name + "' (it has " + spec.ToString() + ")");
+        return NotFoundError("observation has no part '" + name + "' (it has " + spec.ToString() +
+                             ")");
       }
       selector.source_parts_.push_back(*part);
     }
@@ -47,7 +50,8 @@ void ObsSelector::Apply(std::span<const float> full, std::span<float> out) const
   SPIRL_CHECK(out.size() >= static_cast<size_t>(dim_), "ObsSelector output too small");
   float* dst = out.data();
   for (const ObsPart& part : source_parts_) {
-    SPIRL_CHECK(full.size() >= static_cast<size_t>(part.offset + part.size), "observation too small");
+    SPIRL_CHECK(full.size() >= static_cast<size_t>(part.offset + part.size),
+                "observation too small");
     std::copy_n(full.data() + part.offset, part.size, dst);
     dst += part.size;
   }

@@ -23,7 +23,8 @@ class WallRayCaster {
   void Cast(const MazeLayout& layout, double x, double y, float* out) const;
 
   // Distance along direction (dx, dy) (unit length) to the first wall, capped at `range`.
-  static double CastOne(const MazeLayout& layout, double x, double y, double dx, double dy, double range);
+  static double CastOne(const MazeLayout& layout, double x, double y, double dx, double dy,
+                        double range);
 
  private:
   double range_;

@@ -33,7 +33,8 @@ TEST(EnvBatchTest, StepsEveryEnvironmentLikeStandaloneCopies) {
     }
     batch.Step(actions);
     for (int i = 0; i < 3; ++i) {
-      const StepResult result = singles[i]->Step(std::span<const float>(actions).subspan(2 * i, 2), obs);
+      const StepResult result =
+          singles[i]->Step(std::span<const float>(actions).subspan(2 * i, 2), obs);
       ASSERT_EQ(std::vector<float>(batch.observation(i).begin(), batch.observation(i).end()), obs);
       ASSERT_EQ(batch.rewards()[i], result.reward);
     }

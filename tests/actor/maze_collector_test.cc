@@ -27,7 +27,8 @@ MazeCollectOptions SmallOptions() {
   return options;
 }
 
-std::vector<dataset::Episode> Collect(const MazeCollectOptions& options, MazeCollectSummary* summary = nullptr) {
+std::vector<dataset::Episode> Collect(const MazeCollectOptions& options,
+                                      MazeCollectSummary* summary = nullptr) {
   std::vector<dataset::Episode> episodes;
   auto result = CollectMazeEpisodes(options, [&](const dataset::Episode& e) {
     episodes.push_back(e);
@@ -44,7 +45,8 @@ TEST(WaypointControllerTest, DrivesTheBallToTheGoalOfTheDemoMaze) {
   env_options.goal_radius = 0.5;
   auto env = MazeEnv::Create(layout, env_options).value();
   WaypointController controller(*layout, *layout->goal(), {});
-  EXPECT_EQ(controller.DistanceToGoal(*layout->start()), GridDistances(*layout, *layout->start()).At(*layout->goal()));
+  EXPECT_EQ(controller.DistanceToGoal(*layout->start()),
+            GridDistances(*layout, *layout->start()).At(*layout->goal()));
   std::vector<float> obs(env->observation_spec().dim);
   env->Reset(1, obs);
   std::mt19937_64 rng(1);
@@ -58,6 +60,26 @@ TEST(WaypointControllerTest, DrivesTheBallToTheGoalOfTheDemoMaze) {
   }
   EXPECT_TRUE(reached);
   EXPECT_LT(steps, 400);
+}
+
+TEST(WaypointControllerTest, SolvesTheFortyByFortyTargetTaskWithinOneEpisode) {
+  auto layout = std::make_shared<const MazeLayout>(*BuiltinLayout("target40"));
+  auto env = MazeEnv::Create(layout, {}).value();  // 2,000 steps, goal radius 1
+  WaypointController controller(*layout, *layout->goal(), {});
+  std::vector<float> obs(env->observation_spec().dim);
+  env->Reset(0, obs);
+  std::mt19937_64 rng(0);
+  StepResult result;
+  int first_reward_step = -1;
+  while (!result.done) {
+    float action[2];
+    controller.Act(env->x(), env->y(), env->vx(), env->vy(), rng, action);
+    result = env->Step(action, obs);
+    if (result.reward > 0 && first_reward_step < 0) first_reward_step = result.info.step;
+  }
+  EXPECT_TRUE(result.info.success);
+  EXPECT_GT(first_reward_step, 500);   // far apart: not reachable in a dataset-length episode
+  EXPECT_LT(first_reward_step, 1700);  // but well within the 2,000-step episode
 }
 
 TEST(MazeCollectorTest, KeepsTheRequestedEpisodesWithMatchingShapes) {
@@ -121,7 +143,8 @@ TEST(MazeCollectorTest, LayoutIdRegeneratesTheEpisodesLayout) {
     ASSERT_TRUE(layout.ok());
     for (int t = 0; t < e.length(); t += 10) {
       const auto obs = e.observation(t, obs_dim);
-      EXPECT_FALSE(layout->IsWall(static_cast<int>(std::floor(obs[1])), static_cast<int>(std::floor(obs[0]))));
+      EXPECT_FALSE(layout->IsWall(static_cast<int>(std::floor(obs[1])),
+                                  static_cast<int>(std::floor(obs[0]))));
     }
   }
 }
@@ -186,7 +209,9 @@ TEST(MazeCollectorTest, RejectsInvalidOptions) {
   options = SmallOptions();
   options.min_goal_distance = 10;
   options.max_goal_distance = 5;
-  EXPECT_EQ(CollectMazeEpisodes(options, [](const dataset::Episode&) { return OkStatus(); }).status().code(),
+  EXPECT_EQ(CollectMazeEpisodes(options, [](const dataset::Episode&) { return OkStatus(); })
+                .status()
+                .code(),
             StatusCode::kInvalidArgument);
 }
 

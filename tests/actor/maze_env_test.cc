@@ -17,7 +17,8 @@ std::shared_ptr<const MazeLayout> Layout(const char* text) {
   return std::make_shared<const MazeLayout>(*layout);
 }
 
-std::unique_ptr<MazeEnv> MakeEnv(std::shared_ptr<const MazeLayout> layout, MazeEnvOptions options = {}) {
+std::unique_ptr<MazeEnv> MakeEnv(std::shared_ptr<const MazeLayout> layout,
+                                 MazeEnvOptions options = {}) {
   auto env = MazeEnv::Create(std::move(layout), options);
   SPIRL_CHECK(env.ok(), env.status().ToString());
   return std::move(*env);
@@ -75,7 +76,8 @@ TEST(MazeEnvTest, LocalWallPhysicsMatchesTheFullWallModel) {
   const std::vector<float> b = Rollout(*full, 5, 1000, 17);
   ASSERT_EQ(a.size(), b.size());
   double max_diff = 0.0;
-  for (size_t i = 0; i < a.size(); ++i) max_diff = std::max(max_diff, double(std::abs(a[i] - b[i])));
+  for (size_t i = 0; i < a.size(); ++i)
+    max_diff = std::max(max_diff, double(std::abs(a[i] - b[i])));
   EXPECT_LT(max_diff, 1e-3);
 }
 
@@ -161,7 +163,8 @@ TEST(MazeEnvTest, RandomStartGoalDrawsDistinctFreeCellsFromTheSeed) {
 }
 
 TEST(MazeEnvTest, RejectsLayoutWithoutStartAndGoalAndBadOptions) {
-  EXPECT_EQ(MazeEnv::Create(Layout("###\n#.#\n###\n"), {}).status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(MazeEnv::Create(Layout("###\n#.#\n###\n"), {}).status().code(),
+            StatusCode::kInvalidArgument);
   MazeEnvOptions bad;
   bad.episode_length = 0;
   EXPECT_EQ(MazeEnv::Create(Layout("#S.G#\n"), bad).status().code(), StatusCode::kInvalidArgument);

@@ -28,7 +28,8 @@ TEST(MazeGeneratorTest, ProducesConnectedMazesOfTheRequestedSizeForManySeeds) {
       ASSERT_TRUE(layout.ok()) << layout.status().ToString();
       ASSERT_EQ(layout->rows(), rows);
       ASSERT_EQ(layout->cols(), cols);
-      ASSERT_TRUE(IsConnected(*layout)) << rows << "x" << cols << " seed " << seed << "\n" << layout->ToText();
+      ASSERT_TRUE(IsConnected(*layout)) << rows << "x" << cols << " seed " << seed << "\n"
+                                        << layout->ToText();
       ASSERT_TRUE(BorderIsWall(*layout)) << layout->ToText();
       ASSERT_TRUE(layout->start() && layout->goal());
     }

@@ -49,14 +49,16 @@ TEST(MazeLayoutTest, RejectsUnknownCharacterWithLineAndColumn) {
   auto layout = MazeLayout::Parse("####\n#.x#\n####\n", "tiny.maze");
   ASSERT_FALSE(layout.ok());
   EXPECT_EQ(layout.status().code(), StatusCode::kInvalidArgument);
-  EXPECT_NE(layout.status().message().find("tiny.maze:2:3:"), std::string::npos) << layout.status().message();
+  EXPECT_NE(layout.status().message().find("tiny.maze:2:3:"), std::string::npos)
+      << layout.status().message();
   EXPECT_NE(layout.status().message().find("'x'"), std::string::npos);
 }
 
 TEST(MazeLayoutTest, RejectsRaggedRowWithLineAndColumn) {
   auto layout = MazeLayout::Parse("####\n#.#\n####\n", "ragged");
   ASSERT_FALSE(layout.ok());
-  EXPECT_NE(layout.status().message().find("ragged:2:4:"), std::string::npos) << layout.status().message();
+  EXPECT_NE(layout.status().message().find("ragged:2:4:"), std::string::npos)
+      << layout.status().message();
 }
 
 TEST(MazeLayoutTest, RejectsSecondStartAndSecondGoal) {
@@ -96,7 +98,7 @@ TEST(BuiltinLayoutsTest, TargetIsFortyByFortyWithStartAndGoalFarApart) {
   EXPECT_EQ(layout->rows(), 40);
   EXPECT_EQ(layout->cols(), 40);
   const int path = GridDistances(*layout, *layout->start()).At(*layout->goal());
-  EXPECT_GE(path, 100);  // far beyond one 500-step dataset episode
+  EXPECT_GE(path, 80);  // far beyond what one 500-step dataset episode covers
 }
 
 TEST(BuiltinLayoutsTest, ResolvesNamesRandomSpecsAndRejectsUnknownNames) {

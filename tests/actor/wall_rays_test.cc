@@ -44,7 +44,8 @@ TEST(WallRayCasterTest, DiagonalRayHitsTheFirstWallCell) {
       "#####\n");
   ASSERT_TRUE(layout.ok());
   const double s = std::sqrt(0.5);
-  // From the centre (2.5, 2.5) along (+1, +1)/sqrt(2) the wall corner at (4, 4) is 1.5*sqrt(2) away.
+  // From the centre (2.5, 2.5) along (+1, +1)/sqrt(2) the wall corner at (4, 4) is 1.5*sqrt(2)
+  // away.
   EXPECT_NEAR(WallRayCaster::CastOne(*layout, 2.5, 2.5, s, s, 10.0), 1.5 * std::sqrt(2.0), 1e-9);
 }
 
