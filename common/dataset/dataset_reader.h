@@ -17,6 +17,9 @@ namespace spirl::dataset {
 
 // Reads a file written by DatasetWriter. Corruption is reported as DataLoss naming the path
 // and the byte offset of the bad record; every episode before it is still returned.
+// Limitation: the format has no trailer, so a copy cut exactly at a record boundary reads as
+// a shorter, valid dataset; DatasetWriter's ".partial" rename is what guarantees that a file
+// at its final path is complete.
 class DatasetReader {
  public:
   // Opens `path` and reads its header. Errors: NotFound (with a hint when only

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -383,6 +384,25 @@ TEST(DatasetReaderTest, DetectsAnySingleByteCorruptionAndKeepsEarlierEpisodes) {
     while (intact < episodes.size() && offsets[intact + 2] <= pos) ++intact;
     ASSERT_EQ(read.size(), intact);
     for (size_t i = 0; i < intact; ++i) ExpectSameEpisode(read[i], episodes[i]);
+  }
+}
+
+TEST(DatasetReaderTest, RandomGarbageAfterAValidPrefixIsDataLossNeverACrash) {
+  io::TempDirectory dir = MakeTempDir();
+  const std::string path = dir.File("d.spirlds");
+  WriteDataset(path, MakeEpisodes(2));
+  const std::string valid = ReadBytes(path);
+  std::mt19937 rng(123);
+  const std::string bad_path = dir.File("bad.spirlds");
+  for (int trial = 0; trial < 300; ++trial) {
+    std::string bytes = valid;
+    const size_t garbage = 1 + rng() % 64;
+    for (size_t i = 0; i < garbage; ++i) bytes.push_back(static_cast<char>(rng()));
+    WriteBytes(bad_path, bytes);
+    std::vector<Episode> read;
+    Status status = ReadAll(bad_path, &read);
+    EXPECT_EQ(status.code(), StatusCode::kDataLoss) << "trial " << trial;
+    EXPECT_EQ(read.size(), 2u);
   }
 }
 
