@@ -622,6 +622,18 @@ TEST(GaussianMixtureTest, SampleGradientReachesOnlyTheChosenComponent) {
   EXPECT_EQ(out.grad().bottomRows(2), Matrix::Zero(2, 2));  // no gradient to the logits
 }
 
+TEST(GaussianMixtureTest, DetachedKeepsValuesAndBlocksGradients) {
+  Tape tape;
+  const Var out = tape.Input(RandomMatrix(GaussianMixture::OutputRows(2, 2), 3, 106));
+  const GaussianMixture mixture = GaussianMixture::FromNetworkOutput(out, 2, 2);
+  const Var x = tape.Input(RandomMatrix(2, 3, 107));
+  const Var lp = mixture.Detached().LogProb(x);
+  EXPECT_EQ(lp.value(), mixture.LogProb(x).value());
+  tape.Backward(Sum(lp));
+  EXPECT_EQ(out.grad().size(), 0);
+  EXPECT_EQ(x.grad().size(), 2 * 3);  // the point still gets its gradient
+}
+
 TEST(GaussianMixtureTest, GradientsOfLogProbMatchFiniteDifferences) {
   ExpectGradientsMatch(
       [](Tape&, const std::vector<Var>& v) {

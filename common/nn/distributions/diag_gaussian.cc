@@ -46,6 +46,7 @@ Var DiagGaussian::SampleWithNoise(const Matrix& eps) const {
 
 Var DiagGaussian::LogProb(const Var& x) const {
   SPIRL_CHECK(SameShape(mean, log_std) && SameShape(mean, x), "DiagGaussian::LogProb shapes");
+  SPIRL_CHECK(x.tape() == tape() && log_std.tape() == tape(), "DiagGaussian::LogProb across tapes");
   Matrix value = GaussianLogProb(mean.value(), log_std.value(), x.value());
   // Fused backward: with w = (x - mean) / std, d/dx = -w / std, d/dmean = w / std,
   // d/dlog_std = w^2 - 1.
@@ -75,6 +76,8 @@ Var KlDivergence(const DiagGaussian& q, const DiagGaussian& p) {
   SPIRL_CHECK(
       SameShape(q.mean, q.log_std) && SameShape(q.mean, p.mean) && SameShape(q.mean, p.log_std),
       "KlDivergence shapes differ");
+  SPIRL_CHECK(q.tape() == p.tape() && q.log_std.tape() == q.tape() && p.log_std.tape() == q.tape(),
+              "KlDivergence across tapes");
   Matrix value = GaussianKl(q.mean.value(), q.log_std.value(), p.mean.value(), p.log_std.value());
   // Per dim: kl = lsp - lsq + (r + d^2) / 2 - 1/2 with r = exp(2 (lsq - lsp)),
   // d = (mq - mp) / sp. Then dkl/dmq = d / sp = -dkl/dmp, dkl/dlsq = r - 1,

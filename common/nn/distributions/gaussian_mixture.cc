@@ -76,4 +76,11 @@ Var GaussianMixture::SampleWith(const std::vector<int>& choice, const Matrix& ep
   return sample;
 }
 
+GaussianMixture GaussianMixture::Detached() const {
+  GaussianMixture detached;
+  for (const DiagGaussian& c : components) detached.components.push_back(c.Detached());
+  detached.logits = StopGradient(logits);
+  return detached;
+}
+
 }  // namespace spirl::nn

@@ -37,6 +37,8 @@ struct GaussianMixture {
   Var Sample(Tape& tape, Rng* rng, std::vector<int>* chosen = nullptr) const;
   // The same with given component choices (one per column) and noise (latent x batch).
   Var SampleWith(const std::vector<int>& choice, const Matrix& eps) const;
+  // Same values with gradients stopped (a frozen prior's output).
+  GaussianMixture Detached() const;
 };
 
 }  // namespace spirl::nn
