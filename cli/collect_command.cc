@@ -7,18 +7,28 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
+#include "actor/collect/collect_config.h"
 #include "actor/collect/maze_collector.h"
 #include "cli/command_registry.h"
+#include "common/config/text_config.h"
 #include "common/dataset/dataset_writer.h"
 
 namespace spirl::cli {
 namespace {
 
 struct CollectFlags {
-  std::string out = "data/maze.spirlds";
-  actor::MazeCollectOptions options;
+  std::string config;  // optional .pbtxt (proto::MazeCollectConfig)
+  std::string out;
+  actor::MazeCollectOptions flag_values;  // values of the flags; applied only where given
+  std::vector<std::pair<
+      CLI::Option*, std::function<void(actor::MazeCollectOptions&, actor::MazeCollectOptions&)>>>
+      overrides;
+  CLI::Option* out_option = nullptr;
   bool progress = true;
+  bool print_config = false;
 };
 
 // One progress line; on a terminal it rewrites itself, elsewhere it prints every 10%.
@@ -46,16 +56,39 @@ class ProgressPrinter {
   int last_decile_ = -1;
 };
 
-int RunCollect(const CollectFlags& flags) {
-  const actor::MazeCollectOptions& options = flags.options;
-  if (Status valid = actor::ValidateCollectOptions(options); !valid.ok()) {
-    std::fprintf(stderr, "spirl collect: %s\n", valid.message().c_str());
+// Config file (if any), then the flags given on the command line, then validation.
+StatusOr<actor::MazeCollectOptions> ResolveOptions(CollectFlags& flags, std::string* out) {
+  proto::MazeCollectConfig config;
+  if (!flags.config.empty()) {
+    SPIRL_ASSIGN_OR_RETURN(config, config::LoadTextConfig<proto::MazeCollectConfig>(flags.config));
+  }
+  SPIRL_ASSIGN_OR_RETURN(actor::MazeCollectOptions options,
+                         actor::CollectOptionsFromConfig(config));
+  for (auto& [option, apply] : flags.overrides) {
+    if (option->count() > 0) apply(flags.flag_values, options);
+  }
+  *out = flags.out_option->count() > 0 ? flags.out : actor::CollectOutput(config);
+  SPIRL_RETURN_IF_ERROR(actor::ValidateCollectOptions(options));
+  return options;
+}
+
+int RunCollect(CollectFlags& flags) {
+  std::string out;
+  auto resolved = ResolveOptions(flags, &out);
+  if (!resolved.ok()) {
+    std::fprintf(stderr, "spirl collect: %s\n", resolved.status().ToString().c_str());
     return kExitUsage;
   }
-  const std::filesystem::path parent = std::filesystem::path(flags.out).parent_path();
+  const actor::MazeCollectOptions& options = *resolved;
+  if (flags.print_config) {
+    std::printf("%s",
+                config::PrintTextConfig(actor::CollectConfigFromOptions(options, out)).c_str());
+    return kExitOk;
+  }
+  const std::filesystem::path parent = std::filesystem::path(out).parent_path();
   std::error_code ignored;
   if (!parent.empty()) std::filesystem::create_directories(parent, ignored);
-  auto writer = dataset::DatasetWriter::Create(flags.out, actor::MazeDatasetHeader(options));
+  auto writer = dataset::DatasetWriter::Create(out, actor::MazeDatasetHeader(options));
   if (!writer.ok()) {
     std::fprintf(stderr, "spirl collect: %s\n", writer.status().ToString().c_str());
     return kExitFailure;
@@ -82,52 +115,79 @@ int RunCollect(const CollectFlags& flags) {
       "\"planner_success_rate\":%.4f,\"dropped_short\":%lld,\"layouts\":%lld,\"workers\":%d,"
       "\"bytes\":%llu,"
       "\"seconds\":%.2f}\n",
-      flags.out.c_str(), static_cast<long long>(s.episodes), static_cast<long long>(s.steps),
+      out.c_str(), static_cast<long long>(s.episodes), static_cast<long long>(s.steps),
       static_cast<long long>(s.attempts), static_cast<long long>(s.reached_goal),
       s.planner_success_rate(), static_cast<long long>(s.dropped_short),
       static_cast<long long>(s.layouts), options.num_workers,
       static_cast<unsigned long long>(bytes), s.seconds);
-  return s.planner_success_rate() >= 0.0 ? kExitOk : kExitFailure;
+  return kExitOk;
 }
 
 std::function<int()> SetupCollect(CLI::App* app) {
   auto flags = std::make_shared<CollectFlags>();
-  actor::MazeCollectOptions& o = flags->options;
-  app->add_option("--out,-o", flags->out, "Dataset file to write")->capture_default_str();
-  app->add_option("--episodes,-n", o.num_episodes, "Episodes to keep")->capture_default_str();
-  app->add_option("--seed", o.seed, "Master seed (layouts and episodes derive from it)")
-      ->capture_default_str();
-  app->add_option("--workers,-j", o.num_workers, "Worker threads")->capture_default_str();
-  app->add_option("--rows", o.maze.rows, "Rows of each random layout")->capture_default_str();
-  app->add_option("--cols", o.maze.cols, "Columns of each random layout")->capture_default_str();
-  app->add_option("--loop-probability", o.maze.loop_probability,
-                  "Chance to open each inner wall (loops)")
-      ->capture_default_str();
-  app->add_option("--episodes-per-layout", o.episodes_per_layout, "Episodes run on each layout")
-      ->capture_default_str();
-  app->add_option("--max-steps", o.max_steps, "Steps after which an episode ends")
-      ->capture_default_str();
-  app->add_option("--min-steps", o.min_steps, "Episodes shorter than this are dropped")
-      ->capture_default_str();
-  app->add_option("--min-goal-distance", o.min_goal_distance,
-                  "Least start-goal path length (cells)")
-      ->capture_default_str();
-  app->add_option("--max-goal-distance", o.max_goal_distance,
-                  "Largest start-goal path length (cells)")
-      ->capture_default_str();
-  app->add_option("--goal-tolerance", o.goal_tolerance, "Goal reached within this distance")
-      ->capture_default_str();
-  app->add_option("--action-noise", o.controller.action_noise,
-                  "Std of Gaussian noise on the PD action")
-      ->capture_default_str();
-  app->add_option("--waypoint-radius", o.controller.waypoint_radius,
-                  "Distance at which a waypoint counts as reached")
-      ->capture_default_str();
-  app->add_option("--wall-rays", o.env.num_wall_rays, "Rays of the local wall view")
-      ->capture_default_str();
-  app->add_option("--wall-ray-range", o.env.wall_ray_range, "Range of the wall rays (cells)")
-      ->capture_default_str();
+  actor::MazeCollectOptions& v = flags->flag_values;
+  // Declares a flag bound to `field(flag_values)`; given on the command line, it overrides
+  // the config file's value.
+  auto add = [&](const char* name, auto field, const char* help) {
+    CLI::Option* option = app->add_option(name, field(v), help)->capture_default_str();
+    flags->overrides.emplace_back(
+        option, [field](actor::MazeCollectOptions& from, actor::MazeCollectOptions& to) {
+          field(to) = field(from);
+        });
+  };
+  using O = actor::MazeCollectOptions;
+  app->add_option("config", flags->config,
+                  "Optional config file (.pbtxt, spirl.proto.MazeCollectConfig)");
+  flags->out = "data/maze.spirlds";
+  flags->out_option =
+      app->add_option("--out,-o", flags->out, "Dataset file to write")->capture_default_str();
+  add(
+      "--episodes,-n", [](O & o) -> auto& { return o.num_episodes; }, "Episodes to keep");
+  add(
+      "--seed", [](O & o) -> auto& { return o.seed; },
+      "Master seed (layouts and episodes derive from it)");
+  add(
+      "--workers,-j", [](O & o) -> auto& { return o.num_workers; }, "Worker threads");
+  add(
+      "--rows", [](O & o) -> auto& { return o.maze.rows; }, "Rows of each random layout");
+  add(
+      "--cols", [](O & o) -> auto& { return o.maze.cols; }, "Columns of each random layout");
+  add(
+      "--loop-probability", [](O & o) -> auto& { return o.maze.loop_probability; },
+      "Chance to open each inner wall (loops)");
+  add(
+      "--episodes-per-layout", [](O & o) -> auto& { return o.episodes_per_layout; },
+      "Episodes run on each layout");
+  add(
+      "--max-steps", [](O & o) -> auto& { return o.max_steps; },
+      "Steps after which an episode ends");
+  add(
+      "--min-steps", [](O & o) -> auto& { return o.min_steps; },
+      "Episodes shorter than this are dropped");
+  add(
+      "--min-goal-distance", [](O & o) -> auto& { return o.min_goal_distance; },
+      "Least start-goal path length (cells)");
+  add(
+      "--max-goal-distance", [](O & o) -> auto& { return o.max_goal_distance; },
+      "Largest start-goal path length (cells)");
+  add(
+      "--goal-tolerance", [](O & o) -> auto& { return o.goal_tolerance; },
+      "Goal reached within this distance");
+  add(
+      "--action-noise", [](O & o) -> auto& { return o.controller.action_noise; },
+      "Std of Gaussian noise on the PD action");
+  add(
+      "--waypoint-radius", [](O & o) -> auto& { return o.controller.waypoint_radius; },
+      "Distance at which a waypoint counts as reached");
+  add(
+      "--wall-rays", [](O & o) -> auto& { return o.env.num_wall_rays; },
+      "Rays of the local wall view");
+  add(
+      "--wall-ray-range", [](O & o) -> auto& { return o.env.wall_ray_range; },
+      "Range of the wall rays (cells)");
   app->add_flag("!--no-progress", flags->progress, "Do not print progress on stderr");
+  app->add_flag("--print-config", flags->print_config,
+                "Print the resolved config (.pbtxt) and exit");
   return [flags] { return RunCollect(*flags); };
 }
 

@@ -1,0 +1,57 @@
+#include <gtest/gtest.h>
+
+#include "actor/collect/collect_config.h"
+#include "actor/envs/maze_env_config.h"
+#include "common/config/text_config.h"
+
+namespace spirl::actor {
+namespace {
+
+TEST(MazeEnvConfigTest, EmptyConfigGivesTheTargetTaskDefaults) {
+  auto env = MakeMazeEnv(proto::MazeEnvConfig());
+  ASSERT_TRUE(env.ok()) << env.status().ToString();
+  EXPECT_EQ((*env)->layout().rows(), 40);
+  EXPECT_EQ((*env)->options().episode_length, 2000);
+  EXPECT_EQ((*env)->options().goal_radius, 1.0);
+  EXPECT_EQ((*env)->observation_spec().Find("walls")->size, 16);
+}
+
+TEST(MazeEnvConfigTest, ShippedEnvConfigsLoadAndMakeEnvironments) {
+  for (const char* name : {"maze_target_env.pbtxt", "maze_demo_env.pbtxt"}) {
+    auto config = config::LoadTextConfig<proto::MazeEnvConfig>(std::string(SPIRL_SOURCE_DIR) +
+                                                               "/deploy/configs/" + name);
+    ASSERT_TRUE(config.ok()) << config.status().ToString();
+    EXPECT_TRUE(MakeMazeEnv(*config).ok()) << name;
+  }
+}
+
+TEST(MazeEnvConfigTest, RejectsBadValuesAndUnknownLayouts) {
+  proto::MazeEnvConfig config;
+  config.set_goal_radius(-1.0);
+  EXPECT_EQ(MazeEnvOptionsFromConfig(config).status().code(), StatusCode::kInvalidArgument);
+  proto::MazeEnvConfig layout;
+  layout.set_layout("no/such/layout.maze");
+  EXPECT_EQ(MakeMazeEnv(layout).status().code(), StatusCode::kNotFound);
+}
+
+TEST(MazeCollectConfigTest, ShippedCollectConfigEqualsTheBuiltInDefaults) {
+  auto config = config::LoadTextConfig<proto::MazeCollectConfig>(
+      std::string(SPIRL_SOURCE_DIR) + "/deploy/configs/maze_collect.pbtxt");
+  ASSERT_TRUE(config.ok()) << config.status().ToString();
+  auto options = CollectOptionsFromConfig(*config);
+  ASSERT_TRUE(options.ok()) << options.status().ToString();
+  const MazeCollectOptions defaults;
+  const proto::MazeCollectConfig a = CollectConfigFromOptions(*options, CollectOutput(*config));
+  const proto::MazeCollectConfig b = CollectConfigFromOptions(defaults, "data/maze.spirlds");
+  EXPECT_EQ(a.SerializeAsString(), b.SerializeAsString()) << config::PrintTextConfig(a);
+}
+
+TEST(MazeCollectConfigTest, RejectsInconsistentGoalDistances) {
+  proto::MazeCollectConfig config;
+  config.set_min_goal_distance(30);
+  config.set_max_goal_distance(10);
+  EXPECT_EQ(CollectOptionsFromConfig(config).status().code(), StatusCode::kInvalidArgument);
+}
+
+}  // namespace
+}  // namespace spirl::actor
