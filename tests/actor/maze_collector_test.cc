@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 
 #include "actor/collect/layout_episodes.h"
 #include "actor/collect/waypoint_controller.h"
@@ -200,6 +201,48 @@ TEST(MazeCollectorTest, DatasetRoundTripsAndTruncationIsDetectedAfterTheGoodEpis
   EXPECT_EQ(error.code(), StatusCode::kDataLoss);
   EXPECT_NE(error.message().find("byte"), std::string::npos) << error.message();
   EXPECT_EQ(good, written.size() - 1);
+}
+
+TEST(MazeCollectorTest, CorruptByteIsReportedWithItsOffsetAndEarlierEpisodesStayReadable) {
+  auto dir = io::TempDirectory::Create("spirl_collect_test_");
+  ASSERT_TRUE(dir.ok());
+  const std::string path = dir->File("maze.spirlds");
+  const MazeCollectOptions options = SmallOptions();
+  auto writer = dataset::DatasetWriter::Create(path, MazeDatasetHeader(options));
+  ASSERT_TRUE(writer.ok());
+  ASSERT_TRUE(CollectMazeEpisodes(options, [&](const dataset::Episode& e) {
+                return (*writer)->Append(e);
+              }).ok());
+  ASSERT_TRUE((*writer)->Close().ok());
+  // Flip one byte inside the payload of a record near the middle of the file.
+  const auto size = std::filesystem::file_size(path);
+  {
+    std::fstream file(path, std::ios::in | std::ios::out | std::ios::binary);
+    file.seekg(static_cast<std::streamoff>(size / 2));
+    char byte = 0;
+    file.read(&byte, 1);
+    file.seekp(static_cast<std::streamoff>(size / 2));
+    byte = static_cast<char>(byte ^ 0x5a);
+    file.write(&byte, 1);
+  }
+  auto reader = dataset::DatasetReader::Open(path);
+  ASSERT_TRUE(reader.ok());
+  dataset::Episode episode;
+  int good = 0;
+  Status error;
+  while (true) {
+    auto more = (*reader)->Next(&episode);
+    if (!more.ok()) {
+      error = more.status();
+      break;
+    }
+    if (!*more) break;
+    ++good;
+  }
+  EXPECT_EQ(error.code(), StatusCode::kDataLoss);
+  EXPECT_NE(error.message().find("byte"), std::string::npos) << error.message();
+  EXPECT_GT(good, 5);
+  EXPECT_LT(good, 20);
 }
 
 TEST(MazeCollectorTest, RejectsInvalidOptions) {

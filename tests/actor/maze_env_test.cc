@@ -96,6 +96,26 @@ TEST(MazeEnvTest, BallStaysInsideTheMazeUnderFullThrottleActions) {
   }
 }
 
+TEST(MazeEnvTest, BallDoesNotTunnelThroughTheEndOfALongCorridorAtFullThrottle) {
+  // 38 free cells in a row: full throttle reaches ~36 cells/s before the end wall at x = 39.
+  const std::string row = "#S" + std::string(36, '.') + "G#";
+  const std::string wall(row.size(), '#');
+  auto layout = std::make_shared<const MazeLayout>(
+      *MazeLayout::Parse(wall + "\n" + row + "\n" + wall + "\n"));
+  auto env = MakeEnv(layout);
+  std::vector<float> obs(env->observation_spec().dim);
+  env->Reset(0, obs);
+  double fastest = 0.0;
+  for (int t = 0; t < 1000; ++t) {
+    const float action[2] = {1.0f, 0.0f};
+    env->Step(action, obs);
+    fastest = std::max(fastest, env->vx());
+    ASSERT_LT(env->x(), 39.5) << "step " << t;  // never past the middle of the end wall
+  }
+  EXPECT_GT(fastest, 30.0);
+  EXPECT_NEAR(env->x(), 38.9, 0.01);  // resting against the wall: face at 39, radius 0.1
+}
+
 TEST(MazeEnvTest, RewardsEveryStepWithinTheGoalRadiusWithoutEarlyTermination) {
   MazeEnvOptions options;
   options.episode_length = 120;

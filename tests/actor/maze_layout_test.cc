@@ -4,6 +4,8 @@
 
 #include "actor/envs/builtin_layouts.h"
 #include "actor/envs/grid_distance.h"
+#include "common/io/atomic_file.h"
+#include "common/io/temp_dir.h"
 
 namespace spirl::actor {
 namespace {
@@ -74,6 +76,21 @@ TEST(MazeLayoutTest, RejectsEmptyAndAllWallLayouts) {
   EXPECT_FALSE(MazeLayout::Parse("").ok());
   EXPECT_FALSE(MazeLayout::Parse("\n\n").ok());
   EXPECT_FALSE(MazeLayout::Parse("###\n###\n").ok());
+}
+
+TEST(MazeLayoutTest, LoadsAFileAndNamesItInErrors) {
+  auto dir = io::TempDirectory::Create("spirl_layout_test_");
+  ASSERT_TRUE(dir.ok());
+  const std::string good = dir->File("good.maze"), bad = dir->File("bad.maze");
+  ASSERT_TRUE(io::WriteFileAtomically(good, "####\n#SG#\n####\n").ok());
+  ASSERT_TRUE(io::WriteFileAtomically(bad, "####\n#SG#\n##?#\n").ok());
+  auto layout = MazeLayout::Load(good);
+  ASSERT_TRUE(layout.ok()) << layout.status().ToString();
+  EXPECT_EQ(*layout->goal(), (GridCell{1, 2}));
+  auto rejected = MazeLayout::Load(bad);
+  ASSERT_FALSE(rejected.ok());
+  EXPECT_NE(rejected.status().message().find(bad + ":3:3:"), std::string::npos)
+      << rejected.status().message();
 }
 
 TEST(MazeLayoutTest, LoadReportsAMissingFileAsNotFound) {
