@@ -6,10 +6,7 @@
 
 #include "common/nn/lstm_cell.h"
 #include "common/nn/mlp.h"
-#if __has_include("common/optim/adam.h")  // lands with the optimiser work
 #include "common/optim/adam.h"
-#define SPIRL_BENCH_HAS_ADAM 1
-#endif
 
 namespace spirl::nn {
 namespace {
@@ -22,9 +19,7 @@ void BM_MlpForwardBackward(benchmark::State& state) {
                          .activation = Activation::kLeakyRelu},
           &rng);
   ParameterList params = mlp.Parameters();
-#ifdef SPIRL_BENCH_HAS_ADAM
-  optim::Adam adam(params, optim::AdamOptions{.lr = 3e-4f});
-#endif
+  optim::Adam adam(params, optim::AdamOptions{.lr = 3e-4});
   const Matrix x = rng.NormalMatrix(30, batch);
   const Matrix target = rng.NormalMatrix(20, batch);
   Tape tape;
@@ -33,9 +28,7 @@ void BM_MlpForwardBackward(benchmark::State& state) {
     ZeroGrads(params);
     Var loss = MseLoss(mlp.Forward(tape, tape.Constant(x), /*training=*/true), tape.Constant(target));
     tape.Backward(loss);
-#ifdef SPIRL_BENCH_HAS_ADAM
     adam.Step();
-#endif
     benchmark::DoNotOptimize(loss.scalar());
   }
   state.SetItemsProcessed(state.iterations() * batch);

@@ -18,8 +18,11 @@ std::vector<nn::Var> OpenLoopDecoder::Decode(nn::Tape& tape, const nn::Var& z, c
   nn::Var previous = tape.Constant(nn::Matrix::Zero(action_dim(), batch));
   std::vector<nn::Var> actions;
   actions.reserve(horizon_);
+  // Linear([previous action, z]) folded into the LSTM's input path once per unroll.
+  nn::FoldedLstmInput folded = lstm_.FoldInput(tape, tape.Param(&input_.weight()), tape.Param(&input_.bias()));
   for (int t = 0; t < horizon_; ++t) {
-    state = lstm_.Step(tape, input_.Forward(tape, nn::ConcatRows({previous, z})), state);
+    nn::Var gates = nn::Affine(folded.weight, nn::ConcatRows({previous, z}), folded.bias);
+    state = lstm_.StepFromInputGates(tape, gates, 0, batch, state);
     previous = output_.Forward(tape, state.h);
     actions.push_back(previous);
   }

@@ -16,8 +16,14 @@ SkillEncoder::SkillEncoder(const std::string& name, const proto::SkillModelConfi
 
 nn::DiagGaussian SkillEncoder::Forward(nn::Tape& tape, const std::vector<nn::Var>& steps) {
   SPIRL_CHECK(!steps.empty(), "SkillEncoder needs at least one step");
-  nn::LstmState state = lstm_.ZeroState(tape, steps.front().cols());
-  for (const nn::Var& x : steps) state = lstm_.Step(tape, input_.Forward(tape, x), state);
+  const int batch = steps.front().cols();
+  nn::LstmState state = lstm_.ZeroState(tape, batch);
+  // The input Linear folded into the LSTM's input path, applied to all H steps at once.
+  nn::FoldedLstmInput folded = lstm_.FoldInput(tape, tape.Param(&input_.weight()), tape.Param(&input_.bias()));
+  nn::Var gates = nn::Affine(folded.weight, nn::ConcatCols(steps), folded.bias);
+  for (int t = 0; t < static_cast<int>(steps.size()); ++t) {
+    state = lstm_.StepFromInputGates(tape, gates, t * batch, batch, state);
+  }
   nn::Var out = head_.Forward(tape, bottleneck_.Forward(tape, state.h));
   return nn::DiagGaussian::FromMeanLogStd(out, bounds_);
 }

@@ -97,21 +97,58 @@ Var Affine(const Var& w, const Var& x) {
 
 // --- broadcasting arithmetic ---
 
+namespace {
+// a + sign * b with b broadcast to a's shape, without materialising the expansion.
+Matrix AddBroadcast(const Matrix& a, const Matrix& b, Broadcast kind, float sign) {
+  Matrix y = a;
+  switch (kind) {
+    case Broadcast::kSame: y.noalias() += sign * b; break;
+    case Broadcast::kScalar: y.array() += sign * b(0, 0); break;
+    case Broadcast::kColumn: y.colwise() += sign * b.col(0); break;
+    case Broadcast::kRow: y.rowwise() += sign * b.row(0); break;
+  }
+  return y;
+}
+}  // namespace
+
 Var Add(const Var& a, const Var& b) {
   const Broadcast kind = BroadcastKind(a.value(), b.value(), "Add");
-  Matrix y = a.value() + Expand(b.value(), kind, a.rows(), a.cols());
-  return a.tape()->Record(std::move(y), {a, b}, [a, b, kind](Tape& t, const Var& out) {
+  return a.tape()->Record(AddBroadcast(a.value(), b.value(), kind, 1.0f), {a, b}, [a, b, kind](Tape& t, const Var& out) {
     t.AccumulateGrad(a, out.grad());
-    if (b.requires_grad()) t.AccumulateGrad(b, Reduce(out.grad(), kind));
+    if (b.requires_grad()) {
+      if (kind == Broadcast::kSame) {
+        t.AccumulateGrad(b, out.grad());
+      } else {
+        t.AccumulateGrad(b, Reduce(out.grad(), kind));
+      }
+    }
   });
 }
 
 Var Sub(const Var& a, const Var& b) {
   const Broadcast kind = BroadcastKind(a.value(), b.value(), "Sub");
-  Matrix y = a.value() - Expand(b.value(), kind, a.rows(), a.cols());
-  return a.tape()->Record(std::move(y), {a, b}, [a, b, kind](Tape& t, const Var& out) {
+  return a.tape()->Record(AddBroadcast(a.value(), b.value(), kind, -1.0f), {a, b}, [a, b, kind](Tape& t, const Var& out) {
     t.AccumulateGrad(a, out.grad());
-    if (b.requires_grad()) t.AccumulateGrad(b, -Reduce(out.grad(), kind));
+    if (b.requires_grad()) {
+      if (kind == Broadcast::kSame) {
+        t.AccumulateGrad(b, -out.grad());
+      } else {
+        t.AccumulateGrad(b, -Reduce(out.grad(), kind));
+      }
+    }
+  });
+}
+
+Var AddMatMul(const Var& base, const Var& w, const Var& x) {
+  SPIRL_CHECK(w.cols() == x.rows() && base.rows() == w.rows() && base.cols() == x.cols(),
+              "AddMatMul base " + ShapeString(base.value()) + " + " + ShapeString(w.value()) + " * " +
+                  ShapeString(x.value()));
+  Matrix y = base.value();
+  y.noalias() += w.value() * x.value();
+  return base.tape()->Record(std::move(y), {base, w, x}, [base, w, x](Tape& t, const Var& out) {
+    t.AccumulateGrad(base, out.grad());
+    if (w.requires_grad()) t.AccumulateGrad(w, out.grad() * x.value().transpose());
+    if (x.requires_grad()) t.AccumulateGrad(x, w.value().transpose() * out.grad());
   });
 }
 
@@ -313,10 +350,8 @@ Var ConcatRows(const std::vector<Var>& parts) {
 Var SliceRows(const Var& x, int start, int count) {
   SPIRL_CHECK(start >= 0 && count >= 0 && start + count <= x.rows(), "SliceRows out of range");
   Matrix y = x.value().middleRows(start, count);
-  return x.tape()->Record(std::move(y), {x}, [x, start, count](Tape& t, const Var& out) {
-    Matrix g = Matrix::Zero(x.rows(), x.cols());
-    g.middleRows(start, count) = out.grad();
-    t.AccumulateGrad(x, std::move(g));
+  return x.tape()->Record(std::move(y), {x}, [x, start](Tape& t, const Var& out) {
+    t.AccumulateGradBlock(x, start, 0, out.grad());
   });
 }
 
@@ -346,10 +381,8 @@ Var ConcatCols(const std::vector<Var>& parts) {
 Var SliceCols(const Var& x, int start, int count) {
   SPIRL_CHECK(start >= 0 && count >= 0 && start + count <= x.cols(), "SliceCols out of range");
   Matrix y = x.value().middleCols(start, count);
-  return x.tape()->Record(std::move(y), {x}, [x, start, count](Tape& t, const Var& out) {
-    Matrix g = Matrix::Zero(x.rows(), x.cols());
-    g.middleCols(start, count) = out.grad();
-    t.AccumulateGrad(x, std::move(g));
+  return x.tape()->Record(std::move(y), {x}, [x, start](Tape& t, const Var& out) {
+    t.AccumulateGradBlock(x, 0, start, out.grad());
   });
 }
 

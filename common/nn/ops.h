@@ -17,6 +17,8 @@ namespace spirl::nn {
 Var MatMul(const Var& a, const Var& b);                     // a * b
 Var Affine(const Var& w, const Var& x, const Var& bias);    // w x + bias (bias: out x 1)
 Var Affine(const Var& w, const Var& x);                     // w x
+// base + w x in one node (the recurrent half of an LSTM step).
+Var AddMatMul(const Var& base, const Var& w, const Var& x);
 
 // --- broadcasting arithmetic ---
 Var Add(const Var& a, const Var& b);

@@ -70,6 +70,14 @@ class Tape {
   void AccumulateGrad(const Var& v, const Expr& g);
   // Same, taking ownership of a gradient computed into its own matrix (saves a copy).
   void AccumulateGrad(const Var& v, Matrix&& g);
+  // Adds `g` to the block of v's gradient at (row, col) with g's shape (the rest of the
+  // gradient gets nothing); AccumulateGradRows is the block of whole rows.
+  template <typename Expr>
+  void AccumulateGradBlock(const Var& v, Eigen::Index row, Eigen::Index col, const Expr& g);
+  template <typename Expr>
+  void AccumulateGradRows(const Var& v, Eigen::Index row, const Expr& g) {
+    AccumulateGradBlock(v, row, 0, g);
+  }
 
   // Drops every node (Vars become invalid) but keeps the node storage for reuse.
   void Clear();
@@ -113,6 +121,19 @@ void Tape::AccumulateGrad(const Var& v, const Expr& g) {
   } else {
     node.grad.noalias() += g;
   }
+}
+
+template <typename Expr>
+void Tape::AccumulateGradBlock(const Var& v, Eigen::Index row, Eigen::Index col, const Expr& g) {
+  Node& node = *nodes_[v.index_];
+  if (!node.requires_grad) return;
+  Matrix* target = node.param_grad != nullptr ? node.param_grad : &node.grad;
+  if (node.param_grad == nullptr && !node.has_grad) {
+    const Matrix& value = ValueOf(v.index_);
+    target->setZero(value.rows(), value.cols());
+  }
+  node.has_grad = true;
+  target->block(row, col, g.rows(), g.cols()).noalias() += g;
 }
 
 }  // namespace spirl::nn

@@ -203,3 +203,58 @@ TEST(MlpTest, CriticShapedNetworkGradientsMatchFiniteDifferences) {
 
 }  // namespace
 }  // namespace spirl::nn
+
+namespace spirl::nn {
+namespace {
+
+TEST(LstmFusedOpsTest, FusedStepGradientsMatchFiniteDifferences) {
+  Rng rng(20);
+  const Matrix gates = rng.NormalMatrix(8, 7), w_hidden = rng.NormalMatrix(8, 2) * 0.5f;
+  const Matrix h = rng.NormalMatrix(2, 3), c = rng.NormalMatrix(2, 3);
+  // Columns 2..4 of a wider input-gate matrix, with a previous state.
+  auto with_state = CheckGradients(
+      [](Tape&, const std::vector<Var>& v) { return LstmStepOp(v[0], 2, 3, v[1], LstmState{v[2], v[3], false}); },
+      {gates, w_hidden, h, c});
+  EXPECT_TRUE(with_state.ok) << with_state.worst;
+  // From the zero state (no recurrent product, no forget path).
+  auto from_zero = CheckGradients(
+      [](Tape& t, const std::vector<Var>& v) {
+        LstmState zero{t.Constant(Matrix::Zero(2, 7)), t.Constant(Matrix::Zero(2, 7)), true};
+        return LstmStepOp(v[0], 0, 7, v[1], zero);
+      },
+      {gates, w_hidden});
+  EXPECT_TRUE(from_zero.ok) << from_zero.worst;
+}
+
+TEST(LstmCellTest, ZeroStateShortcutMatchesAnExplicitZeroState) {
+  Rng rng(21);
+  LstmCell cell("lstm", 3, 4, &rng);
+  Tape tape;
+  Var x = tape.Constant(rng.NormalMatrix(3, 2));
+  LstmState fast = cell.Step(tape, x, cell.ZeroState(tape, 2));
+  LstmState explicit_zero{tape.Constant(Matrix::Zero(4, 2)), tape.Constant(Matrix::Zero(4, 2)), /*zero=*/false};
+  LstmState slow = cell.Step(tape, x, explicit_zero);
+  EXPECT_TRUE(fast.h.value().isApprox(slow.h.value()));
+  EXPECT_TRUE(fast.c.value().isApprox(slow.c.value()));
+}
+
+TEST(LstmCellTest, FoldedInputProjectionEqualsLinearThenStep) {
+  Rng rng(22);
+  LstmCell cell("lstm", 5, 4, &rng);
+  Linear pre("pre", 2, 5, true, &rng);
+  pre.bias().value = rng.NormalMatrix(5, 1);
+  Tape tape;
+  Var u = tape.Constant(rng.NormalMatrix(2, 3));
+  LstmState s0 = cell.ZeroState(tape, 3);
+  LstmState a = cell.Step(tape, pre.Forward(tape, u), s0);
+  a = cell.Step(tape, pre.Forward(tape, u), a);
+  FoldedLstmInput folded = cell.FoldInput(tape, tape.Param(&pre.weight()), tape.Param(&pre.bias()));
+  Var gates = Affine(folded.weight, u, folded.bias);
+  LstmState b = cell.StepFromInputGates(tape, gates, 0, 3, s0);
+  b = cell.StepFromInputGates(tape, gates, 0, 3, b);
+  EXPECT_TRUE(a.h.value().isApprox(b.h.value(), 1e-5f));
+  EXPECT_TRUE(a.c.value().isApprox(b.c.value(), 1e-5f));
+}
+
+}  // namespace
+}  // namespace spirl::nn

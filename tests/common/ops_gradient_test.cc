@@ -39,6 +39,11 @@ TEST(OpsGradientTest, MatMulAndAffine) {
                        {RandomMatrix(3, 4, 6), RandomMatrix(4, 5, 7)});
 }
 
+TEST(OpsGradientTest, AddMatMul) {
+  ExpectGradientsMatch([](Tape&, const std::vector<Var>& v) { return AddMatMul(v[0], v[1], v[2]); },
+                       {RandomMatrix(3, 5, 16), RandomMatrix(3, 4, 17), RandomMatrix(4, 5, 18)});
+}
+
 TEST(OpsGradientTest, BroadcastingArithmeticInEveryLayout) {
   const std::vector<std::pair<int, int>> second_shapes = {{3, 4}, {3, 1}, {1, 4}, {1, 1}};
   for (auto [r, c] : second_shapes) {
@@ -80,6 +85,17 @@ TEST(OpsGradientTest, ElementwiseNonlinearities) {
   ExpectGradientsMatch([](Tape&, const std::vector<Var>& v) { return Softplus(v[0]); }, {x * 3.0f});
   ExpectGradientsMatch([](Tape&, const std::vector<Var>& v) { return Clamp(v[0], -0.5f, 0.7f); },
                        {AwayFromZero(4, 3, 41) * 3.0f});
+}
+
+TEST(OpsGradientTest, OverlappingAndRepeatedSlicesAccumulate) {
+  ExpectGradientsMatch(
+      [](Tape&, const std::vector<Var>& v) {
+        return Add(Square(SliceCols(v[0], 0, 3)), Mul(SliceCols(v[0], 1, 3), SliceCols(v[0], 1, 3)));
+      },
+      {RandomMatrix(2, 5, 53)});
+  ExpectGradientsMatch(
+      [](Tape&, const std::vector<Var>& v) { return Mul(SliceRows(v[0], 0, 2), SliceRows(v[0], 1, 2)); },
+      {RandomMatrix(4, 3, 54)});
 }
 
 TEST(OpsGradientTest, ConcatAndSlice) {
