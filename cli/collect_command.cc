@@ -12,6 +12,7 @@
 
 #include "actor/collect/collect_config.h"
 #include "actor/collect/maze_collector.h"
+#include "actor/collect/maze_dataset_meta.h"
 #include "cli/command_registry.h"
 #include "common/config/text_config.h"
 #include "common/dataset/dataset_writer.h"

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "actor/collect/maze_collector.h"
+#include "actor/collect/maze_dataset_meta.h"
 #include "actor/collect/waypoint_controller.h"
 #include "actor/envs/builtin_layouts.h"
 #include "actor/envs/maze_env.h"

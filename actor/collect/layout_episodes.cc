@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "actor/collect/maze_dataset_meta.h"
 #include "actor/envs/grid_distance.h"
 #include "actor/envs/seeding.h"
 

@@ -54,16 +54,6 @@ using CollectProgress = std::function<void(const MazeCollectSummary&)>;
 // Checks the options (kInvalidArgument naming the field).
 Status ValidateCollectOptions(const MazeCollectOptions& options);
 
-// The layout of dataset layout id `layout_id` (the generator seed, stored in every
-// episode), for pictures and checks.
-StatusOr<MazeLayout> CollectedLayout(const MazeGeneratorOptions& maze, uint64_t layout_id);
-
-// The dataset header for these options: domain "maze", the env's observation parts, and a
-// generator line that MazeGeneratorFromHeader reads back.
-dataset::DatasetHeader MazeDatasetHeader(const MazeCollectOptions& options);
-// The maze generator options a header written by MazeDatasetHeader records.
-StatusOr<MazeGeneratorOptions> MazeGeneratorFromHeader(const dataset::DatasetHeader& header);
-
 // Runs the collection on options.num_workers threads.
 StatusOr<MazeCollectSummary> CollectMazeEpisodes(const MazeCollectOptions& options,
                                                  const EpisodeSink& sink,

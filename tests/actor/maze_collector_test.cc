@@ -6,7 +6,7 @@
 #include <fstream>
 
 #include "actor/collect/layout_episodes.h"
-#include "actor/collect/waypoint_controller.h"
+#include "actor/collect/maze_dataset_meta.h"
 #include "actor/envs/builtin_layouts.h"
 #include "actor/envs/grid_distance.h"
 #include "common/dataset/dataset_reader.h"
@@ -38,49 +38,6 @@ std::vector<dataset::Episode> Collect(const MazeCollectOptions& options,
   SPIRL_CHECK(result.ok(), result.status().ToString());
   if (summary) *summary = *result;
   return episodes;
-}
-
-TEST(WaypointControllerTest, DrivesTheBallToTheGoalOfTheDemoMaze) {
-  auto layout = std::make_shared<const MazeLayout>(*BuiltinLayout("demo"));
-  MazeEnvOptions env_options;
-  env_options.goal_radius = 0.5;
-  auto env = MazeEnv::Create(layout, env_options).value();
-  WaypointController controller(*layout, *layout->goal(), {});
-  EXPECT_EQ(controller.DistanceToGoal(*layout->start()),
-            GridDistances(*layout, *layout->start()).At(*layout->goal()));
-  std::vector<float> obs(env->observation_spec().dim);
-  env->Reset(1, obs);
-  std::mt19937_64 rng(1);
-  bool reached = false;
-  int steps = 0;
-  for (; steps < 600 && !reached; ++steps) {
-    float action[2];
-    controller.Act(env->x(), env->y(), env->vx(), env->vy(), rng, action);
-    EXPECT_LE(std::abs(action[0]), 1.0f);
-    reached = env->Step(action, obs).info.at_goal;
-  }
-  EXPECT_TRUE(reached);
-  EXPECT_LT(steps, 400);
-}
-
-TEST(WaypointControllerTest, SolvesTheFortyByFortyTargetTaskWithinOneEpisode) {
-  auto layout = std::make_shared<const MazeLayout>(*BuiltinLayout("target40"));
-  auto env = MazeEnv::Create(layout, {}).value();  // 2,000 steps, goal radius 1
-  WaypointController controller(*layout, *layout->goal(), {});
-  std::vector<float> obs(env->observation_spec().dim);
-  env->Reset(0, obs);
-  std::mt19937_64 rng(0);
-  StepResult result;
-  int first_reward_step = -1;
-  while (!result.done) {
-    float action[2];
-    controller.Act(env->x(), env->y(), env->vx(), env->vy(), rng, action);
-    result = env->Step(action, obs);
-    if (result.reward > 0 && first_reward_step < 0) first_reward_step = result.info.step;
-  }
-  EXPECT_TRUE(result.info.success);
-  EXPECT_GT(first_reward_step, 500);   // far apart: not reachable in a dataset-length episode
-  EXPECT_LT(first_reward_step, 1700);  // but well within the 2,000-step episode
 }
 
 TEST(MazeCollectorTest, KeepsTheRequestedEpisodesWithMatchingShapes) {
