@@ -1,0 +1,60 @@
+#include "learner/pretrain/skill_executor.h"
+
+#include "common/nn/distributions/diag_gaussian.h"
+
+namespace spirl::learner {
+namespace {
+std::vector<std::string> Names(const google::protobuf::RepeatedPtrField<std::string>& names) {
+  return {names.begin(), names.end()};
+}
+}  // namespace
+
+StatusOr<SkillExecutor> SkillExecutor::Create(model::SkillModel* model, const actor::ObsSpec& spec) {
+  const auto& c = model->config();
+  SPIRL_ASSIGN_OR_RETURN(actor::ObsSelector prior, actor::ObsSelector::Create(spec, Names(c.prior_obs_parts())));
+  SPIRL_ASSIGN_OR_RETURN(actor::ObsSelector decoder, actor::ObsSelector::Create(spec, Names(c.decoder_obs_parts())));
+  if (prior.dim() != model->dims().prior_input_dim) {
+    return InvalidArgumentError("the environment's prior input (" + prior.spec().ToString() + ") has " +
+                                std::to_string(prior.dim()) + " dims, the skill model expects " +
+                                std::to_string(model->dims().prior_input_dim));
+  }
+  if (model->decoder().closed_loop() && decoder.dim() != model->dims().decoder_state_dim) {
+    return InvalidArgumentError("the environment's decoder input has " + std::to_string(decoder.dim()) +
+                                " dims, the skill model expects " + std::to_string(model->dims().decoder_state_dim));
+  }
+  return SkillExecutor(model, std::move(prior), std::move(decoder));
+}
+
+nn::Vector SkillExecutor::PriorInput(std::span<const float> obs) const {
+  nn::Vector s(prior_.dim());
+  prior_.Apply(obs, std::span<float>(s.data(), s.size()));
+  return s;
+}
+
+nn::Vector SkillExecutor::SamplePrior(std::span<const float> obs, nn::Rng* rng, bool deterministic) const {
+  nn::Tape tape;
+  model::PriorDistribution p = model_->prior().Forward(tape, tape.Constant(PriorInput(obs)), /*training=*/false);
+  if (deterministic) return p.Mode().col(0);
+  return p.Sample(tape, rng).value().col(0);
+}
+
+void SkillExecutor::Begin(const nn::Vector& z) {
+  z_ = z;
+  open_loop_actions_.clear();
+  if (model_->decoder().closed_loop()) return;
+  nn::Tape tape;
+  for (const nn::Var& a : model_->decoder().Decode(tape, tape.Constant(z), {})) {
+    open_loop_actions_.push_back(a.value().col(0));
+  }
+}
+
+nn::Vector SkillExecutor::Action(int t, std::span<const float> obs) {
+  if (!model_->decoder().closed_loop()) return open_loop_actions_.at(t);
+  nn::Vector s(decoder_.dim());
+  decoder_.Apply(obs, std::span<float>(s.data(), s.size()));
+  nn::Tape tape;
+  auto& decoder = static_cast<model::ClosedLoopDecoder&>(model_->decoder());
+  return decoder.DecodeStep(tape, tape.Constant(z_), tape.Constant(s)).value().col(0);
+}
+
+}  // namespace spirl::learner
