@@ -22,8 +22,6 @@ std::function<int()> NotBuilt(CLI::App* app, const char* what) {
 
 }  // namespace
 
-SPIRL_REGISTER_COMMAND(train, "train", "Prior-regularised SAC in one process (sampler + replay + learner)", 30,
-                       [](CLI::App* a) { return NotBuilt(a, "SAC issue"); });
 SPIRL_REGISTER_COMMAND(replay, "replay", "Run the replay server daemon", 40,
                        [](CLI::App* a) { return NotBuilt(a, "distributed-service issue"); });
 SPIRL_REGISTER_COMMAND(learner, "learner", "Run the learner daemon", 41,

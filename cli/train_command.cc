@@ -1,0 +1,98 @@
+// `spirl train [CONFIG]`: phase 2 of SPiRL in one process (sampler + replay + learner), the
+// research loop and the oracle for the distributed service (learner/sac/sac_trainer.h).
+
+#include <csignal>
+#include <cstdio>
+#include <map>
+#include <string>
+
+#include "cli/command_registry.h"
+#include "common/config/text_config.h"
+#include "common/logging/logging.h"
+#include "learner/sac/sac_trainer.h"
+
+namespace spirl::cli {
+namespace {
+
+std::atomic<bool> g_stop{false};
+void OnSignal(int) { g_stop.store(true); }
+
+struct TrainFlags {
+  std::string config_path, skill_model, run_dir, layout, method;
+  uint64_t env_steps = 0, eval_every = 0;
+  uint32_t warmup = 0;
+  int64_t seed = -1;
+};
+
+int RunTrain(const TrainFlags& flags) {
+  proto::TrainConfig config;
+  if (!flags.config_path.empty()) {
+    auto loaded = config::LoadTextConfig<proto::TrainConfig>(flags.config_path);
+    if (!loaded.ok()) {
+      std::fprintf(stderr, "spirl train: %s\n", loaded.status().ToString().c_str());
+      return kExitUsage;
+    }
+    config = *loaded;
+  }
+  if (!flags.skill_model.empty()) config.set_skill_model(flags.skill_model);
+  if (config.skill_model().empty()) config.set_skill_model("runs/pretrain");
+  if (!flags.run_dir.empty()) config.mutable_run()->set_run_dir(flags.run_dir);
+  if (config.run().run_dir().empty()) config.mutable_run()->set_run_dir("runs/train");
+  if (!flags.layout.empty()) config.mutable_env()->set_layout(flags.layout);
+  if (flags.env_steps > 0) config.set_env_steps(flags.env_steps);
+  if (flags.eval_every > 0) config.set_eval_every(flags.eval_every);
+  if (flags.warmup > 0) config.set_warmup_transitions(flags.warmup);
+  if (flags.seed >= 0) config.mutable_run()->set_seed(static_cast<uint64_t>(flags.seed));
+  if (!flags.method.empty()) {
+    static const std::map<std::string, proto::SacMethod> kMethods = {
+        {"spirl", proto::SPIRL}, {"ssp", proto::SSP_NO_PRIOR}, {"sac", proto::FLAT_SAC}};
+    auto it = kMethods.find(flags.method);
+    if (it == kMethods.end()) {
+      std::fprintf(stderr, "spirl train: --method must be spirl, ssp or sac, got '%s'\n", flags.method.c_str());
+      return kExitUsage;
+    }
+    config.mutable_agent()->set_method(it->second);
+  }
+  if (Status s = logging::InitLogging(config.run().log_level().empty() ? "info" : config.run().log_level(), "train");
+      !s.ok()) {
+    std::fprintf(stderr, "spirl train: %s\n", s.ToString().c_str());
+    return kExitUsage;
+  }
+  auto trainer = learner::SacTrainer::Create(config);
+  if (!trainer.ok()) {
+    std::fprintf(stderr, "spirl train: %s\n", trainer.status().ToString().c_str());
+    return trainer.status().code() == StatusCode::kInvalidArgument ? kExitUsage : kExitFailure;
+  }
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+  auto result = (*trainer)->Run(&g_stop);
+  if (!result.ok()) {
+    std::fprintf(stderr, "spirl train: %s\n", result.status().ToString().c_str());
+    return kExitFailure;
+  }
+  std::printf("{\"run_dir\":\"%s\",\"env_steps\":%lld,\"updates\":%lld,\"success_rate\":%.3f,\"return\":%.2f}\n",
+              (*trainer)->config().run().run_dir().c_str(), static_cast<long long>((*trainer)->env_steps()),
+              static_cast<long long>((*trainer)->updates()), result->success_rate, result->mean_return);
+  return kExitOk;
+}
+
+}  // namespace
+
+SPIRL_REGISTER_COMMAND(
+    train, "train", "Prior-regularised SAC in one process (sampler + replay + learner)", 30, [](CLI::App* app) {
+      auto flags = std::make_shared<TrainFlags>();
+      app->add_option("config", flags->config_path, "TrainConfig (.pbtxt); omitted = SPiRL on the demo maze")
+          ->check(CLI::ExistingFile);
+      app->add_option("--skill-model", flags->skill_model, "`spirl pretrain` run dir (default runs/pretrain)");
+      app->add_option("--run-dir", flags->run_dir, "Override run.run_dir (default runs/train)");
+      app->add_option("--layout", flags->layout, "Override env.layout (built-in name, random:RxC:SEED, or file)");
+      app->add_option("--method", flags->method, "spirl (default), ssp (skill space, N(0,I) prior) or sac (flat)");
+      app->add_option("--env-steps", flags->env_steps, "Environment steps after warm-up (default 300000)");
+      app->add_option("--eval-every", flags->eval_every, "Environment steps between evaluations (default 20000)");
+      app->add_option("--warmup", flags->warmup, "Warm-up transitions before updates (default 5000)");
+      app->add_option("--seed", flags->seed, "Override run.seed");
+      app->footer("Writes <run_dir>/config.pbtxt, metrics.csv and agent.spirlts. Resuming is not built yet.");
+      return [flags] { return RunTrain(*flags); };
+    });
+
+}  // namespace spirl::cli

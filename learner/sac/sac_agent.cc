@@ -1,0 +1,265 @@
+#include "learner/sac/sac_agent.h"
+
+#include <cmath>
+
+#include "common/nn/distributions/sampled_kl.h"
+#include "common/nn/distributions/tanh_gaussian.h"
+#include "common/nn/parameter_io.h"
+#include "common/optim/polyak.h"
+#include "learner/sac/sac_config.h"
+
+namespace spirl::learner {
+namespace {
+
+std::vector<std::string> Names(const google::protobuf::RepeatedPtrField<std::string>& names) {
+  return {names.begin(), names.end()};
+}
+
+nn::Matrix Select(const actor::ObsSelector& selector, const nn::Matrix& obs) {
+  nn::Matrix out(selector.dim(), obs.cols());
+  for (Eigen::Index i = 0; i < obs.cols(); ++i) {
+    selector.Apply(std::span<const float>(obs.col(i).data(), obs.rows()),
+                   std::span<float>(out.col(i).data(), selector.dim()));
+  }
+  return out;
+}
+
+nn::MlpSpec CriticSpec(int input, const proto::SacAgentConfig& c) {
+  return nn::MlpSpec{.input = input,
+                     .hidden = {c.critic_hidden().begin(), c.critic_hidden().end()},
+                     .output = 1,
+                     .activation = nn::Activation::kLeakyRelu,
+                     .leaky_slope = 0.2f};
+}
+
+// Copies the prior's weights into the policy; the policy's first layer may have extra input
+// columns (zeroed, so the initial policy equals the prior) and a GMM prior's head is skipped.
+void InitialisePolicyFromPrior(model::SkillPriorNet* prior, model::SkillPriorNet* policy) {
+  nn::ParameterList from = prior->State(), to = policy->State();
+  SPIRL_CHECK(from.size() == to.size(), "policy and prior architectures differ");
+  for (size_t i = 0; i < from.size(); ++i) {
+    const nn::Matrix& src = from[i]->value;
+    nn::Matrix& dst = to[i]->value;
+    if (src.rows() == dst.rows() && src.cols() == dst.cols()) {
+      dst = src;
+    } else if (i == 0 && src.rows() == dst.rows() && src.cols() < dst.cols()) {
+      dst.leftCols(src.cols()) = src;
+      dst.rightCols(dst.cols() - src.cols()).setZero();
+    }  // else: a GMM head does not fit a Gaussian policy; keep its fresh initialisation.
+  }
+}
+
+}  // namespace
+
+StatusOr<std::unique_ptr<SacAgent>> SacAgent::Create(const proto::SacAgentConfig& config, const actor::ObsSpec& spec,
+                                                     int env_action_dim, model::SkillModel* skill_model,
+                                                     uint64_t seed) {
+  const bool skills = IsSkillMethod(config.method());
+  if (skills && skill_model == nullptr) return InvalidArgumentError("skill-space SAC needs a pretrained skill model");
+  const int action_dim = skills ? static_cast<int>(skill_model->config().latent_dim()) : env_action_dim;
+  auto agent = std::unique_ptr<SacAgent>(new SacAgent(config, action_dim));
+  nn::Rng rng = nn::Rng(seed).Fork("agent_init");
+
+  SPIRL_ASSIGN_OR_RETURN(agent->critic_select_, actor::ObsSelector::Create(spec, Names(config.critic_obs_parts())));
+  agent->critic_dim_ = agent->critic_select_.dim();
+  if (skills) {
+    const auto& mc = skill_model->config();
+    auto prior_select = actor::ObsSelector::Create(spec, Names(mc.prior_obs_parts()));
+    if (!prior_select.ok()) return prior_select.status().WithContext("skill model prior_obs_parts");
+    agent->prior_select_ = *prior_select;
+    agent->prior_dim_ = agent->prior_select_.dim();
+    if (agent->prior_dim_ != skill_model->dims().prior_input_dim) {
+      return InvalidArgumentError("environment prior input has " + std::to_string(agent->prior_dim_) +
+                                  " dims, the skill model's prior expects " +
+                                  std::to_string(skill_model->dims().prior_input_dim));
+    }
+    if (config.policy_extra_obs_parts_size() > 0) {
+      auto extra = actor::ObsSelector::Create(spec, Names(config.policy_extra_obs_parts()));
+      if (!extra.ok()) return extra.status().WithContext("agent.policy_extra_obs_parts");
+      agent->extra_select_ = *extra;
+      agent->extra_dim_ = agent->extra_select_.dim();
+    }
+    proto::SkillModelConfig policy_config = mc;
+    policy_config.set_prior(proto::SkillModelConfig::GAUSSIAN);
+    auto policy = std::make_unique<model::SkillPriorNet>("policy", policy_config, agent->prior_dim_ + agent->extra_dim_,
+                                                         &rng);
+    agent->skill_policy_ = policy.get();
+    agent->prior_ = &skill_model->prior();
+    agent->prior_->SetTrainable(false);
+    if (config.method() == proto::SPIRL) InitialisePolicyFromPrior(agent->prior_, policy.get());
+    agent->policy_ = std::move(policy);
+    agent->target_divergence_ = config.has_target_divergence() ? config.target_divergence() : 1.0f;
+  } else {
+    SPIRL_ASSIGN_OR_RETURN(agent->prior_select_, actor::ObsSelector::Create(spec, Names(config.policy_extra_obs_parts())));
+    agent->prior_dim_ = agent->prior_select_.dim();
+    auto policy = std::make_unique<nn::Mlp>(
+        "policy",
+        nn::MlpSpec{.input = agent->prior_dim_,
+                    .hidden = {config.flat_policy_hidden().begin(), config.flat_policy_hidden().end()},
+                    .output = 2 * action_dim,
+                    .activation = nn::Activation::kLeakyRelu,
+                    .leaky_slope = 0.2f},
+        &rng);
+    agent->flat_policy_ = policy.get();
+    agent->policy_ = std::move(policy);
+    agent->target_divergence_ =
+        config.has_target_divergence() ? config.target_divergence() : -static_cast<float>(action_dim);
+  }
+  for (int i = 0; i < 2; ++i) {
+    const int in = agent->critic_dim_ + action_dim;
+    agent->critics_.push_back(std::make_unique<nn::Mlp>("critic" + std::to_string(i), CriticSpec(in, config), &rng));
+    agent->targets_.push_back(std::make_unique<nn::Mlp>("target" + std::to_string(i), CriticSpec(in, config), &rng));
+    nn::CopyValues(agent->critics_[i]->Parameters(), agent->targets_[i]->Parameters());
+    agent->targets_[i]->SetTrainable(false);
+  }
+  agent->log_alpha_.value(0, 0) = std::log(config.initial_alpha());
+  const optim::AdamOptions adam{.lr = config.learning_rate()};
+  agent->policy_optimizer_ = std::make_unique<optim::Adam>(agent->policy_->Parameters(), adam);
+  agent->critic_optimizer_ = std::make_unique<optim::Adam>(agent->CriticParameters(), adam);
+  agent->alpha_optimizer_ = std::make_unique<optim::Adam>(nn::ParameterList{&agent->log_alpha_}, adam);
+  return agent;
+}
+
+double SacAgent::alpha() const { return std::exp(static_cast<double>(log_alpha_.value(0, 0))); }
+
+nn::ParameterList SacAgent::CriticParameters() {
+  nn::ParameterList params;
+  for (auto& c : critics_) c->CollectParameters(&params);
+  return params;
+}
+
+nn::Matrix SacAgent::PolicyInput(const nn::Matrix& obs) const {
+  nn::Matrix prior = Select(prior_select_, obs);
+  if (extra_dim_ == 0) return prior;
+  nn::Matrix in(prior_dim_ + extra_dim_, obs.cols());
+  in.topRows(prior_dim_) = prior;
+  in.bottomRows(extra_dim_) = Select(extra_select_, obs);
+  return in;
+}
+
+nn::Matrix SacAgent::CriticInput(const nn::Matrix& obs) const { return Select(critic_select_, obs); }
+
+SacAgent::PolicyOutput SacAgent::EvaluatePolicy(nn::Tape& tape, const nn::Matrix& obs, nn::Rng* rng) {
+  nn::Var in = tape.Constant(PolicyInput(obs));
+  const nn::LogStdBounds bounds{-10.0f, 2.0f};
+  nn::DiagGaussian pi = skill_policy_ != nullptr ? skill_policy_->Forward(tape, in, /*training=*/false).gaussian()
+                                                 : nn::DiagGaussian::FromMeanLogStd(flat_policy_->Forward(tape, in, false),
+                                                                                    bounds);
+  const nn::KlClamp clamp{true, -config_.kl_clamp(), config_.kl_clamp()};
+  PolicyOutput out{pi, {}, {}};
+  if (config_.method() == proto::FLAT_SAC) {
+    nn::TanhGaussian squashed{pi, 1.0f};
+    nn::TanhSample sample = squashed.Sample(tape, rng);
+    out.action = sample.z;
+    out.divergence = squashed.LogProbFromPreTanh(sample.u);
+    return out;
+  }
+  nn::Var u = pi.Sample(tape, rng);
+  out.action = nn::Scale(nn::Tanh(u), config_.skill_scale());
+  if (config_.method() == proto::SPIRL) {
+    model::PriorDistribution prior =
+        prior_->Forward(tape, tape.Constant(Select(prior_select_, obs)), /*training=*/false);
+    out.divergence = nn::SampledKl(pi, nn::LogProbFn([&prior](const nn::Var& x) { return prior.LogProb(x); }),
+                                   static_cast<int>(config_.kl_samples()), rng, clamp);
+  } else {
+    nn::DiagGaussian unit = nn::DiagGaussian::StandardNormal(tape, pi.latent_dim(), pi.batch());
+    out.divergence = nn::SampledKl(pi, unit, static_cast<int>(config_.kl_samples()), rng, clamp);
+  }
+  return out;
+}
+
+nn::Var SacAgent::Q(nn::Tape& tape, nn::Mlp& critic, const nn::Var& critic_in, const nn::Var& action) {
+  return critic.Forward(tape, nn::ConcatRows({critic_in, action}), /*training=*/false);
+}
+
+nn::Vector SacAgent::Act(std::span<const float> obs, nn::Rng* rng, bool deterministic) {
+  nn::Matrix o = Eigen::Map<const nn::Matrix>(obs.data(), static_cast<Eigen::Index>(obs.size()), 1);
+  nn::Tape tape;
+  nn::Var in = tape.Constant(PolicyInput(o));
+  nn::DiagGaussian pi = skill_policy_ != nullptr
+                            ? skill_policy_->Forward(tape, in, false).gaussian()
+                            : nn::DiagGaussian::FromMeanLogStd(flat_policy_->Forward(tape, in, false));
+  nn::Var u = deterministic ? pi.mean : pi.Sample(tape, rng);
+  const float scale = config_.method() == proto::FLAT_SAC ? 1.0f : config_.skill_scale();
+  return nn::Scale(nn::Tanh(u), scale).value().col(0);
+}
+
+nn::Matrix SacAgent::Divergence(const nn::Matrix& obs, nn::Rng* rng) {
+  nn::Tape tape;
+  return EvaluatePolicy(tape, obs, rng).divergence.value();
+}
+
+nn::Matrix SacAgent::CriticTarget(const replay::TransitionBatch& b, nn::Rng* rng) {
+  nn::Tape tape;
+  PolicyOutput next = EvaluatePolicy(tape, b.next_obs, rng);
+  nn::Var critic_in = tape.Constant(CriticInput(b.next_obs));
+  nn::Var next_action = nn::StopGradient(next.action);
+  nn::Matrix min_q = Q(tape, *targets_[0], critic_in, next_action)
+                         .value()
+                         .cwiseMin(Q(tape, *targets_[1], critic_in, next_action).value());
+  const float alpha = static_cast<float>(this->alpha());
+  nn::Matrix soft_value = min_q - alpha * next.divergence.value();
+  return b.reward + config_.gamma() * (1.0f - b.done.array()).matrix().cwiseProduct(soft_value);
+}
+
+SacMetrics SacAgent::Update(const replay::TransitionBatch& b, nn::Rng* rng) {
+  SacMetrics m;
+  const float alpha = static_cast<float>(this->alpha());
+  // Policy (and alpha) on the current critics, which are held fixed for this step.
+  {
+    for (auto& c : critics_) c->SetTrainable(false);
+    nn::Tape tape;
+    policy_optimizer_->ZeroGrad();
+    PolicyOutput out = EvaluatePolicy(tape, b.obs, rng);
+    nn::Var critic_in = tape.Constant(CriticInput(b.obs));
+    nn::Var q = nn::Min(Q(tape, *critics_[0], critic_in, out.action), Q(tape, *critics_[1], critic_in, out.action));
+    nn::Var loss = nn::Mean(nn::Sub(nn::Scale(out.divergence, alpha), q));
+    tape.Backward(loss);
+    for (auto& c : critics_) c->SetTrainable(true);
+    policy_optimizer_->Step();
+    m.policy_loss = loss.scalar();
+    m.divergence = out.divergence.value().mean();
+    if (!config_.fixed_alpha()) {
+      // loss = alpha (delta - D).detach(); d/d log_alpha = alpha (delta - D).
+      alpha_optimizer_->ZeroGrad();
+      log_alpha_.grad(0, 0) = alpha * (target_divergence_ - static_cast<float>(m.divergence));
+      alpha_optimizer_->Step();
+    }
+  }
+  // Critics towards the soft target.
+  {
+    const nn::Matrix y = CriticTarget(b, rng);
+    nn::Tape tape;
+    critic_optimizer_->ZeroGrad();
+    nn::Var critic_in = tape.Constant(CriticInput(b.obs));
+    nn::Var action = tape.Constant(b.action);
+    nn::Var target = tape.Constant(y);
+    nn::Var q0 = Q(tape, *critics_[0], critic_in, action);
+    nn::Var q1 = Q(tape, *critics_[1], critic_in, action);
+    nn::Var loss = nn::Add(nn::Scale(nn::MseLoss(q0, target), 0.5f), nn::Scale(nn::MseLoss(q1, target), 0.5f));
+    tape.Backward(loss);
+    critic_optimizer_->Step();
+    m.critic_loss = loss.scalar();
+    m.q = q0.value().mean();
+    m.target_q = y.mean();
+  }
+  for (int i = 0; i < 2; ++i) {
+    optim::PolyakUpdate(targets_[i]->Parameters(), critics_[i]->Parameters(), config_.tau());
+  }
+  m.alpha = this->alpha();
+  return m;
+}
+
+std::vector<io::NamedTensor> SacAgent::CheckpointTensors() {
+  nn::ParameterList state = policy_->State();
+  for (auto& c : critics_) c->CollectParameters(&state);
+  for (auto& t : targets_) t->CollectParameters(&state);
+  state.push_back(&log_alpha_);
+  std::vector<io::NamedTensor> tensors = nn::ValuesAsNamedTensors(state);
+  for (auto& t : nn::MatricesAsNamedTensors(policy_optimizer_->State(), "optimizer/policy")) tensors.push_back(t);
+  for (auto& t : nn::MatricesAsNamedTensors(critic_optimizer_->State(), "optimizer/critic")) tensors.push_back(t);
+  for (auto& t : nn::MatricesAsNamedTensors(alpha_optimizer_->State(), "optimizer/alpha")) tensors.push_back(t);
+  return tensors;
+}
+
+}  // namespace spirl::learner

@@ -1,0 +1,89 @@
+#pragma once
+// SacAgent: prior-regularised SAC (SPiRL) and its baselines as one learner.
+//   skill methods: pi(u|s) Gaussian, executed z = c tanh(u); D(s) = KL(pi(.|s) || p(.|s))
+//     estimated from kl_samples reparameterised draws of u, clamped (p = learned prior for
+//     SPIRL, N(0, I) for SSP_NO_PRIOR).
+//   flat SAC: pi(u|s) over actions, a = tanh(u); D(s) = log pi(a|s) (minus the entropy).
+// Update (one batch): alpha <- towards target divergence; policy: E[-min Q(s, a~pi) +
+// alpha D(s)]; critics: 0.5 MSE to y = R + gamma (1 - done)(min Qbar(s', a') - alpha D(s'));
+// then Polyak targets. The update does not care where its batch came from.
+// Not thread-safe.
+
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "actor/envs/obs_spec.h"
+#include "common/io/tensor_io.h"
+#include "common/model/skill_model.h"
+#include "common/nn/mlp.h"
+#include "common/optim/adam.h"
+#include "proto/sac.pb.h"
+#include "replay/table/transition_ring.h"
+
+namespace spirl::learner {
+
+// Scalars of one update, for logs and metrics.
+struct SacMetrics {
+  double critic_loss = 0, q = 0, target_q = 0, policy_loss = 0, divergence = 0, alpha = 0;
+};
+
+// The learner's networks, optimisers and update rule.
+class SacAgent {
+ public:
+  // `config` must be resolved (ResolveSacAgentConfig). Skill methods need `skill_model`
+  // (its prior is the KL target and the policy's initialisation; it is not modified);
+  // flat SAC takes `env_action_dim` instead.
+  static StatusOr<std::unique_ptr<SacAgent>> Create(const proto::SacAgentConfig& config, const actor::ObsSpec& obs_spec,
+                                                    int env_action_dim, model::SkillModel* skill_model, uint64_t seed);
+
+  // The action to execute for one full observation: the skill z (skill methods) or the
+  // environment action (flat); deterministic = the policy mean, squashed.
+  nn::Vector Act(std::span<const float> obs, nn::Rng* rng, bool deterministic);
+  // One gradient update on a batch of full observations.
+  SacMetrics Update(const replay::TransitionBatch& batch, nn::Rng* rng);
+
+  // Executed-action size (nz for skills, the env's action size for flat SAC).
+  int action_dim() const { return action_dim_; }
+  double alpha() const;
+  const proto::SacAgentConfig& config() const { return config_; }
+  // Everything an exact resume needs: networks, targets, alpha, optimiser states.
+  std::vector<io::NamedTensor> CheckpointTensors();
+  // Parameters of the policy (what actors need) and of the critics.
+  nn::ParameterList PolicyParameters() { return policy_->Parameters(); }
+  nn::ParameterList CriticParameters();
+
+  // Pieces of the update, exposed for tests (inputs are features x batch).
+  nn::Matrix PolicyInput(const nn::Matrix& obs) const;
+  nn::Matrix CriticInput(const nn::Matrix& obs) const;
+  nn::Matrix CriticTarget(const replay::TransitionBatch& batch, nn::Rng* rng);
+  // D(s) per column for the given full observations (no gradient).
+  nn::Matrix Divergence(const nn::Matrix& obs, nn::Rng* rng);
+
+ private:
+  SacAgent(proto::SacAgentConfig config, int action_dim) : config_(std::move(config)), action_dim_(action_dim) {}
+  struct PolicyOutput {
+    nn::DiagGaussian pre_tanh;
+    nn::Var divergence;  // 1 x B
+    nn::Var action;      // executed action, action_dim x B
+  };
+  // Samples u ~ pi(s) (reparameterised) and computes D(s) on `tape`.
+  PolicyOutput EvaluatePolicy(nn::Tape& tape, const nn::Matrix& obs, nn::Rng* rng);
+  nn::Var Q(nn::Tape& tape, nn::Mlp& critic, const nn::Var& critic_in, const nn::Var& action);
+
+  proto::SacAgentConfig config_;
+  int action_dim_;
+  float target_divergence_ = 0;
+  actor::ObsSelector prior_select_, extra_select_, critic_select_;
+  int prior_dim_ = 0, extra_dim_ = 0, critic_dim_ = 0;
+  std::unique_ptr<nn::Module> policy_;    // SkillPriorNet (skills) or Mlp (flat)
+  model::SkillPriorNet* skill_policy_ = nullptr;
+  nn::Mlp* flat_policy_ = nullptr;
+  model::SkillPriorNet* prior_ = nullptr;  // frozen, owned by the skill model (SPIRL only)
+  std::vector<std::unique_ptr<nn::Mlp>> critics_, targets_;
+  nn::Parameter log_alpha_{"alpha/log_alpha", 1, 1};
+  std::unique_ptr<optim::Adam> policy_optimizer_, critic_optimizer_, alpha_optimizer_;
+};
+
+}  // namespace spirl::learner

@@ -1,0 +1,59 @@
+#include "learner/sac/sac_config.h"
+
+#include "common/config/run_config.h"
+
+namespace spirl::learner {
+
+bool IsSkillMethod(proto::SacMethod method) { return method != proto::FLAT_SAC; }
+
+void ResolveSacAgentConfig(proto::SacAgentConfig* c, config::ConfigErrors errors) {
+  if (c->method() == proto::SAC_METHOD_DEFAULT) c->set_method(proto::SPIRL);
+  if (c->gamma() == 0) c->set_gamma(0.99f);
+  if (c->tau() == 0) c->set_tau(5e-3f);
+  if (c->learning_rate() == 0) c->set_learning_rate(3e-4f);
+  if (c->batch_size() == 0) c->set_batch_size(256);
+  if (c->critic_hidden().empty()) {
+    c->add_critic_hidden(256);
+    c->add_critic_hidden(256);
+  }
+  if (c->flat_policy_hidden().empty()) {
+    c->add_flat_policy_hidden(256);
+    c->add_flat_policy_hidden(256);
+  }
+  if (c->initial_alpha() == 0) c->set_initial_alpha(1.0f);
+  if (c->kl_samples() == 0) c->set_kl_samples(10);
+  if (c->kl_clamp() == 0) c->set_kl_clamp(100.0f);
+  if (c->skill_scale() == 0) c->set_skill_scale(2.0f);
+  if (c->policy_extra_obs_parts().empty() && !c->no_policy_extra_obs() && IsSkillMethod(c->method())) {
+    c->add_policy_extra_obs_parts("position");
+  }
+  errors.RequireInRange("gamma", c->gamma(), 0.0f, 1.0f);
+  errors.RequireInRange("tau", c->tau(), 0.0f, 1.0f);
+  errors.RequireInRange("learning_rate", c->learning_rate(), 1e-7f, 1.0f);
+  errors.RequireInRange<uint32_t>("batch_size", c->batch_size(), 1, 1 << 16);
+  errors.RequirePositive("initial_alpha", c->initial_alpha());
+  errors.RequireInRange<uint32_t>("kl_samples", c->kl_samples(), 1, 1000);
+  errors.RequirePositive("kl_clamp", c->kl_clamp());
+  errors.RequirePositive("skill_scale", c->skill_scale());
+  for (uint32_t h : c->critic_hidden()) errors.RequireInRange<uint32_t>("critic_hidden", h, 1, 8192);
+}
+
+Status ValidateTrainConfig(proto::TrainConfig* c) {
+  config::ConfigErrors errors;
+  config::ValidateRunConfig(c->mutable_run(), errors.Nested("run"));
+  ResolveSacAgentConfig(c->mutable_agent(), errors.Nested("agent"));
+  if (IsSkillMethod(c->agent().method())) errors.RequireNonEmpty("skill_model", c->skill_model());
+  if (c->env().layout().empty()) c->mutable_env()->set_layout("demo");
+  if (c->env_steps() == 0) c->set_env_steps(300000);
+  if (c->warmup_transitions() == 0) c->set_warmup_transitions(5000);
+  if (c->replay_capacity() == 0) c->set_replay_capacity(100000);
+  if (c->updates_per_transition() == 0) c->set_updates_per_transition(1);
+  if (c->eval_every() == 0) c->set_eval_every(20000);
+  if (c->eval_episodes() == 0) c->set_eval_episodes(5);
+  if (c->checkpoint_every() == 0) c->set_checkpoint_every(50000);
+  errors.RequireInRange<uint64_t>("replay_capacity", c->replay_capacity(), 1, 100000000);
+  errors.RequireInRange<uint32_t>("updates_per_transition", c->updates_per_transition(), 1, 1000);
+  return errors.ToStatus();
+}
+
+}  // namespace spirl::learner

@@ -1,0 +1,71 @@
+#pragma once
+// SacTrainer: `spirl train`, the synchronous in-process SPiRL loop and the oracle for the
+// distributed service:
+//   env -> agent.Act (skill z every H steps; decoder -> H actions) -> transition
+//     -> TransitionRing -> one SacAgent::Update per transition (after warm-up)
+// with periodic deterministic and stochastic evaluation episodes and a metrics CSV
+// (env steps count low-level steps after warm-up, as in the paper).
+// Randomness is derived from counters (transition, update, episode indices).
+// Not built yet: resuming a run (the checkpoint holds the agent, not the replay/counters).
+
+#include <atomic>
+#include <memory>
+#include <string>
+
+#include "actor/envs/maze_env.h"
+#include "learner/pretrain/skill_executor.h"
+#include "learner/pretrain/skill_model_io.h"
+#include "learner/sac/sac_agent.h"
+#include "proto/sac.pb.h"
+#include "replay/table/transition_ring.h"
+
+namespace spirl::learner {
+
+// Evaluation outcome over episodes of one mode.
+struct EvalResult {
+  double success_rate = 0;
+  double mean_return = 0;
+  int episodes = 0;
+};
+
+// Owns the environment(s), agent, replay and run directory of one training run.
+class SacTrainer {
+ public:
+  static StatusOr<std::unique_ptr<SacTrainer>> Create(proto::TrainConfig config);
+
+  // Trains until config.env_steps; returns the last deterministic evaluation.
+  StatusOr<EvalResult> Run(const std::atomic<bool>* stop = nullptr);
+  EvalResult Evaluate(bool deterministic, uint64_t round);
+
+  const proto::TrainConfig& config() const { return config_; }
+  int64_t env_steps() const { return env_steps_; }
+  int64_t updates() const { return updates_; }
+  SacAgent& agent() { return *agent_; }
+
+ private:
+  explicit SacTrainer(proto::TrainConfig config) : config_(std::move(config)), root_(config_.run().seed()) {}
+  // Plays one high-level transition in the training env and stores it; returns its steps.
+  int CollectTransition();
+  // Runs one episode in the eval env; returns (success, return).
+  std::pair<bool, double> EvalEpisode(bool deterministic, uint64_t seed);
+  std::string RunPath(const std::string& f) const { return config_.run().run_dir() + "/" + f; }
+  // Writes agent.spirlts (networks, targets, alpha, optimiser states) atomically.
+  Status SaveCheckpoint();
+
+  proto::TrainConfig config_;
+  nn::Rng root_;
+  LoadedSkillModel skill_;
+  std::unique_ptr<SkillExecutor> executor_;
+  std::unique_ptr<actor::MazeEnv> env_, eval_env_;
+  std::unique_ptr<SacAgent> agent_;
+  std::unique_ptr<replay::TransitionRing> replay_;
+  std::vector<float> obs_;
+  int64_t env_steps_ = 0;      // after warm-up
+  int64_t total_steps_ = 0;    // including warm-up
+  int64_t transitions_ = 0;
+  int64_t updates_ = 0;
+  int64_t episodes_ = 0;
+  double episode_return_ = 0;
+};
+
+}  // namespace spirl::learner
