@@ -1,0 +1,151 @@
+// The SAC agent's update rule on tiny networks: prior initialisation, the KL term, done
+// masking in the critic target, the temperature's direction, and every method runs.
+
+#include "learner/sac/sac_agent.h"
+
+#include <gtest/gtest.h>
+
+#include "common/config/config_errors.h"
+#include "common/model/skill_model_config.h"
+#include "learner/sac/sac_config.h"
+
+namespace spirl::learner {
+namespace {
+
+struct Fixture {
+  actor::ObsSpec spec;
+  std::unique_ptr<model::SkillModel> skill;
+  Fixture() {
+    spec.Add("position", 2);
+    spec.Add("velocity", 2);
+    spec.Add("walls", 4);
+    proto::SkillModelConfig c;
+    c.set_horizon(3);
+    c.set_latent_dim(2);
+    c.set_hidden(8);
+    c.set_prior_layers(3);
+    config::ConfigErrors errors;
+    model::ResolveSkillModelConfig(&c, "maze", errors);
+    nn::Rng rng(1);
+    skill = std::make_unique<model::SkillModel>(c, model::SkillModelDims{.action_dim = 2, .prior_input_dim = 6}, &rng);
+    // Give the prior non-trivial BatchNorm statistics, as pretraining would.
+    nn::Tape tape;
+    for (int i = 0; i < 20; ++i) skill->prior().Forward(tape, tape.Constant(rng.NormalMatrix(6, 32) * 2.0f), true);
+  }
+  std::unique_ptr<SacAgent> Agent(proto::SacMethod method, float alpha = 1.0f, uint64_t seed = 3,
+                                  std::optional<float> target = std::nullopt) {
+    proto::SacAgentConfig c;
+    c.set_method(method);
+    c.add_critic_hidden(16);
+    c.add_critic_hidden(16);
+    c.add_flat_policy_hidden(16);
+    c.set_batch_size(8);
+    c.set_initial_alpha(alpha);
+    if (target) c.set_target_divergence(*target);
+    config::ConfigErrors errors;
+    ResolveSacAgentConfig(&c, errors);
+    EXPECT_TRUE(errors.ok());
+    auto agent = SacAgent::Create(c, spec, 2, skill.get(), seed);
+    EXPECT_TRUE(agent.ok()) << agent.status().ToString();
+    return std::move(agent).value();
+  }
+  replay::TransitionBatch Batch(int n, uint64_t seed, float done) const {
+    nn::Rng rng(seed);
+    return {rng.NormalMatrix(spec.dim, n), rng.UniformMatrix(2, n, -2, 2), rng.UniformMatrix(1, n, 0, 1),
+            rng.NormalMatrix(spec.dim, n), nn::Matrix::Constant(1, n, done)};
+  }
+};
+
+TEST(SacAgentTest, SpirlPolicyStartsEqualToThePrior) {
+  Fixture f;
+  auto agent = f.Agent(proto::SPIRL);
+  nn::Rng rng(4);
+  const nn::Matrix obs = rng.NormalMatrix(f.spec.dim, 5);
+  // The policy sees the prior's inputs plus the position (zero-initialised weights).
+  // Policy input = the prior's inputs (maze default: walls, then velocity) + position.
+  const nn::Matrix policy_in = agent->PolicyInput(obs);
+  ASSERT_EQ(policy_in.rows(), 6 + 2);
+  EXPECT_TRUE(policy_in.topRows(4).isApprox(obs.bottomRows(4)));     // walls
+  EXPECT_TRUE(policy_in.middleRows(4, 2).isApprox(obs.middleRows(2, 2)));  // velocity
+  EXPECT_TRUE(policy_in.bottomRows(2).isApprox(obs.topRows(2)));     // position
+  // The sampled KL(pi || prior) is exactly zero only if log pi = log p at every sample.
+  EXPECT_LT(agent->Divergence(obs, &rng).cwiseAbs().maxCoeff(), 1e-5f);
+}
+
+TEST(SacAgentTest, WithoutThePriorTheDivergenceIsPositive) {
+  Fixture f;
+  auto agent = f.Agent(proto::SSP_NO_PRIOR);
+  nn::Rng rng(5);
+  const nn::Matrix d = agent->Divergence(nn::Rng(6).NormalMatrix(f.spec.dim, 50), &rng);
+  EXPECT_GT(d.mean(), 0.0f);  // a fresh policy is not exactly N(0, I)
+}
+
+TEST(SacAgentTest, DoneTransitionsDoNotBootstrap) {
+  Fixture f;
+  auto agent = f.Agent(proto::SPIRL);
+  replay::TransitionBatch b = f.Batch(6, 7, /*done=*/1.0f);
+  nn::Rng rng(8);
+  EXPECT_TRUE(agent->CriticTarget(b, &rng).isApprox(b.reward));
+}
+
+TEST(SacAgentTest, CriticTargetSubtractsAlphaTimesTheNextStateDivergence) {
+  Fixture f;
+  // Same seed: identical networks; only alpha differs. y(a1) - y(a2) = -gamma (a1 - a2) D(s').
+  auto a1 = f.Agent(proto::SSP_NO_PRIOR, 0.5f);
+  auto a2 = f.Agent(proto::SSP_NO_PRIOR, 2.0f);
+  replay::TransitionBatch b = f.Batch(6, 9, /*done=*/0.0f);
+  nn::Rng r1(10), r2(10), r3(10);
+  const nn::Matrix y1 = a1->CriticTarget(b, &r1), y2 = a2->CriticTarget(b, &r2);
+  // The divergence comes from the same noise: CriticTarget samples z' first, then the KL.
+  const nn::Matrix d = a1->Divergence(b.next_obs, &r3);
+  const nn::Matrix expected = -0.99f * (0.5f - 2.0f) * d;
+  EXPECT_TRUE((y1 - y2).isApprox(expected, 1e-3f)) << (y1 - y2) << "\nvs\n" << expected;
+  EXPECT_GT(d.cwiseAbs().maxCoeff(), 0.0f);  // the KL term is really there
+}
+
+TEST(SacAgentTest, TemperatureMovesTowardsTheTargetDivergence) {
+  Fixture f;
+  replay::TransitionBatch b = f.Batch(8, 11, 0.0f);
+  nn::Rng rng(12);
+  // SPiRL at start: D = 0 < target 1, so alpha must fall.
+  auto below = f.Agent(proto::SPIRL);
+  below->Update(b, &rng);
+  EXPECT_LT(below->alpha(), 1.0);
+  // SSP with target 0: D > 0, so alpha must rise.
+  auto above = f.Agent(proto::SSP_NO_PRIOR, 1.0f, 3, 0.0f);
+  above->Update(b, &rng);
+  EXPECT_GT(above->alpha(), 1.0);
+}
+
+TEST(SacAgentTest, EveryMethodUpdatesWithFiniteLossesAndActsInRange) {
+  Fixture f;
+  for (proto::SacMethod method : {proto::SPIRL, proto::SSP_NO_PRIOR, proto::FLAT_SAC}) {
+    SCOPED_TRACE(proto::SacMethod_Name(method));
+    auto agent = f.Agent(method);
+    nn::Rng rng(13);
+    replay::TransitionBatch b = f.Batch(8, 14, 0.0f);
+    if (method == proto::FLAT_SAC) b.action = rng.UniformMatrix(2, 8, -1, 1);
+    for (int i = 0; i < 5; ++i) {
+      SacMetrics m = agent->Update(b, &rng);
+      EXPECT_TRUE(std::isfinite(m.critic_loss) && std::isfinite(m.policy_loss) && std::isfinite(m.alpha));
+    }
+    const float bound = method == proto::FLAT_SAC ? 1.0f : 2.0f;
+    nn::Vector a = agent->Act(std::vector<float>(f.spec.dim, 0.3f), &rng, false);
+    EXPECT_EQ(a.size(), 2);
+    EXPECT_LE(a.cwiseAbs().maxCoeff(), bound);
+  }
+}
+
+TEST(SacAgentTest, CriticsFitAFixedTargetOverUpdates) {
+  Fixture f;
+  auto agent = f.Agent(proto::SPIRL);
+  replay::TransitionBatch b = f.Batch(8, 15, /*done=*/1.0f);  // y = r: a regression problem
+  nn::Rng rng(16);
+  const double first = agent->Update(b, &rng).critic_loss;
+  double last = first;
+  for (int i = 0; i < 300; ++i) last = agent->Update(b, &rng).critic_loss;
+  EXPECT_LT(last, 0.1 * first);
+}
+
+}  // namespace
+}  // namespace spirl::learner
