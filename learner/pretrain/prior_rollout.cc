@@ -82,9 +82,8 @@ StatusOr<std::vector<RolloutStats>> RunPriorRollouts(model::SkillModel* model, c
     stats.episodes = options.episodes;
     stats.coverage = stats.cells_visited / free_cells;
     char title[160];
-    std::snprintf(title, sizeof(title), "%s: travel %.0f cells, reach %.1f, %.0f cells visited, %.1f wall hits/100 steps",
-                  RolloutPolicyName(policy), stats.path_length, stats.displacement, stats.cells_visited,
-                  stats.wall_hits_per_100);
+    std::snprintf(title, sizeof(title), "%s: travel %.0f, reach %.1f, %.0f cells", RolloutPolicyName(policy),
+                  stats.path_length, stats.displacement, stats.cells_visited);
     panel.title = title;
     if (panels != nullptr) panels->push_back(std::move(panel));
     all.push_back(stats);

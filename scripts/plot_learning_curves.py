@@ -1,0 +1,79 @@
+#!/usr/bin/python3
+"""Learning curves of `spirl train` runs: success rate (or another metrics.csv column) against
+environment steps, one line per method with the mean over its seeds and a min-max band.
+
+  scripts/plot_learning_curves.py runs/train/spirl_s0 runs/train/spirl_s1 runs/train/ssp_s0 \
+      --out docs/images/demo_curves.png [--metric success_rate] [--title "demo maze"]
+
+Runs are grouped by their label: `--label DIR=NAME`, else the method in DIR/config.pbtxt.
+"""
+import argparse
+import csv
+import os
+import re
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+
+def method_of(run_dir):
+    path = os.path.join(run_dir, "config.pbtxt")
+    try:
+        text = open(path).read()
+    except OSError:
+        return os.path.basename(run_dir.rstrip("/"))
+    m = re.search(r"method:\s*(\w+)", text)
+    return m.group(1) if m else "SPIRL"
+
+
+def read_curve(run_dir, metric):
+    with open(os.path.join(run_dir, "metrics.csv")) as f:
+        rows = list(csv.DictReader(f))
+    if rows and metric not in rows[0]:
+        sys.exit(f"{run_dir}/metrics.csv has no column '{metric}' (has {', '.join(rows[0])})")
+    xs, ys = [], []
+    for r in rows:
+        if r.get(metric, "") == "":
+            continue
+        xs.append(float(r["env_steps"]))
+        ys.append(float(r[metric]))
+    return xs, ys
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("runs", nargs="+", help="run directories holding metrics.csv")
+    p.add_argument("--out", required=True, help="picture to write (.png or .svg)")
+    p.add_argument("--metric", default="success_rate")
+    p.add_argument("--title", default="")
+    p.add_argument("--label", action="append", default=[], help="DIR=NAME to name a run's group")
+    a = p.parse_args()
+    labels = dict(item.split("=", 1) for item in a.label)
+    groups = {}
+    for run in a.runs:
+        groups.setdefault(labels.get(run, method_of(run)), []).append(read_curve(run, a.metric))
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    for name, curves in sorted(groups.items()):
+        n = min(len(c[0]) for c in curves)
+        xs = curves[0][0][:n]
+        columns = [[c[1][i] for c in curves] for i in range(n)]
+        mean = [sum(col) / len(col) for col in columns]
+        ax.plot(xs, mean, label=f"{name} ({len(curves)} seed{'s' if len(curves) > 1 else ''})")
+        if len(curves) > 1:
+            ax.fill_between(xs, [min(c) for c in columns], [max(c) for c in columns], alpha=0.2)
+    ax.set_xlabel("environment steps (after warm-up)")
+    ax.set_ylabel(a.metric.replace("_", " "))
+    if a.title:
+        ax.set_title(a.title)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(a.out, dpi=110)
+    print(f"wrote {a.out}")
+
+
+if __name__ == "__main__":
+    main()
