@@ -1,0 +1,111 @@
+// `spirl train` end to end at toy scale: collect a small maze dataset, pretrain a small skill
+// model, then run SPiRL on the demo maze for a short fixed-seed budget. The trained policy's
+// return (steps spent at the goal) must clearly beat the untrained, prior-initialised one.
+
+#include "learner/sac/sac_trainer.h"
+
+#include <gtest/gtest.h>
+
+#include "actor/collect/maze_collector.h"
+#include "actor/collect/maze_dataset_meta.h"
+#include "common/dataset/dataset_writer.h"
+#include "common/io/temp_dir.h"
+#include "learner/pretrain/pretrainer.h"
+
+namespace spirl::learner {
+namespace {
+
+// A small skill model trained on 200 scripted maze episodes; shared by the tests below.
+class SacTrainerTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    auto dir = io::TempDirectory::Create("spirl_sac_");
+    ASSERT_TRUE(dir.ok());
+    dir_ = new io::TempDirectory(std::move(dir).value());
+    actor::MazeCollectOptions collect;
+    collect.num_episodes = 200;
+    collect.seed = 5;
+    const std::string data = dir_->File("maze.spirlds");
+    auto writer = dataset::DatasetWriter::Create(data, actor::MazeDatasetHeader(collect));
+    ASSERT_TRUE(writer.ok());
+    auto summary = actor::CollectMazeEpisodes(collect, [&](const dataset::Episode& e) { return (*writer)->Append(e); });
+    ASSERT_TRUE(summary.ok()) << summary.status().ToString();
+    ASSERT_TRUE((*writer)->Close().ok());
+    proto::PretrainConfig pretrain;
+    pretrain.set_dataset(data);
+    pretrain.mutable_run()->set_run_dir(dir_->File("skills"));
+    pretrain.mutable_run()->set_log_level("warn");
+    pretrain.mutable_model()->set_hidden(64);
+    pretrain.mutable_model()->set_prior_layers(3);
+    pretrain.set_steps(3000);
+    pretrain.set_batch_size(64);
+    pretrain.set_log_every(500);
+    pretrain.set_validation_every(3000);
+    pretrain.set_checkpoint_every(3000);
+    auto trainer = Pretrainer::Create(pretrain, false);
+    ASSERT_TRUE(trainer.ok()) << trainer.status().ToString();
+    ASSERT_TRUE((*trainer)->Run().ok());
+  }
+  static void TearDownTestSuite() { delete dir_; }
+
+  static proto::TrainConfig SmallTrainConfig(const std::string& run, proto::SacMethod method) {
+    proto::TrainConfig c;
+    c.set_skill_model(dir_->File("skills"));
+    c.mutable_run()->set_run_dir(dir_->File(run));
+    c.mutable_run()->set_seed(1);
+    c.mutable_run()->set_log_level("warn");
+    c.mutable_env()->set_layout("demo");
+    c.mutable_env()->set_episode_length(2000);
+    c.mutable_agent()->set_method(method);
+    c.mutable_agent()->set_batch_size(64);
+    c.mutable_agent()->add_critic_hidden(64);
+    c.mutable_agent()->add_critic_hidden(64);
+    c.set_warmup_transitions(400);
+    c.set_env_steps(60000);
+    c.set_eval_every(60000);
+    c.set_eval_episodes(6);
+    return c;
+  }
+
+  static io::TempDirectory* dir_;
+};
+io::TempDirectory* SacTrainerTest::dir_ = nullptr;
+
+TEST_F(SacTrainerTest, ShortSpirlRunOnTheDemoMazeBeatsTheUntrainedPolicy) {
+  auto trainer = SacTrainer::Create(SmallTrainConfig("spirl", proto::SPIRL));
+  ASSERT_TRUE(trainer.ok()) << trainer.status().ToString();
+  const EvalResult before = (*trainer)->Evaluate(/*deterministic=*/true, /*round=*/99);
+  auto after = (*trainer)->Run();
+  ASSERT_TRUE(after.ok()) << after.status().ToString();
+  EXPECT_GT(after->mean_return, before.mean_return + 50.0)
+      << "return before " << before.mean_return << " after " << after->mean_return;
+  EXPECT_GE(after->success_rate, before.success_rate);
+  RecordProperty("return_before", std::to_string(before.mean_return));
+  RecordProperty("return_after", std::to_string(after->mean_return));
+}
+
+TEST_F(SacTrainerTest, BaselineConfigsRun) {
+  for (proto::SacMethod method : {proto::SSP_NO_PRIOR, proto::FLAT_SAC}) {
+    proto::TrainConfig c = SmallTrainConfig(proto::SacMethod_Name(method), method);
+    c.set_env_steps(2000);
+    c.set_eval_every(2000);
+    c.set_eval_episodes(1);
+    c.set_warmup_transitions(200);
+    auto trainer = SacTrainer::Create(c);
+    ASSERT_TRUE(trainer.ok()) << trainer.status().ToString();
+    auto result = (*trainer)->Run();
+    ASSERT_TRUE(result.ok()) << proto::SacMethod_Name(method) << ": " << result.status().ToString();
+    EXPECT_GT((*trainer)->updates(), 0);
+  }
+}
+
+TEST_F(SacTrainerTest, MissingSkillModelIsReported) {
+  proto::TrainConfig c = SmallTrainConfig("missing", proto::SPIRL);
+  c.set_skill_model(dir_->File("nope"));
+  auto trainer = SacTrainer::Create(c);
+  ASSERT_FALSE(trainer.ok());
+  EXPECT_EQ(trainer.status().code(), StatusCode::kNotFound) << trainer.status().ToString();
+}
+
+}  // namespace
+}  // namespace spirl::learner
