@@ -99,9 +99,10 @@ TEST_F(SacTrainerTest, BaselineConfigsRun) {
   }
 }
 
-TEST_F(SacTrainerTest, MissingSkillModelIsReported) {
-  proto::TrainConfig c = SmallTrainConfig("missing", proto::SPIRL);
-  c.set_skill_model(dir_->File("nope"));
+TEST(SacTrainerConfigTest, MissingSkillModelIsReported) {
+  proto::TrainConfig c;
+  c.set_skill_model("/nonexistent/skills");
+  c.mutable_run()->set_run_dir("/tmp/unused");
   auto trainer = SacTrainer::Create(c);
   ASSERT_FALSE(trainer.ok());
   EXPECT_EQ(trainer.status().code(), StatusCode::kNotFound) << trainer.status().ToString();
