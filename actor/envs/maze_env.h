@@ -67,6 +67,9 @@ class MazeEnv : public Env {
   int step_count() const { return step_; }
   bool done() const { return step_ >= options_.episode_length; }
   const mjModel* model() const { return model_.get(); }
+  // The compiled model, to share with further environments on the same layout.
+  const SharedMjModel& shared_model() const { return model_; }
+  std::shared_ptr<const MazeLayout> shared_layout() const { return layout_; }
   const mjData* data() const { return data_.get(); }
 
  private:

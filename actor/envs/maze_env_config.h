@@ -4,6 +4,7 @@
 
 #include <memory>
 
+#include "actor/envs/env_batch.h"
 #include "actor/envs/maze_env.h"
 #include "common/status.h"
 #include "proto/maze.pb.h"
@@ -15,5 +16,10 @@ StatusOr<MazeEnvOptions> MazeEnvOptionsFromConfig(const proto::MazeEnvConfig& co
 
 // Resolves the config's layout (default "target40") and creates the environment.
 StatusOr<std::unique_ptr<MazeEnv>> MakeMazeEnv(const proto::MazeEnvConfig& config);
+
+// `num_envs` environments on the config's layout, sharing the layout and one compiled
+// model, in an EnvBatch (auto-reset on). kInvalidArgument when num_envs < 1.
+StatusOr<std::unique_ptr<EnvBatch>> MakeMazeEnvBatch(const proto::MazeEnvConfig& config,
+                                                     int num_envs);
 
 }  // namespace spirl::actor

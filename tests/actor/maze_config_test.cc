@@ -34,6 +34,26 @@ TEST(MazeEnvConfigTest, RejectsBadValuesAndUnknownLayouts) {
   EXPECT_EQ(MakeMazeEnv(layout).status().code(), StatusCode::kNotFound);
 }
 
+TEST(MazeEnvConfigTest, BatchSharesOneModelAndLayoutAcrossEnvironments) {
+  for (auto physics : {proto::MAZE_WALL_PHYSICS_LOCAL, proto::MAZE_WALL_PHYSICS_FULL}) {
+    proto::MazeEnvConfig config;
+    config.set_layout("demo");
+    config.set_physics(physics);
+    auto batch = MakeMazeEnvBatch(config, 3);
+    ASSERT_TRUE(batch.ok()) << batch.status().ToString();
+    ASSERT_EQ((*batch)->size(), 3);
+    const auto& a = static_cast<MazeEnv&>((*batch)->env(0));
+    const auto& c = static_cast<MazeEnv&>((*batch)->env(2));
+    EXPECT_EQ(a.model(), c.model());
+    EXPECT_EQ(&a.layout(), &c.layout());
+    EXPECT_NE(a.data(), c.data());
+    (*batch)->ResetAll(1);
+    (*batch)->Step(std::vector<float>(6, 0.5f));
+  }
+  EXPECT_EQ(MakeMazeEnvBatch(proto::MazeEnvConfig(), 0).status().code(),
+            StatusCode::kInvalidArgument);
+}
+
 TEST(MazeCollectConfigTest, ShippedCollectConfigEqualsTheBuiltInDefaults) {
   auto config = config::LoadTextConfig<proto::MazeCollectConfig>(
       std::string(SPIRL_SOURCE_DIR) + "/deploy/configs/maze_collect.pbtxt");
