@@ -8,6 +8,7 @@
 #include "cli/command_registry.h"
 #include "common/config/text_config.h"
 #include "common/logging/logging.h"
+#include "learner/pretrain/flat_prior_trainer.h"
 #include "learner/pretrain/pretrainer.h"
 
 namespace spirl::cli {
@@ -19,6 +20,7 @@ void OnSignal(int) { g_stop.store(true); }
 struct PretrainFlags {
   std::string config_path;
   bool resume = false;
+  bool flat = false;
   std::string dataset, run_dir;
   uint64_t steps = 0;
   int64_t seed = -1;
@@ -39,11 +41,32 @@ int RunPretrain(const PretrainFlags& flags) {
   if (flags.steps > 0) config.set_steps(flags.steps);
   if (flags.seed >= 0) config.mutable_run()->set_seed(static_cast<uint64_t>(flags.seed));
   if (config.dataset().empty()) config.set_dataset("data/maze.spirlds");
-  if (config.run().run_dir().empty()) config.mutable_run()->set_run_dir("runs/pretrain");
+  if (flags.flat) config.set_flat(true);
+  if (config.run().run_dir().empty()) config.mutable_run()->set_run_dir(config.flat() ? "runs/flat_prior" : "runs/pretrain");
   if (Status s = logging::InitLogging(config.run().log_level().empty() ? "info" : config.run().log_level(), "pretrain");
       !s.ok()) {
     std::fprintf(stderr, "spirl pretrain: %s\n", s.ToString().c_str());
     return kExitUsage;
+  }
+  if (config.flat()) {
+    if (flags.resume) {
+      std::fprintf(stderr, "spirl pretrain: --resume is not supported in flat mode\n");
+      return kExitUsage;
+    }
+    auto flat = learner::FlatPriorTrainer::Create(config);
+    if (!flat.ok()) {
+      std::fprintf(stderr, "spirl pretrain: %s\n", flat.status().ToString().c_str());
+      return flat.status().code() == StatusCode::kInvalidArgument ? kExitUsage : kExitFailure;
+    }
+    std::signal(SIGINT, OnSignal);
+    std::signal(SIGTERM, OnSignal);
+    auto nll = (*flat)->Run(&g_stop);
+    if (!nll.ok()) {
+      std::fprintf(stderr, "spirl pretrain: %s\n", nll.status().ToString().c_str());
+      return kExitFailure;
+    }
+    std::printf("{\"run_dir\":\"%s\",\"flat\":true,\"val_nll\":%.5f}\n", config.run().run_dir().c_str(), *nll);
+    return kExitOk;
   }
   auto trainer = learner::Pretrainer::Create(config, flags.resume);
   if (!trainer.ok()) {
@@ -77,6 +100,9 @@ SPIRL_REGISTER_COMMAND(
                       "PretrainConfig (.pbtxt); omitted = reference defaults on data/maze.spirlds")
           ->check(CLI::ExistingFile);
       app->add_flag("--resume", flags->resume, "Continue the run in run_dir from its checkpoint, exactly");
+      app->add_flag("--flat", flags->flat,
+                    "Flat mode: learn a flat action prior p(a|s) (= behaviour cloning) instead of skills; "
+                    "default run dir runs/flat_prior");
       app->add_option("--dataset", flags->dataset, "Override the config's dataset path");
       app->add_option("--run-dir", flags->run_dir, "Override run.run_dir (default runs/pretrain)");
       app->add_option("--steps", flags->steps, "Override the number of optimisation steps");

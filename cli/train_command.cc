@@ -18,7 +18,7 @@ std::atomic<bool> g_stop{false};
 void OnSignal(int) { g_stop.store(true); }
 
 struct TrainFlags {
-  std::string config_path, skill_model, run_dir, layout, method;
+  std::string config_path, skill_model, flat_prior, run_dir, layout, method;
   uint64_t env_steps = 0, eval_every = 0;
   uint32_t warmup = 0;
   int64_t seed = -1;
@@ -36,6 +36,8 @@ int RunTrain(const TrainFlags& flags) {
   }
   if (!flags.skill_model.empty()) config.set_skill_model(flags.skill_model);
   if (config.skill_model().empty()) config.set_skill_model("runs/pretrain");
+  if (!flags.flat_prior.empty()) config.set_flat_prior(flags.flat_prior);
+  if (config.flat_prior().empty()) config.set_flat_prior("runs/flat_prior");
   if (!flags.run_dir.empty()) config.mutable_run()->set_run_dir(flags.run_dir);
   if (config.run().run_dir().empty()) config.mutable_run()->set_run_dir("runs/train");
   if (!flags.layout.empty()) config.mutable_env()->set_layout(flags.layout);
@@ -45,10 +47,12 @@ int RunTrain(const TrainFlags& flags) {
   if (flags.seed >= 0) config.mutable_run()->set_seed(static_cast<uint64_t>(flags.seed));
   if (!flags.method.empty()) {
     static const std::map<std::string, proto::SacMethod> kMethods = {
-        {"spirl", proto::SPIRL}, {"ssp", proto::SSP_NO_PRIOR}, {"sac", proto::FLAT_SAC}};
+        {"spirl", proto::SPIRL},           {"ssp", proto::SSP_NO_PRIOR}, {"sac", proto::FLAT_SAC},
+        {"flat-prior", proto::FLAT_PRIOR}, {"bc-sac", proto::BC_SAC}};
     auto it = kMethods.find(flags.method);
     if (it == kMethods.end()) {
-      std::fprintf(stderr, "spirl train: --method must be spirl, ssp or sac, got '%s'\n", flags.method.c_str());
+      std::fprintf(stderr, "spirl train: --method must be spirl, ssp, sac, flat-prior or bc-sac, got '%s'\n",
+                   flags.method.c_str());
       return kExitUsage;
     }
     config.mutable_agent()->set_method(it->second);
@@ -86,7 +90,11 @@ SPIRL_REGISTER_COMMAND(
       app->add_option("--skill-model", flags->skill_model, "`spirl pretrain` run dir (default runs/pretrain)");
       app->add_option("--run-dir", flags->run_dir, "Override run.run_dir (default runs/train)");
       app->add_option("--layout", flags->layout, "Override env.layout (built-in name, random:RxC:SEED, or file)");
-      app->add_option("--method", flags->method, "spirl (default), ssp (skill space, N(0,I) prior) or sac (flat)");
+      app->add_option("--flat-prior", flags->flat_prior,
+                      "`spirl pretrain --flat` run dir for flat-prior / bc-sac (default runs/flat_prior)");
+      app->add_option("--method", flags->method,
+                      "spirl (default), ssp (skill space, N(0,I) prior), sac (flat, entropy), flat-prior (flat, KL to "
+                      "p(a|s)) or bc-sac (flat, entropy, BC-initialised policy)");
       app->add_option("--env-steps", flags->env_steps, "Environment steps after warm-up (default 300000)");
       app->add_option("--eval-every", flags->eval_every, "Environment steps between evaluations (default 20000)");
       app->add_option("--warmup", flags->warmup, "Warm-up transitions before updates (default 5000)");

@@ -52,26 +52,37 @@ void InitialisePolicyFromPrior(model::SkillPriorNet* prior, model::SkillPriorNet
 }  // namespace
 
 StatusOr<std::unique_ptr<SacAgent>> SacAgent::Create(const proto::SacAgentConfig& config, const actor::ObsSpec& spec,
-                                                     int env_action_dim, model::SkillModel* skill_model,
-                                                     uint64_t seed) {
-  const bool skills = IsSkillMethod(config.method());
+                                                     int env_action_dim, model::SkillModel* skill_model, uint64_t seed,
+                                                     model::SkillPriorNet* flat_prior,
+                                                     const proto::SkillModelConfig* flat_prior_config) {
+  const proto::SacMethod method = config.method();
+  const bool skills = IsSkillMethod(method);
   if (skills && skill_model == nullptr) return InvalidArgumentError("skill-space SAC needs a pretrained skill model");
+  if (UsesFlatPrior(method) && (flat_prior == nullptr || flat_prior_config == nullptr)) {
+    return InvalidArgumentError(proto::SacMethod_Name(method) + " needs a flat prior (`spirl pretrain --flat`)");
+  }
   const int action_dim = skills ? static_cast<int>(skill_model->config().latent_dim()) : env_action_dim;
   auto agent = std::unique_ptr<SacAgent>(new SacAgent(config, action_dim));
   nn::Rng rng = nn::Rng(seed).Fork("agent_init");
 
   SPIRL_ASSIGN_OR_RETURN(agent->critic_select_, actor::ObsSelector::Create(spec, Names(config.critic_obs_parts())));
   agent->critic_dim_ = agent->critic_select_.dim();
-  if (skills) {
-    const auto& mc = skill_model->config();
+  if (HasPriorShapedPolicy(method)) {
+    // The policy copies the architecture (and, except for SSP, the weights) of the prior it
+    // is regularised towards or initialised from: the skill prior, or the flat p(a|s).
+    const proto::SkillModelConfig& mc = skills ? skill_model->config() : *flat_prior_config;
+    model::SkillPriorNet* prior = skills ? &skill_model->prior() : flat_prior;
     auto prior_select = actor::ObsSelector::Create(spec, Names(mc.prior_obs_parts()));
-    if (!prior_select.ok()) return prior_select.status().WithContext("skill model prior_obs_parts");
+    if (!prior_select.ok()) return prior_select.status().WithContext("prior_obs_parts of the pretrained prior");
     agent->prior_select_ = *prior_select;
     agent->prior_dim_ = agent->prior_select_.dim();
-    if (agent->prior_dim_ != skill_model->dims().prior_input_dim) {
+    if (agent->prior_dim_ != prior->input_dim()) {
       return InvalidArgumentError("environment prior input has " + std::to_string(agent->prior_dim_) +
-                                  " dims, the skill model's prior expects " +
-                                  std::to_string(skill_model->dims().prior_input_dim));
+                                  " dims, the pretrained prior expects " + std::to_string(prior->input_dim()));
+    }
+    if (prior->latent_dim() != action_dim) {
+      return InvalidArgumentError("the pretrained prior models " + std::to_string(prior->latent_dim()) +
+                                  " dims, the agent acts in " + std::to_string(action_dim));
     }
     if (config.policy_extra_obs_parts_size() > 0) {
       auto extra = actor::ObsSelector::Create(spec, Names(config.policy_extra_obs_parts()));
@@ -84,11 +95,10 @@ StatusOr<std::unique_ptr<SacAgent>> SacAgent::Create(const proto::SacAgentConfig
     auto policy = std::make_unique<model::SkillPriorNet>("policy", policy_config, agent->prior_dim_ + agent->extra_dim_,
                                                          &rng);
     agent->skill_policy_ = policy.get();
-    agent->prior_ = &skill_model->prior();
+    agent->prior_ = prior;
     agent->prior_->SetTrainable(false);
-    if (config.method() == proto::SPIRL) InitialisePolicyFromPrior(agent->prior_, policy.get());
+    if (method != proto::SSP_NO_PRIOR) InitialisePolicyFromPrior(agent->prior_, policy.get());
     agent->policy_ = std::move(policy);
-    agent->target_divergence_ = config.has_target_divergence() ? config.target_divergence() : 1.0f;
   } else {
     SPIRL_ASSIGN_OR_RETURN(agent->prior_select_, actor::ObsSelector::Create(spec, Names(config.policy_extra_obs_parts())));
     agent->prior_dim_ = agent->prior_select_.dim();
@@ -102,9 +112,11 @@ StatusOr<std::unique_ptr<SacAgent>> SacAgent::Create(const proto::SacAgentConfig
         &rng);
     agent->flat_policy_ = policy.get();
     agent->policy_ = std::move(policy);
-    agent->target_divergence_ =
-        config.has_target_divergence() ? config.target_divergence() : -static_cast<float>(action_dim);
   }
+  const bool entropy = method == proto::FLAT_SAC || method == proto::BC_SAC;
+  agent->target_divergence_ = config.has_target_divergence() ? config.target_divergence()
+                              : entropy                      ? -static_cast<float>(action_dim)
+                                                             : 1.0f;
   for (int i = 0; i < 2; ++i) {
     const int in = agent->critic_dim_ + action_dim;
     agent->critics_.push_back(std::make_unique<nn::Mlp>("critic" + std::to_string(i), CriticSpec(in, config), &rng));
@@ -119,6 +131,8 @@ StatusOr<std::unique_ptr<SacAgent>> SacAgent::Create(const proto::SacAgentConfig
   agent->alpha_optimizer_ = std::make_unique<optim::Adam>(nn::ParameterList{&agent->log_alpha_}, adam);
   return agent;
 }
+
+float SacAgent::ActionScale() const { return IsSkillMethod(config_.method()) ? config_.skill_scale() : 1.0f; }
 
 double SacAgent::alpha() const { return std::exp(static_cast<double>(log_alpha_.value(0, 0))); }
 
@@ -147,7 +161,8 @@ SacAgent::PolicyOutput SacAgent::EvaluatePolicy(nn::Tape& tape, const nn::Matrix
                                                                                     bounds);
   const nn::KlClamp clamp{true, -config_.kl_clamp(), config_.kl_clamp()};
   PolicyOutput out{pi, {}, {}};
-  if (config_.method() == proto::FLAT_SAC) {
+  const proto::SacMethod method = config_.method();
+  if (method == proto::FLAT_SAC || method == proto::BC_SAC) {
     nn::TanhGaussian squashed{pi, 1.0f};
     nn::TanhSample sample = squashed.Sample(tape, rng);
     out.action = sample.z;
@@ -155,8 +170,8 @@ SacAgent::PolicyOutput SacAgent::EvaluatePolicy(nn::Tape& tape, const nn::Matrix
     return out;
   }
   nn::Var u = pi.Sample(tape, rng);
-  out.action = nn::Scale(nn::Tanh(u), config_.skill_scale());
-  if (config_.method() == proto::SPIRL) {
+  out.action = nn::Scale(nn::Tanh(u), ActionScale());
+  if (method == proto::SPIRL || method == proto::FLAT_PRIOR) {
     model::PriorDistribution prior =
         prior_->Forward(tape, tape.Constant(Select(prior_select_, obs)), /*training=*/false);
     out.divergence = nn::SampledKl(pi, nn::LogProbFn([&prior](const nn::Var& x) { return prior.LogProb(x); }),
@@ -180,8 +195,7 @@ nn::Vector SacAgent::Act(std::span<const float> obs, nn::Rng* rng, bool determin
                             ? skill_policy_->Forward(tape, in, false).gaussian()
                             : nn::DiagGaussian::FromMeanLogStd(flat_policy_->Forward(tape, in, false));
   nn::Var u = deterministic ? pi.mean : pi.Sample(tape, rng);
-  const float scale = config_.method() == proto::FLAT_SAC ? 1.0f : config_.skill_scale();
-  return nn::Scale(nn::Tanh(u), scale).value().col(0);
+  return nn::Scale(nn::Tanh(u), ActionScale()).value().col(0);
 }
 
 nn::Matrix SacAgent::Divergence(const nn::Matrix& obs, nn::Rng* rng) {

@@ -3,7 +3,9 @@
 //   skill methods: pi(u|s) Gaussian, executed z = c tanh(u); D(s) = KL(pi(.|s) || p(.|s))
 //     estimated from kl_samples reparameterised draws of u, clamped (p = learned prior for
 //     SPIRL, N(0, I) for SSP_NO_PRIOR).
-//   flat SAC: pi(u|s) over actions, a = tanh(u); D(s) = log pi(a|s) (minus the entropy).
+//   flat methods: pi(u|s) over actions, a = tanh(u). FLAT_SAC and BC_SAC (policy initialised
+//     from the behaviour-cloned p(a|s)): D(s) = log pi(a|s), minus the entropy. FLAT_PRIOR:
+//     D(s) = KL(pi || p(a|s)) in u-space, estimated as for skills.
 // Update (one batch): alpha <- towards target divergence; policy: E[-min Q(s, a~pi) +
 // alpha D(s)]; critics: 0.5 MSE to y = R + gamma (1 - done)(min Qbar(s', a') - alpha D(s'));
 // then Polyak targets. The update does not care where its batch came from.
@@ -34,9 +36,11 @@ class SacAgent {
  public:
   // `config` must be resolved (ResolveSacAgentConfig). Skill methods need `skill_model`
   // (its prior is the KL target and the policy's initialisation; it is not modified);
-  // flat SAC takes `env_action_dim` instead.
+  // FLAT_PRIOR and BC_SAC need `flat_prior` (the same roles in action space).
   static StatusOr<std::unique_ptr<SacAgent>> Create(const proto::SacAgentConfig& config, const actor::ObsSpec& obs_spec,
-                                                    int env_action_dim, model::SkillModel* skill_model, uint64_t seed);
+                                                    int env_action_dim, model::SkillModel* skill_model, uint64_t seed,
+                                                    model::SkillPriorNet* flat_prior = nullptr,
+                                                    const proto::SkillModelConfig* flat_prior_config = nullptr);
 
   // The action to execute for one full observation: the skill z (skill methods) or the
   // environment action (flat); deterministic = the policy mean, squashed.
@@ -71,6 +75,8 @@ class SacAgent {
   // Samples u ~ pi(s) (reparameterised) and computes D(s) on `tape`.
   PolicyOutput EvaluatePolicy(nn::Tape& tape, const nn::Matrix& obs, nn::Rng* rng);
   nn::Var Q(nn::Tape& tape, nn::Mlp& critic, const nn::Var& critic_in, const nn::Var& action);
+  // Executed action = scale * tanh(u): the skill scale, or 1 for environment actions.
+  float ActionScale() const;
 
   proto::SacAgentConfig config_;
   int action_dim_;
@@ -80,7 +86,7 @@ class SacAgent {
   std::unique_ptr<nn::Module> policy_;    // SkillPriorNet (skills) or Mlp (flat)
   model::SkillPriorNet* skill_policy_ = nullptr;
   nn::Mlp* flat_policy_ = nullptr;
-  model::SkillPriorNet* prior_ = nullptr;  // frozen, owned by the skill model (SPIRL only)
+  model::SkillPriorNet* prior_ = nullptr;  // frozen KL target / initialisation, owned by the caller
   std::vector<std::unique_ptr<nn::Mlp>> critics_, targets_;
   nn::Parameter log_alpha_{"alpha/log_alpha", 1, 1};
   std::unique_ptr<optim::Adam> policy_optimizer_, critic_optimizer_, alpha_optimizer_;

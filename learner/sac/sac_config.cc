@@ -4,7 +4,9 @@
 
 namespace spirl::learner {
 
-bool IsSkillMethod(proto::SacMethod method) { return method != proto::FLAT_SAC; }
+bool IsSkillMethod(proto::SacMethod method) { return method == proto::SPIRL || method == proto::SSP_NO_PRIOR; }
+bool UsesFlatPrior(proto::SacMethod method) { return method == proto::FLAT_PRIOR || method == proto::BC_SAC; }
+bool HasPriorShapedPolicy(proto::SacMethod method) { return method != proto::FLAT_SAC; }
 
 void ResolveSacAgentConfig(proto::SacAgentConfig* c, config::ConfigErrors errors) {
   if (c->method() == proto::SAC_METHOD_DEFAULT) c->set_method(proto::SPIRL);
@@ -24,7 +26,7 @@ void ResolveSacAgentConfig(proto::SacAgentConfig* c, config::ConfigErrors errors
   if (c->kl_samples() == 0) c->set_kl_samples(10);
   if (c->kl_clamp() == 0) c->set_kl_clamp(100.0f);
   if (c->skill_scale() == 0) c->set_skill_scale(2.0f);
-  if (c->policy_extra_obs_parts().empty() && !c->no_policy_extra_obs() && IsSkillMethod(c->method())) {
+  if (c->policy_extra_obs_parts().empty() && !c->no_policy_extra_obs() && HasPriorShapedPolicy(c->method())) {
     c->add_policy_extra_obs_parts("position");
   }
   errors.RequireInRange("gamma", c->gamma(), 0.0f, 1.0f);
@@ -43,6 +45,7 @@ Status ValidateTrainConfig(proto::TrainConfig* c) {
   config::ValidateRunConfig(c->mutable_run(), errors.Nested("run"));
   ResolveSacAgentConfig(c->mutable_agent(), errors.Nested("agent"));
   if (IsSkillMethod(c->agent().method())) errors.RequireNonEmpty("skill_model", c->skill_model());
+  if (UsesFlatPrior(c->agent().method())) errors.RequireNonEmpty("flat_prior", c->flat_prior());
   if (c->env().layout().empty()) c->mutable_env()->set_layout("demo");
   if (c->env_steps() == 0) c->set_env_steps(300000);
   if (c->warmup_transitions() == 0) c->set_warmup_transitions(5000);

@@ -13,6 +13,8 @@ void ResolveSacAgentConfig(proto::SacAgentConfig* config, config::ConfigErrors e
 // The whole `spirl train` config.
 Status ValidateTrainConfig(proto::TrainConfig* config);
 
-bool IsSkillMethod(proto::SacMethod method);
+bool IsSkillMethod(proto::SacMethod method);      // acts in skill space (needs a skill model)
+bool UsesFlatPrior(proto::SacMethod method);      // needs a flat-mode pretrained p(a|s)
+bool HasPriorShapedPolicy(proto::SacMethod method);  // policy = prior architecture (BatchNorm MLP)
 
 }  // namespace spirl::learner

@@ -30,6 +30,9 @@ StatusOr<std::unique_ptr<SacTrainer>> SacTrainer::Create(proto::TrainConfig conf
   if (skills) {
     SPIRL_ASSIGN_OR_RETURN(t->skill_, LoadSkillModel(t->config_.skill_model()));
   }
+  if (UsesFlatPrior(t->config_.agent().method())) {
+    SPIRL_ASSIGN_OR_RETURN(t->flat_prior_, LoadFlatPrior(t->config_.flat_prior()));
+  }
   SPIRL_ASSIGN_OR_RETURN(t->env_, actor::MakeMazeEnv(t->config_.env()));
   SPIRL_ASSIGN_OR_RETURN(t->eval_env_, actor::MakeMazeEnv(t->config_.env()));
   const actor::ObsSpec& spec = t->env_->observation_spec();
@@ -37,8 +40,10 @@ StatusOr<std::unique_ptr<SacTrainer>> SacTrainer::Create(proto::TrainConfig conf
     SPIRL_ASSIGN_OR_RETURN(SkillExecutor executor, SkillExecutor::Create(t->skill_.model.get(), spec));
     t->executor_ = std::make_unique<SkillExecutor>(std::move(executor));
   }
-  SPIRL_ASSIGN_OR_RETURN(t->agent_, SacAgent::Create(t->config_.agent(), spec, t->env_->action_spec().dim,
-                                                     t->skill_.model.get(), t->config_.run().seed()));
+  SPIRL_ASSIGN_OR_RETURN(
+      t->agent_, SacAgent::Create(t->config_.agent(), spec, t->env_->action_spec().dim, t->skill_.model.get(),
+                                  t->config_.run().seed(), t->flat_prior_.net.get(),
+                                  t->flat_prior_.net ? &t->flat_prior_.spec.model() : nullptr));
   t->replay_ = std::make_unique<replay::TransitionRing>(static_cast<int64_t>(t->config_.replay_capacity()), spec.dim,
                                                         t->agent_->action_dim());
   std::error_code ec;

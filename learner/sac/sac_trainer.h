@@ -13,6 +13,7 @@
 #include <string>
 
 #include "actor/envs/maze_env.h"
+#include "learner/pretrain/flat_prior_trainer.h"
 #include "learner/pretrain/skill_executor.h"
 #include "learner/pretrain/skill_model_io.h"
 #include "learner/sac/sac_agent.h"
@@ -55,6 +56,7 @@ class SacTrainer {
   proto::TrainConfig config_;
   nn::Rng root_;
   LoadedSkillModel skill_;
+  LoadedFlatPrior flat_prior_;
   std::unique_ptr<SkillExecutor> executor_;
   std::unique_ptr<actor::MazeEnv> env_, eval_env_;
   std::unique_ptr<SacAgent> agent_;

@@ -7,6 +7,7 @@
 
 #include "common/config/config_errors.h"
 #include "common/model/skill_model_config.h"
+#include "learner/pretrain/flat_prior_trainer.h"
 #include "learner/sac/sac_config.h"
 
 namespace spirl::learner {
@@ -145,6 +146,34 @@ TEST(SacAgentTest, CriticsFitAFixedTargetOverUpdates) {
   double last = first;
   for (int i = 0; i < 300; ++i) last = agent->Update(b, &rng).critic_loss;
   EXPECT_LT(last, 0.1 * first);
+}
+
+}  // namespace
+}  // namespace spirl::learner
+
+namespace spirl::learner {
+namespace {
+
+TEST(FlatPriorTest, AtanhActionsInvertsTanhAndStaysFiniteOnTheBounds) {
+  nn::Matrix a(1, 4);
+  a << -1.0f, -0.5f, 0.25f, 1.0f;
+  const nn::Matrix u = AtanhActions(a);
+  EXPECT_TRUE(u.allFinite());
+  EXPECT_NEAR(std::tanh(u(0, 1)), -0.5f, 1e-6);
+  EXPECT_NEAR(std::tanh(u(0, 2)), 0.25f, 1e-6);
+  EXPECT_NEAR(std::tanh(u(0, 3)), 0.999f, 1e-6);
+}
+
+TEST(SacAgentTest, FlatPriorMethodsNeedAFlatPrior) {
+  actor::ObsSpec spec;
+  spec.Add("position", 2);
+  proto::SacAgentConfig c;
+  c.set_method(proto::FLAT_PRIOR);
+  config::ConfigErrors errors;
+  ResolveSacAgentConfig(&c, errors);
+  auto agent = SacAgent::Create(c, spec, 2, nullptr, 1);
+  ASSERT_FALSE(agent.ok());
+  EXPECT_NE(agent.status().message().find("flat prior"), std::string::npos) << agent.status().ToString();
 }
 
 }  // namespace

@@ -10,6 +10,7 @@
 #include "actor/collect/maze_dataset_meta.h"
 #include "common/dataset/dataset_writer.h"
 #include "common/io/temp_dir.h"
+#include "learner/pretrain/flat_prior_trainer.h"
 #include "learner/pretrain/pretrainer.h"
 
 namespace spirl::learner {
@@ -45,12 +46,26 @@ class SacTrainerTest : public ::testing::Test {
     auto trainer = Pretrainer::Create(pretrain, false);
     ASSERT_TRUE(trainer.ok()) << trainer.status().ToString();
     ASSERT_TRUE((*trainer)->Run().ok());
+    // The flat p(a|s) of the flat-prior and BC + SAC baselines.
+    pretrain.set_flat(true);
+    pretrain.mutable_run()->set_run_dir(dir_->File("flat"));
+    pretrain.set_steps(1000);
+    pretrain.set_validation_every(1000);
+    pretrain.set_checkpoint_every(1000);
+    auto flat = FlatPriorTrainer::Create(pretrain);
+    ASSERT_TRUE(flat.ok()) << flat.status().ToString();
+    const double untrained = (*flat)->ValidationNll();
+    auto trained = (*flat)->Run();
+    ASSERT_TRUE(trained.ok()) << trained.status().ToString();
+    flat_nll_before_ = untrained;
+    flat_nll_after_ = *trained;
   }
   static void TearDownTestSuite() { delete dir_; }
 
   static proto::TrainConfig SmallTrainConfig(const std::string& run, proto::SacMethod method) {
     proto::TrainConfig c;
     c.set_skill_model(dir_->File("skills"));
+    c.set_flat_prior(dir_->File("flat"));
     c.mutable_run()->set_run_dir(dir_->File(run));
     c.mutable_run()->set_seed(1);
     c.mutable_run()->set_log_level("warn");
@@ -68,8 +83,19 @@ class SacTrainerTest : public ::testing::Test {
   }
 
   static io::TempDirectory* dir_;
+  static double flat_nll_before_, flat_nll_after_;
 };
 io::TempDirectory* SacTrainerTest::dir_ = nullptr;
+double SacTrainerTest::flat_nll_before_ = 0;
+double SacTrainerTest::flat_nll_after_ = 0;
+
+TEST_F(SacTrainerTest, FlatPriorLearnsTheDatasetActions) {
+  // Behaviour cloning of the scripted controller: the validation NLL of u = atanh(a) drops.
+  EXPECT_LT(flat_nll_after_, flat_nll_before_ - 1.0) << flat_nll_before_ << " -> " << flat_nll_after_;
+  auto loaded = LoadFlatPrior(dir_->File("flat"));
+  ASSERT_TRUE(loaded.ok()) << loaded.status().ToString();
+  EXPECT_EQ(loaded->spec.model().latent_dim(), 2u);
+}
 
 TEST_F(SacTrainerTest, ShortSpirlRunOnTheDemoMazeBeatsTheUntrainedPolicy) {
   auto trainer = SacTrainer::Create(SmallTrainConfig("spirl", proto::SPIRL));
@@ -85,7 +111,7 @@ TEST_F(SacTrainerTest, ShortSpirlRunOnTheDemoMazeBeatsTheUntrainedPolicy) {
 }
 
 TEST_F(SacTrainerTest, BaselineConfigsRun) {
-  for (proto::SacMethod method : {proto::SSP_NO_PRIOR, proto::FLAT_SAC}) {
+  for (proto::SacMethod method : {proto::SSP_NO_PRIOR, proto::FLAT_SAC, proto::FLAT_PRIOR, proto::BC_SAC}) {
     proto::TrainConfig c = SmallTrainConfig(proto::SacMethod_Name(method), method);
     c.set_env_steps(2000);
     c.set_eval_every(2000);
