@@ -57,9 +57,11 @@ def main():
         groups.setdefault(labels.get(run, method_of(run)), []).append(read_curve(run, a.metric))
     fig, ax = plt.subplots(figsize=(7, 4.2))
     for name, curves in sorted(groups.items()):
-        n = min(len(c[0]) for c in curves)
-        xs = curves[0][0][:n]
-        columns = [[c[1][i] for c in curves] for i in range(n)]
+        # Evaluation points every run of the group has (runs may evaluate at other intervals).
+        xs = sorted(set.intersection(*(set(c[0]) for c in curves)))
+        if not xs:
+            sys.exit(f"runs of '{name}' share no evaluation step")
+        columns = [[dict(zip(*c))[x] for c in curves] for x in xs]
         mean = [sum(col) / len(col) for col in columns]
         ax.plot(xs, mean, label=f"{name} ({len(curves)} seed{'s' if len(curves) > 1 else ''})")
         if len(curves) > 1:
