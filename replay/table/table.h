@@ -1,0 +1,128 @@
+#pragma once
+// Table: the replay table, composed as in Reverb. Items (an opaque payload, e.g. a
+// serialised transition, plus a priority) are stored under keys the table assigns,
+// 1, 2, 3, ...; a sampler selector chooses what Sample returns, a remover selector chooses
+// what is evicted when the table is at capacity, and a rate limiter gates inserts and samples.
+// Data flow: Insert -> [rate limiter] -> evict via remover if full -> items + both selectors;
+// Sample -> [rate limiter] -> sampler -> shared payloads.
+
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <span>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "common/nn/random.h"
+#include "common/status.h"
+#include "replay/table/item_selector.h"
+#include "replay/table/rate_limiter.h"
+
+namespace spirl::replay {
+
+struct TableOptions {
+  std::string name = "replay";
+  int64_t capacity = 0;  // items; the remover evicts beyond it
+  RateLimiterOptions rate_limiter;
+  uint64_t seed = 0;  // the sampler's random stream
+
+  // Errors (InvalidArgument): capacity < 1; an invalid rate limiter; capacity below
+  // min_size_to_sample (sampling could never start).
+  Status Validate() const;
+};
+
+// One drawn item. The payload is shared with the table (immutable), so sampling copies no
+// bytes under the lock.
+struct SampledItem {
+  Key key = 0;
+  std::shared_ptr<const std::string> payload;
+  double probability = 0.0;  // the chance this key had in its draw (importance weights)
+  int64_t table_size = 0;    // items in the table at the draw
+  double priority = 0.0;
+  int64_t times_sampled = 0;  // including this draw
+};
+
+struct KeyPriority {
+  Key key = 0;
+  double priority = 0.0;
+};
+
+struct TableStats {
+  int64_t size = 0;
+  int64_t capacity = 0;
+  int64_t inserts = 0;    // items ever inserted
+  int64_t samples = 0;    // items ever drawn
+  int64_t evictions = 0;  // items removed to make room
+  int64_t updates = 0;    // priorities changed
+};
+
+// Threading: thread-safe; every public method may be called from any thread, and Insert and
+// Sample block (releasing the lock) until the rate limiter allows them or their deadline
+// passes. Close() releases blocked callers; destroy only after every call has returned.
+class Table {
+ public:
+  // Errors: options.Validate()'s.
+  static StatusOr<std::unique_ptr<Table>> Create(TableOptions options,
+                                                 std::unique_ptr<ItemSelector> sampler,
+                                                 std::unique_ptr<ItemSelector> remover);
+  Table(const Table&) = delete;
+  Table& operator=(const Table&) = delete;
+
+  // Stores `payload` under the next key and returns the key, first evicting the remover's
+  // choice when the table is full. Errors: InvalidArgument for a negative, NaN or infinite
+  // priority (or one the sampler cannot weigh); Unavailable when the rate limiter still
+  // forbids the insert at `deadline`; Cancelled once the table is closed.
+  StatusOr<Key> Insert(std::string payload, double priority, Deadline deadline);
+
+  // Draws `num_items` items (with replacement) from the sampler, waiting on the rate
+  // limiter item by item so inserts can interleave. Errors: InvalidArgument for
+  // num_items < 1; Unavailable when the whole batch is not drawn by `deadline`; Cancelled
+  // once the table is closed. On an error the items drawn so far are dropped but stay
+  // counted as samples (they consumed the samples-per-insert budget).
+  StatusOr<std::vector<SampledItem>> Sample(int64_t num_items, Deadline deadline);
+
+  // Sets new priorities; keys no longer in the table (evicted since they were sampled) are
+  // skipped. Returns how many were applied. Errors: InvalidArgument for a bad priority
+  // (nothing is applied); Cancelled once the table is closed.
+  StatusOr<int64_t> UpdatePriorities(std::span<const KeyPriority> updates);
+
+  // Closes the table for good: blocked and later Insert/Sample/UpdatePriorities return
+  // Cancelled. Idempotent.
+  void Close();
+
+  bool closed() const;
+  int64_t size() const;
+  TableStats stats() const;
+  const std::string& name() const { return options_.name; }
+  std::string DebugString() const;
+
+ private:
+  struct Item {
+    std::shared_ptr<const std::string> payload;
+    double priority = 0.0;
+    int64_t times_sampled = 0;
+  };
+
+  Table(TableOptions options, std::unique_ptr<ItemSelector> sampler,
+        std::unique_ptr<ItemSelector> remover);
+
+  StatusOr<Key> InsertLocked(std::shared_ptr<const std::string> payload, double priority);
+  void EvictLocked();
+  void DeleteLocked(Key key);
+  void SampleLocked(int64_t count, std::vector<SampledItem>* out);
+  Status ClosedErrorLocked() const;
+
+  const TableOptions options_;
+  mutable std::mutex mu_;
+  std::unique_ptr<ItemSelector> sampler_;
+  std::unique_ptr<ItemSelector> remover_;
+  RateLimiter rate_limiter_;
+  nn::Rng rng_;
+  std::unordered_map<Key, Item> items_;
+  Key next_key_ = 1;
+  bool closed_ = false;
+  TableStats stats_;
+};
+
+}  // namespace spirl::replay
