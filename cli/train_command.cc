@@ -22,6 +22,7 @@ struct TrainFlags {
   uint64_t env_steps = 0, eval_every = 0;
   uint32_t warmup = 0;
   int64_t seed = -1;
+  bool resume = false;
 };
 
 int RunTrain(const TrainFlags& flags) {
@@ -62,7 +63,7 @@ int RunTrain(const TrainFlags& flags) {
     std::fprintf(stderr, "spirl train: %s\n", s.ToString().c_str());
     return kExitUsage;
   }
-  auto trainer = learner::SacTrainer::Create(config);
+  auto trainer = learner::SacTrainer::Create(config, flags.resume);
   if (!trainer.ok()) {
     std::fprintf(stderr, "spirl train: %s\n", trainer.status().ToString().c_str());
     return trainer.status().code() == StatusCode::kInvalidArgument ? kExitUsage : kExitFailure;
@@ -99,7 +100,11 @@ SPIRL_REGISTER_COMMAND(
       app->add_option("--eval-every", flags->eval_every, "Environment steps between evaluations (default 20000)");
       app->add_option("--warmup", flags->warmup, "Warm-up transitions before updates (default 5000)");
       app->add_option("--seed", flags->seed, "Override run.seed");
-      app->footer("Writes <run_dir>/config.pbtxt, metrics.csv and agent.spirlts. Resuming is not built yet.");
+      app->add_flag("--resume", flags->resume,
+                    "Continue from <run_dir>/checkpoint.spirlts (exact with checkpoint_replay: true)");
+      app->footer(
+          "Writes <run_dir>/config.pbtxt, metrics.csv, checkpoint.spirlts (at episode boundaries every\n"
+          "checkpoint_every env steps) and agent.spirlts. Ctrl-C stops; --resume continues from the checkpoint.");
       return [flags] { return RunTrain(*flags); };
     });
 

@@ -23,7 +23,19 @@ const std::vector<std::string>& Columns() {
 
 }  // namespace
 
-StatusOr<std::unique_ptr<SacTrainer>> SacTrainer::Create(proto::TrainConfig config) {
+// Counters as 24-bit halves in floats, so values up to 2^48 survive the float tensor format.
+namespace {
+constexpr int kCounters = 11;
+void EncodeCounter(int64_t v, nn::Matrix* m, int i) {
+  (*m)(0, i) = static_cast<float>(v >> 24);
+  (*m)(1, i) = static_cast<float>(v & 0xFFFFFF);
+}
+int64_t DecodeCounter(const nn::Matrix& m, int i) {
+  return (static_cast<int64_t>(m(0, i)) << 24) + static_cast<int64_t>(m(1, i));
+}
+}  // namespace
+
+StatusOr<std::unique_ptr<SacTrainer>> SacTrainer::Create(proto::TrainConfig config, bool resume) {
   SPIRL_RETURN_IF_ERROR(ValidateTrainConfig(&config));
   auto t = std::unique_ptr<SacTrainer>(new SacTrainer(config));
   const bool skills = IsSkillMethod(t->config_.agent().method());
@@ -49,13 +61,31 @@ StatusOr<std::unique_ptr<SacTrainer>> SacTrainer::Create(proto::TrainConfig conf
   std::error_code ec;
   std::filesystem::create_directories(t->config_.run().run_dir(), ec);
   if (ec) return InternalError("cannot create run directory " + t->config_.run().run_dir() + ": " + ec.message());
-  SPIRL_RETURN_IF_ERROR(config::SaveTextConfig(t->RunPath("config.pbtxt"), t->config_));
+  const std::string config_path = t->RunPath("config.pbtxt");
+  if (resume) {
+    SPIRL_ASSIGN_OR_RETURN(auto stored, config::LoadTextConfig<proto::TrainConfig>(config_path));
+    stored.set_env_steps(t->config_.env_steps());
+    if (config::PrintTextConfig(stored) != config::PrintTextConfig(t->config_)) {
+      return FailedPreconditionError("--resume: the config differs from the run's " + config_path +
+                                     " (only env_steps may change)");
+    }
+  }
+  SPIRL_RETURN_IF_ERROR(config::SaveTextConfig(config_path, t->config_));
   t->obs_.resize(spec.dim);
-  t->env_->Reset(nn::MixSeed(t->config_.run().seed() ^ 0x5eed), t->obs_);
+  if (resume) {
+    SPIRL_RETURN_IF_ERROR(t->LoadCheckpoint());
+  } else {
+    t->next_checkpoint_ = static_cast<int64_t>(t->config_.checkpoint_every());
+  }
+  t->ResetTrainingEnv();
   return t;
 }
 
-int SacTrainer::CollectTransition() {
+void SacTrainer::ResetTrainingEnv() {
+  env_->Reset(nn::MixSeed(config_.run().seed() * 7919ULL + static_cast<uint64_t>(episodes_)), obs_);
+}
+
+std::pair<int, bool> SacTrainer::CollectTransition() {
   nn::Rng rng = root_.Fork("act").Fork(static_cast<uint64_t>(transitions_));
   const std::vector<float> start = obs_;
   nn::Vector action = agent_->Act(start, &rng, /*deterministic=*/false);
@@ -74,15 +104,13 @@ int SacTrainer::CollectTransition() {
   // Reaching the time limit ends the episode without bootstrapping (the reference's choice).
   replay_->Insert(start, std::span<const float>(action.data(), action.size()), static_cast<float>(reward), obs_, done);
   ++transitions_;
-  episode_return_ += reward;
+  at_episode_start_ = done;
   if (done) {
     ++episodes_;
-    episode_return_ = 0;
-    env_->Reset(nn::MixSeed(config_.run().seed() * 7919ULL + static_cast<uint64_t>(episodes_)), obs_);
+    ResetTrainingEnv();
   }
-  return steps;
+  return {steps, done};
 }
-
 std::pair<bool, double> SacTrainer::EvalEpisode(bool deterministic, uint64_t seed) {
   std::vector<float> obs(eval_env_->observation_spec().dim);
   eval_env_->Reset(seed, obs);
@@ -117,7 +145,7 @@ EvalResult SacTrainer::Evaluate(bool deterministic, uint64_t round) {
   return result;
 }
 
-Status SacTrainer::SaveCheckpoint() {
+Status SacTrainer::SaveAgent() {
   proto::TensorSet set;
   SPIRL_RETURN_IF_ERROR(io::PackTensors(agent_->CheckpointTensors(), &set));
   set.set_model("sac_agent");
@@ -125,49 +153,157 @@ Status SacTrainer::SaveCheckpoint() {
   return io::SaveTensorSet(RunPath("agent.spirlts"), set);
 }
 
+Status SacTrainer::SaveCheckpoint() {
+  std::vector<io::NamedTensor> tensors = agent_->CheckpointTensors();
+  nn::Matrix counters(2, kCounters);
+  const int64_t values[kCounters] = {env_steps_,    total_steps_, transitions_,      updates_,
+                                     episodes_,     next_eval_,   eval_round_,       next_checkpoint_,
+                                     replay_->size(), replay_->inserted(), window_updates_};
+  for (int i = 0; i < kCounters; ++i) EncodeCounter(values[i], &counters, i);
+  nn::Matrix window(1, 3);
+  window << static_cast<float>(window_.q), static_cast<float>(window_.critic_loss),
+      static_cast<float>(window_.divergence);
+  tensors.push_back({"trainer/counters", &counters});
+  tensors.push_back({"trainer/window", &window});
+  nn::Matrix obs, action, reward, next_obs, done;
+  if (config_.checkpoint_replay()) {
+    const Eigen::Index n = replay_->size();
+    obs = replay_->obs_storage().leftCols(n);
+    action = replay_->action_storage().leftCols(n);
+    reward = replay_->reward_storage().leftCols(n);
+    next_obs = replay_->next_obs_storage().leftCols(n);
+    done = replay_->done_storage().leftCols(n);
+    for (auto& [name, m] : std::vector<std::pair<std::string, nn::Matrix*>>{
+             {"replay/obs", &obs}, {"replay/action", &action}, {"replay/reward", &reward},
+             {"replay/next_obs", &next_obs}, {"replay/done", &done}}) {
+      tensors.push_back({name, m});
+    }
+  }
+  proto::TensorSet set;
+  SPIRL_RETURN_IF_ERROR(io::PackTensors(tensors, &set));
+  set.set_model("sac_trainer_checkpoint");
+  set.set_version(static_cast<uint64_t>(updates_));
+  SPIRL_RETURN_IF_ERROR(io::SaveTensorSet(RunPath("checkpoint.spirlts"), set));
+  spdlog::info("checkpoint at {} env steps ({} updates{})", env_steps_, updates_,
+               config_.checkpoint_replay() ? ", with replay" : "");
+  return OkStatus();
+}
+
+Status SacTrainer::LoadCheckpoint() {
+  const std::string path = RunPath("checkpoint.spirlts");
+  SPIRL_ASSIGN_OR_RETURN(proto::TensorSet set, io::LoadTensorSet(path));
+  // The replay tensors' widths depend on the stored counters: read those first.
+  int64_t replay_size = 0;
+  bool has_replay = false;
+  for (const proto::Tensor& t : set.tensors()) {
+    if (t.name() == "trainer/counters" && t.data_size() == 2 * kCounters) {
+      nn::Matrix c = Eigen::Map<const nn::Matrix>(t.data().data(), 2, kCounters);
+      replay_size = DecodeCounter(c, 8);
+    }
+    has_replay = has_replay || t.name() == "replay/obs";
+  }
+  if (has_replay != config_.checkpoint_replay()) {
+    return FailedPreconditionError(path + (has_replay ? " holds" : " lacks") +
+                                   " replay contents but checkpoint_replay is " +
+                                   (config_.checkpoint_replay() ? "true" : "false"));
+  }
+  if (replay_size > replay_->capacity()) return DataLossError(path + ": replay larger than replay_capacity");
+  std::vector<io::NamedTensor> tensors = agent_->CheckpointTensors();
+  nn::Matrix counters(2, kCounters), window(1, 3);
+  tensors.push_back({"trainer/counters", &counters});
+  tensors.push_back({"trainer/window", &window});
+  const int obs_dim = replay_->obs_dim(), action_dim = replay_->action_dim();
+  nn::Matrix obs(obs_dim, replay_size), action(action_dim, replay_size), reward(1, replay_size),
+      next_obs(obs_dim, replay_size), done(1, replay_size);
+  if (has_replay) {
+    for (auto& [name, m] : std::vector<std::pair<std::string, nn::Matrix*>>{
+             {"replay/obs", &obs}, {"replay/action", &action}, {"replay/reward", &reward},
+             {"replay/next_obs", &next_obs}, {"replay/done", &done}}) {
+      tensors.push_back({name, m});
+    }
+  }
+  SPIRL_RETURN_IF_ERROR(io::UnpackTensors(set, tensors).WithContext(path));
+  int64_t v[kCounters];
+  for (int i = 0; i < kCounters; ++i) v[i] = DecodeCounter(counters, i);
+  env_steps_ = v[0];
+  total_steps_ = v[1];
+  transitions_ = v[2];
+  updates_ = v[3];
+  episodes_ = v[4];
+  next_eval_ = v[5];
+  eval_round_ = v[6];
+  next_checkpoint_ = v[7];
+  window_updates_ = v[10];
+  window_ = SacMetrics{.critic_loss = window(0, 1), .q = window(0, 0), .divergence = window(0, 2)};
+  if (has_replay) {
+    replay_->obs_storage().leftCols(replay_size) = obs;
+    replay_->action_storage().leftCols(replay_size) = action;
+    replay_->reward_storage().leftCols(replay_size) = reward;
+    replay_->next_obs_storage().leftCols(replay_size) = next_obs;
+    replay_->done_storage().leftCols(replay_size) = done;
+    replay_->RestoreCounters(replay_size, v[9]);
+  }
+  spdlog::info("resumed from {} at {} env steps, {} updates{}", path, env_steps_, updates_,
+               has_replay ? "" : " (replay dropped: warm-up refills it)");
+  return OkStatus();
+}
+
 StatusOr<EvalResult> SacTrainer::Run(const std::atomic<bool>* stop) {
-  SPIRL_ASSIGN_OR_RETURN(metrics::MetricsCsv csv, metrics::MetricsCsv::Create(RunPath("metrics.csv"), Columns()));
+  SPIRL_ASSIGN_OR_RETURN(metrics::MetricsCsv csv,
+                         updates_ > 0 || env_steps_ > 0
+                             ? metrics::MetricsCsv::Resume(RunPath("metrics.csv"), Columns(),
+                                                           static_cast<double>(env_steps_))
+                             : metrics::MetricsCsv::Create(RunPath("metrics.csv"), Columns()));
   using Clock = std::chrono::steady_clock;
-  // Warm-up from the (prior-initialised) policy; its steps are not counted.
-  while (transitions_ < static_cast<int64_t>(config_.warmup_transitions())) total_steps_ += CollectTransition();
-  spdlog::info("warm-up: {} transitions, {} env steps, {} episodes", transitions_, total_steps_, episodes_);
+  // Warm-up from the (prior-initialised) policy; its steps are not counted. A resume
+  // without the replay refills it the same way.
+  const int64_t warmup_target = static_cast<int64_t>(std::min<uint64_t>(config_.warmup_transitions(),
+                                                                        config_.replay_capacity()));
+  int64_t warmup_done = 0;
+  while (replay_->size() < warmup_target) {
+    total_steps_ += CollectTransition().first;
+    ++warmup_done;
+  }
+  if (warmup_done > 0) spdlog::info("warm-up: {} transitions, {} episodes so far", warmup_done, episodes_);
 
   const int64_t budget = static_cast<int64_t>(config_.env_steps());
-  int64_t next_eval = 0;
-  uint64_t round = 0;
-  SacMetrics window;
-  int window_updates = 0;
   auto interval_start = Clock::now();
   int64_t interval_steps = 0, interval_updates = 0;
   EvalResult last;
   while (true) {
-    if (env_steps_ >= next_eval || env_steps_ >= budget) {
+    if (env_steps_ >= next_eval_ || env_steps_ >= budget) {
+      const uint64_t round = static_cast<uint64_t>(eval_round_);
       EvalResult det = Evaluate(true, round), sto = Evaluate(false, round);
-      ++round;
+      ++eval_round_;
       const double seconds = std::max(1e-9, std::chrono::duration<double>(Clock::now() - interval_start).count());
-      const double n = std::max(1, window_updates);
-      SPIRL_RETURN_IF_ERROR(csv.Append({static_cast<double>(env_steps_), static_cast<double>(updates_), det.success_rate,
-                                        det.mean_return, sto.success_rate, sto.mean_return, window.q / n,
-                                        window.critic_loss / n, window.divergence / n, agent_->alpha(),
-                                        interval_updates / seconds, interval_steps / seconds}));
+      const double n = std::max<int64_t>(1, window_updates_);
+      SPIRL_RETURN_IF_ERROR(csv.Append({static_cast<double>(env_steps_), static_cast<double>(updates_),
+                                        det.success_rate, det.mean_return, sto.success_rate, sto.mean_return,
+                                        window_.q / n, window_.critic_loss / n, window_.divergence / n,
+                                        agent_->alpha(), interval_updates / seconds, interval_steps / seconds}));
       spdlog::info("env steps {}/{}  updates {}  success {:.2f} (stochastic {:.2f})  return {:.1f}  q {:.2f}  "
                    "critic {:.4f}  kl {:.3f}  alpha {:.4f}  | {:.0f} updates/s {:.0f} env steps/s",
-                   env_steps_, budget, updates_, det.success_rate, sto.success_rate, det.mean_return, window.q / n,
-                   window.critic_loss / n, window.divergence / n, agent_->alpha(), interval_updates / seconds,
+                   env_steps_, budget, updates_, det.success_rate, sto.success_rate, det.mean_return, window_.q / n,
+                   window_.critic_loss / n, window_.divergence / n, agent_->alpha(), interval_updates / seconds,
                    interval_steps / seconds);
-      window = SacMetrics{};
-      window_updates = 0;
+      window_ = SacMetrics{};
+      window_updates_ = 0;
       interval_start = Clock::now();
       interval_steps = interval_updates = 0;
       last = det;
-      next_eval += static_cast<int64_t>(config_.eval_every());
+      next_eval_ += static_cast<int64_t>(config_.eval_every());
       if (env_steps_ >= budget) break;
     }
-    if (stop != nullptr && stop->load()) {
+    if (at_episode_start_ && env_steps_ >= next_checkpoint_) {
       SPIRL_RETURN_IF_ERROR(SaveCheckpoint());
-      return CancelledError("stopped at " + std::to_string(env_steps_) + " env steps; agent.spirlts written");
+      next_checkpoint_ += static_cast<int64_t>(config_.checkpoint_every());
     }
-    const int steps = CollectTransition();
+    if (stop != nullptr && stop->load()) {
+      SPIRL_RETURN_IF_ERROR(SaveAgent());
+      return CancelledError("stopped at " + std::to_string(env_steps_) +
+                            " env steps; resume with --resume from the last checkpoint");
+    }
+    const int steps = CollectTransition().first;
     env_steps_ += steps;
     total_steps_ += steps;
     interval_steps += steps;
@@ -180,13 +316,14 @@ StatusOr<EvalResult> SacTrainer::Run(const std::atomic<bool>* stop) {
       }
       ++updates_;
       ++interval_updates;
-      window.q += m.q;
-      window.critic_loss += m.critic_loss;
-      window.divergence += m.divergence;
-      ++window_updates;
+      window_.q += m.q;
+      window_.critic_loss += m.critic_loss;
+      window_.divergence += m.divergence;
+      ++window_updates_;
     }
   }
-  SPIRL_RETURN_IF_ERROR(SaveCheckpoint());
+  if (at_episode_start_) SPIRL_RETURN_IF_ERROR(SaveCheckpoint());
+  SPIRL_RETURN_IF_ERROR(SaveAgent());
   return last;
 }
 

@@ -5,8 +5,14 @@
 //     -> TransitionRing -> one SacAgent::Update per transition (after warm-up)
 // with periodic deterministic and stochastic evaluation episodes and a metrics CSV
 // (env steps count low-level steps after warm-up, as in the paper).
-// Randomness is derived from counters (transition, update, episode indices).
-// Not built yet: resuming a run (the checkpoint holds the agent, not the replay/counters).
+//
+// Checkpoints (checkpoint.spirlts, atomic) are taken at episode boundaries, where the
+// environment's next state is a pure function of the episode counter; they hold the agent
+// (networks, targets, alpha, optimiser states), the counters, the metrics window and, with
+// checkpoint_replay, the replay contents. All randomness is derived from counters
+// (transition, update, episode, evaluation round), so a resume with the replay reproduces
+// the uninterrupted run exactly; without the replay it refills it from scratch (warm-up).
+// agent.spirlts holds the final agent for evaluation.
 
 #include <atomic>
 #include <memory>
@@ -32,7 +38,9 @@ struct EvalResult {
 // Owns the environment(s), agent, replay and run directory of one training run.
 class SacTrainer {
  public:
-  static StatusOr<std::unique_ptr<SacTrainer>> Create(proto::TrainConfig config);
+  // With `resume`, restores <run_dir>/checkpoint.spirlts; the config must equal the stored
+  // one except for env_steps (to train longer).
+  static StatusOr<std::unique_ptr<SacTrainer>> Create(proto::TrainConfig config, bool resume = false);
 
   // Trains until config.env_steps; returns the last deterministic evaluation.
   StatusOr<EvalResult> Run(const std::atomic<bool>* stop = nullptr);
@@ -45,13 +53,16 @@ class SacTrainer {
 
  private:
   explicit SacTrainer(proto::TrainConfig config) : config_(std::move(config)), root_(config_.run().seed()) {}
-  // Plays one high-level transition in the training env and stores it; returns its steps.
-  int CollectTransition();
+  // Plays one high-level transition in the training env and stores it; returns its steps
+  // and whether the episode ended.
+  std::pair<int, bool> CollectTransition();
+  void ResetTrainingEnv();
   // Runs one episode in the eval env; returns (success, return).
   std::pair<bool, double> EvalEpisode(bool deterministic, uint64_t seed);
   std::string RunPath(const std::string& f) const { return config_.run().run_dir() + "/" + f; }
-  // Writes agent.spirlts (networks, targets, alpha, optimiser states) atomically.
+  Status SaveAgent();
   Status SaveCheckpoint();
+  Status LoadCheckpoint();
 
   proto::TrainConfig config_;
   nn::Rng root_;
@@ -62,12 +73,19 @@ class SacTrainer {
   std::unique_ptr<SacAgent> agent_;
   std::unique_ptr<replay::TransitionRing> replay_;
   std::vector<float> obs_;
-  int64_t env_steps_ = 0;      // after warm-up
-  int64_t total_steps_ = 0;    // including warm-up
+  // Counters; every random stream is derived from them.
+  int64_t env_steps_ = 0;    // after warm-up
+  int64_t total_steps_ = 0;  // including warm-up
   int64_t transitions_ = 0;
   int64_t updates_ = 0;
   int64_t episodes_ = 0;
-  double episode_return_ = 0;
+  int64_t next_eval_ = 0;
+  int64_t eval_round_ = 0;
+  int64_t next_checkpoint_ = 0;
+  bool at_episode_start_ = true;  // the training env was just reset (checkpoints are taken here)
+  // Metrics accumulated since the last evaluation row.
+  SacMetrics window_;
+  int64_t window_updates_ = 0;
 };
 
 }  // namespace spirl::learner

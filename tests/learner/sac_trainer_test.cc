@@ -125,6 +125,40 @@ TEST_F(SacTrainerTest, BaselineConfigsRun) {
   }
 }
 
+TEST_F(SacTrainerTest, ResumedRunReproducesAnUninterruptedRunExactly) {
+  auto config = [&](const std::string& run, uint64_t env_steps) {
+    proto::TrainConfig c = SmallTrainConfig(run, proto::SPIRL);
+    c.mutable_env()->set_episode_length(400);  // 40 skills: checkpoints land on episode ends
+    c.set_warmup_transitions(400);
+    c.set_env_steps(env_steps);
+    c.set_eval_every(2000);
+    c.set_eval_episodes(1);
+    c.set_checkpoint_every(4000);
+    c.set_checkpoint_replay(true);
+    return c;
+  };
+  auto straight = SacTrainer::Create(config("straight", 8000));
+  ASSERT_TRUE(straight.ok()) << straight.status().ToString();
+  ASSERT_TRUE((*straight)->Run().ok());
+  {
+    auto first = SacTrainer::Create(config("resumed", 4000));
+    ASSERT_TRUE(first.ok());
+    ASSERT_TRUE((*first)->Run().ok());
+  }
+  proto::TrainConfig changed = config("resumed", 8000);
+  changed.mutable_agent()->set_tau(0.5f);
+  EXPECT_FALSE(SacTrainer::Create(changed, /*resume=*/true).ok());
+  auto resumed = SacTrainer::Create(config("resumed", 8000), /*resume=*/true);
+  ASSERT_TRUE(resumed.ok()) << resumed.status().ToString();
+  EXPECT_EQ((*resumed)->env_steps(), 4000);
+  ASSERT_TRUE((*resumed)->Run().ok());
+  EXPECT_EQ((*resumed)->updates(), (*straight)->updates());
+  std::vector<io::NamedTensor> a = (*straight)->agent().CheckpointTensors();
+  std::vector<io::NamedTensor> b = (*resumed)->agent().CheckpointTensors();
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) EXPECT_EQ(*a[i].value, *b[i].value) << a[i].name;
+}
+
 TEST(SacTrainerConfigTest, MissingSkillModelIsReported) {
   proto::TrainConfig c;
   c.set_skill_model("/nonexistent/skills");
