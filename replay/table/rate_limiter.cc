@@ -116,15 +116,21 @@ void RateLimiter::Cancel() {
 
 template <typename Ready>
 Status RateLimiter::Await(std::unique_lock<std::mutex>& lock, Deadline deadline,
-                          std::condition_variable& cv, Ready ready, const char* verb,
-                          int64_t count) {
+                          std::condition_variable& cv, int64_t* waiting, Ready ready,
+                          const char* verb, int64_t count) {
   SPIRL_CHECK(lock.owns_lock(), "RateLimiter::Await needs the table's lock held");
   while (true) {
     if (cancelled_) return CancelledError(WaitMessage("cancelled while waiting to", verb, count));
     if (ready()) return OkStatus();
+    ++*waiting;
+    bool timed_out = false;
     if (deadline == kNoDeadline) {
       cv.wait(lock);
-    } else if (cv.wait_until(lock, deadline) == std::cv_status::timeout) {
+    } else {
+      timed_out = cv.wait_until(lock, deadline) == std::cv_status::timeout;
+    }
+    --*waiting;
+    if (timed_out) {
       if (cancelled_) return CancelledError(WaitMessage("cancelled while waiting to", verb, count));
       if (ready()) return OkStatus();
       return UnavailableError(WaitMessage("deadline passed while waiting to", verb, count) + " (" +
@@ -136,15 +142,15 @@ Status RateLimiter::Await(std::unique_lock<std::mutex>& lock, Deadline deadline,
 Status RateLimiter::AwaitCanInsert(std::unique_lock<std::mutex>& lock, Deadline deadline,
                                    int64_t num_inserts) {
   return Await(
-      lock, deadline, can_insert_cv_, [&] { return CanInsert(num_inserts); }, "insert",
-      num_inserts);
+      lock, deadline, can_insert_cv_, &waiting_inserts_, [&] { return CanInsert(num_inserts); },
+      "insert", num_inserts);
 }
 
 Status RateLimiter::AwaitCanSample(std::unique_lock<std::mutex>& lock, Deadline deadline,
                                    int64_t num_samples) {
   return Await(
-      lock, deadline, can_sample_cv_, [&] { return CanSample(num_samples); }, "sample",
-      num_samples);
+      lock, deadline, can_sample_cv_, &waiting_samples_, [&] { return CanSample(num_samples); },
+      "sample", num_samples);
 }
 
 std::string RateLimiter::DebugString() const {

@@ -83,6 +83,9 @@ class RateLimiter {
   int64_t samples() const { return samples_; }
   int64_t deletes() const { return deletes_; }
   int64_t size() const { return inserts_ - deletes_; }
+  // Callers blocked in AwaitCanInsert / AwaitCanSample right now.
+  int64_t waiting_inserts() const { return waiting_inserts_; }
+  int64_t waiting_samples() const { return waiting_samples_; }
   double diff() const;  // inserts * spi - samples
   const RateLimiterOptions& options() const { return options_; }
   std::string DebugString() const;
@@ -90,12 +93,14 @@ class RateLimiter {
  private:
   template <typename Ready>
   Status Await(std::unique_lock<std::mutex>& lock, Deadline deadline, std::condition_variable& cv,
-               Ready ready, const char* verb, int64_t count);
+               int64_t* waiting, Ready ready, const char* verb, int64_t count);
 
   RateLimiterOptions options_;
   int64_t inserts_ = 0;
   int64_t samples_ = 0;
   int64_t deletes_ = 0;
+  int64_t waiting_inserts_ = 0;
+  int64_t waiting_samples_ = 0;
   bool cancelled_ = false;
   std::condition_variable can_insert_cv_;
   std::condition_variable can_sample_cv_;

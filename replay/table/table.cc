@@ -164,6 +164,8 @@ TableStats Table::stats() const {
   std::lock_guard<std::mutex> lock(mu_);
   TableStats stats = stats_;
   stats.size = static_cast<int64_t>(items_.size());
+  stats.waiting_inserts = rate_limiter_.waiting_inserts();
+  stats.waiting_samples = rate_limiter_.waiting_samples();
   return stats;
 }
 

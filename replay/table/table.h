@@ -51,10 +51,12 @@ struct KeyPriority {
 struct TableStats {
   int64_t size = 0;
   int64_t capacity = 0;
-  int64_t inserts = 0;    // items ever inserted
-  int64_t samples = 0;    // items ever drawn
-  int64_t evictions = 0;  // items removed to make room
-  int64_t updates = 0;    // priorities changed
+  int64_t inserts = 0;          // items ever inserted
+  int64_t samples = 0;          // items ever drawn
+  int64_t evictions = 0;        // items removed to make room
+  int64_t updates = 0;          // priorities changed
+  int64_t waiting_inserts = 0;  // Insert calls blocked on the rate limiter now
+  int64_t waiting_samples = 0;  // Sample calls blocked on the rate limiter now
 };
 
 // Threading: thread-safe; every public method may be called from any thread, and Insert and
