@@ -76,8 +76,9 @@ class SacTrainerTest : public ::testing::Test {
     c.mutable_agent()->add_critic_hidden(64);
     c.mutable_agent()->add_critic_hidden(64);
     c.set_warmup_transitions(400);
-    c.set_env_steps(60000);
-    c.set_eval_every(60000);
+    // 100k steps: at 60k one of four seeds was still at 0; at 100k seeds 1-4 all succeed.
+    c.set_env_steps(100000);
+    c.set_eval_every(100000);
     c.set_eval_episodes(6);
     return c;
   }
