@@ -113,9 +113,11 @@ StatusOr<std::unique_ptr<SacAgent>> SacAgent::Create(const proto::SacAgentConfig
     agent->flat_policy_ = policy.get();
     agent->policy_ = std::move(policy);
   }
+  // Entropy methods: D = log pi(a|s) = -entropy, so SAC's target entropy -dim(A) is a target
+  // D of +dim(A).
   const bool entropy = method == proto::FLAT_SAC || method == proto::BC_SAC;
   agent->target_divergence_ = config.has_target_divergence() ? config.target_divergence()
-                              : entropy                      ? -static_cast<float>(action_dim)
+                              : entropy                      ? static_cast<float>(action_dim)
                                                              : 1.0f;
   for (int i = 0; i < 2; ++i) {
     const int in = agent->critic_dim_ + action_dim;

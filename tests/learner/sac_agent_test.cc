@@ -178,3 +178,36 @@ TEST(SacAgentTest, FlatPriorMethodsNeedAFlatPrior) {
 
 }  // namespace
 }  // namespace spirl::learner
+
+namespace spirl::learner {
+namespace {
+
+TEST(SacAgentTest, FlatSacTemperatureFallsWhileTheEntropyIsAboveMinusTheActionDim) {
+  // D = log pi = -entropy, tuned towards +dim (SAC's target entropy -dim). A fresh policy is
+  // broad (entropy near its tanh maximum dim * log 2), so D < dim and alpha must fall; with
+  // the sign of the target flipped it would rise without bound.
+  actor::ObsSpec spec;
+  spec.Add("position", 2);
+  proto::SacAgentConfig c;
+  c.set_method(proto::FLAT_SAC);
+  c.add_critic_hidden(8);
+  c.add_flat_policy_hidden(8);
+  c.set_batch_size(16);
+  config::ConfigErrors errors;
+  ResolveSacAgentConfig(&c, errors);
+  auto agent = SacAgent::Create(c, spec, 2, nullptr, 1);
+  ASSERT_TRUE(agent.ok()) << agent.status().ToString();
+  nn::Rng rng(2);
+  replay::TransitionBatch b{rng.NormalMatrix(2, 16), rng.UniformMatrix(2, 16, -1, 1), rng.UniformMatrix(1, 16, 0, 1),
+                            rng.NormalMatrix(2, 16), nn::Matrix::Zero(1, 16)};
+  double alpha = 1.0;
+  for (int i = 0; i < 20; ++i) {
+    SacMetrics m = (*agent)->Update(b, &rng);
+    EXPECT_LT(m.divergence, 2.0);  // still broad
+    EXPECT_LT(m.alpha, alpha);
+    alpha = m.alpha;
+  }
+}
+
+}  // namespace
+}  // namespace spirl::learner
