@@ -64,19 +64,14 @@ Var Tape::Param(Parameter* param, bool track_grad) {
 }
 
 Var Tape::Record(Matrix value, std::initializer_list<Var> inputs, BackwardFn backward) {
-  bool requires_grad = false;
-  for (const Var& v : inputs) {
-    SPIRL_CHECK(v.tape_ == this, "op input recorded on another tape (or invalid Var)");
-    requires_grad = requires_grad || nodes_[v.index_]->requires_grad;
-  }
-  Node& node = NewNode();
-  node.value = std::move(value);
-  node.requires_grad = requires_grad;
-  if (requires_grad) node.backward = std::move(backward);
-  return Var(this, static_cast<int>(size_ - 1));
+  return RecordNode(std::move(value), std::span<const Var>(inputs.begin(), inputs.size()), std::move(backward));
 }
 
 Var Tape::Record(Matrix value, const std::vector<Var>& inputs, BackwardFn backward) {
+  return RecordNode(std::move(value), std::span<const Var>(inputs), std::move(backward));
+}
+
+Var Tape::RecordNode(Matrix value, std::span<const Var> inputs, BackwardFn backward) {
   bool requires_grad = false;
   for (const Var& v : inputs) {
     SPIRL_CHECK(v.tape_ == this, "op input recorded on another tape (or invalid Var)");

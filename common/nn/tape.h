@@ -6,6 +6,7 @@
 
 #include <functional>
 #include <memory>
+#include <span>
 #include <vector>
 
 #include "common/nn/parameter.h"
@@ -102,6 +103,7 @@ class Tape {
     BackwardFn backward;
   };
   Node& NewNode();
+  Var RecordNode(Matrix value, std::span<const Var> inputs, BackwardFn backward);
   std::vector<std::unique_ptr<Node>> nodes_;
   size_t size_ = 0;
 };

@@ -5,7 +5,6 @@
 #include <filesystem>
 
 #include "common/config/text_config.h"
-#include "common/dataset/dataset_reader.h"
 #include "common/io/tensor_io.h"
 #include "common/metrics/metrics_csv.h"
 #include "common/nn/parameter_io.h"
@@ -53,11 +52,8 @@ FlatPriorTrainer::FlatPriorTrainer(proto::PretrainConfig config, SkillWindowData
 }
 
 StatusOr<std::unique_ptr<FlatPriorTrainer>> FlatPriorTrainer::Create(proto::PretrainConfig config) {
-  if (config.dataset().empty()) return InvalidArgumentError("dataset: must be set to a `spirl collect` file");
-  SPIRL_ASSIGN_OR_RETURN(auto reader, dataset::DatasetReader::Open(config.dataset()));
-  const std::string domain = reader->header().domain;
-  reader.reset();
-  SPIRL_RETURN_IF_ERROR(ValidatePretrainConfig(&config, domain));
+  // The dataset's domain picks the default prior inputs.
+  SPIRL_RETURN_IF_ERROR(ResolvePretrainConfig(&config).status());
   const auto& m = config.model();
   WindowDatasetOptions options{.horizon = 1,
                                .prior_parts = {m.prior_obs_parts().begin(), m.prior_obs_parts().end()},

@@ -2,6 +2,7 @@
 
 #include "common/config/config_errors.h"
 #include "common/config/run_config.h"
+#include "common/dataset/dataset_reader.h"
 #include "common/model/skill_model_config.h"
 
 namespace spirl::learner {
@@ -29,6 +30,17 @@ Status ValidatePretrainConfig(proto::PretrainConfig* c, const std::string& domai
     errors.Add("checkpoint_every", "must be a multiple of log_every (" + std::to_string(c->log_every()) + ")");
   }
   return errors.ToStatus();
+}
+
+StatusOr<std::string> ResolvePretrainConfig(proto::PretrainConfig* config) {
+  if (config->dataset().empty()) return InvalidArgumentError("dataset: must be set to a `spirl collect` file");
+  std::string domain;
+  {
+    SPIRL_ASSIGN_OR_RETURN(auto reader, dataset::DatasetReader::Open(config->dataset()));
+    domain = reader->header().domain;
+  }
+  SPIRL_RETURN_IF_ERROR(ValidatePretrainConfig(config, domain));
+  return domain;
 }
 
 }  // namespace spirl::learner

@@ -7,7 +7,6 @@
 #include <filesystem>
 
 #include "common/config/text_config.h"
-#include "common/dataset/dataset_reader.h"
 #include "common/io/tensor_io.h"
 #include "common/nn/parameter_io.h"
 #include "common/optim/clip_grad_norm.h"
@@ -67,12 +66,8 @@ Pretrainer::Pretrainer(proto::PretrainConfig config, SkillWindowDataset data)
 }
 
 StatusOr<std::unique_ptr<Pretrainer>> Pretrainer::Create(proto::PretrainConfig config, bool resume) {
-  // The dataset's domain picks the default prior inputs, so peek at its header first.
-  if (config.dataset().empty()) return InvalidArgumentError("dataset: must be set to a `spirl collect` file");
-  SPIRL_ASSIGN_OR_RETURN(auto reader, dataset::DatasetReader::Open(config.dataset()));
-  const std::string domain = reader->header().domain;
-  reader.reset();
-  SPIRL_RETURN_IF_ERROR(ValidatePretrainConfig(&config, domain));
+  // The dataset's domain picks the default prior inputs.
+  SPIRL_RETURN_IF_ERROR(ResolvePretrainConfig(&config).status());
 
   const auto& m = config.model();
   WindowDatasetOptions options{
