@@ -41,27 +41,27 @@ Table::Table(TableOptions options, std::unique_ptr<ItemSelector> sampler,
 }
 
 StatusOr<Key> Table::Insert(std::string payload, double priority, Deadline deadline) {
-  SPIRL_RETURN_IF_ERROR(ValidatePriority(priority).WithContext("table '" + name() + "'"));
+  SPIRL_RETURN_IF_ERROR(Named(ValidatePriority(priority)));
   // Allocate outside the lock.
   auto shared = std::make_shared<const std::string>(std::move(payload));
   std::unique_lock<std::mutex> lock(mu_);
   if (closed_) return ClosedErrorLocked();
   Status status = rate_limiter_.AwaitCanInsert(lock, deadline);
-  if (!status.ok())
-    return closed_ ? ClosedErrorLocked() : status.WithContext("table '" + name() + "'");
+  if (!status.ok()) return closed_ ? ClosedErrorLocked() : Named(status);
   return InsertLocked(std::move(shared), priority);
 }
 
 StatusOr<Key> Table::InsertLocked(std::shared_ptr<const std::string> payload, double priority) {
   const Key key = next_key_;
   // The sampler is the selector that can reject a valid priority (priority^alpha overflow);
-  // ask it first so a rejected insert changes nothing.
-  SPIRL_RETURN_IF_ERROR(sampler_->Insert(key, priority).WithContext("table '" + name() + "'"));
+  // ask it first so a rejected insert changes nothing. (Only a prioritized remover could
+  // still reject, after the eviction.)
+  SPIRL_RETURN_IF_ERROR(Named(sampler_->Insert(key, priority)));
   if (static_cast<int64_t>(items_.size()) >= options_.capacity) EvictLocked();
   Status status = remover_->Insert(key, priority);
   if (!status.ok()) {
     SPIRL_CHECK(sampler_->Delete(key).ok(), "sampler lost a key it just accepted");
-    return status.WithContext("table '" + name() + "'");
+    return Named(status);
   }
   items_.emplace(key, Item{std::move(payload), priority, 0});
   ++next_key_;
@@ -123,9 +123,10 @@ void Table::SampleLocked(int64_t count, std::vector<SampledItem>* out) {
 
 StatusOr<int64_t> Table::UpdatePriorities(std::span<const KeyPriority> updates) {
   for (const KeyPriority& update : updates) {
-    SPIRL_RETURN_IF_ERROR(
-        ValidatePriority(update.priority)
-            .WithContext("table '" + name() + "': key " + std::to_string(update.key)));
+    const Status valid = ValidatePriority(update.priority);
+    if (!valid.ok()) {
+      return valid.WithContext("table '" + name() + "': key " + std::to_string(update.key));
+    }
   }
   std::lock_guard<std::mutex> lock(mu_);
   if (closed_) return ClosedErrorLocked();
@@ -133,8 +134,7 @@ StatusOr<int64_t> Table::UpdatePriorities(std::span<const KeyPriority> updates) 
   for (const KeyPriority& update : updates) {
     auto it = items_.find(update.key);
     if (it == items_.end()) continue;
-    SPIRL_RETURN_IF_ERROR(
-        sampler_->Update(update.key, update.priority).WithContext("table '" + name() + "'"));
+    SPIRL_RETURN_IF_ERROR(Named(sampler_->Update(update.key, update.priority)));
     SPIRL_CHECK(remover_->Update(update.key, update.priority).ok(),
                 "table item missing from its remover");
     it->second.priority = update.priority;
@@ -177,6 +177,10 @@ std::string Table::DebugString() const {
       << ", remover=" << remover_->DebugString() << ", rate_limiter={"
       << rate_limiter_.DebugString() << "}" << (closed_ ? ", closed" : "") << ")";
   return out.str();
+}
+
+Status Table::Named(const Status& status) const {
+  return status.ok() ? status : status.WithContext("table '" + options_.name + "'");
 }
 
 Status Table::ClosedErrorLocked() const {

@@ -114,8 +114,11 @@ class Table {
   void DeleteLocked(Key key);
   void SampleLocked(int64_t count, std::vector<SampledItem>* out);
   Status ClosedErrorLocked() const;
+  // `status` with the table's name as context (built only for errors).
+  Status Named(const Status& status) const;
 
   const TableOptions options_;
+  // Guards everything below; the rate limiter's condition variables wait on it.
   mutable std::mutex mu_;
   std::unique_ptr<ItemSelector> sampler_;
   std::unique_ptr<ItemSelector> remover_;
