@@ -176,11 +176,14 @@ TEST(RateLimiterTest, AShortDeadlineReturnsUnavailableAfterWaiting) {
 TEST(RateLimiterTest, ABlockedSamplerIsReleasedByAnInsert) {
   std::mutex mu;
   RateLimiter limiter(RateLimiterOptions::MinSize(1));
+  // Released by the insert, well before this deadline: a wake-up that came only from the
+  // timeout's re-check would fail the last expectation below.
+  const Deadline deadline = FarDeadline();
   std::promise<void> about_to_wait;
   auto result = std::async(std::launch::async, [&] {
     std::unique_lock<std::mutex> lock(mu);
     about_to_wait.set_value();  // still holding the lock: it is only released inside the wait
-    return limiter.AwaitCanSample(lock, FarDeadline());
+    return limiter.AwaitCanSample(lock, deadline);
   });
   about_to_wait.get_future().wait();
   {
@@ -190,6 +193,7 @@ TEST(RateLimiterTest, ABlockedSamplerIsReleasedByAnInsert) {
   }
   EXPECT_TRUE(result.get().ok());
   EXPECT_EQ(limiter.waiting_samples(), 0);
+  EXPECT_LT(Clock::now(), deadline);
 }
 
 TEST(RateLimiterTest, ABlockedInserterIsReleasedByASample) {
@@ -197,11 +201,12 @@ TEST(RateLimiterTest, ABlockedInserterIsReleasedByASample) {
   RateLimiter limiter(RateLimiterOptions::SampleToInsertRatio(1.0, 1, 1.0));  // [0, 2]
   limiter.Insert(2);
   ASSERT_FALSE(limiter.CanInsert());
+  const Deadline deadline = FarDeadline();
   std::promise<void> about_to_wait;
   auto result = std::async(std::launch::async, [&] {
     std::unique_lock<std::mutex> lock(mu);
     about_to_wait.set_value();
-    return limiter.AwaitCanInsert(lock, FarDeadline());
+    return limiter.AwaitCanInsert(lock, deadline);
   });
   about_to_wait.get_future().wait();
   {
@@ -210,6 +215,7 @@ TEST(RateLimiterTest, ABlockedInserterIsReleasedByASample) {
     limiter.Sample();
   }
   EXPECT_TRUE(result.get().ok());
+  EXPECT_LT(Clock::now(), deadline);
 }
 
 TEST(RateLimiterTest, CancelReleasesWaitersWithCancelledAndStaysCancelled) {

@@ -66,14 +66,19 @@ TEST(TableTest, EvictsTheOldestItemsOnceFull) {
 }
 
 TEST(TableTest, EvictionFollowsInsertionOrderNotPriority) {
+  // The oldest items have the lowest priorities and the newest the highest, so a remover
+  // that consulted the sampler (or priorities) would evict the wrong ones.
   auto table =
-      MakeTable(2, RateLimiterOptions::MinSize(1), std::make_unique<PrioritizedSelector>(1.0));
-  ASSERT_TRUE(table->Insert("a", 100.0, PastDeadline()).ok());  // key 1, high priority
-  ASSERT_TRUE(table->Insert("b", 1.0, PastDeadline()).ok());    // key 2
-  ASSERT_TRUE(table->Insert("c", 1.0, PastDeadline()).ok());    // key 3 evicts key 1
-  StatusOr<std::vector<SampledItem>> sampled = table->Sample(100, PastDeadline());
+      MakeTable(3, RateLimiterOptions::MinSize(1), std::make_unique<PrioritizedSelector>(1.0));
+  for (int i = 1; i <= 20; ++i) {
+    ASSERT_TRUE(table->Insert(std::to_string(i), i * i, PastDeadline()).ok());
+  }
+  StatusOr<std::vector<SampledItem>> sampled = table->Sample(2000, PastDeadline());
   ASSERT_TRUE(sampled.ok());
-  for (const SampledItem& item : *sampled) EXPECT_NE(item.key, 1u);
+  std::set<Key> seen;
+  for (const SampledItem& item : *sampled) seen.insert(item.key);
+  EXPECT_EQ(seen, (std::set<Key>{18, 19, 20}));
+  EXPECT_EQ(table->stats().evictions, 17);
 }
 
 TEST(TableTest, SampleReportsProbabilityPriorityAndTimesSampled) {

@@ -47,13 +47,15 @@ bool Eventually(Predicate done) {
 
 TEST(TableThreadsTest, ASamplerBlockedOnAnEmptyTableIsReleasedByAnInsert) {
   auto table = MakeTable(4, RateLimiterOptions::MinSize(1));
-  auto sampled = std::async(std::launch::async, [&] { return table->Sample(1, FarDeadline()); });
+  const Deadline deadline = FarDeadline();  // must be released well before it
+  auto sampled = std::async(std::launch::async, [&] { return table->Sample(1, deadline); });
   ASSERT_TRUE(Eventually([&] { return table->stats().waiting_samples == 1; }));
   ASSERT_TRUE(table->Insert("wake up", 1.0, FarDeadline()).ok());
   StatusOr<std::vector<SampledItem>> result = sampled.get();
   ASSERT_TRUE(result.ok()) << result.status().ToString();
   EXPECT_EQ(*(*result)[0].payload, "wake up");
   EXPECT_EQ(table->stats().waiting_samples, 0);
+  EXPECT_LT(Clock::now(), deadline);
 }
 
 TEST(TableThreadsTest, CloseReleasesABlockedSamplerWithCancelled) {
@@ -92,22 +94,24 @@ TEST(TableThreadsTest, AnInserterBlockedByTheRatioIsReleasedByASample) {
   auto table = MakeTable(8, RateLimiterOptions::SampleToInsertRatio(1.0, 1, 1.0));  // [0, 2]
   ASSERT_TRUE(table->Insert("a", 1.0, FarDeadline()).ok());
   ASSERT_TRUE(table->Insert("b", 1.0, FarDeadline()).ok());
-  auto inserted =
-      std::async(std::launch::async, [&] { return table->Insert("c", 1.0, FarDeadline()); });
+  const Deadline deadline = FarDeadline();
+  auto inserted = std::async(std::launch::async, [&] { return table->Insert("c", 1.0, deadline); });
   ASSERT_TRUE(Eventually([&] { return table->stats().waiting_inserts == 1; }));
   ASSERT_TRUE(table->Sample(1, FarDeadline()).ok());
   StatusOr<Key> key = inserted.get();
   ASSERT_TRUE(key.ok()) << key.status().ToString();
   EXPECT_EQ(*key, 3u);
+  EXPECT_LT(Clock::now(), deadline);
 }
 
 TEST(TableThreadsTest, ABatchLargerThanTheRatioWindowIsDrawnAsInsertsArrive) {
   // The window [0, 2] never allows 10 samples at once; the table draws them one by one
   // while the inserter keeps going.
   auto table = MakeTable(100, RateLimiterOptions::SampleToInsertRatio(1.0, 1, 1.0));
-  auto sampled = std::async(std::launch::async, [&] { return table->Sample(10, FarDeadline()); });
+  const Deadline deadline = FarDeadline();
+  auto sampled = std::async(std::launch::async, [&] { return table->Sample(10, deadline); });
   for (int i = 0; i < 10; ++i) {
-    ASSERT_TRUE(table->Insert(std::to_string(i), 1.0, FarDeadline()).ok()) << i;
+    ASSERT_TRUE(table->Insert(std::to_string(i), 1.0, deadline).ok()) << i;
   }
   StatusOr<std::vector<SampledItem>> result = sampled.get();
   ASSERT_TRUE(result.ok()) << result.status().ToString();
@@ -115,6 +119,7 @@ TEST(TableThreadsTest, ABatchLargerThanTheRatioWindowIsDrawnAsInsertsArrive) {
   const TableStats stats = table->stats();
   EXPECT_EQ(stats.inserts, 10);
   EXPECT_EQ(stats.samples, 10);
+  EXPECT_LT(Clock::now(), deadline);
 }
 
 TEST(TableThreadsTest, ConcurrentInsertsSamplesAndUpdatesKeepTheCountersConsistent) {
@@ -129,6 +134,9 @@ TEST(TableThreadsTest, ConcurrentInsertsSamplesAndUpdatesKeepTheCountersConsiste
       MakeTable(kCapacity, RateLimiterOptions::SampleToInsertRatio(kSamplesPerInsert, 10, 50.0),
                 std::make_unique<PrioritizedSelector>(0.6));
 
+  // Every call shares one deadline; the whole run must finish well before it, so a lost
+  // wake-up (a waiter only freed by its timeout) fails the last expectation.
+  const Deadline deadline = FarDeadline();
   std::vector<std::future<std::map<Key, std::string>>> inserters;
   for (int t = 0; t < kInserters; ++t) {
     inserters.push_back(std::async(std::launch::async, [&, t] {
@@ -138,7 +146,7 @@ TEST(TableThreadsTest, ConcurrentInsertsSamplesAndUpdatesKeepTheCountersConsiste
         std::string payload = std::to_string(t);
         payload += '/';
         payload += std::to_string(i);
-        StatusOr<Key> key = table->Insert(payload, 1.0 + i % 7, FarDeadline());
+        StatusOr<Key> key = table->Insert(payload, 1.0 + i % 7, deadline);
         if (!key.ok()) {
           ADD_FAILURE() << key.status().ToString();
           break;
@@ -153,7 +161,7 @@ TEST(TableThreadsTest, ConcurrentInsertsSamplesAndUpdatesKeepTheCountersConsiste
     samplers.push_back(std::async(std::launch::async, [&] {
       std::vector<std::pair<Key, std::string>> read;
       while (static_cast<int>(read.size()) < kSampledEach) {
-        StatusOr<std::vector<SampledItem>> batch = table->Sample(kBatch, FarDeadline());
+        StatusOr<std::vector<SampledItem>> batch = table->Sample(kBatch, deadline);
         if (!batch.ok()) {
           ADD_FAILURE() << batch.status().ToString();
           break;
@@ -197,6 +205,7 @@ TEST(TableThreadsTest, ConcurrentInsertsSamplesAndUpdatesKeepTheCountersConsiste
   EXPECT_LE(stats.updates, stats.samples);
   EXPECT_EQ(stats.waiting_inserts, 0);
   EXPECT_EQ(stats.waiting_samples, 0);
+  EXPECT_LT(Clock::now(), deadline);
 }
 
 }  // namespace
