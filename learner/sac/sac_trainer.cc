@@ -17,7 +17,8 @@ namespace {
 const std::vector<std::string>& Columns() {
   static const std::vector<std::string> columns = {
       "env_steps", "updates",     "success_rate", "return",     "success_rate_stochastic", "return_stochastic",
-      "q",         "critic_loss", "kl",           "alpha",      "updates_per_s",           "env_steps_per_s"};
+      "q",         "critic_loss", "kl",           "alpha",      "updates_per_s",           "env_steps_per_s",
+      "train_episodes", "train_success_rate"};
   return columns;
 }
 
@@ -25,7 +26,7 @@ const std::vector<std::string>& Columns() {
 
 // Counters as 24-bit halves in floats, so values up to 2^48 survive the float tensor format.
 namespace {
-constexpr int kCounters = 11;
+constexpr int kCounters = 13;
 void EncodeCounter(int64_t v, nn::Matrix* m, int i) {
   (*m)(0, i) = static_cast<float>(v >> 24);
   (*m)(1, i) = static_cast<float>(v & 0xFFFFFF);
@@ -90,7 +91,7 @@ std::pair<int, bool> SacTrainer::CollectTransition() {
   const std::vector<float> start = obs_;
   nn::Vector action = agent_->Act(start, &rng, /*deterministic=*/false);
   double reward = 0;
-  bool done = false;
+  bool done = false, success = false;
   int steps = 0;
   const int horizon = executor_ ? executor_->horizon() : 1;
   if (executor_) executor_->Begin(action);
@@ -99,6 +100,7 @@ std::pair<int, bool> SacTrainer::CollectTransition() {
     actor::StepResult r = env_->Step(std::span<const float>(a.data(), a.size()), obs_);
     reward += r.reward;
     done = r.done;
+    success = r.info.success;
     ++steps;
   }
   // Reaching the time limit ends the episode without bootstrapping (the reference's choice).
@@ -106,6 +108,8 @@ std::pair<int, bool> SacTrainer::CollectTransition() {
   ++transitions_;
   at_episode_start_ = done;
   if (done) {
+    ++window_episodes_;
+    if (success) ++window_successes_;
     ++episodes_;
     ResetTrainingEnv();
   }
@@ -158,7 +162,8 @@ Status SacTrainer::SaveCheckpoint() {
   nn::Matrix counters(2, kCounters);
   const int64_t values[kCounters] = {env_steps_,    total_steps_, transitions_,      updates_,
                                      episodes_,     next_eval_,   eval_round_,       next_checkpoint_,
-                                     replay_->size(), replay_->inserted(), window_updates_};
+                                     replay_->size(), replay_->inserted(), window_updates_,
+                                     window_episodes_, window_successes_};
   for (int i = 0; i < kCounters; ++i) EncodeCounter(values[i], &counters, i);
   nn::Matrix window(1, 3);
   window << static_cast<float>(window_.q), static_cast<float>(window_.critic_loss),
@@ -234,6 +239,8 @@ Status SacTrainer::LoadCheckpoint() {
   eval_round_ = v[6];
   next_checkpoint_ = v[7];
   window_updates_ = v[10];
+  window_episodes_ = v[11];
+  window_successes_ = v[12];
   window_ = SacMetrics{.critic_loss = window(0, 1), .q = window(0, 0), .divergence = window(0, 2)};
   if (has_replay) {
     replay_->obs_storage().leftCols(replay_size) = obs;
@@ -280,7 +287,10 @@ StatusOr<EvalResult> SacTrainer::Run(const std::atomic<bool>* stop) {
       SPIRL_RETURN_IF_ERROR(csv.Append({static_cast<double>(env_steps_), static_cast<double>(updates_),
                                         det.success_rate, det.mean_return, sto.success_rate, sto.mean_return,
                                         window_.q / n, window_.critic_loss / n, window_.divergence / n,
-                                        agent_->alpha(), interval_updates / seconds, interval_steps / seconds}));
+                                        agent_->alpha(), interval_updates / seconds, interval_steps / seconds,
+                                        static_cast<double>(window_episodes_),
+                                        window_episodes_ > 0 ? static_cast<double>(window_successes_) / window_episodes_
+                                                             : NAN}));
       spdlog::info("env steps {}/{}  updates {}  success {:.2f} (stochastic {:.2f})  return {:.1f}  q {:.2f}  "
                    "critic {:.4f}  kl {:.3f}  alpha {:.4f}  | {:.0f} updates/s {:.0f} env steps/s",
                    env_steps_, budget, updates_, det.success_rate, sto.success_rate, det.mean_return, window_.q / n,
@@ -288,6 +298,7 @@ StatusOr<EvalResult> SacTrainer::Run(const std::atomic<bool>* stop) {
                    interval_steps / seconds);
       window_ = SacMetrics{};
       window_updates_ = 0;
+      window_episodes_ = window_successes_ = 0;
       interval_start = Clock::now();
       interval_steps = interval_updates = 0;
       last = det;

@@ -4,7 +4,8 @@
 //   env -> agent.Act (skill z every H steps; decoder -> H actions) -> transition
 //     -> TransitionRing -> one SacAgent::Update per transition (after warm-up)
 // with periodic deterministic and stochastic evaluation episodes and a metrics CSV
-// (env steps count low-level steps after warm-up, as in the paper).
+// (env steps count low-level steps after warm-up, as in the paper; train_success_rate is
+// the fraction of training episodes since the last row that reached the goal radius).
 //
 // Checkpoints (checkpoint.spirlts, atomic) are taken at episode boundaries, where the
 // environment's next state is a pure function of the episode counter; they hold the agent
@@ -86,6 +87,8 @@ class SacTrainer {
   // Metrics accumulated since the last evaluation row.
   SacMetrics window_;
   int64_t window_updates_ = 0;
+  int64_t window_episodes_ = 0;   // training episodes that ended in the window
+  int64_t window_successes_ = 0;  // ... and reached the goal radius
 };
 
 }  // namespace spirl::learner
