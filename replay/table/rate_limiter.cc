@@ -108,6 +108,16 @@ void RateLimiter::Delete(int64_t num_deletes) {
   can_insert_cv_.notify_all();  // a smaller size can reopen the filling-up phase
 }
 
+void RateLimiter::RestoreCounters(int64_t inserts, int64_t samples, int64_t deletes) {
+  SPIRL_CHECK(inserts >= 0 && samples >= 0 && deletes >= 0 && deletes <= inserts,
+              "RateLimiter::RestoreCounters needs 0 <= deletes <= inserts and samples >= 0");
+  inserts_ = inserts;
+  samples_ = samples;
+  deletes_ = deletes;
+  can_insert_cv_.notify_all();
+  can_sample_cv_.notify_all();
+}
+
 void RateLimiter::Cancel() {
   cancelled_ = true;
   can_insert_cv_.notify_all();

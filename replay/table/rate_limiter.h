@@ -75,6 +75,9 @@ class RateLimiter {
   Status AwaitCanSample(std::unique_lock<std::mutex>& lock, Deadline deadline,
                         int64_t num_samples = 1);
 
+  // Sets the counters (restoring a checkpoint); 0 <= deletes <= inserts, samples >= 0 (checked).
+  void RestoreCounters(int64_t inserts, int64_t samples, int64_t deletes);
+
   // Permanently cancels: wakes every waiter, and every later Await* returns Cancelled.
   void Cancel();
   bool cancelled() const { return cancelled_; }

@@ -18,6 +18,7 @@
 #include "common/status.h"
 #include "replay/table/item_selector.h"
 #include "replay/table/rate_limiter.h"
+#include "replay/table/table_snapshot.h"
 
 namespace spirl::replay {
 
@@ -92,6 +93,16 @@ class Table {
   // Closes the table for good: blocked and later Insert/Sample/UpdatePriorities return
   // Cancelled. Idempotent.
   void Close();
+
+  // Copies the contents and counters under the lock (O(size) pointer copies; inserts and
+  // samples wait only for that copy).
+  TableSnapshot Snapshot() const;
+  // Loads a snapshot into a table that has had no inserts, keeping the keys, priorities and
+  // counters, so the rate limiter resumes where it was. Errors: FailedPrecondition if the
+  // table has been used; InvalidArgument if the snapshot holds more items than the capacity,
+  // keys that are not ascending or not below next_key, bad priorities, or counters that
+  // contradict its items; Cancelled once closed. On error the table stays empty.
+  Status Restore(const TableSnapshot& snapshot);
 
   bool closed() const;
   int64_t size() const;
