@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <future>
 #include <memory>
 #include <set>
 #include <string>
@@ -109,6 +110,37 @@ TEST(TableSnapshotTest, RestoreRejectsAUsedTableAndInconsistentSnapshots) {
   EXPECT_EQ(target->size(), 0);
   EXPECT_TRUE(target->Restore(good).ok());  // a rejected restore left it unused
   EXPECT_EQ(target->size(), 2);
+}
+
+TEST(TableSnapshotTest, SnapshotsTakenWhileInsertingAreConsistent) {
+  auto table = MakeTable(64, RateLimiterOptions::MinSize(1));
+  const Deadline deadline = Clock::now() + std::chrono::seconds(30);
+  auto inserter = std::async(std::launch::async, [&] {
+    for (int i = 0; i < 5000; ++i) {
+      if (!table->Insert(std::to_string(i), 1.0, deadline).ok()) return false;
+    }
+    return true;
+  });
+  int snapshots = 0;
+  bool done = false;
+  while (!done) {
+    // Read `done` first: the snapshot after it is taken once every insert has finished.
+    done = inserter.wait_for(std::chrono::seconds(0)) == std::future_status::ready;
+    const TableSnapshot snapshot = table->Snapshot();
+    ++snapshots;
+    ASSERT_EQ(static_cast<int64_t>(snapshot.items.size()), snapshot.inserts - snapshot.evictions);
+    ASSERT_EQ(snapshot.next_key, static_cast<Key>(snapshot.inserts) + 1);
+    for (size_t i = 0; i < snapshot.items.size(); ++i) {
+      // The newest items, contiguous keys ending at next_key - 1.
+      ASSERT_EQ(snapshot.items[i].key, snapshot.next_key - snapshot.items.size() + i);
+      ASSERT_EQ(*snapshot.items[i].payload, std::to_string(snapshot.items[i].key - 1));
+    }
+    if (done) {
+      EXPECT_EQ(snapshot.inserts, 5000);
+    }
+  }
+  EXPECT_TRUE(inserter.get());
+  EXPECT_GE(snapshots, 1);
 }
 
 }  // namespace
