@@ -63,9 +63,10 @@ def main():
             sys.exit(f"runs of '{name}' share no evaluation step")
         columns = [[dict(zip(*c))[x] for c in curves] for x in xs]
         mean = [sum(col) / len(col) for col in columns]
-        ax.plot(xs, mean, label=f"{name} ({len(curves)} seed{'s' if len(curves) > 1 else ''})")
+        (line,) = ax.plot(xs, mean, label=f"{name} ({len(curves)} seed{'s' if len(curves) > 1 else ''})")
         if len(curves) > 1:
-            ax.fill_between(xs, [min(c) for c in columns], [max(c) for c in columns], alpha=0.2)
+            ax.fill_between(xs, [min(c) for c in columns], [max(c) for c in columns], alpha=0.2,
+                            color=line.get_color())
     ax.set_xlabel("environment steps (after warm-up)")
     ax.set_ylabel(a.metric.replace("_", " "))
     if a.title:
