@@ -15,7 +15,7 @@ namespace spirl::learner {
 namespace {
 
 struct MazeSizes {
-  actor::ObsSpec spec;
+  ObsSpec spec;
   proto::SkillModelConfig model_config;
   MazeSizes() {
     spec.Add("position", 2);

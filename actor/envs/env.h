@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <span>
 
-#include "actor/envs/obs_spec.h"
+#include "common/obs/obs_spec.h"
 
 namespace spirl::actor {
 

@@ -7,6 +7,7 @@
 #include <string_view>
 #include <vector>
 
+#include "common/obs/obs_spec.h"
 #include "common/status.h"
 
 namespace spirl::dataset {
@@ -16,14 +17,8 @@ inline constexpr uint32_t kDatasetFormatVersion = 1;
 // The 8 bytes that open every dataset file.
 inline constexpr std::string_view kDatasetMagic = "SPIRLDS1";
 
-// A named slice [offset, offset + size) of the observation vector.
-struct ObsPart {
-  std::string name;
-  int offset = 0;
-  int size = 0;
-
-  bool operator==(const ObsPart&) const = default;
-};
+// A named slice [offset, offset + size) of the observation vector (common/obs/obs_spec.h).
+using ObsPart = ::spirl::ObsPart;
 
 // The first record of a dataset file.
 struct DatasetHeader {

@@ -9,10 +9,10 @@ std::vector<std::string> Names(const google::protobuf::RepeatedPtrField<std::str
 }
 }  // namespace
 
-StatusOr<SkillExecutor> SkillExecutor::Create(model::SkillModel* model, const actor::ObsSpec& spec) {
+StatusOr<SkillExecutor> SkillExecutor::Create(model::SkillModel* model, const ObsSpec& spec) {
   const auto& c = model->config();
-  SPIRL_ASSIGN_OR_RETURN(actor::ObsSelector prior, actor::ObsSelector::Create(spec, Names(c.prior_obs_parts())));
-  SPIRL_ASSIGN_OR_RETURN(actor::ObsSelector decoder, actor::ObsSelector::Create(spec, Names(c.decoder_obs_parts())));
+  SPIRL_ASSIGN_OR_RETURN(ObsSelector prior, ObsSelector::Create(spec, Names(c.prior_obs_parts())));
+  SPIRL_ASSIGN_OR_RETURN(ObsSelector decoder, ObsSelector::Create(spec, Names(c.decoder_obs_parts())));
   if (prior.dim() != model->dims().prior_input_dim) {
     return InvalidArgumentError("the environment's prior input (" + prior.spec().ToString() + ") has " +
                                 std::to_string(prior.dim()) + " dims, the skill model expects " +

@@ -7,7 +7,7 @@
 #include <span>
 #include <vector>
 
-#include "actor/envs/obs_spec.h"
+#include "common/obs/obs_spec.h"
 #include "common/model/skill_model.h"
 #include "common/status.h"
 
@@ -18,7 +18,7 @@ class SkillExecutor {
  public:
   // Checks that `spec`'s parts give the model's prior and decoder input sizes (InvalidArgument
   // naming the part lists otherwise).
-  static StatusOr<SkillExecutor> Create(model::SkillModel* model, const actor::ObsSpec& spec);
+  static StatusOr<SkillExecutor> Create(model::SkillModel* model, const ObsSpec& spec);
 
   // Prior input features of a full observation.
   nn::Vector PriorInput(std::span<const float> obs) const;
@@ -33,11 +33,11 @@ class SkillExecutor {
   int latent_dim() const { return static_cast<int>(model_->config().latent_dim()); }
 
  private:
-  SkillExecutor(model::SkillModel* model, actor::ObsSelector prior, actor::ObsSelector decoder)
+  SkillExecutor(model::SkillModel* model, ObsSelector prior, ObsSelector decoder)
       : model_(model), prior_(std::move(prior)), decoder_(std::move(decoder)) {}
   model::SkillModel* model_;
-  actor::ObsSelector prior_;
-  actor::ObsSelector decoder_;
+  ObsSelector prior_;
+  ObsSelector decoder_;
   nn::Vector z_;
   std::vector<nn::Vector> open_loop_actions_;
 };

@@ -2,14 +2,14 @@
 
 #include <algorithm>
 
-#include "actor/envs/obs_spec.h"
+#include "common/obs/obs_spec.h"
 #include "common/dataset/dataset_reader.h"
 
 namespace spirl::learner {
 namespace {
 
-actor::ObsSpec SpecOf(const dataset::DatasetHeader& header) {
-  actor::ObsSpec spec;
+ObsSpec SpecOf(const dataset::DatasetHeader& header) {
+  ObsSpec spec;
   if (header.obs_parts.empty()) {
     spec.Add("obs", header.obs_dim);
     return spec;
@@ -19,7 +19,7 @@ actor::ObsSpec SpecOf(const dataset::DatasetHeader& header) {
 }
 
 // Copies the selected parts of every step's observation into columns of a matrix.
-nn::Matrix SelectColumns(const dataset::Episode& episode, int obs_dim, const actor::ObsSelector& selector) {
+nn::Matrix SelectColumns(const dataset::Episode& episode, int obs_dim, const ObsSelector& selector) {
   nn::Matrix out(selector.dim(), episode.length());
   for (int t = 0; t < episode.length(); ++t) {
     selector.Apply(episode.observation(t, obs_dim), std::span<float>(out.col(t).data(), selector.dim()));
@@ -42,10 +42,10 @@ StatusOr<SkillWindowDataset> SkillWindowDataset::Load(const std::string& path, c
     }
     expected_offset += part.size;
   }
-  const actor::ObsSpec spec = SpecOf(header);
-  auto prior_selector = actor::ObsSelector::Create(spec, options.prior_parts);
+  const ObsSpec spec = SpecOf(header);
+  auto prior_selector = ObsSelector::Create(spec, options.prior_parts);
   if (!prior_selector.ok()) return prior_selector.status().WithContext(path + ": prior_obs_parts");
-  auto decoder_selector = actor::ObsSelector::Create(spec, options.decoder_parts);
+  auto decoder_selector = ObsSelector::Create(spec, options.decoder_parts);
   if (!decoder_selector.ok()) return decoder_selector.status().WithContext(path + ": decoder_obs_parts");
 
   SkillWindowDataset data;

@@ -15,7 +15,7 @@ std::vector<std::string> Names(const google::protobuf::RepeatedPtrField<std::str
   return {names.begin(), names.end()};
 }
 
-nn::Matrix Select(const actor::ObsSelector& selector, const nn::Matrix& obs) {
+nn::Matrix Select(const ObsSelector& selector, const nn::Matrix& obs) {
   nn::Matrix out(selector.dim(), obs.cols());
   for (Eigen::Index i = 0; i < obs.cols(); ++i) {
     selector.Apply(std::span<const float>(obs.col(i).data(), obs.rows()),
@@ -51,7 +51,7 @@ void InitialisePolicyFromPrior(model::SkillPriorNet* prior, model::SkillPriorNet
 
 }  // namespace
 
-StatusOr<std::unique_ptr<SacAgent>> SacAgent::Create(const proto::SacAgentConfig& config, const actor::ObsSpec& spec,
+StatusOr<std::unique_ptr<SacAgent>> SacAgent::Create(const proto::SacAgentConfig& config, const ObsSpec& spec,
                                                      int env_action_dim, model::SkillModel* skill_model, uint64_t seed,
                                                      model::SkillPriorNet* flat_prior,
                                                      const proto::SkillModelConfig* flat_prior_config) {
@@ -65,14 +65,14 @@ StatusOr<std::unique_ptr<SacAgent>> SacAgent::Create(const proto::SacAgentConfig
   auto agent = std::unique_ptr<SacAgent>(new SacAgent(config, action_dim));
   nn::Rng rng = nn::Rng(seed).Fork("agent_init");
 
-  SPIRL_ASSIGN_OR_RETURN(agent->critic_select_, actor::ObsSelector::Create(spec, Names(config.critic_obs_parts())));
+  SPIRL_ASSIGN_OR_RETURN(agent->critic_select_, ObsSelector::Create(spec, Names(config.critic_obs_parts())));
   agent->critic_dim_ = agent->critic_select_.dim();
   if (HasPriorShapedPolicy(method)) {
     // The policy copies the architecture (and, except for SSP, the weights) of the prior it
     // is regularised towards or initialised from: the skill prior, or the flat p(a|s).
     const proto::SkillModelConfig& mc = skills ? skill_model->config() : *flat_prior_config;
     model::SkillPriorNet* prior = skills ? &skill_model->prior() : flat_prior;
-    auto prior_select = actor::ObsSelector::Create(spec, Names(mc.prior_obs_parts()));
+    auto prior_select = ObsSelector::Create(spec, Names(mc.prior_obs_parts()));
     if (!prior_select.ok()) return prior_select.status().WithContext("prior_obs_parts of the pretrained prior");
     agent->prior_select_ = *prior_select;
     agent->prior_dim_ = agent->prior_select_.dim();
@@ -85,7 +85,7 @@ StatusOr<std::unique_ptr<SacAgent>> SacAgent::Create(const proto::SacAgentConfig
                                   " dims, the agent acts in " + std::to_string(action_dim));
     }
     if (config.policy_extra_obs_parts_size() > 0) {
-      auto extra = actor::ObsSelector::Create(spec, Names(config.policy_extra_obs_parts()));
+      auto extra = ObsSelector::Create(spec, Names(config.policy_extra_obs_parts()));
       if (!extra.ok()) return extra.status().WithContext("agent.policy_extra_obs_parts");
       agent->extra_select_ = *extra;
       agent->extra_dim_ = agent->extra_select_.dim();
@@ -100,7 +100,7 @@ StatusOr<std::unique_ptr<SacAgent>> SacAgent::Create(const proto::SacAgentConfig
     if (method != proto::SSP_NO_PRIOR) InitialisePolicyFromPrior(agent->prior_, policy.get());
     agent->policy_ = std::move(policy);
   } else {
-    SPIRL_ASSIGN_OR_RETURN(agent->prior_select_, actor::ObsSelector::Create(spec, Names(config.policy_extra_obs_parts())));
+    SPIRL_ASSIGN_OR_RETURN(agent->prior_select_, ObsSelector::Create(spec, Names(config.policy_extra_obs_parts())));
     agent->prior_dim_ = agent->prior_select_.dim();
     auto policy = std::make_unique<nn::Mlp>(
         "policy",

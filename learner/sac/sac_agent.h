@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "actor/envs/obs_spec.h"
+#include "common/obs/obs_spec.h"
 #include "common/io/tensor_io.h"
 #include "common/model/skill_model.h"
 #include "common/nn/mlp.h"
@@ -37,7 +37,7 @@ class SacAgent {
   // `config` must be resolved (ResolveSacAgentConfig). Skill methods need `skill_model`
   // (its prior is the KL target and the policy's initialisation; it is not modified);
   // FLAT_PRIOR and BC_SAC need `flat_prior` (the same roles in action space).
-  static StatusOr<std::unique_ptr<SacAgent>> Create(const proto::SacAgentConfig& config, const actor::ObsSpec& obs_spec,
+  static StatusOr<std::unique_ptr<SacAgent>> Create(const proto::SacAgentConfig& config, const ObsSpec& obs_spec,
                                                     int env_action_dim, model::SkillModel* skill_model, uint64_t seed,
                                                     model::SkillPriorNet* flat_prior = nullptr,
                                                     const proto::SkillModelConfig* flat_prior_config = nullptr);
@@ -81,7 +81,7 @@ class SacAgent {
   proto::SacAgentConfig config_;
   int action_dim_;
   float target_divergence_ = 0;
-  actor::ObsSelector prior_select_, extra_select_, critic_select_;
+  ObsSelector prior_select_, extra_select_, critic_select_;
   int prior_dim_ = 0, extra_dim_ = 0, critic_dim_ = 0;
   std::unique_ptr<nn::Module> policy_;    // SkillPriorNet (skills) or Mlp (flat)
   model::SkillPriorNet* skill_policy_ = nullptr;

@@ -48,7 +48,7 @@ StatusOr<std::unique_ptr<SacTrainer>> SacTrainer::Create(proto::TrainConfig conf
   }
   SPIRL_ASSIGN_OR_RETURN(t->env_, actor::MakeMazeEnv(t->config_.env()));
   SPIRL_ASSIGN_OR_RETURN(t->eval_env_, actor::MakeMazeEnv(t->config_.env()));
-  const actor::ObsSpec& spec = t->env_->observation_spec();
+  const ObsSpec& spec = t->env_->observation_spec();
   if (skills) {
     SPIRL_ASSIGN_OR_RETURN(SkillExecutor executor, SkillExecutor::Create(t->skill_.model.get(), spec));
     t->executor_ = std::make_unique<SkillExecutor>(std::move(executor));

@@ -14,7 +14,7 @@ namespace spirl::learner {
 namespace {
 
 struct Fixture {
-  actor::ObsSpec spec;
+  ObsSpec spec;
   std::unique_ptr<model::SkillModel> skill;
   Fixture() {
     spec.Add("position", 2);
@@ -165,7 +165,7 @@ TEST(FlatPriorTest, AtanhActionsInvertsTanhAndStaysFiniteOnTheBounds) {
 }
 
 TEST(SacAgentTest, FlatPriorMethodsNeedAFlatPrior) {
-  actor::ObsSpec spec;
+  ObsSpec spec;
   spec.Add("position", 2);
   proto::SacAgentConfig c;
   c.set_method(proto::FLAT_PRIOR);
@@ -186,7 +186,7 @@ TEST(SacAgentTest, FlatSacTemperatureFallsWhileTheEntropyIsAboveMinusTheActionDi
   // D = log pi = -entropy, tuned towards +dim (SAC's target entropy -dim). A fresh policy is
   // broad (entropy near its tanh maximum dim * log 2), so D < dim and alpha must fall; with
   // the sign of the target flipped it would rise without bound.
-  actor::ObsSpec spec;
+  ObsSpec spec;
   spec.Add("position", 2);
   proto::SacAgentConfig c;
   c.set_method(proto::FLAT_SAC);

@@ -1,6 +1,6 @@
 #pragma once
 // Observation layout: a flat float32 vector made of named parts ("position", "velocity",
-// "walls", ...). Configs pick the parts the prior, the policy and the critic see by name;
+// "walls", ...), shared by environments, dataset headers, the skill model and the learners. Configs pick the parts the prior, the policy and the critic see by name;
 // ObsSelector gathers them into a smaller contiguous vector.
 
 #include <span>
@@ -9,13 +9,15 @@
 
 #include "common/status.h"
 
-namespace spirl::actor {
+namespace spirl {
 
 // A named slice [offset, offset + size) of the observation vector.
 struct ObsPart {
   std::string name;
   int offset = 0;
   int size = 0;
+
+  bool operator==(const ObsPart&) const = default;
 };
 
 // The shape of an observation: total dimension and its parts, in order, without gaps.
@@ -50,4 +52,4 @@ class ObsSelector {
   int dim_ = 0;
 };
 
-}  // namespace spirl::actor
+}  // namespace spirl

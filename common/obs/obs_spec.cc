@@ -1,8 +1,8 @@
-#include "actor/envs/obs_spec.h"
+#include "common/obs/obs_spec.h"
 
 #include <algorithm>
 
-namespace spirl::actor {
+namespace spirl {
 
 void ObsSpec::Add(const std::string& name, int size) {
   SPIRL_CHECK(size > 0, "observation part '" + name + "' must have a positive size");
@@ -57,4 +57,4 @@ void ObsSelector::Apply(std::span<const float> full, std::span<float> out) const
   }
 }
 
-}  // namespace spirl::actor
+}  // namespace spirl
