@@ -9,7 +9,7 @@
 #include "common/model/skill_model.h"
 #include "common/model/skill_model_config.h"
 #include "learner/sac/sac_agent.h"
-#include "learner/sac/sac_config.h"
+#include "common/config/train_config.h"
 
 namespace spirl::learner {
 namespace {
@@ -35,7 +35,7 @@ void BM_PriorSacUpdate(benchmark::State& state) {
   proto::SacAgentConfig config;
   config.set_batch_size(batch);
   config::ConfigErrors errors;
-  ResolveSacAgentConfig(&config, errors);
+  config::ResolveSacAgentConfig(&config, errors);
   auto agent = SacAgent::Create(config, sizes.spec, 2, &skill, 1);
   if (!agent.ok()) {
     state.SkipWithError(agent.status().ToString().c_str());

@@ -9,7 +9,7 @@
 #include "cli/command_registry.h"
 #include "common/io/atomic_file.h"
 #include "learner/pretrain/prior_rollout.h"
-#include "learner/pretrain/skill_model_io.h"
+#include "common/model/skill_model_io.h"
 
 namespace spirl::cli {
 namespace {
@@ -22,7 +22,7 @@ struct PriorRolloutFlags {
 };
 
 int RunPriorRollout(const PriorRolloutFlags& flags) {
-  auto loaded = learner::LoadSkillModel(flags.run_dir);
+  auto loaded = model::LoadSkillModel(flags.run_dir);
   if (!loaded.ok()) {
     std::fprintf(stderr, "spirl prior-rollout: %s\n", loaded.status().ToString().c_str());
     return kExitFailure;

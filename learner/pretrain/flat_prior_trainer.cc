@@ -28,21 +28,6 @@ nn::Matrix AtanhActions(const nn::Matrix& actions) {
   return actions.cwiseMax(-kLimit).cwiseMin(kLimit).array().atanh().matrix();
 }
 
-StatusOr<LoadedFlatPrior> LoadFlatPrior(const std::string& dir) {
-  LoadedFlatPrior loaded;
-  SPIRL_ASSIGN_OR_RETURN(loaded.spec, config::LoadTextConfig<proto::SkillModelSpec>(dir + "/" + kFlatPriorSpecFile));
-  if (loaded.spec.prior_input_dim() == 0 || loaded.spec.model().latent_dim() == 0) {
-    return InvalidArgumentError(dir + "/" + kFlatPriorSpecFile + ": prior_input_dim and model.latent_dim must be set");
-  }
-  nn::Rng rng(0);
-  loaded.net = std::make_unique<model::SkillPriorNet>("prior", loaded.spec.model(),
-                                                      static_cast<int>(loaded.spec.prior_input_dim()), &rng);
-  SPIRL_ASSIGN_OR_RETURN(proto::TensorSet set, io::LoadTensorSet(dir + "/" + kFlatPriorWeightsFile));
-  SPIRL_RETURN_IF_ERROR(io::UnpackTensors(set, nn::ValuesAsNamedTensors(loaded.net->State()))
-                            .WithContext(dir + "/" + kFlatPriorWeightsFile));
-  return loaded;
-}
-
 FlatPriorTrainer::FlatPriorTrainer(proto::PretrainConfig config, SkillWindowDataset data)
     : config_(std::move(config)), data_(std::move(data)), root_(config_.run().seed()) {
   nn::Rng init = root_.Fork("init");
@@ -86,7 +71,7 @@ Status FlatPriorTrainer::Save() {
   SPIRL_RETURN_IF_ERROR(io::PackTensors(nn::ValuesAsNamedTensors(net_->State()), &set));
   set.set_model("flat_prior");
   set.set_version(static_cast<uint64_t>(step_));
-  SPIRL_RETURN_IF_ERROR(io::SaveTensorSet(RunPath(kFlatPriorWeightsFile), set));
+  SPIRL_RETURN_IF_ERROR(io::SaveTensorSet(RunPath(model::kFlatPriorWeightsFile), set));
   proto::SkillModelSpec spec;
   *spec.mutable_model() = FlatNetConfig(config_.model(), data_.action_dim());
   spec.set_domain(data_.domain());
@@ -94,7 +79,7 @@ Status FlatPriorTrainer::Save() {
   spec.set_prior_input_dim(static_cast<uint32_t>(data_.prior_dim()));
   spec.set_dataset(config_.dataset());
   spec.set_steps(static_cast<uint64_t>(step_));
-  return config::SaveTextConfig(RunPath(kFlatPriorSpecFile), spec);
+  return config::SaveTextConfig(RunPath(model::kFlatPriorSpecFile), spec);
 }
 
 StatusOr<double> FlatPriorTrainer::Run(const std::atomic<bool>* stop) {

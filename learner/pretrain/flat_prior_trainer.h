@@ -9,22 +9,13 @@
 #include <memory>
 #include <string>
 
+#include "common/model/flat_prior_io.h"
 #include "common/model/skill_prior_net.h"
 #include "common/optim/radam.h"
 #include "learner/pretrain/skill_window_dataset.h"
 #include "proto/skill_model.pb.h"
 
 namespace spirl::learner {
-
-inline constexpr char kFlatPriorWeightsFile[] = "flat_prior.spirlts";
-inline constexpr char kFlatPriorSpecFile[] = "flat_prior.pbtxt";
-
-// A flat prior rebuilt from a flat-mode run directory.
-struct LoadedFlatPrior {
-  proto::SkillModelSpec spec;  // model.latent_dim = action_dim, horizon 1
-  std::unique_ptr<model::SkillPriorNet> net;
-};
-StatusOr<LoadedFlatPrior> LoadFlatPrior(const std::string& dir);
 
 // u = atanh(a) with |a| clipped below 1 (the dataset's actions may sit on the bounds).
 nn::Matrix AtanhActions(const nn::Matrix& actions);

@@ -12,7 +12,7 @@
 #include "common/optim/clip_grad_norm.h"
 #include "learner/pretrain/ordered_prefetcher.h"
 #include "learner/pretrain/pretrain_config.h"
-#include "learner/pretrain/skill_model_io.h"
+#include "common/model/skill_model_io.h"
 
 namespace spirl::learner {
 namespace {
@@ -147,7 +147,7 @@ Status Pretrainer::SaveCheckpoint() {
   set.set_version(static_cast<uint64_t>(step_));
   SPIRL_RETURN_IF_ERROR(io::SaveTensorSet(RunPath(kCheckpointFile), set));
   proto::SkillModelSpec spec = Spec();
-  return SaveSkillModel(config_.run().run_dir(), spec, model_.get());
+  return model::SaveSkillModel(config_.run().run_dir(), spec, model_.get());
 }
 
 Status Pretrainer::LoadCheckpoint() {

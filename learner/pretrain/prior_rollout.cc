@@ -3,7 +3,7 @@
 #include <cmath>
 #include <set>
 
-#include "learner/pretrain/skill_executor.h"
+#include "common/model/skill_executor.h"
 
 namespace spirl::learner {
 
@@ -25,7 +25,7 @@ StatusOr<std::vector<RolloutStats>> RunPriorRollouts(model::SkillModel* model, c
   env_opts.episode_length = options.steps;
   auto shared_layout = std::make_shared<const actor::MazeLayout>(layout);
   SPIRL_ASSIGN_OR_RETURN(auto env, actor::MazeEnv::Create(shared_layout, env_opts));
-  SPIRL_ASSIGN_OR_RETURN(SkillExecutor executor, SkillExecutor::Create(model, env->observation_spec()));
+  SPIRL_ASSIGN_OR_RETURN(model::SkillExecutor executor, model::SkillExecutor::Create(model, env->observation_spec()));
   const double free_cells = static_cast<double>(layout.FreeCells().size());
   const int action_dim = env->action_spec().dim;
 

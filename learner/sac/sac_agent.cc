@@ -6,7 +6,7 @@
 #include "common/nn/distributions/tanh_gaussian.h"
 #include "common/nn/parameter_io.h"
 #include "common/optim/polyak.h"
-#include "learner/sac/sac_config.h"
+#include "common/config/train_config.h"
 
 namespace spirl::learner {
 namespace {
@@ -56,9 +56,9 @@ StatusOr<std::unique_ptr<SacAgent>> SacAgent::Create(const proto::SacAgentConfig
                                                      model::SkillPriorNet* flat_prior,
                                                      const proto::SkillModelConfig* flat_prior_config) {
   const proto::SacMethod method = config.method();
-  const bool skills = IsSkillMethod(method);
+  const bool skills = config::IsSkillMethod(method);
   if (skills && skill_model == nullptr) return InvalidArgumentError("skill-space SAC needs a pretrained skill model");
-  if (UsesFlatPrior(method) && (flat_prior == nullptr || flat_prior_config == nullptr)) {
+  if (config::UsesFlatPrior(method) && (flat_prior == nullptr || flat_prior_config == nullptr)) {
     return InvalidArgumentError(proto::SacMethod_Name(method) + " needs a flat prior (`spirl pretrain --flat`)");
   }
   const int action_dim = skills ? static_cast<int>(skill_model->config().latent_dim()) : env_action_dim;
@@ -67,51 +67,21 @@ StatusOr<std::unique_ptr<SacAgent>> SacAgent::Create(const proto::SacAgentConfig
 
   SPIRL_ASSIGN_OR_RETURN(agent->critic_select_, ObsSelector::Create(spec, Names(config.critic_obs_parts())));
   agent->critic_dim_ = agent->critic_select_.dim();
-  if (HasPriorShapedPolicy(method)) {
+  const proto::SkillModelConfig* prior_config = nullptr;
+  if (config::HasPriorShapedPolicy(method)) {
     // The policy copies the architecture (and, except for SSP, the weights) of the prior it
     // is regularised towards or initialised from: the skill prior, or the flat p(a|s).
-    const proto::SkillModelConfig& mc = skills ? skill_model->config() : *flat_prior_config;
-    model::SkillPriorNet* prior = skills ? &skill_model->prior() : flat_prior;
-    auto prior_select = ObsSelector::Create(spec, Names(mc.prior_obs_parts()));
-    if (!prior_select.ok()) return prior_select.status().WithContext("prior_obs_parts of the pretrained prior");
-    agent->prior_select_ = *prior_select;
-    agent->prior_dim_ = agent->prior_select_.dim();
-    if (agent->prior_dim_ != prior->input_dim()) {
-      return InvalidArgumentError("environment prior input has " + std::to_string(agent->prior_dim_) +
-                                  " dims, the pretrained prior expects " + std::to_string(prior->input_dim()));
+    prior_config = skills ? &skill_model->config() : flat_prior_config;
+    agent->prior_ = skills ? &skill_model->prior() : flat_prior;
+  }
+  SPIRL_ASSIGN_OR_RETURN(agent->policy_, model::PolicyNet::Create(config, spec, action_dim, prior_config, &rng));
+  if (agent->prior_ != nullptr) {
+    if (agent->policy_->prior_dim() != agent->prior_->input_dim()) {
+      return InvalidArgumentError("environment prior input has " + std::to_string(agent->policy_->prior_dim()) +
+                                  " dims, the pretrained prior expects " + std::to_string(agent->prior_->input_dim()));
     }
-    if (prior->latent_dim() != action_dim) {
-      return InvalidArgumentError("the pretrained prior models " + std::to_string(prior->latent_dim()) +
-                                  " dims, the agent acts in " + std::to_string(action_dim));
-    }
-    if (config.policy_extra_obs_parts_size() > 0) {
-      auto extra = ObsSelector::Create(spec, Names(config.policy_extra_obs_parts()));
-      if (!extra.ok()) return extra.status().WithContext("agent.policy_extra_obs_parts");
-      agent->extra_select_ = *extra;
-      agent->extra_dim_ = agent->extra_select_.dim();
-    }
-    proto::SkillModelConfig policy_config = mc;
-    policy_config.set_prior(proto::SkillModelConfig::GAUSSIAN);
-    auto policy = std::make_unique<model::SkillPriorNet>("policy", policy_config, agent->prior_dim_ + agent->extra_dim_,
-                                                         &rng);
-    agent->skill_policy_ = policy.get();
-    agent->prior_ = prior;
     agent->prior_->SetTrainable(false);
-    if (method != proto::SSP_NO_PRIOR) InitialisePolicyFromPrior(agent->prior_, policy.get());
-    agent->policy_ = std::move(policy);
-  } else {
-    SPIRL_ASSIGN_OR_RETURN(agent->prior_select_, ObsSelector::Create(spec, Names(config.policy_extra_obs_parts())));
-    agent->prior_dim_ = agent->prior_select_.dim();
-    auto policy = std::make_unique<nn::Mlp>(
-        "policy",
-        nn::MlpSpec{.input = agent->prior_dim_,
-                    .hidden = {config.flat_policy_hidden().begin(), config.flat_policy_hidden().end()},
-                    .output = 2 * action_dim,
-                    .activation = nn::Activation::kLeakyRelu,
-                    .leaky_slope = 0.2f},
-        &rng);
-    agent->flat_policy_ = policy.get();
-    agent->policy_ = std::move(policy);
+    if (method != proto::SSP_NO_PRIOR) InitialisePolicyFromPrior(agent->prior_, agent->policy_->prior_shaped());
   }
   // Entropy methods: D = log pi(a|s) = -entropy, so SAC's target entropy -dim(A) is a target
   // D of +dim(A).
@@ -134,7 +104,7 @@ StatusOr<std::unique_ptr<SacAgent>> SacAgent::Create(const proto::SacAgentConfig
   return agent;
 }
 
-float SacAgent::ActionScale() const { return IsSkillMethod(config_.method()) ? config_.skill_scale() : 1.0f; }
+float SacAgent::ActionScale() const { return policy_->action_scale(); }
 
 double SacAgent::alpha() const { return std::exp(static_cast<double>(log_alpha_.value(0, 0))); }
 
@@ -144,23 +114,12 @@ nn::ParameterList SacAgent::CriticParameters() {
   return params;
 }
 
-nn::Matrix SacAgent::PolicyInput(const nn::Matrix& obs) const {
-  nn::Matrix prior = Select(prior_select_, obs);
-  if (extra_dim_ == 0) return prior;
-  nn::Matrix in(prior_dim_ + extra_dim_, obs.cols());
-  in.topRows(prior_dim_) = prior;
-  in.bottomRows(extra_dim_) = Select(extra_select_, obs);
-  return in;
-}
+nn::Matrix SacAgent::PolicyInput(const nn::Matrix& obs) const { return policy_->Input(obs); }
 
 nn::Matrix SacAgent::CriticInput(const nn::Matrix& obs) const { return Select(critic_select_, obs); }
 
 SacAgent::PolicyOutput SacAgent::EvaluatePolicy(nn::Tape& tape, const nn::Matrix& obs, nn::Rng* rng) {
-  nn::Var in = tape.Constant(PolicyInput(obs));
-  const nn::LogStdBounds bounds{-10.0f, 2.0f};
-  nn::DiagGaussian pi = skill_policy_ != nullptr ? skill_policy_->Forward(tape, in, /*training=*/false).gaussian()
-                                                 : nn::DiagGaussian::FromMeanLogStd(flat_policy_->Forward(tape, in, false),
-                                                                                    bounds);
+  nn::DiagGaussian pi = policy_->Forward(tape, obs);
   const nn::KlClamp clamp{true, -config_.kl_clamp(), config_.kl_clamp()};
   PolicyOutput out{pi, {}, {}};
   const proto::SacMethod method = config_.method();
@@ -175,7 +134,7 @@ SacAgent::PolicyOutput SacAgent::EvaluatePolicy(nn::Tape& tape, const nn::Matrix
   out.action = nn::Scale(nn::Tanh(u), ActionScale());
   if (method == proto::SPIRL || method == proto::FLAT_PRIOR) {
     model::PriorDistribution prior =
-        prior_->Forward(tape, tape.Constant(Select(prior_select_, obs)), /*training=*/false);
+        prior_->Forward(tape, tape.Constant(policy_->PriorInput(obs)), /*training=*/false);
     out.divergence = nn::SampledKl(pi, nn::LogProbFn([&prior](const nn::Var& x) { return prior.LogProb(x); }),
                                    static_cast<int>(config_.kl_samples()), rng, clamp);
   } else {
@@ -190,14 +149,7 @@ nn::Var SacAgent::Q(nn::Tape& tape, nn::Mlp& critic, const nn::Var& critic_in, c
 }
 
 nn::Vector SacAgent::Act(std::span<const float> obs, nn::Rng* rng, bool deterministic) {
-  nn::Matrix o = Eigen::Map<const nn::Matrix>(obs.data(), static_cast<Eigen::Index>(obs.size()), 1);
-  nn::Tape tape;
-  nn::Var in = tape.Constant(PolicyInput(o));
-  nn::DiagGaussian pi = skill_policy_ != nullptr
-                            ? skill_policy_->Forward(tape, in, false).gaussian()
-                            : nn::DiagGaussian::FromMeanLogStd(flat_policy_->Forward(tape, in, false));
-  nn::Var u = deterministic ? pi.mean : pi.Sample(tape, rng);
-  return nn::Scale(nn::Tanh(u), ActionScale()).value().col(0);
+  return policy_->Act(obs, rng, deterministic);
 }
 
 nn::Matrix SacAgent::Divergence(const nn::Matrix& obs, nn::Rng* rng) {

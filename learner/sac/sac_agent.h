@@ -18,6 +18,7 @@
 
 #include "common/obs/obs_spec.h"
 #include "common/io/tensor_io.h"
+#include "common/model/policy_net.h"
 #include "common/model/skill_model.h"
 #include "common/nn/mlp.h"
 #include "common/optim/adam.h"
@@ -34,7 +35,7 @@ struct SacMetrics {
 // The learner's networks, optimisers and update rule.
 class SacAgent {
  public:
-  // `config` must be resolved (ResolveSacAgentConfig). Skill methods need `skill_model`
+  // `config` must be resolved (config::ResolveSacAgentConfig). Skill methods need `skill_model`
   // (its prior is the KL target and the policy's initialisation; it is not modified);
   // FLAT_PRIOR and BC_SAC need `flat_prior` (the same roles in action space).
   static StatusOr<std::unique_ptr<SacAgent>> Create(const proto::SacAgentConfig& config, const ObsSpec& obs_spec,
@@ -56,6 +57,8 @@ class SacAgent {
   std::vector<io::NamedTensor> CheckpointTensors();
   // Parameters of the policy (what actors need) and of the critics.
   nn::ParameterList PolicyParameters() { return policy_->Parameters(); }
+  // The policy network itself (snapshots publish its State()).
+  model::PolicyNet& policy() { return *policy_; }
   nn::ParameterList CriticParameters();
 
   // Pieces of the update, exposed for tests (inputs are features x batch).
@@ -81,11 +84,9 @@ class SacAgent {
   proto::SacAgentConfig config_;
   int action_dim_;
   float target_divergence_ = 0;
-  ObsSelector prior_select_, extra_select_, critic_select_;
-  int prior_dim_ = 0, extra_dim_ = 0, critic_dim_ = 0;
-  std::unique_ptr<nn::Module> policy_;    // SkillPriorNet (skills) or Mlp (flat)
-  model::SkillPriorNet* skill_policy_ = nullptr;
-  nn::Mlp* flat_policy_ = nullptr;
+  ObsSelector critic_select_;
+  int critic_dim_ = 0;
+  std::unique_ptr<model::PolicyNet> policy_;
   model::SkillPriorNet* prior_ = nullptr;  // frozen KL target / initialisation, owned by the caller
   std::vector<std::unique_ptr<nn::Mlp>> critics_, targets_;
   nn::Parameter log_alpha_{"alpha/log_alpha", 1, 1};

@@ -9,7 +9,7 @@
 #include "common/config/text_config.h"
 #include "common/io/tensor_io.h"
 #include "common/metrics/metrics_csv.h"
-#include "learner/sac/sac_config.h"
+#include "common/config/train_config.h"
 
 namespace spirl::learner {
 namespace {
@@ -37,21 +37,21 @@ int64_t DecodeCounter(const nn::Matrix& m, int i) {
 }  // namespace
 
 StatusOr<std::unique_ptr<SacTrainer>> SacTrainer::Create(proto::TrainConfig config, bool resume) {
-  SPIRL_RETURN_IF_ERROR(ValidateTrainConfig(&config));
+  SPIRL_RETURN_IF_ERROR(config::ValidateTrainConfig(&config));
   auto t = std::unique_ptr<SacTrainer>(new SacTrainer(config));
-  const bool skills = IsSkillMethod(t->config_.agent().method());
+  const bool skills = config::IsSkillMethod(t->config_.agent().method());
   if (skills) {
-    SPIRL_ASSIGN_OR_RETURN(t->skill_, LoadSkillModel(t->config_.skill_model()));
+    SPIRL_ASSIGN_OR_RETURN(t->skill_, model::LoadSkillModel(t->config_.skill_model()));
   }
-  if (UsesFlatPrior(t->config_.agent().method())) {
-    SPIRL_ASSIGN_OR_RETURN(t->flat_prior_, LoadFlatPrior(t->config_.flat_prior()));
+  if (config::UsesFlatPrior(t->config_.agent().method())) {
+    SPIRL_ASSIGN_OR_RETURN(t->flat_prior_, model::LoadFlatPrior(t->config_.flat_prior()));
   }
   SPIRL_ASSIGN_OR_RETURN(t->env_, actor::MakeMazeEnv(t->config_.env()));
   SPIRL_ASSIGN_OR_RETURN(t->eval_env_, actor::MakeMazeEnv(t->config_.env()));
   const ObsSpec& spec = t->env_->observation_spec();
   if (skills) {
-    SPIRL_ASSIGN_OR_RETURN(SkillExecutor executor, SkillExecutor::Create(t->skill_.model.get(), spec));
-    t->executor_ = std::make_unique<SkillExecutor>(std::move(executor));
+    SPIRL_ASSIGN_OR_RETURN(model::SkillExecutor executor, model::SkillExecutor::Create(t->skill_.model.get(), spec));
+    t->executor_ = std::make_unique<model::SkillExecutor>(std::move(executor));
   }
   SPIRL_ASSIGN_OR_RETURN(
       t->agent_, SacAgent::Create(t->config_.agent(), spec, t->env_->action_spec().dim, t->skill_.model.get(),

@@ -21,8 +21,8 @@
 
 #include "actor/envs/maze_env.h"
 #include "learner/pretrain/flat_prior_trainer.h"
-#include "learner/pretrain/skill_executor.h"
-#include "learner/pretrain/skill_model_io.h"
+#include "common/model/skill_executor.h"
+#include "common/model/skill_model_io.h"
 #include "learner/sac/sac_agent.h"
 #include "proto/sac.pb.h"
 #include "replay/table/transition_ring.h"
@@ -67,9 +67,9 @@ class SacTrainer {
 
   proto::TrainConfig config_;
   nn::Rng root_;
-  LoadedSkillModel skill_;
-  LoadedFlatPrior flat_prior_;
-  std::unique_ptr<SkillExecutor> executor_;
+  model::LoadedSkillModel skill_;
+  model::LoadedFlatPrior flat_prior_;
+  std::unique_ptr<model::SkillExecutor> executor_;
   std::unique_ptr<actor::MazeEnv> env_, eval_env_;
   std::unique_ptr<SacAgent> agent_;
   std::unique_ptr<replay::TransitionRing> replay_;

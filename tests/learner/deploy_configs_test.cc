@@ -7,7 +7,7 @@
 
 #include "common/config/text_config.h"
 #include "learner/pretrain/pretrain_config.h"
-#include "learner/sac/sac_config.h"
+#include "common/config/train_config.h"
 #include "proto/maze.pb.h"
 #include "proto/sac.pb.h"
 #include "proto/skill_model.pb.h"
@@ -30,7 +30,7 @@ TEST(DeployConfigsTest, EveryExampleConfigParsesAndValidates) {
     } else if (name.starts_with("train_")) {
       auto c = config::LoadTextConfig<proto::TrainConfig>(path);
       ASSERT_TRUE(c.ok()) << c.status().ToString();
-      Status valid = learner::ValidateTrainConfig(&*c);
+      Status valid = config::ValidateTrainConfig(&*c);
       EXPECT_TRUE(valid.ok()) << valid.ToString();
     } else if (name == "maze_collect.pbtxt") {
       EXPECT_TRUE(config::LoadTextConfig<proto::MazeCollectConfig>(path).ok());

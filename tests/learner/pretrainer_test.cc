@@ -9,7 +9,7 @@
 
 #include "common/dataset/dataset_writer.h"
 #include "common/io/temp_dir.h"
-#include "learner/pretrain/skill_model_io.h"
+#include "common/model/skill_model_io.h"
 
 namespace spirl::learner {
 namespace {
@@ -77,7 +77,7 @@ TEST(PretrainerTest, LearnsToReconstructBetterThanTheMeanAction) {
       << "validation reconstruction " << result->reconstruction << " vs mean-action "
       << result->baseline_reconstruction;
   // The downstream files exist and load back into an identical model.
-  auto loaded = LoadSkillModel(dir->File("run"));
+  auto loaded = model::LoadSkillModel(dir->File("run"));
   ASSERT_TRUE(loaded.ok()) << loaded.status().ToString();
   EXPECT_EQ(loaded->spec.action_dim(), 2u);
   EXPECT_EQ(loaded->spec.prior_input_dim(), 3u);  // walls + velocity: the maze default

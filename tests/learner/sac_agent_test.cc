@@ -8,7 +8,7 @@
 #include "common/config/config_errors.h"
 #include "common/model/skill_model_config.h"
 #include "learner/pretrain/flat_prior_trainer.h"
-#include "learner/sac/sac_config.h"
+#include "common/config/train_config.h"
 
 namespace spirl::learner {
 namespace {
@@ -44,7 +44,7 @@ struct Fixture {
     c.set_initial_alpha(alpha);
     if (target) c.set_target_divergence(*target);
     config::ConfigErrors errors;
-    ResolveSacAgentConfig(&c, errors);
+    config::ResolveSacAgentConfig(&c, errors);
     EXPECT_TRUE(errors.ok());
     auto agent = SacAgent::Create(c, spec, 2, skill.get(), seed);
     EXPECT_TRUE(agent.ok()) << agent.status().ToString();
@@ -170,7 +170,7 @@ TEST(SacAgentTest, FlatPriorMethodsNeedAFlatPrior) {
   proto::SacAgentConfig c;
   c.set_method(proto::FLAT_PRIOR);
   config::ConfigErrors errors;
-  ResolveSacAgentConfig(&c, errors);
+  config::ResolveSacAgentConfig(&c, errors);
   auto agent = SacAgent::Create(c, spec, 2, nullptr, 1);
   ASSERT_FALSE(agent.ok());
   EXPECT_NE(agent.status().message().find("flat prior"), std::string::npos) << agent.status().ToString();
@@ -194,7 +194,7 @@ TEST(SacAgentTest, FlatSacTemperatureFallsWhileTheEntropyIsAboveMinusTheActionDi
   c.add_flat_policy_hidden(8);
   c.set_batch_size(16);
   config::ConfigErrors errors;
-  ResolveSacAgentConfig(&c, errors);
+  config::ResolveSacAgentConfig(&c, errors);
   auto agent = SacAgent::Create(c, spec, 2, nullptr, 1);
   ASSERT_TRUE(agent.ok()) << agent.status().ToString();
   nn::Rng rng(2);

@@ -93,7 +93,7 @@ double SacTrainerTest::flat_nll_after_ = 0;
 TEST_F(SacTrainerTest, FlatPriorLearnsTheDatasetActions) {
   // Behaviour cloning of the scripted controller: the validation NLL of u = atanh(a) drops.
   EXPECT_LT(flat_nll_after_, flat_nll_before_ - 1.0) << flat_nll_before_ << " -> " << flat_nll_after_;
-  auto loaded = LoadFlatPrior(dir_->File("flat"));
+  auto loaded = model::LoadFlatPrior(dir_->File("flat"));
   ASSERT_TRUE(loaded.ok()) << loaded.status().ToString();
   EXPECT_EQ(loaded->spec.model().latent_dim(), 2u);
 }

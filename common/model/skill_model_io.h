@@ -9,21 +9,21 @@
 #include "common/status.h"
 #include "proto/skill_model.pb.h"
 
-namespace spirl::learner {
+namespace spirl::model {
 
 inline constexpr char kSkillModelWeightsFile[] = "skill_model.spirlts";
 inline constexpr char kSkillModelSpecFile[] = "skill_model.pbtxt";
 
-model::SkillModelDims DimsOf(const proto::SkillModelSpec& spec);
+SkillModelDims DimsOf(const proto::SkillModelSpec& spec);
 
 // Writes <dir>/skill_model.spirlts and <dir>/skill_model.pbtxt, both atomically.
-Status SaveSkillModel(const std::string& dir, const proto::SkillModelSpec& spec, model::SkillModel* model);
+Status SaveSkillModel(const std::string& dir, const proto::SkillModelSpec& spec, SkillModel* model);
 
 // A skill model rebuilt from a directory written by SaveSkillModel.
 struct LoadedSkillModel {
   proto::SkillModelSpec spec;
-  std::unique_ptr<model::SkillModel> model;
+  std::unique_ptr<SkillModel> model;
 };
 StatusOr<LoadedSkillModel> LoadSkillModel(const std::string& dir);
 
-}  // namespace spirl::learner
+}  // namespace spirl::model

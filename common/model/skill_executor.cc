@@ -1,15 +1,15 @@
-#include "learner/pretrain/skill_executor.h"
+#include "common/model/skill_executor.h"
 
 #include "common/nn/distributions/diag_gaussian.h"
 
-namespace spirl::learner {
+namespace spirl::model {
 namespace {
 std::vector<std::string> Names(const google::protobuf::RepeatedPtrField<std::string>& names) {
   return {names.begin(), names.end()};
 }
 }  // namespace
 
-StatusOr<SkillExecutor> SkillExecutor::Create(model::SkillModel* model, const ObsSpec& spec) {
+StatusOr<SkillExecutor> SkillExecutor::Create(SkillModel* model, const ObsSpec& spec) {
   const auto& c = model->config();
   SPIRL_ASSIGN_OR_RETURN(ObsSelector prior, ObsSelector::Create(spec, Names(c.prior_obs_parts())));
   SPIRL_ASSIGN_OR_RETURN(ObsSelector decoder, ObsSelector::Create(spec, Names(c.decoder_obs_parts())));
@@ -33,7 +33,7 @@ nn::Vector SkillExecutor::PriorInput(std::span<const float> obs) const {
 
 nn::Vector SkillExecutor::SamplePrior(std::span<const float> obs, nn::Rng* rng, bool deterministic) const {
   nn::Tape tape;
-  model::PriorDistribution p = model_->prior().Forward(tape, tape.Constant(PriorInput(obs)), /*training=*/false);
+  PriorDistribution p = model_->prior().Forward(tape, tape.Constant(PriorInput(obs)), /*training=*/false);
   if (deterministic) return p.Mode().col(0);
   return p.Sample(tape, rng).value().col(0);
 }
@@ -53,8 +53,8 @@ nn::Vector SkillExecutor::Action(int t, std::span<const float> obs) {
   nn::Vector s(decoder_.dim());
   decoder_.Apply(obs, std::span<float>(s.data(), s.size()));
   nn::Tape tape;
-  auto& decoder = static_cast<model::ClosedLoopDecoder&>(model_->decoder());
+  auto& decoder = static_cast<ClosedLoopDecoder&>(model_->decoder());
   return decoder.DecodeStep(tape, tape.Constant(z_), tape.Constant(s)).value().col(0);
 }
 
-}  // namespace spirl::learner
+}  // namespace spirl::model

@@ -5,10 +5,10 @@
 #include "common/status.h"
 #include "proto/sac.pb.h"
 
-namespace spirl::learner {
+namespace spirl::config {
 
 // Fills the reference defaults for the chosen method and records bad fields.
-void ResolveSacAgentConfig(proto::SacAgentConfig* config, config::ConfigErrors errors);
+void ResolveSacAgentConfig(proto::SacAgentConfig* config, ConfigErrors errors);
 
 // The whole `spirl train` config.
 Status ValidateTrainConfig(proto::TrainConfig* config);
@@ -17,4 +17,4 @@ bool IsSkillMethod(proto::SacMethod method);      // acts in skill space (needs 
 bool UsesFlatPrior(proto::SacMethod method);      // needs a flat-mode pretrained p(a|s)
 bool HasPriorShapedPolicy(proto::SacMethod method);  // policy = prior architecture (BatchNorm MLP)
 
-}  // namespace spirl::learner
+}  // namespace spirl::config

@@ -11,14 +11,14 @@
 #include "common/model/skill_model.h"
 #include "common/status.h"
 
-namespace spirl::learner {
+namespace spirl::model {
 
 // Decodes skills into actions for one environment at a time.
 class SkillExecutor {
  public:
   // Checks that `spec`'s parts give the model's prior and decoder input sizes (InvalidArgument
   // naming the part lists otherwise).
-  static StatusOr<SkillExecutor> Create(model::SkillModel* model, const ObsSpec& spec);
+  static StatusOr<SkillExecutor> Create(SkillModel* model, const ObsSpec& spec);
 
   // Prior input features of a full observation.
   nn::Vector PriorInput(std::span<const float> obs) const;
@@ -33,13 +33,13 @@ class SkillExecutor {
   int latent_dim() const { return static_cast<int>(model_->config().latent_dim()); }
 
  private:
-  SkillExecutor(model::SkillModel* model, ObsSelector prior, ObsSelector decoder)
+  SkillExecutor(SkillModel* model, ObsSelector prior, ObsSelector decoder)
       : model_(model), prior_(std::move(prior)), decoder_(std::move(decoder)) {}
-  model::SkillModel* model_;
+  SkillModel* model_;
   ObsSelector prior_;
   ObsSelector decoder_;
   nn::Vector z_;
   std::vector<nn::Vector> open_loop_actions_;
 };
 
-}  // namespace spirl::learner
+}  // namespace spirl::model

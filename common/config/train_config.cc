@@ -1,14 +1,14 @@
-#include "learner/sac/sac_config.h"
+#include "common/config/train_config.h"
 
 #include "common/config/run_config.h"
 
-namespace spirl::learner {
+namespace spirl::config {
 
 bool IsSkillMethod(proto::SacMethod method) { return method == proto::SPIRL || method == proto::SSP_NO_PRIOR; }
 bool UsesFlatPrior(proto::SacMethod method) { return method == proto::FLAT_PRIOR || method == proto::BC_SAC; }
 bool HasPriorShapedPolicy(proto::SacMethod method) { return method != proto::FLAT_SAC; }
 
-void ResolveSacAgentConfig(proto::SacAgentConfig* c, config::ConfigErrors errors) {
+void ResolveSacAgentConfig(proto::SacAgentConfig* c, ConfigErrors errors) {
   if (c->method() == proto::SAC_METHOD_DEFAULT) c->set_method(proto::SPIRL);
   if (c->gamma() == 0) c->set_gamma(0.99f);
   if (c->tau() == 0) c->set_tau(5e-3f);
@@ -41,8 +41,8 @@ void ResolveSacAgentConfig(proto::SacAgentConfig* c, config::ConfigErrors errors
 }
 
 Status ValidateTrainConfig(proto::TrainConfig* c) {
-  config::ConfigErrors errors;
-  config::ValidateRunConfig(c->mutable_run(), errors.Nested("run"));
+  ConfigErrors errors;
+  ValidateRunConfig(c->mutable_run(), errors.Nested("run"));
   ResolveSacAgentConfig(c->mutable_agent(), errors.Nested("agent"));
   if (IsSkillMethod(c->agent().method())) errors.RequireNonEmpty("skill_model", c->skill_model());
   if (UsesFlatPrior(c->agent().method())) errors.RequireNonEmpty("flat_prior", c->flat_prior());
@@ -59,4 +59,4 @@ Status ValidateTrainConfig(proto::TrainConfig* c) {
   return errors.ToStatus();
 }
 
-}  // namespace spirl::learner
+}  // namespace spirl::config

@@ -1,0 +1,66 @@
+#pragma once
+// PolicyNet: the high-level SAC policy pi(u | s), the one network the learner trains and the
+// actors run. Skill methods and the flat-prior methods use the prior's architecture
+// (SkillPriorNet with a Gaussian head) over the prior's inputs plus optional extra parts;
+// FLAT_SAC uses a plain MLP. The executed action is scale * tanh(u) (scale = skill_scale for
+// skills, 1 for environment actions). Snapshots carry State() by name, so an actor rebuilds
+// the same PolicyNet from the config and the pretrained spec and loads a snapshot into it.
+// Not thread-safe.
+
+#include <memory>
+#include <span>
+
+#include "common/model/skill_prior_net.h"
+#include "common/nn/distributions/diag_gaussian.h"
+#include "common/nn/mlp.h"
+#include "common/nn/random.h"
+#include "common/obs/obs_spec.h"
+#include "common/status.h"
+#include "proto/sac.pb.h"
+
+namespace spirl::model {
+
+class PolicyNet {
+ public:
+  // `config` must be resolved (config::ResolveSacAgentConfig). `prior_config` is the
+  // pretrained prior's model config (the skill model's, or the flat prior's), required for
+  // every method but FLAT_SAC. Errors: InvalidArgument when an observation part is unknown or
+  // the prior's input / output sizes do not match `spec` and `action_dim`.
+  static StatusOr<std::unique_ptr<PolicyNet>> Create(const proto::SacAgentConfig& config, const ObsSpec& spec,
+                                                     int action_dim, const proto::SkillModelConfig* prior_config,
+                                                     nn::Rng* init);
+
+  // Policy input (prior features, then extra parts) of full observations (obs_dim x B).
+  nn::Matrix Input(const nn::Matrix& obs) const;
+  // Prior input features of full observations (what the frozen prior sees).
+  nn::Matrix PriorInput(const nn::Matrix& obs) const;
+  // pi(u | s) on `tape` for full observations.
+  nn::DiagGaussian Forward(nn::Tape& tape, const nn::Matrix& obs);
+  // Executed actions (action_dim x B) for full observations: scale * tanh(u), u ~ pi or its
+  // mean when `deterministic`.
+  nn::Matrix Act(const nn::Matrix& obs, nn::Rng* rng, bool deterministic);
+  nn::Vector Act(std::span<const float> obs, nn::Rng* rng, bool deterministic);
+
+  int action_dim() const { return action_dim_; }
+  float action_scale() const { return action_scale_; }
+  int prior_dim() const { return prior_dim_; }
+  // The SkillPriorNet-shaped policy, or nullptr for FLAT_SAC's MLP.
+  SkillPriorNet* prior_shaped() { return skill_policy_; }
+  nn::Module& module() { return *module_; }
+  nn::ParameterList Parameters() { return module_->Parameters(); }
+  // Parameters and buffers: what snapshots and checkpoints carry.
+  nn::ParameterList State() { return module_->State(); }
+
+ private:
+  PolicyNet() = default;
+
+  int action_dim_ = 0;
+  float action_scale_ = 1.0f;
+  ObsSelector prior_select_, extra_select_;
+  int prior_dim_ = 0, extra_dim_ = 0;
+  std::unique_ptr<nn::Module> module_;
+  SkillPriorNet* skill_policy_ = nullptr;
+  nn::Mlp* flat_policy_ = nullptr;
+};
+
+}  // namespace spirl::model
