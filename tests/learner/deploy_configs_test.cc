@@ -7,6 +7,7 @@
 
 #include "common/config/text_config.h"
 #include "learner/pretrain/pretrain_config.h"
+#include "common/config/service_config.h"
 #include "common/config/train_config.h"
 #include "proto/maze.pb.h"
 #include "proto/sac.pb.h"
@@ -32,12 +33,15 @@ TEST(DeployConfigsTest, EveryExampleConfigParsesAndValidates) {
       ASSERT_TRUE(c.ok()) << c.status().ToString();
       Status valid = config::ValidateTrainConfig(&*c);
       EXPECT_TRUE(valid.ok()) << valid.ToString();
+    } else if (name.starts_with("service_")) {
+      auto c = config::LoadServiceConfig(path);
+      EXPECT_TRUE(c.ok()) << c.status().ToString();
     } else if (name == "maze_collect.pbtxt") {
       EXPECT_TRUE(config::LoadTextConfig<proto::MazeCollectConfig>(path).ok());
     } else if (name.ends_with("_env.pbtxt")) {
       EXPECT_TRUE(config::LoadTextConfig<proto::MazeEnvConfig>(path).ok());
     } else {
-      ADD_FAILURE() << "no schema known for " << name << " (name it pretrain_*, train_*, *_env or maze_collect)";
+      ADD_FAILURE() << "no schema known for " << name << " (name it pretrain_*, train_*, service_*, *_env or maze_collect)";
     }
     ++checked;
   }
