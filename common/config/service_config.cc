@@ -49,7 +49,7 @@ Status ValidateServiceConfig(proto::ServiceConfig* c) {
   if (r->samples_per_insert() == 0) {
     r->set_samples_per_insert(static_cast<double>(t.agent().batch_size()) * t.updates_per_transition());
   }
-  if (r->error_buffer() == 0) r->set_error_buffer(10.0 * r->samples_per_insert());
+  if (r->error_buffer() == 0) r->set_error_buffer(100.0 * r->samples_per_insert());
   if (r->min_size_to_sample() == 0) r->set_min_size_to_sample(t.warmup_transitions());
   if (r->credits() == 0) r->set_credits(8);
   if (r->checkpoint_every_s() == 0) r->set_checkpoint_every_s(30);
