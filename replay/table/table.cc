@@ -51,6 +51,23 @@ StatusOr<Key> Table::Insert(std::string payload, double priority, Deadline deadl
   return InsertLocked(std::move(shared), priority);
 }
 
+Status Table::InsertBatch(std::span<const std::shared_ptr<const std::string>> payloads, double priority,
+                          Deadline deadline, std::vector<Key>* keys) {
+  SPIRL_RETURN_IF_ERROR(Named(ValidatePriority(priority)));
+  SPIRL_CHECK(keys->size() <= payloads.size(), "InsertBatch: more keys than payloads");
+  std::unique_lock<std::mutex> lock(mu_);
+  if (closed_) return ClosedErrorLocked();
+  while (keys->size() < payloads.size()) {
+    Status status = rate_limiter_.AwaitCanInsert(lock, deadline);
+    if (!status.ok()) return closed_ ? ClosedErrorLocked() : Named(status);
+    while (keys->size() < payloads.size() && rate_limiter_.CanInsert(1)) {
+      SPIRL_ASSIGN_OR_RETURN(const Key key, InsertLocked(payloads[keys->size()], priority));
+      keys->push_back(key);
+    }
+  }
+  return OkStatus();
+}
+
 StatusOr<Key> Table::InsertLocked(std::shared_ptr<const std::string> payload, double priority) {
   const Key key = next_key_;
   // The sampler is the selector that can reject a valid priority (priority^alpha overflow);

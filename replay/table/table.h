@@ -78,6 +78,14 @@ class Table {
   // forbids the insert at `deadline`; Cancelled once the table is closed.
   StatusOr<Key> Insert(std::string payload, double priority, Deadline deadline);
 
+  // Inserts payloads[keys->size()], payloads[keys->size() + 1], ... under one lock, waiting
+  // on the rate limiter item by item (releasing the lock only while waiting), and appends
+  // each new key to *keys, so a caller resumes an interrupted batch by calling again with the
+  // same `keys`. Returns OK once every payload is stored. Errors: as Insert (Unavailable at
+  // `deadline`, Cancelled once closed); items stored before the error stay stored and keyed.
+  Status InsertBatch(std::span<const std::shared_ptr<const std::string>> payloads, double priority,
+                     Deadline deadline, std::vector<Key>* keys);
+
   // Draws `num_items` items (with replacement) from the sampler, waiting on the rate
   // limiter item by item so inserts can interleave. Errors: InvalidArgument for
   // num_items < 1; Unavailable when the whole batch is not drawn by `deadline`; Cancelled

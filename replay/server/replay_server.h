@@ -1,0 +1,174 @@
+#pragma once
+// ReplayServer: the replay daemon of docs/protocol.md. One ROUTER socket serves actors
+// (Hello, InsertBatch -> InsertAck), learners (SampleRequest -> SampleBatch, pipelined, in
+// request order) and anyone asking for Stats, in front of one replay::Table whose rate
+// limiter keeps samples per insert fixed.
+// Data flow: ROUTER -> I/O thread (parse, handshake, sessions) -> insert queue -> insert
+// worker (validate, sequence, encode, Table::InsertBatch) / sample queue -> sampler worker
+// (Table::Sample, decode) -> inproc PUSH -> I/O thread -> ROUTER. The insert worker also
+// takes checkpoints (table snapshot + sequences + counters at one batch boundary) and hands
+// them to the checkpoint thread, which writes <run_dir>/replay/checkpoint.spirlrb atomically
+// while serving goes on.
+// Threading: Create/Start/Stop from one controlling thread; GetStats from any thread. The
+// object owns its four threads and joins them in Stop() (called by the destructor).
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <set>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <zmq.hpp>
+
+#include "common/net/socket.h"
+#include "common/status.h"
+#include "proto/service.pb.h"
+#include "replay/server/bounded_queue.h"
+#include "replay/server/replay_checkpoint.h"
+#include "replay/table/table.h"
+
+namespace spirl::replay {
+
+struct ReplayServerOptions {
+  std::string run_dir;                 // overrides train.run.run_dir (checkpoint location)
+  std::string bind;                    // overrides replay.bind
+  zmq::context_t* context = nullptr;   // nullptr = net::DefaultContext() (inproc:// peers share it)
+  bool checkpoints = true;             // false: never read or write a checkpoint (benchmarks)
+  std::chrono::milliseconds stats_interval{10000};  // stats log line and rate window
+  uint64_t seed = 0;                   // the sampler's random stream; 0 = random per start
+  size_t insert_queue_batches = 1024;  // insert batches waiting for the insert worker
+  size_t sample_queue_requests = 1024; // sample requests waiting for the sampler worker
+};
+
+class ReplayServer {
+ public:
+  // Builds the table from a validated config (config::ValidateServiceConfig) and restores
+  // <run_dir>/replay/checkpoint.spirlrb when it exists. Errors: InvalidArgument for a table
+  // the config cannot describe; DataLoss naming the file for a corrupt or truncated
+  // checkpoint (never silently starts empty); a checkpoint the table refuses (e.g. more items
+  // than the capacity) as InvalidArgument naming the file.
+  static StatusOr<std::unique_ptr<ReplayServer>> Create(proto::ServiceConfig config,
+                                                        ReplayServerOptions options = {});
+  ~ReplayServer();
+  ReplayServer(const ReplayServer&) = delete;
+  ReplayServer& operator=(const ReplayServer&) = delete;
+
+  // Binds the ROUTER (options.bind or replay.bind; "tcp://127.0.0.1:*" picks a port) and
+  // starts the threads. Returns the bound endpoint. Errors: the bind's; FailedPrecondition
+  // when called twice.
+  StatusOr<std::string> Start();
+
+  // Stops serving: unblocks and joins the workers (an insert batch cut short is not acked,
+  // and is left out of the checkpoint so its resend is stored), writes the final checkpoint,
+  // then joins the I/O thread. Returns the final checkpoint's status. Idempotent.
+  Status Stop();
+
+  // The counters a StatsRequest returns.
+  proto::Stats GetStats() const;
+
+  const std::string& server_instance() const { return instance_; }
+  const std::string& endpoint() const { return endpoint_; }
+  const std::string& checkpoint_path() const { return checkpoint_path_; }
+  const std::string& config_fingerprint() const { return fingerprint_; }
+  // The spec the first actor or learner (or the checkpoint) fixed, if any.
+  std::optional<proto::EnvSpec> env_spec() const;
+
+ private:
+  struct Request {
+    std::string identity;
+    std::string client_id;
+    proto::Message message;
+  };
+  struct Session {
+    std::string client_id;
+    proto::Role role = proto::ROLE_UNKNOWN;
+  };
+
+  ReplayServer(proto::ServiceConfig config, ReplayServerOptions options);
+  Status RestoreCheckpoint();
+
+  // I/O thread.
+  void IoLoop();
+  void HandleMessage(net::Received& received);
+  void HandleHello(const std::string& identity, const proto::Hello& hello);
+  void ForwardReplies();
+  void SendToClient(const std::string& identity, const proto::Message& message);
+  void RejectToClient(const std::string& identity, const std::string& reason, const std::string& message);
+  void LogStats(Clock::time_point now);
+
+  // Insert worker.
+  void InsertLoop();
+  void HandleInsert(Request& request);
+  void MaybeCheckpoint(bool force);
+  ReplayCheckpoint TakeCheckpoint() const;
+
+  // Sampler worker.
+  void SampleLoop();
+  void HandleSample(const Request& request);
+
+  // Checkpoint thread.
+  void CheckpointLoop();
+  Status WriteCheckpoint(const ReplayCheckpoint& checkpoint);
+
+  // Any thread.
+  void CountRejected(const std::string& reason, const std::string& message);
+  static void SendReply(net::Socket& push, const std::string& identity, const proto::Message& message);
+
+  const proto::ServiceConfig config_;
+  const ReplayServerOptions options_;
+  const std::string fingerprint_;
+  const std::string instance_;
+  const std::string checkpoint_path_;
+  const std::string replies_endpoint_;
+  zmq::context_t* context_;
+  std::unique_ptr<Table> table_;
+  std::string endpoint_;
+
+  std::unique_ptr<net::Socket> router_;      // I/O thread
+  std::unique_ptr<net::Socket> replies_;     // I/O thread (PULL)
+  std::unique_ptr<net::Socket> insert_push_; // insert worker
+  std::unique_ptr<net::Socket> sample_push_; // sampler worker
+  std::map<std::string, Session> sessions_;  // I/O thread: routing id -> accepted hello
+
+  BoundedQueue<Request> insert_queue_;
+  BoundedQueue<Request> sample_queue_;
+  BoundedQueue<ReplayCheckpoint> checkpoint_queue_{1};
+
+  // Insert worker only (read by Stop after the join).
+  std::vector<Key> pending_keys_;  // keys of the batch being stored (not yet acked)
+  Clock::time_point next_checkpoint_;
+  int64_t checkpointed_inserts_ = -1, checkpointed_samples_ = -1;
+  double max_priority_ = 1.0;
+
+  // Guards the fields below: written by the I/O thread and the insert worker.
+  mutable std::mutex state_mu_;
+  std::optional<proto::EnvSpec> env_;
+  std::map<std::string, uint64_t> last_sequence_;  // written by the insert worker only
+  std::set<std::string> clients_;
+  std::map<std::string, uint64_t> rejected_;
+  double staleness_sum_ = 0.0;
+  uint64_t staleness_count_ = 0;
+  double inserts_per_s_ = 0.0, samples_per_s_ = 0.0;
+
+  std::atomic<uint64_t> inserted_transitions_{0};  // written by the insert worker
+  std::atomic<uint64_t> inserted_env_steps_{0};
+  std::atomic<uint64_t> duplicates_dropped_{0};
+  std::atomic<uint64_t> sampled_transitions_{0};   // written by the sampler worker
+  std::atomic<uint64_t> checkpoints_{0};           // written by whoever writes checkpoints
+  std::atomic<uint64_t> last_checkpoint_inserts_{0};
+
+  std::atomic<bool> stop_workers_{false};
+  std::atomic<bool> stop_io_{false};
+  bool started_ = false;
+  bool stopped_ = false;
+  Status stop_status_;
+  std::thread io_thread_, insert_thread_, sample_thread_, checkpoint_thread_;
+};
+
+}  // namespace spirl::replay

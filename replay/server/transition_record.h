@@ -1,0 +1,57 @@
+#pragma once
+// Transition records: the compact binary payload one replay table item holds, one high-level
+// transition (policy_version, env_steps, reward, done, obs, action, next_obs). Layout, all
+// little-endian: [u32 obs_dim][u32 action_dim][u64 policy_version][u32 env_steps]
+// [f32 reward][f32 done][f32 obs[obs_dim]][f32 action[action_dim]][f32 next_obs[obs_dim]].
+// Encoding reads straight from an InsertBatch and decoding writes straight into a
+// SampleBatch, so no per-field allocation happens on either path.
+// Threading: free functions on caller-owned data; safe from any thread.
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "common/status.h"
+#include "proto/service.pb.h"
+
+namespace spirl::replay {
+
+inline constexpr size_t kTransitionHeaderBytes = 28;
+
+// One transition as plain data (tests, tools).
+struct Transition {
+  uint64_t policy_version = 0;
+  uint32_t env_steps = 0;
+  float reward = 0.0f;
+  float done = 0.0f;
+  std::vector<float> obs;
+  std::vector<float> action;
+  std::vector<float> next_obs;  // same length as obs
+};
+
+// Bytes of a record with these dimensions.
+inline size_t TransitionRecordBytes(uint32_t obs_dim, uint32_t action_dim) {
+  return kTransitionHeaderBytes + 4u * (2u * static_cast<size_t>(obs_dim) + action_dim);
+}
+
+// Encodes `t` (obs and next_obs must have equal length; checked).
+std::string EncodeTransition(const Transition& t);
+
+// Encodes transition `index` of `batch`, whose arrays must already have been checked against
+// `spec` (ValidateInsertBatch); replaces *out's contents.
+void EncodeTransitionFromBatch(const proto::InsertBatch& batch, int index, const proto::EnvSpec& spec,
+                               std::string* out);
+
+// Decodes a record. Errors: DataLoss when the bytes are too short or their length disagrees
+// with the dimensions in the header.
+StatusOr<Transition> DecodeTransition(std::string_view record);
+
+// Writes the record into row `row` of `batch`, whose obs/action/reward/next_obs/done arrays
+// must already be sized for at least row + 1 transitions of `spec`; appends its policy
+// version. Errors: DataLoss as DecodeTransition, and when the record's dimensions are not
+// `spec`'s.
+Status DecodeTransitionInto(std::string_view record, const proto::EnvSpec& spec, int row,
+                            proto::SampleBatch* batch);
+
+}  // namespace spirl::replay
