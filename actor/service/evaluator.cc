@@ -1,0 +1,155 @@
+#include "actor/service/evaluator.h"
+
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <filesystem>
+#include <limits>
+
+#include "actor/envs/maze_env_config.h"
+#include "actor/service/policy_snapshot.h"
+#include "common/io/atomic_file.h"
+
+namespace spirl::actor {
+namespace {
+
+const std::vector<std::string>& Columns() {
+  static const std::vector<std::string> columns = {"env_steps",         "updates",
+                                                   "success_rate",      "return",
+                                                   "success_rate_stochastic", "return_stochastic",
+                                                   "policy_version",    "wall_s"};
+  return columns;
+}
+
+std::string RowJson(const EvalRow& r) {
+  char buffer[512];
+  std::snprintf(buffer, sizeof(buffer),
+                "{\"env_steps\": %llu, \"updates\": %llu, \"policy_version\": %llu, \"success_rate\": %.6g, "
+                "\"return\": %.6g, \"success_rate_stochastic\": %.6g, \"return_stochastic\": %.6g, \"wall_s\": %.3f}",
+                static_cast<unsigned long long>(r.env_steps), static_cast<unsigned long long>(r.updates),
+                static_cast<unsigned long long>(r.policy_version), r.deterministic.success_rate,
+                r.deterministic.mean_return, r.stochastic.success_rate, r.stochastic.mean_return, r.wall_s);
+  return buffer;
+}
+
+}  // namespace
+
+StatusOr<std::unique_ptr<Evaluator>> Evaluator::Create(EvaluatorOptions options) {
+  auto e = std::unique_ptr<Evaluator>(new Evaluator(std::move(options)));
+  const proto::ServiceConfig& config = e->options_.config;
+  SPIRL_ASSIGN_OR_RETURN(e->env_, MakeMazeEnv(config.train().env()));
+  SPIRL_ASSIGN_OR_RETURN(e->models_, BuildActorModels(config.train(), e->env_->observation_spec(),
+                                                      e->env_->action_spec().dim));
+  if (e->models_.skill.model) {
+    SPIRL_ASSIGN_OR_RETURN(model::SkillExecutor executor,
+                           model::SkillExecutor::Create(e->models_.skill.model.get(), e->env_->observation_spec()));
+    e->executor_ = std::make_unique<model::SkillExecutor>(std::move(executor));
+  }
+  const std::string& run_dir = config.train().run().run_dir();
+  std::error_code ec;
+  std::filesystem::create_directories(run_dir, ec);
+  if (ec) return InternalError("cannot create run directory " + run_dir + ": " + ec.message());
+  const std::string csv_path = e->RunPath(kMetricsFile);
+  if (std::filesystem::exists(csv_path)) {
+    SPIRL_ASSIGN_OR_RETURN(metrics::MetricsCsv csv, metrics::MetricsCsv::Resume(csv_path, Columns(),
+                                                                               std::numeric_limits<double>::infinity()));
+    e->csv_.emplace(std::move(csv));
+  } else {
+    SPIRL_ASSIGN_OR_RETURN(metrics::MetricsCsv csv, metrics::MetricsCsv::Create(csv_path, Columns()));
+    e->csv_.emplace(std::move(csv));
+  }
+  SPIRL_ASSIGN_OR_RETURN(e->params_, ParameterClient::Create(ParameterClientOptions{
+                                         .params = config.actor().params(),
+                                         .snapshot = config.actor().snapshot(),
+                                         .context = e->options_.context}));
+  e->start_ = std::chrono::steady_clock::now();
+  return e;
+}
+
+std::pair<bool, double> Evaluator::Episode(bool deterministic, uint64_t seed) {
+  std::vector<float> obs(env_->observation_spec().dim);
+  env_->Reset(seed, obs);
+  nn::Rng rng(seed);
+  double ret = 0;
+  bool done = false, success = false;
+  model::PolicyNet& policy = *models_.policy;
+  while (!done) {
+    nn::Vector action = policy.Act(obs, &rng, deterministic);
+    const int horizon = executor_ ? executor_->horizon() : 1;
+    if (executor_) executor_->Begin(action);
+    for (int k = 0; k < horizon && !done; ++k) {
+      nn::Vector a = executor_ ? executor_->Action(k, obs) : action;
+      StepResult r = env_->Step(std::span<const float>(a.data(), a.size()), obs);
+      ret += r.reward;
+      done = r.done;
+      success = success || r.info.success;
+    }
+  }
+  return {success, ret};
+}
+
+EvalOutcome Evaluator::Evaluate(bool deterministic, uint64_t round) {
+  EvalOutcome out;
+  const int n = static_cast<int>(options_.config.actor().eval_episodes());
+  for (int e = 0; e < n; ++e) {
+    auto [success, ret] =
+        Episode(deterministic, nn::MixSeed(round * 1000 + static_cast<uint64_t>(e) + (deterministic ? 0 : 500)));
+    out.success_rate += success ? 1.0 / n : 0.0;
+    out.mean_return += ret / n;
+  }
+  return out;
+}
+
+Status Evaluator::WriteSummary(const EvalRow& row) {
+  if (!best_ || row.deterministic.success_rate > best_->deterministic.success_rate) best_ = row;
+  const std::string json = "{\n  \"evaluations\": " + std::to_string(round_) + ",\n  \"latest\": " + RowJson(row) +
+                           ",\n  \"best\": " + RowJson(*best_) + ",\n  \"best_success_rate\": " +
+                           std::to_string(best_->deterministic.success_rate) + ",\n  \"latest_success_rate\": " +
+                           std::to_string(row.deterministic.success_rate) + "\n}\n";
+  return io::WriteFileAtomically(RunPath(kSummaryFile), json);
+}
+
+StatusOr<std::optional<EvalRow>> Evaluator::Consider(const proto::ParameterSnapshot& snapshot) {
+  const uint64_t every = options_.config.actor().eval_every_updates();
+  if (last_evaluated_updates_ && snapshot.updates() < *last_evaluated_updates_ + every) return std::optional<EvalRow>();
+  if (Status s = LoadPolicySnapshot(snapshot, models_.policy.get()); !s.ok()) {
+    spdlog::error("evaluator: rejected a snapshot: {}", s.ToString());
+    return std::optional<EvalRow>();
+  }
+  EvalRow row;
+  row.env_steps = snapshot.env_steps();
+  row.updates = snapshot.updates();
+  row.policy_version = snapshot.version();
+  row.deterministic = Evaluate(true, round_);
+  row.stochastic = Evaluate(false, round_);
+  ++round_;
+  row.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  last_evaluated_updates_ = snapshot.updates();
+  SPIRL_RETURN_IF_ERROR(csv_->Append({static_cast<double>(row.env_steps), static_cast<double>(row.updates),
+                                      row.deterministic.success_rate, row.deterministic.mean_return,
+                                      row.stochastic.success_rate, row.stochastic.mean_return,
+                                      static_cast<double>(row.policy_version), row.wall_s}));
+  SPIRL_RETURN_IF_ERROR(WriteSummary(row));
+  spdlog::info("evaluator: version {} ({} updates, {} env steps): success {:.2f} (stochastic {:.2f}) return {:.1f}",
+               row.policy_version, row.updates, row.env_steps, row.deterministic.success_rate,
+               row.stochastic.success_rate, row.deterministic.mean_return);
+  return std::optional<EvalRow>(row);
+}
+
+Status Evaluator::Run(const std::atomic<bool>& stop) {
+  auto last_log = std::chrono::steady_clock::now();
+  while (!stop.load() && (options_.max_evaluations == 0 || round_ < options_.max_evaluations)) {
+    std::optional<proto::ParameterSnapshot> snapshot = params_->Poll(std::chrono::milliseconds(200));
+    if (!snapshot) {
+      if (round_ == 0 && std::chrono::steady_clock::now() - last_log > std::chrono::seconds(5)) {
+        spdlog::info("evaluator: waiting for the learner's first snapshot from {}", options_.config.actor().snapshot());
+        last_log = std::chrono::steady_clock::now();
+      }
+      continue;
+    }
+    SPIRL_RETURN_IF_ERROR(Consider(*snapshot).status());
+  }
+  return OkStatus();
+}
+
+}  // namespace spirl::actor
