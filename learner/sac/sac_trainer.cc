@@ -40,23 +40,15 @@ StatusOr<std::unique_ptr<SacTrainer>> SacTrainer::Create(proto::TrainConfig conf
   SPIRL_RETURN_IF_ERROR(config::ValidateTrainConfig(&config));
   auto t = std::unique_ptr<SacTrainer>(new SacTrainer(config));
   const bool skills = config::IsSkillMethod(t->config_.agent().method());
-  if (skills) {
-    SPIRL_ASSIGN_OR_RETURN(t->skill_, model::LoadSkillModel(t->config_.skill_model()));
-  }
-  if (config::UsesFlatPrior(t->config_.agent().method())) {
-    SPIRL_ASSIGN_OR_RETURN(t->flat_prior_, model::LoadFlatPrior(t->config_.flat_prior()));
-  }
+  SPIRL_ASSIGN_OR_RETURN(t->models_, LoadPretrainedModels(t->config_));
   SPIRL_ASSIGN_OR_RETURN(t->env_, actor::MakeMazeEnv(t->config_.env()));
   SPIRL_ASSIGN_OR_RETURN(t->eval_env_, actor::MakeMazeEnv(t->config_.env()));
   const ObsSpec& spec = t->env_->observation_spec();
   if (skills) {
-    SPIRL_ASSIGN_OR_RETURN(model::SkillExecutor executor, model::SkillExecutor::Create(t->skill_.model.get(), spec));
+    SPIRL_ASSIGN_OR_RETURN(model::SkillExecutor executor, model::SkillExecutor::Create(t->models_.skill.model.get(), spec));
     t->executor_ = std::make_unique<model::SkillExecutor>(std::move(executor));
   }
-  SPIRL_ASSIGN_OR_RETURN(
-      t->agent_, SacAgent::Create(t->config_.agent(), spec, t->env_->action_spec().dim, t->skill_.model.get(),
-                                  t->config_.run().seed(), t->flat_prior_.net.get(),
-                                  t->flat_prior_.net ? &t->flat_prior_.spec.model() : nullptr));
+  SPIRL_ASSIGN_OR_RETURN(t->agent_, CreateSacAgent(t->config_, t->models_, spec, t->env_->action_spec().dim));
   t->replay_ = std::make_unique<replay::TransitionRing>(static_cast<int64_t>(t->config_.replay_capacity()), spec.dim,
                                                         t->agent_->action_dim());
   std::error_code ec;

@@ -23,6 +23,7 @@
 #include "learner/pretrain/flat_prior_trainer.h"
 #include "common/model/skill_executor.h"
 #include "common/model/skill_model_io.h"
+#include "learner/sac/agent_factory.h"
 #include "learner/sac/sac_agent.h"
 #include "proto/sac.pb.h"
 #include "replay/table/transition_ring.h"
@@ -67,8 +68,7 @@ class SacTrainer {
 
   proto::TrainConfig config_;
   nn::Rng root_;
-  model::LoadedSkillModel skill_;
-  model::LoadedFlatPrior flat_prior_;
+  PretrainedModels models_;  // the skill model / flat prior the agent refers to
   std::unique_ptr<model::SkillExecutor> executor_;
   std::unique_ptr<actor::MazeEnv> env_, eval_env_;
   std::unique_ptr<SacAgent> agent_;

@@ -1,0 +1,35 @@
+#include "learner/sac/agent_factory.h"
+
+#include "common/config/train_config.h"
+
+namespace spirl::learner {
+
+StatusOr<PretrainedModels> LoadPretrainedModels(const proto::TrainConfig& config) {
+  PretrainedModels models;
+  if (config::IsSkillMethod(config.agent().method())) {
+    SPIRL_ASSIGN_OR_RETURN(models.skill, model::LoadSkillModel(config.skill_model()));
+  }
+  if (config::UsesFlatPrior(config.agent().method())) {
+    SPIRL_ASSIGN_OR_RETURN(models.flat_prior, model::LoadFlatPrior(config.flat_prior()));
+  }
+  return models;
+}
+
+StatusOr<std::unique_ptr<SacAgent>> CreateSacAgent(const proto::TrainConfig& config, PretrainedModels& models,
+                                                   const ObsSpec& obs_spec, int env_action_dim) {
+  return SacAgent::Create(config.agent(), obs_spec, env_action_dim, models.skill.model.get(), config.run().seed(),
+                          models.flat_prior.net.get(),
+                          models.flat_prior.net ? &models.flat_prior.spec.model() : nullptr);
+}
+
+proto::EnvSpec MakeEnvSpec(const proto::TrainConfig& config, const PretrainedModels& models, const ObsSpec& obs_spec,
+                           int agent_action_dim) {
+  proto::EnvSpec spec;
+  spec.set_obs_dim(static_cast<uint32_t>(obs_spec.dim));
+  spec.set_action_dim(static_cast<uint32_t>(agent_action_dim));
+  const bool skills = config::IsSkillMethod(config.agent().method()) && models.skill.model != nullptr;
+  spec.set_horizon(skills ? models.skill.spec.model().horizon() : 1);
+  return spec;
+}
+
+}  // namespace spirl::learner

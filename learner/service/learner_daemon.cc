@@ -1,0 +1,237 @@
+#include "learner/service/learner_daemon.h"
+
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "actor/envs/maze_env_config.h"
+#include "common/config/service_config.h"
+#include "common/io/tensor_io.h"
+#include "common/metrics/metrics_csv.h"
+#include "common/net/endpoint_file.h"
+
+namespace spirl::learner {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+const std::vector<std::string>& Columns() {
+  static const std::vector<std::string> columns = {
+      "env_steps",     "updates",         "q",         "critic_loss", "kl",           "alpha",
+      "updates_per_s", "env_steps_per_s", "staleness", "table_size",  "policy_version"};
+  return columns;
+}
+
+constexpr char kCheckpointModelPrefix[] = "learner_checkpoint/";
+constexpr int kBadRepliesInARow = 100;
+
+// Counters as 24-bit halves in floats, so values up to 2^48 survive the float tensor format
+// (as SacTrainer stores its counters).
+enum Counter { kUpdates, kEnvSteps, kOffset, kHasOffset, kVersion, kCounters };
+void EncodeCounter(int64_t v, nn::Matrix* m, int i) {
+  (*m)(0, i) = static_cast<float>(v >> 24);
+  (*m)(1, i) = static_cast<float>(v & 0xFFFFFF);
+}
+int64_t DecodeCounter(const nn::Matrix& m, int i) {
+  return (static_cast<int64_t>(m(0, i)) << 24) + static_cast<int64_t>(m(1, i));
+}
+
+}  // namespace
+
+LearnerDaemon::LearnerDaemon(proto::ServiceConfig config, const LearnerDaemonOptions& options)
+    : config_(std::move(config)), options_(options), root_(config_.train().run().seed()) {}
+
+StatusOr<std::unique_ptr<LearnerDaemon>> LearnerDaemon::Create(proto::ServiceConfig config,
+                                                               const LearnerDaemonOptions& options) {
+  SPIRL_RETURN_IF_ERROR(config::ValidateServiceConfig(&config));
+  auto d = std::unique_ptr<LearnerDaemon>(new LearnerDaemon(std::move(config), options));
+  const proto::TrainConfig& train = d->config_.train();
+  d->fingerprint_ = config::ConfigFingerprint(d->config_);
+  // The agent exactly as SacTrainer builds it: pretrained models, then the env's spec.
+  SPIRL_ASSIGN_OR_RETURN(d->models_, LoadPretrainedModels(train));
+  SPIRL_ASSIGN_OR_RETURN(std::unique_ptr<actor::MazeEnv> env, actor::MakeMazeEnv(train.env()));
+  const ObsSpec& spec = env->observation_spec();
+  SPIRL_ASSIGN_OR_RETURN(d->agent_, CreateSacAgent(train, d->models_, spec, env->action_spec().dim));
+  d->env_spec_ = MakeEnvSpec(train, d->models_, spec, d->agent_->action_dim());
+
+  std::error_code ec;
+  std::filesystem::create_directories(train.run().run_dir(), ec);
+  if (ec) return InternalError("cannot create run directory " + train.run().run_dir() + ": " + ec.message());
+  if (options.resume) SPIRL_RETURN_IF_ERROR(d->LoadCheckpoint());
+
+  const proto::LearnerServiceConfig& l = d->config_.learner();
+  SPIRL_ASSIGN_OR_RETURN(d->publisher_, ParameterPublisher::Bind({.params_bind = l.params_bind(),
+                                                                   .snapshot_bind = l.snapshot_bind(),
+                                                                   .max_message_bytes = d->config_.replay().max_message_bytes(),
+                                                                   .context = options.context}));
+  // Version 1 is the prior-initialised policy; a resume continues above the checkpoint's.
+  SPIRL_RETURN_IF_ERROR(d->PublishNext());
+  if (!options.endpoint_file.empty()) {
+    proto::Endpoints endpoints;
+    endpoints.set_params(net::ConnectableEndpoint(d->params_endpoint()));
+    endpoints.set_snapshot(net::ConnectableEndpoint(d->snapshot_endpoint()));
+    SPIRL_RETURN_IF_ERROR(net::WriteEndpointFile(options.endpoint_file, endpoints));
+  }
+  SPIRL_ASSIGN_OR_RETURN(d->sampler_, ReplaySampler::Connect({.endpoint = l.replay(),
+                                                              .env = d->env_spec_,
+                                                              .config_fingerprint = d->fingerprint_,
+                                                              .batch_size = train.agent().batch_size(),
+                                                              .prefetch = l.prefetch(),
+                                                              .silence = options.replay_silence,
+                                                              .max_message_bytes = d->config_.replay().max_message_bytes(),
+                                                              .context = options.context}));
+  spdlog::info("learner: params on {}, snapshots on {}, replay at {} (fingerprint {}, version {})",
+               d->params_endpoint(), d->snapshot_endpoint(), l.replay(), d->fingerprint_, d->version_);
+  return d;
+}
+
+Status LearnerDaemon::PublishNext() {
+  SPIRL_RETURN_IF_ERROR(publisher_->Publish(version_ + 1, static_cast<uint64_t>(updates_),
+                                            static_cast<uint64_t>(env_steps_), agent_->policy()));
+  ++version_;
+  published_at_updates_ = updates_;
+  return OkStatus();
+}
+
+Status LearnerDaemon::SaveAgent() {
+  proto::TensorSet set;
+  SPIRL_RETURN_IF_ERROR(io::PackTensors(agent_->CheckpointTensors(), &set));
+  set.set_model("sac_agent");
+  set.set_version(static_cast<uint64_t>(updates_));
+  return io::SaveTensorSet(RunPath(kAgentFile), set);
+}
+
+Status LearnerDaemon::SaveCheckpoint() {
+  std::vector<io::NamedTensor> tensors = agent_->CheckpointTensors();
+  nn::Matrix counters(2, kCounters);
+  const int64_t values[kCounters] = {updates_, env_steps_, env_step_offset_, has_offset_ ? 1 : 0,
+                                     static_cast<int64_t>(version_)};
+  for (int i = 0; i < kCounters; ++i) EncodeCounter(values[i], &counters, i);
+  tensors.push_back({"learner/counters", &counters});
+  proto::TensorSet set;
+  SPIRL_RETURN_IF_ERROR(io::PackTensors(tensors, &set));
+  set.set_model(kCheckpointModelPrefix + fingerprint_);
+  set.set_version(static_cast<uint64_t>(updates_));
+  SPIRL_RETURN_IF_ERROR(io::SaveTensorSet(RunPath(kLearnerCheckpointFile), set));
+  checkpointed_at_updates_ = updates_;
+  checkpointed_version_ = version_;
+  spdlog::info("learner checkpoint at {} updates ({} env steps, version {})", updates_, env_steps_, version_);
+  return OkStatus();
+}
+
+Status LearnerDaemon::LoadCheckpoint() {
+  const std::string path = RunPath(kLearnerCheckpointFile);
+  if (!std::filesystem::exists(path)) return NotFoundError("--resume: no learner checkpoint at " + path);
+  SPIRL_ASSIGN_OR_RETURN(proto::TensorSet set, io::LoadTensorSet(path));
+  if (set.model() != kCheckpointModelPrefix + fingerprint_) {
+    return FailedPreconditionError("--resume: " + path + " was written under another config (" + set.model() +
+                                   ", this config is " + kCheckpointModelPrefix + fingerprint_ +
+                                   "): the environment, agent or replay ratio differ");
+  }
+  std::vector<io::NamedTensor> tensors = agent_->CheckpointTensors();
+  nn::Matrix counters(2, kCounters);
+  tensors.push_back({"learner/counters", &counters});
+  SPIRL_RETURN_IF_ERROR(io::UnpackTensors(set, tensors).WithContext(path));
+  updates_ = DecodeCounter(counters, kUpdates);
+  env_steps_ = DecodeCounter(counters, kEnvSteps);
+  env_step_offset_ = DecodeCounter(counters, kOffset);
+  has_offset_ = DecodeCounter(counters, kHasOffset) != 0;
+  version_ = static_cast<uint64_t>(DecodeCounter(counters, kVersion));
+  spdlog::info("learner resumed from {} at {} updates, {} env steps, version {}", path, updates_, env_steps_,
+               version_);
+  return OkStatus();
+}
+
+StatusOr<LearnerRunResult> LearnerDaemon::Run(const std::atomic<bool>* stop) {
+  SPIRL_ASSIGN_OR_RETURN(metrics::MetricsCsv csv,
+                         updates_ > 0 ? metrics::MetricsCsv::Resume(RunPath(kLearnerMetricsFile), Columns(),
+                                                                    static_cast<double>(env_steps_))
+                                      : metrics::MetricsCsv::Create(RunPath(kLearnerMetricsFile), Columns()));
+  const proto::LearnerServiceConfig& l = config_.learner();
+  const int64_t budget = static_cast<int64_t>(config_.train().env_steps());
+  const uint64_t metrics_every = std::max<uint64_t>(1, options_.metrics_every);
+  SacMetrics window;
+  double window_staleness = 0;
+  int64_t window_updates = 0, interval_start_steps = env_steps_;
+  uint64_t table_size = 0;
+  auto interval_start = Clock::now();
+  auto write_row = [&]() -> Status {
+    const double seconds = std::max(1e-9, std::chrono::duration<double>(Clock::now() - interval_start).count());
+    const double n = static_cast<double>(std::max<int64_t>(1, window_updates));
+    const double ups = window_updates / seconds, eps = (env_steps_ - interval_start_steps) / seconds;
+    SPIRL_RETURN_IF_ERROR(csv.Append({static_cast<double>(env_steps_), static_cast<double>(updates_), window.q / n,
+                                      window.critic_loss / n, window.divergence / n, agent_->alpha(), ups, eps,
+                                      window_staleness / n, static_cast<double>(table_size),
+                                      static_cast<double>(version_)}));
+    spdlog::info("env steps {}/{}  updates {}  q {:.2f}  critic {:.4f}  kl {:.3f}  alpha {:.4f}  staleness {:.1f}  "
+                 "| {:.0f} updates/s {:.0f} env steps/s  table {}  version {}",
+                 env_steps_, budget, updates_, window.q / n, window.critic_loss / n, window.divergence / n,
+                 agent_->alpha(), window_staleness / n, ups, eps, table_size, version_);
+    window = SacMetrics{};
+    window_staleness = 0;
+    window_updates = 0;
+    interval_start = Clock::now();
+    interval_start_steps = env_steps_;
+    return OkStatus();
+  };
+
+  LearnerRunResult result;
+  int bad_in_a_row = 0;
+  while (!(updates_ > 0 && env_steps_ >= budget)) {
+    if (stop != nullptr && stop->load()) break;
+    publisher_->ServeRequests();
+    // Short slices, so snapshot requests and the stop flag are seen while the replay waits.
+    StatusOr<SampledBatch> next = sampler_->Next(Clock::now() + std::chrono::milliseconds(5), version_);
+    if (!next.ok()) {
+      switch (next.status().code()) {
+        case StatusCode::kUnavailable: continue;  // nothing yet
+        case StatusCode::kInvalidArgument:
+          spdlog::warn("learner: {}", next.status().ToString());
+          if (++bad_in_a_row >= kBadRepliesInARow) {
+            return DataLossError(std::to_string(bad_in_a_row) + " bad replay replies in a row; last: " +
+                                 next.status().message());
+          }
+          continue;
+        default: return next.status();
+      }
+    }
+    bad_in_a_row = 0;
+    const SampledBatch& b = *next;
+    if (!has_offset_) {
+      env_step_offset_ = static_cast<int64_t>(b.inserted_env_steps);
+      has_offset_ = true;
+      spdlog::info("learner: first batch; {} env steps of warm-up in the replay", env_step_offset_);
+    }
+    nn::Rng rng = root_.Fork("update").Fork(static_cast<uint64_t>(updates_));
+    SacMetrics m = agent_->Update(b.batch, &rng);
+    if (!std::isfinite(m.critic_loss) || !std::isfinite(m.policy_loss)) {
+      return InternalError("SAC update " + std::to_string(updates_) + " produced a non-finite loss");
+    }
+    ++updates_;
+    env_steps_ = std::max(env_steps_, static_cast<int64_t>(b.inserted_env_steps) - env_step_offset_);
+    table_size = b.table_size;
+    window.q += m.q;
+    window.critic_loss += m.critic_loss;
+    window.divergence += m.divergence;
+    double staleness = 0;
+    for (uint64_t v : b.policy_version) staleness += static_cast<double>(version_) - static_cast<double>(v);
+    window_staleness += b.policy_version.empty() ? 0.0 : staleness / static_cast<double>(b.policy_version.size());
+    ++window_updates;
+    if (updates_ % l.publish_every() == 0) SPIRL_RETURN_IF_ERROR(PublishNext());
+    if (static_cast<uint64_t>(updates_) % l.checkpoint_every() == 0) SPIRL_RETURN_IF_ERROR(SaveCheckpoint());
+    if (static_cast<uint64_t>(updates_) % metrics_every == 0) SPIRL_RETURN_IF_ERROR(write_row());
+  }
+  result.budget_reached = updates_ > 0 && env_steps_ >= budget;
+  if (window_updates > 0) SPIRL_RETURN_IF_ERROR(write_row());
+  if (result.budget_reached && published_at_updates_ != updates_) SPIRL_RETURN_IF_ERROR(PublishNext());
+  publisher_->ServeRequests();
+  if (checkpointed_at_updates_ != updates_ || checkpointed_version_ != version_) SPIRL_RETURN_IF_ERROR(SaveCheckpoint());
+  if (result.budget_reached) SPIRL_RETURN_IF_ERROR(SaveAgent());
+  result.env_steps = env_steps_;
+  result.updates = updates_;
+  result.version = version_;
+  return result;
+}
+
+}  // namespace spirl::learner
