@@ -54,7 +54,14 @@ inline proto::SampleBatch SyntheticBatch(uint64_t i, uint32_t count, const proto
 class FakeReplay {
  public:
   explicit FakeReplay(FakeReplayOptions options) : options_(std::move(options)), socket_(zmq::socket_type::router) {
+    // A port just released by a closed fake is freed by ZeroMQ's I/O thread a moment later.
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
     auto bound = socket_.Bind(options_.bind);
+    while (!bound.ok() && bound.status().code() == StatusCode::kUnavailable &&
+           std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));  // retrying a bind, not a timed wait
+      bound = socket_.Bind(options_.bind);
+    }
     if (bound.ok()) endpoint_ = *bound;
     thread_ = std::thread([this] { Serve(); });
   }
