@@ -1,0 +1,505 @@
+// ReplayServer over inproc:// with real DEALER clients (net::Socket): the handshake, acked
+// and sequenced inserts, refusal of bad input while good clients keep working, rate-limited
+// and pipelined sampling, stats, and checkpoints across restarts.
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <thread>
+
+#include "common/config/service_config.h"
+#include "common/config/text_config.h"
+#include "common/io/atomic_file.h"
+#include "common/io/temp_dir.h"
+#include "common/net/protocol.h"
+#include "replay/server/replay_server.h"
+
+namespace spirl::replay {
+namespace {
+
+using std::chrono::milliseconds;
+constexpr milliseconds kReplyTimeout(5000);
+
+proto::EnvSpec Spec() {
+  proto::EnvSpec s;
+  s.set_obs_dim(6);
+  s.set_action_dim(3);
+  s.set_horizon(10);
+  return s;
+}
+
+// A small table: capacity 1000, samples_per_insert 1, sampling from 10 items, +-2 items slack.
+proto::ServiceConfig TestConfig(const std::string& run_dir, const std::string& sampler = "uniform") {
+  auto c = config::ParseTextConfig<proto::ServiceConfig>(
+      R"(train { skill_model: "unused" replay_capacity: 1000 }
+         replay { samples_per_insert: 1 min_size_to_sample: 10 error_buffer: 2 checkpoint_every_s: 3600 })",
+      "<test>");
+  EXPECT_TRUE(c.ok()) << c.status().ToString();
+  c->mutable_train()->mutable_run()->set_run_dir(run_dir);
+  c->mutable_replay()->set_sampler(sampler);
+  const Status s = config::ValidateServiceConfig(&*c);
+  EXPECT_TRUE(s.ok()) << s.ToString();
+  return *c;
+}
+
+proto::Message Batch(uint64_t sequence, uint32_t count, float base = 0.0f, uint64_t version = 1,
+                     const proto::EnvSpec& spec = Spec()) {
+  proto::Message m;
+  proto::InsertBatch* b = m.mutable_insert();
+  b->set_sequence(sequence);
+  b->set_count(count);
+  for (uint32_t i = 0; i < count; ++i) {
+    for (uint32_t j = 0; j < spec.obs_dim(); ++j) {
+      b->add_obs(base + static_cast<float>(i));
+      b->add_next_obs(base + static_cast<float>(i) + 0.5f);
+    }
+    for (uint32_t j = 0; j < spec.action_dim(); ++j) b->add_action(0.25f);
+    b->add_reward(1.0f);
+    b->add_done(0.0f);
+    b->add_env_steps(10);
+    b->add_policy_version(version);
+  }
+  return m;
+}
+
+proto::Message SampleRequest(uint64_t id, uint32_t batch_size, uint64_t policy_version = 1) {
+  proto::Message m;
+  m.mutable_sample_request()->set_request_id(id);
+  m.mutable_sample_request()->set_batch_size(batch_size);
+  m.mutable_sample_request()->set_policy_version(policy_version);
+  return m;
+}
+
+// One DEALER peer of the server.
+class Client {
+ public:
+  Client(zmq::context_t* context, const std::string& endpoint) : socket_(zmq::socket_type::dealer, {}, context) {
+    EXPECT_TRUE(socket_.Connect(endpoint).ok());
+  }
+  void Send(const proto::Message& m) { ASSERT_TRUE(socket_.Send(m, {}, /*dont_wait=*/false).ok()); }
+  void SendBytes(std::string_view bytes) { ASSERT_TRUE(socket_.SendBytes(bytes, {}, false).ok()); }
+  proto::Message Next() {
+    std::optional<net::Received> r = socket_.Receive(kReplyTimeout);
+    EXPECT_TRUE(r.has_value()) << "no reply within " << kReplyTimeout.count() << " ms";
+    if (!r) return net::MakeError("test: no reply");
+    EXPECT_TRUE(r->status.ok()) << r->status.ToString();
+    return r->message;
+  }
+  proto::HelloReply Hello(proto::Role role, const std::string& id, const std::string& fingerprint,
+                          const proto::EnvSpec& env = Spec()) {
+    Send(net::MakeHello(role, id, env, fingerprint));
+    proto::Message reply = Next();
+    EXPECT_TRUE(reply.has_hello_reply()) << reply.DebugString();
+    return reply.hello_reply();
+  }
+  proto::InsertAck Insert(const proto::Message& batch) {
+    Send(batch);
+    proto::Message reply = Next();
+    EXPECT_TRUE(reply.has_insert_ack()) << reply.DebugString();
+    return reply.insert_ack();
+  }
+  std::string ExpectError(const proto::Message& m) {
+    Send(m);
+    proto::Message reply = Next();
+    EXPECT_TRUE(reply.has_error()) << reply.DebugString();
+    return reply.error().reason();
+  }
+  proto::Stats Stats() {
+    proto::Message m;
+    m.mutable_stats_request();
+    Send(m);
+    proto::Message reply = Next();
+    EXPECT_TRUE(reply.has_stats()) << reply.DebugString();
+    return reply.stats();
+  }
+  net::Socket& socket() { return socket_; }
+
+ private:
+  net::Socket socket_;
+};
+
+class ReplayServerTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    auto dir = io::TempDirectory::Create("spirl_replay_server_");
+    ASSERT_TRUE(dir.ok());
+    dir_ = std::make_unique<io::TempDirectory>(std::move(dir).value());
+    config_ = TestConfig(dir_->path());
+  }
+
+  void StartServer() {
+    ReplayServerOptions options;
+    options.context = &context_;
+    options.bind = "inproc://replay-" + std::to_string(++instance_);
+    options.seed = 7;
+    auto server = ReplayServer::Create(config_, options);
+    ASSERT_TRUE(server.ok()) << server.status().ToString();
+    server_ = std::move(server).value();
+    auto endpoint = server_->Start();
+    ASSERT_TRUE(endpoint.ok()) << endpoint.status().ToString();
+    endpoint_ = *endpoint;
+  }
+
+  std::unique_ptr<Client> NewClient() { return std::make_unique<Client>(&context_, endpoint_); }
+  std::unique_ptr<Client> Actor(const std::string& id = "actor-0") {
+    auto c = NewClient();
+    proto::HelloReply r = c->Hello(proto::ACTOR, id, server_->config_fingerprint());
+    EXPECT_TRUE(r.accepted()) << r.reason();
+    return c;
+  }
+  std::unique_ptr<Client> Learner() {
+    auto c = NewClient();
+    proto::HelloReply r = c->Hello(proto::LEARNER, "learner", server_->config_fingerprint());
+    EXPECT_TRUE(r.accepted()) << r.reason();
+    return c;
+  }
+  // Inserts batches sequence first..last of `per_batch` transitions, each acked.
+  void Fill(Client& actor, uint64_t first, uint64_t last, uint32_t per_batch) {
+    for (uint64_t s = first; s <= last; ++s) {
+      const proto::InsertAck ack = actor.Insert(Batch(s, per_batch));
+      EXPECT_EQ(ack.sequence(), s);
+      EXPECT_FALSE(ack.duplicate());
+    }
+  }
+
+  zmq::context_t context_{1};
+  std::unique_ptr<io::TempDirectory> dir_;
+  proto::ServiceConfig config_;
+  std::unique_ptr<ReplayServer> server_;
+  std::string endpoint_;
+  int instance_ = 0;
+};
+
+TEST_F(ReplayServerTest, AcceptedHelloCarriesCreditsInstanceAndLastSequence) {
+  StartServer();
+  auto client = NewClient();
+  const proto::HelloReply r = client->Hello(proto::ACTOR, "actor-0", server_->config_fingerprint());
+  EXPECT_TRUE(r.accepted()) << r.reason();
+  EXPECT_EQ(r.protocol_version(), net::kProtocolVersion);
+  EXPECT_EQ(r.last_sequence(), 0u);
+  EXPECT_EQ(r.credits(), config_.replay().credits());
+  EXPECT_EQ(r.server_instance(), server_->server_instance());
+  EXPECT_FALSE(r.server_instance().empty());
+  ASSERT_TRUE(server_->env_spec().has_value());
+  EXPECT_EQ(server_->env_spec()->obs_dim(), 6u);
+}
+
+TEST_F(ReplayServerTest, HellosWithAnotherVersionFingerprintOrSpecAreRefusedAndCounted) {
+  StartServer();
+  auto client = NewClient();
+  proto::Message hello = net::MakeHello(proto::ACTOR, "actor-0", Spec(), server_->config_fingerprint());
+  hello.mutable_hello()->set_protocol_version(net::kProtocolVersion + 1);
+  client->Send(hello);
+  proto::HelloReply r = client->Next().hello_reply();
+  EXPECT_FALSE(r.accepted());
+  EXPECT_NE(r.reason().find("protocol version"), std::string::npos) << r.reason();
+
+  r = client->Hello(proto::ACTOR, "actor-0", "0123456789abcdef");
+  EXPECT_FALSE(r.accepted());
+  EXPECT_NE(r.reason().find("fingerprint"), std::string::npos) << r.reason();
+
+  Actor("actor-0");  // fixes the spec
+  proto::EnvSpec other = Spec();
+  other.set_obs_dim(7);
+  r = client->Hello(proto::LEARNER, "learner", server_->config_fingerprint(), other);
+  EXPECT_FALSE(r.accepted());
+  EXPECT_NE(r.reason().find("differs from the replay's"), std::string::npos) << r.reason();
+
+  // A refused client is not served.
+  EXPECT_EQ(client->ExpectError(SampleRequest(1, 1)), "hello first");
+  const proto::Stats stats = client->Stats();
+  EXPECT_EQ(stats.rejected().at("refused_hello"), 3u);
+  EXPECT_EQ(stats.rejected().at("no_hello"), 1u);
+}
+
+TEST_F(ReplayServerTest, InsertsAreAckedCumulativelyAndCounted) {
+  StartServer();
+  auto actor = Actor();
+  Fill(*actor, 1, 3, 4);
+  const proto::Stats stats = actor->Stats();
+  EXPECT_EQ(stats.size(), 12u);
+  EXPECT_EQ(stats.inserted_transitions(), 12u);
+  EXPECT_EQ(stats.inserted_env_steps(), 120u);
+  EXPECT_EQ(stats.clients(), 1u);
+  // A new connection of the same actor resumes after the last stored batch.
+  auto again = NewClient();
+  EXPECT_EQ(again->Hello(proto::ACTOR, "actor-0", server_->config_fingerprint()).last_sequence(), 3u);
+}
+
+TEST_F(ReplayServerTest, ADuplicateResendIsAckedAsDuplicateAndDropped) {
+  StartServer();
+  auto actor = Actor();
+  Fill(*actor, 1, 2, 5);
+  const proto::InsertAck ack = actor->Insert(Batch(2, 5));
+  EXPECT_EQ(ack.sequence(), 2u);
+  EXPECT_TRUE(ack.duplicate());
+  const proto::Stats stats = actor->Stats();
+  EXPECT_EQ(stats.size(), 10u);
+  EXPECT_EQ(stats.duplicates_dropped(), 1u);
+}
+
+TEST_F(ReplayServerTest, ASequenceGapIsRefusedNamingTheExpectedSequence) {
+  StartServer();
+  auto actor = Actor();
+  Fill(*actor, 1, 1, 2);
+  EXPECT_EQ(actor->ExpectError(Batch(3, 2)), "expected sequence 2");
+  Fill(*actor, 2, 2, 2);  // the resend from 2 is stored
+  const proto::Stats stats = actor->Stats();
+  EXPECT_EQ(stats.size(), 4u);
+  EXPECT_EQ(stats.rejected().at("sequence_gap"), 1u);
+}
+
+TEST_F(ReplayServerTest, BadInputIsRejectedByReasonWhileAGoodClientKeepsWorking) {
+  StartServer();
+  auto good = Actor("actor-0");
+  auto bad = Actor("actor-1");
+  Fill(*good, 1, 1, 2);
+
+  bad->SendBytes("\xff\xff\xff garbage that is not a protobuf");
+  EXPECT_TRUE(bad->Next().has_error());
+  zmq::socket_t& raw = bad->socket().raw();  // two payload frames
+  raw.send(zmq::str_buffer("a"), zmq::send_flags::sndmore);
+  raw.send(zmq::str_buffer("b"), zmq::send_flags::none);
+  EXPECT_TRUE(bad->Next().has_error());
+  bad->SendBytes("");  // parses, but has no body
+  EXPECT_TRUE(bad->Next().has_error());
+
+  proto::Message short_obs = Batch(1, 3);
+  short_obs.mutable_insert()->mutable_obs()->RemoveLast();
+  EXPECT_NE(bad->ExpectError(short_obs).find("obs has"), std::string::npos);
+  proto::Message wrong_count = Batch(1, 3);
+  wrong_count.mutable_insert()->set_count(4);
+  bad->ExpectError(wrong_count);
+  proto::Message nan = Batch(1, 3);
+  nan.mutable_insert()->set_reward(1, std::numeric_limits<float>::quiet_NaN());
+  EXPECT_NE(bad->ExpectError(nan).find("reward[1]"), std::string::npos);
+  proto::Message inf = Batch(1, 3);
+  inf.mutable_insert()->set_next_obs(0, std::numeric_limits<float>::infinity());
+  bad->ExpectError(inf);
+  auto stranger = NewClient();
+  EXPECT_EQ(stranger->ExpectError(Batch(1, 1)), "hello first");
+
+  Fill(*good, 2, 3, 2);
+  const proto::Stats stats = good->Stats();
+  EXPECT_EQ(stats.rejected().at("malformed"), 3u);
+  EXPECT_EQ(stats.rejected().at("bad_shape"), 2u);
+  EXPECT_EQ(stats.rejected().at("not_finite"), 2u);
+  EXPECT_EQ(stats.rejected().at("no_hello"), 1u);
+  EXPECT_EQ(stats.size(), 6u);  // nothing of the bad client's was stored
+  EXPECT_EQ(bad->Hello(proto::ACTOR, "actor-1", server_->config_fingerprint()).last_sequence(), 0u);
+}
+
+TEST_F(ReplayServerTest, SamplingWaitsForMinSizeThenFollowsSamplesPerInsert) {
+  StartServer();
+  auto actor = Actor();
+  auto learner = Learner();
+  Fill(*actor, 1, 1, 5);
+  learner->Send(SampleRequest(1, 1, /*policy_version=*/4));  // 5 items < min_size_to_sample 10
+  Fill(*actor, 2, 2, 5);
+  proto::Message reply = learner->Next();
+  ASSERT_TRUE(reply.has_sample_batch()) << reply.DebugString();
+  EXPECT_GE(reply.sample_batch().table_size(), 10u);  // drawn only once 10 items were in
+
+  // spi 1 and error_buffer 2 allow inserts * 1 - samples >= 10 - 2: two samples per ten
+  // items, then one per insert.
+  learner->Send(SampleRequest(2, 1, 4));
+  reply = learner->Next();
+  ASSERT_TRUE(reply.has_sample_batch());
+  EXPECT_EQ(reply.sample_batch().table_size(), 10u);
+  learner->Send(SampleRequest(3, 2, 4));  // would make 4 samples from 10 inserts
+  Fill(*actor, 3, 3, 2);
+  reply = learner->Next();
+  ASSERT_TRUE(reply.has_sample_batch());
+  const proto::SampleBatch& b = reply.sample_batch();
+  EXPECT_EQ(b.request_id(), 3u);
+  EXPECT_EQ(b.table_size(), 12u);  // it had to wait for the third batch
+  EXPECT_EQ(b.count(), 2u);
+  EXPECT_EQ(b.obs_size(), 12);
+  EXPECT_EQ(b.action_size(), 6);
+  EXPECT_EQ(b.key_size(), 2);
+  EXPECT_EQ(b.policy_version_size(), 2);
+  EXPECT_NEAR(b.probability(0), 1.0 / 12.0, 1e-12);
+  EXPECT_GE(b.inserted_env_steps(), 100u);
+  const proto::Stats stats = learner->Stats();
+  EXPECT_EQ(stats.sampled_transitions(), 4u);
+  EXPECT_DOUBLE_EQ(stats.mean_staleness(), 3.0);  // learner version 4, items version 1
+}
+
+TEST_F(ReplayServerTest, PipelinedSampleRequestsAreAnsweredInOrder) {
+  config_.mutable_replay()->set_error_buffer(1000);
+  StartServer();
+  auto actor = Actor();
+  auto learner = Learner();
+  Fill(*actor, 1, 2, 8);
+  for (uint64_t id = 1; id <= 6; ++id) learner->Send(SampleRequest(id * 10, 3));
+  for (uint64_t id = 1; id <= 6; ++id) {
+    const proto::Message reply = learner->Next();
+    ASSERT_TRUE(reply.has_sample_batch()) << reply.DebugString();
+    EXPECT_EQ(reply.sample_batch().request_id(), id * 10);
+    EXPECT_EQ(reply.sample_batch().count(), 3u);
+  }
+}
+
+TEST_F(ReplayServerTest, SampledTransitionsAreTheInsertedOnes) {
+  config_.mutable_replay()->set_error_buffer(1000);
+  StartServer();
+  auto actor = Actor();
+  auto learner = Learner();
+  for (uint64_t s = 1; s <= 10; ++s) actor->Insert(Batch(s, 1, /*base=*/100.0f * static_cast<float>(s), s));
+  learner->Send(SampleRequest(1, 20, 10));
+  const proto::SampleBatch b = learner->Next().sample_batch();
+  ASSERT_EQ(b.count(), 20u);
+  for (int i = 0; i < 20; ++i) {
+    const uint64_t version = b.policy_version(i);  // batch s holds obs 100 s, version s
+    EXPECT_EQ(b.obs(6 * i), 100.0f * static_cast<float>(version));
+    EXPECT_EQ(b.next_obs(6 * i + 5), 100.0f * static_cast<float>(version) + 0.5f);
+    EXPECT_EQ(b.action(3 * i + 2), 0.25f);
+    EXPECT_EQ(b.reward(i), 1.0f);
+    EXPECT_EQ(b.key(i), version);  // one item per batch: key s
+  }
+}
+
+TEST_F(ReplayServerTest, APrioritizedSamplerServesNewItemsAtEqualPriority) {
+  config_ = TestConfig(dir_->path(), "prioritized");
+  StartServer();
+  auto actor = Actor();
+  auto learner = Learner();
+  Fill(*actor, 1, 2, 5);
+  learner->Send(SampleRequest(1, 2));
+  const proto::SampleBatch b = learner->Next().sample_batch();
+  ASSERT_EQ(b.count(), 2u);
+  EXPECT_NEAR(b.probability(0), 0.1, 1e-9);
+}
+
+TEST_F(ReplayServerTest, StatsNeedNoHello) {
+  StartServer();
+  auto observer = NewClient();
+  const proto::Stats stats = observer->Stats();
+  EXPECT_EQ(stats.server_instance(), server_->server_instance());
+  EXPECT_EQ(stats.capacity(), 1000u);
+  EXPECT_EQ(stats.size(), 0u);
+}
+
+TEST_F(ReplayServerTest, ARestartRestoresItemsSequencesAndCountersFromTheCheckpoint) {
+  StartServer();
+  const std::string first_instance = server_->server_instance();
+  {
+    auto actor = Actor();
+    auto learner = Learner();
+    Fill(*actor, 1, 3, 4);
+    learner->Send(SampleRequest(1, 4));  // 12 inserts - 4 samples: the limiter's lower edge
+    ASSERT_TRUE(learner->Next().has_sample_batch());
+    EXPECT_TRUE(actor->Insert(Batch(3, 4)).duplicate());
+  }
+  ASSERT_TRUE(server_->Stop().ok());
+  EXPECT_EQ(server_->GetStats().checkpoints(), 1u);
+  server_.reset();
+
+  StartServer();
+  EXPECT_NE(server_->server_instance(), first_instance);
+  auto actor = NewClient();
+  const proto::HelloReply hello = actor->Hello(proto::ACTOR, "actor-0", server_->config_fingerprint());
+  ASSERT_TRUE(hello.accepted()) << hello.reason();
+  EXPECT_EQ(hello.last_sequence(), 3u);
+  proto::Stats stats = actor->Stats();
+  EXPECT_EQ(stats.size(), 12u);
+  EXPECT_EQ(stats.inserted_transitions(), 12u);
+  EXPECT_EQ(stats.inserted_env_steps(), 120u);
+  EXPECT_EQ(stats.duplicates_dropped(), 1u);
+  EXPECT_EQ(stats.last_checkpoint_inserts(), 12u);
+  // A resend is a duplicate iff it was in the checkpoint.
+  EXPECT_TRUE(actor->Insert(Batch(3, 4)).duplicate());
+  EXPECT_FALSE(actor->Insert(Batch(4, 4)).duplicate());
+  stats = actor->Stats();
+  EXPECT_EQ(stats.size(), 16u);
+  // The restored env spec holds: a learner of another task is refused.
+  proto::EnvSpec other = Spec();
+  other.set_action_dim(9);
+  EXPECT_FALSE(NewClient()->Hello(proto::LEARNER, "learner", server_->config_fingerprint(), other).accepted());
+  // The rate limiter resumed (4 samples before the restart): 16 inserts allow 4 more.
+  auto learner = Learner();
+  learner->Send(SampleRequest(2, 4));
+  const proto::SampleBatch b = learner->Next().sample_batch();
+  EXPECT_EQ(b.count(), 4u);
+  EXPECT_EQ(b.table_size(), 16u);
+}
+
+TEST_F(ReplayServerTest, AnInsertCutShortByStopIsLeftOutOfTheCheckpoint) {
+  // min size 10, buffer 2: without samples, inserts stop at 12 items.
+  StartServer();
+  {
+    auto actor = Actor();
+    Fill(*actor, 1, 1, 8);
+    actor->Send(Batch(2, 8));  // stores 4 of 8, then blocks on the rate limiter
+    const Clock::time_point deadline = Clock::now() + kReplyTimeout;
+    while (server_->GetStats().size() < 12 && Clock::now() < deadline) std::this_thread::yield();
+    ASSERT_EQ(server_->GetStats().size(), 12u);
+  }
+  ASSERT_TRUE(server_->Stop().ok());
+  server_.reset();
+
+  StartServer();
+  auto actor = NewClient();
+  EXPECT_EQ(actor->Hello(proto::ACTOR, "actor-0", server_->config_fingerprint()).last_sequence(), 1u);
+  EXPECT_EQ(actor->Stats().size(), 8u);
+  EXPECT_EQ(actor->Stats().inserted_transitions(), 8u);
+}
+
+TEST_F(ReplayServerTest, ACorruptCheckpointIsRefusedNamingTheFile) {
+  StartServer();
+  {
+    auto actor = Actor();
+    Fill(*actor, 1, 2, 3);
+  }
+  ASSERT_TRUE(server_->Stop().ok());
+  const std::string path = server_->checkpoint_path();
+  EXPECT_EQ(path, dir_->path() + "/replay/checkpoint.spirlrb");
+  server_.reset();
+
+  auto bytes = io::ReadFile(path);
+  ASSERT_TRUE(bytes.ok());
+  ASSERT_TRUE(io::WriteFileAtomically(path, bytes->substr(0, bytes->size() - 5)).ok());  // truncated
+  ReplayServerOptions options;
+  options.context = &context_;
+  auto server = ReplayServer::Create(config_, options);
+  ASSERT_FALSE(server.ok());
+  EXPECT_EQ(server.status().code(), StatusCode::kDataLoss);
+  EXPECT_NE(server.status().message().find(path), std::string::npos) << server.status().ToString();
+
+  std::string flipped = *bytes;
+  flipped[flipped.size() / 2] ^= 1;
+  ASSERT_TRUE(io::WriteFileAtomically(path, flipped).ok());
+  server = ReplayServer::Create(config_, options);
+  ASSERT_FALSE(server.ok());
+  EXPECT_NE(server.status().message().find("checksum"), std::string::npos) << server.status().ToString();
+}
+
+TEST_F(ReplayServerTest, StopReturnsPromptlyWithALearnerBlockedOnTheRateLimiter) {
+  StartServer();
+  auto learner = Learner();
+  learner->Send(SampleRequest(1, 5));  // the table is empty: the sampler blocks
+  const proto::Stats stats = learner->Stats();  // the server still answers meanwhile
+  EXPECT_EQ(stats.size(), 0u);
+  EXPECT_TRUE(server_->Stop().ok());
+  EXPECT_EQ(server_->GetStats().checkpoints(), 1u);
+}
+
+TEST_F(ReplayServerTest, ServesOverTcpLoopbackOnAPortTheOsPicks) {
+  ReplayServerOptions options;
+  options.bind = "tcp://127.0.0.1:*";
+  options.context = &context_;
+  auto server = ReplayServer::Create(config_, options);
+  ASSERT_TRUE(server.ok());
+  auto endpoint = (*server)->Start();
+  ASSERT_TRUE(endpoint.ok()) << endpoint.status().ToString();
+  EXPECT_EQ(endpoint->rfind("tcp://127.0.0.1:", 0), 0u) << *endpoint;
+  EXPECT_EQ(endpoint->find('*'), std::string::npos) << *endpoint;
+  Client client(&context_, *endpoint);
+  EXPECT_TRUE(client.Hello(proto::ACTOR, "actor-0", (*server)->config_fingerprint()).accepted());
+  EXPECT_TRUE(client.Insert(Batch(1, 2)).sequence() == 1u);
+}
+
+}  // namespace
+}  // namespace spirl::replay
