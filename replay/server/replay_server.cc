@@ -110,7 +110,7 @@ ReplayServer::~ReplayServer() { (void)Stop(); }
 Status ReplayServer::RestoreCheckpoint() {
   SPIRL_ASSIGN_OR_RETURN(std::optional<ReplayCheckpoint> checkpoint, ReadReplayCheckpoint(checkpoint_path_));
   if (!checkpoint) {
-    spdlog::info("replay: no checkpoint at {}, starting empty", checkpoint_path_);
+    spdlog::info("no checkpoint at {}, starting empty", checkpoint_path_);
     return OkStatus();
   }
   if (Status s = table_->Restore(checkpoint->table); !s.ok()) {
@@ -126,7 +126,7 @@ Status ReplayServer::RestoreCheckpoint() {
   max_priority_ = checkpoint->max_priority;
   checkpointed_inserts_ = checkpoint->table.inserts;
   checkpointed_samples_ = checkpoint->table.samples;
-  spdlog::info("replay: restored {} items, {} clients' sequences, {} transitions inserted from {}",
+  spdlog::info("restored {} items, {} clients' sequences, {} transitions inserted from {}",
                checkpoint->table.items.size(), checkpoint->last_sequence.size(), checkpoint->inserted_transitions,
                checkpoint_path_);
   return OkStatus();
@@ -159,7 +159,7 @@ StatusOr<std::string> ReplayServer::Start() {
   insert_thread_ = std::thread([this] { InsertLoop(); });
   sample_thread_ = std::thread([this] { SampleLoop(); });
   io_thread_ = std::thread([this] { IoLoop(); });
-  spdlog::info("replay: serving on {} (instance {}, fingerprint {}, capacity {}, {} sampler, "
+  spdlog::info("serving on {} (instance {}, fingerprint {}, capacity {}, {} sampler, "
                "samples_per_insert {}, min_size_to_sample {})",
                endpoint_, instance_, fingerprint_, config_.train().replay_capacity(), config_.replay().sampler(),
                config_.replay().samples_per_insert(), config_.replay().min_size_to_sample());
@@ -180,7 +180,7 @@ Status ReplayServer::Stop() {
     checkpoint_queue_.Close();
     checkpoint_thread_.join();
     stop_status_ = WriteCheckpoint(TakeCheckpoint());
-    if (!stop_status_.ok()) spdlog::error("replay: final checkpoint failed: {}", stop_status_.ToString());
+    if (!stop_status_.ok()) spdlog::error("final checkpoint failed: {}", stop_status_.ToString());
   }
   stop_io_ = true;
   io_thread_.join();
@@ -188,7 +188,7 @@ Status ReplayServer::Stop() {
   sample_push_.reset();
   replies_.reset();
   router_.reset();
-  spdlog::info("replay: stopped ({} transitions inserted, {} sampled)", inserted_transitions_.load(),
+  spdlog::info("stopped ({} transitions inserted, {} sampled)", inserted_transitions_.load(),
                sampled_transitions_.load());
   return stop_status_;
 }
@@ -227,23 +227,23 @@ void ReplayServer::CountRejected(const std::string& reason, const std::string& m
   }
   // The first of each kind is a warning; a flood of them stays at debug level.
   if (count == 1) {
-    spdlog::warn("replay: rejected a message ({}): {}", reason, message);
+    spdlog::warn("rejected a message ({}): {}", reason, message);
   } else {
-    spdlog::debug("replay: rejected a message ({}): {}", reason, message);
+    spdlog::debug("rejected a message ({}): {}", reason, message);
   }
 }
 
 void ReplayServer::SendReply(net::Socket& push, const std::string& identity, const proto::Message& message) {
   std::string payload;
   if (!message.SerializeToString(&payload)) {
-    spdlog::error("replay: cannot serialise a {} reply", net::BodyName(message));
+    spdlog::error("cannot serialise a {} reply", net::BodyName(message));
     return;
   }
   try {
     push.raw().send(zmq::buffer(identity), zmq::send_flags::sndmore);
     push.raw().send(zmq::buffer(payload), zmq::send_flags::none);
   } catch (const zmq::error_t& e) {
-    spdlog::debug("replay: reply dropped: {}", e.what());
+    spdlog::debug("reply dropped: {}", e.what());
   }
 }
 
@@ -286,7 +286,7 @@ void ReplayServer::LogStats(Clock::time_point) {
   const proto::Stats s = GetStats();
   uint64_t rejected = 0;
   for (const auto& [reason, count] : s.rejected()) rejected += count;
-  spdlog::info("replay: size {}/{}, inserted {} ({:.0f}/s), sampled {} ({:.0f}/s), staleness {:.2f}, clients {}, "
+  spdlog::info("size {}/{}, inserted {} ({:.0f}/s), sampled {} ({:.0f}/s), staleness {:.2f}, clients {}, "
                "duplicates {}, rejected {}, checkpoints {}",
                s.size(), s.capacity(), s.inserted_transitions(), s.inserts_per_s(), s.sampled_transitions(),
                s.samples_per_s(), s.mean_staleness(), s.clients(), s.duplicates_dropped(), rejected, s.checkpoints());
@@ -299,13 +299,13 @@ void ReplayServer::ForwardReplies() {
     if (!pull.recv(identity, zmq::recv_flags::dontwait)) return;
     if (!pull.recv(payload, zmq::recv_flags::none)) return;
     Status s = router_->SendBytes(payload.to_string_view(), identity.to_string_view(), /*dont_wait=*/true);
-    if (!s.ok()) spdlog::debug("replay: reply to a client dropped: {}", s.ToString());
+    if (!s.ok()) spdlog::debug("reply to a client dropped: {}", s.ToString());
   }
 }
 
 void ReplayServer::SendToClient(const std::string& identity, const proto::Message& message) {
   Status s = router_->Send(message, identity, /*dont_wait=*/true);
-  if (!s.ok()) spdlog::debug("replay: {} to a client dropped: {}", net::BodyName(message), s.ToString());
+  if (!s.ok()) spdlog::debug("{} to a client dropped: {}", net::BodyName(message), s.ToString());
 }
 
 void ReplayServer::RejectToClient(const std::string& identity, const std::string& reason, const std::string& message) {
@@ -424,7 +424,7 @@ void ReplayServer::HandleHello(const std::string& identity, const proto::Hello& 
     }
     if (!env_ && fixes_spec) {
       env_ = env;
-      spdlog::info("replay: env spec {} fixed by '{}'", SpecString(env), hello.client_id());
+      spdlog::info("env spec {} fixed by '{}'", SpecString(env), hello.client_id());
     }
     clients_.insert(hello.client_id());
     auto it = last_sequence_.find(hello.client_id());
@@ -439,7 +439,7 @@ void ReplayServer::HandleHello(const std::string& identity, const proto::Hello& 
   r->set_credits(config_.replay().credits());
   r->set_server_instance(instance_);
   SendToClient(identity, reply);
-  spdlog::debug("replay: accepted '{}' (role {}), last_sequence {}", hello.client_id(),
+  spdlog::debug("accepted '{}' (role {}), last_sequence {}", hello.client_id(),
                 proto::Role_Name(hello.role()), last_sequence);
 }
 
@@ -509,7 +509,7 @@ void ReplayServer::HandleInsert(Request& request) {
       continue;
     }
     if (s.code() != StatusCode::kCancelled) {
-      spdlog::error("replay: insert {} from '{}' failed: {}", batch.sequence(), request.client_id, s.ToString());
+      spdlog::error("insert {} from '{}' failed: {}", batch.sequence(), request.client_id, s.ToString());
       SendReply(*insert_push_, request.identity, net::MakeError(s.message()));
     }
     return;  // not acked; pending_keys_ keeps the stored part out of the checkpoint
@@ -565,7 +565,7 @@ void ReplayServer::CheckpointLoop() {
     std::optional<ReplayCheckpoint> checkpoint = checkpoint_queue_.Pop(Clock::time_point::max());
     if (!checkpoint) return;  // closed and drained
     Status s = WriteCheckpoint(*checkpoint);
-    if (!s.ok()) spdlog::error("replay: checkpoint failed: {}", s.ToString());
+    if (!s.ok()) spdlog::error("checkpoint failed: {}", s.ToString());
   }
 }
 
@@ -578,7 +578,7 @@ Status ReplayServer::WriteCheckpoint(const ReplayCheckpoint& checkpoint) {
   SPIRL_RETURN_IF_ERROR(WriteReplayCheckpoint(checkpoint_path_, checkpoint));
   ++checkpoints_;
   last_checkpoint_inserts_ = checkpoint.inserted_transitions;
-  spdlog::info("replay: checkpoint of {} items ({} transitions inserted) written to {} in {:.0f} ms",
+  spdlog::info("checkpoint of {} items ({} transitions inserted) written to {} in {:.0f} ms",
                checkpoint.table.items.size(), checkpoint.inserted_transitions, checkpoint_path_,
                std::chrono::duration<double, std::milli>(Clock::now() - start).count());
   return OkStatus();
@@ -626,7 +626,7 @@ void ReplayServer::HandleSample(const Request& request) {
   for (int i = 0; i < n; ++i) {
     const SampledItem& item = (*items)[static_cast<size_t>(i)];
     if (Status s = DecodeTransitionInto(*item.payload, *spec, i, b); !s.ok()) {
-      spdlog::error("replay: item {} is corrupt: {}", item.key, s.ToString());
+      spdlog::error("item {} is corrupt: {}", item.key, s.ToString());
       SendReply(*sample_push_, request.identity, net::MakeError("replay item " + std::to_string(item.key) +
                                                                     " is corrupt: " + s.message()));
       return;
