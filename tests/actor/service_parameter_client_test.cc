@@ -15,12 +15,14 @@
 #include "common/model/skill_model.h"
 #include "common/model/skill_model_config.h"
 #include "common/nn/parameter_io.h"
+#include "tests/actor/service_fakes.h"
 
 namespace spirl::actor {
 namespace {
 
 using std::chrono::milliseconds;
 constexpr milliseconds kDeadline{5000};
+using testing::FakeLearner;
 
 ObsSpec MazeSpec() {
   ObsSpec spec;
@@ -51,72 +53,6 @@ proto::ParameterSnapshot SnapshotOf(model::PolicyNet* policy, uint64_t version) 
   *s.mutable_policy() = PolicyTensors(policy).value();
   return s;
 }
-
-// Learner side: publishes on PUB; answers every SnapshotRequest with `replies` (the newer
-// ones only carry tensors, as the learner does).
-class FakeLearner {
- public:
-  FakeLearner() : pub_(zmq::socket_type::pub), router_(zmq::socket_type::router) {
-    params_ = pub_.Bind("tcp://127.0.0.1:*").value();
-    snapshot_ = router_.Bind("tcp://127.0.0.1:*").value();
-    thread_ = std::thread([this] { Serve(); });
-  }
-  ~FakeLearner() {
-    stop_ = true;
-    thread_.join();
-  }
-  const std::string& params() const { return params_; }
-  const std::string& snapshot() const { return snapshot_; }
-  void SetReplies(std::vector<proto::ParameterSnapshot> replies) {
-    std::lock_guard<std::mutex> lock(mu_);
-    replies_ = std::move(replies);
-  }
-  void Publish(const proto::ParameterSnapshot& s) {
-    std::lock_guard<std::mutex> lock(mu_);
-    to_publish_.push_back(s);
-  }
-  int requests() const { return requests_.load(); }
-  uint64_t last_have_version() const { return last_have_.load(); }
-
- private:
-  void Serve() {
-    while (!stop_) {
-      std::vector<proto::ParameterSnapshot> publish;
-      {
-        std::lock_guard<std::mutex> lock(mu_);
-        publish.swap(to_publish_);
-      }
-      for (const auto& s : publish) {
-        proto::Message m;
-        *m.mutable_snapshot() = s;
-        (void)pub_.Send(m);
-      }
-      std::optional<net::Received> r = router_.Receive(milliseconds(5));
-      if (!r || !r->message.has_snapshot_request()) continue;
-      ++requests_;
-      last_have_ = r->message.snapshot_request().have_version();
-      std::vector<proto::ParameterSnapshot> replies;
-      {
-        std::lock_guard<std::mutex> lock(mu_);
-        replies = replies_;
-      }
-      for (const auto& s : replies) {
-        proto::Message m;
-        *m.mutable_snapshot() = s;
-        if (s.version() <= last_have_) m.mutable_snapshot()->clear_policy();
-        (void)router_.Send(m, r->identity);
-      }
-    }
-  }
-  net::Socket pub_, router_;
-  std::string params_, snapshot_;
-  std::mutex mu_;
-  std::vector<proto::ParameterSnapshot> replies_, to_publish_;
-  std::atomic<int> requests_{0};
-  std::atomic<uint64_t> last_have_{0};
-  std::atomic<bool> stop_{false};
-  std::thread thread_;
-};
 
 // Polls until a snapshot arrives or the deadline passes.
 std::optional<proto::ParameterSnapshot> PollUntilAny(ParameterClient& client, milliseconds timeout = kDeadline) {
