@@ -19,7 +19,7 @@
 #include "common/net/protocol.h"
 #include "common/net/socket.h"
 
-namespace spirl::actor::testing {
+namespace spirl::actor::fakes {
 
 using std::chrono::milliseconds;
 
@@ -252,4 +252,4 @@ class FakeLearner {
   std::thread thread_;
 };
 
-}  // namespace spirl::actor::testing
+}  // namespace spirl::actor::fakes

@@ -22,7 +22,7 @@ namespace {
 
 using std::chrono::milliseconds;
 constexpr milliseconds kDeadline{5000};
-using testing::FakeLearner;
+using fakes::FakeLearner;
 
 ObsSpec MazeSpec() {
   ObsSpec spec;

@@ -22,7 +22,7 @@ namespace {
 
 using std::chrono::milliseconds;
 constexpr milliseconds kDeadline{5000};
-using testing::FakeReplay;
+using fakes::FakeReplay;
 
 ReplayWriterOptions Options(const FakeReplay& replay) {
   ReplayWriterOptions o;
