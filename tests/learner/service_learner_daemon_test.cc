@@ -13,10 +13,13 @@
 
 #include "actor/envs/maze_env_config.h"
 #include "common/config/config_errors.h"
+#include "common/config/service_config.h"
 #include "common/io/temp_dir.h"
 #include "common/model/skill_model_config.h"
 #include "common/model/skill_model_io.h"
 #include "common/net/endpoint_file.h"
+#include "common/net/protocol.h"
+#include "replay/server/replay_server.h"
 #include "tests/learner/service_fake_replay.h"
 
 namespace spirl::learner {
@@ -225,6 +228,94 @@ TEST_F(LearnerDaemonTest, ARefusingReplayEndsTheRunWithItsReason) {
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.status().code(), StatusCode::kFailedPrecondition);
   EXPECT_NE(r.status().message().find("env differs"), std::string::npos) << r.status().ToString();
+}
+
+// One synthetic actor: inserts batches of 10 transitions (3 env steps each) into the replay,
+// keeping at most `credits` unacknowledged, until stopped.
+class SyntheticActor {
+ public:
+  SyntheticActor(const std::string& replay, const proto::EnvSpec& env, const std::string& fingerprint)
+      : thread_([this, replay, env, fingerprint] { Run(replay, env, fingerprint); }) {}
+  ~SyntheticActor() {
+    stop_.store(true);
+    thread_.join();
+  }
+  uint64_t acked() const { return acked_.load(); }
+
+ private:
+  void Run(const std::string& replay, const proto::EnvSpec& env, const std::string& fingerprint) {
+    net::Socket dealer(zmq::socket_type::dealer);
+    EXPECT_TRUE(dealer.Connect(replay).ok());
+    EXPECT_TRUE(dealer.Send(net::MakeHello(proto::ACTOR, "actor-0", env, fingerprint)).ok());
+    uint32_t credits = 0;
+    uint64_t sent = 0;
+    nn::Rng rng(5);
+    while (!stop_.load()) {
+      while (credits > 0 && sent < acked_.load() + credits) {
+        proto::Message m;
+        proto::InsertBatch* b = m.mutable_insert();
+        b->set_client_id("actor-0");
+        b->set_sequence(++sent);
+        b->set_count(10);
+        for (uint32_t k = 0; k < 10 * env.obs_dim(); ++k) b->add_obs(static_cast<float>(rng.Normal()));
+        for (uint32_t k = 0; k < 10 * env.action_dim(); ++k) b->add_action(rng.Uniform(-1.5f, 1.5f));
+        for (uint32_t k = 0; k < 10 * env.obs_dim(); ++k) b->add_next_obs(static_cast<float>(rng.Normal()));
+        for (int k = 0; k < 10; ++k) {
+          b->add_reward(rng.Uniform(0, 1));
+          b->add_done(0.0f);
+          b->add_env_steps(3);
+          b->add_policy_version(1);
+        }
+        EXPECT_TRUE(dealer.Send(m).ok());
+      }
+      auto r = dealer.Receive(std::chrono::milliseconds(5));
+      if (!r || !r->status.ok()) continue;
+      if (r->message.has_hello_reply()) {
+        EXPECT_TRUE(r->message.hello_reply().accepted()) << r->message.hello_reply().reason();
+        credits = r->message.hello_reply().credits();
+      } else if (r->message.has_insert_ack()) {
+        acked_.store(std::max(acked_.load(), r->message.insert_ack().sequence()));
+      } else if (r->message.has_error()) {
+        ADD_FAILURE() << "replay error to the actor: " << r->message.error().reason();
+      }
+    }
+  }
+  std::atomic<bool> stop_{false};
+  std::atomic<uint64_t> acked_{0};
+  std::thread thread_;
+};
+
+TEST_F(LearnerDaemonTest, TrainsAgainstTheRealReplayServerFedByAnActor) {
+  proto::ServiceConfig config = Config("real", "", 90);
+  config.mutable_replay()->set_bind(UniqueInproc("real-replay"));
+  replay::ReplayServerOptions replay_options;
+  replay_options.checkpoints = false;
+  replay_options.seed = 3;
+  replay_options.run_dir = dir_->File("real_replay");
+  proto::ServiceConfig validated = config;
+  ASSERT_TRUE(config::ValidateServiceConfig(&validated).ok());
+  auto server = replay::ReplayServer::Create(validated, replay_options);
+  ASSERT_TRUE(server.ok()) << server.status().ToString();
+  auto endpoint = (*server)->Start();
+  ASSERT_TRUE(endpoint.ok()) << endpoint.status().ToString();
+  config.mutable_learner()->set_replay(*endpoint);
+  auto daemon = LearnerDaemon::Create(config, Options());
+  ASSERT_TRUE(daemon.ok()) << daemon.status().ToString();
+  auto result = [&] {
+    SyntheticActor actor(*endpoint, (*daemon)->env_spec(), config::ConfigFingerprint(validated));
+    return (*daemon)->Run();
+  }();
+  ASSERT_TRUE(result.ok()) << result.status().ToString();
+  EXPECT_TRUE(result->budget_reached);
+  EXPECT_GE(result->env_steps, 90);
+  EXPECT_GT(result->updates, 0);
+  EXPECT_EQ(result->version, static_cast<uint64_t>(1 + (result->updates + 1) / 2));  // publish_every 2, final
+  const proto::Stats stats = (*server)->GetStats();
+  EXPECT_EQ(stats.rejected_size(), 0) << stats.ShortDebugString();
+  EXPECT_GE(stats.sampled_transitions(), static_cast<uint64_t>(result->updates) * 8);
+  // Not checked here: one update per inserted transition. That is the replay rate limiter's
+  // job (samples_per_insert = batch size); the learner only stops at the env-step budget.
+  EXPECT_TRUE((*server)->Stop().ok());
 }
 
 }  // namespace
