@@ -24,7 +24,9 @@ constexpr auto kWorkerSlice = std::chrono::milliseconds(100);
 // The I/O thread's poll timeout (how soon it notices Stop) and its burst per socket.
 constexpr auto kIoPoll = std::chrono::milliseconds(20);
 constexpr int kIoBurst = 256;
-constexpr uint32_t kMaxSampleBatch = 1 << 20;
+constexpr uint32_t kMaxSampleBatch = 65536;
+// Largest obs_dim / action_dim a hello may declare (keeps every array size within int).
+constexpr uint32_t kMaxSpecDim = 1 << 16;
 
 std::string RandomHex() {
   std::random_device device;
@@ -414,6 +416,8 @@ void ReplayServer::HandleHello(const std::string& identity, const proto::Hello& 
     std::string problem;
     if (fixes_spec && (env.obs_dim() == 0 || env.action_dim() == 0)) {
       problem = "env spec " + SpecString(env) + " has a zero dimension";
+    } else if (env.obs_dim() > kMaxSpecDim || env.action_dim() > kMaxSpecDim) {
+      problem = "env spec " + SpecString(env) + " exceeds " + std::to_string(kMaxSpecDim) + " floats per array";
     } else if (env_ && (fixes_spec || has_env) && !SameSpec(*env_, env)) {
       problem = "env spec " + SpecString(env) + " differs from the replay's " + SpecString(*env_);
     }

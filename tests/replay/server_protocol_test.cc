@@ -447,6 +447,28 @@ TEST_F(ReplayServerTest, AnInsertCutShortByStopIsLeftOutOfTheCheckpoint) {
   EXPECT_EQ(actor->Stats().inserted_transitions(), 8u);
 }
 
+TEST_F(ReplayServerTest, PeriodicCheckpointsAreWrittenWhileInsertsAndSamplesGoOn) {
+  config_.mutable_replay()->set_checkpoint_every_s(1);
+  config_.mutable_replay()->set_error_buffer(1e12);  // sampling for a second never blocks
+  StartServer();
+  auto actor = Actor();
+  auto learner = Learner();
+  Fill(*actor, 1, 2, 5);
+  const Clock::time_point deadline = Clock::now() + std::chrono::seconds(10);
+  while (server_->GetStats().checkpoints() == 0 && Clock::now() < deadline) {
+    learner->Send(SampleRequest(1, 1));  // keeps being served meanwhile
+    ASSERT_TRUE(learner->Next().has_sample_batch());
+  }
+  ASSERT_GE(server_->GetStats().checkpoints(), 1u);
+  EXPECT_EQ(server_->GetStats().last_checkpoint_inserts(), 10u);
+  auto checkpoint = ReadReplayCheckpoint(server_->checkpoint_path());
+  ASSERT_TRUE(checkpoint.ok()) << checkpoint.status().ToString();
+  ASSERT_TRUE(checkpoint->has_value());
+  EXPECT_EQ((*checkpoint)->table.items.size(), 10u);
+  EXPECT_EQ((*checkpoint)->last_sequence.at("actor-0"), 2u);
+  Fill(*actor, 3, 3, 5);
+}
+
 TEST_F(ReplayServerTest, ACorruptCheckpointIsRefusedNamingTheFile) {
   StartServer();
   {
