@@ -2,9 +2,13 @@
 // service (actor/service/actor_daemon.h, evaluator.h). Flag parsing only.
 
 #include <atomic>
+#include <pthread.h>
+#include <signal.h>
+
 #include <csignal>
 #include <cstdio>
 #include <string>
+#include <thread>
 
 #include "actor/service/actor_daemon.h"
 #include "actor/service/evaluator.h"
@@ -15,8 +19,36 @@
 namespace spirl::cli {
 namespace {
 
-std::atomic<bool> g_actor_stop{false};
-void OnActorSignal(int) { g_actor_stop.store(true); }
+// SIGINT and SIGTERM are blocked in every thread (ZeroMQ's included, so no wait is
+// interrupted) and taken by one watcher thread that raises the stop flag; the destructor
+// wakes it with SIGUSR1 and joins it.
+class SignalWatcher {
+ public:
+  SignalWatcher() {
+    sigemptyset(&set_);
+    sigaddset(&set_, SIGINT);
+    sigaddset(&set_, SIGTERM);
+    sigaddset(&set_, SIGUSR1);
+    pthread_sigmask(SIG_BLOCK, &set_, nullptr);
+    thread_ = std::thread([this] {
+      int signal = 0;
+      while (sigwait(&set_, &signal) == 0) {
+        if (signal == SIGUSR1) return;
+        stop_.store(true);
+      }
+    });
+  }
+  ~SignalWatcher() {
+    pthread_kill(thread_.native_handle(), SIGUSR1);
+    thread_.join();
+  }
+  const std::atomic<bool>& stop() const { return stop_; }
+
+ private:
+  sigset_t set_;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
 
 struct ActorFlags {
   std::string config_path, replay, params, snapshot, run_dir;
@@ -42,8 +74,7 @@ int RunActor(const ActorFlags& flags) {
     std::fprintf(stderr, "spirl actor: %s\n", s.ToString().c_str());
     return kExitUsage;
   }
-  std::signal(SIGINT, OnActorSignal);
-  std::signal(SIGTERM, OnActorSignal);
+  SignalWatcher signals;  // before any socket exists, so ZeroMQ's threads inherit the mask
   Status result;
   if (flags.eval) {
     auto evaluator = actor::Evaluator::Create(actor::EvaluatorOptions{.config = config});
@@ -51,7 +82,7 @@ int RunActor(const ActorFlags& flags) {
       std::fprintf(stderr, "spirl actor --eval: %s\n", evaluator.status().ToString().c_str());
       return evaluator.status().code() == StatusCode::kInvalidArgument ? kExitUsage : kExitFailure;
     }
-    result = (*evaluator)->Run(g_actor_stop);
+    result = (*evaluator)->Run(signals.stop());
   } else {
     auto daemon = actor::ActorDaemon::Create(
         actor::ActorDaemonOptions{.config = config, .index = flags.id, .max_env_steps = flags.max_env_steps});
@@ -59,7 +90,7 @@ int RunActor(const ActorFlags& flags) {
       std::fprintf(stderr, "spirl actor: %s\n", daemon.status().ToString().c_str());
       return daemon.status().code() == StatusCode::kInvalidArgument ? kExitUsage : kExitFailure;
     }
-    result = (*daemon)->Run(g_actor_stop);
+    result = (*daemon)->Run(signals.stop());
   }
   if (!result.ok()) {
     std::fprintf(stderr, "spirl actor (%s): %s\n", component.c_str(), result.ToString().c_str());

@@ -81,6 +81,15 @@ void ParameterClient::Consider(const net::Received& received, std::optional<prot
 }
 
 std::optional<proto::ParameterSnapshot> ParameterClient::Poll(std::chrono::milliseconds timeout) {
+  try {
+    return PollOnce(timeout);
+  } catch (const zmq::error_t& e) {
+    if (e.num() != EINTR) throw;  // a signal interrupted the wait: the caller checks its stop flag
+    return std::nullopt;
+  }
+}
+
+std::optional<proto::ParameterSnapshot> ParameterClient::PollOnce(std::chrono::milliseconds timeout) {
   for (int i = monitor_->TakeConnects(); i > 0; --i) {
     SendRequest();
     break;  // one request per batch of connects is enough

@@ -47,6 +47,7 @@ class ParameterClient {
  private:
   class ConnectMonitor;
   explicit ParameterClient(ParameterClientOptions options);
+  std::optional<proto::ParameterSnapshot> PollOnce(std::chrono::milliseconds timeout);
   void SendRequest();
   void Consider(const net::Received& received, std::optional<proto::ParameterSnapshot>* best);
 

@@ -235,9 +235,14 @@ Status ReplayWriter::Pump(std::chrono::milliseconds timeout) {
         std::chrono::duration_cast<std::chrono::milliseconds>(*waiting_since_ + current_timeout_ - Clock::now());
     wait = std::clamp(until_timeout, std::chrono::milliseconds(0), timeout);
   }
-  for (std::optional<net::Received> r = socket_->Receive(wait); r; r = socket_->Receive(std::chrono::milliseconds(0))) {
-    HandleReply(*r);
-    if (state_ == State::kRefused || state_ == State::kFailed) return fatal_;
+  try {
+    for (std::optional<net::Received> r = socket_->Receive(wait); r;
+         r = socket_->Receive(std::chrono::milliseconds(0))) {
+      HandleReply(*r);
+      if (state_ == State::kRefused || state_ == State::kFailed) return fatal_;
+    }
+  } catch (const zmq::error_t& e) {
+    if (e.num() != EINTR) throw;  // a signal interrupted the wait: the caller checks its stop flag
   }
   CheckTimeout();
   SendWithinCredits();
