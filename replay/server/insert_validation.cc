@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 
 namespace spirl::replay {
 namespace {
@@ -18,12 +19,17 @@ std::string ShapeMessage(const char* name, int got, uint32_t count, const char* 
          " * " + dim_name + " " + std::to_string(dim) + " = " + std::to_string(count * dim);
 }
 
-// Index of the first non-finite value, or -1. One branch-free pass over v * 0 (0 for a finite
-// value, NaN for NaN or +-inf) finds whether any is bad; only then a second pass locates it.
+// Index of the first non-finite value, or -1. One branch-free, vectorisable pass over the
+// bits (NaN and +-inf are the floats whose exponent bits are all set) finds whether any is
+// bad; only then a second pass locates it.
 int64_t FirstNonFinite(const float* v, int64_t n) {
-  float acc = 0.0f;
-  for (int64_t i = 0; i < n; ++i) acc += v[i] * 0.0f;  // 0 for finite, NaN otherwise
-  if (acc == 0.0f) return -1;
+  uint32_t bad = 0;
+  for (int64_t i = 0; i < n; ++i) {
+    uint32_t bits;
+    std::memcpy(&bits, v + i, 4);
+    bad |= static_cast<uint32_t>((bits & 0x7f800000u) == 0x7f800000u);
+  }
+  if (bad == 0) return -1;
   for (int64_t i = 0; i < n; ++i) {
     if (!std::isfinite(v[i])) return i;
   }
