@@ -128,7 +128,7 @@ void BM_LearnerAgentUpdate(benchmark::State& state) {
   }
   const int obs_dim = (*env)->observation_spec().dim;
   nn::Rng rng(1);
-  replay::TransitionBatch b{rng.NormalMatrix(obs_dim, kBatch), rng.UniformMatrix(2, kBatch, -1.5, 1.5),
+  replay::TransitionBatch b{rng.NormalMatrix(obs_dim, kBatch), rng.UniformMatrix((*agent)->action_dim(), kBatch, -1.5, 1.5),
                             rng.UniformMatrix(1, kBatch, 0, 1), rng.NormalMatrix(obs_dim, kBatch),
                             nn::Matrix::Zero(1, kBatch)};
   for (auto _ : state) benchmark::DoNotOptimize((*agent)->Update(b, &rng).critic_loss);
@@ -141,7 +141,7 @@ void BM_LearnerDaemonUpdates(benchmark::State& state) {
   const bool tcp = state.range(0) == 1;
   static std::atomic<int> run{0};
   BenchSetup setup;
-  double seconds = 0;
+  double seconds = 0, waiting = 0;
   int64_t updates = 0;
   for (auto _ : state) {
     const int n = run.fetch_add(1);
@@ -166,8 +166,10 @@ void BM_LearnerDaemonUpdates(benchmark::State& state) {
     state.SetIterationTime(s);
     seconds += s;
     updates += result->updates;
+    waiting += result->replay_wait_s;
   }
   state.counters["updates_per_s"] = static_cast<double>(updates) / std::max(1e-9, seconds);
+  state.counters["replay_wait_ms_per_update"] = 1e3 * waiting / static_cast<double>(std::max<int64_t>(1, updates));
   state.counters["updates_per_run"] = static_cast<double>(updates) / static_cast<double>(state.iterations());
 }
 BENCHMARK(BM_LearnerDaemonUpdates)->Arg(0)->Arg(1)->UseManualTime()->Iterations(3)->Unit(benchmark::kMillisecond);

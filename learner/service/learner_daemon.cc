@@ -182,7 +182,9 @@ StatusOr<LearnerRunResult> LearnerDaemon::Run(const std::atomic<bool>* stop) {
     if (stop != nullptr && stop->load()) break;
     publisher_->ServeRequests();
     // Short slices, so snapshot requests and the stop flag are seen while the replay waits.
-    StatusOr<SampledBatch> next = sampler_->Next(Clock::now() + std::chrono::milliseconds(5), version_);
+    const auto wait_start = Clock::now();
+    StatusOr<SampledBatch> next = sampler_->Next(wait_start + std::chrono::milliseconds(5), version_);
+    if (has_offset_) result.replay_wait_s += std::chrono::duration<double>(Clock::now() - wait_start).count();
     if (!next.ok()) {
       switch (next.status().code()) {
         case StatusCode::kUnavailable: continue;  // nothing yet

@@ -47,6 +47,9 @@ struct LearnerRunResult {
   int64_t env_steps = 0;
   int64_t updates = 0;
   uint64_t version = 0;
+  // Seconds spent waiting for the replay after the first batch arrived (how much of the
+  // round trip the prefetch did not hide).
+  double replay_wait_s = 0;
 };
 
 class LearnerDaemon {
