@@ -370,7 +370,9 @@ void ReplayServer::HandleMessage(net::Received& received) {
   BoundedQueue<Request>& queue = insert ? insert_queue_ : sample_queue_;
   if (!queue.TryPush(request)) {
     if (stop_workers_.load()) {
-      SendToClient(identity, net::MakeError("the replay is shutting down"));
+      // Shutting down: no answer, so clients time out and resend to the next instance
+      // instead of taking an error for a verdict on their data.
+      spdlog::debug("shutting down; {} from a client dropped", insert ? "insert" : "sample request");
     } else {
       RejectToClient(identity, "busy", insert ? "insert queue full" : "sample queue full");
     }

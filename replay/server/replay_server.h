@@ -65,8 +65,10 @@ class ReplayServer {
   StatusOr<std::string> Start();
 
   // Stops serving: unblocks and joins the workers (an insert batch cut short is not acked,
-  // and is left out of the checkpoint so its resend is stored), writes the final checkpoint,
-  // then joins the I/O thread. Returns the final checkpoint's status. Idempotent.
+  // and is left out of the checkpoint so its resend is stored; inserts and sample requests
+  // arriving meanwhile are dropped unanswered, so clients resend to the next instance), writes
+  // the final checkpoint, then joins the I/O thread. Returns the final checkpoint's status.
+  // Idempotent.
   Status Stop();
 
   // The counters a StatsRequest returns.
