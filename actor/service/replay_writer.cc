@@ -176,6 +176,7 @@ void ReplayWriter::HandleAck(const proto::InsertAck& ack) {
 
 void ReplayWriter::HandleReply(const net::Received& received) {
   current_timeout_ = options_.reply_timeout;
+  probe_sent_ = false;
   if (!received.status.ok()) {
     spdlog::warn("{}: unreadable reply from the replay: {}", options_.client_id, received.status.ToString());
     return;
@@ -187,6 +188,17 @@ void ReplayWriter::HandleReply(const net::Received& received) {
       break;
     case proto::Message::kInsertAck:
       HandleAck(m.insert_ack());
+      break;
+    case proto::Message::kStats:
+      // The answer to a probe: alive (acks are only slow) unless it is another instance.
+      if (state_ == State::kReady && m.stats().server_instance() != stats_.server_instance) {
+        spdlog::warn("{}: the replay restarted (instance {} -> {}); redoing the handshake", options_.client_id,
+                     stats_.server_instance, m.stats().server_instance());
+        ++stats_.reconnects;
+        (void)StartHandshake(/*new_socket=*/false);
+      } else {
+        ++stats_.slow_ack_probes;
+      }
       break;
     case proto::Message::kError: {
       if (state_ != State::kReady) break;  // answers to sends from before the handshake
@@ -217,8 +229,20 @@ void ReplayWriter::HandleReply(const net::Received& received) {
 void ReplayWriter::CheckTimeout() {
   if (!waiting_since_ || state_ == State::kRefused || state_ == State::kFailed) return;
   if (Clock::now() - *waiting_since_ < current_timeout_) return;
+  if (state_ == State::kReady && !probe_sent_) {
+    // Acks may be late on purpose (the replay's rate limiter holds them while the learner
+    // catches up): ask for Stats, which the replay answers at once, before giving up on it.
+    proto::Message probe;
+    probe.mutable_stats_request();
+    if (socket_->Send(probe).ok()) {
+      probe_sent_ = true;
+      waiting_since_ = Clock::now();
+      return;
+    }
+  }
   spdlog::warn("{}: no reply from the replay at {} for {} ms; reconnecting", options_.client_id, options_.endpoint,
                current_timeout_.count());
+  probe_sent_ = false;
   ++stats_.reconnects;
   current_timeout_ = std::min(2 * current_timeout_, options_.max_reply_timeout);
   Status s = StartHandshake(/*new_socket=*/true);

@@ -4,10 +4,12 @@
 //   Enqueue(batch) -> pending queue (numbered, bounded) -> sent within the credit window
 //     -> cumulative InsertAck -> resend window (bounded) -> forgotten
 // Handshake on every connection (Hello; a refusal is a sticky FailedPrecondition that the
-// daemon exits with). A reply-less wait longer than the reply timeout (doubling up to
-// max_reply_timeout while nothing answers), an Error ("hello first" after a server restart,
-// "expected sequence N") or a HelloReply from a new server_instance makes the writer
-// reconnect and redo the handshake; it then resends every batch it holds after the new
+// daemon exits with). When a reply is owed for longer than the reply timeout, the writer
+// sends a StatsRequest probe: a Stats answer from the same server_instance means the acks
+// are only slow (the replay's rate limiter holds them) and it keeps waiting; a new
+// server_instance, no answer within another timeout (the timeout then doubles up to
+// max_reply_timeout, and the writer reconnects with a fresh socket), or an Error ("hello
+// first" after a server restart, "expected sequence N") makes it redo the handshake; it then resends every batch it holds after the new
 // last_sequence, renumbered consecutively from last_sequence + 1 so the server sees no gap,
 // and counts what a restarted server lost that the resend window no longer held.
 // Threading: not thread-safe; one thread (the actor loop) calls every method. Nothing runs
@@ -50,6 +52,7 @@ struct ReplayWriterStats {
   uint64_t acked_sequence = 0;           // cumulative ack (server's view after a handshake)
   uint64_t handshakes = 0;               // accepted ones
   uint64_t reconnects = 0;               // timeouts, errors and server restarts
+  uint64_t slow_ack_probes = 0;          // timeouts answered by a live replay (rate-limited acks)
   uint64_t lost_batches = 0;             // acknowledged, then lost by a restarted replay
   uint64_t lost_transitions = 0;         // ... their transitions (lost_batches x nominal size)
   uint32_t credits = 0;
@@ -114,6 +117,7 @@ class ReplayWriter {
   State state_ = State::kIdle;
   Status fatal_;
   bool ever_accepted_ = false;
+  bool probe_sent_ = false;            // a StatsRequest asks whether a silent replay is alive
   uint64_t next_sequence_ = 0;
   uint64_t sent_through_ = 0;          // highest sequence sent on this connection
   std::deque<Held> pending_;           // unacknowledged, ascending consecutive sequences

@@ -69,6 +69,7 @@ class FakeReplay {
   uint64_t last_locked() const { return last_; }
   uint64_t max_outstanding_locked() const { return max_outstanding_; }
   int hellos_locked() const { return hellos_; }
+  int stats_requests_locked() const { return stats_requests_; }
   uint64_t duplicates_locked() const { return duplicates_; }
   std::vector<std::pair<uint64_t, float>> stored() {
     std::lock_guard<std::mutex> lock(mu_);
@@ -140,6 +141,9 @@ class FakeReplay {
             hello_done_.insert(r->identity);
             acked_ = last_;
           }
+        } else if (m.has_stats_request()) {
+          reply.emplace().mutable_stats()->set_server_instance(instance_);
+          ++stats_requests_;
         } else if (m.has_insert()) {
           const proto::InsertBatch& b = m.insert();
           if (!hello_done_.count(r->identity)) {
@@ -177,7 +181,7 @@ class FakeReplay {
   std::string refuse_, peer_, instance_ = "instance-0";
   uint32_t credits_ = 4;
   uint64_t last_ = 0, acked_ = 0, max_outstanding_ = 0, duplicates_ = 0;
-  int hellos_ = 0, restarts_ = 0;
+  int hellos_ = 0, restarts_ = 0, stats_requests_ = 0;
   bool withhold_ = false, release_ = false, silent_ = false;
   std::set<std::string> hello_done_;
   std::vector<std::pair<uint64_t, float>> stored_;  // (sequence, marker = reward[0])

@@ -212,5 +212,39 @@ TEST(ReplayWriterTest, ReconnectsAndResendsWhenTheReplayStopsAnswering) {
   EXPECT_EQ(replay.stored()[0].first, 1u);
 }
 
+TEST(ReplayWriterTest, SlowAcksFromALiveReplayDoNotCauseAReconnect) {
+  FakeReplay replay;
+  auto writer = ReplayWriter::Create(Options(replay)).value();  // reply timeout 200 ms
+  ASSERT_TRUE(writer->Connect(kDeadline).ok());
+  replay.WithholdAcks(true);  // as a rate limiter holding acks while the learner catches up
+  ASSERT_TRUE(writer->Enqueue(Batch(0)).ok());
+  ASSERT_TRUE(PumpUntil(*writer, [&] { return writer->stats().slow_ack_probes >= 3; }));
+  EXPECT_EQ(writer->stats().reconnects, 0u);
+  EXPECT_EQ(writer->stats().handshakes, 1u);
+  replay.WithholdAcks(false);
+  ASSERT_TRUE(PumpUntil(*writer, [&] { return writer->pending() == 0; }));
+  EXPECT_EQ(replay.stored().size(), 1u);
+}
+
+TEST(ReplayWriterTest, AProbeAnsweredByANewServerInstanceRedoesTheHandshakeAndResends) {
+  FakeReplay replay;
+  auto writer = ReplayWriter::Create(Options(replay)).value();
+  ASSERT_TRUE(writer->Connect(kDeadline).ok());
+  replay.WithholdAcks(true);
+  ASSERT_TRUE(writer->Enqueue(Batch(0)).ok());
+  ASSERT_TRUE(writer->Enqueue(Batch(1)).ok());
+  ASSERT_TRUE(replay.WaitUntil([&] { return replay.last_locked() == 2; }));
+  replay.Restart(0);  // lost both before acknowledging them
+  replay.WithholdAcks(false);
+  ASSERT_TRUE(PumpUntil(*writer, [&] { return writer->pending() == 0; }));
+  EXPECT_EQ(writer->stats().handshakes, 2u);
+  EXPECT_EQ(writer->stats().server_instance, "instance-1");
+  const auto stored = replay.stored();
+  ASSERT_EQ(stored.size(), 2u);
+  EXPECT_EQ(stored[0], (std::pair<uint64_t, float>{1, 0.0f}));
+  EXPECT_EQ(stored[1], (std::pair<uint64_t, float>{2, 1.0f}));
+  EXPECT_EQ(writer->stats().lost_batches, 0u);
+}
+
 }  // namespace
 }  // namespace spirl::actor
