@@ -37,7 +37,7 @@ struct LearnerDaemonOptions {
   bool resume = false;                 // restore <run_dir>/learner_checkpoint.spirlts
   std::string endpoint_file;           // written (proto::Endpoints{params, snapshot}) once bound
   uint64_t metrics_every = 1000;       // updates between metrics rows
-  std::chrono::milliseconds replay_silence{std::chrono::seconds(30)};  // see ReplaySamplerOptions
+  std::chrono::milliseconds replay_silence{std::chrono::seconds(5)};  // see ReplaySamplerOptions::silence
   zmq::context_t* context = nullptr;   // nullptr = net::DefaultContext()
 };
 

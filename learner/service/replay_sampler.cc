@@ -42,7 +42,9 @@ Status DecodeMatrix(const google::protobuf::RepeatedField<float>& values, const 
 }  // namespace
 
 ReplaySampler::ReplaySampler(ReplaySamplerOptions options)
-    : options_(std::move(options)), socket_(zmq::socket_type::dealer, DealerOptions(options_), options_.context) {}
+    : options_(std::move(options)),
+      socket_(zmq::socket_type::dealer, DealerOptions(options_), options_.context),
+      silence_(options_.silence) {}
 
 StatusOr<std::unique_ptr<ReplaySampler>> ReplaySampler::Connect(const ReplaySamplerOptions& options) {
   if (options.batch_size == 0) return InvalidArgumentError("replay sampler: batch_size must be positive");
@@ -130,6 +132,8 @@ Status ReplaySampler::Handle(const net::Received& received, std::optional<Sample
       const bool restarted = !server_instance_.empty() && r.server_instance() != server_instance_;
       const bool redo = hello_pending_;
       if (restarted) spdlog::warn("replay restarted (instance {} -> {})", server_instance_, r.server_instance());
+      if (silence_hello_ && !restarted) silence_ = std::min(2 * silence_, std::max(options_.silence, options_.max_silence));
+      silence_hello_ = false;
       server_instance_ = r.server_instance();
       hello_pending_ = false;
       accepted_ = true;
@@ -156,6 +160,7 @@ Status ReplaySampler::Handle(const net::Received& received, std::optional<Sample
         return s.WithContext("replay reply to request " + std::to_string(b.request_id()));
       }
       ++stats_.batches;
+      silence_ = options_.silence;
       *out = std::move(decoded);
       return OkStatus();
     }
@@ -183,18 +188,19 @@ StatusOr<SampledBatch> ReplaySampler::Next(Clock::time_point deadline, uint64_t 
   if (!accepted_ && !hello_pending_) SendHello();
   while (true) {
     Clock::time_point now = Clock::now();
-    if (accepted_ && !outstanding_.empty() && now - last_heard_ > options_.silence) {
+    if (accepted_ && !outstanding_.empty() && now - last_heard_ > silence_) {
       spdlog::warn("replay silent for {} ms with {} requests outstanding: handshaking again",
                    std::chrono::duration_cast<std::chrono::milliseconds>(now - last_heard_).count(),
                    outstanding_.size());
       last_heard_ = now;
       SendHello();
+      silence_hello_ = true;
     }
     if (hello_pending_ && now - hello_sent_at_ > options_.hello_resend) SendHello();
     if (now >= deadline) return UnavailableError("no batch from the replay before the deadline");
     Clock::time_point wake = deadline;
     if (hello_pending_) wake = std::min(wake, hello_sent_at_ + options_.hello_resend);
-    if (accepted_ && !outstanding_.empty()) wake = std::min(wake, last_heard_ + options_.silence);
+    if (accepted_ && !outstanding_.empty()) wake = std::min(wake, last_heard_ + silence_);
     const auto wait = std::max(std::chrono::milliseconds(0),
                                std::chrono::ceil<std::chrono::milliseconds>(wake - now));
     std::optional<net::Received> r = socket_.Receive(wait);

@@ -7,8 +7,11 @@
 // naming the server's reason. On "hello first" from the server, a HelloReply with a new
 // server_instance, or `silence` without any reply while requests are outstanding, it redoes
 // the handshake and re-sends its outstanding requests (same ids; a late duplicate reply is
-// dropped). A malformed or mis-shaped reply makes Next return InvalidArgument naming what was
-// wrong; the request is replaced, so the next call goes on.
+// dropped). A replay that is only waiting (warm-up, rate limiter) answers the same instance;
+// the silence window then doubles (up to max_silence) until a batch arrives, so waiting
+// costs few duplicate samples while a restart is still noticed within `silence`. A malformed
+// or mis-shaped reply makes Next return InvalidArgument naming what was wrong; the request is
+// replaced, so the next call goes on.
 // Threading: one thread at a time (it owns a ZeroMQ socket).
 
 #include <chrono>
@@ -33,7 +36,8 @@ struct ReplaySamplerOptions {
   uint32_t batch_size = 256;
   uint32_t prefetch = 4;             // SampleRequests kept in flight
   // With requests outstanding and nothing heard for this long, re-handshake and re-send.
-  std::chrono::milliseconds silence{std::chrono::seconds(30)};
+  std::chrono::milliseconds silence{std::chrono::seconds(5)};
+  std::chrono::milliseconds max_silence{std::chrono::seconds(60)};
   std::chrono::milliseconds hello_resend{std::chrono::seconds(2)};  // unanswered Hello resent
   int64_t max_message_bytes = 64 << 20;
   zmq::context_t* context = nullptr;  // nullptr = net::DefaultContext()
@@ -96,6 +100,8 @@ class ReplaySampler {
   uint64_t policy_version_ = 0;
   std::deque<uint64_t> outstanding_;  // request ids in send order
   std::chrono::steady_clock::time_point last_heard_, hello_sent_at_;
+  std::chrono::milliseconds silence_;  // the current window (backs off while the replay waits)
+  bool silence_hello_ = false;         // the pending Hello was sent because of silence
   ReplaySamplerStats stats_;
 };
 

@@ -180,6 +180,30 @@ TEST(ReplaySamplerTest, RedoesTheHandshakeAndResendsOutstandingRequestsAfterARep
   EXPECT_GE(sampler->stats().reissues, 1u);
 }
 
+TEST(ReplaySamplerTest, AfterASilenceItResendsTheSameRequestsAndDropsTheDuplicateAnswers) {
+  FakeReplay fake({.bind = UniqueInproc("silence"), .hold = true});
+  ReplaySamplerOptions o = Options(fake.endpoint(), 2);
+  o.silence = std::chrono::milliseconds(20);
+  o.max_silence = std::chrono::milliseconds(40);
+  auto sampler = ReplaySampler::Connect(o);
+  ASSERT_TRUE(sampler.ok());
+  // A replay that only waits (same instance): hello again, re-send ids 1 and 2.
+  ASSERT_TRUE(WaitUntil([&] {
+    (void)(*sampler)->Next(Clock::now() + std::chrono::milliseconds(5));
+    return fake.hellos() >= 2 && fake.requests() >= 4;
+  }));
+  EXPECT_GE((*sampler)->stats().reissues, 1u);
+  fake.Release(1000);  // answer every copy from now on
+  std::vector<uint64_t> ids;
+  for (int i = 0; i < 3; ++i) {
+    auto b = NextWithin(**sampler);
+    ASSERT_TRUE(b.ok()) << b.status().ToString();
+    ids.push_back(b->request_id);
+  }
+  EXPECT_EQ(ids, (std::vector<uint64_t>{1, 2, 3}));  // each id once, in order
+  EXPECT_GE((*sampler)->stats().stale_replies, 1u);
+}
+
 TEST(ReplaySamplerTest, ConnectRejectsAnEmptySpecOrBatchSize) {
   ReplaySamplerOptions o = Options("inproc://unused");
   o.batch_size = 0;
