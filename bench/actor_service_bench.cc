@@ -6,6 +6,7 @@
 //     items = low-level env steps (env_steps_per_s counter), policy and decoder included.
 //   BM_ActorRolloutClosedLoop: the same with the closed-loop decoder (one decoder pass per
 //     low-level step).
+//   BM_ActorEnvBatchOnly: the 16 environments alone (zero actions), the floor under the above.
 //   BM_ActorRolloutPerEnvExecutor: the unbatched reference (one SkillExecutor and one policy
 //     call per env, as SacTrainer does), to show what batching buys.
 // Single thread; "per core" figures are these rates.
@@ -67,6 +68,23 @@ BENCHMARK(BM_ActorRollout)->Arg(16)->Arg(64)->Unit(benchmark::kMicrosecond)->Min
 
 void BM_ActorRolloutClosedLoop(benchmark::State& state) { RunRollout(state, proto::SkillModelConfig::CLOSED_LOOP); }
 BENCHMARK(BM_ActorRolloutClosedLoop)->Arg(16)->Unit(benchmark::kMicrosecond)->MinTime(2.0);
+
+void BM_ActorEnvBatchOnly(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  auto envs = BatchedSkillRollout::MakeEnvs(Demo(), n).value();
+  for (int i = 0; i < n; ++i) envs->Reset(i, static_cast<uint64_t>(i));
+  const std::vector<float> actions(static_cast<size_t>(n) * envs->action_spec().dim, 0.1f);
+  for (auto _ : state) {
+    envs->Step(actions);
+    for (int i = 0; i < n; ++i) {
+      if (envs->results()[i].done) envs->Reset(i, static_cast<uint64_t>(i));
+    }
+  }
+  state.SetItemsProcessed(state.iterations() * n);
+  state.counters["env_steps_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations() * n), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_ActorEnvBatchOnly)->Arg(16)->Unit(benchmark::kMicrosecond)->MinTime(2.0);
 
 void BM_ActorRolloutPerEnvExecutor(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
