@@ -20,7 +20,7 @@
 #include "common/net/endpoint_file.h"
 #include "common/net/protocol.h"
 #include "replay/server/replay_server.h"
-#include "tests/learner/service_fake_replay.h"
+#include "tests/learner/service_test_support.h"
 
 namespace spirl::learner {
 namespace {
@@ -41,28 +41,7 @@ class LearnerDaemonTest : public ::testing::Test {
     auto dir = io::TempDirectory::Create("spirl_learner_daemon_");
     ASSERT_TRUE(dir.ok());
     dir_ = new io::TempDirectory(std::move(dir).value());
-    proto::MazeEnvConfig env_config;
-    env_config.set_layout("demo");
-    auto env = actor::MakeMazeEnv(env_config);
-    ASSERT_TRUE(env.ok()) << env.status().ToString();
-    proto::SkillModelSpec spec;
-    proto::SkillModelConfig* c = spec.mutable_model();
-    c->set_horizon(3);
-    c->set_latent_dim(2);
-    c->set_hidden(8);
-    c->set_prior_layers(2);
-    config::ConfigErrors errors;
-    model::ResolveSkillModelConfig(c, "maze", errors);
-    ASSERT_TRUE(errors.ok());
-    int prior_dim = 0;
-    for (const std::string& part : c->prior_obs_parts()) prior_dim += (*env)->observation_spec().Find(part)->size;
-    spec.set_domain("maze");
-    spec.set_action_dim(2);
-    spec.set_prior_input_dim(static_cast<uint32_t>(prior_dim));
-    nn::Rng rng(1);
-    model::SkillModel skill(*c, model::DimsOf(spec), &rng);
-    std::filesystem::create_directories(dir_->File("skills"));
-    Status saved = model::SaveSkillModel(dir_->File("skills"), spec, &skill);
+    Status saved = testing::SaveSmallSkillModel(dir_->File("skills"));
     ASSERT_TRUE(saved.ok()) << saved.ToString();
   }
   static void TearDownTestSuite() { delete dir_; }

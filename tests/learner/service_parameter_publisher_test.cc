@@ -12,7 +12,7 @@
 #include "common/config/train_config.h"
 #include "common/io/tensor_io.h"
 #include "common/nn/parameter_io.h"
-#include "tests/learner/service_fake_replay.h"
+#include "tests/learner/service_test_support.h"
 
 namespace spirl::learner {
 namespace {

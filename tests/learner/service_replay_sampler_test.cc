@@ -8,7 +8,7 @@
 #include <atomic>
 
 #include "common/net/protocol.h"
-#include "tests/learner/service_fake_replay.h"
+#include "tests/learner/service_test_support.h"
 
 namespace spirl::learner {
 namespace {

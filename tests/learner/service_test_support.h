@@ -1,4 +1,7 @@
 #pragma once
+// Test support for the learner service: a fake replay, a condition wait, and a small random
+// skill model for the demo maze.
+//
 // FakeReplay: a tiny replay ROUTER for the learner service's tests (the real server lives in
 // replay/). It answers Hello (or refuses it) and SampleRequests with synthetic transitions
 // shaped by the Hello's EnvSpec: batch i (counting from `first_batch`) is a pure function of
@@ -16,6 +19,12 @@
 #include <thread>
 #include <unordered_set>
 
+#include <filesystem>
+
+#include "actor/envs/maze_env_config.h"
+#include "common/config/config_errors.h"
+#include "common/model/skill_model_config.h"
+#include "common/model/skill_model_io.h"
 #include "common/net/socket.h"
 #include "common/nn/random.h"
 #include "proto/service.pb.h"
@@ -158,6 +167,32 @@ inline bool WaitUntil(const std::function<bool()>& condition,
     std::this_thread::sleep_for(std::chrono::milliseconds(1));  // polling a condition, not a timed wait
   }
   return true;
+}
+
+// Saves a random-initialised skill model for the demo maze (H = 3, nz = 2, hidden 8) to `dir`,
+// as `spirl pretrain` would: enough for plumbing tests.
+inline Status SaveSmallSkillModel(const std::string& dir) {
+  proto::MazeEnvConfig env_config;
+  env_config.set_layout("demo");
+  SPIRL_ASSIGN_OR_RETURN(std::unique_ptr<actor::MazeEnv> env, actor::MakeMazeEnv(env_config));
+  proto::SkillModelSpec spec;
+  proto::SkillModelConfig* c = spec.mutable_model();
+  c->set_horizon(3);
+  c->set_latent_dim(2);
+  c->set_hidden(8);
+  c->set_prior_layers(2);
+  config::ConfigErrors errors;
+  model::ResolveSkillModelConfig(c, "maze", errors);
+  SPIRL_RETURN_IF_ERROR(errors.ToStatus());
+  int prior_dim = 0;
+  for (const std::string& part : c->prior_obs_parts()) prior_dim += env->observation_spec().Find(part)->size;
+  spec.set_domain("maze");
+  spec.set_action_dim(2);
+  spec.set_prior_input_dim(static_cast<uint32_t>(prior_dim));
+  nn::Rng rng(1);
+  model::SkillModel skill(*c, model::DimsOf(spec), &rng);
+  std::filesystem::create_directories(dir);
+  return model::SaveSkillModel(dir, spec, &skill);
 }
 
 }  // namespace spirl::learner::testing
