@@ -194,14 +194,20 @@ class FakeReplay {
 // ones only carry tensors, as the learner does).
 class FakeLearner {
  public:
-  FakeLearner() : pub_(zmq::socket_type::pub), router_(zmq::socket_type::router) {
-    params_ = pub_.Bind("tcp://127.0.0.1:*").value();
-    snapshot_ = router_.Bind("tcp://127.0.0.1:*").value();
+  // Binds fresh ports, or the given endpoints (a learner restarting on the same ports).
+  explicit FakeLearner(const std::string& params = "tcp://127.0.0.1:*",
+                       const std::string& snapshot = "tcp://127.0.0.1:*")
+      : pub_(zmq::socket_type::pub), router_(zmq::socket_type::router) {
+    StatusOr<std::string> p = pub_.Bind(params), r = router_.Bind(snapshot);
+    if (!p.ok() || !r.ok()) return;  // ok() is false: the ports are still taken
+    params_ = *p;
+    snapshot_ = *r;
     thread_ = std::thread([this] { Serve(); });
   }
+  bool ok() const { return thread_.joinable(); }
   ~FakeLearner() {
     stop_ = true;
-    thread_.join();
+    if (thread_.joinable()) thread_.join();
   }
   const std::string& params() const { return params_; }
   const std::string& snapshot() const { return snapshot_; }

@@ -113,6 +113,31 @@ TEST(ParameterClientTest, AnOlderSnapshotArrivingAfterANewerOneIsIgnored) {
   EXPECT_EQ(client->version(), 4u);
 }
 
+TEST(ParameterClientTest, AsksAgainWhenTheLearnerRestartsAndGetsItsSnapshotWithoutAPublish) {
+  auto policy = MakePolicy(1);
+  auto first = std::make_unique<FakeLearner>();
+  first->SetReplies({SnapshotOf(policy.get(), 3)});
+  const std::string params = first->params(), snapshot = first->snapshot();
+  auto client = ParameterClient::Create({.params = params, .snapshot = snapshot}).value();
+  ASSERT_EQ(PollUntilAny(*client)->version(), 3u);
+  first.reset();  // the learner goes away and comes back on the same ports with version 5
+  std::unique_ptr<FakeLearner> second;
+  const auto deadline = std::chrono::steady_clock::now() + kDeadline;
+  while (!second && std::chrono::steady_clock::now() < deadline) {
+    second = std::make_unique<FakeLearner>(params, snapshot);
+    if (!second->ok()) {  // the old sockets may still hold the ports for a moment
+      second.reset();
+      client->Poll(milliseconds(10));
+    }
+  }
+  ASSERT_TRUE(second);
+  second->SetReplies({SnapshotOf(policy.get(), 5)});
+  std::optional<proto::ParameterSnapshot> s = PollUntilAny(*client, milliseconds(10000));
+  ASSERT_TRUE(s.has_value());
+  EXPECT_EQ(s->version(), 5u);
+  EXPECT_EQ(second->last_have_version(), 3u);
+}
+
 TEST(PolicySnapshotTest, LoadingASnapshotMakesThePolicyActLikeTheLearners) {
   auto learner_policy = MakePolicy(1);
   auto actor_policy = MakePolicy(2);
