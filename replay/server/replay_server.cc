@@ -209,6 +209,7 @@ proto::Stats ReplayServer::GetStats() const {
   s.set_inserted_transitions(inserted_transitions_.load());
   s.set_inserted_env_steps(inserted_env_steps_.load());
   s.set_sampled_transitions(sampled_transitions_.load());
+  s.set_newest_policy_version(newest_policy_version_.load());
   s.set_duplicates_dropped(duplicates_dropped_.load());
   s.set_checkpoints(checkpoints_.load());
   s.set_last_checkpoint_inserts(last_checkpoint_inserts_.load());
@@ -498,12 +499,13 @@ void ReplayServer::HandleInsert(Request& request) {
   const int count = static_cast<int>(batch.count());
   std::vector<std::shared_ptr<const std::string>> payloads;
   payloads.reserve(static_cast<size_t>(count));
-  uint64_t env_steps = 0;
+  uint64_t env_steps = 0, newest_version = 0;
   for (int i = 0; i < count; ++i) {
     auto payload = std::make_shared<std::string>();
     EncodeTransitionFromBatch(batch, i, spec, payload.get());
     payloads.push_back(std::move(payload));
     env_steps += batch.env_steps(i);
+    newest_version = std::max(newest_version, batch.policy_version(i));
   }
   pending_keys_.clear();
   pending_keys_.reserve(payloads.size());
@@ -526,6 +528,7 @@ void ReplayServer::HandleInsert(Request& request) {
   }
   inserted_transitions_ += static_cast<uint64_t>(count);
   inserted_env_steps_ += env_steps;
+  if (newest_version > newest_policy_version_.load()) newest_policy_version_.store(newest_version);
   pending_keys_.clear();
   SendReply(*insert_push_, request.identity, reply);
 }

@@ -160,6 +160,7 @@ class ReplayServer {
 
   std::atomic<uint64_t> inserted_transitions_{0};  // written by the insert worker
   std::atomic<uint64_t> inserted_env_steps_{0};
+  std::atomic<uint64_t> newest_policy_version_{0};  // written by the insert worker (since this start)
   std::atomic<uint64_t> duplicates_dropped_{0};
   std::atomic<uint64_t> sampled_transitions_{0};   // written by the sampler worker
   std::atomic<uint64_t> checkpoints_{0};           // written by whoever writes checkpoints

@@ -228,6 +228,16 @@ TEST_F(ReplayServerTest, InsertsAreAckedCumulativelyAndCounted) {
   EXPECT_EQ(again->Hello(proto::ACTOR, "actor-0", server_->config_fingerprint()).last_sequence(), 3u);
 }
 
+TEST_F(ReplayServerTest, StatsReportTheNewestPolicyVersionInserted) {
+  StartServer();
+  auto actor = Actor();
+  EXPECT_EQ(actor->Stats().newest_policy_version(), 0u);
+  actor->Insert(Batch(1, 2, 0.0f, /*version=*/3));
+  actor->Insert(Batch(2, 2, 0.0f, /*version=*/7));
+  actor->Insert(Batch(3, 2, 0.0f, /*version=*/5));  // an older actor's data does not lower it
+  EXPECT_EQ(actor->Stats().newest_policy_version(), 7u);
+}
+
 TEST_F(ReplayServerTest, ADuplicateResendIsAckedAsDuplicateAndDropped) {
   StartServer();
   auto actor = Actor();
