@@ -129,7 +129,10 @@ Status ActorDaemon::Run(const std::atomic<bool>& stop) {
   SPIRL_RETURN_IF_ERROR(SendFullBatches(/*include_partial=*/true));
   Status flushed = writer_->Flush(std::chrono::milliseconds(2000));
   if (flushed.code() == StatusCode::kFailedPrecondition || flushed.code() == StatusCode::kInternal) return flushed;
-  if (!flushed.ok()) spdlog::warn("{}: stopping with unacknowledged batches: {}", client_id_, flushed.ToString());
+  if (!flushed.ok()) {
+    spdlog::info("{}: stopping with {} batches unacknowledged (the replay holds them back or is away)", client_id_,
+                 writer_->pending());
+  }
   const ReplayWriterStats& w = writer_->stats();
   spdlog::info("{}: stopped after {} env steps, {} transitions, {} batches acknowledged, {} lost", client_id_,
                rollout_->env_steps(), rollout_->transitions(), w.acked_sequence, w.lost_batches);
