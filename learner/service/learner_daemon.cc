@@ -65,7 +65,12 @@ StatusOr<std::unique_ptr<LearnerDaemon>> LearnerDaemon::Create(proto::ServiceCon
                                                                    .snapshot_bind = l.snapshot_bind(),
                                                                    .max_message_bytes = d->config_.replay().max_message_bytes(),
                                                                    .context = options.context}));
-  // Version 1 is the prior-initialised policy; a resume continues above the checkpoint's.
+  if (options.resume) {
+    // A learner that died after its checkpoint may have published up to
+    // ceil(checkpoint_every / publish_every) more versions; start above all of them.
+    d->version_ += (l.checkpoint_every() + l.publish_every() - 1) / l.publish_every();
+  }
+  // Version 1 is the prior-initialised policy; a resume continues above every earlier one.
   SPIRL_RETURN_IF_ERROR(d->PublishNext());
   if (!options.endpoint_file.empty()) {
     proto::Endpoints endpoints;

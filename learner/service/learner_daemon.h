@@ -12,7 +12,9 @@
 // version; config fingerprint in the set's model field), agent.spirlts at the end of the
 // budget (as SacTrainer::SaveAgent).
 // Snapshot versions: 1 is the initial (prior-initialised) policy, served from Create on; a
-// resume publishes the checkpointed version + 1 at once, so versions strictly increase.
+// resume publishes at once a version above any the previous process can have published
+// (checkpointed version + ceil(checkpoint_every / publish_every) + 1), so versions strictly
+// increase across restarts, crashes included.
 // Threading: Run on one thread; `stop` may be set from any thread (or a signal handler).
 
 #include <atomic>

@@ -113,8 +113,9 @@ TEST_F(LearnerCommandTest, SignalsCheckpointAndExitZeroAndResumeServesANewerVers
     ASSERT_TRUE(child.ok()) << child.status().ToString();
     auto endpoints = net::WaitForEndpointFile(endpoint_file, kTimeout);
     ASSERT_TRUE(endpoints.ok()) << endpoints.status().ToString() << "\n" << Read(log);
-    // Before any update: version 1; after the resume: above it.
-    EXPECT_EQ(AskVersion(endpoints->snapshot()), resume ? 2u : 1u);
+    // Before any update: version 1; after the resume: above anything the first process could
+    // have published after its checkpoint (checkpoint_every 100 / publish_every 2 = 50 more).
+    EXPECT_EQ(AskVersion(endpoints->snapshot()), resume ? 1u + 50u + 1u : 1u);
     child->Signal(signal);
     auto exit = child->Wait(kTimeout);
     ASSERT_TRUE(exit.has_value());

@@ -182,7 +182,9 @@ TEST_F(LearnerDaemonTest, ResumeContinuesCountersVersionAndTheUninterruptedUpdat
   ASSERT_TRUE(resumed.ok()) << resumed.status().ToString();
   EXPECT_EQ((*resumed)->updates(), 4);
   EXPECT_EQ((*resumed)->env_steps(), 30);
-  EXPECT_EQ((*resumed)->version(), first_version + 1);  // the restored policy, above every earlier one
+  // The restored policy, above every version the first process could have published after
+  // its last checkpoint (checkpoint_every 3 / publish_every 2 -> 2 more).
+  EXPECT_EQ((*resumed)->version(), first_version + 2 + 1);
   auto r = (*resumed)->Run();
   ASSERT_TRUE(r.ok()) << r.status().ToString();
   EXPECT_EQ(r->updates, 8);
