@@ -5,6 +5,17 @@ namespace {
 
 bool IsRouter(zmq::socket_type type) { return type == zmq::socket_type::router; }
 
+// zmq::poll, with a signal's interruption (EINTR) read as "nothing arrived": callers loop on
+// their own deadlines and stop flags, so a signal handler never aborts them with an exception.
+void PollIgnoringSignals(zmq::pollitem_t* items, size_t count, std::chrono::milliseconds timeout) {
+  try {
+    zmq::poll(items, count, timeout);
+  } catch (const zmq::error_t& e) {
+    if (e.num() != EINTR) throw;
+    for (size_t i = 0; i < count; ++i) items[i].revents = 0;
+  }
+}
+
 }  // namespace
 
 zmq::context_t& DefaultContext() {
@@ -89,15 +100,23 @@ bool Socket::ReadableNow() {
 std::optional<Received> Socket::Receive(std::chrono::milliseconds timeout) {
   zmq::pollitem_t item{static_cast<void*>(socket_), 0, ZMQ_POLLIN, 0};
   if (!ReadableNow()) {
-    zmq::poll(&item, 1, timeout);
+    PollIgnoringSignals(&item, 1, timeout);
     if ((item.revents & ZMQ_POLLIN) == 0) return std::nullopt;
   }
   std::vector<zmq::message_t> frames;
-  do {
-    zmq::message_t frame;
-    if (!socket_.recv(frame, zmq::recv_flags::dontwait)) break;
-    frames.push_back(std::move(frame));
-  } while (socket_.get(zmq::sockopt::rcvmore));
+  // A message's frames arrive together, so the non-blocking reads below only fail with
+  // EINTR (retried) or EAGAIN (no message).
+  while (true) {
+    try {
+      zmq::message_t frame;
+      if (!socket_.recv(frame, zmq::recv_flags::dontwait)) break;
+      frames.push_back(std::move(frame));
+      if (!socket_.get(zmq::sockopt::rcvmore)) break;
+    } catch (const zmq::error_t& e) {
+      if (e.num() != EINTR) throw;
+    }
+  }
+
   if (frames.empty()) return std::nullopt;
   Received r;
   size_t first = 0;
@@ -128,7 +147,7 @@ std::vector<bool> WaitReadable(std::span<Socket* const> sockets, std::chrono::mi
   bool any = false;
   for (size_t i = 0; i < sockets.size(); ++i) any = any || (ready[i] = sockets[i]->ReadableNow());
   if (any) return ready;
-  zmq::poll(items.data(), items.size(), timeout);
+  PollIgnoringSignals(items.data(), items.size(), timeout);
   for (size_t i = 0; i < sockets.size(); ++i) ready[i] = (items[i].revents & ZMQ_POLLIN) != 0;
   return ready;
 }

@@ -3,7 +3,11 @@
 
 #include <gtest/gtest.h>
 
+#include <pthread.h>
+#include <signal.h>
+
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <thread>
 
@@ -152,6 +156,33 @@ TEST(SocketTest, WaitReadableSaysWhichSocketHasData) {
   std::vector<bool> ready = WaitReadable(sockets, milliseconds(2000));
   EXPECT_FALSE(ready[0]);
   EXPECT_TRUE(ready[1]);
+}
+
+void IgnoreSignal(int) {}
+
+TEST(SocketTest, ASignalDuringAWaitIsNotAnError) {
+  struct sigaction action {};
+  action.sa_handler = IgnoreSignal;  // no SA_RESTART: the poll is interrupted with EINTR
+  struct sigaction previous {};
+  ASSERT_EQ(sigaction(SIGUSR1, &action, &previous), 0);
+  Socket s(zmq::socket_type::pull);
+  ASSERT_TRUE(s.Bind("inproc://socket_test_signal").ok());
+  const pthread_t waiter = pthread_self();
+  std::atomic<bool> done{false};
+  std::thread signaller([&] {
+    while (!done.load()) {
+      pthread_kill(waiter, SIGUSR1);
+      std::this_thread::sleep_for(milliseconds(5));
+    }
+  });
+  std::optional<Received> got;
+  EXPECT_NO_THROW(got = s.Receive(milliseconds(100)));
+  std::array<Socket*, 1> sockets{&s};
+  EXPECT_NO_THROW(WaitReadable(sockets, milliseconds(100)));
+  done.store(true);
+  signaller.join();
+  sigaction(SIGUSR1, &previous, nullptr);
+  EXPECT_FALSE(got.has_value());
 }
 
 TEST(EndpointFileTest, WaitReturnsTheWrittenEndpoints) {
