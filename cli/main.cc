@@ -24,7 +24,7 @@ int main(int argc, char** argv) {
       "spirl: skill-prior reinforcement learning (SPiRL) as a distributed actor-learner service.\n"
       "Offline: `spirl collect` makes a dataset, `spirl pretrain` learns skills and a skill prior.\n"
       "Online: `spirl replay`, `spirl learner` and `spirl actor` run the distributed SAC service;\n"
-      "`spirl run` launches all of them locally on the built-in demo."};
+      "`spirl run CONFIG` launches all of them as processes on this machine."};
   app.require_subcommand(1);
   app.set_version_flag("--version", "spirl 0.1.0");
 

@@ -79,10 +79,12 @@ std::string LearningCurveSvg(const std::string& title, const std::string& y_labe
     }
     svg += "<polyline fill=\"none\" stroke-width=\"2\" stroke=\"" + std::string(color) + "\" points=\"" + points +
            "\"/>\n";
-    const double ly = kTop + 16 + 16.0 * static_cast<double>(k);
-    svg += Format("<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke-width=\"2\" ", kLeft + 10, ly - 4,
-                  kLeft + 30, ly - 4) +
-           "stroke=\"" + color + "\"/>" + Format("<text x=\"%.1f\" y=\"%.1f\">", kLeft + 36, ly) + Escape(s.name) +
+    // Legend in the lower right corner, where learning curves rarely are.
+    const double ly = kTop + plot_h - 12 - 16.0 * static_cast<double>(series.size() - 1 - k);
+    const double lx = kLeft + plot_w - 150;
+    svg += Format("<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke-width=\"2\" ", lx, ly - 4,
+                  lx + 20, ly - 4) +
+           "stroke=\"" + color + "\"/>" + Format("<text x=\"%.1f\" y=\"%.1f\">", lx + 26, ly) + Escape(s.name) +
            "</text>\n";
   }
   svg += "</svg>\n";
