@@ -157,9 +157,11 @@ StatusOr<ClusterSummary> LocalCluster::Run(const LocalClusterOptions& options, c
   if (options.actors > 0) config.mutable_launch()->set_actors(options.actors);
   const std::string run_dir = config.train().run().run_dir();
   std::error_code ec;
-  if (!options.resume && fs::exists(run_dir + "/learner_checkpoint.spirlts", ec)) {
-    return FailedPreconditionError(run_dir + " holds a previous run (learner_checkpoint.spirlts); pass --resume to "
-                                   "continue it or choose another --run-dir");
+  for (const char* previous : {"/learner_checkpoint.spirlts", "/replay/checkpoint.spirlrb"}) {
+    if (!options.resume && fs::exists(run_dir + previous, ec)) {
+      return FailedPreconditionError(run_dir + " holds a previous run (" + std::string(previous + 1) +
+                                     "); pass --resume to continue it or choose another --run-dir");
+    }
   }
   for (const char* sub : {"", "/logs", "/endpoints"}) {
     fs::create_directories(run_dir + sub, ec);
