@@ -241,8 +241,10 @@ StatusOr<ClusterSummary> LocalCluster::Run(const LocalClusterOptions& options, c
       snapshot_bind = endpoints->snapshot();
       learner_started_once = true;
     }
-    if (options.progress) std::fprintf(options.progress, "[%6.0fs] %s started (pid %d)\n", wall(), d.name.c_str(),
-                                       d.process->pid());
+    if (options.progress) {
+      std::fprintf(options.progress, "[%6.0fs] %s started (pid %d)\n", wall(), d.name.c_str(), d.process->pid());
+      std::fflush(options.progress);
+    }
     return OkStatus();
   };
 
@@ -283,6 +285,7 @@ StatusOr<ClusterSummary> LocalCluster::Run(const LocalClusterOptions& options, c
       if (options.progress) {
         std::fprintf(options.progress, "[%6.0fs] %s ended (%s); restarting (%d of %u)\n", wall(), d.name.c_str(),
                      exit->ToString().c_str(), d.restarts, config.launch().max_restarts());
+        std::fflush(options.progress);
       }
       failure = start_or_fail(d);
       if (!failure.ok()) break;
