@@ -50,11 +50,29 @@ def main():
     p.add_argument("--metric", default="success_rate")
     p.add_argument("--title", default="")
     p.add_argument("--label", action="append", default=[], help="DIR=NAME to name a run's group")
+    p.add_argument("--max-steps", type=float, default=0, help="drop evaluations past this many env steps")
+    p.add_argument("--every", type=float, default=0,
+                   help="resample every run on a grid of this many env steps (the latest evaluation at or "
+                        "before each grid point), for runs that evaluate at different steps")
     a = p.parse_args()
     labels = dict(item.split("=", 1) for item in a.label)
     groups = {}
     for run in a.runs:
-        groups.setdefault(labels.get(run, method_of(run)), []).append(read_curve(run, a.metric))
+        xs, ys = read_curve(run, a.metric)
+        if a.max_steps > 0:
+            xs, ys = [x for x in xs if x <= a.max_steps], [y for x, y in zip(xs, ys) if x <= a.max_steps]
+        if a.every > 0 and xs:
+            grid, values, i = [], [], 0
+            g = 0.0
+            while g <= xs[-1]:
+                while i + 1 < len(xs) and xs[i + 1] <= g:
+                    i += 1
+                if xs[i] <= g:
+                    grid.append(g)
+                    values.append(ys[i])
+                g += a.every
+            xs, ys = grid, values
+        groups.setdefault(labels.get(run, method_of(run)), []).append((xs, ys))
     fig, ax = plt.subplots(figsize=(7, 4.2))
     for name, curves in sorted(groups.items()):
         # Evaluation points every run of the group has (runs may evaluate at other intervals).
