@@ -10,7 +10,7 @@
 # Extra arguments go to `spirl pretrain`, e.g. --steps 2000 for a short pretraining.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-scripts/build.sh
+TARGET=spirl scripts/build.sh
 DATA=${DATA:-data/maze.spirlds}
 RUN=${RUN:-runs/pretrain}
 SERVICE=${SERVICE:-runs/service_demo}
