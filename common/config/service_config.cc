@@ -90,6 +90,16 @@ Status ValidateServiceConfig(proto::ServiceConfig* c) {
   ae.RequireInRange<uint32_t>("batch_transitions", a->batch_transitions(), 1, 65536);
   ae.RequireInRange<uint32_t>("max_pending_batches", a->max_pending_batches(), 1, 1 << 20);
 
+  const proto::SecurityConfig& sec = c->security();
+  ConfigErrors se = errors.Nested("security");
+  if (!sec.server_key().empty() && sec.authorized_clients().empty()) {
+    se.Add("authorized_clients", "is required with server_key (the directory of clients' .pub files)");
+  }
+  if (sec.client_key().empty() != sec.server_public_key().empty()) {
+    se.Add(sec.client_key().empty() ? "client_key" : "server_public_key",
+           "client_key and server_public_key go together");
+  }
+
   proto::LaunchConfig* launch = c->mutable_launch();
   if (launch->actors() == 0) launch->set_actors(2);
   if (launch->max_restarts() == 0) launch->set_max_restarts(5);

@@ -37,7 +37,16 @@ Socket::Socket(zmq::socket_type type, const SocketOptions& o, zmq::context_t* co
   }
   if (o.conflate) socket_.set(zmq::sockopt::conflate, 1);
   if (!o.identity.empty()) socket_.set(zmq::sockopt::routing_id, o.identity);
-  if (IsRouter(type)) socket_.set(zmq::sockopt::router_mandatory, 1);  // unroutable sends fail, not vanish
+  if (IsRouter(type)) socket_.set(zmq::sockopt::router_mandatory, 1);
+  if (o.curve_server) {
+    socket_.set(zmq::sockopt::curve_server, 1);
+    socket_.set(zmq::sockopt::curve_secretkey, o.curve_secret_key);
+    socket_.set(zmq::sockopt::zap_domain, "spirl");
+  } else if (!o.curve_server_key.empty()) {
+    socket_.set(zmq::sockopt::curve_serverkey, o.curve_server_key);
+    socket_.set(zmq::sockopt::curve_publickey, o.curve_public_key);
+    socket_.set(zmq::sockopt::curve_secretkey, o.curve_secret_key);
+  }  // unroutable sends fail, not vanish
 }
 
 StatusOr<std::string> Socket::Bind(const std::string& endpoint) {

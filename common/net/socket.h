@@ -34,6 +34,11 @@ struct SocketOptions {
   int heartbeat_ms = 1000;          // 0 disables heartbeats
   bool conflate = false;            // SUB: keep only the newest message (latest wins)
   std::string identity;             // DEALER: routing id the server sees (empty = random)
+  // CURVE (see socket_security.h). A server sets curve_server and its secret key; a ZapAuthenticator
+  // on the context decides who may connect. A client sets the server's public key and its
+  // own key pair. All keys Z85.
+  bool curve_server = false;
+  std::string curve_public_key, curve_secret_key, curve_server_key;
 };
 
 // One received message. `status` is OK when `message` parsed; otherwise it says why the
