@@ -51,6 +51,7 @@ class StopOnSignals {
 struct LearnerFlags {
   std::string config_path, replay, params_bind, snapshot_bind, endpoint_file, run_dir;
   bool resume = false;
+  bool insecure = false;
 };
 
 int RunLearner(const LearnerFlags& flags) {
@@ -65,6 +66,7 @@ int RunLearner(const LearnerFlags& flags) {
   if (!flags.replay.empty()) config.mutable_learner()->set_replay(flags.replay);
   if (!flags.params_bind.empty()) config.mutable_learner()->set_params_bind(flags.params_bind);
   if (!flags.snapshot_bind.empty()) config.mutable_learner()->set_snapshot_bind(flags.snapshot_bind);
+  if (flags.insecure) config.mutable_security()->set_insecure(true);
   if (!flags.run_dir.empty()) config.mutable_train()->mutable_run()->set_run_dir(flags.run_dir);
   const std::string& level = config.train().run().log_level();
   if (Status s = logging::InitLogging(level.empty() ? "info" : level, "learner"); !s.ok()) {
@@ -112,6 +114,8 @@ SPIRL_REGISTER_COMMAND(
       app->add_option("--endpoint-file", flags->endpoint_file,
                       "Write the bound endpoints (spirl.proto.Endpoints, text: params, snapshot) here once listening");
       app->add_option("--run-dir", flags->run_dir, "Override train.run.run_dir");
+      app->add_flag("--insecure", flags->insecure,
+                    "Allow binding non-loopback addresses without CURVE (security.insecure)");
       app->footer(
           "Trains until train.env_steps environment steps after warm-up (the replay's inserted_env_steps\n"
           "minus those inserted before the first update), one update per batch. Publishes a snapshot every\n"

@@ -26,6 +26,7 @@ void OnReplaySignal(int) { g_replay_stop.store(true); }
 
 struct ReplayFlags {
   std::string config_path, bind, endpoint_file, run_dir;
+  bool insecure = false;
 };
 
 int RunReplay(const ReplayFlags& flags) {
@@ -35,6 +36,7 @@ int RunReplay(const ReplayFlags& flags) {
     return kExitUsage;
   }
   proto::ServiceConfig config = *std::move(loaded);
+  if (flags.insecure) config.mutable_security()->set_insecure(true);
   const std::string& level = config.train().run().log_level();
   if (Status s = logging::InitLogging(level.empty() ? "info" : level, "replay"); !s.ok()) {
     std::fprintf(stderr, "spirl replay: %s\n", s.ToString().c_str());
@@ -97,6 +99,8 @@ SPIRL_REGISTER_COMMAND(
       app->add_option("--endpoint-file", flags->endpoint_file,
                       "Write the bound endpoint (spirl.proto.Endpoints, text: replay) here once listening");
       app->add_option("--run-dir", flags->run_dir, "Override train.run.run_dir (where the checkpoint lives)");
+      app->add_flag("--insecure", flags->insecure,
+                    "Allow binding a non-loopback address without CURVE (security.insecure)");
       app->footer(
           "Table: train.replay_capacity items (FIFO eviction), replay.sampler uniform or prioritized,\n"
           "samples_per_insert / min_size_to_sample / error_buffer rate limiting (docs/protocol.md).\n"

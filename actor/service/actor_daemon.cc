@@ -4,6 +4,7 @@
 
 #include "actor/service/policy_snapshot.h"
 #include "common/config/service_config.h"
+#include "common/net/socket_security.h"
 
 namespace spirl::actor {
 namespace {
@@ -25,6 +26,8 @@ StatusOr<std::unique_ptr<ActorDaemon>> ActorDaemon::Create(ActorDaemonOptions op
                                                      RolloutOptions{.seed = config.train().run().seed(),
                                                                     .stream = static_cast<uint64_t>(d->options_.index)}));
   d->block_ = TransitionBlock(d->rollout_->obs_dim(), d->rollout_->action_dim());
+  net::SocketOptions curve;
+  SPIRL_RETURN_IF_ERROR(net::ApplyClientSecurity(config.security(), &curve).WithContext("security.client_key"));
   SPIRL_ASSIGN_OR_RETURN(d->writer_, ReplayWriter::Create(ReplayWriterOptions{
                                          .endpoint = config.actor().replay(),
                                          .client_id = d->client_id_,
@@ -35,11 +38,13 @@ StatusOr<std::unique_ptr<ActorDaemon>> ActorDaemon::Create(ActorDaemonOptions op
                                          .resend_window = config.actor().resend_window(),
                                          .nominal_batch_transitions = config.actor().batch_transitions(),
                                          .reply_timeout = d->options_.reply_timeout,
-                                         .context = d->options_.context}));
+                                         .context = d->options_.context,
+                                         .curve = curve}));
   SPIRL_ASSIGN_OR_RETURN(d->params_, ParameterClient::Create(ParameterClientOptions{
                                          .params = config.actor().params(),
                                          .snapshot = config.actor().snapshot(),
-                                         .context = d->options_.context}));
+                                         .context = d->options_.context,
+                                         .curve = curve}));
   return d;
 }
 

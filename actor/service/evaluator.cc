@@ -9,6 +9,7 @@
 #include "actor/envs/maze_env_config.h"
 #include "actor/service/policy_snapshot.h"
 #include "common/io/atomic_file.h"
+#include "common/net/socket_security.h"
 
 namespace spirl::actor {
 namespace {
@@ -58,10 +59,13 @@ StatusOr<std::unique_ptr<Evaluator>> Evaluator::Create(EvaluatorOptions options)
     SPIRL_ASSIGN_OR_RETURN(metrics::MetricsCsv csv, metrics::MetricsCsv::Create(csv_path, Columns()));
     e->csv_.emplace(std::move(csv));
   }
+  net::SocketOptions curve;
+  SPIRL_RETURN_IF_ERROR(net::ApplyClientSecurity(config.security(), &curve).WithContext("security.client_key"));
   SPIRL_ASSIGN_OR_RETURN(e->params_, ParameterClient::Create(ParameterClientOptions{
                                          .params = config.actor().params(),
                                          .snapshot = config.actor().snapshot(),
-                                         .context = e->options_.context}));
+                                         .context = e->options_.context,
+                                         .curve = curve}));
   e->start_ = std::chrono::steady_clock::now();
   return e;
 }

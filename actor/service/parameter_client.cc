@@ -5,6 +5,8 @@
 #include <atomic>
 #include <vector>
 
+#include "common/net/socket_security.h"
+
 namespace spirl::actor {
 
 // Counts the snapshot DEALER's completed connects (each one is a fresh learner connection).
@@ -33,11 +35,13 @@ StatusOr<std::unique_ptr<ParameterClient>> ParameterClient::Create(ParameterClie
   auto client = std::unique_ptr<ParameterClient>(new ParameterClient(std::move(options)));
   net::SocketOptions sub_options;
   sub_options.conflate = true;
+  net::CopyCurve(client->options_.curve, &sub_options);
   client->sub_ = std::make_unique<net::Socket>(zmq::socket_type::sub, sub_options, client->options_.context);
   client->sub_->SubscribeAll();
   SPIRL_RETURN_IF_ERROR(client->sub_->Connect(client->options_.params).WithContext("actor.params"));
-  client->dealer_ = std::make_unique<net::Socket>(zmq::socket_type::dealer, net::SocketOptions{},
-                                                  client->options_.context);
+  net::SocketOptions dealer_options;
+  net::CopyCurve(client->options_.curve, &dealer_options);
+  client->dealer_ = std::make_unique<net::Socket>(zmq::socket_type::dealer, dealer_options, client->options_.context);
   static std::atomic<uint64_t> monitors{0};
   client->monitor_ = std::make_unique<ConnectMonitor>();
   const std::string monitor_address = "inproc://spirl-snapshot-monitor-" + std::to_string(monitors.fetch_add(1));

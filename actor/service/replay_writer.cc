@@ -5,6 +5,7 @@
 #include <algorithm>
 
 #include "common/net/protocol.h"
+#include "common/net/socket_security.h"
 
 namespace spirl::actor {
 
@@ -21,6 +22,7 @@ StatusOr<std::unique_ptr<ReplayWriter>> ReplayWriter::Create(ReplayWriterOptions
 Status ReplayWriter::OpenSocket() {
   net::SocketOptions so;
   so.identity = options_.client_id;
+  net::CopyCurve(options_.curve, &so);
   socket_ = std::make_unique<net::Socket>(zmq::socket_type::dealer, so, options_.context);
   return socket_->Connect(options_.endpoint);
 }

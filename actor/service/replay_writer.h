@@ -42,6 +42,7 @@ struct ReplayWriterOptions {
   std::chrono::milliseconds reply_timeout{2000};
   std::chrono::milliseconds max_reply_timeout{16000};
   zmq::context_t* context = nullptr;     // nullptr = net::DefaultContext()
+  net::SocketOptions curve;  // CURVE keys (net::ApplyClientSecurity / ApplyServerSecurity); none by default
 };
 
 // Counters for logs and tests.

@@ -29,6 +29,13 @@ Status ApplyClientSecurity(const proto::SecurityConfig& security, SocketOptions*
   return OkStatus();
 }
 
+void CopyCurve(const SocketOptions& from, SocketOptions* to) {
+  to->curve_server = from.curve_server;
+  to->curve_public_key = from.curve_public_key;
+  to->curve_secret_key = from.curve_secret_key;
+  to->curve_server_key = from.curve_server_key;
+}
+
 Status CheckBindAllowed(const std::string& endpoint, const proto::SecurityConfig& security) {
   if (IsLocalEndpoint(endpoint) || !security.server_key().empty() || security.insecure()) return OkStatus();
   return FailedPreconditionError("refusing to bind " + endpoint +

@@ -23,6 +23,9 @@ Status ApplyServerSecurity(const proto::SecurityConfig& security, SocketOptions*
 // A client's socket options with CURVE when security.client_key is set.
 Status ApplyClientSecurity(const proto::SecurityConfig& security, SocketOptions* options);
 
+// Copies the CURVE fields of `from` into `to` (the other options stay).
+void CopyCurve(const SocketOptions& from, SocketOptions* to);
+
 // FailedPrecondition naming the endpoint when it is not local, CURVE is off and
 // security.insecure is not set.
 Status CheckBindAllowed(const std::string& endpoint, const proto::SecurityConfig& security);

@@ -10,6 +10,7 @@
 #include "common/io/tensor_io.h"
 #include "common/metrics/metrics_csv.h"
 #include "common/net/endpoint_file.h"
+#include "common/net/socket_security.h"
 
 namespace spirl::learner {
 namespace {
@@ -61,10 +62,18 @@ StatusOr<std::unique_ptr<LearnerDaemon>> LearnerDaemon::Create(proto::ServiceCon
   if (options.resume) SPIRL_RETURN_IF_ERROR(d->LoadCheckpoint());
 
   const proto::LearnerServiceConfig& l = d->config_.learner();
+  const proto::SecurityConfig& security = d->config_.security();
+  SPIRL_RETURN_IF_ERROR(net::CheckBindAllowed(l.params_bind(), security).WithContext("learner.params_bind"));
+  SPIRL_RETURN_IF_ERROR(net::CheckBindAllowed(l.snapshot_bind(), security).WithContext("learner.snapshot_bind"));
+  net::SocketOptions server_curve, client_curve;
+  SPIRL_RETURN_IF_ERROR(net::ApplyServerSecurity(security, &server_curve).WithContext("security.server_key"));
+  SPIRL_RETURN_IF_ERROR(net::ApplyClientSecurity(security, &client_curve).WithContext("security.client_key"));
+  SPIRL_ASSIGN_OR_RETURN(d->authenticator_, net::StartAuthenticator(security, options.context));
   SPIRL_ASSIGN_OR_RETURN(d->publisher_, ParameterPublisher::Bind({.params_bind = l.params_bind(),
                                                                    .snapshot_bind = l.snapshot_bind(),
                                                                    .max_message_bytes = d->config_.replay().max_message_bytes(),
-                                                                   .context = options.context}));
+                                                                   .context = options.context,
+                                                                   .curve = server_curve}));
   if (options.resume) {
     // A learner that died after its checkpoint may have published up to
     // ceil(checkpoint_every / publish_every) more versions; start above all of them.
@@ -85,7 +94,8 @@ StatusOr<std::unique_ptr<LearnerDaemon>> LearnerDaemon::Create(proto::ServiceCon
                                                               .prefetch = l.prefetch(),
                                                               .silence = options.replay_silence,
                                                               .max_message_bytes = d->config_.replay().max_message_bytes(),
-                                                              .context = options.context}));
+                                                              .context = options.context,
+                                                              .curve = client_curve}));
   spdlog::info("learner: params on {}, snapshots on {}, replay at {} (fingerprint {}, version {})",
                d->params_endpoint(), d->snapshot_endpoint(), l.replay(), d->fingerprint_, d->version_);
   return d;

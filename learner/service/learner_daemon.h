@@ -23,6 +23,7 @@
 #include <memory>
 #include <string>
 
+#include "common/net/zap_authenticator.h"
 #include "learner/sac/agent_factory.h"
 #include "learner/sac/sac_agent.h"
 #include "learner/service/parameter_publisher.h"
@@ -96,6 +97,7 @@ class LearnerDaemon {
   PretrainedModels models_;
   std::unique_ptr<SacAgent> agent_;
   proto::EnvSpec env_spec_;
+  std::unique_ptr<net::ZapAuthenticator> authenticator_;  // CURVE allow-list (security.server_key)
   std::unique_ptr<ParameterPublisher> publisher_;
   std::unique_ptr<ReplaySampler> sampler_;
   // Counters (checkpointed); every random stream derives from updates_.

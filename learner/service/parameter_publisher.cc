@@ -4,6 +4,7 @@
 
 #include "common/io/tensor_io.h"
 #include "common/net/protocol.h"
+#include "common/net/socket_security.h"
 #include "common/nn/parameter_io.h"
 
 namespace spirl::learner {
@@ -13,6 +14,7 @@ net::SocketOptions Options(const ParameterPublisherOptions& o) {
   net::SocketOptions s;
   s.max_message_bytes = o.max_message_bytes;
   s.send_hwm = 16;  // snapshots are big and only the newest matters
+  net::CopyCurve(o.curve, &s);
   return s;
 }
 

@@ -25,6 +25,7 @@ struct ParameterPublisherOptions {
   std::string snapshot_bind;  // ROUTER
   int64_t max_message_bytes = 64 << 20;
   zmq::context_t* context = nullptr;  // nullptr = net::DefaultContext()
+  net::SocketOptions curve;  // CURVE keys (net::ApplyClientSecurity / ApplyServerSecurity); none by default
 };
 
 // Counters for logs and tests.

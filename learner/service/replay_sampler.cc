@@ -7,6 +7,7 @@
 #include <cstring>
 
 #include "common/net/protocol.h"
+#include "common/net/socket_security.h"
 
 namespace spirl::learner {
 namespace {
@@ -16,6 +17,7 @@ using Clock = std::chrono::steady_clock;
 net::SocketOptions DealerOptions(const ReplaySamplerOptions& o) {
   net::SocketOptions s;
   s.max_message_bytes = o.max_message_bytes;
+  net::CopyCurve(o.curve, &s);
   return s;
 }
 

@@ -41,6 +41,7 @@ struct ReplaySamplerOptions {
   std::chrono::milliseconds hello_resend{std::chrono::seconds(2)};  // unanswered Hello resent
   int64_t max_message_bytes = 64 << 20;
   zmq::context_t* context = nullptr;  // nullptr = net::DefaultContext()
+  net::SocketOptions curve;  // CURVE keys (net::ApplyClientSecurity / ApplyServerSecurity); none by default
 };
 
 // One decoded SampleBatch.

@@ -10,6 +10,7 @@
 
 #include "common/config/service_config.h"
 #include "common/net/protocol.h"
+#include "common/net/socket_security.h"
 #include "replay/server/insert_validation.h"
 #include "replay/server/transition_record.h"
 #include "replay/table/fifo_selector.h"
@@ -140,8 +141,12 @@ StatusOr<std::string> ReplayServer::Start() {
   router_options.max_message_bytes = config_.replay().max_message_bytes();
   router_options.send_hwm = 10000;
   router_options.receive_hwm = 10000;
-  router_ = std::make_unique<net::Socket>(zmq::socket_type::router, router_options, context_);
   const std::string bind = options_.bind.empty() ? config_.replay().bind() : options_.bind;
+  const proto::SecurityConfig& security = config_.security();
+  SPIRL_RETURN_IF_ERROR(net::CheckBindAllowed(bind, security).WithContext("replay.bind"));
+  SPIRL_RETURN_IF_ERROR(net::ApplyServerSecurity(security, &router_options).WithContext("security.server_key"));
+  SPIRL_ASSIGN_OR_RETURN(authenticator_, net::StartAuthenticator(security, context_));
+  router_ = std::make_unique<net::Socket>(zmq::socket_type::router, router_options, context_);
   SPIRL_ASSIGN_OR_RETURN(endpoint_, router_->Bind(bind));
 
   net::SocketOptions inproc;

@@ -27,6 +27,7 @@
 #include <zmq.hpp>
 
 #include "common/net/socket.h"
+#include "common/net/zap_authenticator.h"
 #include "common/status.h"
 #include "proto/service.pb.h"
 #include "replay/server/bounded_queue.h"
@@ -132,6 +133,7 @@ class ReplayServer {
   std::unique_ptr<Table> table_;
   std::string endpoint_;
 
+  std::unique_ptr<net::ZapAuthenticator> authenticator_;  // CURVE allow-list (security.server_key)
   std::unique_ptr<net::Socket> router_;      // I/O thread
   std::unique_ptr<net::Socket> replies_;     // I/O thread (PULL)
   std::unique_ptr<net::Socket> insert_push_; // insert worker
