@@ -14,6 +14,7 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
 option(SPIRL_NATIVE "Tune for the build machine (-march=native) instead of portable x86-64-v3" OFF)
 option(SPIRL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(SPIRL_FUZZ "Build the libFuzzer targets (clang; implies ASan + UBSan)" OFF)
 option(SPIRL_BUILD_TESTS "Build the unit and integration tests" ON)
 option(SPIRL_BUILD_BENCH "Build the spirl_bench benchmark binary" ON)
 
@@ -25,6 +26,12 @@ endif()
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O3 -g -DNDEBUG")
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+
+if(SPIRL_FUZZ)
+  add_compile_options(-O1 -g -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 if(SPIRL_SANITIZE)
   # -O1 keeps sanitised numerical tests fast enough; Debug builds keep Eigen's own asserts.

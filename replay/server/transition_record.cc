@@ -7,6 +7,12 @@
 namespace spirl::replay {
 namespace {
 
+// memcpy for float arrays that may be empty (memcpy's pointers must be valid even for 0 bytes,
+// and an empty vector's data() may be null).
+void CopyFloatBytes(void* to, const void* from, size_t bytes) {
+  if (bytes > 0) std::memcpy(to, from, bytes);
+}
+
 static_assert(std::endian::native == std::endian::little,
               "transition records copy floats as little-endian bytes");
 
@@ -58,11 +64,11 @@ std::string EncodeTransition(const Transition& t) {
   std::string out(TransitionRecordBytes(obs_dim, action_dim), '\0');
   WriteHeader({obs_dim, action_dim, t.policy_version, t.env_steps, t.reward, t.done}, out.data());
   char* p = out.data() + kTransitionHeaderBytes;
-  std::memcpy(p, t.obs.data(), 4 * t.obs.size());
+  CopyFloatBytes(p, t.obs.data(), 4 * t.obs.size());
   p += 4 * t.obs.size();
-  std::memcpy(p, t.action.data(), 4 * t.action.size());
+  CopyFloatBytes(p, t.action.data(), 4 * t.action.size());
   p += 4 * t.action.size();
-  std::memcpy(p, t.next_obs.data(), 4 * t.next_obs.size());
+  CopyFloatBytes(p, t.next_obs.data(), 4 * t.next_obs.size());
   return out;
 }
 
@@ -76,11 +82,11 @@ void EncodeTransitionFromBatch(const proto::InsertBatch& batch, int index, const
                batch.done(index)},
               out->data());
   char* p = out->data() + kTransitionHeaderBytes;
-  std::memcpy(p, batch.obs().data() + i * obs_dim, 4u * obs_dim);
+  CopyFloatBytes(p, batch.obs().data() + i * obs_dim, 4u * obs_dim);
   p += 4u * obs_dim;
-  std::memcpy(p, batch.action().data() + i * action_dim, 4u * action_dim);
+  CopyFloatBytes(p, batch.action().data() + i * action_dim, 4u * action_dim);
   p += 4u * action_dim;
-  std::memcpy(p, batch.next_obs().data() + i * obs_dim, 4u * obs_dim);
+  CopyFloatBytes(p, batch.next_obs().data() + i * obs_dim, 4u * obs_dim);
 }
 
 StatusOr<Transition> DecodeTransition(std::string_view record) {
@@ -94,11 +100,11 @@ StatusOr<Transition> DecodeTransition(std::string_view record) {
   t.action.resize(h.action_dim);
   t.next_obs.resize(h.obs_dim);
   const char* p = record.data() + kTransitionHeaderBytes;
-  std::memcpy(t.obs.data(), p, 4u * h.obs_dim);
+  CopyFloatBytes(t.obs.data(), p, 4u * h.obs_dim);
   p += 4u * h.obs_dim;
-  std::memcpy(t.action.data(), p, 4u * h.action_dim);
+  CopyFloatBytes(t.action.data(), p, 4u * h.action_dim);
   p += 4u * h.action_dim;
-  std::memcpy(t.next_obs.data(), p, 4u * h.obs_dim);
+  CopyFloatBytes(t.next_obs.data(), p, 4u * h.obs_dim);
   return t;
 }
 
@@ -112,11 +118,11 @@ Status DecodeTransitionInto(std::string_view record, const proto::EnvSpec& spec,
   }
   const auto r = static_cast<size_t>(row);
   const char* p = record.data() + kTransitionHeaderBytes;
-  std::memcpy(batch->mutable_obs()->mutable_data() + r * h.obs_dim, p, 4u * h.obs_dim);
+  CopyFloatBytes(batch->mutable_obs()->mutable_data() + r * h.obs_dim, p, 4u * h.obs_dim);
   p += 4u * h.obs_dim;
-  std::memcpy(batch->mutable_action()->mutable_data() + r * h.action_dim, p, 4u * h.action_dim);
+  CopyFloatBytes(batch->mutable_action()->mutable_data() + r * h.action_dim, p, 4u * h.action_dim);
   p += 4u * h.action_dim;
-  std::memcpy(batch->mutable_next_obs()->mutable_data() + r * h.obs_dim, p, 4u * h.obs_dim);
+  CopyFloatBytes(batch->mutable_next_obs()->mutable_data() + r * h.obs_dim, p, 4u * h.obs_dim);
   batch->mutable_reward()->Set(row, h.reward);
   batch->mutable_done()->Set(row, h.done);
   batch->add_policy_version(h.policy_version);
