@@ -10,7 +10,7 @@ PACKAGES=(
   libprotobuf-dev protobuf-compiler
   libspdlog-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  python3 python3-matplotlib
+  python3 python3-matplotlib python3-yaml
 )
 # Extra packages for one caller, e.g. EXTRA_PACKAGES="clang libclang-rt-14-dev" for the fuzzer.
 read -r -a extra <<< "${EXTRA_PACKAGES:-}"

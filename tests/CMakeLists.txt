@@ -27,3 +27,9 @@ if(SPIRL_FUZZ)
     target_link_options(spirl_${name} PRIVATE -fsanitize=fuzzer)
   endforeach()
 endif()
+
+# Offline checks of deploy/ (Kubernetes manifests, compose file, Dockerfile): no cluster needed.
+add_test(NAME DeployManifestsTest
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/deploy/check_manifests.py ${PROJECT_SOURCE_DIR}
+                 $<TARGET_FILE:spirl>)
+set_tests_properties(DeployManifestsTest PROPERTIES LABELS deploy)
