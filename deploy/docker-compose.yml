@@ -2,7 +2,7 @@
 # structurally (tests/deploy/check_manifests.py); the compose test of the deploy issue is open.
 # A local cluster of spirl containers on one machine: replay, learner, evaluator and a
 # scalable actor service sharing one run directory. Needs a pretrained skill model in
-# ../runs/pretrain (scripts/demo.sh or `spirl pretrain`).
+# ../runs/pretrain (scripts/demo.sh or `spirl pretrain`), or at $SPIRL_MODEL.
 #   docker-compose -f deploy/docker-compose.yml up --build --scale actor=2
 # The containers talk over compose's private network, binding 0.0.0.0 with --insecure; use
 # deploy/configs/service_cluster.pbtxt's CURVE settings (see docs/deploy.md) on shared networks.
@@ -13,7 +13,7 @@ x-spirl: &spirl
   build: {context: .., dockerfile: deploy/Dockerfile}
   volumes:
     - runs:/runs
-    - ../runs/pretrain:/models/pretrain:ro
+    - ${SPIRL_MODEL:-../runs/pretrain}:/models/pretrain:ro
     - ./configs/service_compose.pbtxt:/etc/spirl/service.pbtxt:ro
   restart: on-failure
 
