@@ -10,7 +10,6 @@ version: "2.4"
 
 x-spirl: &spirl
   image: spirl:latest
-  build: {context: .., dockerfile: deploy/Dockerfile}
   volumes:
     - runs:/runs
     - ${SPIRL_MODEL:-../runs/pretrain}:/models/pretrain:ro
@@ -20,6 +19,7 @@ x-spirl: &spirl
 services:
   replay:
     <<: *spirl
+    build: {context: .., dockerfile: deploy/Dockerfile}   # the one image every service runs
     entrypoint: ["sh", "-c", "touch /tmp/expect-endpoints && exec spirl replay /etc/spirl/service.pbtxt --insecure --endpoint-file /tmp/endpoints"]
   learner:
     <<: *spirl
