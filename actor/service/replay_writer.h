@@ -15,6 +15,7 @@
 // Threading: not thread-safe; one thread (the actor loop) calls every method. Nothing runs
 // in the background: the socket is only served inside Connect, Pump and Flush.
 
+#include <algorithm>
 #include <chrono>
 #include <cstdint>
 #include <deque>
@@ -73,7 +74,16 @@ class ReplayWriter {
   bool connected() const { return state_ == State::kReady; }
 
   // Room for another batch? False means backpressure: stop stepping, keep calling Pump.
-  bool CanEnqueue() const { return pending_.size() < options_.max_pending_batches; }
+  // Connected, the writer holds at most two credit windows (one in flight, one queued), so a
+  // replay whose rate limiter holds acks back pauses the environments at once and the data
+  // stay fresh; while the replay is away it keeps producing up to max_pending_batches.
+  bool CanEnqueue() const {
+    const size_t connected_limit = 2 * static_cast<size_t>(std::max<uint32_t>(stats_.credits, 1));
+    const size_t limit = state_ == State::kReady
+                             ? std::min<size_t>(options_.max_pending_batches, connected_limit)
+                             : options_.max_pending_batches;
+    return pending_.size() < limit;
+  }
   // Numbers the batch (client_id, sequence) and queues it. Errors: ResourceExhausted when the
   // pending queue is full; FailedPrecondition before the first accepted handshake.
   Status Enqueue(proto::InsertBatch batch);

@@ -109,7 +109,11 @@ TEST(ReplayWriterTest, NeverHasMoreThanCreditsBatchesUnacknowledged) {
   replay.WithholdAcks(true);
   auto writer = ReplayWriter::Create(Options(replay)).value();
   ASSERT_TRUE(writer->Connect(kDeadline).ok());
-  for (int i = 0; i < 10; ++i) ASSERT_TRUE(writer->Enqueue(Batch(static_cast<float>(i))).ok());
+  int enqueued = 0;
+  while (enqueued < 10 && writer->CanEnqueue()) {
+    ASSERT_TRUE(writer->Enqueue(Batch(static_cast<float>(enqueued++))).ok());
+  }
+  EXPECT_EQ(enqueued, 6);  // connected: one credit window in flight, one queued
   ASSERT_TRUE(replay.WaitUntil([&] { return replay.last_locked() == 3; }));
   // More pumping sends nothing more while the acks are withheld.
   for (int i = 0; i < 20; ++i) ASSERT_TRUE(writer->Pump(milliseconds(5)).ok());
@@ -117,7 +121,7 @@ TEST(ReplayWriterTest, NeverHasMoreThanCreditsBatchesUnacknowledged) {
   EXPECT_EQ(replay.stored().size(), 3u);
   replay.WithholdAcks(false);  // acks everything stored so far; the rest flows with acks
   ASSERT_TRUE(writer->Flush(kDeadline).ok());
-  EXPECT_EQ(replay.stored().size(), 10u);
+  EXPECT_EQ(replay.stored().size(), 6u);
   EXPECT_LE(replay.max_outstanding(), 3u);
 }
 
@@ -147,13 +151,15 @@ TEST(ReplayWriterTest, FullPendingQueueTellsTheCallerToStopStepping) {
     ASSERT_TRUE(writer->Enqueue(Batch(static_cast<float>(enqueued++))).ok());
     ASSERT_TRUE(writer->Pump(milliseconds(0)).ok());
   }
-  EXPECT_EQ(enqueued, 16);  // max_pending_batches
+  // Connected to a replay that holds its acks back (its rate limiter), the writer stops at two
+  // credit windows, well before max_pending_batches (16), so the environments pause at once.
+  EXPECT_EQ(enqueued, 4);
   EXPECT_EQ(writer->Enqueue(Batch(99)).code(), StatusCode::kResourceExhausted);
-  EXPECT_EQ(writer->pending(), 16u);
+  EXPECT_EQ(writer->pending(), 4u);
   replay.WithholdAcks(false);
   ASSERT_TRUE(PumpUntil(*writer, [&] { return writer->CanEnqueue(); }));
   ASSERT_TRUE(writer->Flush(kDeadline).ok());
-  EXPECT_EQ(replay.stored().size(), 16u);
+  EXPECT_EQ(replay.stored().size(), 4u);
 }
 
 TEST(ReplayWriterTest, ResendsAfterAServerRestartWithoutDuplicatesAndCountsWhatWasLost) {
