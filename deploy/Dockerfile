@@ -9,7 +9,14 @@ RUN apt-get update -qq && apt-get install -y -qq --no-install-recommends \
       libzmq3-dev cppzmq-dev libsodium-dev libprotobuf-dev protobuf-compiler libspdlog-dev \
       libcli11-dev && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
-COPY . .
+# Only what the build needs, so edits to docs, tests or scripts keep the cached layers.
+COPY CMakeLists.txt ./
+COPY proto proto
+COPY common common
+COPY actor actor
+COPY replay replay
+COPY learner learner
+COPY cli cli
 RUN cmake -S . -B /build -DCMAKE_BUILD_TYPE=Release -DSPIRL_BUILD_TESTS=OFF -DSPIRL_BUILD_BENCH=OFF \
  && cmake --build /build -j "$(nproc)" --target spirl
 

@@ -63,9 +63,11 @@ v1=$(field newestPolicyVersion)
 TIMEOUT=240 wait_for version_above "$v1" || fail "parameter versions do not increase (stuck at $v1)"
 echo "compose-test: transitions flow; policy version $v1 -> $(field newestPolicyVersion)"
 
-actor=$(compose ps -q actor | head -n 1)
+actor=$(compose ps -q actor | awk "NR == 1")
 before=$(field insertedTransitions)
-docker kill "$actor" >/dev/null
+# Crash it: SIGKILL its process from outside (`docker kill` counts as a manual stop, which
+# restart policies leave alone).
+kill -9 "$(docker inspect -f '{{.State.Pid}}' "$actor")"
 TIMEOUT=120 wait_for restarted_and_running "$actor" || fail "the killed actor did not come back"
 TIMEOUT=120 wait_for transitions_above $((before + 200)) || fail "transitions stopped after the actor restart"
 echo "compose-test: the killed actor restarted ($(docker inspect -f '{{.RestartCount}}' "$actor") restart(s)); transitions keep flowing"
