@@ -1,5 +1,5 @@
-# NOT YET RUN: the development machine has no docker daemon, so this file is checked only
-# structurally (tests/deploy/check_manifests.py); the compose test of the deploy issue is open.
+# Tested for real by deploy/compose-test.sh (CI runs it) and checked structurally by
+# tests/deploy/check_manifests.py.
 # A local cluster of spirl containers on one machine: replay, learner, evaluator and a
 # scalable actor service sharing one run directory. Needs a pretrained skill model in
 # ../runs/pretrain (scripts/demo.sh or `spirl pretrain`), or at $SPIRL_MODEL.
