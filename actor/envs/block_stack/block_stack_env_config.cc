@@ -1,0 +1,49 @@
+#include "actor/envs/block_stack/block_stack_env_config.h"
+
+namespace spirl::actor {
+
+StatusOr<BlockStackEnvOptions> BlockStackEnvOptionsFromConfig(
+    const proto::BlockStackEnvConfig& c) {
+  BlockStackEnvOptions o;
+  if (c.num_blocks() > 0) o.num_blocks = static_cast<int>(c.num_blocks());
+  if (c.episode_length() > 0) o.episode_length = static_cast<int>(c.episode_length());
+  if (c.frame_skip() > 0) o.frame_skip = static_cast<int>(c.frame_skip());
+  if (c.action_scale() != 0.0) o.action_scale = c.action_scale();
+  if (c.placement() == proto::BLOCK_PLACEMENT_RANDOM) o.placement = BlockPlacement::kRandom;
+  if (c.row_spacing() != 0.0) o.row_spacing = c.row_spacing();
+  if (c.placement_half_width() != 0.0) o.placement_half_width = c.placement_half_width();
+  if (c.min_block_gap() != 0.0) o.min_block_gap = c.min_block_gap();
+  if (c.has_gripper_start_y()) o.gripper_start_y = c.gripper_start_y();
+  if (c.gripper_start_z() != 0.0) o.gripper_start_z = c.gripper_start_z();
+  o.random_gripper_start = c.random_gripper_start();
+  if (c.has_require_grasp()) o.require_grasp = c.require_grasp();
+  if (c.has_sticky_lift_flags()) o.sticky_lift_flags = c.sticky_lift_flags();
+  if (c.has_failure_penalty()) o.failure_penalty = c.failure_penalty();
+  if (c.success_stacked_blocks() > 0)
+    o.success_stacked_blocks = static_cast<int>(c.success_stacked_blocks());
+  SPIRL_RETURN_IF_ERROR(ValidateBlockStackEnvOptions(o));
+  return o;
+}
+
+proto::BlockStackEnvConfig BlockStackEnvConfigFromOptions(const BlockStackEnvOptions& o) {
+  proto::BlockStackEnvConfig c;
+  c.set_num_blocks(static_cast<uint32_t>(o.num_blocks));
+  c.set_episode_length(static_cast<uint32_t>(o.episode_length));
+  c.set_frame_skip(static_cast<uint32_t>(o.frame_skip));
+  c.set_action_scale(o.action_scale);
+  c.set_placement(o.placement == BlockPlacement::kRandom ? proto::BLOCK_PLACEMENT_RANDOM
+                                                         : proto::BLOCK_PLACEMENT_ROW);
+  c.set_row_spacing(o.row_spacing);
+  c.set_placement_half_width(o.placement_half_width);
+  c.set_min_block_gap(o.min_block_gap);
+  c.set_gripper_start_y(o.gripper_start_y);
+  c.set_gripper_start_z(o.gripper_start_z);
+  c.set_random_gripper_start(o.random_gripper_start);
+  c.set_require_grasp(o.require_grasp);
+  c.set_sticky_lift_flags(o.sticky_lift_flags);
+  c.set_failure_penalty(o.failure_penalty);
+  c.set_success_stacked_blocks(static_cast<uint32_t>(o.success_stacked_blocks));
+  return c;
+}
+
+}  // namespace spirl::actor
