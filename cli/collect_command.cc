@@ -1,5 +1,7 @@
-// `spirl collect`: makes the offline maze dataset with the scripted planner + PD controller
-// on both cores, shows progress on stderr and prints a JSON summary as its last stdout line.
+// `spirl collect`: makes an offline dataset on both cores -- the maze's (scripted planner +
+// PD controller) or, with --domain block_stack, the block-stacking one (scripted
+// pick-and-place) -- shows progress on stderr and prints a JSON summary as its last stdout
+// line.
 
 #include <unistd.h>
 
@@ -10,6 +12,8 @@
 #include <utility>
 #include <vector>
 
+#include "actor/collect/block_stack/block_stack_collect_config.h"
+#include "actor/collect/block_stack/block_stack_collector.h"
 #include "actor/collect/collect_config.h"
 #include "actor/collect/maze_collector.h"
 #include "actor/collect/maze_dataset_meta.h"
@@ -21,7 +25,8 @@ namespace spirl::cli {
 namespace {
 
 struct CollectFlags {
-  std::string config;  // optional .pbtxt (proto::MazeCollectConfig)
+  std::string config;  // optional .pbtxt (proto::MazeCollectConfig or BlockStackCollectConfig)
+  std::string domain = "maze";
   std::string out;
   actor::MazeCollectOptions flag_values;  // values of the flags; applied only where given
   std::vector<std::pair<
@@ -124,6 +129,99 @@ int RunCollect(CollectFlags& flags) {
   return kExitOk;
 }
 
+// --domain block_stack: its config, then the flags that mean the same in both domains (the
+// maze's other flags are refused), then the collection.
+int RunBlockStackCollect(CollectFlags& flags) {
+  auto usage = [](const std::string& message) {
+    std::fprintf(stderr, "spirl collect --domain block_stack: %s\n", message.c_str());
+    return kExitUsage;
+  };
+  proto::BlockStackCollectConfig config;
+  if (!flags.config.empty()) {
+    auto loaded = config::LoadTextConfig<proto::BlockStackCollectConfig>(flags.config);
+    if (!loaded.ok()) return usage(loaded.status().ToString());
+    config = *loaded;
+  }
+  auto resolved = actor::BlockStackCollectOptionsFromConfig(config);
+  if (!resolved.ok()) return usage(resolved.status().ToString());
+  actor::BlockStackCollectOptions options = *resolved;
+  const actor::MazeCollectOptions& v = flags.flag_values;
+  for (auto& [option, apply] : flags.overrides) {
+    if (option->count() == 0) continue;
+    if (option->check_lname("episodes")) {
+      options.num_episodes = v.num_episodes;
+    } else if (option->check_lname("seed")) {
+      options.seed = v.seed;
+    } else if (option->check_lname("workers")) {
+      options.num_workers = v.num_workers;
+    } else if (option->check_lname("max-steps")) {
+      options.max_steps = v.max_steps;
+    } else if (option->check_lname("action-noise")) {
+      options.policy.action_noise = v.controller.action_noise;
+    } else {
+      return usage(option->get_name() +
+                   " is a maze flag; block_stack takes --out, --episodes, --seed, --workers, "
+                   "--max-steps, --action-noise and the rest from its config");
+    }
+  }
+  if (Status valid = actor::ValidateBlockStackCollectOptions(options); !valid.ok())
+    return usage(valid.ToString());
+  const std::string out =
+      flags.out_option->count() > 0 ? flags.out : actor::BlockStackCollectOutput(config);
+  if (flags.print_config) {
+    std::printf("%s", config::PrintTextConfig(
+                          actor::BlockStackCollectConfigFromOptions(options, out))
+                          .c_str());
+    return kExitOk;
+  }
+  const std::filesystem::path parent = std::filesystem::path(out).parent_path();
+  std::error_code ignored;
+  if (!parent.empty()) std::filesystem::create_directories(parent, ignored);
+  auto writer = dataset::DatasetWriter::Create(out, actor::BlockStackDatasetHeader(options));
+  if (!writer.ok()) {
+    std::fprintf(stderr, "spirl collect: %s\n", writer.status().ToString().c_str());
+    return kExitFailure;
+  }
+  const bool tty = isatty(STDERR_FILENO) != 0;
+  int last_decile = -1;
+  auto summary = actor::CollectBlockStackEpisodes(
+      options, [&](const dataset::Episode& episode) { return (*writer)->Append(episode); },
+      [&](const actor::BlockStackCollectSummary& s) {
+        const int percent = static_cast<int>(100 * s.episodes / options.num_episodes);
+        if (!flags.progress || (!tty && percent / 10 == last_decile)) return;
+        last_decile = percent / 10;
+        std::fprintf(stderr, "%scollect: %3d%%  %lld episodes  %lld steps  towers %.3f  %.1fs%s",
+                     tty ? "\r" : "", percent, static_cast<long long>(s.episodes),
+                     static_cast<long long>(s.steps), s.success_rate(), s.seconds,
+                     tty ? "" : "\n");
+      });
+  if (flags.progress && tty) std::fprintf(stderr, "\n");
+  if (!summary.ok()) {
+    std::fprintf(stderr, "spirl collect: %s\n", summary.status().ToString().c_str());
+    return kExitFailure;
+  }
+  const uint64_t bytes = (*writer)->bytes_written();
+  if (Status closed = (*writer)->Close(); !closed.ok()) {
+    std::fprintf(stderr, "spirl collect: %s\n", closed.ToString().c_str());
+    return kExitFailure;
+  }
+  const actor::BlockStackCollectSummary& s = *summary;
+  std::printf(
+      "{\"out\":\"%s\",\"domain\":\"block_stack\",\"episodes\":%lld,\"steps\":%lld,"
+      "\"mean_episode_length\":%.1f,\"complete_plans\":%lld,\"towers_attempted\":%lld,"
+      "\"towers_built\":%lld,\"towers_failed\":%lld,\"tower_success_rate\":%.4f,"
+      "\"placements\":%lld,\"physics_failures\":%lld,\"action_noise\":%g,\"workers\":%d,"
+      "\"bytes\":%llu,\"seconds\":%.2f}\n",
+      out.c_str(), static_cast<long long>(s.episodes), static_cast<long long>(s.steps),
+      s.episodes ? double(s.steps) / s.episodes : 0.0, static_cast<long long>(s.complete_plans),
+      static_cast<long long>(s.towers_attempted), static_cast<long long>(s.towers_built),
+      static_cast<long long>(s.towers_failed), s.success_rate(),
+      static_cast<long long>(s.placements), static_cast<long long>(s.physics_failures),
+      options.policy.action_noise, options.num_workers, static_cast<unsigned long long>(bytes),
+      s.seconds);
+  return kExitOk;
+}
+
 std::function<int()> SetupCollect(CLI::App* app) {
   auto flags = std::make_shared<CollectFlags>();
   actor::MazeCollectOptions& v = flags->flag_values;
@@ -138,10 +236,18 @@ std::function<int()> SetupCollect(CLI::App* app) {
   };
   using O = actor::MazeCollectOptions;
   app->add_option("config", flags->config,
-                  "Optional config file (.pbtxt, spirl.proto.MazeCollectConfig)");
+                  "Optional config file (.pbtxt, spirl.proto.MazeCollectConfig; "
+                  "spirl.proto.BlockStackCollectConfig with --domain block_stack)");
+  app->add_option("--domain", flags->domain,
+                  "maze, or block_stack (scripted pick-and-place; takes --out, --episodes, "
+                  "--seed, --workers, --max-steps, --action-noise, the rest from its config)")
+      ->check(CLI::IsMember({"maze", "block_stack"}))
+      ->capture_default_str();
   flags->out = "data/maze.spirlds";
   flags->out_option =
-      app->add_option("--out,-o", flags->out, "Dataset file to write")->capture_default_str();
+      app->add_option("--out,-o", flags->out,
+                      "Dataset file to write (block_stack: default data/block_stack.spirlds)")
+          ->capture_default_str();
   add(
       "--episodes,-n", [](O & o) -> auto& { return o.num_episodes; }, "Episodes to keep");
   add(
@@ -189,13 +295,17 @@ std::function<int()> SetupCollect(CLI::App* app) {
   app->add_flag("!--no-progress", flags->progress, "Do not print progress on stderr");
   app->add_flag("--print-config", flags->print_config,
                 "Print the resolved config (.pbtxt) and exit");
-  return [flags] { return RunCollect(*flags); };
+  return [flags] {
+    return flags->domain == "block_stack" ? RunBlockStackCollect(*flags) : RunCollect(*flags);
+  };
 }
 
 }  // namespace
 
 SPIRL_REGISTER_COMMAND(collect, "collect",
-                       "Collect the offline maze dataset (planner + PD controller)", 10,
+                       "Collect an offline dataset: maze (planner + PD controller) or block_stack "
+                       "(scripted pick-and-place)",
+                       10,
                        SetupCollect);
 
 }  // namespace spirl::cli
