@@ -12,7 +12,9 @@ namespace spirl::actor {
 namespace {
 
 constexpr double kGravity = 9.81;
-constexpr double kMaxSpeed = 50.0;  // m/s or rad/s: anything faster is a blown-up simulation
+// m/s or rad/s: far beyond anything the servos cause (the gripper tops out near 2.4 m/s, a
+// block knocked by a finger spins at up to ~50 rad/s); faster means a blown-up simulation.
+constexpr double kMaxSpeed = 300.0;
 
 }  // namespace
 
