@@ -260,7 +260,9 @@ void ReplayServer::SendReply(net::Socket& push, const std::string& identity, con
 
 void ReplayServer::IoLoop() {
   net::Socket* sockets[] = {router_.get(), replies_.get()};
-  Clock::time_point last_tick = Clock::now();
+  Clock::time_point last_tick = Clock::now(), last_sweep = last_tick;
+  // Idle sessions are looked for a few times per timeout (at most once per 100 ms).
+  const auto sweep_every = std::max<Clock::duration>(options_.session_idle_timeout / 4, std::chrono::milliseconds(100));
   uint64_t last_inserted = inserted_transitions_.load(), last_sampled = sampled_transitions_.load();
   while (!stop_io_.load()) {
     const std::vector<bool> ready = net::WaitReadable(sockets, kIoPoll);
@@ -273,6 +275,10 @@ void ReplayServer::IoLoop() {
       }
     }
     const Clock::time_point now = Clock::now();
+    if (options_.session_idle_timeout.count() > 0 && now - last_sweep >= sweep_every) {
+      ExpireIdleSessions(now);
+      last_sweep = now;
+    }
     if (now - last_tick >= options_.stats_interval) {
       const double dt = std::chrono::duration<double>(now - last_tick).count();
       const uint64_t inserted = inserted_transitions_.load(), sampled = sampled_transitions_.load();
@@ -290,14 +296,33 @@ void ReplayServer::IoLoop() {
   ForwardReplies();
 }
 
+void ReplayServer::ExpireIdleSessions(Clock::time_point now) {
+  uint64_t expired = 0;
+  for (auto it = sessions_.begin(); it != sessions_.end();) {
+    if (now - it->second.last_seen > options_.session_idle_timeout) {
+      spdlog::debug("session of '{}' expired after {} ms without a message", it->second.client_id,
+                    options_.session_idle_timeout.count());
+      it = sessions_.erase(it);
+      ++expired;
+    } else {
+      ++it;
+    }
+  }
+  if (expired > 0) {
+    expired_sessions_ += expired;
+    open_sessions_.store(sessions_.size());
+  }
+}
+
 void ReplayServer::LogStats(Clock::time_point) {
   const proto::Stats s = GetStats();
   uint64_t rejected = 0;
   for (const auto& [reason, count] : s.rejected()) rejected += count;
   spdlog::info("size {}/{}, inserted {} ({:.0f}/s), sampled {} ({:.0f}/s), staleness {:.2f}, clients {}, "
-               "duplicates {}, rejected {}, checkpoints {}",
+               "sessions {} ({} expired), duplicates {}, rejected {}, checkpoints {}",
                s.size(), s.capacity(), s.inserted_transitions(), s.inserts_per_s(), s.sampled_transitions(),
-               s.samples_per_s(), s.mean_staleness(), s.clients(), s.duplicates_dropped(), rejected, s.checkpoints());
+               s.samples_per_s(), s.mean_staleness(), s.clients(), open_sessions_.load(), expired_sessions_.load(),
+               s.duplicates_dropped(), rejected, s.checkpoints());
 }
 
 void ReplayServer::ForwardReplies() {
@@ -328,6 +353,7 @@ void ReplayServer::HandleMessage(net::Received& received) {
     return;
   }
   proto::Message& message = received.message;
+  if (auto seen = sessions_.find(identity); seen != sessions_.end()) seen->second.last_seen = Clock::now();
   switch (message.body_case()) {
     case proto::Message::kHello:
       HandleHello(identity, message.hello());
@@ -388,6 +414,7 @@ void ReplayServer::HandleMessage(net::Received& received) {
 void ReplayServer::HandleHello(const std::string& identity, const proto::Hello& hello) {
   auto refuse = [&](const std::string& reason) {
     sessions_.erase(identity);
+    open_sessions_.store(sessions_.size());
     CountRejected("refused_hello", "hello from '" + hello.client_id() + "' refused: " + reason);
     proto::Message reply;
     proto::HelloReply* r = reply.mutable_hello_reply();
@@ -442,7 +469,8 @@ void ReplayServer::HandleHello(const std::string& identity, const proto::Hello& 
     auto it = last_sequence_.find(hello.client_id());
     if (it != last_sequence_.end()) last_sequence = it->second;
   }
-  sessions_[identity] = Session{hello.client_id(), hello.role()};
+  sessions_[identity] = Session{hello.client_id(), hello.role(), Clock::now()};
+  open_sessions_.store(sessions_.size());
   proto::Message reply;
   proto::HelloReply* r = reply.mutable_hello_reply();
   r->set_accepted(true);

@@ -45,6 +45,10 @@ struct ReplayServerOptions {
   uint64_t seed = 0;                   // the sampler's random stream; 0 = random per start
   size_t insert_queue_batches = 1024;  // insert batches waiting for the insert worker
   size_t sample_queue_requests = 1024; // sample requests waiting for the sampler worker
+  // A session (a connection's accepted hello) with no message for this long is forgotten;
+  // the client's next insert or sample request is answered "hello first" and it redoes the
+  // handshake. Keeps the session table bounded when clients reconnect often. 0 = never.
+  std::chrono::milliseconds session_idle_timeout{std::chrono::minutes(5)};
 };
 
 class ReplayServer {
@@ -75,6 +79,10 @@ class ReplayServer {
   // The counters a StatsRequest returns.
   proto::Stats GetStats() const;
 
+  // Sessions held now, and forgotten for idleness since Start (any thread).
+  uint64_t open_sessions() const { return open_sessions_.load(); }
+  uint64_t expired_sessions() const { return expired_sessions_.load(); }
+
   const std::string& server_instance() const { return instance_; }
   const std::string& endpoint() const { return endpoint_; }
   const std::string& checkpoint_path() const { return checkpoint_path_; }
@@ -91,6 +99,7 @@ class ReplayServer {
   struct Session {
     std::string client_id;
     proto::Role role = proto::ROLE_UNKNOWN;
+    Clock::time_point last_seen;  // the connection's newest message
   };
 
   ReplayServer(proto::ServiceConfig config, ReplayServerOptions options);
@@ -104,6 +113,7 @@ class ReplayServer {
   void SendToClient(const std::string& identity, const proto::Message& message);
   void RejectToClient(const std::string& identity, const std::string& reason, const std::string& message);
   void LogStats(Clock::time_point now);
+  void ExpireIdleSessions(Clock::time_point now);
 
   // Insert worker.
   void InsertLoop();
@@ -167,6 +177,8 @@ class ReplayServer {
   std::atomic<uint64_t> sampled_transitions_{0};   // written by the sampler worker
   std::atomic<uint64_t> checkpoints_{0};           // written by whoever writes checkpoints
   std::atomic<uint64_t> last_checkpoint_inserts_{0};
+  std::atomic<uint64_t> open_sessions_{0};         // written by the I/O thread
+  std::atomic<uint64_t> expired_sessions_{0};
 
   std::atomic<bool> stop_workers_{false};
   std::atomic<bool> stop_io_{false};

@@ -134,6 +134,7 @@ class ReplayServerTest : public ::testing::Test {
     options.context = &context_;
     options.bind = "inproc://replay-" + std::to_string(++instance_);
     options.seed = 7;
+    options.session_idle_timeout = session_idle_timeout_;
     auto server = ReplayServer::Create(config_, options);
     ASSERT_TRUE(server.ok()) << server.status().ToString();
     server_ = std::move(server).value();
@@ -170,7 +171,19 @@ class ReplayServerTest : public ::testing::Test {
   std::unique_ptr<ReplayServer> server_;
   std::string endpoint_;
   int instance_ = 0;
+  milliseconds session_idle_timeout_{std::chrono::minutes(5)};
 };
+
+// Polls `condition` until it holds or 10 s pass; returns whether it held.
+template <typename Condition>
+bool WaitFor(Condition condition) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (!condition()) {
+    if (std::chrono::steady_clock::now() >= deadline) return false;
+    std::this_thread::sleep_for(milliseconds(5));
+  }
+  return true;
+}
 
 TEST_F(ReplayServerTest, AcceptedHelloCarriesCreditsInstanceAndLastSequence) {
   StartServer();
@@ -531,6 +544,52 @@ TEST_F(ReplayServerTest, ServesOverTcpLoopbackOnAPortTheOsPicks) {
   Client client(&context_, *endpoint);
   EXPECT_TRUE(client.Hello(proto::ACTOR, "actor-0", (*server)->config_fingerprint()).accepted());
   EXPECT_TRUE(client.Insert(Batch(1, 2)).sequence() == 1u);
+}
+
+TEST_F(ReplayServerTest, AnIdleSessionExpiresAndItsClientMustSayHelloAgain) {
+  session_idle_timeout_ = milliseconds(200);
+  StartServer();
+  auto actor = Actor();
+  Fill(*actor, 1, 2, 3);
+  EXPECT_EQ(server_->open_sessions(), 1u);
+  ASSERT_TRUE(WaitFor([&] { return server_->expired_sessions() >= 1; })) << "the idle session never expired";
+  EXPECT_EQ(server_->open_sessions(), 0u);
+  EXPECT_EQ(actor->ExpectError(Batch(3, 3)), "hello first");
+  const proto::HelloReply again = actor->Hello(proto::ACTOR, "actor-0", server_->config_fingerprint());
+  ASSERT_TRUE(again.accepted()) << again.reason();
+  EXPECT_EQ(again.last_sequence(), 2u);  // the client's sequences outlive its session
+  EXPECT_EQ(actor->Insert(Batch(3, 3)).sequence(), 3u);
+  EXPECT_EQ(server_->GetStats().inserted_transitions(), 9u);
+}
+
+TEST_F(ReplayServerTest, SessionsOfManyAbandonedConnectionsAreForgotten) {
+  session_idle_timeout_ = milliseconds(200);
+  StartServer();
+  constexpr int kConnections = 50;
+  for (int i = 0; i < kConnections; ++i) {
+    auto actor = Actor("actor-" + std::to_string(i % 4));  // closed at the end of the iteration
+  }
+  ASSERT_TRUE(WaitFor([&] { return server_->open_sessions() == 0; }))
+      << server_->open_sessions() << " sessions still open";
+  EXPECT_EQ(server_->expired_sessions(), static_cast<uint64_t>(kConnections));
+}
+
+TEST_F(ReplayServerTest, ASessionInUseDoesNotExpire) {
+  session_idle_timeout_ = milliseconds(1000);
+  StartServer();
+  auto idle = Actor("actor-0");
+  auto busy = Actor("actor-1");
+  // The idle client's expiry is the clock: until then the busy one keeps talking.
+  int round_trips = 0;
+  while (server_->expired_sessions() == 0) {
+    ASSERT_LT(round_trips, 100000) << "the idle session never expired";
+    EXPECT_EQ(busy->Stats().server_instance(), server_->server_instance());
+    ++round_trips;
+  }
+  EXPECT_EQ(server_->expired_sessions(), 1u);
+  EXPECT_EQ(server_->open_sessions(), 1u);
+  EXPECT_EQ(busy->Insert(Batch(1, 2)).sequence(), 1u);  // still accepted, no new hello
+  EXPECT_EQ(idle->ExpectError(Batch(1, 2)), "hello first");
 }
 
 }  // namespace
