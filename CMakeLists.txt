@@ -14,6 +14,7 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
 option(SPIRL_NATIVE "Tune for the build machine (-march=native) instead of portable x86-64-v3" OFF)
 option(SPIRL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(SPIRL_TSAN "Build with ThreadSanitizer (cannot be combined with SPIRL_SANITIZE or SPIRL_FUZZ)" OFF)
 option(SPIRL_FUZZ "Build the libFuzzer targets (clang; implies ASan + UBSan)" OFF)
 option(SPIRL_BUILD_TESTS "Build the unit and integration tests" ON)
 option(SPIRL_BUILD_BENCH "Build the spirl_bench benchmark binary" ON)
@@ -37,6 +38,16 @@ if(SPIRL_SANITIZE)
   # -O1 keeps sanitised numerical tests fast enough; Debug builds keep Eigen's own asserts.
   add_compile_options(-O1 -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+endif()
+
+if(SPIRL_TSAN)
+  if(SPIRL_SANITIZE OR SPIRL_FUZZ)
+    message(FATAL_ERROR "SPIRL_TSAN cannot be combined with SPIRL_SANITIZE or SPIRL_FUZZ (TSan excludes ASan)")
+  endif()
+  # -O1 keeps the sanitised concurrency tests fast enough; libzmq is not instrumented, so
+  # tests/tsan.supp names its frames (ctest runs pass it in TSAN_OPTIONS, see .ci/run).
+  add_compile_options(-O1 -g -fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
 endif()
 
 # Dependencies (all from Debian bookworm packages; see scripts/install-deps.sh)
