@@ -10,6 +10,9 @@ StatusOr<MazeCollectOptions> CollectOptionsFromConfig(const proto::MazeCollectCo
   if (c.rows() > 0) o.maze.rows = static_cast<int>(c.rows());
   if (c.cols() > 0) o.maze.cols = static_cast<int>(c.cols());
   if (c.has_loop_probability()) o.maze.loop_probability = c.loop_probability();
+  if (!c.style().empty()) {
+    SPIRL_ASSIGN_OR_RETURN(o.maze.style, ParseMazeStyle(c.style()));
+  }
   if (c.episodes_per_layout() > 0)
     o.episodes_per_layout = static_cast<int>(c.episodes_per_layout());
   if (c.max_steps() > 0) o.max_steps = static_cast<int>(c.max_steps());
@@ -45,6 +48,7 @@ proto::MazeCollectConfig CollectConfigFromOptions(const MazeCollectOptions& o,
   c.set_rows(static_cast<uint32_t>(o.maze.rows));
   c.set_cols(static_cast<uint32_t>(o.maze.cols));
   c.set_loop_probability(o.maze.loop_probability);
+  c.set_style(MazeStyleName(o.maze.style));
   c.set_episodes_per_layout(static_cast<uint32_t>(o.episodes_per_layout));
   c.set_max_steps(static_cast<uint32_t>(o.max_steps));
   c.set_min_steps(static_cast<uint32_t>(o.min_steps));

@@ -17,10 +17,17 @@
 
 namespace spirl::actor {
 
+// The collector's default layouts: 20 x 20, each layout corridors or rooms by its seed.
+inline MazeGeneratorOptions MixedLayouts() {
+  MazeGeneratorOptions maze;
+  maze.style = MazeStyle::kMixed;
+  return maze;
+}
+
 // What to collect; the defaults make the project's default dataset.
 struct MazeCollectOptions {
   int64_t num_episodes = 3600;  // episodes kept (after dropping short ones); ~1M steps
-  MazeGeneratorOptions maze;    // 20 x 20 random layouts
+  MazeGeneratorOptions maze = MixedLayouts();  // 20 x 20 random layouts, both styles
   int episodes_per_layout = 10;
   int max_steps = 500;  // an episode ends at the goal or after this many steps
   int min_steps = 21;   // shorter episodes (<= 20 steps) are dropped

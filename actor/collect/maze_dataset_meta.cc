@@ -28,7 +28,7 @@ dataset::DatasetHeader MazeDatasetHeader(const MazeCollectOptions& options) {
   }
   std::ostringstream line;
   line << "spirl collect maze rows=" << options.maze.rows << " cols=" << options.maze.cols
-       << " loop_probability=" << options.maze.loop_probability
+       << " style=" << MazeStyleName(options.maze.style) << " loop_probability=" << options.maze.loop_probability
        << " edge_open_probability=" << options.maze.edge_open_probability
        << " seed=" << options.seed << " episodes=" << options.num_episodes
        << " episodes_per_layout=" << options.episodes_per_layout
@@ -58,6 +58,9 @@ StatusOr<MazeGeneratorOptions> MazeGeneratorFromHeader(const dataset::DatasetHea
     if (key == "rows") maze.rows = std::atoi(value.c_str()), ++found;
     if (key == "cols") maze.cols = std::atoi(value.c_str()), ++found;
     if (key == "loop_probability") maze.loop_probability = std::atof(value.c_str());
+    if (key == "style") {
+      SPIRL_ASSIGN_OR_RETURN(maze.style, ParseMazeStyle(value));
+    }
     if (key == "edge_open_probability") maze.edge_open_probability = std::atof(value.c_str());
   }
   if (found < 2)

@@ -1,5 +1,7 @@
 #include "actor/envs/maze_generator.h"
 
+#include <algorithm>
+#include <cmath>
 #include <random>
 #include <vector>
 
@@ -76,6 +78,23 @@ void OpenEdges(MazeLayout& layout, double p, std::mt19937_64& rng) {
 
 }  // namespace
 
+const char* MazeStyleName(MazeStyle style) {
+  switch (style) {
+    case MazeStyle::kCorridors: return "corridors";
+    case MazeStyle::kRooms: return "rooms";
+    case MazeStyle::kMixed: return "mixed";
+  }
+  return "?";
+}
+
+StatusOr<MazeStyle> ParseMazeStyle(const std::string& name) {
+  for (MazeStyle style : {MazeStyle::kCorridors, MazeStyle::kRooms, MazeStyle::kMixed}) {
+    if (name == MazeStyleName(style)) return style;
+  }
+  return InvalidArgumentError("unknown maze style '" + name +
+                              "' (expected corridors, rooms or mixed)");
+}
+
 void PlaceStartGoalFarApart(MazeLayout& layout) {
   const std::vector<GridCell> free = layout.FreeCells();
   SPIRL_CHECK(!free.empty(), "layout has no free cell");
@@ -85,15 +104,62 @@ void PlaceStartGoalFarApart(MazeLayout& layout) {
   layout.set_goal(b);
 }
 
+void PlaceStartGoalAtDistance(MazeLayout& layout, int distance, uint64_t seed) {
+  const std::vector<GridCell> free = layout.FreeCells();
+  SPIRL_CHECK(!free.empty(), "layout has no free cell");
+  std::mt19937_64 rng(DeriveSeed(seed, 0x60a1));
+  const GridCell start = free[UniformIndex(rng, static_cast<int>(free.size()))];
+  const GridDistances distances(layout, start);
+  GridCell goal = start;
+  int best_error = -1;
+  for (const GridCell& cell : free) {
+    const int d = distances.At(cell);
+    if (d == GridDistances::kUnreachable) continue;
+    const int error = d > distance ? d - distance : distance - d;
+    if (best_error < 0 || error < best_error) best_error = error, goal = cell;
+  }
+  layout.set_start(start);
+  layout.set_goal(goal);
+}
+
+namespace {
+
+void PlaceStartGoal(const MazeGeneratorOptions& options, uint64_t seed, MazeLayout& layout) {
+  if (!options.place_start_goal) return;
+  if (options.start_goal_distance_fraction > 0.0) {
+    const int distance =
+        static_cast<int>(std::lround(options.start_goal_distance_fraction * (options.rows - 2)));
+    PlaceStartGoalAtDistance(layout, std::max(distance, 1), seed);
+  } else {
+    PlaceStartGoalFarApart(layout);
+  }
+}
+
+}  // namespace
+
 StatusOr<MazeLayout> GenerateMaze(const MazeGeneratorOptions& options, uint64_t seed) {
   if (options.rows < 3 || options.cols < 3) {
     return InvalidArgumentError("a random maze needs at least 3 x 3 cells, got " +
                                 std::to_string(options.rows) + " x " +
                                 std::to_string(options.cols));
   }
+  if (!(options.start_goal_distance_fraction >= 0.0 && options.start_goal_distance_fraction <= 10.0))
+    return InvalidArgumentError("start_goal_distance_fraction must be in [0, 10]");
   for (double p : {options.loop_probability, options.edge_open_probability}) {
     if (!(p >= 0.0 && p <= 1.0))
       return InvalidArgumentError("maze generator probabilities must be in [0, 1]");
+  }
+  MazeStyle style = options.style;
+  if (style == MazeStyle::kMixed) {
+    style = (DeriveSeed(seed, 0x571e) & 1) ? MazeStyle::kRooms : MazeStyle::kCorridors;
+  }
+  if (style == MazeStyle::kRooms) {
+    RoomMazeOptions rooms = options.rooms;
+    rooms.rows = options.rows;
+    rooms.cols = options.cols;
+    SPIRL_ASSIGN_OR_RETURN(MazeLayout layout, GenerateRoomMaze(rooms, seed));
+    PlaceStartGoal(options, seed, layout);
+    return layout;
   }
   std::mt19937_64 rng(seed);
   MazeLayout layout(options.rows, options.cols);
@@ -103,7 +169,7 @@ StatusOr<MazeLayout> GenerateMaze(const MazeGeneratorOptions& options, uint64_t 
   CarveLattice(layout, rng);
   AddLoops(layout, options.loop_probability, rng);
   OpenEdges(layout, options.edge_open_probability, rng);
-  if (options.place_start_goal) PlaceStartGoalFarApart(layout);
+  PlaceStartGoal(options, seed, layout);
   layout.set_name("random " + std::to_string(options.rows) + "x" + std::to_string(options.cols) +
                   " seed=" + std::to_string(seed));
   return layout;

@@ -10,7 +10,7 @@ namespace {
 TEST(MazeEnvConfigTest, EmptyConfigGivesTheTargetTaskDefaults) {
   auto env = MakeMazeEnv(proto::MazeEnvConfig());
   ASSERT_TRUE(env.ok()) << env.status().ToString();
-  EXPECT_EQ((*env)->layout().rows(), 40);
+  EXPECT_EQ((*env)->layout().rows(), 42);  // 40 x 40 inside the outer wall
   EXPECT_EQ((*env)->options().episode_length, 2000);
   EXPECT_EQ((*env)->options().goal_radius, 1.0);
   EXPECT_EQ((*env)->observation_spec().Find("walls")->size, 16);

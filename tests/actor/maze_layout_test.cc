@@ -109,13 +109,18 @@ TEST(BuiltinLayoutsTest, EveryBuiltinLayoutIsConnectedWithStartAndGoal) {
   }
 }
 
-TEST(BuiltinLayoutsTest, TargetIsFortyByFortyWithStartAndGoalFarApart) {
+TEST(BuiltinLayoutsTest, TargetIsFortyByFortyInsideItsWallWithStartAndGoalFarApart) {
   auto layout = BuiltinLayout("target40");
   ASSERT_TRUE(layout.ok());
-  EXPECT_EQ(layout->rows(), 40);
-  EXPECT_EQ(layout->cols(), 40);
+  EXPECT_EQ(layout->rows(), 42);
+  EXPECT_EQ(layout->cols(), 42);
   const int path = GridDistances(*layout, *layout->start()).At(*layout->goal());
-  EXPECT_GE(path, 80);  // far beyond what one 500-step dataset episode covers
+  EXPECT_GE(path, 38);  // beyond the dataset's start-goal distances (6..25 cells)
+
+  auto corridors = BuiltinLayout("corridors40");
+  ASSERT_TRUE(corridors.ok());
+  EXPECT_EQ(corridors->rows(), 40);
+  EXPECT_GE(GridDistances(*corridors, *corridors->start()).At(*corridors->goal()), 80);
 }
 
 TEST(BuiltinLayoutsTest, ResolvesNamesRandomSpecsAndRejectsUnknownNames) {

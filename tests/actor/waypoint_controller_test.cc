@@ -50,8 +50,8 @@ TEST(WaypointControllerTest, SolvesTheFortyByFortyTargetTaskWithinOneEpisode) {
     if (result.reward > 0 && first_reward_step < 0) first_reward_step = result.info.step;
   }
   EXPECT_TRUE(result.info.success);
-  EXPECT_GT(first_reward_step, 500);   // far apart: not reachable in a dataset-length episode
-  EXPECT_LT(first_reward_step, 1700);  // but well within the 2,000-step episode
+  EXPECT_GT(first_reward_step, 200);   // far apart: most of a dataset-length episode
+  EXPECT_LT(first_reward_step, 1000);  // and well within the 2,000-step episode
 }
 
 TEST(WaypointControllerTest, ActionIsTheClippedPdLawWithoutNoise) {
