@@ -12,6 +12,10 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-matplotlib python3-yaml
 )
+# Off-screen rendering (`spirl render-blocks`): libEGL with Mesa's EGL and software GL,
+# loaded at run time (dlopen), so the build itself needs none of them.
+RENDER_PACKAGES=(libegl1 libegl-mesa0 libgl1-mesa-dri)
+PACKAGES+=("${RENDER_PACKAGES[@]}")
 # Extra packages for one caller, e.g. EXTRA_PACKAGES="clang libclang-rt-14-dev" for the fuzzer.
 read -r -a extra <<< "${EXTRA_PACKAGES:-}"
 PACKAGES+=("${extra[@]}")

@@ -1,0 +1,162 @@
+// `spirl render-blocks`: a filmstrip PNG of one block-stacking episode, rendered off-screen
+// by MuJoCo (EGL, Mesa's software renderer): either an episode of a dataset (from its
+// observations, blocks drawn upright) or a fresh scripted pick-and-place episode (true
+// states, block angles included).
+
+#include <cstdio>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "actor/collect/block_stack/block_stack_collector.h"
+#include "actor/envs/block_stack/block_stack_renderer.h"
+#include "actor/envs/block_stack/tower_metrics.h"
+#include "actor/envs/seeding.h"
+#include "cli/command_registry.h"
+#include "common/dataset/dataset_reader.h"
+
+namespace spirl::cli {
+namespace {
+
+struct RenderFlags {
+  std::string out = "block_stack.png";
+  std::string dataset;
+  int64_t episode = 0;
+  uint64_t seed = 0;
+  double action_noise = 0.1;
+  int blocks = 5;
+  int frames = 8;
+  int columns = 4;
+  int width = 400;
+  int height = 220;
+};
+
+// Steps 0, ..., length - 1 spread evenly over `frames` pictures (first and last included).
+std::vector<int> FrameSteps(int length, int frames) {
+  std::vector<int> steps;
+  const int n = std::max(1, std::min(frames, length));
+  for (int k = 0; k < n; ++k)
+    steps.push_back(n == 1 ? 0 : static_cast<int>(int64_t(k) * (length - 1) / (n - 1)));
+  return steps;
+}
+
+std::string Label(int step, std::span<const float> obs, int num_blocks) {
+  std::vector<actor::BlockCentre> blocks(num_blocks);
+  for (int i = 0; i < num_blocks; ++i) blocks[i] = {obs[9 + 3 * i], obs[10 + 3 * i]};
+  const actor::TowerState tower = actor::ComputeTowerState(blocks, actor::TowerTolerances{});
+  return "t = " + std::to_string(step) + "   stacked " + std::to_string(tower.stacked_blocks);
+}
+
+int Fail(int code, const std::string& message) {
+  std::fprintf(stderr, "spirl render-blocks: %s\n", message.c_str());
+  return code;
+}
+
+int RunRender(const RenderFlags& flags) {
+  actor::BlockStackRenderOptions render_options;
+  render_options.width = flags.width;
+  render_options.height = flags.height;
+  std::vector<actor::RgbImage> frames;
+  if (!flags.dataset.empty()) {
+    auto reader = dataset::DatasetReader::Open(flags.dataset);
+    if (!reader.ok()) return Fail(kExitFailure, reader.status().ToString());
+    const dataset::DatasetHeader& header = (*reader)->header();
+    if (header.domain != "block_stack" || header.obs_dim < 11 || (header.obs_dim - 8) % 3 != 0)
+      return Fail(kExitUsage, flags.dataset + " is not a block_stack dataset");
+    const int num_blocks = (header.obs_dim - 8) / 3;
+    dataset::Episode episode;
+    for (int64_t k = 0; k <= flags.episode; ++k) {
+      auto more = (*reader)->Next(&episode);
+      if (!more.ok()) return Fail(kExitFailure, more.status().ToString());
+      if (!*more) return Fail(kExitUsage, "the dataset has only " + std::to_string(k) + " episodes");
+    }
+    auto renderer = actor::BlockStackRenderer::Create(actor::BlockStackEnv::ModelFor(num_blocks).get(),
+                                                      render_options);
+    if (!renderer.ok()) return Fail(kExitFailure, renderer.status().ToString());
+    for (int t : FrameSteps(episode.length(), flags.frames)) {
+      const auto obs = episode.observation(t, header.obs_dim);
+      frames.push_back((*renderer)->RenderObservation(obs, Label(t, obs, num_blocks)));
+    }
+  } else {
+    actor::BlockStackCollectOptions options;
+    options.seed = flags.seed;
+    options.policy.action_noise = flags.action_noise;
+    options.env.num_blocks = flags.blocks;
+    if (Status valid = actor::ValidateBlockStackCollectOptions(options); !valid.ok())
+      return Fail(kExitUsage, valid.ToString());
+    actor::BlockStackEnvOptions env_options = options.env;
+    env_options.episode_length = options.max_steps;
+    auto env = actor::BlockStackEnv::Create(env_options);
+    if (!env.ok()) return Fail(kExitUsage, env.status().ToString());
+    auto renderer = actor::BlockStackRenderer::Create((*env)->model(), render_options);
+    if (!renderer.ok()) return Fail(kExitFailure, renderer.status().ToString());
+    // The same episode as RunBlockStackEpisode(options, 0), recording every state.
+    const actor::BlockStackEpisodeResult result = actor::RunBlockStackEpisode(options, 0, **env);
+    const int length = result.episode.length();
+    std::vector<float> obs((*env)->observation_spec().dim);
+    (*env)->Reset(result.episode.seed, obs);
+    std::mt19937_64 rng(actor::DeriveSeed(result.episode.seed, 1));
+    actor::PickPlacePolicy policy(
+        actor::PickPlacePolicy::RandomPlan(flags.blocks, options.min_tower_height,
+                                           options.max_tower_height, rng),
+        options.policy);
+    const std::vector<int> steps = FrameSteps(length + 1, flags.frames);
+    size_t next = 0;
+    const int nq = (*env)->model()->nq;
+    for (int t = 0; t <= length && next < steps.size(); ++t) {
+      if (t == steps[next]) {
+        (*env)->WriteObservation(obs);
+        frames.push_back((*renderer)->RenderQpos(
+            std::span<const double>((*env)->data()->qpos, nq), Label(t, obs, flags.blocks)));
+        ++next;
+      }
+      if (t == length) break;
+      float action[3];
+      policy.Act(**env, rng, action);
+      (*env)->Step(action, obs);
+    }
+    std::fprintf(stderr, "render-blocks: scripted episode of %d steps, %d of %d towers built\n",
+                 length, result.towers_built, result.towers_attempted);
+  }
+  if (Status written = actor::WritePng(flags.out, actor::Filmstrip(frames, flags.columns));
+      !written.ok()) {
+    return Fail(kExitFailure, written.ToString());
+  }
+  std::printf("{\"out\":\"%s\",\"frames\":%zu}\n", flags.out.c_str(), frames.size());
+  return kExitOk;
+}
+
+std::function<int()> SetupRender(CLI::App* app) {
+  auto flags = std::make_shared<RenderFlags>();
+  app->add_option("--out,-o", flags->out, "PNG file to write")->capture_default_str();
+  app->add_option("--dataset", flags->dataset,
+                  "Render an episode of this block_stack dataset (else a scripted episode)");
+  app->add_option("--episode", flags->episode, "Dataset episode index")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app->add_option("--seed", flags->seed, "Scripted episode: collection seed (episode 0)")
+      ->capture_default_str();
+  app->add_option("--action-noise", flags->action_noise, "Scripted episode: action noise")
+      ->capture_default_str();
+  app->add_option("--blocks", flags->blocks, "Scripted episode: number of blocks")
+      ->check(CLI::Range(2, 11))
+      ->capture_default_str();
+  app->add_option("--frames", flags->frames, "Pictures in the filmstrip")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
+  app->add_option("--columns", flags->columns, "Pictures per filmstrip row")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
+  app->add_option("--width", flags->width, "Picture width (pixels)")->capture_default_str();
+  app->add_option("--height", flags->height, "Picture height (pixels)")->capture_default_str();
+  return [flags] { return RunRender(*flags); };
+}
+
+}  // namespace
+
+SPIRL_REGISTER_COMMAND(render_blocks, "render-blocks",
+                       "Filmstrip PNG of a block-stacking episode (MuJoCo off-screen, EGL)", 46,
+                       SetupRender);
+
+}  // namespace spirl::cli
