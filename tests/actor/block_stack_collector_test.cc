@@ -125,7 +125,7 @@ TEST(BlockStackCollectorTest, CollectCommandWritesTheDatasetAndReportsTheTowerSu
   const std::string data = dir->File("b.spirlds");
   std::string out;
   ASSERT_EQ(RunCommand(std::string(SPIRL_BINARY) + " collect --domain block_stack " +
-                           SPIRL_SOURCE_DIR + "/deploy/configs/block_stack_collect.pbtxt -n 4 -o " +
+                           SPIRL_SOURCE_DIR + "/deploy/configs/block_stack/block_stack_collect.pbtxt -n 4 -o " +
                            data + " 2>/dev/null",
                        &out),
             0);
