@@ -69,10 +69,11 @@ int RunRender(const RenderFlags& flags) {
     for (int64_t k = 0; k <= flags.episode; ++k) {
       auto more = (*reader)->Next(&episode);
       if (!more.ok()) return Fail(kExitFailure, more.status().ToString());
-      if (!*more) return Fail(kExitUsage, "the dataset has only " + std::to_string(k) + " episodes");
+      if (!*more)
+        return Fail(kExitUsage, "the dataset has only " + std::to_string(k) + " episodes");
     }
-    auto renderer = actor::BlockStackRenderer::Create(actor::BlockStackEnv::ModelFor(num_blocks).get(),
-                                                      render_options);
+    auto renderer = actor::BlockStackRenderer::Create(
+        actor::BlockStackEnv::ModelFor(num_blocks).get(), render_options);
     if (!renderer.ok()) return Fail(kExitFailure, renderer.status().ToString());
     for (int t : FrameSteps(episode.length(), flags.frames)) {
       const auto obs = episode.observation(t, header.obs_dim);
@@ -107,8 +108,8 @@ int RunRender(const RenderFlags& flags) {
     for (int t = 0; t <= length && next < steps.size(); ++t) {
       if (t == steps[next]) {
         (*env)->WriteObservation(obs);
-        frames.push_back((*renderer)->RenderQpos(
-            std::span<const double>((*env)->data()->qpos, nq), Label(t, obs, flags.blocks)));
+        frames.push_back((*renderer)->RenderQpos(std::span<const double>((*env)->data()->qpos, nq),
+                                                 Label(t, obs, flags.blocks)));
         ++next;
       }
       if (t == length) break;

@@ -103,9 +103,8 @@ TEST(BlockStackCollectorTest, RejectsInvalidOptionsNamingTheField) {
   EXPECT_FALSE(ValidateBlockStackCollectOptions(options).ok());
   options = Small(1, 1);
   options.policy.action_noise = -0.1;
-  EXPECT_FALSE(CollectBlockStackEpisodes(options, [](const dataset::Episode&) {
-                 return OkStatus();
-               }).ok());
+  EXPECT_FALSE(
+      CollectBlockStackEpisodes(options, [](const dataset::Episode&) { return OkStatus(); }).ok());
 }
 
 int RunCommand(const std::string& command, std::string* out) {
@@ -124,11 +123,12 @@ TEST(BlockStackCollectorTest, CollectCommandWritesTheDatasetAndReportsTheTowerSu
   ASSERT_TRUE(dir.ok());
   const std::string data = dir->File("b.spirlds");
   std::string out;
-  ASSERT_EQ(RunCommand(std::string(SPIRL_BINARY) + " collect --domain block_stack " +
-                           SPIRL_SOURCE_DIR + "/deploy/configs/block_stack/block_stack_collect.pbtxt -n 4 -o " +
-                           data + " 2>/dev/null",
-                       &out),
-            0);
+  ASSERT_EQ(
+      RunCommand(std::string(SPIRL_BINARY) + " collect --domain block_stack " + SPIRL_SOURCE_DIR +
+                     "/deploy/configs/block_stack/block_stack_collect.pbtxt -n 4 -o " + data +
+                     " 2>/dev/null",
+                 &out),
+      0);
   EXPECT_NE(out.find("\"episodes\":4,"), std::string::npos) << out;
   EXPECT_NE(out.find("\"tower_success_rate\":"), std::string::npos) << out;
   EXPECT_TRUE(std::filesystem::exists(data));

@@ -31,8 +31,8 @@ TEST(BlockStackEnvTest, ObservationHasThePapersLayoutWith41DimensionsForElevenBl
   EXPECT_EQ(env->action_spec().dim, 3);
   std::vector<float> obs(41);
   env->Reset(0, obs);
-  EXPECT_FLOAT_EQ(obs[1], 0.0f);   // gripper y
-  EXPECT_FLOAT_EQ(obs[2], 0.3f);   // gripper z
+  EXPECT_FLOAT_EQ(obs[1], 0.0f);      // gripper y
+  EXPECT_FLOAT_EQ(obs[2], 0.3f);      // gripper z
   EXPECT_NEAR(obs[7], 0.094f, 1e-6);  // open fingers: 4 mm + 2 x 45 mm
   for (int i = 0; i < 11; ++i) {
     EXPECT_EQ(obs[8 + 3 * i], 0.0f) << "block " << i << " x";

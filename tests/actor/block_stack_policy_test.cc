@@ -1,12 +1,11 @@
 // PickPlacePolicy: builds a planned tower in a hand-made scene, and mostly succeeds under
 // the collection's action noise.
-#include "actor/collect/block_stack/pick_place_policy.h"
-
 #include <gtest/gtest.h>
 
 #include <set>
 
 #include "actor/collect/block_stack/block_stack_collector.h"
+#include "actor/collect/block_stack/pick_place_policy.h"
 
 namespace spirl::actor {
 namespace {

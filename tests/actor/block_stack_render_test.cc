@@ -1,12 +1,11 @@
 // Block-stacking pictures: PNG encoding, and MuJoCo's off-screen renderer in an EGL context
 // (skipped, with the reason, where no off-screen GL context can be made).
-#include "actor/envs/block_stack/block_stack_renderer.h"
-
 #include <gtest/gtest.h>
 
 #include <cstdlib>
 
 #include "actor/envs/block_stack/block_stack_env.h"
+#include "actor/envs/block_stack/block_stack_renderer.h"
 
 namespace spirl::actor {
 namespace {
@@ -36,9 +35,9 @@ TEST(BlockStackRenderTest, FilmstripPlacesFramesInRowsAndColumns) {
   EXPECT_EQ(strip.width, 3 * 10 + 2 * 2);
   EXPECT_EQ(strip.height, 2 * 6 + 2);
   EXPECT_EQ(strip.at(0, 0)[0], 0);
-  EXPECT_EQ(strip.at(12, 0)[0], 40);    // second frame
-  EXPECT_EQ(strip.at(12, 8)[0], 160);   // fifth frame: second row, second column
-  EXPECT_EQ(strip.at(10, 0)[0], 255);   // the white gap
+  EXPECT_EQ(strip.at(12, 0)[0], 40);   // second frame
+  EXPECT_EQ(strip.at(12, 8)[0], 160);  // fifth frame: second row, second column
+  EXPECT_EQ(strip.at(10, 0)[0], 255);  // the white gap
 }
 
 double MeanAbsDifference(const RgbImage& a, const RgbImage& b) {
@@ -64,7 +63,9 @@ TEST(BlockStackRenderTest, RendersATowerAboveTheRowAndObservationsLikeStates) {
   std::vector<float> obs(41);
   env->Reset(0, obs);
   auto renderer = BlockStackRenderer::Create(env->model());
-  if (!renderer.ok()) GTEST_SKIP() << "no off-screen GL here: " << renderer.status().ToString();
+  if (!renderer.ok()) {
+    GTEST_SKIP() << "no off-screen GL here: " << renderer.status().ToString();
+  }
   const RgbImage row = (*renderer)->Render(*env->data());
   ASSERT_EQ(row.width, 400);
   ASSERT_EQ(row.height, 220);
@@ -79,8 +80,10 @@ TEST(BlockStackRenderTest, RendersATowerAboveTheRowAndObservationsLikeStates) {
   EXPECT_LT(MeanAbsDifference((*renderer)->RenderObservation(obs), tower), 0.5);
   std::vector<double> qpos(env->data()->qpos, env->data()->qpos + env->model()->nq);
   EXPECT_LT(MeanAbsDifference((*renderer)->RenderQpos(qpos), tower), 0.5);
-  if (const char* dir = std::getenv("SPIRL_TEST_PICTURES"))
-    EXPECT_TRUE(WritePng(std::string(dir) + "/block_stack_tower.png", Filmstrip({row, tower}, 2)).ok());
+  if (const char* dir = std::getenv("SPIRL_TEST_PICTURES")) {
+    EXPECT_TRUE(
+        WritePng(std::string(dir) + "/block_stack_tower.png", Filmstrip({row, tower}, 2)).ok());
+  }
 }
 
 }  // namespace

@@ -25,8 +25,8 @@ std::string BlockStackCollectOutput(const proto::BlockStackCollectConfig& config
   return config.out().empty() ? "data/block_stack.spirlds" : config.out();
 }
 
-proto::BlockStackCollectConfig BlockStackCollectConfigFromOptions(
-    const BlockStackCollectOptions& o, const std::string& out) {
+proto::BlockStackCollectConfig BlockStackCollectConfigFromOptions(const BlockStackCollectOptions& o,
+                                                                  const std::string& out) {
   proto::BlockStackCollectConfig c;
   c.set_out(out);
   c.set_episodes(static_cast<uint64_t>(o.num_episodes));

@@ -14,7 +14,7 @@
 namespace spirl::actor {
 namespace {
 
-constexpr int64_t kChunkEpisodes = 16;     // episodes a worker runs per claim
+constexpr int64_t kChunkEpisodes = 16;      // episodes a worker runs per claim
 constexpr int64_t kLookaheadPerWorker = 3;  // chunks a worker may run ahead of the sink
 
 BlockStackEnvOptions EnvOptions(const BlockStackCollectOptions& options) {
@@ -81,8 +81,8 @@ Status ValidateBlockStackCollectOptions(const BlockStackCollectOptions& o) {
   return ValidateBlockStackEnvOptions(EnvOptions(o));
 }
 
-BlockStackEpisodeResult RunBlockStackEpisode(const BlockStackCollectOptions& options,
-                                             int64_t index, BlockStackEnv& env) {
+BlockStackEpisodeResult RunBlockStackEpisode(const BlockStackCollectOptions& options, int64_t index,
+                                             BlockStackEnv& env) {
   const uint64_t scene_seed = DeriveSeed(options.seed, static_cast<uint64_t>(index));
   const int obs_dim = env.observation_spec().dim;
   std::vector<float> obs(obs_dim);
@@ -113,8 +113,8 @@ BlockStackEpisodeResult RunBlockStackEpisode(const BlockStackCollectOptions& opt
   out.towers_built = policy.towers_built();
   out.towers_failed = policy.towers_failed();
   out.placements = policy.placements_done();
-  episode.success = out.complete_plan && out.towers_built == out.towers_attempted &&
-                    out.towers_built > 0;
+  episode.success =
+      out.complete_plan && out.towers_built == out.towers_attempted && out.towers_built > 0;
   return out;
 }
 
@@ -133,8 +133,7 @@ dataset::DatasetHeader BlockStackDatasetHeader(const BlockStackCollectOptions& o
        << " episodes=" << options.num_episodes << " max_steps=" << options.max_steps
        << " tower_height=" << options.min_tower_height << ".." << options.max_tower_height
        << " action_noise=" << options.policy.action_noise << " frame_skip=" << e.frame_skip
-       << " action_scale=" << e.action_scale
-       << " placement_half_width=" << e.placement_half_width
+       << " action_scale=" << e.action_scale << " placement_half_width=" << e.placement_half_width
        << " min_block_gap=" << e.min_block_gap << " layout_id=scene_seed";
   header.generator = line.str();
   return header;

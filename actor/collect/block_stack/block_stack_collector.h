@@ -69,8 +69,8 @@ Status ValidateBlockStackCollectOptions(const BlockStackCollectOptions& options)
 
 // Runs episode `index` of a collection on `env` (made from options.env with
 // episode_length = max_steps); deterministic in (options, index).
-BlockStackEpisodeResult RunBlockStackEpisode(const BlockStackCollectOptions& options,
-                                             int64_t index, BlockStackEnv& env);
+BlockStackEpisodeResult RunBlockStackEpisode(const BlockStackCollectOptions& options, int64_t index,
+                                             BlockStackEnv& env);
 
 // The dataset header: domain "block_stack", the observation parts, a generator line with
 // every setting. An episode's layout_id and seed are both its scene seed.

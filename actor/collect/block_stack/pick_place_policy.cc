@@ -74,8 +74,8 @@ void PickPlacePolicy::FinishPlacement(const BlockStackEnv& env, bool ok) {
     // The tower counts as built when every block still rests on the one below.
     bool standing = true;
     for (size_t k = 1; k < blocks.size(); ++k) {
-      standing = standing &&
-                 RestsOn(env.block(blocks[k]), env.block(blocks[k - 1]), env.tolerances());
+      standing =
+          standing && RestsOn(env.block(blocks[k]), env.block(blocks[k - 1]), env.tolerances());
     }
     ++(standing ? built_ : failed_);
   } else {
@@ -182,11 +182,12 @@ void PickPlacePolicy::Act(const BlockStackEnv& env, std::mt19937_64& rng, float*
   const double scale = env.options().action_scale;
   const double ay = (ty - gy - options_.velocity_gain * vy) / scale;
   const double az = (tz - gz - options_.velocity_gain * vz) / scale;
-  action[0] = static_cast<float>(std::clamp(std::clamp(ay, -limit, limit) +
-                                                options_.action_noise * Gaussian(rng), -1.0, 1.0));
-  action[1] = static_cast<float>(std::clamp(std::clamp(az, -limit, limit) +
-                                                options_.action_noise * Gaussian(rng), -1.0, 1.0));
-  action[2] = static_cast<float>(std::clamp(grip + options_.action_noise * Gaussian(rng), -1.0, 1.0));
+  action[0] = static_cast<float>(
+      std::clamp(std::clamp(ay, -limit, limit) + options_.action_noise * Gaussian(rng), -1.0, 1.0));
+  action[1] = static_cast<float>(
+      std::clamp(std::clamp(az, -limit, limit) + options_.action_noise * Gaussian(rng), -1.0, 1.0));
+  action[2] =
+      static_cast<float>(std::clamp(grip + options_.action_noise * Gaussian(rng), -1.0, 1.0));
 }
 
 }  // namespace spirl::actor

@@ -20,16 +20,16 @@ struct TowerPlan {
 
 // Settings of the scripted policy.
 struct PickPlaceOptions {
-  double action_noise = 0.1;     // Gaussian std added to each action component
+  double action_noise = 0.1;       // Gaussian std added to each action component
   double travel_clearance = 0.04;  // carried block's bottom above the highest block top
-  double grasp_depth = 0.015;    // fingertips this far below the block centre when closing
-  double release_gap = 0.004;    // carried block's bottom above the tower top when opening
-  double slow_zone = 0.04;       // within this distance of a descent target ...
-  double slow_speed = 0.35;      // ... actions are limited to this magnitude
-  double velocity_gain = 0.01;   // s: damping term of the position controller
+  double grasp_depth = 0.015;      // fingertips this far below the block centre when closing
+  double release_gap = 0.004;      // carried block's bottom above the tower top when opening
+  double slow_zone = 0.04;         // within this distance of a descent target ...
+  double slow_speed = 0.35;        // ... actions are limited to this magnitude
+  double velocity_gain = 0.01;     // s: damping term of the position controller
   int close_steps = 8;
   int open_steps = 6;
-  int phase_timeout = 60;        // steps one phase may take before the placement fails
+  int phase_timeout = 60;  // steps one phase may take before the placement fails
 };
 
 // Outcome of a finished tower.
@@ -57,15 +57,25 @@ class PickPlacePolicy {
   int placements_done() const { return placements_; }  // blocks put down where planned
 
  private:
-  enum class Phase { kRise, kOverBlock, kDescend, kClose, kLift, kOverTower, kLower, kOpen, kRetreat };
+  enum class Phase {
+    kRise,
+    kOverBlock,
+    kDescend,
+    kClose,
+    kLift,
+    kOverTower,
+    kLower,
+    kOpen,
+    kRetreat
+  };
   void Enter(Phase phase);
   void FinishPlacement(const BlockStackEnv& env, bool ok);
   double TravelHeight(const BlockStackEnv& env) const;
 
   std::vector<TowerPlan> plan_;
   PickPlaceOptions options_;
-  int tower_ = 0;     // index into plan_
-  int level_ = 1;     // placing plan_[tower_].blocks[level_] onto blocks[level_ - 1]
+  int tower_ = 0;  // index into plan_
+  int level_ = 1;  // placing plan_[tower_].blocks[level_] onto blocks[level_ - 1]
   Phase phase_ = Phase::kRise;
   int phase_steps_ = 0;
   double hold_y_ = 0.0;  // where kClose / kOpen hold the gripper

@@ -21,7 +21,8 @@ constexpr double kMaxSpeed = 300.0;
 Status ValidateBlockStackEnvOptions(const BlockStackEnvOptions& o) {
   if (o.num_blocks < 1 || o.num_blocks > 64)
     return InvalidArgumentError("block_stack num_blocks must be in [1, 64]");
-  if (o.episode_length <= 0) return InvalidArgumentError("block_stack episode_length must be positive");
+  if (o.episode_length <= 0)
+    return InvalidArgumentError("block_stack episode_length must be positive");
   if (o.frame_skip < 1 || o.frame_skip > 1000)
     return InvalidArgumentError("block_stack frame_skip must be in [1, 1000]");
   if (!(o.action_scale > 0.0 && o.action_scale <= 0.2))
@@ -85,7 +86,8 @@ StatusOr<std::unique_ptr<BlockStackEnv>> BlockStackEnv::Create(const BlockStackE
     SPIRL_ASSIGN_OR_RETURN(model, CompileMjcf(BuildBlockStackMjcf(m)));
   }
   if (model == nullptr) model = ModelFor(options.num_blocks);
-  if (mj_name2id(model.get(), mjOBJ_JOINT, (BlockName(options.num_blocks - 1) + "_y").c_str()) < 0 ||
+  if (mj_name2id(model.get(), mjOBJ_JOINT, (BlockName(options.num_blocks - 1) + "_y").c_str()) <
+          0 ||
       mj_name2id(model.get(), mjOBJ_JOINT, (BlockName(options.num_blocks) + "_y").c_str()) >= 0) {
     return InvalidArgumentError("block_stack model does not have num_blocks = " +
                                 std::to_string(options.num_blocks) + " blocks");
@@ -197,9 +199,11 @@ StepResult BlockStackEnv::Step(std::span<const float> action, std::span<float> o
   SPIRL_CHECK(!done_, "BlockStackEnv::Step after the episode ended");
   SPIRL_CHECK(action.size() >= 3, "block_stack action needs 3 values");
   double a[3];
-  for (int i = 0; i < 3; ++i) a[i] = std::isfinite(action[i]) ? std::clamp(action[i], -1.0f, 1.0f) : 0.0f;
+  for (int i = 0; i < 3; ++i)
+    a[i] = std::isfinite(action[i]) ? std::clamp(action[i], -1.0f, 1.0f) : 0.0f;
   const double y_limit = options_.wall_y - (kFingerInnerGap / 2 + kFingerTravel + kFingerThickness);
-  data_->ctrl[kActuatorY] = std::clamp(gripper_y() + options_.action_scale * a[0], -y_limit, y_limit);
+  data_->ctrl[kActuatorY] =
+      std::clamp(gripper_y() + options_.action_scale * a[0], -y_limit, y_limit);
   data_->ctrl[kActuatorZ] =
       std::clamp(gripper_z() + options_.action_scale * a[1], kGripperMinZ, kGripperMaxZ);
   data_->ctrl[kActuatorFingers] = 0.9 * kFingerTravel * (1.0 - a[2]) / 2;

@@ -2,8 +2,7 @@
 
 namespace spirl::actor {
 
-StatusOr<BlockStackEnvOptions> BlockStackEnvOptionsFromConfig(
-    const proto::BlockStackEnvConfig& c) {
+StatusOr<BlockStackEnvOptions> BlockStackEnvOptionsFromConfig(const proto::BlockStackEnvConfig& c) {
   BlockStackEnvOptions o;
   if (c.num_blocks() > 0) o.num_blocks = static_cast<int>(c.num_blocks());
   if (c.episode_length() > 0) o.episode_length = static_cast<int>(c.episode_length());

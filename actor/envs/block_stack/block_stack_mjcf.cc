@@ -43,9 +43,9 @@ std::string BuildBlockStackMjcf(const BlockStackModelOptions& o) {
     x << "      <body name=\"" << joint << "\" pos=\"0 " << sign * finger_y << " 0\">\n"
       << "        <joint name=\"" << joint << "\" type=\"slide\" axis=\"0 " << sign
       << " 0\" limited=\"true\" range=\"0 " << kFingerTravel << "\" damping=\"2\"/>\n"
-      << "        <geom name=\"" << geom << "\" type=\"box\" size=\"0.025 "
-      << kFingerThickness / 2 << " " << finger_half_len << "\" pos=\"0 0 "
-      << -(0.01 + finger_half_len) << "\" mass=\"0.05\" friction=\"2 0.005 0.0001\" "
+      << "        <geom name=\"" << geom << "\" type=\"box\" size=\"0.025 " << kFingerThickness / 2
+      << " " << finger_half_len << "\" pos=\"0 0 " << -(0.01 + finger_half_len)
+      << "\" mass=\"0.05\" friction=\"2 0.005 0.0001\" "
       << "rgba=\"0.3 0.3 0.8 1\"/>\n"
       << "      </body>\n";
   }

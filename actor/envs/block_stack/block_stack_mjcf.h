@@ -16,9 +16,9 @@ namespace spirl::actor {
 // Geometry of the scene; every length in metres.
 struct BlockStackModelOptions {
   int num_blocks = 11;
-  double block_size = 0.05;   // cube edge
-  double block_mass = 0.1;    // kg
-  double wall_y = 0.8;        // side walls' inner faces at y = +-wall_y
+  double block_size = 0.05;  // cube edge
+  double block_mass = 0.1;   // kg
+  double wall_y = 0.8;       // side walls' inner faces at y = +-wall_y
   double timestep = 0.002;
 };
 

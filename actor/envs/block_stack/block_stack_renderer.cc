@@ -69,8 +69,8 @@ BlockStackRenderer::~BlockStackRenderer() {
 
 RgbImage BlockStackRenderer::Render(const mjData& data, const std::string& label) {
   const mjrRect viewport = {0, 0, options_.width, options_.height};
-  mjv_updateScene(model_.get(), const_cast<mjData*>(&data), &visual_, nullptr, &camera_,
-                  mjCAT_ALL, &scene_);
+  mjv_updateScene(model_.get(), const_cast<mjData*>(&data), &visual_, nullptr, &camera_, mjCAT_ALL,
+                  &scene_);
   mjr_setBuffer(mjFB_OFFSCREEN, &context_);
   mjr_render(viewport, &scene_, &context_);
   if (!label.empty())
@@ -85,7 +85,8 @@ RgbImage BlockStackRenderer::Render(const mjData& data, const std::string& label
   return image;
 }
 
-RgbImage BlockStackRenderer::RenderObservation(std::span<const float> obs, const std::string& label) {
+RgbImage BlockStackRenderer::RenderObservation(std::span<const float> obs,
+                                               const std::string& label) {
   const int n = static_cast<int>(block_qpos_.size());
   SPIRL_CHECK(obs.size() >= static_cast<size_t>(8 + 3 * n), "observation too short for the model");
   mjData* d = scratch_.get();

@@ -4,12 +4,12 @@
 // and filmstrips of frames. Threading: a renderer owns a GL context current on the thread
 // that created it; use it from that thread only.
 
+#include <mujoco/mujoco.h>
+
 #include <memory>
 #include <span>
 #include <string>
 #include <vector>
-
-#include <mujoco/mujoco.h>
 
 #include "actor/envs/block_stack/egl_context.h"
 #include "actor/envs/block_stack/png_image.h"
@@ -23,7 +23,7 @@ struct BlockStackRenderOptions {
   int width = 400;
   int height = 220;
   double lookat_z = 0.25;
-  double distance = 1.15;  // fits the walls at y = +-0.8 at this aspect ratio
+  double distance = 1.15;   // fits the walls at y = +-0.8 at this aspect ratio
   double elevation = -5.0;  // degrees
 };
 

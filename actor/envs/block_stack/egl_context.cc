@@ -48,22 +48,26 @@ StatusOr<std::unique_ptr<EglContext>> EglContext::Create() {
   impl->library = dlopen("libEGL.so.1", RTLD_NOW | RTLD_GLOBAL);
   if (impl->library == nullptr)
     return UnavailableError(std::string("off-screen rendering needs libEGL.so.1: ") + dlerror());
-  auto get_proc = reinterpret_cast<void* (*)(const char*)>(dlsym(impl->library, "eglGetProcAddress"));
+  auto get_proc =
+      reinterpret_cast<void* (*)(const char*)>(dlsym(impl->library, "eglGetProcAddress"));
   auto sym = [&](const char* name) -> void* {
     void* p = dlsym(impl->library, name);
     return p != nullptr || get_proc == nullptr ? p : get_proc(name);
   };
   auto get_platform_display = reinterpret_cast<EGLDisplay (*)(EGLenum, void*, const intptr_t*)>(
       sym("eglGetPlatformDisplay"));
-  auto initialize = reinterpret_cast<EGLBoolean (*)(EGLDisplay, EGLint*, EGLint*)>(sym("eglInitialize"));
-  auto choose_config = reinterpret_cast<EGLBoolean (*)(EGLDisplay, const EGLint*, EGLConfig*, EGLint, EGLint*)>(
-      sym("eglChooseConfig"));
+  auto initialize =
+      reinterpret_cast<EGLBoolean (*)(EGLDisplay, EGLint*, EGLint*)>(sym("eglInitialize"));
+  auto choose_config =
+      reinterpret_cast<EGLBoolean (*)(EGLDisplay, const EGLint*, EGLConfig*, EGLint, EGLint*)>(
+          sym("eglChooseConfig"));
   auto bind_api = reinterpret_cast<EGLBoolean (*)(EGLenum)>(sym("eglBindAPI"));
-  auto create_context = reinterpret_cast<EGLContextHandle (*)(EGLDisplay, EGLConfig, EGLContextHandle, const EGLint*)>(
-      sym("eglCreateContext"));
+  auto create_context = reinterpret_cast<EGLContextHandle (*)(
+      EGLDisplay, EGLConfig, EGLContextHandle, const EGLint*)>(sym("eglCreateContext"));
   auto get_error = reinterpret_cast<EGLint (*)()>(sym("eglGetError"));
   impl->terminate = reinterpret_cast<EGLBoolean (*)(EGLDisplay)>(sym("eglTerminate"));
-  impl->destroy_context = reinterpret_cast<EGLBoolean (*)(EGLDisplay, EGLContextHandle)>(sym("eglDestroyContext"));
+  impl->destroy_context =
+      reinterpret_cast<EGLBoolean (*)(EGLDisplay, EGLContextHandle)>(sym("eglDestroyContext"));
   impl->make_current = reinterpret_cast<EGLBoolean (*)(EGLDisplay, void*, void*, EGLContextHandle)>(
       sym("eglMakeCurrent"));
   if (!get_platform_display || !initialize || !choose_config || !bind_api || !create_context ||
@@ -73,17 +77,18 @@ StatusOr<std::unique_ptr<EglContext>> EglContext::Create() {
   auto fail = [&](const char* step) {
     char code[16];
     std::snprintf(code, sizeof(code), "0x%x", static_cast<unsigned>(get_error()));
-    return UnavailableError(std::string("EGL off-screen context: ") + step + " failed (" + code + ")");
+    return UnavailableError(std::string("EGL off-screen context: ") + step + " failed (" + code +
+                            ")");
   };
   EGLDisplay display = get_platform_display(kPlatformSurfacelessMesa, nullptr, nullptr);
   if (display == nullptr) return fail("surfaceless display (Mesa's EGL_MESA_platform_surfaceless)");
   EGLint major = 0, minor = 0;
   if (!initialize(display, &major, &minor)) return fail("eglInitialize");
   impl->display = display;
-  const EGLint attributes[] = {kRedSize,  8, kGreenSize,   8, kBlueSize,       8,
-                               kAlphaSize, 8, kDepthSize,  24, kStencilSize,    8,
-                               kRenderableType, kOpenGlBit, kSurfaceType,    kPbufferBit,
-                               kNone};
+  const EGLint attributes[] = {
+      kRedSize,        8,          kGreenSize,   8,           kBlueSize,    8,
+      kAlphaSize,      8,          kDepthSize,   24,          kStencilSize, 8,
+      kRenderableType, kOpenGlBit, kSurfaceType, kPbufferBit, kNone};
   EGLConfig config = nullptr;
   EGLint count = 0;
   if (!choose_config(display, attributes, &config, 1, &count) || count < 1)

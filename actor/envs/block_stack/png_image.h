@@ -18,7 +18,8 @@ struct RgbImage {
   std::vector<uint8_t> pixels;  // width * height * 3
 
   RgbImage() = default;
-  RgbImage(int w, int h, uint8_t fill = 255) : width(w), height(h), pixels(size_t(w) * h * 3, fill) {}
+  RgbImage(int w, int h, uint8_t fill = 255)
+      : width(w), height(h), pixels(size_t(w) * h * 3, fill) {}
   uint8_t* at(int x, int y) { return &pixels[(size_t(y) * width + x) * 3]; }
   const uint8_t* at(int x, int y) const { return &pixels[(size_t(y) * width + x) * 3]; }
 };

@@ -5,9 +5,7 @@
 
 namespace spirl::actor {
 
-double LiftHeight(const BlockCentre& b, const TowerTolerances& t) {
-  return b.z - t.block_size / 2;
-}
+double LiftHeight(const BlockCentre& b, const TowerTolerances& t) { return b.z - t.block_size / 2; }
 
 bool RestsOn(const BlockCentre& top, const BlockCentre& bottom, const TowerTolerances& t) {
   return std::abs(top.y - bottom.y) < t.rest_overlap * t.block_size &&
