@@ -2,6 +2,7 @@
 // (skipped, with the reason, where no off-screen GL context can be made).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 
 #include "actor/envs/block_stack/block_stack_env.h"
@@ -46,13 +47,14 @@ double MeanAbsDifference(const RgbImage& a, const RgbImage& b) {
   return sum / a.pixels.size();
 }
 
-// Pixels clearly red (the blocks' colour) in the column x0..x1.
-int RedPixels(const RgbImage& image, int x0, int x1) {
+// Strongly coloured pixels (blocks; the table and walls are greyish) in the column x0..x1.
+int BlockPixels(const RgbImage& image, int x0, int x1) {
   int count = 0;
   for (int y = 0; y < image.height; ++y) {
     for (int x = x0; x < x1; ++x) {
       const uint8_t* p = image.at(x, y);
-      count += p[0] > 150 && p[1] < 120 && p[2] < 120;
+      const int hi = std::max({p[0], p[1], p[2]}), lo = std::min({p[0], p[1], p[2]});
+      count += hi - lo > 80;
     }
   }
   return count;
@@ -66,6 +68,7 @@ TEST(BlockStackRenderTest, RendersATowerAboveTheRowAndObservationsLikeStates) {
   if (!renderer.ok()) {
     GTEST_SKIP() << "no off-screen GL here: " << renderer.status().ToString();
   }
+  env->PlaceGripper(0.5, 0.5, 0.094);  // out of the centre column
   const RgbImage row = (*renderer)->Render(*env->data());
   ASSERT_EQ(row.width, 400);
   ASSERT_EQ(row.height, 220);
@@ -73,8 +76,8 @@ TEST(BlockStackRenderTest, RendersATowerAboveTheRowAndObservationsLikeStates) {
   env->PlaceBlock(1, 0.0, 0.125);
   const RgbImage tower = (*renderer)->Render(*env->data());
   const int centre0 = 400 / 2 - 15, centre1 = 400 / 2 + 15;
-  EXPECT_GT(RedPixels(row, centre0, centre1), 20) << "block 5 is visible";
-  EXPECT_GT(RedPixels(tower, centre0, centre1), 2.5 * RedPixels(row, centre0, centre1))
+  EXPECT_GT(BlockPixels(row, centre0, centre1), 20) << "block 5 is visible";
+  EXPECT_GT(BlockPixels(tower, centre0, centre1), 2.5 * BlockPixels(row, centre0, centre1))
       << "three blocks stacked in the centre";
   env->WriteObservation(obs);
   EXPECT_LT(MeanAbsDifference((*renderer)->RenderObservation(obs), tower), 0.5);

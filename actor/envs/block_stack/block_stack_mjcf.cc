@@ -4,6 +4,12 @@
 
 namespace spirl::actor {
 
+namespace {
+// Distinct block colours (pictures only; the physics ignores them).
+constexpr const char* kBlockColours[5] = {"0.9 0.25 0.2", "0.95 0.7 0.1", "0.2 0.7 0.3",
+                                          "0.6 0.3 0.8", "0.2 0.75 0.85"};
+}  // namespace
+
 std::string BlockName(int i) { return "block" + std::to_string(i); }
 
 std::string BuildBlockStackMjcf(const BlockStackModelOptions& o) {
@@ -57,7 +63,7 @@ std::string BuildBlockStackMjcf(const BlockStackModelOptions& o) {
       << "      <joint name=\"" << name << "_z\" type=\"slide\" axis=\"0 0 1\"/>\n"
       << "      <joint name=\"" << name << "_a\" type=\"hinge\" axis=\"1 0 0\"/>\n"
       << "      <geom name=\"" << name << "\" type=\"box\" size=\"" << h << " " << h << " " << h
-      << "\" mass=\"" << o.block_mass << "\" rgba=\"0.9 0.3 0.2 1\"/>\n"
+      << "\" mass=\"" << o.block_mass << "\" rgba=\"" << kBlockColours[i % 5] << " 1\"/>\n"
       << "    </body>\n";
   }
   x << "  </worldbody>\n"
