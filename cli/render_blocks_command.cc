@@ -1,7 +1,7 @@
-// `spirl render-blocks`: a filmstrip PNG of one block-stacking episode, rendered off-screen
-// by MuJoCo (EGL, Mesa's software renderer): either an episode of a dataset (from its
-// observations, blocks drawn upright) or a fresh scripted pick-and-place episode (true
-// states, block angles included).
+// `spirl render-blocks`: a filmstrip PNG (and optionally an animated GIF) of one
+// block-stacking episode, rendered off-screen by MuJoCo (EGL, Mesa's software renderer):
+// either an episode of a dataset (from its observations, blocks drawn upright) or a fresh
+// scripted pick-and-place episode (true states, block angles included).
 
 #include <cstdio>
 #include <memory>
@@ -11,6 +11,7 @@
 
 #include "actor/collect/block_stack/block_stack_collector.h"
 #include "actor/envs/block_stack/block_stack_renderer.h"
+#include "actor/envs/block_stack/gif_image.h"
 #include "actor/envs/block_stack/tower_metrics.h"
 #include "actor/envs/seeding.h"
 #include "cli/command_registry.h"
@@ -21,6 +22,8 @@ namespace {
 
 struct RenderFlags {
   std::string out = "block_stack.png";
+  std::string gif;
+  int gif_stride = 4;
   std::string dataset;
   int64_t episode = 0;
   uint64_t seed = 0;
@@ -57,7 +60,7 @@ int RunRender(const RenderFlags& flags) {
   actor::BlockStackRenderOptions render_options;
   render_options.width = flags.width;
   render_options.height = flags.height;
-  std::vector<actor::RgbImage> frames;
+  std::vector<actor::RgbImage> frames, animation;
   if (!flags.dataset.empty()) {
     auto reader = dataset::DatasetReader::Open(flags.dataset);
     if (!reader.ok()) return Fail(kExitFailure, reader.status().ToString());
@@ -78,6 +81,10 @@ int RunRender(const RenderFlags& flags) {
     for (int t : FrameSteps(episode.length(), flags.frames)) {
       const auto obs = episode.observation(t, header.obs_dim);
       frames.push_back((*renderer)->RenderObservation(obs, Label(t, obs, num_blocks)));
+    }
+    for (int t = 0; !flags.gif.empty() && t < episode.length(); t += flags.gif_stride) {
+      const auto obs = episode.observation(t, header.obs_dim);
+      animation.push_back((*renderer)->RenderObservation(obs, Label(t, obs, num_blocks)));
     }
   } else {
     actor::BlockStackCollectOptions options;
@@ -102,21 +109,24 @@ int RunRender(const RenderFlags& flags) {
         actor::PickPlacePolicy::RandomPlan(flags.blocks, options.min_tower_height,
                                            options.max_tower_height, rng),
         options.policy);
-    const std::vector<int> steps = FrameSteps(length + 1, flags.frames);
-    size_t next = 0;
+    // Every state of the episode (observation and joint positions), then the pictures.
     const int nq = (*env)->model()->nq;
-    for (int t = 0; t <= length && next < steps.size(); ++t) {
-      if (t == steps[next]) {
-        (*env)->WriteObservation(obs);
-        frames.push_back((*renderer)->RenderQpos(std::span<const double>((*env)->data()->qpos, nq),
-                                                 Label(t, obs, flags.blocks)));
-        ++next;
-      }
+    std::vector<std::vector<float>> observations;
+    std::vector<std::vector<double>> states;
+    for (int t = 0;; ++t) {
+      observations.push_back(obs);
+      states.emplace_back((*env)->data()->qpos, (*env)->data()->qpos + nq);
       if (t == length) break;
       float action[3];
       policy.Act(**env, rng, action);
       (*env)->Step(action, obs);
     }
+    auto picture = [&](int t) {
+      return (*renderer)->RenderQpos(states[t], Label(t, observations[t], flags.blocks));
+    };
+    for (int t : FrameSteps(length + 1, flags.frames)) frames.push_back(picture(t));
+    for (int t = 0; !flags.gif.empty() && t <= length; t += flags.gif_stride)
+      animation.push_back(picture(t));
     std::fprintf(stderr, "render-blocks: scripted episode of %d steps, %d of %d towers built\n",
                  length, result.towers_built, result.towers_attempted);
   }
@@ -124,7 +134,15 @@ int RunRender(const RenderFlags& flags) {
       !written.ok()) {
     return Fail(kExitFailure, written.ToString());
   }
-  std::printf("{\"out\":\"%s\",\"frames\":%zu}\n", flags.out.c_str(), frames.size());
+  if (!flags.gif.empty()) {
+    // Control steps are 20 ms (frame_skip 10 x 2 ms): real time at every stride-th step.
+    if (Status written = actor::WriteGif(flags.gif, animation, 2 * flags.gif_stride);
+        !written.ok()) {
+      return Fail(kExitFailure, written.ToString());
+    }
+  }
+  std::printf("{\"out\":\"%s\",\"frames\":%zu,\"gif\":\"%s\",\"gif_frames\":%zu}\n",
+              flags.out.c_str(), frames.size(), flags.gif.c_str(), animation.size());
   return kExitOk;
 }
 
@@ -149,6 +167,10 @@ std::function<int()> SetupRender(CLI::App* app) {
   app->add_option("--columns", flags->columns, "Pictures per filmstrip row")
       ->check(CLI::Range(1, 64))
       ->capture_default_str();
+  app->add_option("--gif", flags->gif, "Also write an animated GIF of the episode here");
+  app->add_option("--gif-stride", flags->gif_stride, "GIF: one picture every this many steps")
+      ->check(CLI::Range(1, 100))
+      ->capture_default_str();
   app->add_option("--width", flags->width, "Picture width (pixels)")->capture_default_str();
   app->add_option("--height", flags->height, "Picture height (pixels)")->capture_default_str();
   return [flags] { return RunRender(*flags); };
@@ -156,8 +178,9 @@ std::function<int()> SetupRender(CLI::App* app) {
 
 }  // namespace
 
-SPIRL_REGISTER_COMMAND(render_blocks, "render-blocks",
-                       "Filmstrip PNG of a block-stacking episode (MuJoCo off-screen, EGL)", 46,
-                       SetupRender);
+SPIRL_REGISTER_COMMAND(
+    render_blocks, "render-blocks",
+    "Filmstrip PNG / animated GIF of a block-stacking episode (MuJoCo off-screen, EGL)", 46,
+    SetupRender);
 
 }  // namespace spirl::cli
