@@ -6,7 +6,9 @@
 #include <map>
 #include <string>
 
+#include "actor/envs/env_factory.h"
 #include "cli/command_registry.h"
+#include "common/config/train_config.h"
 #include "common/config/text_config.h"
 #include "common/logging/logging.h"
 #include "learner/sac/sac_trainer.h"
@@ -41,7 +43,15 @@ int RunTrain(const TrainFlags& flags) {
   if (config.flat_prior().empty()) config.set_flat_prior("runs/flat_prior");
   if (!flags.run_dir.empty()) config.mutable_run()->set_run_dir(flags.run_dir);
   if (config.run().run_dir().empty()) config.mutable_run()->set_run_dir("runs/train");
-  if (!flags.layout.empty()) config.mutable_env()->set_layout(flags.layout);
+  if (!flags.layout.empty()) {
+    auto domain = config::TrainDomain(config);
+    if (domain.ok() && *domain != config::kMazeDomain) {
+      std::fprintf(stderr, "spirl train: --layout is a maze setting; the config's domain is \"%s\"\n",
+                   domain->c_str());
+      return kExitUsage;
+    }
+    config.mutable_env()->set_layout(flags.layout);
+  }
   if (flags.env_steps > 0) config.set_env_steps(flags.env_steps);
   if (flags.eval_every > 0) config.set_eval_every(flags.eval_every);
   if (flags.warmup > 0) config.set_warmup_transitions(flags.warmup);
@@ -75,9 +85,15 @@ int RunTrain(const TrainFlags& flags) {
     std::fprintf(stderr, "spirl train: %s\n", result.status().ToString().c_str());
     return kExitFailure;
   }
-  std::printf("{\"run_dir\":\"%s\",\"env_steps\":%lld,\"updates\":%lld,\"success_rate\":%.3f,\"return\":%.2f}\n",
+  // Domains with an episode score (block stacking: stacked blocks) report it too.
+  auto score_name = actor::EpisodeScoreName((*trainer)->config());
+  const std::string score = score_name.ok() ? *score_name : "";
+  const std::string score_json =
+      score.empty() ? "" : ",\"" + score + "\":" + std::to_string(result->mean_score);
+  std::printf("{\"run_dir\":\"%s\",\"env_steps\":%lld,\"updates\":%lld,\"success_rate\":%.3f,\"return\":%.2f%s}\n",
               (*trainer)->config().run().run_dir().c_str(), static_cast<long long>((*trainer)->env_steps()),
-              static_cast<long long>((*trainer)->updates()), result->success_rate, result->mean_return);
+              static_cast<long long>((*trainer)->updates()), result->success_rate, result->mean_return,
+              score_json.c_str());
   return kExitOk;
 }
 

@@ -17,7 +17,7 @@ StatusOr<std::unique_ptr<ActorDaemon>> ActorDaemon::Create(ActorDaemonOptions op
   const proto::ServiceConfig& config = d->options_.config;
   d->client_id_ = "actor-" + std::to_string(d->options_.index);
   SPIRL_ASSIGN_OR_RETURN(std::unique_ptr<EnvBatch> envs,
-                         BatchedSkillRollout::MakeEnvs(config.train().env(), static_cast<int>(config.actor().envs())));
+                         BatchedSkillRollout::MakeEnvs(config.train(), static_cast<int>(config.actor().envs())));
   SPIRL_ASSIGN_OR_RETURN(d->models_,
                          BuildActorModels(config.train(), envs->observation_spec(), envs->action_spec().dim));
   SPIRL_ASSIGN_OR_RETURN(d->rollout_,

@@ -2,7 +2,7 @@
 
 #include <algorithm>
 
-#include "actor/envs/maze_env_config.h"
+#include "actor/envs/env_factory.h"
 #include "actor/envs/seeding.h"
 #include "common/model/skill_decoder.h"
 
@@ -19,19 +19,15 @@ uint64_t BatchedSkillRollout::EpisodeSeed(uint64_t seed, uint64_t stream, int en
   return DeriveSeed(DeriveSeed(DeriveSeed(seed, stream), static_cast<uint64_t>(env)), episode);
 }
 
-StatusOr<std::unique_ptr<EnvBatch>> BatchedSkillRollout::MakeEnvs(const proto::MazeEnvConfig& config, int n) {
+StatusOr<std::unique_ptr<EnvBatch>> BatchedSkillRollout::MakeEnvs(const proto::TrainConfig& train, int n) {
   if (n < 1) return InvalidArgumentError("an actor needs at least one environment");
-  SPIRL_ASSIGN_OR_RETURN(std::unique_ptr<MazeEnv> first, MakeMazeEnv(config));
-  std::shared_ptr<const MazeLayout> layout = first->shared_layout();
-  SharedMjModel model = first->shared_model();
-  const MazeEnvOptions options = first->options();
-  std::vector<std::unique_ptr<Env>> envs;
-  envs.push_back(std::move(first));
-  for (int i = 1; i < n; ++i) {
-    SPIRL_ASSIGN_OR_RETURN(std::unique_ptr<MazeEnv> env, MazeEnv::Create(layout, options, model));
-    envs.push_back(std::move(env));
-  }
-  return std::make_unique<EnvBatch>(std::move(envs), /*auto_reset=*/false);
+  return MakeEnvBatch(train, n, /*auto_reset=*/false);
+}
+
+StatusOr<std::unique_ptr<EnvBatch>> BatchedSkillRollout::MakeEnvs(const proto::MazeEnvConfig& config, int n) {
+  proto::TrainConfig train;
+  *train.mutable_env() = config;
+  return MakeEnvs(train, n);
 }
 
 StatusOr<std::unique_ptr<BatchedSkillRollout>> BatchedSkillRollout::Create(std::unique_ptr<EnvBatch> envs,

@@ -27,6 +27,7 @@
 #include "common/obs/obs_spec.h"
 #include "common/status.h"
 #include "proto/maze.pb.h"
+#include "proto/sac.pb.h"
 
 namespace spirl::actor {
 
@@ -45,7 +46,10 @@ class BatchedSkillRollout {
   static StatusOr<std::unique_ptr<BatchedSkillRollout>> Create(std::unique_ptr<EnvBatch> envs,
                                                                model::PolicyNet* policy, model::SkillModel* skill,
                                                                RolloutOptions options);
-  // `config`'s environment, n copies sharing one compiled model, without auto-reset.
+  // `train`'s task (either domain, actor::MakeEnvBatch), n copies sharing one compiled
+  // model, without auto-reset.
+  static StatusOr<std::unique_ptr<EnvBatch>> MakeEnvs(const proto::TrainConfig& train, int n);
+  // The maze task `config`, the same way.
   static StatusOr<std::unique_ptr<EnvBatch>> MakeEnvs(const proto::MazeEnvConfig& config, int n);
 
   static uint64_t EpisodeSeed(uint64_t seed, uint64_t stream, int env, uint64_t episode);

@@ -6,7 +6,7 @@
 #include <filesystem>
 #include <limits>
 
-#include "actor/envs/maze_env_config.h"
+#include "actor/envs/env_factory.h"
 #include "actor/service/policy_snapshot.h"
 #include "common/io/atomic_file.h"
 #include "common/net/socket_security.h"
@@ -14,23 +14,34 @@
 namespace spirl::actor {
 namespace {
 
-const std::vector<std::string>& Columns() {
-  static const std::vector<std::string> columns = {"env_steps",         "updates",
-                                                   "success_rate",      "return",
-                                                   "success_rate_stochastic", "return_stochastic",
-                                                   "policy_version",    "wall_s"};
+std::vector<std::string> Columns(const std::string& score_name) {
+  std::vector<std::string> columns = {"env_steps",         "updates",
+                                      "success_rate",      "return",
+                                      "success_rate_stochastic", "return_stochastic",
+                                      "policy_version",    "wall_s"};
+  if (!score_name.empty()) {
+    columns.push_back(score_name);
+    columns.push_back(score_name + "_stochastic");
+  }
   return columns;
 }
 
-std::string RowJson(const EvalRow& r) {
-  char buffer[512];
+std::string RowJson(const EvalRow& r, const std::string& score_name) {
+  char buffer[640];
   std::snprintf(buffer, sizeof(buffer),
                 "{\"env_steps\": %llu, \"updates\": %llu, \"policy_version\": %llu, \"success_rate\": %.6g, "
                 "\"return\": %.6g, \"success_rate_stochastic\": %.6g, \"return_stochastic\": %.6g, \"wall_s\": %.3f}",
                 static_cast<unsigned long long>(r.env_steps), static_cast<unsigned long long>(r.updates),
                 static_cast<unsigned long long>(r.policy_version), r.deterministic.success_rate,
                 r.deterministic.mean_return, r.stochastic.success_rate, r.stochastic.mean_return, r.wall_s);
-  return buffer;
+  std::string json = buffer;
+  if (!score_name.empty()) {
+    std::snprintf(buffer, sizeof(buffer), ", \"%s\": %.6g, \"%s_stochastic\": %.6g}", score_name.c_str(),
+                  r.deterministic.mean_score, score_name.c_str(), r.stochastic.mean_score);
+    json.pop_back();  // the closing brace
+    json += buffer;
+  }
+  return json;
 }
 
 }  // namespace
@@ -38,7 +49,8 @@ std::string RowJson(const EvalRow& r) {
 StatusOr<std::unique_ptr<Evaluator>> Evaluator::Create(EvaluatorOptions options) {
   auto e = std::unique_ptr<Evaluator>(new Evaluator(std::move(options)));
   const proto::ServiceConfig& config = e->options_.config;
-  SPIRL_ASSIGN_OR_RETURN(e->env_, MakeMazeEnv(config.train().env()));
+  SPIRL_ASSIGN_OR_RETURN(e->env_, MakeEnv(config.train()));
+  SPIRL_ASSIGN_OR_RETURN(e->score_name_, EpisodeScoreName(config.train()));
   SPIRL_ASSIGN_OR_RETURN(e->models_, BuildActorModels(config.train(), e->env_->observation_spec(),
                                                       e->env_->action_spec().dim));
   if (e->models_.skill.model) {
@@ -52,11 +64,11 @@ StatusOr<std::unique_ptr<Evaluator>> Evaluator::Create(EvaluatorOptions options)
   if (ec) return InternalError("cannot create run directory " + run_dir + ": " + ec.message());
   const std::string csv_path = e->RunPath(kMetricsFile);
   if (std::filesystem::exists(csv_path)) {
-    SPIRL_ASSIGN_OR_RETURN(metrics::MetricsCsv csv, metrics::MetricsCsv::Resume(csv_path, Columns(),
+    SPIRL_ASSIGN_OR_RETURN(metrics::MetricsCsv csv, metrics::MetricsCsv::Resume(csv_path, Columns(e->score_name_),
                                                                                std::numeric_limits<double>::infinity()));
     e->csv_.emplace(std::move(csv));
   } else {
-    SPIRL_ASSIGN_OR_RETURN(metrics::MetricsCsv csv, metrics::MetricsCsv::Create(csv_path, Columns()));
+    SPIRL_ASSIGN_OR_RETURN(metrics::MetricsCsv csv, metrics::MetricsCsv::Create(csv_path, Columns(e->score_name_)));
     e->csv_.emplace(std::move(csv));
   }
   net::SocketOptions curve;
@@ -70,7 +82,7 @@ StatusOr<std::unique_ptr<Evaluator>> Evaluator::Create(EvaluatorOptions options)
   return e;
 }
 
-std::pair<bool, double> Evaluator::Episode(bool deterministic, uint64_t seed) {
+std::tuple<bool, double, double> Evaluator::Episode(bool deterministic, uint64_t seed) {
   std::vector<float> obs(env_->observation_spec().dim);
   env_->Reset(seed, obs);
   nn::Rng rng(seed);
@@ -89,25 +101,26 @@ std::pair<bool, double> Evaluator::Episode(bool deterministic, uint64_t seed) {
       success = success || r.info.success;
     }
   }
-  return {success, ret};
+  return {success, ret, EpisodeScore(*env_).value_or(0.0)};
 }
 
 EvalOutcome Evaluator::Evaluate(bool deterministic, uint64_t round) {
   EvalOutcome out;
   const int n = static_cast<int>(options_.config.actor().eval_episodes());
   for (int e = 0; e < n; ++e) {
-    auto [success, ret] =
+    auto [success, ret, score] =
         Episode(deterministic, nn::MixSeed(round * 1000 + static_cast<uint64_t>(e) + (deterministic ? 0 : 500)));
     out.success_rate += success ? 1.0 / n : 0.0;
     out.mean_return += ret / n;
+    out.mean_score += score / n;
   }
   return out;
 }
 
 Status Evaluator::WriteSummary(const EvalRow& row) {
   if (!best_ || row.deterministic.success_rate > best_->deterministic.success_rate) best_ = row;
-  const std::string json = "{\n  \"evaluations\": " + std::to_string(round_) + ",\n  \"latest\": " + RowJson(row) +
-                           ",\n  \"best\": " + RowJson(*best_) + ",\n  \"best_success_rate\": " +
+  const std::string json = "{\n  \"evaluations\": " + std::to_string(round_) + ",\n  \"latest\": " + RowJson(row, score_name_) +
+                           ",\n  \"best\": " + RowJson(*best_, score_name_) + ",\n  \"best_success_rate\": " +
                            std::to_string(best_->deterministic.success_rate) + ",\n  \"latest_success_rate\": " +
                            std::to_string(row.deterministic.success_rate) + "\n}\n";
   return io::WriteFileAtomically(RunPath(kSummaryFile), json);
@@ -129,10 +142,15 @@ StatusOr<std::optional<EvalRow>> Evaluator::Consider(const proto::ParameterSnaps
   ++round_;
   row.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   last_evaluated_updates_ = snapshot.updates();
-  SPIRL_RETURN_IF_ERROR(csv_->Append({static_cast<double>(row.env_steps), static_cast<double>(row.updates),
-                                      row.deterministic.success_rate, row.deterministic.mean_return,
-                                      row.stochastic.success_rate, row.stochastic.mean_return,
-                                      static_cast<double>(row.policy_version), row.wall_s}));
+  std::vector<double> values = {static_cast<double>(row.env_steps), static_cast<double>(row.updates),
+                                row.deterministic.success_rate, row.deterministic.mean_return,
+                                row.stochastic.success_rate, row.stochastic.mean_return,
+                                static_cast<double>(row.policy_version), row.wall_s};
+  if (!score_name_.empty()) {
+    values.push_back(row.deterministic.mean_score);
+    values.push_back(row.stochastic.mean_score);
+  }
+  SPIRL_RETURN_IF_ERROR(csv_->Append(values));
   SPIRL_RETURN_IF_ERROR(WriteSummary(row));
   spdlog::info("evaluator: version {} ({} updates, {} env steps): success {:.2f} (stochastic {:.2f}) return {:.1f}",
                row.policy_version, row.updates, row.env_steps, row.deterministic.success_rate,

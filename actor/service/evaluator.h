@@ -7,8 +7,9 @@
 // MixSeed(r * 1000 + e (+ 500 for stochastic)). It inserts nothing.
 //   ParameterClient -> PolicyNet -> eval episodes -> <run_dir>/metrics.csv (one row per
 //   evaluation: env_steps, updates, success_rate, return, success_rate_stochastic,
-//   return_stochastic, policy_version, wall_s) and <run_dir>/eval_summary.json (latest and
-//   best, rewritten atomically after every row).
+//   return_stochastic, policy_version, wall_s, then for a domain with an episode score
+//   (block stacking) <score> and <score>_stochastic, e.g. stacked_blocks) and
+//   <run_dir>/eval_summary.json (latest and best, rewritten atomically after every row).
 // env_steps and updates are the snapshot's; wall_s counts from the evaluator's start. An
 // existing metrics.csv with the same columns is appended to.
 // Threading: Run blocks the calling thread; `stop` may be set from anywhere.
@@ -19,8 +20,9 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <tuple>
 
-#include "actor/envs/maze_env.h"
+#include "actor/envs/env.h"
 #include "actor/service/actor_models.h"
 #include "actor/service/parameter_client.h"
 #include "common/metrics/metrics_csv.h"
@@ -39,6 +41,7 @@ struct EvaluatorOptions {
 struct EvalOutcome {
   double success_rate = 0;
   double mean_return = 0;
+  double mean_score = 0;  // the domain's episode score (actor::EpisodeScore); 0 without one
 };
 
 // One metrics row.
@@ -69,13 +72,15 @@ class Evaluator {
 
  private:
   explicit Evaluator(EvaluatorOptions options) : options_(std::move(options)) {}
-  std::pair<bool, double> Episode(bool deterministic, uint64_t seed);
+  // One episode: (success, return, score).
+  std::tuple<bool, double, double> Episode(bool deterministic, uint64_t seed);
   Status WriteSummary(const EvalRow& row);
   std::string RunPath(const char* file) const { return options_.config.train().run().run_dir() + "/" + file; }
 
   EvaluatorOptions options_;
   ActorModels models_;
-  std::unique_ptr<MazeEnv> env_;
+  std::unique_ptr<Env> env_;
+  std::string score_name_;  // the domain's score column ("" = none)
   std::unique_ptr<model::SkillExecutor> executor_;
   std::unique_ptr<ParameterClient> params_;
   std::optional<metrics::MetricsCsv> csv_;

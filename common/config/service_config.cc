@@ -113,7 +113,14 @@ StatusOr<proto::ServiceConfig> LoadServiceConfig(const std::string& path) {
 
 std::string ConfigFingerprint(const proto::ServiceConfig& config) {
   proto::ServiceConfig meaning;
-  *meaning.mutable_train()->mutable_env() = config.train().env();
+  // The task of either domain and the domain name. The block-stacking fields are copied only
+  // when set, so a maze config's fingerprint is what it was before block stacking existed.
+  if (config.train().has_block_stack()) {
+    *meaning.mutable_train()->mutable_block_stack() = config.train().block_stack();
+  } else {
+    *meaning.mutable_train()->mutable_env() = config.train().env();
+  }
+  if (!config.train().domain().empty()) meaning.mutable_train()->set_domain(config.train().domain());
   *meaning.mutable_train()->mutable_agent() = config.train().agent();
   meaning.mutable_train()->set_updates_per_transition(config.train().updates_per_transition());
   meaning.mutable_replay()->set_samples_per_insert(config.replay().samples_per_insert());

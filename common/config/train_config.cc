@@ -40,13 +40,44 @@ void ResolveSacAgentConfig(proto::SacAgentConfig* c, ConfigErrors errors) {
   for (uint32_t h : c->critic_hidden()) errors.RequireInRange<uint32_t>("critic_hidden", h, 1, 8192);
 }
 
+StatusOr<std::string> TrainDomain(const proto::TrainConfig& c) {
+  std::string domain = c.domain();
+  if (domain.empty()) domain = c.has_block_stack() ? kBlockStackDomain : kMazeDomain;
+  if (domain == kMazeDomain) {
+    if (c.has_block_stack()) {
+      return InvalidArgumentError("block_stack: is set but domain is \"maze\" (a config has one task: "
+                                  "`env` for the maze or `block_stack` for block stacking)");
+    }
+    return domain;
+  }
+  if (domain == kBlockStackDomain) {
+    if (c.has_env()) {
+      return InvalidArgumentError("env: the maze task is set but domain is \"block_stack\" (a config has "
+                                  "one task: `env` for the maze or `block_stack` for block stacking)");
+    }
+    return domain;
+  }
+  return InvalidArgumentError("domain: unknown domain \"" + domain + "\" (known: \"maze\", \"block_stack\")");
+}
+
 Status ValidateTrainConfig(proto::TrainConfig* c) {
   ConfigErrors errors;
   ValidateRunConfig(c->mutable_run(), errors.Nested("run"));
+  StatusOr<std::string> domain = TrainDomain(*c);
+  if (!domain.ok()) return domain.status();
+  // Block stacking: the policy sees the block positions beside the prior's inputs (the
+  // prior is trained on fewer blocks than the task has, so it sees the gripper only).
+  if (*domain == kBlockStackDomain && c->agent().policy_extra_obs_parts().empty() &&
+      !c->agent().no_policy_extra_obs() && HasPriorShapedPolicy(c->agent().method() == proto::SAC_METHOD_DEFAULT
+                                                                    ? proto::SPIRL
+                                                                    : c->agent().method())) {
+    c->mutable_agent()->add_policy_extra_obs_parts("blocks");
+  }
   ResolveSacAgentConfig(c->mutable_agent(), errors.Nested("agent"));
   if (IsSkillMethod(c->agent().method())) errors.RequireNonEmpty("skill_model", c->skill_model());
   if (UsesFlatPrior(c->agent().method())) errors.RequireNonEmpty("flat_prior", c->flat_prior());
-  if (c->env().layout().empty()) c->mutable_env()->set_layout("demo");
+  if (*domain == kMazeDomain && c->env().layout().empty()) c->mutable_env()->set_layout("demo");
+  if (*domain == kBlockStackDomain) c->mutable_block_stack();  // present: one canonical form
   if (c->env_steps() == 0) c->set_env_steps(300000);
   if (c->warmup_transitions() == 0) c->set_warmup_transitions(5000);
   if (c->replay_capacity() == 0) c->set_replay_capacity(100000);

@@ -1,6 +1,8 @@
 #pragma once
 // Defaults and validation of the downstream-RL configs (proto/sac.proto).
 
+#include <string>
+
 #include "common/config/config_errors.h"
 #include "common/status.h"
 #include "proto/sac.pb.h"
@@ -10,8 +12,20 @@ namespace spirl::config {
 // Fills the reference defaults for the chosen method and records bad fields.
 void ResolveSacAgentConfig(proto::SacAgentConfig* config, ConfigErrors errors);
 
-// The whole `spirl train` config.
+// The whole `spirl train` config. The maze defaults apply only to the maze domain; a
+// block-stacking config's `block_stack` is checked where the environment is made
+// (actor::MakeEnv), since common cannot depend on actor.
 Status ValidateTrainConfig(proto::TrainConfig* config);
+
+// Domain names of TrainConfig.domain, equal to the dataset headers' domains.
+inline constexpr char kMazeDomain[] = "maze";
+inline constexpr char kBlockStackDomain[] = "block_stack";
+
+// The downstream task's domain: config.domain(), or "block_stack" when `block_stack` is
+// set, else "maze". kInvalidArgument naming the field for an unknown domain or for a config
+// that sets the other domain's environment message (`env` with block_stack, `block_stack`
+// with maze). Needs no validation first; does not modify the config.
+StatusOr<std::string> TrainDomain(const proto::TrainConfig& config);
 
 bool IsSkillMethod(proto::SacMethod method);      // acts in skill space (needs a skill model)
 bool UsesFlatPrior(proto::SacMethod method);      // needs a flat-mode pretrained p(a|s)

@@ -5,7 +5,7 @@
 #include <chrono>
 #include <filesystem>
 
-#include "actor/envs/maze_env_config.h"
+#include "actor/envs/env_factory.h"
 #include "common/config/text_config.h"
 #include "common/io/tensor_io.h"
 #include "common/metrics/metrics_csv.h"
@@ -14,11 +14,15 @@
 namespace spirl::learner {
 namespace {
 
-const std::vector<std::string>& Columns() {
-  static const std::vector<std::string> columns = {
+std::vector<std::string> Columns(const std::string& score_name) {
+  std::vector<std::string> columns = {
       "env_steps", "updates",     "success_rate", "return",     "success_rate_stochastic", "return_stochastic",
       "q",         "critic_loss", "kl",           "alpha",      "updates_per_s",           "env_steps_per_s",
       "train_episodes", "train_success_rate"};
+  if (!score_name.empty()) {
+    columns.push_back(score_name);
+    columns.push_back(score_name + "_stochastic");
+  }
   return columns;
 }
 
@@ -41,8 +45,9 @@ StatusOr<std::unique_ptr<SacTrainer>> SacTrainer::Create(proto::TrainConfig conf
   auto t = std::unique_ptr<SacTrainer>(new SacTrainer(config));
   const bool skills = config::IsSkillMethod(t->config_.agent().method());
   SPIRL_ASSIGN_OR_RETURN(t->models_, LoadPretrainedModels(t->config_));
-  SPIRL_ASSIGN_OR_RETURN(t->env_, actor::MakeMazeEnv(t->config_.env()));
-  SPIRL_ASSIGN_OR_RETURN(t->eval_env_, actor::MakeMazeEnv(t->config_.env()));
+  SPIRL_ASSIGN_OR_RETURN(t->env_, actor::MakeEnv(t->config_));
+  SPIRL_ASSIGN_OR_RETURN(t->eval_env_, actor::MakeEnv(t->config_));
+  SPIRL_ASSIGN_OR_RETURN(t->score_name_, actor::EpisodeScoreName(t->config_));
   const ObsSpec& spec = t->env_->observation_spec();
   if (skills) {
     SPIRL_ASSIGN_OR_RETURN(model::SkillExecutor executor, model::SkillExecutor::Create(t->models_.skill.model.get(), spec));
@@ -107,7 +112,7 @@ std::pair<int, bool> SacTrainer::CollectTransition() {
   }
   return {steps, done};
 }
-std::pair<bool, double> SacTrainer::EvalEpisode(bool deterministic, uint64_t seed) {
+SacTrainer::EpisodeOutcome SacTrainer::EvalEpisode(bool deterministic, uint64_t seed) {
   std::vector<float> obs(eval_env_->observation_spec().dim);
   eval_env_->Reset(seed, obs);
   nn::Rng rng(seed);
@@ -125,17 +130,18 @@ std::pair<bool, double> SacTrainer::EvalEpisode(bool deterministic, uint64_t see
       success = success || r.info.success;
     }
   }
-  return {success, ret};
+  return {.success = success, .ret = ret, .score = actor::EpisodeScore(*eval_env_).value_or(0.0)};
 }
 
 EvalResult SacTrainer::Evaluate(bool deterministic, uint64_t round) {
   EvalResult result;
   const int n = static_cast<int>(config_.eval_episodes());
   for (int e = 0; e < n; ++e) {
-    auto [success, ret] = EvalEpisode(deterministic, nn::MixSeed(round * 1000 + static_cast<uint64_t>(e) +
-                                                                 (deterministic ? 0 : 500)));
-    result.success_rate += success ? 1.0 / n : 0.0;
-    result.mean_return += ret / n;
+    const EpisodeOutcome episode = EvalEpisode(
+        deterministic, nn::MixSeed(round * 1000 + static_cast<uint64_t>(e) + (deterministic ? 0 : 500)));
+    result.success_rate += episode.success ? 1.0 / n : 0.0;
+    result.mean_return += episode.ret / n;
+    result.mean_score += episode.score / n;
   }
   result.episodes = n;
   return result;
@@ -250,9 +256,9 @@ Status SacTrainer::LoadCheckpoint() {
 StatusOr<EvalResult> SacTrainer::Run(const std::atomic<bool>* stop) {
   SPIRL_ASSIGN_OR_RETURN(metrics::MetricsCsv csv,
                          updates_ > 0 || env_steps_ > 0
-                             ? metrics::MetricsCsv::Resume(RunPath("metrics.csv"), Columns(),
+                             ? metrics::MetricsCsv::Resume(RunPath("metrics.csv"), Columns(score_name_),
                                                            static_cast<double>(env_steps_))
-                             : metrics::MetricsCsv::Create(RunPath("metrics.csv"), Columns()));
+                             : metrics::MetricsCsv::Create(RunPath("metrics.csv"), Columns(score_name_)));
   using Clock = std::chrono::steady_clock;
   // Warm-up from the (prior-initialised) policy; its steps are not counted. A resume
   // without the replay refills it the same way.
@@ -276,13 +282,19 @@ StatusOr<EvalResult> SacTrainer::Run(const std::atomic<bool>* stop) {
       ++eval_round_;
       const double seconds = std::max(1e-9, std::chrono::duration<double>(Clock::now() - interval_start).count());
       const double n = std::max<int64_t>(1, window_updates_);
-      SPIRL_RETURN_IF_ERROR(csv.Append({static_cast<double>(env_steps_), static_cast<double>(updates_),
-                                        det.success_rate, det.mean_return, sto.success_rate, sto.mean_return,
-                                        window_.q / n, window_.critic_loss / n, window_.divergence / n,
-                                        agent_->alpha(), interval_updates / seconds, interval_steps / seconds,
-                                        static_cast<double>(window_episodes_),
-                                        window_episodes_ > 0 ? static_cast<double>(window_successes_) / window_episodes_
-                                                             : NAN}));
+      std::vector<double> row = {static_cast<double>(env_steps_), static_cast<double>(updates_),
+                                 det.success_rate, det.mean_return, sto.success_rate, sto.mean_return,
+                                 window_.q / n, window_.critic_loss / n, window_.divergence / n,
+                                 agent_->alpha(), interval_updates / seconds, interval_steps / seconds,
+                                 static_cast<double>(window_episodes_),
+                                 window_episodes_ > 0 ? static_cast<double>(window_successes_) / window_episodes_
+                                                      : NAN};
+      if (!score_name_.empty()) {
+        row.push_back(det.mean_score);
+        row.push_back(sto.mean_score);
+        spdlog::info("{} {:.2f} (stochastic {:.2f})", score_name_, det.mean_score, sto.mean_score);
+      }
+      SPIRL_RETURN_IF_ERROR(csv.Append(row));
       spdlog::info("env steps {}/{}  updates {}  success {:.2f} (stochastic {:.2f})  return {:.1f}  q {:.2f}  "
                    "critic {:.4f}  kl {:.3f}  alpha {:.4f}  | {:.0f} updates/s {:.0f} env steps/s",
                    env_steps_, budget, updates_, det.success_rate, sto.success_rate, det.mean_return, window_.q / n,

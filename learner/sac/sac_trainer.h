@@ -6,6 +6,9 @@
 // with periodic deterministic and stochastic evaluation episodes and a metrics CSV
 // (env steps count low-level steps after warm-up, as in the paper; train_success_rate is
 // the fraction of training episodes since the last row that reached the goal radius).
+// Domains with an episode score (actor::EpisodeScoreName: block stacking's "stacked_blocks",
+// the episode's max_stacked_blocks) add two columns after those: <score> and
+// <score>_stochastic, the mean over each mode's evaluation episodes.
 //
 // Checkpoints (checkpoint.spirlts, atomic) are taken at episode boundaries, where the
 // environment's next state is a pure function of the episode counter; they hold the agent
@@ -19,7 +22,7 @@
 #include <memory>
 #include <string>
 
-#include "actor/envs/maze_env.h"
+#include "actor/envs/env.h"
 #include "learner/pretrain/flat_prior_trainer.h"
 #include "common/model/skill_executor.h"
 #include "common/model/skill_model_io.h"
@@ -34,6 +37,7 @@ namespace spirl::learner {
 struct EvalResult {
   double success_rate = 0;
   double mean_return = 0;
+  double mean_score = 0;  // the domain's episode score (actor::EpisodeScore); 0 without one
   int episodes = 0;
 };
 
@@ -59,8 +63,14 @@ class SacTrainer {
   // and whether the episode ended.
   std::pair<int, bool> CollectTransition();
   void ResetTrainingEnv();
-  // Runs one episode in the eval env; returns (success, return).
-  std::pair<bool, double> EvalEpisode(bool deterministic, uint64_t seed);
+  // One evaluation episode's outcome.
+  struct EpisodeOutcome {
+    bool success = false;
+    double ret = 0;
+    double score = 0;
+  };
+  // Runs one episode in the eval env.
+  EpisodeOutcome EvalEpisode(bool deterministic, uint64_t seed);
   std::string RunPath(const std::string& f) const { return config_.run().run_dir() + "/" + f; }
   Status SaveAgent();
   Status SaveCheckpoint();
@@ -70,7 +80,8 @@ class SacTrainer {
   nn::Rng root_;
   PretrainedModels models_;  // the skill model / flat prior the agent refers to
   std::unique_ptr<model::SkillExecutor> executor_;
-  std::unique_ptr<actor::MazeEnv> env_, eval_env_;
+  std::unique_ptr<actor::Env> env_, eval_env_;
+  std::string score_name_;  // the domain's score column ("" = none)
   std::unique_ptr<SacAgent> agent_;
   std::unique_ptr<replay::TransitionRing> replay_;
   std::vector<float> obs_;
