@@ -1,0 +1,157 @@
+// Block stacking end to end at toy scale: collect a few scripted episodes, pretrain a
+// closed-loop skill model for a few steps, run SacTrainer (what `spirl train` runs) for a
+// few hundred environment steps on a 3-block task, and find the stacked-blocks metric in
+// metrics.csv. Plumbing only: nothing here has to learn.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "actor/collect/block_stack/block_stack_collector.h"
+#include "common/dataset/dataset_writer.h"
+#include "common/io/temp_dir.h"
+#include "learner/pretrain/pretrainer.h"
+#include "learner/sac/sac_trainer.h"
+
+namespace spirl::learner {
+namespace {
+
+const std::vector<std::string> kGripperParts = {"gripper_position", "gripper_velocity",
+                                                "gripper_angle", "finger_opening"};
+
+std::vector<std::string> SplitCsvLine(const std::string& line) {
+  std::vector<std::string> cells;
+  std::stringstream in(line);
+  for (std::string cell; std::getline(in, cell, ',');) cells.push_back(cell);
+  return cells;
+}
+
+class BlockStackSmokeTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    auto dir = io::TempDirectory::Create("spirl_block_smoke_");
+    ASSERT_TRUE(dir.ok());
+    dir_ = new io::TempDirectory(std::move(dir).value());
+    actor::BlockStackCollectOptions collect;
+    collect.num_episodes = 10;
+    collect.num_workers = 1;
+    collect.seed = 3;
+    auto writer = dataset::DatasetWriter::Create(Data(), actor::BlockStackDatasetHeader(collect));
+    ASSERT_TRUE(writer.ok()) << writer.status().ToString();
+    auto summary = actor::CollectBlockStackEpisodes(
+        collect, [&](const dataset::Episode& e) { return (*writer)->Append(e); });
+    ASSERT_TRUE(summary.ok()) << summary.status().ToString();
+    ASSERT_TRUE((*writer)->Close().ok());
+  }
+  static void TearDownTestSuite() { delete dir_; }
+
+  static std::string Data() { return dir_->File("blocks.spirlds"); }
+
+  // A tiny closed-loop skill model on the gripper's parts, as pretrain_block_stack.pbtxt.
+  static proto::PretrainConfig SmallPretrain(const std::string& run) {
+    proto::PretrainConfig c;
+    c.set_dataset(Data());
+    c.mutable_run()->set_run_dir(dir_->File(run));
+    c.mutable_run()->set_log_level("warn");
+    proto::SkillModelConfig* m = c.mutable_model();
+    m->set_decoder(proto::SkillModelConfig::CLOSED_LOOP);
+    m->set_hidden(32);
+    m->set_closed_loop_layers(2);
+    m->set_prior_layers(2);
+    for (const std::string& part : kGripperParts) {
+      m->add_prior_obs_parts(part);
+      m->add_decoder_obs_parts(part);
+    }
+    c.set_beta(1e-4f);
+    c.set_validation_fraction(0.3f);  // 3 of the 10 episodes
+    c.set_steps(40);
+    c.set_batch_size(16);
+    c.set_log_every(20);
+    c.set_validation_every(40);
+    c.set_validation_batches(2);
+    c.set_checkpoint_every(40);
+    return c;
+  }
+
+  static io::TempDirectory* dir_;
+};
+io::TempDirectory* BlockStackSmokeTest::dir_ = nullptr;
+
+TEST_F(BlockStackSmokeTest, PretrainingRefusesAPriorPartTheDatasetLacksNamingIt) {
+  proto::PretrainConfig c = SmallPretrain("bad_parts");
+  c.mutable_model()->clear_prior_obs_parts();
+  c.mutable_model()->add_prior_obs_parts("walls");  // a maze part
+  auto trainer = Pretrainer::Create(c, false);
+  ASSERT_FALSE(trainer.ok());
+  const std::string message = trainer.status().ToString();
+  EXPECT_NE(message.find("prior_obs_parts"), std::string::npos) << message;
+  EXPECT_NE(message.find("'walls'"), std::string::npos) << message;
+  EXPECT_NE(message.find("gripper_position"), std::string::npos)
+      << "should list the dataset's parts: " << message;
+}
+
+TEST_F(BlockStackSmokeTest, ClosedLoopPretrainingThenSacTrainerLogsStackedBlocks) {
+  {
+    auto pretrainer = Pretrainer::Create(SmallPretrain("skills"), false);
+    ASSERT_TRUE(pretrainer.ok()) << pretrainer.status().ToString();
+    EXPECT_EQ((*pretrainer)->data().domain(), "block_stack");
+    auto losses = (*pretrainer)->Run();
+    ASSERT_TRUE(losses.ok()) << losses.status().ToString();
+    EXPECT_TRUE(std::isfinite(losses->total));
+  }
+  proto::TrainConfig c;
+  c.set_skill_model(dir_->File("skills"));
+  c.mutable_run()->set_run_dir(dir_->File("train"));
+  c.mutable_run()->set_seed(2);
+  c.mutable_run()->set_log_level("warn");
+  c.mutable_block_stack()->set_num_blocks(3);
+  c.mutable_block_stack()->set_episode_length(100);
+  c.mutable_agent()->set_method(proto::SPIRL);
+  c.mutable_agent()->set_target_divergence(5.0f);
+  c.mutable_agent()->set_batch_size(16);
+  c.mutable_agent()->add_critic_hidden(32);
+  c.mutable_agent()->add_critic_hidden(32);
+  c.set_warmup_transitions(20);
+  c.set_env_steps(300);
+  c.set_eval_every(300);
+  c.set_eval_episodes(1);
+  c.set_checkpoint_every(1000000);
+  auto trainer = SacTrainer::Create(c);
+  ASSERT_TRUE(trainer.ok()) << trainer.status().ToString();
+  // The policy sees the 3 blocks beside the gripper (the default extras of the domain).
+  ASSERT_EQ((*trainer)->config().agent().policy_extra_obs_parts_size(), 1);
+  EXPECT_EQ((*trainer)->config().agent().policy_extra_obs_parts(0), "blocks");
+  auto result = (*trainer)->Run();
+  ASSERT_TRUE(result.ok()) << result.status().ToString();
+  EXPECT_GE((*trainer)->env_steps(), 300);
+  EXPECT_GT((*trainer)->updates(), 0);
+  EXPECT_GE(result->mean_score, 0.0);
+  EXPECT_LE(result->mean_score, 2.0);  // 3 blocks: at most 2 stacked on the first
+
+  std::ifstream csv(dir_->File("train/metrics.csv"));
+  ASSERT_TRUE(csv.good());
+  std::string header_line, last_line;
+  std::getline(csv, header_line);
+  int rows = 0;
+  for (std::string line; std::getline(csv, line);) {
+    if (!line.empty()) last_line = line, ++rows;
+  }
+  const std::vector<std::string> header = SplitCsvLine(header_line);
+  const auto column = std::find(header.begin(), header.end(), "stacked_blocks");
+  ASSERT_NE(column, header.end()) << header_line;
+  EXPECT_NE(std::find(header.begin(), header.end(), "stacked_blocks_stochastic"), header.end())
+      << header_line;
+  EXPECT_NE(std::find(header.begin(), header.end(), "success_rate"), header.end()) << header_line;
+  EXPECT_EQ(rows, 2);  // evaluations at 0 and at the budget
+  const std::vector<std::string> last = SplitCsvLine(last_line);
+  ASSERT_EQ(last.size(), header.size()) << last_line;
+  const double stacked = std::stod(last[column - header.begin()]);
+  EXPECT_DOUBLE_EQ(stacked, result->mean_score);
+}
+
+}  // namespace
+}  // namespace spirl::learner

@@ -1,0 +1,97 @@
+// The downstream task's domain in TrainConfig (common/config/train_config.h): maze configs
+// resolve exactly as before, block-stacking configs get their own defaults, contradictions
+// are refused, and the service's config fingerprint tells the domains and tasks apart.
+#include <gtest/gtest.h>
+
+#include "common/config/service_config.h"
+#include "common/config/text_config.h"
+#include "common/config/train_config.h"
+#include "proto/sac.pb.h"
+#include "proto/service.pb.h"
+
+namespace spirl::config {
+namespace {
+
+proto::TrainConfig Parse(const std::string& text) {
+  auto c = ParseTextConfig<proto::TrainConfig>(text, "test");
+  EXPECT_TRUE(c.ok()) << c.status().ToString();
+  return c.ok() ? *c : proto::TrainConfig();
+}
+
+TEST(TrainDomainTest, AMazeConfigResolvesAsBeforeBlockStackingExisted) {
+  proto::TrainConfig c = Parse(R"(skill_model: "s" env { layout: "target40" })");
+  ASSERT_TRUE(ValidateTrainConfig(&c).ok());
+  EXPECT_EQ(TrainDomain(c).value(), "maze");
+  EXPECT_FALSE(c.has_block_stack());
+  EXPECT_TRUE(c.domain().empty());
+  ASSERT_EQ(c.agent().policy_extra_obs_parts_size(), 1);
+  EXPECT_EQ(c.agent().policy_extra_obs_parts(0), "position");
+  proto::TrainConfig empty = Parse(R"(skill_model: "s")");
+  ASSERT_TRUE(ValidateTrainConfig(&empty).ok());
+  EXPECT_EQ(empty.env().layout(), "demo");
+}
+
+TEST(TrainDomainTest, ABlockStackConfigGetsTheBlocksAsPolicyExtrasAndNoMazeDefaults) {
+  proto::TrainConfig c = Parse(R"(skill_model: "s" block_stack { num_blocks: 11 })");
+  Status s = ValidateTrainConfig(&c);
+  ASSERT_TRUE(s.ok()) << s.ToString();
+  EXPECT_EQ(TrainDomain(c).value(), "block_stack");
+  EXPECT_FALSE(c.has_env()) << "the maze default layout must not be filled in";
+  ASSERT_EQ(c.agent().policy_extra_obs_parts_size(), 1);
+  EXPECT_EQ(c.agent().policy_extra_obs_parts(0), "blocks");
+  // Validation is idempotent (a resumed run compares the stored config).
+  proto::TrainConfig again = c;
+  ASSERT_TRUE(ValidateTrainConfig(&again).ok());
+  EXPECT_EQ(PrintTextConfig(again), PrintTextConfig(c));
+}
+
+TEST(TrainDomainTest, TheDomainNameAloneSelectsBlockStacking) {
+  proto::TrainConfig c = Parse(R"(skill_model: "s" domain: "block_stack")");
+  ASSERT_TRUE(ValidateTrainConfig(&c).ok());
+  EXPECT_TRUE(c.has_block_stack());
+  EXPECT_FALSE(c.has_env());
+}
+
+TEST(TrainDomainTest, FlatSacOnBlocksSeesEverythingWithoutExtras) {
+  proto::TrainConfig c = Parse(R"(domain: "block_stack" agent { method: FLAT_SAC })");
+  ASSERT_TRUE(ValidateTrainConfig(&c).ok());
+  EXPECT_EQ(c.agent().policy_extra_obs_parts_size(), 0);
+}
+
+TEST(TrainDomainTest, RefusesAnUnknownDomainNamingTheField) {
+  proto::TrainConfig c = Parse(R"(skill_model: "s" domain: "kitchen")");
+  Status s = ValidateTrainConfig(&c);
+  ASSERT_EQ(s.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(s.message().find("domain"), std::string::npos) << s.ToString();
+  EXPECT_NE(s.message().find("kitchen"), std::string::npos) << s.ToString();
+}
+
+TEST(TrainDomainTest, RefusesTheMazeTaskInABlockStackConfig) {
+  proto::TrainConfig c = Parse(R"(skill_model: "s" domain: "block_stack" env { layout: "demo" })");
+  Status s = ValidateTrainConfig(&c);
+  ASSERT_EQ(s.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(s.message().find("env"), std::string::npos) << s.ToString();
+}
+
+proto::ServiceConfig Service(const std::string& train) {
+  proto::ServiceConfig s;
+  *s.mutable_train() = Parse(train);
+  EXPECT_TRUE(ValidateTrainConfig(s.mutable_train()).ok());
+  return s;
+}
+
+TEST(TrainDomainTest, TheFingerprintTellsTheDomainsAndTheBlockTasksApart) {
+  const std::string maze = ConfigFingerprint(Service(R"(skill_model: "s" env { layout: "demo" })"));
+  const std::string blocks11 =
+      ConfigFingerprint(Service(R"(skill_model: "s" block_stack { num_blocks: 11 })"));
+  const std::string blocks5 =
+      ConfigFingerprint(Service(R"(skill_model: "s" block_stack { num_blocks: 5 })"));
+  EXPECT_NE(maze, blocks11);
+  EXPECT_NE(blocks11, blocks5);
+  // Paths still do not enter.
+  EXPECT_EQ(blocks11, ConfigFingerprint(
+                          Service(R"(skill_model: "elsewhere" block_stack { num_blocks: 11 })")));
+}
+
+}  // namespace
+}  // namespace spirl::config
