@@ -1,5 +1,5 @@
 // ActorDaemon and Evaluator end to end against the fake replay and learner, with a saved
-// random-initialised skill model and the real demo maze.
+// random-initialised skill model and the real demo maze (and a small block-stacking task).
 
 #include "actor/service/actor_daemon.h"
 
@@ -9,6 +9,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "actor/envs/env_factory.h"
 #include "actor/envs/maze_env_config.h"
 #include "actor/service/evaluator.h"
 #include "actor/service/policy_snapshot.h"
@@ -185,6 +186,98 @@ TEST(EvaluatorTest, RunEvaluatesTheSnapshotServedOnConnect) {
   std::atomic<bool> stop{false};
   ASSERT_TRUE(evaluator->Run(stop).ok());
   EXPECT_EQ(evaluator->evaluations(), 1u);
+}
+
+// The same run on a 3-block stacking task (17-d observations, 3-d actions), with a random
+// closed-loop skill model on the gripper's parts (as pretrain_block_stack.pbtxt).
+struct BlockRunFixture {
+  io::TempDirectory dir = io::TempDirectory::Create("spirl_actor_blocks_").value();
+  proto::ServiceConfig config;
+  BlockRunFixture(const FakeReplay& replay, const FakeLearner& learner) {
+    proto::SkillModelSpec spec;
+    proto::SkillModelConfig* c = spec.mutable_model();
+    c->set_hidden(32);
+    c->set_prior_layers(3);
+    c->set_decoder(proto::SkillModelConfig::CLOSED_LOOP);
+    c->set_closed_loop_layers(2);
+    for (const char* part : {"gripper_position", "gripper_velocity", "gripper_angle", "finger_opening"}) {
+      c->add_prior_obs_parts(part);
+      c->add_decoder_obs_parts(part);
+    }
+    config::ConfigErrors errors;
+    model::ResolveSkillModelConfig(c, "block_stack", errors);
+    spec.set_domain("block_stack");
+    spec.set_action_dim(3);
+    spec.set_prior_input_dim(8);
+    spec.set_decoder_state_dim(8);
+    nn::Rng rng(1);
+    model::SkillModel skill(*c, model::DimsOf(spec), &rng);
+    std::filesystem::create_directories(dir.File("skill"));
+    EXPECT_TRUE(model::SaveSkillModel(dir.File("skill"), spec, &skill).ok());
+    proto::TrainConfig* t = config.mutable_train();
+    t->set_skill_model(dir.File("skill"));
+    t->mutable_block_stack()->set_num_blocks(3);
+    t->mutable_block_stack()->set_episode_length(30);
+    t->mutable_run()->set_run_dir(dir.File("run"));
+    t->mutable_run()->set_seed(3);
+    t->set_eval_episodes(2);
+    proto::ActorServiceConfig* a = config.mutable_actor();
+    a->set_replay(replay.endpoint());
+    a->set_params(learner.params());
+    a->set_snapshot(learner.snapshot());
+    a->set_envs(2);
+    a->set_batch_transitions(5);
+    a->set_eval_every_updates(500);
+    Status valid = config::ValidateServiceConfig(&config);
+    EXPECT_TRUE(valid.ok()) << valid.ToString();
+  }
+};
+
+proto::ParameterSnapshot BlockSnapshot(const proto::ServiceConfig& config, uint64_t version) {
+  auto env = MakeEnv(config.train()).value();
+  ActorModels m = BuildActorModels(config.train(), env->observation_spec(), env->action_spec().dim).value();
+  proto::ParameterSnapshot s;
+  s.set_version(version);
+  *s.mutable_policy() = PolicyTensors(m.policy.get()).value();
+  return s;
+}
+
+TEST(ActorDaemonTest, StepsABlockStackingTaskAndSendsItsObservationsWithTheBlockFingerprint) {
+  FakeReplay replay;
+  FakeLearner learner;
+  BlockRunFixture setup(replay, learner);
+  learner.SetReplies({BlockSnapshot(setup.config, 1)});
+  auto daemon = ActorDaemon::Create({.config = setup.config, .max_env_steps = 100}).value();
+  std::atomic<bool> stop{false};
+  ASSERT_TRUE(daemon->Run(stop).ok());
+  const std::vector<proto::InsertBatch> batches = replay.batches();
+  ASSERT_FALSE(batches.empty());
+  EXPECT_EQ(batches[0].obs_size(), static_cast<int>(batches[0].count() * 17));
+  const proto::Hello hello = replay.last_hello();
+  EXPECT_EQ(hello.env().obs_dim(), 17u);
+  EXPECT_EQ(hello.env().action_dim(), 10u);
+  EXPECT_EQ(hello.config_fingerprint(), config::ConfigFingerprint(setup.config));
+  RunFixture maze(replay, learner);
+  EXPECT_NE(hello.config_fingerprint(), config::ConfigFingerprint(maze.config));
+}
+
+TEST(EvaluatorTest, ABlockStackingRunLogsStackedBlocksInTheMetricsAndTheSummary) {
+  FakeReplay replay;
+  FakeLearner learner;
+  BlockRunFixture setup(replay, learner);
+  auto evaluator = Evaluator::Create({.config = setup.config}).value();
+  auto row = evaluator->Consider(BlockSnapshot(setup.config, 1));
+  ASSERT_TRUE(row.ok()) << row.status().ToString();
+  ASSERT_TRUE(row->has_value());
+  EXPECT_GE((*row)->deterministic.mean_score, 0.0);
+  EXPECT_LE((*row)->deterministic.mean_score, 2.0);
+  const std::string csv = ReadAll(setup.dir.File("run/metrics.csv"));
+  EXPECT_EQ(csv.substr(0, csv.find('\n')),
+            "env_steps,updates,success_rate,return,success_rate_stochastic,return_stochastic,policy_version,wall_s,"
+            "stacked_blocks,stacked_blocks_stochastic");
+  const std::string summary = ReadAll(setup.dir.File("run/eval_summary.json"));
+  EXPECT_NE(summary.find("\"stacked_blocks\": "), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"stacked_blocks_stochastic\": "), std::string::npos) << summary;
 }
 
 }  // namespace
