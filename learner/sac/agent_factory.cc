@@ -4,13 +4,29 @@
 
 namespace spirl::learner {
 
+namespace {
+
+// A model pretrained on one domain's data cannot drive another domain's task; say so before
+// the observation parts fail to match. Models saved without a domain are not checked.
+Status CheckModelDomain(const std::string& what, const std::string& dir, const std::string& model_domain,
+                        const std::string& task_domain) {
+  if (model_domain.empty() || model_domain == task_domain) return OkStatus();
+  return InvalidArgumentError(what + ": " + dir + " was pretrained on domain \"" + model_domain +
+                              "\" data but the task's domain is \"" + task_domain + "\"");
+}
+
+}  // namespace
+
 StatusOr<PretrainedModels> LoadPretrainedModels(const proto::TrainConfig& config) {
+  SPIRL_ASSIGN_OR_RETURN(std::string domain, config::TrainDomain(config));
   PretrainedModels models;
   if (config::IsSkillMethod(config.agent().method())) {
     SPIRL_ASSIGN_OR_RETURN(models.skill, model::LoadSkillModel(config.skill_model()));
+    SPIRL_RETURN_IF_ERROR(CheckModelDomain("skill_model", config.skill_model(), models.skill.spec.domain(), domain));
   }
   if (config::UsesFlatPrior(config.agent().method())) {
     SPIRL_ASSIGN_OR_RETURN(models.flat_prior, model::LoadFlatPrior(config.flat_prior()));
+    SPIRL_RETURN_IF_ERROR(CheckModelDomain("flat_prior", config.flat_prior(), models.flat_prior.spec.domain(), domain));
   }
   return models;
 }

@@ -1,7 +1,8 @@
 // Block stacking end to end at toy scale: collect a few scripted episodes, pretrain a
 // closed-loop skill model for a few steps, run SacTrainer (what `spirl train` runs) for a
 // few hundred environment steps on a 3-block task, and find the stacked-blocks metric in
-// metrics.csv. Plumbing only: nothing here has to learn.
+// metrics.csv; a model pretrained on blocks is refused for the maze. Plumbing only: nothing
+// here has to learn.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -151,6 +152,16 @@ TEST_F(BlockStackSmokeTest, ClosedLoopPretrainingThenSacTrainerLogsStackedBlocks
   ASSERT_EQ(last.size(), header.size()) << last_line;
   const double stacked = std::stod(last[column - header.begin()]);
   EXPECT_DOUBLE_EQ(stacked, result->mean_score);
+
+  // The block-stacking skill model cannot drive the maze: refused, naming both domains.
+  proto::TrainConfig maze;
+  maze.set_skill_model(dir_->File("skills"));
+  maze.mutable_run()->set_run_dir(dir_->File("maze_train"));
+  maze.mutable_env()->set_layout("demo");
+  auto refused = SacTrainer::Create(maze);
+  ASSERT_EQ(refused.status().code(), StatusCode::kInvalidArgument) << refused.status().ToString();
+  EXPECT_NE(refused.status().message().find("\"block_stack\""), std::string::npos) << refused.status().ToString();
+  EXPECT_NE(refused.status().message().find("\"maze\""), std::string::npos) << refused.status().ToString();
 }
 
 }  // namespace
