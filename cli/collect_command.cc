@@ -7,6 +7,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <string>
 #include <utility>
@@ -259,9 +260,19 @@ std::function<int()> SetupCollect(CLI::App* app) {
       "--rows", [](O & o) -> auto& { return o.maze.rows; }, "Rows of each random layout");
   add(
       "--cols", [](O & o) -> auto& { return o.maze.cols; }, "Columns of each random layout");
+  static const std::map<std::string, actor::MazeStyle> kStyles = {
+      {"corridors", actor::MazeStyle::kCorridors},
+      {"rooms", actor::MazeStyle::kRooms},
+      {"mixed", actor::MazeStyle::kMixed}};
+  CLI::Option* style =
+      app->add_option("--style", v.maze.style,
+                      "Layout family: corridors, rooms (D4RL style) or mixed (each layout picks "
+                      "one; the default)")
+          ->transform(CLI::CheckedTransformer(kStyles));
+  flags->overrides.emplace_back(style, [](O& from, O& to) { to.maze.style = from.maze.style; });
   add(
       "--loop-probability", [](O & o) -> auto& { return o.maze.loop_probability; },
-      "Chance to open each inner wall (loops)");
+      "Chance to open each inner wall of corridor layouts (loops)");
   add(
       "--episodes-per-layout", [](O & o) -> auto& { return o.episodes_per_layout; },
       "Episodes run on each layout");

@@ -194,7 +194,10 @@ StatusOr<ClusterSummary> LocalCluster::Run(const LocalClusterOptions& options, c
     std::vector<std::string> argv{bin,           "learner",     config_file,   "--replay",
                                   live.replay(), "--params-bind", params_bind, "--snapshot-bind",
                                   snapshot_bind, "--endpoint-file", run_dir + "/endpoints/learner.pbtxt"};
-    if (options.resume || learner_started_once) argv.push_back("--resume");
+    // A learner restarted before its first checkpoint starts afresh: --resume would find
+    // nothing to resume and stop the cluster.
+    const bool has_checkpoint = fs::exists(run_dir + "/learner_checkpoint.spirlts");
+    if (options.resume || (learner_started_once && has_checkpoint)) argv.push_back("--resume");
     return argv;
   }, true);
   auto client_flags = [&](std::vector<std::string> argv) {

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <filesystem>
 
-#include "actor/envs/maze_env_config.h"
+#include "actor/envs/env_factory.h"
 #include "common/config/service_config.h"
 #include "common/io/tensor_io.h"
 #include "common/metrics/metrics_csv.h"
@@ -51,7 +51,7 @@ StatusOr<std::unique_ptr<LearnerDaemon>> LearnerDaemon::Create(proto::ServiceCon
   d->fingerprint_ = config::ConfigFingerprint(d->config_);
   // The agent exactly as SacTrainer builds it: pretrained models, then the env's spec.
   SPIRL_ASSIGN_OR_RETURN(d->models_, LoadPretrainedModels(train));
-  SPIRL_ASSIGN_OR_RETURN(std::unique_ptr<actor::MazeEnv> env, actor::MakeMazeEnv(train.env()));
+  SPIRL_ASSIGN_OR_RETURN(std::unique_ptr<actor::Env> env, actor::MakeEnv(train));
   const ObsSpec& spec = env->observation_spec();
   SPIRL_ASSIGN_OR_RETURN(d->agent_, CreateSacAgent(train, d->models_, spec, env->action_spec().dim));
   d->env_spec_ = MakeEnvSpec(train, d->models_, spec, d->agent_->action_dim());

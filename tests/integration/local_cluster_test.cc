@@ -103,6 +103,46 @@ TEST_F(LocalClusterTest, AnActorKilledWithSigkillIsRestarted) {
   EXPECT_NE(summary->find("\"completed\": false"), std::string::npos) << *summary;
 }
 
+TEST_F(LocalClusterTest, ALearnerKilledBeforeItsFirstCheckpointRestartsAfresh) {
+  proto::ServiceConfig c = SmallServiceConfig(shared_->File("early"), shared_->File("skills"));
+  c.mutable_train()->set_env_steps(100000000);
+  c.mutable_launch()->set_actors(1);
+  c.mutable_learner()->set_checkpoint_every(100000000);  // never reached in this test
+  const std::string config = shared_->File("early.pbtxt");
+  WriteConfig(config, c);
+  const std::string out = shared_->File("early.out");
+  const std::string learner_log = shared_->File("early") + "/logs/learner.log";
+  auto run = process::ChildProcess::Start({SPIRL_BINARY, "run", config}, out);
+  ASSERT_TRUE(run.ok());
+  const std::regex started("learner started \\(pid ([0-9]+)\\)");
+  std::smatch match;
+  std::string text;
+  ASSERT_TRUE(WaitUntil(
+      [&] {
+        text = ReadOrEmpty(out);
+        return std::regex_search(text, match, started) &&
+               ReadOrEmpty(learner_log).find("learner: params on") != std::string::npos;
+      },
+      milliseconds(120000)))
+      << text;
+  ASSERT_EQ(::kill(static_cast<pid_t>(std::stol(match[1])), SIGKILL), 0);
+  // The restarted learner must serve again (a --resume without a checkpoint would fail).
+  auto serving_count = [&] {
+    const std::string log = ReadOrEmpty(learner_log);
+    int n = 0;
+    for (size_t at = log.find("learner: params on"); at != std::string::npos;
+         at = log.find("learner: params on", at + 1))
+      ++n;
+    return n;
+  };
+  EXPECT_TRUE(WaitUntil([&] { return serving_count() >= 2; }, milliseconds(60000)))
+      << ReadOrEmpty(out) << "\n" << ReadOrEmpty(learner_log);
+  run->Signal(SIGINT);
+  auto exit = run->Wait(milliseconds(120000));
+  ASSERT_TRUE(exit.has_value());
+  EXPECT_TRUE(exit->ok()) << exit->ToString() << "\n" << ReadOrEmpty(out);
+}
+
 TEST_F(LocalClusterTest, ARunDirectoryWithAPreviousRunIsRefusedWithoutResume) {
   const std::string config = WriteRunConfig("previous", 1000);
   std::filesystem::create_directories(shared_->File("previous"));

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <thread>
@@ -579,12 +580,12 @@ TEST_F(ReplayServerTest, ASessionInUseDoesNotExpire) {
   StartServer();
   auto idle = Actor("actor-0");
   auto busy = Actor("actor-1");
-  // The idle client's expiry is the clock: until then the busy one keeps talking.
-  int round_trips = 0;
+  // The idle client's expiry is the clock: until then the busy one keeps talking (a
+  // deadline, not a count of round trips: inproc round trips are fast on an idle machine).
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
   while (server_->expired_sessions() == 0) {
-    ASSERT_LT(round_trips, 100000) << "the idle session never expired";
+    ASSERT_LT(std::chrono::steady_clock::now(), deadline) << "the idle session never expired";
     EXPECT_EQ(busy->Stats().server_instance(), server_->server_instance());
-    ++round_trips;
   }
   EXPECT_EQ(server_->expired_sessions(), 1u);
   EXPECT_EQ(server_->open_sessions(), 1u);
