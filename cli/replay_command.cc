@@ -48,6 +48,7 @@ int RunReplay(const ReplayFlags& flags) {
   replay::ReplayServerOptions options;
   options.bind = flags.bind;
   options.run_dir = flags.run_dir;
+  options.session_idle_timeout = std::chrono::seconds(config.replay().session_idle_timeout_s());
   auto server = replay::ReplayServer::Create(config, options);
   if (!server.ok()) {
     std::fprintf(stderr, "spirl replay: %s\n", server.status().ToString().c_str());

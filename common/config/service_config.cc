@@ -54,6 +54,7 @@ Status ValidateServiceConfig(proto::ServiceConfig* c) {
   if (r->credits() == 0) r->set_credits(8);
   if (r->checkpoint_every_s() == 0) r->set_checkpoint_every_s(30);
   if (r->max_message_bytes() == 0) r->set_max_message_bytes(64u << 20);
+  if (!r->has_session_idle_timeout_s()) r->set_session_idle_timeout_s(300);
   ConfigErrors re = errors.Nested("replay");
   re.RequireOneOf("sampler", r->sampler(), {"uniform", "prioritized"});
   re.RequirePositive("samples_per_insert", r->samples_per_insert());

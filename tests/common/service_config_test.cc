@@ -25,6 +25,15 @@ TEST(ServiceConfigTest, DefaultsGiveOneUpdatePerTransitionAndLoopbackEndpoints) 
   EXPECT_EQ(c.actor().params(), kDefaultParamsEndpoint);
   EXPECT_EQ(c.actor().envs(), 16u);
   EXPECT_EQ(c.launch().actors(), 2u);
+  EXPECT_EQ(c.replay().session_idle_timeout_s(), 300u);
+}
+
+TEST(ServiceConfigTest, ASessionIdleTimeoutOfZeroIsKeptAsNeverExpire) {
+  auto c = ParseTextConfig<proto::ServiceConfig>(
+      R"(train { skill_model: "runs/pretrain" } replay { session_idle_timeout_s: 0 })", "<test>");
+  ASSERT_TRUE(c.ok()) << c.status().ToString();
+  ASSERT_TRUE(ValidateServiceConfig(&*c).ok());
+  EXPECT_EQ(c->replay().session_idle_timeout_s(), 0u);
 }
 
 TEST(ServiceConfigTest, BadFieldsAreNamed) {
