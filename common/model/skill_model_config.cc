@@ -4,6 +4,15 @@ namespace spirl::model {
 
 std::vector<std::string> DefaultPriorObsParts(const std::string& domain) {
   if (domain == "maze") return {"walls", "velocity"};
+  if (domain == "block_stack") return DefaultDecoderObsParts(domain);
+  return {};
+}
+
+std::vector<std::string> DefaultDecoderObsParts(const std::string& domain) {
+  if (domain == "block_stack") {
+    return {"gripper_position", "gripper_velocity", "gripper_angle", "finger_opening",
+            "nearby_blocks"};
+  }
   return {};
 }
 
@@ -19,6 +28,9 @@ void ResolveSkillModelConfig(proto::SkillModelConfig* c, const std::string& doma
   if (c->prior_layers() == 0) c->set_prior_layers(7);
   if (c->prior_obs_parts().empty()) {
     for (const std::string& part : DefaultPriorObsParts(domain)) c->add_prior_obs_parts(part);
+  }
+  if (c->decoder_obs_parts().empty() && c->decoder() == proto::SkillModelConfig::CLOSED_LOOP) {
+    for (const std::string& part : DefaultDecoderObsParts(domain)) c->add_decoder_obs_parts(part);
   }
   if (c->log_std_min() == 0.0f && c->log_std_max() == 0.0f) {
     c->set_log_std_min(-10.0f);

@@ -58,7 +58,8 @@ TEST(BlockStackCollectorTest, DatasetRoundTripsWithTheHeaderAndEveryEpisode) {
   ASSERT_TRUE(reader.ok()) << reader.status().ToString();
   const dataset::DatasetHeader& header = (*reader)->header();
   EXPECT_EQ(header.domain, "block_stack");
-  EXPECT_EQ(header.obs_dim, 8 + 3 * 5);
+  EXPECT_EQ(header.obs_dim, 8 + 3 * 5 + 2 * 4);
+  EXPECT_EQ(header.PartNameOf(8 + 3 * 5), "nearby_blocks");
   EXPECT_EQ(header.action_dim, 3);
   EXPECT_EQ(header.PartNameOf(7), "finger_opening");
   EXPECT_EQ(header.PartNameOf(8), "blocks");

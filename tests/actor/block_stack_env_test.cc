@@ -22,14 +22,15 @@ std::unique_ptr<BlockStackEnv> MakeEnv(BlockStackEnvOptions options = {}) {
 
 const float kHold[3] = {0.0f, 0.0f, -1.0f};  // stay put, fingers open
 
-TEST(BlockStackEnvTest, ObservationHasThePapersLayoutWith41DimensionsForElevenBlocks) {
+TEST(BlockStackEnvTest, ObservationIsThePapers41DimensionsForElevenBlocksThenTheLocalView) {
   auto env = MakeEnv();
   const ObsSpec& spec = env->observation_spec();
-  ASSERT_EQ(spec.dim, 41);
+  ASSERT_EQ(spec.dim, 41 + 8);
   EXPECT_EQ(spec.ToString(),
-            "gripper_position:3,gripper_velocity:3,gripper_angle:1,finger_opening:1,blocks:33");
+            "gripper_position:3,gripper_velocity:3,gripper_angle:1,finger_opening:1,blocks:33,"
+            "nearby_blocks:8");
   EXPECT_EQ(env->action_spec().dim, 3);
-  std::vector<float> obs(41);
+  std::vector<float> obs(spec.dim);
   env->Reset(0, obs);
   EXPECT_FLOAT_EQ(obs[1], 0.0f);      // gripper y
   EXPECT_FLOAT_EQ(obs[2], 0.3f);      // gripper z
@@ -38,6 +39,14 @@ TEST(BlockStackEnvTest, ObservationHasThePapersLayoutWith41DimensionsForElevenBl
     EXPECT_EQ(obs[8 + 3 * i], 0.0f) << "block " << i << " x";
     EXPECT_NEAR(obs[9 + 3 * i], (i - 5) * 0.12f, 1e-6) << "block " << i << " y";
     EXPECT_NEAR(obs[10 + 3 * i], 0.025f, 1e-6) << "block " << i << " z";
+  }
+  // The gripper is above block 5 (y = 0): nearest is block 5, then blocks 4 and 6 at
+  // +-0.12 (equal distance: the lower index first), then block 3 at -0.24.
+  const float* view = obs.data() + 41;
+  const float expected_dy[4] = {0.0f, -0.12f, 0.12f, -0.24f};
+  for (int j = 0; j < 4; ++j) {
+    EXPECT_NEAR(view[2 * j], expected_dy[j], 1e-6) << "nearby block " << j << " dy";
+    EXPECT_NEAR(view[2 * j + 1], 0.025f - 0.3f, 1e-6) << "nearby block " << j << " dz";
   }
   // The observation follows the state: move the gripper and block 3 by hand.
   env->PlaceGripper(-0.2, 0.4, 0.06);
@@ -48,6 +57,39 @@ TEST(BlockStackEnvTest, ObservationHasThePapersLayoutWith41DimensionsForElevenBl
   EXPECT_NEAR(obs[7], 0.06f, 1e-6);
   EXPECT_FLOAT_EQ(obs[9 + 9], 0.33f);
   EXPECT_FLOAT_EQ(obs[10 + 9], 0.2f);
+  // Now block 4 (y = -0.12) is nearest, then 2 (-0.36), 5 (0.0) and 1 (-0.48); block 3,
+  // lifted to (0.33, 0.2), is farther than all of them.
+  const float moved_dy[4] = {-0.12f + 0.2f, -0.36f + 0.2f, 0.0f + 0.2f, -0.48f + 0.2f};
+  for (int j = 0; j < 4; ++j) {
+    EXPECT_NEAR(view[2 * j], moved_dy[j], 1e-6) << "nearby block " << j << " dy";
+    EXPECT_NEAR(view[2 * j + 1], 0.025f - 0.4f, 1e-6) << "nearby block " << j << " dz";
+  }
+}
+
+TEST(BlockStackEnvTest, TheLocalViewReadsTheSameForAnyNumberOfBlocksAndCanBeTurnedOff) {
+  // Two scenes that agree near the gripper: 5 blocks and 11 blocks in rows of equal spacing.
+  BlockStackEnvOptions five;
+  five.num_blocks = 5;
+  auto small = MakeEnv(five);
+  auto large = MakeEnv();
+  std::vector<float> a(small->observation_spec().dim), b(large->observation_spec().dim);
+  small->Reset(0, a);
+  large->Reset(0, b);
+  const ObsPart* va = small->observation_spec().Find("nearby_blocks");
+  const ObsPart* vb = large->observation_spec().Find("nearby_blocks");
+  ASSERT_NE(va, nullptr);
+  ASSERT_NE(vb, nullptr);
+  ASSERT_EQ(va->size, vb->size);
+  for (int j = 0; j < va->size; ++j) EXPECT_FLOAT_EQ(a[va->offset + j], b[vb->offset + j]) << j;
+
+  BlockStackEnvOptions off;
+  off.nearby_blocks = 0;
+  auto plain = MakeEnv(off);
+  EXPECT_EQ(plain->observation_spec().dim, 41);
+  EXPECT_EQ(plain->observation_spec().Find("nearby_blocks"), nullptr);
+  BlockStackEnvOptions negative;
+  negative.nearby_blocks = -1;
+  EXPECT_FALSE(BlockStackEnv::Create(negative).ok());
 }
 
 // Stacks blocks 0 and 1 onto block 5 (at y = 0 in the row): a tower of three.
@@ -59,7 +101,7 @@ void BuildTowerOfThree(BlockStackEnv& env) {
 
 TEST(BlockStackEnvTest, ATowerOfThreeIsTenCentimetresHighAndEarnsFiftyTimesItsHeight) {
   auto env = MakeEnv();
-  std::vector<float> obs(41);
+  std::vector<float> obs(env->observation_spec().dim);
   env->Reset(0, obs);
   BuildTowerOfThree(*env);
   for (int t = 0; t < 50; ++t) {
@@ -77,7 +119,7 @@ TEST(BlockStackEnvTest, WithoutTheGraspRuleEachBlockAboveAnotherAddsTwo) {
   BlockStackEnvOptions options;
   options.require_grasp = false;
   auto env = MakeEnv(options);
-  std::vector<float> obs(41);
+  std::vector<float> obs(env->observation_spec().dim);
   env->Reset(0, obs);
   BuildTowerOfThree(*env);
   const StepResult r = env->Step(kHold, obs);
@@ -100,7 +142,8 @@ TEST(BlockStackEnvTest, SameSeedAndActionsGiveTheSameObservations) {
   options.num_blocks = 5;
   options.episode_length = 300;
   auto a = MakeEnv(options), b = MakeEnv(options);
-  std::vector<float> obs_a(23), obs_b(23), obs_c(23);
+  const int dim = a->observation_spec().dim;  // 8 + 15 + the 8-float local view
+  std::vector<float> obs_a(dim), obs_b(dim), obs_c(dim);
   a->Reset(7, obs_a);
   b->Reset(7, obs_b);
   EXPECT_EQ(obs_a, obs_b);
@@ -122,7 +165,7 @@ TEST(BlockStackEnvTest, SameSeedAndActionsGiveTheSameObservations) {
 
 TEST(BlockStackEnvTest, LongRandomActionRolloutsStayFiniteAndEndAtTheTimeLimit) {
   auto env = MakeEnv();  // 11 blocks, 1000-step episodes
-  std::vector<float> obs(41);
+  std::vector<float> obs(env->observation_spec().dim);
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<float> u(-1.0f, 1.0f);
   for (int episode = 0; episode < 4; ++episode) {
@@ -154,7 +197,7 @@ TEST(BlockStackEnvTest, APhysicsFailureEndsTheEpisodeWithThePenalty) {
   BlockStackEnvOptions options;
   options.failure_penalty = -7.0;
   auto env = MakeEnv(options);
-  std::vector<float> obs(41);
+  std::vector<float> obs(env->observation_spec().dim);
   env->Reset(0, obs);
   // MuJoCo reports the instability through its global warning hook, which by default
   // prints and appends to MUJOCO_LOG.TXT in the working directory; silence it here.
@@ -173,7 +216,7 @@ TEST(BlockStackEnvTest, APhysicsFailureEndsTheEpisodeWithThePenalty) {
 
 TEST(BlockStackEnvTest, ABlockOutsideTheWorkspaceEndsTheEpisode) {
   auto env = MakeEnv();
-  std::vector<float> obs(41);
+  std::vector<float> obs(env->observation_spec().dim);
   env->Reset(0, obs);
   env->PlaceBlock(4, 2.0, 0.025);  // beyond the right wall
   const StepResult r = env->Step(kHold, obs);
@@ -184,7 +227,7 @@ TEST(BlockStackEnvTest, ABlockOutsideTheWorkspaceEndsTheEpisode) {
 
 TEST(BlockStackEnvTest, GripperStaysAboveTheTableAndBetweenTheWalls) {
   auto env = MakeEnv();
-  std::vector<float> obs(41);
+  std::vector<float> obs(env->observation_spec().dim);
   env->Reset(0, obs);
   const float down_right[3] = {1.0f, -1.0f, 1.0f};
   for (int t = 0; t < 200; ++t) env->Step(down_right, obs);

@@ -62,7 +62,7 @@ int BlockPixels(const RgbImage& image, int x0, int x1) {
 
 TEST(BlockStackRenderTest, RendersATowerAboveTheRowAndObservationsLikeStates) {
   auto env = BlockStackEnv::Create({}).value();
-  std::vector<float> obs(41);
+  std::vector<float> obs(env->observation_spec().dim);
   env->Reset(0, obs);
   auto renderer = BlockStackRenderer::Create(env->model());
   if (!renderer.ok()) {

@@ -47,7 +47,7 @@ TEST(EnvFactoryTest, MakesTheBlockStackTaskWhenBlockStackIsSet) {
   ASSERT_NE(blocks, nullptr);
   EXPECT_EQ(blocks->num_blocks(), 3);
   EXPECT_EQ(blocks->options().episode_length, 50);
-  EXPECT_EQ((*env)->observation_spec().dim, 8 + 3 * 3);
+  EXPECT_EQ((*env)->observation_spec().dim, 8 + 3 * 3 + 2 * 3);  // view of all 3 blocks
   EXPECT_EQ((*env)->action_spec().dim, 3);
 }
 
@@ -56,7 +56,7 @@ TEST(EnvFactoryTest, TheDomainNameAloneGivesTheElevenBlockTargetTask) {
   c.set_domain("block_stack");
   auto env = MakeEnv(c);
   ASSERT_TRUE(env.ok()) << env.status().ToString();
-  EXPECT_EQ((*env)->observation_spec().dim, 41);
+  EXPECT_EQ((*env)->observation_spec().dim, 41 + 8);  // the paper's 41 + nearby_blocks
   EXPECT_EQ(dynamic_cast<BlockStackEnv*>(env->get())->options().episode_length, 1000);
 }
 
@@ -101,7 +101,7 @@ TEST(EnvFactoryTest, BatchesShareTheTaskAndHonourAutoReset) {
   auto batch = MakeEnvBatch(BlockTask(3), 3, /*auto_reset=*/false);
   ASSERT_TRUE(batch.ok()) << batch.status().ToString();
   EXPECT_EQ((*batch)->size(), 3);
-  EXPECT_EQ((*batch)->observation_spec().dim, 17);
+  EXPECT_EQ((*batch)->observation_spec().dim, 17 + 2 * 3);  // 3 blocks, all in the local view
   // Without auto-reset, an episode's end leaves the env done: step one to its time limit.
   (*batch)->ResetAll(1);
   std::vector<float> hold(3 * 3, 0.0f);
@@ -126,7 +126,7 @@ TEST(EnvFactoryTest, TheEpisodeScoreIsStackedBlocksForBlockStackingAndAbsentForT
   proto::TrainConfig c;
   c.set_domain("block_stack");  // 11 blocks in a row: block 5 sits at y = 0
   auto env = MakeEnv(c).value();
-  std::vector<float> obs(41);
+  std::vector<float> obs(env->observation_spec().dim);
   env->Reset(0, obs);
   ASSERT_EQ(EpisodeScore(*env), 0.0);
   auto& blocks = dynamic_cast<BlockStackEnv&>(*env);

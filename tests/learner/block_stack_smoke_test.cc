@@ -1,6 +1,6 @@
 // Block stacking end to end at toy scale: collect a few scripted episodes, pretrain a
 // closed-loop skill model for a few steps, run SacTrainer (what `spirl train` runs) for a
-// few hundred environment steps on a 3-block task, and find the stacked-blocks metric in
+// few hundred environment steps on a 6-block task (the data has 5), and find the stacked-blocks metric in
 // metrics.csv; a model pretrained on blocks is refused for the maze. Plumbing only: nothing
 // here has to learn.
 #include <gtest/gtest.h>
@@ -21,8 +21,6 @@
 namespace spirl::learner {
 namespace {
 
-const std::vector<std::string> kGripperParts = {"gripper_position", "gripper_velocity",
-                                                "gripper_angle", "finger_opening"};
 
 std::vector<std::string> SplitCsvLine(const std::string& line) {
   std::vector<std::string> cells;
@@ -52,7 +50,8 @@ class BlockStackSmokeTest : public ::testing::Test {
 
   static std::string Data() { return dir_->File("blocks.spirlds"); }
 
-  // A tiny closed-loop skill model on the gripper's parts, as pretrain_block_stack.pbtxt.
+  // A tiny closed-loop skill model on the domain's default parts (the gripper and the
+  // nearby_blocks view), as pretrain_block_stack.pbtxt.
   static proto::PretrainConfig SmallPretrain(const std::string& run) {
     proto::PretrainConfig c;
     c.set_dataset(Data());
@@ -63,10 +62,6 @@ class BlockStackSmokeTest : public ::testing::Test {
     m->set_hidden(32);
     m->set_closed_loop_layers(2);
     m->set_prior_layers(2);
-    for (const std::string& part : kGripperParts) {
-      m->add_prior_obs_parts(part);
-      m->add_decoder_obs_parts(part);
-    }
     c.set_beta(1e-4f);
     c.set_validation_fraction(0.3f);  // 3 of the 10 episodes
     c.set_steps(40);
@@ -100,6 +95,16 @@ TEST_F(BlockStackSmokeTest, ClosedLoopPretrainingThenSacTrainerLogsStackedBlocks
     auto pretrainer = Pretrainer::Create(SmallPretrain("skills"), false);
     ASSERT_TRUE(pretrainer.ok()) << pretrainer.status().ToString();
     EXPECT_EQ((*pretrainer)->data().domain(), "block_stack");
+    // The domain's defaults: block-count-independent inputs only, never "blocks".
+    const std::vector<std::string> expected = {"gripper_position", "gripper_velocity",
+                                               "gripper_angle", "finger_opening",
+                                               "nearby_blocks"};
+    const proto::SkillModelConfig& m = (*pretrainer)->config().model();
+    EXPECT_EQ(std::vector<std::string>(m.prior_obs_parts().begin(), m.prior_obs_parts().end()),
+              expected);
+    EXPECT_EQ(
+        std::vector<std::string>(m.decoder_obs_parts().begin(), m.decoder_obs_parts().end()),
+        expected);
     auto losses = (*pretrainer)->Run();
     ASSERT_TRUE(losses.ok()) << losses.status().ToString();
     EXPECT_TRUE(std::isfinite(losses->total));
@@ -109,7 +114,7 @@ TEST_F(BlockStackSmokeTest, ClosedLoopPretrainingThenSacTrainerLogsStackedBlocks
   c.mutable_run()->set_run_dir(dir_->File("train"));
   c.mutable_run()->set_seed(2);
   c.mutable_run()->set_log_level("warn");
-  c.mutable_block_stack()->set_num_blocks(3);
+  c.mutable_block_stack()->set_num_blocks(6);  // more blocks than the data's 5
   c.mutable_block_stack()->set_episode_length(100);
   c.mutable_agent()->set_method(proto::SPIRL);
   c.mutable_agent()->set_target_divergence(5.0f);
@@ -123,7 +128,7 @@ TEST_F(BlockStackSmokeTest, ClosedLoopPretrainingThenSacTrainerLogsStackedBlocks
   c.set_checkpoint_every(1000000);
   auto trainer = SacTrainer::Create(c);
   ASSERT_TRUE(trainer.ok()) << trainer.status().ToString();
-  // The policy sees the 3 blocks beside the gripper (the default extras of the domain).
+  // The policy sees the 6 blocks beside the gripper (the default extras of the domain).
   ASSERT_EQ((*trainer)->config().agent().policy_extra_obs_parts_size(), 1);
   EXPECT_EQ((*trainer)->config().agent().policy_extra_obs_parts(0), "blocks");
   auto result = (*trainer)->Run();
@@ -131,7 +136,7 @@ TEST_F(BlockStackSmokeTest, ClosedLoopPretrainingThenSacTrainerLogsStackedBlocks
   EXPECT_GE((*trainer)->env_steps(), 300);
   EXPECT_GT((*trainer)->updates(), 0);
   EXPECT_GE(result->mean_score, 0.0);
-  EXPECT_LE(result->mean_score, 2.0);  // 3 blocks: at most 2 stacked on the first
+  EXPECT_LE(result->mean_score, 5.0);  // 6 blocks: at most 5 stacked on the first
 
   std::ifstream csv(dir_->File("train/metrics.csv"));
   ASSERT_TRUE(csv.good());

@@ -17,6 +17,7 @@ StatusOr<BlockStackCollectOptions> BlockStackCollectOptionsFromConfig(
   if (c.action_scale() != 0.0) o.env.action_scale = c.action_scale();
   if (c.placement_half_width() != 0.0) o.env.placement_half_width = c.placement_half_width();
   if (c.min_block_gap() != 0.0) o.env.min_block_gap = c.min_block_gap();
+  if (c.has_nearby_blocks()) o.env.nearby_blocks = static_cast<int>(c.nearby_blocks());
   SPIRL_RETURN_IF_ERROR(ValidateBlockStackCollectOptions(o));
   return o;
 }
@@ -41,6 +42,7 @@ proto::BlockStackCollectConfig BlockStackCollectConfigFromOptions(const BlockSta
   c.set_action_scale(o.env.action_scale);
   c.set_placement_half_width(o.env.placement_half_width);
   c.set_min_block_gap(o.env.min_block_gap);
+  c.set_nearby_blocks(static_cast<uint32_t>(o.env.nearby_blocks));
   return c;
 }
 

@@ -46,6 +46,8 @@ Status ValidateBlockStackEnvOptions(const BlockStackEnvOptions& o) {
     return InvalidArgumentError("block_stack gripper_start_z must be within the gripper's range");
   if (!(std::abs(o.gripper_start_y) < o.wall_y - 0.07))
     return InvalidArgumentError("block_stack gripper_start_y must lie between the walls");
+  if (o.nearby_blocks < 0 || o.nearby_blocks > 64)
+    return InvalidArgumentError("block_stack nearby_blocks must be in [0, 64]");
   if (!std::isfinite(o.failure_penalty))
     return InvalidArgumentError("block_stack failure_penalty must be finite");
   return OkStatus();
@@ -121,6 +123,8 @@ BlockStackEnv::BlockStackEnv(const BlockStackEnvOptions& options, SharedMjModel 
   obs_spec_.Add("gripper_angle", 1);
   obs_spec_.Add("finger_opening", 1);
   obs_spec_.Add("blocks", 3 * options_.num_blocks);
+  options_.nearby_blocks = std::min(options_.nearby_blocks, options_.num_blocks);
+  if (options_.nearby_blocks > 0) obs_spec_.Add("nearby_blocks", 2 * options_.nearby_blocks);
   action_spec_ = {3, -1.0f, 1.0f};
   grasped_.assign(options_.num_blocks, false);
   lift_flag_.assign(options_.num_blocks, false);
@@ -326,6 +330,34 @@ void BlockStackEnv::WriteObservation(std::span<float> obs) const {
     out[8 + 3 * i] = 0.0f;
     out[9 + 3 * i] = static_cast<float>(b.y);
     out[10 + 3 * i] = static_cast<float>(b.z);
+  }
+  WriteNearbyBlocks(out + 8 + 3 * options_.num_blocks);
+}
+
+void BlockStackEnv::WriteNearbyBlocks(float* out) const {
+  const int k = options_.nearby_blocks;
+  if (k == 0) return;
+  const double gy = gripper_y(), gz = gripper_z();
+  struct Offset {
+    double d2, dy, dz;
+    int index;
+  };
+  std::vector<Offset> offsets;
+  offsets.reserve(options_.num_blocks);
+  for (int i = 0; i < options_.num_blocks; ++i) {
+    const BlockCentre b = block(i);
+    const double dy = b.y - gy, dz = b.z - gz;
+    offsets.push_back({dy * dy + dz * dz, dy, dz, i});
+  }
+  // Ties (blocks at exactly equal distance) break by block index, so the view is a
+  // deterministic function of the scene.
+  std::partial_sort(offsets.begin(), offsets.begin() + k, offsets.end(),
+                    [](const Offset& a, const Offset& b) {
+                      return a.d2 != b.d2 ? a.d2 < b.d2 : a.index < b.index;
+                    });
+  for (int j = 0; j < k; ++j) {
+    out[2 * j] = static_cast<float>(offsets[j].dy);
+    out[2 * j + 1] = static_cast<float>(offsets[j].dz);
   }
 }
 

@@ -12,6 +12,13 @@
 //                                     paper's layout)
 //   [7, 8)        "finger_opening"    distance between the finger plates' inner faces (m)
 //   [8, 8 + 3N)   "blocks"            x (0), y, z of every block centre, block 0 first
+//   [8 + 3N, +2K) "nearby_blocks"     the agent-centric local view (K = nearby_blocks, default
+//                                     4; absent when 0): dy, dz of the K block centres nearest
+//                                     to the gripper base, relative to it, nearest first. It
+//                                     reads the same whatever the number of blocks, so a prior
+//                                     learned on 5-block data can run on the 11-block task
+//                                     (the reference's prior sees a local image for the same
+//                                     reason).
 // Reward per step (the reference's HighStackBlockStackEnv): 50 x tower height (m, bottom of
 // the highest block of a tower standing on the table) + for every block: 2 if it is lifted
 // above another block, else 1 if it is lifted. With require_grasp only blocks that have
@@ -59,6 +66,8 @@ struct BlockStackEnvOptions {
   double failure_penalty = -10.0;
   int success_stacked_blocks = 3;  // StepInfo::success once this many are stacked
   double wall_y = 0.8;
+  // K of the "nearby_blocks" view; 0 = no view; more than num_blocks means num_blocks.
+  int nearby_blocks = 4;
 };
 
 // Limits of the base position (servo targets are clipped to them): the fingertips stay
@@ -118,6 +127,7 @@ class BlockStackEnv : public Env {
   bool PhysicsHealthy() const;
   bool BlocksInWorkspace() const;
   float ComputeReward(const TowerState& tower);
+  void WriteNearbyBlocks(float* out) const;  // 2 * nearby_blocks floats
 
   BlockStackEnvOptions options_;
   SharedMjModel model_;

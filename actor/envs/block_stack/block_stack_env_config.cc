@@ -20,6 +20,7 @@ StatusOr<BlockStackEnvOptions> BlockStackEnvOptionsFromConfig(const proto::Block
   if (c.has_failure_penalty()) o.failure_penalty = c.failure_penalty();
   if (c.success_stacked_blocks() > 0)
     o.success_stacked_blocks = static_cast<int>(c.success_stacked_blocks());
+  if (c.has_nearby_blocks()) o.nearby_blocks = static_cast<int>(c.nearby_blocks());
   SPIRL_RETURN_IF_ERROR(ValidateBlockStackEnvOptions(o));
   return o;
 }
@@ -42,6 +43,7 @@ proto::BlockStackEnvConfig BlockStackEnvConfigFromOptions(const BlockStackEnvOpt
   c.set_sticky_lift_flags(o.sticky_lift_flags);
   c.set_failure_penalty(o.failure_penalty);
   c.set_success_stacked_blocks(static_cast<uint32_t>(o.success_stacked_blocks));
+  c.set_nearby_blocks(static_cast<uint32_t>(o.nearby_blocks));
   return c;
 }
 
