@@ -1,21 +1,31 @@
 // `spirl render-blocks`: a filmstrip PNG (and optionally an animated GIF) of one
 // block-stacking episode, rendered off-screen by MuJoCo (EGL, Mesa's software renderer):
-// either an episode of a dataset (from its observations, blocks drawn upright) or a fresh
-// scripted pick-and-place episode (true states, block angles included).
+// an episode of a dataset (from its observations, blocks drawn upright), a fresh scripted
+// pick-and-place episode, or an episode of a trained policy (`--run`: a `spirl train` run
+// directory's config.pbtxt and agent.spirlts, on the run's own task); the last two from
+// true states, block angles included.
 
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
 
 #include "actor/collect/block_stack/block_stack_collector.h"
+#include "actor/envs/env_factory.h"
+#include "actor/service/actor_models.h"
 #include "actor/envs/block_stack/block_stack_renderer.h"
 #include "actor/envs/block_stack/gif_image.h"
 #include "actor/envs/block_stack/tower_metrics.h"
 #include "actor/envs/seeding.h"
 #include "cli/command_registry.h"
+#include "common/config/text_config.h"
+#include "common/config/train_config.h"
 #include "common/dataset/dataset_reader.h"
+#include "common/io/tensor_io.h"
+#include "common/model/skill_executor.h"
+#include "common/nn/parameter_io.h"
 
 namespace spirl::cli {
 namespace {
@@ -25,6 +35,9 @@ struct RenderFlags {
   std::string gif;
   int gif_stride = 4;
   std::string dataset;
+  std::string run;
+  std::string agent;
+  bool stochastic = false;
   int64_t episode = 0;
   uint64_t seed = 0;
   double action_noise = 0.1;
@@ -44,6 +57,7 @@ std::vector<int> FrameSteps(int length, int frames) {
   return steps;
 }
 
+// `obs` starts with the block env's layout (8 gripper floats, then "blocks").
 std::string Label(int step, std::span<const float> obs, int num_blocks) {
   std::vector<actor::BlockCentre> blocks(num_blocks);
   for (int i = 0; i < num_blocks; ++i) blocks[i] = {obs[9 + 3 * i], obs[10 + 3 * i]};
@@ -56,6 +70,85 @@ int Fail(int code, const std::string& message) {
   return code;
 }
 
+// The policy's tensors out of a `spirl train` agent file (which also holds the critics and
+// the optimiser state), by the policy's own names.
+Status LoadPolicy(const std::string& path, model::PolicyNet* policy) {
+  SPIRL_ASSIGN_OR_RETURN(proto::TensorSet agent, io::LoadTensorSet(path));
+  const std::vector<io::NamedTensor> expected = nn::ValuesAsNamedTensors(policy->State());
+  proto::TensorSet only_policy;
+  only_policy.set_format_version(agent.format_version());
+  for (const proto::Tensor& t : agent.tensors()) {
+    for (const io::NamedTensor& e : expected) {
+      if (e.name == t.name()) *only_policy.add_tensors() = t;
+    }
+  }
+  return io::UnpackTensors(only_policy, expected).WithContext(path);
+}
+
+// One episode of the trained policy of flags.run on the run's task (deterministic unless
+// --stochastic), seeded --seed; every low-level state is kept for the pictures.
+int RenderPolicyEpisode(const RenderFlags& flags, const actor::BlockStackRenderOptions& options,
+                        std::vector<actor::RgbImage>* frames,
+                        std::vector<actor::RgbImage>* animation) {
+  auto train = config::LoadTextConfig<proto::TrainConfig>(flags.run + "/config.pbtxt");
+  if (!train.ok()) return Fail(kExitUsage, train.status().ToString());
+  if (Status valid = config::ValidateTrainConfig(&*train); !valid.ok())
+    return Fail(kExitUsage, valid.ToString());
+  auto env = actor::MakeEnv(*train);
+  if (!env.ok()) return Fail(kExitUsage, env.status().ToString());
+  auto* blocks = dynamic_cast<actor::BlockStackEnv*>(env->get());
+  if (blocks == nullptr) return Fail(kExitUsage, flags.run + " is not a block_stack run");
+  const ObsSpec& spec = (*env)->observation_spec();
+  auto models = actor::BuildActorModels(*train, spec, (*env)->action_spec().dim);
+  if (!models.ok()) return Fail(kExitFailure, models.status().ToString());
+  const std::string agent = flags.agent.empty() ? flags.run + "/agent.spirlts" : flags.agent;
+  if (Status loaded = LoadPolicy(agent, models->policy.get()); !loaded.ok())
+    return Fail(kExitFailure, loaded.ToString());
+  std::optional<model::SkillExecutor> executor;
+  if (models->skill.model != nullptr) {
+    auto created = model::SkillExecutor::Create(models->skill.model.get(), spec);
+    if (!created.ok()) return Fail(kExitFailure, created.status().ToString());
+    executor.emplace(std::move(*created));
+  }
+  auto renderer = actor::BlockStackRenderer::Create(blocks->model(), options);
+  if (!renderer.ok()) return Fail(kExitFailure, renderer.status().ToString());
+
+  std::vector<float> obs(spec.dim);
+  (*env)->Reset(flags.seed, obs);
+  nn::Rng rng(flags.seed);
+  const int nq = blocks->model()->nq;
+  std::vector<std::vector<float>> observations;
+  std::vector<std::vector<double>> states;
+  double ret = 0;
+  for (bool done = false; !done;) {
+    const nn::Vector action = models->policy->Act(obs, &rng, !flags.stochastic);
+    const int horizon = executor ? executor->horizon() : 1;
+    if (executor) executor->Begin(action);
+    for (int k = 0; k < horizon && !done; ++k) {
+      observations.push_back(obs);
+      states.emplace_back(blocks->data()->qpos, blocks->data()->qpos + nq);
+      const nn::Vector a = executor ? executor->Action(k, obs) : action;
+      const actor::StepResult r = (*env)->Step(std::span<const float>(a.data(), a.size()), obs);
+      ret += r.reward;
+      done = r.done;
+    }
+  }
+  observations.push_back(obs);
+  states.emplace_back(blocks->data()->qpos, blocks->data()->qpos + nq);
+  const int n = blocks->num_blocks();
+  auto picture = [&](int t) { return (*renderer)->RenderQpos(states[t], Label(t, observations[t], n)); };
+  const int length = static_cast<int>(states.size()) - 1;
+  for (int t : FrameSteps(length + 1, flags.frames)) frames->push_back(picture(t));
+  for (int t = 0; !flags.gif.empty() && t <= length; t += flags.gif_stride)
+    animation->push_back(picture(t));
+  std::fprintf(stderr,
+               "render-blocks: %s policy episode of %d steps, return %.1f, at most %d blocks "
+               "stacked\n",
+               flags.stochastic ? "stochastic" : "deterministic", length, ret,
+               blocks->max_stacked_blocks());
+  return kExitOk;
+}
+
 int RunRender(const RenderFlags& flags) {
   actor::BlockStackRenderOptions render_options;
   render_options.width = flags.width;
@@ -65,9 +158,11 @@ int RunRender(const RenderFlags& flags) {
     auto reader = dataset::DatasetReader::Open(flags.dataset);
     if (!reader.ok()) return Fail(kExitFailure, reader.status().ToString());
     const dataset::DatasetHeader& header = (*reader)->header();
-    if (header.domain != "block_stack" || header.obs_dim < 11 || (header.obs_dim - 8) % 3 != 0)
+    if (header.domain != "block_stack" || header.obs_dim < 11 || header.PartNameOf(8) != "blocks")
       return Fail(kExitUsage, flags.dataset + " is not a block_stack dataset");
-    const int num_blocks = (header.obs_dim - 8) / 3;
+    int num_blocks = 0;
+    while (8 + 3 * num_blocks < header.obs_dim && header.PartNameOf(8 + 3 * num_blocks) == "blocks")
+      ++num_blocks;
     dataset::Episode episode;
     for (int64_t k = 0; k <= flags.episode; ++k) {
       auto more = (*reader)->Next(&episode);
@@ -86,6 +181,9 @@ int RunRender(const RenderFlags& flags) {
       const auto obs = episode.observation(t, header.obs_dim);
       animation.push_back((*renderer)->RenderObservation(obs, Label(t, obs, num_blocks)));
     }
+  } else if (!flags.run.empty()) {
+    if (int code = RenderPolicyEpisode(flags, render_options, &frames, &animation); code != kExitOk)
+      return code;
   } else {
     actor::BlockStackCollectOptions options;
     options.seed = flags.seed;
@@ -151,10 +249,20 @@ std::function<int()> SetupRender(CLI::App* app) {
   app->add_option("--out,-o", flags->out, "PNG file to write")->capture_default_str();
   app->add_option("--dataset", flags->dataset,
                   "Render an episode of this block_stack dataset (else a scripted episode)");
+  app->add_option("--run", flags->run,
+                  "Render an episode of the trained policy of this `spirl train` run directory "
+                  "(its config.pbtxt and agent.spirlts, on its own task)")
+      ->excludes("--dataset");
+  app->add_option("--agent", flags->agent,
+                  "With --run: agent file instead of <run>/agent.spirlts (e.g. "
+                  "checkpoint.spirlts)");
+  app->add_flag("--stochastic", flags->stochastic,
+                "With --run: sample the policy instead of acting on its mean");
   app->add_option("--episode", flags->episode, "Dataset episode index")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
-  app->add_option("--seed", flags->seed, "Scripted episode: collection seed (episode 0)")
+  app->add_option("--seed", flags->seed,
+                  "Scripted episode: collection seed (episode 0); --run: the episode's seed")
       ->capture_default_str();
   app->add_option("--action-noise", flags->action_noise, "Scripted episode: action noise")
       ->capture_default_str();

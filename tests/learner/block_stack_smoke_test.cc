@@ -7,6 +7,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -21,6 +23,17 @@
 namespace spirl::learner {
 namespace {
 
+
+// Runs `command`, returns its exit status and output.
+int RunCommand(const std::string& command, std::string* out) {
+  FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) return -1;
+  char buffer[4096];
+  size_t n;
+  while ((n = fread(buffer, 1, sizeof(buffer), pipe)) > 0) out->append(buffer, n);
+  const int status = pclose(pipe);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
 
 std::vector<std::string> SplitCsvLine(const std::string& line) {
   std::vector<std::string> cells;
@@ -157,6 +170,34 @@ TEST_F(BlockStackSmokeTest, ClosedLoopPretrainingThenSacTrainerLogsStackedBlocks
   ASSERT_EQ(last.size(), header.size()) << last_line;
   const double stacked = std::stod(last[column - header.begin()]);
   EXPECT_DOUBLE_EQ(stacked, result->mean_score);
+
+  // `spirl render-blocks --run` replays the trained policy on the run's own task (6 blocks,
+  // 100 steps). Leak checks are off in the child: Mesa's unloaded GL driver leaks (.ci/run).
+  if (std::filesystem::exists(SPIRL_BINARY)) {
+    const std::string png = dir_->File("policy.png");
+    std::string out;
+    const int rc = RunCommand("ASAN_OPTIONS=detect_leaks=0 " + std::string(SPIRL_BINARY) +
+                                  " render-blocks --run " + dir_->File("train") + " --frames 2 -o " +
+                                  png + " 2>&1",
+                              &out);
+    if (rc != 0 && out.find("EGL") != std::string::npos) {
+      GTEST_LOG_(INFO) << "no off-screen GL here, render not checked: " << out;
+    } else {
+      ASSERT_EQ(rc, 0) << out;
+      EXPECT_NE(out.find("deterministic policy episode of 100 steps"), std::string::npos) << out;
+      std::ifstream picture(png, std::ios::binary);
+      char signature[8] = {};
+      picture.read(signature, 8);
+      EXPECT_EQ(std::string(signature + 1, 3), "PNG") << png;
+    }
+    // A run directory without a trained agent is refused, naming the file.
+    std::string refused;
+    EXPECT_NE(RunCommand(std::string(SPIRL_BINARY) + " render-blocks --run " + dir_->File("skills") +
+                             " -o " + dir_->File("none.png") + " 2>&1",
+                         &refused),
+              0);
+    EXPECT_NE(refused.find("config.pbtxt"), std::string::npos) << refused;
+  }
 
   // The block-stacking skill model cannot drive the maze: refused, naming both domains.
   proto::TrainConfig maze;
