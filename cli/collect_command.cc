@@ -1,7 +1,7 @@
 // `spirl collect`: makes an offline dataset on both cores -- the maze's (scripted planner +
-// PD controller) or, with --domain block_stack, the block-stacking one (scripted
-// pick-and-place) -- shows progress on stderr and prints a JSON summary as its last stdout
-// line.
+// PD controller), with --domain block_stack the block-stacking one (scripted
+// pick-and-place), or with --domain kitchen the kitchen one (scripted subtasks) -- shows
+// progress on stderr and prints a JSON summary as its last stdout line.
 
 #include <unistd.h>
 
@@ -16,6 +16,8 @@
 #include "actor/collect/block_stack/block_stack_collect_config.h"
 #include "actor/collect/block_stack/block_stack_collector.h"
 #include "actor/collect/collect_config.h"
+#include "actor/collect/kitchen/kitchen_collect_config.h"
+#include "actor/collect/kitchen/kitchen_collector.h"
 #include "actor/collect/maze_collector.h"
 #include "actor/collect/maze_dataset_meta.h"
 #include "cli/command_registry.h"
@@ -223,6 +225,106 @@ int RunBlockStackCollect(CollectFlags& flags) {
   return kExitOk;
 }
 
+// --domain kitchen: its config, then the flags that mean the same in every domain (the
+// maze's other flags are refused), then the collection; the summary reports each subtask's
+// success rate under the action noise.
+int RunKitchenCollect(CollectFlags& flags) {
+  auto usage = [](const std::string& message) {
+    std::fprintf(stderr, "spirl collect --domain kitchen: %s\n", message.c_str());
+    return kExitUsage;
+  };
+  proto::KitchenCollectConfig config;
+  if (!flags.config.empty()) {
+    auto loaded = config::LoadTextConfig<proto::KitchenCollectConfig>(flags.config);
+    if (!loaded.ok()) return usage(loaded.status().ToString());
+    config = *loaded;
+  }
+  auto resolved = actor::KitchenCollectOptionsFromConfig(config);
+  if (!resolved.ok()) return usage(resolved.status().ToString());
+  actor::KitchenCollectOptions options = *resolved;
+  const actor::MazeCollectOptions& v = flags.flag_values;
+  for (auto& [option, apply] : flags.overrides) {
+    if (option->count() == 0) continue;
+    if (option->check_lname("episodes")) {
+      options.num_episodes = v.num_episodes;
+    } else if (option->check_lname("seed")) {
+      options.seed = v.seed;
+    } else if (option->check_lname("workers")) {
+      options.num_workers = v.num_workers;
+    } else if (option->check_lname("max-steps")) {
+      options.max_steps = v.max_steps;
+    } else if (option->check_lname("action-noise")) {
+      options.policy.action_noise = v.controller.action_noise;
+    } else {
+      return usage(option->get_name() +
+                   " is a maze flag; kitchen takes --out, --episodes, --seed, --workers, "
+                   "--max-steps, --action-noise and the rest from its config");
+    }
+  }
+  if (Status valid = actor::ValidateKitchenCollectOptions(options); !valid.ok())
+    return usage(valid.ToString());
+  const std::string out =
+      flags.out_option->count() > 0 ? flags.out : actor::KitchenCollectOutput(config);
+  if (flags.print_config) {
+    std::printf("%s",
+                config::PrintTextConfig(actor::KitchenCollectConfigFromOptions(options, out)).c_str());
+    return kExitOk;
+  }
+  const std::filesystem::path parent = std::filesystem::path(out).parent_path();
+  std::error_code ignored;
+  if (!parent.empty()) std::filesystem::create_directories(parent, ignored);
+  auto writer = dataset::DatasetWriter::Create(out, actor::KitchenDatasetHeader(options));
+  if (!writer.ok()) {
+    std::fprintf(stderr, "spirl collect: %s\n", writer.status().ToString().c_str());
+    return kExitFailure;
+  }
+  const bool tty = isatty(STDERR_FILENO) != 0;
+  int last_decile = -1;
+  auto summary = actor::CollectKitchenEpisodes(
+      options, [&](const dataset::Episode& episode) { return (*writer)->Append(episode); },
+      [&](const actor::KitchenCollectSummary& s) {
+        const int percent = static_cast<int>(100 * s.episodes / options.num_episodes);
+        if (!flags.progress || (!tty && percent / 10 == last_decile)) return;
+        last_decile = percent / 10;
+        std::fprintf(stderr, "%scollect: %3d%%  %lld episodes  %lld steps  subtasks %.3f  %.1fs%s",
+                     tty ? "\r" : "", percent, static_cast<long long>(s.episodes),
+                     static_cast<long long>(s.steps), s.overall_success_rate(), s.seconds,
+                     tty ? "" : "\n");
+      });
+  if (flags.progress && tty) std::fprintf(stderr, "\n");
+  if (!summary.ok()) {
+    std::fprintf(stderr, "spirl collect: %s\n", summary.status().ToString().c_str());
+    return kExitFailure;
+  }
+  const uint64_t bytes = (*writer)->bytes_written();
+  if (Status closed = (*writer)->Close(); !closed.ok()) {
+    std::fprintf(stderr, "spirl collect: %s\n", closed.ToString().c_str());
+    return kExitFailure;
+  }
+  const actor::KitchenCollectSummary& s = *summary;
+  std::string per_subtask;
+  for (actor::kitchen::Subtask t : actor::kitchen::kAllSubtasks) {
+    const int i = static_cast<int>(t);
+    char item[160];
+    std::snprintf(item, sizeof(item), "%s\"%s\":{\"attempted\":%lld,\"succeeded\":%lld,\"rate\":%.4f}",
+                  per_subtask.empty() ? "" : ",", actor::kitchen::SubtaskName(t),
+                  static_cast<long long>(s.subtasks.attempted[i]),
+                  static_cast<long long>(s.subtasks.succeeded[i]), s.success_rate(t));
+    per_subtask += item;
+  }
+  std::printf(
+      "{\"out\":\"%s\",\"domain\":\"kitchen\",\"episodes\":%lld,\"steps\":%lld,"
+      "\"mean_episode_length\":%.1f,\"complete_plans\":%lld,\"successful_plans\":%lld,"
+      "\"subtask_success_rate\":%.4f,\"subtasks\":{%s},\"physics_failures\":%lld,"
+      "\"action_noise\":%g,\"workers\":%d,\"bytes\":%llu,\"seconds\":%.2f}\n",
+      out.c_str(), static_cast<long long>(s.episodes), static_cast<long long>(s.steps),
+      s.episodes ? double(s.steps) / s.episodes : 0.0, static_cast<long long>(s.complete_plans),
+      static_cast<long long>(s.successful_plans), s.overall_success_rate(), per_subtask.c_str(),
+      static_cast<long long>(s.physics_failures), options.policy.action_noise,
+      options.num_workers, static_cast<unsigned long long>(bytes), s.seconds);
+  return kExitOk;
+}
+
 std::function<int()> SetupCollect(CLI::App* app) {
   auto flags = std::make_shared<CollectFlags>();
   actor::MazeCollectOptions& v = flags->flag_values;
@@ -238,16 +340,19 @@ std::function<int()> SetupCollect(CLI::App* app) {
   using O = actor::MazeCollectOptions;
   app->add_option("config", flags->config,
                   "Optional config file (.pbtxt, spirl.proto.MazeCollectConfig; "
-                  "spirl.proto.BlockStackCollectConfig with --domain block_stack)");
+                  "spirl.proto.BlockStackCollectConfig with --domain block_stack, "
+                  "spirl.proto.KitchenCollectConfig with --domain kitchen)");
   app->add_option("--domain", flags->domain,
-                  "maze, or block_stack (scripted pick-and-place; takes --out, --episodes, "
-                  "--seed, --workers, --max-steps, --action-noise, the rest from its config)")
-      ->check(CLI::IsMember({"maze", "block_stack"}))
+                  "maze, block_stack (scripted pick-and-place) or kitchen (scripted subtasks); "
+                  "block_stack and kitchen take --out, --episodes, --seed, --workers, "
+                  "--max-steps, --action-noise, the rest from their config")
+      ->check(CLI::IsMember({"maze", "block_stack", "kitchen"}))
       ->capture_default_str();
   flags->out = "data/maze.spirlds";
   flags->out_option =
       app->add_option("--out,-o", flags->out,
-                      "Dataset file to write (block_stack: default data/block_stack.spirlds)")
+                      "Dataset file to write (block_stack: default data/block_stack.spirlds, "
+                      "kitchen: data/kitchen.spirlds)")
           ->capture_default_str();
   add(
       "--episodes,-n", [](O & o) -> auto& { return o.num_episodes; }, "Episodes to keep");
@@ -307,15 +412,17 @@ std::function<int()> SetupCollect(CLI::App* app) {
   app->add_flag("--print-config", flags->print_config,
                 "Print the resolved config (.pbtxt) and exit");
   return [flags] {
-    return flags->domain == "block_stack" ? RunBlockStackCollect(*flags) : RunCollect(*flags);
+    if (flags->domain == "block_stack") return RunBlockStackCollect(*flags);
+    if (flags->domain == "kitchen") return RunKitchenCollect(*flags);
+    return RunCollect(*flags);
   };
 }
 
 }  // namespace
 
 SPIRL_REGISTER_COMMAND(collect, "collect",
-                       "Collect an offline dataset: maze (planner + PD controller) or block_stack "
-                       "(scripted pick-and-place)",
+                       "Collect an offline dataset: maze (planner + PD controller), block_stack "
+                       "(scripted pick-and-place) or kitchen (scripted subtasks)",
                        10,
                        SetupCollect);
 

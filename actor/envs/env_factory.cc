@@ -4,6 +4,8 @@
 
 #include "actor/envs/block_stack/block_stack_env.h"
 #include "actor/envs/block_stack/block_stack_env_config.h"
+#include "actor/envs/kitchen/kitchen_env.h"
+#include "actor/envs/kitchen/kitchen_env_config.h"
 #include "actor/envs/maze_env.h"
 #include "actor/envs/maze_env_config.h"
 #include "common/config/train_config.h"
@@ -41,12 +43,27 @@ StatusOr<std::vector<std::unique_ptr<Env>>> MakeBlockStackEnvs(
   return envs;
 }
 
+StatusOr<std::vector<std::unique_ptr<Env>>> MakeKitchenEnvs(const proto::KitchenEnvConfig& config,
+                                                            int n) {
+  StatusOr<KitchenEnvOptions> options = KitchenEnvOptionsFromConfig(config);
+  if (!options.ok()) return options.status().WithContext("kitchen");
+  SharedMjModel model = KitchenEnv::SharedModel();
+  std::vector<std::unique_ptr<Env>> envs;
+  for (int i = 0; i < n; ++i) {
+    StatusOr<std::unique_ptr<KitchenEnv>> env = KitchenEnv::Create(*options, model);
+    if (!env.ok()) return env.status().WithContext("kitchen");
+    envs.push_back(std::move(env).value());
+  }
+  return envs;
+}
+
 StatusOr<std::vector<std::unique_ptr<Env>>> MakeEnvs(const proto::TrainConfig& config, int n) {
   if (n < 1)
     return InvalidArgumentError("an environment batch needs at least one environment, got " +
                                 std::to_string(n));
   SPIRL_ASSIGN_OR_RETURN(std::string domain, config::TrainDomain(config));
   if (domain == config::kBlockStackDomain) return MakeBlockStackEnvs(config.block_stack(), n);
+  if (domain == config::kKitchenDomain) return MakeKitchenEnvs(config.kitchen(), n);
   return MakeMazeEnvs(config.env(), n);
 }
 
@@ -65,12 +82,16 @@ StatusOr<std::unique_ptr<EnvBatch>> MakeEnvBatch(const proto::TrainConfig& confi
 
 StatusOr<std::string> EpisodeScoreName(const proto::TrainConfig& config) {
   SPIRL_ASSIGN_OR_RETURN(std::string domain, config::TrainDomain(config));
-  return domain == config::kBlockStackDomain ? std::string("stacked_blocks") : std::string();
+  if (domain == config::kBlockStackDomain) return std::string("stacked_blocks");
+  if (domain == config::kKitchenDomain) return std::string("subtasks_completed");
+  return std::string();
 }
 
 std::optional<double> EpisodeScore(const Env& env) {
   if (const auto* blocks = dynamic_cast<const BlockStackEnv*>(&env))
     return blocks->max_stacked_blocks();
+  if (const auto* kitchen = dynamic_cast<const KitchenEnv*>(&env))
+    return kitchen->subtasks_completed();
   return std::nullopt;
 }
 

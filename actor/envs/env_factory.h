@@ -1,8 +1,10 @@
 #pragma once
 // The downstream task of a TrainConfig, whatever its domain: the one place where `spirl
 // train`, the actor daemon and the evaluator create environments, plus each domain's
-// episode score (the metric besides success: stacked blocks for block stacking).
-//   TrainConfig -> config::TrainDomain -> maze (`env`) | block_stack (`block_stack`) -> Env(s)
+// episode score (the metric besides success: stacked blocks for block stacking, subtasks
+// completed for the kitchen).
+//   TrainConfig -> config::TrainDomain -> maze (`env`) | block_stack (`block_stack`)
+//                                         | kitchen (`kitchen`) -> Env(s)
 // Threading: plain functions; the environments they return are not thread-safe (env.h).
 
 #include <memory>
@@ -18,7 +20,7 @@ namespace spirl::actor {
 
 // One environment of `config`'s task. kInvalidArgument for an unknown domain, a config that
 // sets the other domain's task (config::TrainDomain), or a bad task field (naming it, with
-// the "env." / "block_stack." prefix); the maze's layout errors as MakeMazeEnv's.
+// the "env." / "block_stack." / "kitchen." prefix); the maze's layout errors as MakeMazeEnv's.
 StatusOr<std::unique_ptr<Env>> MakeEnv(const proto::TrainConfig& config);
 
 // `num_envs` environments of `config`'s task sharing one compiled model (and layout), in an
@@ -27,11 +29,13 @@ StatusOr<std::unique_ptr<EnvBatch>> MakeEnvBatch(const proto::TrainConfig& confi
                                                  bool auto_reset = true);
 
 // The metrics column of the domain's episode score, or "" when the domain has none (maze:
-// success is its metric). "stacked_blocks" for block stacking. Errors as TrainDomain.
+// success is its metric). "stacked_blocks" for block stacking, "subtasks_completed" for the
+// kitchen. Errors as TrainDomain.
 StatusOr<std::string> EpisodeScoreName(const proto::TrainConfig& config);
 
 // The episode score of `env`'s current (or just finished) episode: max_stacked_blocks() of
-// a BlockStackEnv; nullopt for environments without a score.
+// a BlockStackEnv, subtasks_completed() of a KitchenEnv; nullopt for environments without a
+// score.
 std::optional<double> EpisodeScore(const Env& env);
 
 }  // namespace spirl::actor

@@ -42,7 +42,13 @@ void ResolveSacAgentConfig(proto::SacAgentConfig* c, ConfigErrors errors) {
 
 StatusOr<std::string> TrainDomain(const proto::TrainConfig& c) {
   std::string domain = c.domain();
+  if (domain.empty() && c.has_kitchen() && !c.has_block_stack()) domain = kKitchenDomain;
   if (domain.empty()) domain = c.has_block_stack() ? kBlockStackDomain : kMazeDomain;
+  if (domain != kKitchenDomain && c.has_kitchen()) {
+    return InvalidArgumentError("kitchen: is set but domain is \"" + domain +
+                                "\" (a config has one task: `env` for the maze, `block_stack` for "
+                                "block stacking or `kitchen` for the kitchen)");
+  }
   if (domain == kMazeDomain) {
     if (c.has_block_stack()) {
       return InvalidArgumentError("block_stack: is set but domain is \"maze\" (a config has one task: "
@@ -57,7 +63,16 @@ StatusOr<std::string> TrainDomain(const proto::TrainConfig& c) {
     }
     return domain;
   }
-  return InvalidArgumentError("domain: unknown domain \"" + domain + "\" (known: \"maze\", \"block_stack\")");
+  if (domain == kKitchenDomain) {
+    if (c.has_env() || c.has_block_stack()) {
+      return InvalidArgumentError(std::string(c.has_env() ? "env" : "block_stack") +
+                                  ": another domain's task is set but domain is \"kitchen\" (a config "
+                                  "has one task: `kitchen` for the kitchen)");
+    }
+    return domain;
+  }
+  return InvalidArgumentError("domain: unknown domain \"" + domain +
+                              "\" (known: \"maze\", \"block_stack\", \"kitchen\")");
 }
 
 Status ValidateTrainConfig(proto::TrainConfig* c) {
@@ -73,11 +88,16 @@ Status ValidateTrainConfig(proto::TrainConfig* c) {
                                                                     : c->agent().method())) {
     c->mutable_agent()->add_policy_extra_obs_parts("blocks");
   }
+  // Kitchen: the prior sees the whole observation (data and task share it), so the policy
+  // needs no extra parts (the maze default "position" does not exist there).
+  if (*domain == kKitchenDomain && c->agent().policy_extra_obs_parts().empty())
+    c->mutable_agent()->set_no_policy_extra_obs(true);
   ResolveSacAgentConfig(c->mutable_agent(), errors.Nested("agent"));
   if (IsSkillMethod(c->agent().method())) errors.RequireNonEmpty("skill_model", c->skill_model());
   if (UsesFlatPrior(c->agent().method())) errors.RequireNonEmpty("flat_prior", c->flat_prior());
   if (*domain == kMazeDomain && c->env().layout().empty()) c->mutable_env()->set_layout("demo");
   if (*domain == kBlockStackDomain) c->mutable_block_stack();  // present: one canonical form
+  if (*domain == kKitchenDomain) c->mutable_kitchen();
   if (c->env_steps() == 0) c->set_env_steps(300000);
   if (c->warmup_transitions() == 0) c->set_warmup_transitions(5000);
   if (c->replay_capacity() == 0) c->set_replay_capacity(100000);

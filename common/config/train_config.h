@@ -20,11 +20,13 @@ Status ValidateTrainConfig(proto::TrainConfig* config);
 // Domain names of TrainConfig.domain, equal to the dataset headers' domains.
 inline constexpr char kMazeDomain[] = "maze";
 inline constexpr char kBlockStackDomain[] = "block_stack";
+inline constexpr char kKitchenDomain[] = "kitchen";
 
 // The downstream task's domain: config.domain(), or "block_stack" when `block_stack` is
-// set, else "maze". kInvalidArgument naming the field for an unknown domain or for a config
-// that sets the other domain's environment message (`env` with block_stack, `block_stack`
-// with maze). Needs no validation first; does not modify the config.
+// set, "kitchen" when `kitchen` is set, else "maze". kInvalidArgument naming the field for
+// an unknown domain or for a config that sets another domain's environment message (`env`
+// with block_stack, `block_stack` with maze, `kitchen` with either, ...). Needs no
+// validation first; does not modify the config.
 StatusOr<std::string> TrainDomain(const proto::TrainConfig& config);
 
 bool IsSkillMethod(proto::SacMethod method);      // acts in skill space (needs a skill model)

@@ -62,10 +62,10 @@ TEST(EnvFactoryTest, TheDomainNameAloneGivesTheElevenBlockTargetTask) {
 
 TEST(EnvFactoryTest, RefusesAnUnknownDomainNamingIt) {
   proto::TrainConfig c;
-  c.set_domain("kitchen");
+  c.set_domain("toaster");
   auto env = MakeEnv(c);
   ASSERT_EQ(env.status().code(), StatusCode::kInvalidArgument);
-  EXPECT_NE(env.status().message().find("kitchen"), std::string::npos) << env.status().ToString();
+  EXPECT_NE(env.status().message().find("toaster"), std::string::npos) << env.status().ToString();
   EXPECT_NE(env.status().message().find("block_stack"), std::string::npos)
       << "should list the known domains";
 }

@@ -1,0 +1,109 @@
+// The scripted kitchen policy: it completes each subtask alone from the default scene, all
+// four in the target order (earning the ordered rewards), and its random plans.
+#include "actor/collect/kitchen/kitchen_policy.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <random>
+#include <vector>
+
+namespace spirl::actor {
+namespace {
+
+using kitchen::Subtask;
+
+struct Rollout {
+  float reward = 0;
+  int steps = 0;
+};
+
+Rollout RunScript(KitchenEnv& env, KitchenScriptedPolicy& policy, uint64_t seed, int max_steps) {
+  std::vector<float> obs(env.observation_spec().dim);
+  env.Reset(seed, obs);
+  std::mt19937_64 rng(seed + 1);
+  Rollout out;
+  while (out.steps < max_steps && !policy.finished() && !env.done()) {
+    float action[4];
+    policy.Act(env, rng, action);
+    out.reward += env.Step(action, obs).reward;
+    ++out.steps;
+  }
+  policy.EndEpisode(env);
+  return out;
+}
+
+class KitchenPolicySubtaskTest : public ::testing::TestWithParam<Subtask> {};
+
+TEST_P(KitchenPolicySubtaskTest, CompletesTheSubtaskAloneFromTheDefaultScene) {
+  const Subtask subtask = GetParam();
+  for (double noise : {0.0, 0.1}) {
+    for (uint64_t seed : {1u, 2u, 3u}) {
+      KitchenEnvOptions options;
+      options.tasks = {subtask};
+      auto env = KitchenEnv::Create(options).value();
+      KitchenPolicyOptions policy_options;
+      policy_options.action_noise = noise;
+      KitchenScriptedPolicy policy({subtask}, policy_options);
+      const Rollout r = RunScript(*env, policy, seed, 200);
+      SCOPED_TRACE(std::string(kitchen::SubtaskName(subtask)) + " noise " + std::to_string(noise) +
+                   " seed " + std::to_string(seed));
+      EXPECT_TRUE(env->AtGoal(subtask));
+      EXPECT_EQ(r.reward, 1.0f);
+      EXPECT_EQ(policy.counts().attempted[static_cast<int>(subtask)], 1);
+      EXPECT_EQ(policy.counts().succeeded[static_cast<int>(subtask)], 1);
+      EXPECT_LT(r.steps, 120);
+      // Nothing else was disturbed into its goal.
+      for (Subtask other : kitchen::kAllSubtasks) {
+        if (other != subtask) {
+          EXPECT_FALSE(env->AtGoal(other)) << kitchen::SubtaskName(other);
+        }
+      }
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(EachSubtask, KitchenPolicySubtaskTest,
+                         ::testing::ValuesIn(kitchen::kAllSubtasks),
+                         [](const ::testing::TestParamInfo<Subtask>& info) {
+                           std::string name = kitchen::SubtaskName(info.param);
+                           name.erase(std::remove(name.begin(), name.end(), '_'), name.end());
+                           return name;
+                         });
+
+TEST(KitchenPolicyTest, CompletesAllFourInTheTargetOrderForTheOrderedRewards) {
+  auto env = KitchenEnv::Create().value();  // the target task
+  KitchenPolicyOptions options;
+  options.action_noise = 0.0;
+  KitchenScriptedPolicy policy({kitchen::kAllSubtasks.begin(), kitchen::kAllSubtasks.end()},
+                               options);
+  const Rollout r = RunScript(*env, policy, 4, 280);
+  EXPECT_EQ(r.reward, 4.0f);
+  EXPECT_EQ(env->subtasks_completed(), 4);
+  EXPECT_TRUE(env->done());
+  EXPECT_LT(r.steps, 280);
+  for (Subtask s : kitchen::kAllSubtasks) {
+    EXPECT_EQ(policy.counts().succeeded[static_cast<int>(s)], 1) << kitchen::SubtaskName(s);
+  }
+}
+
+TEST(KitchenPolicyTest, RandomPlansHoldDistinctSubtasksWithinTheSizeRange) {
+  std::mt19937_64 rng(3);
+  std::vector<int> sizes(5, 0);
+  std::vector<int> firsts(4, 0);
+  for (int k = 0; k < 400; ++k) {
+    const std::vector<Subtask> plan = KitchenScriptedPolicy::RandomPlan(2, 4, rng);
+    ASSERT_GE(plan.size(), 2u);
+    ASSERT_LE(plan.size(), 4u);
+    ++sizes[plan.size()];
+    ++firsts[static_cast<int>(plan[0])];
+    std::vector<Subtask> sorted = plan;
+    std::sort(sorted.begin(), sorted.end());
+    EXPECT_EQ(std::adjacent_find(sorted.begin(), sorted.end()), sorted.end()) << "repeated";
+  }
+  for (int n = 2; n <= 4; ++n) EXPECT_GT(sizes[n], 80) << "plans of " << n;
+  for (int i = 0; i < 4; ++i) EXPECT_GT(firsts[i], 60) << "subtask " << i << " first";
+}
+
+}  // namespace
+}  // namespace spirl::actor
