@@ -99,7 +99,7 @@ TEST(KitchenCollectorTest, RewardsCountTheSubtasksDoneAndTheSummaryCountsPerSubt
     succeeded += summary.subtasks.succeeded[i];
     EXPECT_LE(summary.subtasks.succeeded[i], summary.subtasks.attempted[i]);
   }
-  EXPECT_GE(attempted, 2 * 8);
+  EXPECT_GE(attempted, 3 * 8);
   EXPECT_LE(attempted, 4 * 8);
   double reward = 0;
   int64_t steps = 0;
@@ -112,6 +112,7 @@ TEST(KitchenCollectorTest, RewardsCountTheSubtasksDoneAndTheSummaryCountsPerSubt
     EXPECT_LE(e.length(), 280);
   }
   EXPECT_EQ(steps, summary.steps);
+  EXPECT_EQ(summary.complete_plans, 8) << "every plan runs to its end within 280 steps";
   // Every success earned its reward; a subtask done by accident earns one too.
   EXPECT_GE(reward, static_cast<double>(succeeded));
 }
@@ -135,10 +136,11 @@ TEST(KitchenCollectorTest, CollectConfigDefaultsAreTheDefaultDatasetAndRoundTrip
   ASSERT_TRUE(defaults.ok()) << defaults.status().ToString();
   EXPECT_EQ(defaults->num_episodes, 2000);
   EXPECT_EQ(defaults->max_steps, 280);
-  EXPECT_EQ(defaults->min_subtasks, 2);
+  EXPECT_EQ(defaults->min_subtasks, 3);
   EXPECT_EQ(defaults->max_subtasks, 4);
   EXPECT_DOUBLE_EQ(defaults->policy.action_noise, 0.1);
   EXPECT_FALSE(defaults->env.ordered_rewards);
+  EXPECT_FALSE(defaults->env.end_when_done);
   EXPECT_EQ(KitchenCollectOutput(proto::KitchenCollectConfig()), "data/kitchen.spirlds");
   KitchenCollectOptions o = *defaults;
   o.num_episodes = 7;

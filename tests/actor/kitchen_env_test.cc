@@ -165,6 +165,17 @@ TEST(KitchenEnvTest, OrderedRewardsCreditOnlyTheNextSubtaskAndEachOnce) {
   EXPECT_TRUE(r.info.success);
   EXPECT_FALSE(r.info.truncated);
   EXPECT_EQ(env->subtasks_completed(), 4);
+
+  KitchenEnvOptions go_on;
+  go_on.end_when_done = false;
+  go_on.tasks = {Subtask::kLightSwitch};
+  auto data_env = MakeKitchen(go_on);
+  data_env->Reset(0, obs);
+  data_env->SetSwitchPosition(0.07);
+  r = data_env->Step(kHold, obs);
+  EXPECT_EQ(r.reward, 1.0f);
+  EXPECT_TRUE(r.info.success);
+  EXPECT_FALSE(r.done) << "without end_when_done the episode goes on";
 }
 
 TEST(KitchenEnvTest, UnorderedRewardsCreditAnyTargetOnceAndIgnoreOtherSubtasks) {

@@ -1,6 +1,6 @@
 #pragma once
 // The offline kitchen dataset: per episode, the scripted policy (kitchen_policy.h) completes
-// a random subset of the four subtasks in a random order under action noise. The
+// a random subset of 3..4 of the four subtasks in a random order under action noise. The
 // environment rewards every subtask the first time it reaches its goal (unordered).
 // Data flow: episode index k -> worker thread (own environment, runs chunks of episodes)
 // -> reorder buffer -> sink, called on the caller's thread in index order, so the output
@@ -23,15 +23,17 @@ struct KitchenCollectOptions {
   uint64_t seed = 0;
   int num_workers = 2;
   int max_steps = 280;  // an episode ends when its plan is done, or after this many steps
-  int min_subtasks = 2;
+  int min_subtasks = 3;
   int max_subtasks = 4;
   KitchenPolicyOptions policy;
   KitchenEnvOptions env = DefaultEnv();  // episode_length is set from max_steps
 
-  // The collection's environment: every subtask rewarded once, in any order.
+  // The collection's environment: every subtask rewarded once, in any order; the episode
+  // goes on after all four (the plan's retreat is recorded too).
   static KitchenEnvOptions DefaultEnv() {
     KitchenEnvOptions env;
     env.ordered_rewards = false;
+    env.end_when_done = false;
     return env;
   }
 };

@@ -23,7 +23,8 @@
 // with ordered_rewards only the next unrewarded subtask of `tasks` can earn it (the
 // reference kitchen-mixed rule; a later subtask already at its goal is rewarded as soon as
 // it becomes next). Metric: subtasks completed (rewarded). Episodes end when every subtask
-// of `tasks` is rewarded, after episode_length steps (truncated), when the kettle leaves
+// of `tasks` is rewarded (unless end_when_done is off; StepInfo::success is set either
+// way), after episode_length steps (truncated), when the kettle leaves
 // the workspace, or on a physics failure (NaN, excessive speed, a MuJoCo instability
 // warning), which adds failure_penalty.
 
@@ -51,6 +52,9 @@ struct KitchenEnvOptions {
   int frame_skip = 40;         // 40 x 2 ms: 0.08 s per control step
   double action_scale = 0.04;  // metres of servo target per control step at |a| = 1
   bool observe_completion = true;
+  // End the episode once every subtask of `tasks` is rewarded (the target task); data
+  // collection turns this off so that each scripted plan runs to its end.
+  bool end_when_done = true;
   double start_noise = 0.03;   // end-effector start x, y uniform within +- this (m)
   double object_noise = 0.01;  // kettle x, y +- this (m); door, knob in [0, this] rad
   double failure_penalty = -1.0;

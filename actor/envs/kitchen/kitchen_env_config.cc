@@ -20,6 +20,7 @@ StatusOr<KitchenEnvOptions> KitchenEnvOptionsFromConfig(const proto::KitchenEnvC
   if (c.has_start_noise()) o.start_noise = c.start_noise();
   if (c.has_object_noise()) o.object_noise = c.object_noise();
   if (c.has_failure_penalty()) o.failure_penalty = c.failure_penalty();
+  if (c.has_end_when_done()) o.end_when_done = c.end_when_done();
   const proto::KitchenGoalsConfig& g = c.goals();
   kitchen::SubtaskGoals& goals = o.goals;
   if (g.microwave_angle() != 0.0) goals.microwave_angle = g.microwave_angle();
@@ -44,6 +45,7 @@ proto::KitchenEnvConfig KitchenEnvConfigFromOptions(const KitchenEnvOptions& o) 
   c.set_start_noise(o.start_noise);
   c.set_object_noise(o.object_noise);
   c.set_failure_penalty(o.failure_penalty);
+  c.set_end_when_done(o.end_when_done);
   proto::KitchenGoalsConfig* g = c.mutable_goals();
   g->set_microwave_angle(o.goals.microwave_angle);
   g->set_kettle_xy(o.goals.kettle_xy);

@@ -22,8 +22,8 @@ namespace spirl::actor {
 struct KitchenRenderOptions {
   int width = 360;
   int height = 270;
-  double lookat_x = 0.0, lookat_y = 0.02, lookat_z = 0.08;
-  double distance = 1.25;
+  double lookat_x = 0.0, lookat_y = 0.0, lookat_z = 0.05;
+  double distance = 1.05;
   double azimuth = 90.0;     // degrees; 90 looks along +y
   double elevation = -42.0;  // degrees
 };
