@@ -69,6 +69,12 @@ std::vector<Subtask> KitchenScriptedPolicy::RandomPlan(int min_size, int max_siz
   return order;
 }
 
+double KitchenScriptedPolicy::ReachTolerance(const KitchenEnv& env) const {
+  // The action noise jitters the position by ~noise x action_scale per step; a waypoint
+  // counts as reached within half of that beyond the noise-free tolerance.
+  return kReachTolerance + 0.5 * options_.action_noise * env.options().action_scale;
+}
+
 void KitchenScriptedPolicy::Enter(Phase phase) {
   phase_ = phase;
   phase_steps_ = 0;
@@ -136,16 +142,18 @@ std::optional<KitchenScriptedPolicy::Target> KitchenScriptedPolicy::Approach(con
                                                                              double az, double grip,
                                                                              Phase next) {
   const double px = env.ee(0), py = env.ee(1), pz = env.ee(2);
+  const double reach = ReachTolerance(env);
   switch (phase_) {
     case Phase::kRise:
       if (pz >= options_.travel_z - 0.02) Enter(Phase::kOver);
       return Target{px, py, options_.travel_z, grip, 1.0};
     case Phase::kOver:
-      if (std::hypot(px - ax, py - ay) < kOverTolerance) Enter(Phase::kDescend);
+      if (std::hypot(px - ax, py - ay) < kOverTolerance + reach - kReachTolerance)
+        Enter(Phase::kDescend);
       return Target{ax, ay, options_.travel_z, grip, 1.0};
     case Phase::kDescend: {
       const double limit = std::abs(pz - az) < options_.slow_zone ? options_.slow_speed : 1.0;
-      if (std::abs(pz - az) < kReachTolerance && std::hypot(px - ax, py - ay) < kReachTolerance) {
+      if (std::abs(pz - az) < reach && std::hypot(px - ax, py - ay) < reach) {
         hold_x_ = ax;
         hold_y_ = ay;
         hold_z_ = az;
@@ -213,23 +221,25 @@ KitchenScriptedPolicy::Target KitchenScriptedPolicy::Kettle(const KitchenEnv& en
       return {hold_x_, hold_y_, rest_grasp_z + kKettleLift, 1.0, options_.work_speed};
     case Phase::kCarry: {
       const double tx = kBurnerX + carry_dx_, ty = kBurnerY + carry_dy_;
-      if (std::hypot(env.ee(0) - tx, env.ee(1) - ty) < kReachTolerance &&
+      if (std::hypot(env.ee(0) - tx, env.ee(1) - ty) < ReachTolerance(env) &&
           std::hypot(env.ee_velocity(0), env.ee_velocity(1)) < kSettledSpeed) {
         Enter(Phase::kLower);
       }
       return {tx, ty, rest_grasp_z + kKettleLift, 1.0, options_.work_speed};
     }
     case Phase::kLower: {
+      // Closed loop on the kettle's height (it may have slid in the grip): lower until it
+      // stands on the counter, then let go.
       const double tx = kBurnerX + carry_dx_, ty = kBurnerY + carry_dy_;
-      const double tz = rest_grasp_z + 0.002;
-      if (env.kettle(2) < kKettleRestZ + 0.003 || std::abs(env.ee(2) - tz) < kReachTolerance / 2) {
+      const double gap = env.kettle(2) - kKettleRestZ;
+      const double tz = env.ee(2) - gap - 0.002;
+      if (gap < 0.004 || (phase_steps_ > 10 && gap < 0.012)) {
         hold_x_ = env.ee(0);
         hold_y_ = env.ee(1);
         hold_z_ = env.ee(2);
         Enter(Phase::kOpen);
       }
-      const double limit =
-          std::abs(env.ee(2) - tz) < options_.slow_zone ? options_.slow_speed : 1.0;
+      const double limit = gap < options_.slow_zone ? options_.slow_speed : 1.0;
       return {tx, ty, tz, 1.0, limit};
     }
     default:
@@ -253,7 +263,7 @@ KitchenScriptedPolicy::Target KitchenScriptedPolicy::Knob(const KitchenEnv& env)
   if (phase_ == Phase::kBackOff) {
     double bx, by;
     KnobPushPoint(env.knob_angle(), 0.02, &bx, &by);
-    if (std::hypot(env.ee(0) - bx, env.ee(1) - by) < 2 * kReachTolerance) {
+    if (std::hypot(env.ee(0) - bx, env.ee(1) - by) < 2 * ReachTolerance(env)) {
       hold_x_ = bx;
       hold_y_ = by;
       Enter(Phase::kRetreat);
@@ -278,7 +288,7 @@ KitchenScriptedPolicy::Target KitchenScriptedPolicy::Switch(const KitchenEnv& en
     }
   }
   if (phase_ == Phase::kBackOff) {
-    if (std::abs(env.ee(0) - hold_x_) < 2 * kReachTolerance) Enter(Phase::kRetreat);
+    if (std::abs(env.ee(0) - hold_x_) < 2 * ReachTolerance(env)) Enter(Phase::kRetreat);
     return {hold_x_, hold_y_, kSwitchPushZ, 1.0, options_.slow_speed};
   }
   if (auto t = Release(env)) return *t;

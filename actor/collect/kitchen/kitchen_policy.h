@@ -83,6 +83,7 @@ class KitchenScriptedPolicy {
     double x = 0, y = 0, z = 0, grip = -1, limit = 1;
   };
   void Enter(Phase phase);
+  double ReachTolerance(const KitchenEnv& env) const;  // m; grows with the action noise
   void Finish(const KitchenEnv& env);
   Target Plan(const KitchenEnv& env);  // advances phases; the waypoint of this step
   // The shared start of every script: rise, move above (ax, ay), descend to az with the

@@ -214,8 +214,8 @@ StepResult KitchenEnv::Step(std::span<const float> action, std::span<float> obs)
     result.reward = CreditSubtasks();
     left_workspace_ = !KettleInWorkspace();
     success_ = completed_ == static_cast<int>(options_.tasks.size());
-    done_ = (success_ && options_.end_when_done) || left_workspace_ ||
-            step_ >= options_.episode_length;
+    done_ =
+        (success_ && options_.end_when_done) || left_workspace_ || step_ >= options_.episode_length;
   }
   result.done = done_;
   result.info.truncated = step_ >= options_.episode_length && !physics_failed_ &&
