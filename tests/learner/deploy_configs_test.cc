@@ -11,6 +11,7 @@
 #include "common/config/service_config.h"
 #include "common/config/train_config.h"
 #include "proto/block_stack.pb.h"
+#include "proto/kitchen.pb.h"
 #include "proto/maze.pb.h"
 #include "proto/sac.pb.h"
 #include "proto/skill_model.pb.h"
@@ -20,7 +21,7 @@ namespace {
 
 TEST(DeployConfigsTest, EveryExampleConfigParsesAndValidates) {
   const std::filesystem::path dir = std::filesystem::path(SPIRL_SOURCE_DIR) / "deploy" / "configs";
-  int checked = 0, block_stack = 0;
+  int checked = 0, block_stack = 0, kitchen = 0;
   for (const auto& entry : std::filesystem::recursive_directory_iterator(dir)) {
     if (entry.path().extension() != ".pbtxt") continue;
     const std::string name = entry.path().filename().string();
@@ -29,11 +30,12 @@ TEST(DeployConfigsTest, EveryExampleConfigParsesAndValidates) {
     const std::string folder = entry.path().parent_path().filename().string();
     const std::string domain = entry.path().parent_path() == dir ? "maze" : folder;
     SCOPED_TRACE(std::filesystem::relative(entry.path(), dir).string());
-    if (domain != "maze" && domain != "block_stack") {
+    if (domain != "maze" && domain != "block_stack" && domain != "kitchen") {
       ADD_FAILURE() << "unknown domain folder " << folder;
       continue;
     }
     if (domain == "block_stack") ++block_stack;
+    if (domain == "kitchen") ++kitchen;
     if (name.starts_with("pretrain_")) {
       auto c = config::LoadTextConfig<proto::PretrainConfig>(path);
       ASSERT_TRUE(c.ok()) << c.status().ToString();
@@ -55,6 +57,9 @@ TEST(DeployConfigsTest, EveryExampleConfigParsesAndValidates) {
     } else if (domain == "block_stack" && name == "block_stack_collect.pbtxt") {
       auto c = config::LoadTextConfig<proto::BlockStackCollectConfig>(path);
       EXPECT_TRUE(c.ok()) << c.status().ToString();
+    } else if (domain == "kitchen" && name == "kitchen_collect.pbtxt") {
+      auto c = config::LoadTextConfig<proto::KitchenCollectConfig>(path);
+      EXPECT_TRUE(c.ok()) << c.status().ToString();
     } else if (domain == "maze" && name.ends_with("_env.pbtxt")) {
       EXPECT_TRUE(config::LoadTextConfig<proto::MazeEnvConfig>(path).ok());
     } else if (domain == "block_stack" && name.ends_with("_env.pbtxt")) {
@@ -66,7 +71,8 @@ TEST(DeployConfigsTest, EveryExampleConfigParsesAndValidates) {
     ++checked;
   }
   EXPECT_GE(checked, 12);
-  EXPECT_GE(block_stack, 7) << "the block_stack/ configs must be found";
+  EXPECT_GE(block_stack, 8) << "the block_stack/ configs must be found";
+  EXPECT_GE(kitchen, 7) << "the kitchen/ configs must be found";
 }
 
 }  // namespace
