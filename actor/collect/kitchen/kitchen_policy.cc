@@ -153,7 +153,9 @@ std::optional<KitchenScriptedPolicy::Target> KitchenScriptedPolicy::Approach(con
       return Target{ax, ay, options_.travel_z, grip, 1.0};
     case Phase::kDescend: {
       const double limit = std::abs(pz - az) < options_.slow_zone ? options_.slow_speed : 1.0;
-      if (std::abs(pz - az) < reach && std::hypot(px - ax, py - ay) < reach) {
+      // Heights matter more than x/y (the fingertips must pass below a handle bar).
+      if (std::abs(pz - az) < 0.5 * (reach + kReachTolerance) &&
+          std::hypot(px - ax, py - ay) < reach) {
         hold_x_ = ax;
         hold_y_ = ay;
         hold_z_ = az;

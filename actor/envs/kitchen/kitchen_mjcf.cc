@@ -25,7 +25,7 @@ std::string BuildKitchenMjcf(const KitchenModelOptions& o) {
   x << "<mujoco model=\"kitchen\">\n"
     << "  <compiler angle=\"radian\" inertiafromgeom=\"true\"/>\n"
     << "  <option timestep=\"" << o.timestep
-    << "\" integrator=\"Euler\" cone=\"pyramidal\" impratio=\"10\" gravity=\"0 0 -9.81\"/>\n"
+    << "\" integrator=\"Euler\" cone=\"pyramidal\" gravity=\"0 0 -9.81\"/>\n"
     << "  <size njmax=\"400\" nconmax=\"150\"/>\n"
     << "  <default>\n"
     << "    <geom condim=\"3\" solref=\"0.01 1\" solimp=\"0.95 0.99 0.001\" "
