@@ -87,6 +87,11 @@ int RunRender(const RenderFlags& flags) {
   render_options.width = flags.width;
   render_options.height = flags.height;
   std::vector<actor::RgbImage> frames, animation;
+  // Flags first (usage errors even where nothing can render), then the GL context.
+  StatusOr<std::vector<kitchen::Subtask>> plan = ParsePlan(flags.subtasks);
+  if (flags.dataset.empty() && !plan.ok()) return Fail(kExitUsage, plan.status().ToString());
+  if (!(flags.action_noise >= 0.0 && flags.action_noise <= 1.0))
+    return Fail(kExitUsage, "--action-noise must be in [0, 1]");
   auto renderer =
       actor::KitchenRenderer::Create(actor::KitchenEnv::SharedModel().get(), render_options);
   if (!renderer.ok()) return Fail(kExitFailure, renderer.status().ToString());
@@ -118,10 +123,6 @@ int RunRender(const RenderFlags& flags) {
                    return sum;
                  }());
   } else {
-    auto plan = ParsePlan(flags.subtasks);
-    if (!plan.ok()) return Fail(kExitUsage, plan.status().ToString());
-    if (!(flags.action_noise >= 0.0 && flags.action_noise <= 1.0))
-      return Fail(kExitUsage, "--action-noise must be in [0, 1]");
     // The target task's environment, rewarding the plan's subtasks in the plan's order.
     actor::KitchenEnvOptions env_options;
     env_options.tasks = *plan;
