@@ -76,7 +76,7 @@ std::string BuildKitchenMjcf(const KitchenModelOptions& o) {
       << " 0 0\" limited=\"true\" range=\"0 " << kFingerTravel << "\" damping=\"1\"/>\n"
       << "        <geom name=\"" << joint << "\" type=\"box\" size=\"" << kFingerThickness / 2
       << " " << kFingerHalfWidth << " " << finger_half_len << "\" pos=\"0 0 "
-      << -(0.01 + finger_half_len) << "\" mass=\"0.05\" condim=\"4\" friction=\"2 0.02 0.0001\" "
+      << -(0.01 + finger_half_len) << "\" mass=\"0.05\" condim=\"4\" friction=\"3 0.02 0.0001\" "
       << "rgba=\"0.3 0.3 0.8 1\" " << kGripper << "/>\n"
       << "      </body>\n";
   }
