@@ -73,7 +73,8 @@ std::string BuildKitchenMjcf(const KitchenModelOptions& o) {
     const double sign = side == 0 ? -1.0 : 1.0;
     x << "      <body name=\"" << joint << "\" pos=\"" << sign * finger_x << " 0 0\">\n"
       << "        <joint name=\"" << joint << "\" type=\"slide\" axis=\"" << sign
-      << " 0 0\" limited=\"true\" range=\"0 " << kFingerTravel << "\" damping=\"1\"/>\n"
+      << " 0 0\" limited=\"true\" range=\"0 " << kFingerTravel
+      << "\" damping=\"1\" solreflimit=\"0.004 1\" solimplimit=\"0.95 0.99 0.001\"/>\n"
       << "        <geom name=\"" << joint << "\" type=\"box\" size=\"" << kFingerThickness / 2
       << " " << kFingerHalfWidth << " " << finger_half_len << "\" pos=\"0 0 "
       << -(0.01 + finger_half_len) << "\" mass=\"0.05\" condim=\"4\" friction=\"3 0.02 0.0001\" "
