@@ -228,12 +228,20 @@ TEST(KitchenEnvTest, APhysicsFailureEndsTheEpisodeWithThePenalty) {
   auto env = MakeKitchen();
   std::vector<float> obs(env->observation_spec().dim);
   env->Reset(0, obs);
+  // MuJoCo reports the instability through its global warning hook, which by default
+  // prints and appends to MUJOCO_LOG.TXT in the working directory; silence it here.
+  void (*previous)(const char*) = mju_user_warning;
+  mju_user_warning = [](const char*) {};
   env->PlaceKettle(std::numeric_limits<double>::quiet_NaN(), 0.0);
   const StepResult r = env->Step(kHold, obs);
+  mju_user_warning = previous;
   EXPECT_TRUE(r.done);
   EXPECT_TRUE(env->physics_failed());
   EXPECT_EQ(r.reward, -1.0f);
   EXPECT_FALSE(r.info.truncated);
+  env->Reset(1, obs);  // a reset recovers
+  EXPECT_FALSE(env->Step(kHold, obs).done);
+  EXPECT_FALSE(env->physics_failed());
 }
 
 TEST(KitchenEnvTest, TheSameSeedAndActionsGiveTheSameEpisode) {
