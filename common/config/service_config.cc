@@ -114,10 +114,12 @@ StatusOr<proto::ServiceConfig> LoadServiceConfig(const std::string& path) {
 
 std::string ConfigFingerprint(const proto::ServiceConfig& config) {
   proto::ServiceConfig meaning;
-  // The task of either domain and the domain name. The block-stacking fields are copied only
-  // when set, so a maze config's fingerprint is what it was before block stacking existed.
+  // The task of its domain and the domain name. The block-stacking and kitchen fields are
+  // copied only when set, so a maze config's fingerprint is what it was before they existed.
   if (config.train().has_block_stack()) {
     *meaning.mutable_train()->mutable_block_stack() = config.train().block_stack();
+  } else if (config.train().has_kitchen()) {
+    *meaning.mutable_train()->mutable_kitchen() = config.train().kitchen();
   } else {
     *meaning.mutable_train()->mutable_env() = config.train().env();
   }

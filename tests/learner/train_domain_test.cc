@@ -59,11 +59,11 @@ TEST(TrainDomainTest, FlatSacOnBlocksSeesEverythingWithoutExtras) {
 }
 
 TEST(TrainDomainTest, RefusesAnUnknownDomainNamingTheField) {
-  proto::TrainConfig c = Parse(R"(skill_model: "s" domain: "kitchen")");
+  proto::TrainConfig c = Parse(R"(skill_model: "s" domain: "toaster")");
   Status s = ValidateTrainConfig(&c);
   ASSERT_EQ(s.code(), StatusCode::kInvalidArgument);
   EXPECT_NE(s.message().find("domain"), std::string::npos) << s.ToString();
-  EXPECT_NE(s.message().find("kitchen"), std::string::npos) << s.ToString();
+  EXPECT_NE(s.message().find("toaster"), std::string::npos) << s.ToString();
 }
 
 TEST(TrainDomainTest, RefusesTheMazeTaskInABlockStackConfig) {
@@ -91,6 +91,12 @@ TEST(TrainDomainTest, TheFingerprintTellsTheDomainsAndTheBlockTasksApart) {
   // Paths still do not enter.
   EXPECT_EQ(blocks11, ConfigFingerprint(
                           Service(R"(skill_model: "elsewhere" block_stack { num_blocks: 11 })")));
+  // Kitchen tasks enter too: another subtask order is another task.
+  const std::string kitchen = ConfigFingerprint(Service(R"(skill_model: "s" kitchen { })"));
+  const std::string kettle_first = ConfigFingerprint(
+      Service(R"(skill_model: "s" kitchen { tasks: "kettle" tasks: "microwave" })"));
+  EXPECT_NE(kitchen, maze);
+  EXPECT_NE(kitchen, kettle_first);
 }
 
 }  // namespace
