@@ -7,25 +7,18 @@
 
 #include <cstdio>
 #include <memory>
-#include <optional>
 #include <random>
 #include <string>
 #include <vector>
 
 #include "actor/collect/block_stack/block_stack_collector.h"
-#include "actor/envs/env_factory.h"
-#include "actor/service/actor_models.h"
 #include "actor/envs/block_stack/block_stack_renderer.h"
 #include "actor/envs/block_stack/gif_image.h"
 #include "actor/envs/block_stack/tower_metrics.h"
 #include "actor/envs/seeding.h"
+#include "actor/service/trained_policy.h"
 #include "cli/command_registry.h"
-#include "common/config/text_config.h"
-#include "common/config/train_config.h"
 #include "common/dataset/dataset_reader.h"
-#include "common/io/tensor_io.h"
-#include "common/model/skill_executor.h"
-#include "common/nn/parameter_io.h"
 
 namespace spirl::cli {
 namespace {
@@ -70,82 +63,33 @@ int Fail(int code, const std::string& message) {
   return code;
 }
 
-// The policy's tensors out of a `spirl train` agent file (which also holds the critics and
-// the optimiser state), by the policy's own names.
-Status LoadPolicy(const std::string& path, model::PolicyNet* policy) {
-  SPIRL_ASSIGN_OR_RETURN(proto::TensorSet agent, io::LoadTensorSet(path));
-  const std::vector<io::NamedTensor> expected = nn::ValuesAsNamedTensors(policy->State());
-  proto::TensorSet only_policy;
-  only_policy.set_format_version(agent.format_version());
-  for (const proto::Tensor& t : agent.tensors()) {
-    for (const io::NamedTensor& e : expected) {
-      if (e.name == t.name()) *only_policy.add_tensors() = t;
-    }
-  }
-  return io::UnpackTensors(only_policy, expected).WithContext(path);
-}
-
 // One episode of the trained policy of flags.run on the run's task (deterministic unless
 // --stochastic), seeded --seed; every low-level state is kept for the pictures.
 int RenderPolicyEpisode(const RenderFlags& flags, const actor::BlockStackRenderOptions& options,
                         std::vector<actor::RgbImage>* frames,
                         std::vector<actor::RgbImage>* animation) {
-  auto train = config::LoadTextConfig<proto::TrainConfig>(flags.run + "/config.pbtxt");
-  if (!train.ok()) return Fail(kExitUsage, train.status().ToString());
-  if (Status valid = config::ValidateTrainConfig(&*train); !valid.ok())
-    return Fail(kExitUsage, valid.ToString());
-  auto env = actor::MakeEnv(*train);
-  if (!env.ok()) return Fail(kExitUsage, env.status().ToString());
-  auto* blocks = dynamic_cast<actor::BlockStackEnv*>(env->get());
+  auto policy = actor::TrainedPolicy::Load(flags.run, flags.agent);
+  if (!policy.ok()) return Fail(kExitUsage, policy.status().ToString());
+  auto* blocks = dynamic_cast<actor::BlockStackEnv*>(&(*policy)->env());
   if (blocks == nullptr) return Fail(kExitUsage, flags.run + " is not a block_stack run");
-  const ObsSpec& spec = (*env)->observation_spec();
-  auto models = actor::BuildActorModels(*train, spec, (*env)->action_spec().dim);
-  if (!models.ok()) return Fail(kExitFailure, models.status().ToString());
-  const std::string agent = flags.agent.empty() ? flags.run + "/agent.spirlts" : flags.agent;
-  if (Status loaded = LoadPolicy(agent, models->policy.get()); !loaded.ok())
-    return Fail(kExitFailure, loaded.ToString());
-  std::optional<model::SkillExecutor> executor;
-  if (models->skill.model != nullptr) {
-    auto created = model::SkillExecutor::Create(models->skill.model.get(), spec);
-    if (!created.ok()) return Fail(kExitFailure, created.status().ToString());
-    executor.emplace(std::move(*created));
-  }
   auto renderer = actor::BlockStackRenderer::Create(blocks->model(), options);
   if (!renderer.ok()) return Fail(kExitFailure, renderer.status().ToString());
-
-  std::vector<float> obs(spec.dim);
-  (*env)->Reset(flags.seed, obs);
-  nn::Rng rng(flags.seed);
   const int nq = blocks->model()->nq;
-  std::vector<std::vector<float>> observations;
-  std::vector<std::vector<double>> states;
-  double ret = 0;
-  for (bool done = false; !done;) {
-    const nn::Vector action = models->policy->Act(obs, &rng, !flags.stochastic);
-    const int horizon = executor ? executor->horizon() : 1;
-    if (executor) executor->Begin(action);
-    for (int k = 0; k < horizon && !done; ++k) {
-      observations.push_back(obs);
-      states.emplace_back(blocks->data()->qpos, blocks->data()->qpos + nq);
-      const nn::Vector a = executor ? executor->Action(k, obs) : action;
-      const actor::StepResult r = (*env)->Step(std::span<const float>(a.data(), a.size()), obs);
-      ret += r.reward;
-      done = r.done;
-    }
-  }
-  observations.push_back(obs);
-  states.emplace_back(blocks->data()->qpos, blocks->data()->qpos + nq);
+  const actor::RecordedEpisode episode = (*policy)->Play(flags.seed, flags.stochastic, [&] {
+    return std::vector<double>(blocks->data()->qpos, blocks->data()->qpos + nq);
+  });
   const int n = blocks->num_blocks();
-  auto picture = [&](int t) { return (*renderer)->RenderQpos(states[t], Label(t, observations[t], n)); };
-  const int length = static_cast<int>(states.size()) - 1;
-  for (int t : FrameSteps(length + 1, flags.frames)) frames->push_back(picture(t));
-  for (int t = 0; !flags.gif.empty() && t <= length; t += flags.gif_stride)
+  auto picture = [&](int t) {
+    return (*renderer)->RenderQpos(episode.states[t], Label(t, episode.observations[t], n));
+  };
+  for (int t : FrameSteps(episode.length + 1, flags.frames)) frames->push_back(picture(t));
+  for (int t = 0; !flags.gif.empty() && t <= episode.length; t += flags.gif_stride)
     animation->push_back(picture(t));
   std::fprintf(stderr,
                "render-blocks: %s policy episode of %d steps, return %.1f, at most %d blocks "
                "stacked\n",
-               flags.stochastic ? "stochastic" : "deterministic", length, ret,
-               blocks->max_stacked_blocks());
+               flags.stochastic ? "stochastic" : "deterministic", episode.length,
+               episode.total_reward, blocks->max_stacked_blocks());
   return kExitOk;
 }
 

@@ -1,7 +1,8 @@
 // `spirl render-kitchen`: a filmstrip PNG (and optionally an animated GIF) of one kitchen
 // episode, rendered off-screen by MuJoCo (EGL, Mesa's software renderer): either an episode
-// of a kitchen dataset (from its observations, which hold every joint) or a fresh scripted
-// episode (true states).
+// of a kitchen dataset (from its observations, which hold every joint), a fresh scripted
+// episode, or an episode of a trained policy (`--run`: a `spirl train` run directory's
+// config.pbtxt and agent.spirlts, on the run's own task); the last two from true states.
 
 #include <cmath>
 #include <cstdio>
@@ -15,6 +16,7 @@
 #include "actor/envs/block_stack/gif_image.h"
 #include "actor/envs/kitchen/kitchen_renderer.h"
 #include "actor/envs/seeding.h"
+#include "actor/service/trained_policy.h"
 #include "cli/command_registry.h"
 #include "common/dataset/dataset_reader.h"
 
@@ -28,6 +30,9 @@ struct RenderFlags {
   std::string gif;
   int gif_stride = 2;
   std::string dataset;
+  std::string run;
+  std::string agent;
+  bool stochastic = false;
   int64_t episode = 0;
   uint64_t seed = 0;
   double action_noise = 0.1;
@@ -89,7 +94,8 @@ int RunRender(const RenderFlags& flags) {
   std::vector<actor::RgbImage> frames, animation;
   // Flags first (usage errors even where nothing can render), then the GL context.
   StatusOr<std::vector<kitchen::Subtask>> plan = ParsePlan(flags.subtasks);
-  if (flags.dataset.empty() && !plan.ok()) return Fail(kExitUsage, plan.status().ToString());
+  if (flags.dataset.empty() && flags.run.empty() && !plan.ok())
+    return Fail(kExitUsage, plan.status().ToString());
   if (!(flags.action_noise >= 0.0 && flags.action_noise <= 1.0))
     return Fail(kExitUsage, "--action-noise must be in [0, 1]");
   auto renderer =
@@ -122,6 +128,26 @@ int RunRender(const RenderFlags& flags) {
                    for (float r : episode.rewards) sum += r;
                    return sum;
                  }());
+  } else if (!flags.run.empty()) {
+    auto policy = actor::TrainedPolicy::Load(flags.run, flags.agent);
+    if (!policy.ok()) return Fail(kExitUsage, policy.status().ToString());
+    auto* env = dynamic_cast<actor::KitchenEnv*>(&(*policy)->env());
+    if (env == nullptr) return Fail(kExitUsage, flags.run + " is not a kitchen run");
+    const int nq = env->model()->nq;
+    const actor::RecordedEpisode episode = (*policy)->Play(flags.seed, flags.stochastic, [&] {
+      return std::vector<double>(env->data()->qpos, env->data()->qpos + nq);
+    });
+    auto picture = [&](int t) {
+      return (*renderer)->RenderQpos(episode.states[t], Label(t, episode.observations[t]));
+    };
+    for (int t : FrameSteps(episode.length + 1, flags.frames)) frames.push_back(picture(t));
+    for (int t = 0; !flags.gif.empty() && t <= episode.length; t += flags.gif_stride)
+      animation.push_back(picture(t));
+    std::fprintf(stderr,
+                 "render-kitchen: %s policy episode of %d steps, return %.0f, %d subtasks "
+                 "completed\n",
+                 flags.stochastic ? "stochastic" : "deterministic", episode.length,
+                 episode.total_reward, env->subtasks_completed());
   } else {
     // The target task's environment, rewarding the plan's subtasks in the plan's order.
     actor::KitchenEnvOptions env_options;
@@ -178,9 +204,18 @@ std::function<int()> SetupRender(CLI::App* app) {
   app->add_option("--out,-o", flags->out, "PNG file to write")->capture_default_str();
   app->add_option("--dataset", flags->dataset,
                   "Render an episode of this kitchen dataset (else a scripted episode)");
+  app->add_option("--run", flags->run,
+                  "Render an episode of the trained policy of this `spirl train` run directory "
+                  "(its config.pbtxt and agent.spirlts, on its own task)")
+      ->excludes("--dataset");
+  app->add_option("--agent", flags->agent,
+                  "With --run: agent file instead of <run>/agent.spirlts (e.g. "
+                  "checkpoint.spirlts)");
+  app->add_flag("--stochastic", flags->stochastic,
+                "With --run: sample the policy instead of acting on its mean");
   app->add_option("--episode", flags->episode, "With --dataset: which episode (0-based)")
       ->capture_default_str();
-  app->add_option("--seed", flags->seed, "Scripted episode: scene and noise seed")
+  app->add_option("--seed", flags->seed, "Scripted episode: scene and noise seed; --run: the episode's seed")
       ->capture_default_str();
   app->add_option("--action-noise", flags->action_noise, "Scripted episode: action noise std")
       ->capture_default_str();
@@ -206,7 +241,7 @@ std::function<int()> SetupRender(CLI::App* app) {
 }  // namespace
 
 SPIRL_REGISTER_COMMAND(render_kitchen, "render-kitchen",
-                       "Render a kitchen episode (dataset or scripted) to a PNG filmstrip and GIF",
+                       "Render a kitchen episode (dataset, scripted or a trained policy's) to a PNG filmstrip and GIF",
                        47, SetupRender);
 
 }  // namespace spirl::cli
