@@ -252,9 +252,10 @@ TEST(ActorDaemonTest, StepsABlockStackingTaskAndSendsItsObservationsWithTheBlock
   ASSERT_TRUE(daemon->Run(stop).ok());
   const std::vector<proto::InsertBatch> batches = replay.batches();
   ASSERT_FALSE(batches.empty());
-  EXPECT_EQ(batches[0].obs_size(), static_cast<int>(batches[0].count() * 17));
+  // 3 blocks: 8 gripper floats, 9 of "blocks", 6 of "nearby_blocks" (all 3 blocks).
+  EXPECT_EQ(batches[0].obs_size(), static_cast<int>(batches[0].count() * 23));
   const proto::Hello hello = replay.last_hello();
-  EXPECT_EQ(hello.env().obs_dim(), 17u);
+  EXPECT_EQ(hello.env().obs_dim(), 23u);
   EXPECT_EQ(hello.env().action_dim(), 10u);
   EXPECT_EQ(hello.config_fingerprint(), config::ConfigFingerprint(setup.config));
   RunFixture maze(replay, learner);
