@@ -142,11 +142,16 @@ TEST(KitchenEnvTest, OrderedRewardsCreditOnlyTheNextSubtaskAndEachOnce) {
   StepResult r = env->Step(kHold, obs);
   EXPECT_EQ(r.reward, 0.0f);
   EXPECT_EQ(env->subtasks_completed(), 0);
+  // The observation's "completed" flags tell what has been at its goal, rewarded or not, as
+  // in the data (which rewards any order): the knob is done, the microwave not yet.
+  EXPECT_EQ(obs[29], 1.0f);
+  EXPECT_EQ(obs[27], 0.0f);
   env->SetDoorAngle(0.8);
   r = env->Step(kHold, obs);
   EXPECT_EQ(r.reward, 1.0f);  // microwave; the kettle is next and not done
   EXPECT_EQ(obs[27], 1.0f);
-  EXPECT_EQ(obs[29], 0.0f);
+  EXPECT_EQ(obs[28], 0.0f);
+  EXPECT_EQ(obs[29], 1.0f);
   r = env->Step(kHold, obs);
   EXPECT_EQ(r.reward, 0.0f) << "a subtask is rewarded once";
   env->SetDoorAngle(0.0);  // closing and reopening earns nothing again
@@ -187,6 +192,7 @@ TEST(KitchenEnvTest, UnorderedRewardsCreditAnyTargetOnceAndIgnoreOtherSubtasks) 
   env->Reset(0, obs);
   env->SetSwitchPosition(0.07);  // not a target
   EXPECT_EQ(env->Step(kHold, obs).reward, 0.0f);
+  EXPECT_EQ(obs[30], 1.0f) << "at its goal, so completed in the observation, though unrewarded";
   env->SetDoorAngle(0.8);
   EXPECT_EQ(env->Step(kHold, obs).reward, 1.0f);
   EXPECT_EQ(env->Step(kHold, obs).reward, 0.0f);

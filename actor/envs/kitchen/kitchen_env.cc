@@ -139,6 +139,7 @@ void KitchenEnv::Reset(uint64_t seed, std::span<float> obs) {
   data_->qfrc_applied[ee_dof_[2]] = ee_weight_;
   mj_forward(model_.get(), data_.get());
   rewarded_.fill(false);
+  reached_.fill(false);
   completed_ = 0;
   step_ = 0;
   success_ = done_ = physics_failed_ = left_workspace_ = false;
@@ -228,6 +229,11 @@ StepResult KitchenEnv::Step(std::span<const float> action, std::span<float> obs)
 }
 
 float KitchenEnv::CreditSubtasks() {
+  // What the observation reports: every subtask at its goal so far, rewarded or not, so it
+  // means the same in the data (any order) and in the ordered target task.
+  for (Subtask s : kitchen::kAllSubtasks) {
+    if (AtGoal(s)) reached_[static_cast<int>(s)] = true;
+  }
   float reward = 0.0f;
   if (options_.ordered_rewards) {
     // The next unrewarded target, then (if it just got its reward) the one after it, ...
@@ -315,7 +321,7 @@ void KitchenEnv::WriteObservation(std::span<float> obs) const {
   out[25] = static_cast<float>(q[switch_qpos_]);
   out[26] = static_cast<float>(v[switch_dof_]);
   if (options_.observe_completion) {
-    for (int i = 0; i < kitchen::kNumSubtasks; ++i) out[27 + i] = rewarded_[i] ? 1.0f : 0.0f;
+    for (int i = 0; i < kitchen::kNumSubtasks; ++i) out[27 + i] = reached_[i] ? 1.0f : 0.0f;
   }
 }
 

@@ -18,7 +18,10 @@
 //   [23, 25)  "burner_knob"      knob angle (rad), angular velocity
 //   [25, 27)  "light_switch"     lever slide (m), velocity
 //   [27, 31)  "completed"        1 for each subtask (microwave, kettle, burner_knob,
-//                                light_switch order) already rewarded this episode
+//                                light_switch order) that has been at its goal this episode,
+//                                rewarded or not (with ordered_rewards a subtask done out of
+//                                order is completed but not yet rewarded; in the data, which
+//                                rewards any order, the two agree)
 // Reward: +1 the first time each subtask of `tasks` reaches its goal (kitchen_subtasks.h);
 // with ordered_rewards only the next unrewarded subtask of `tasks` can earn it (the
 // reference kitchen-mixed rule; a later subtask already at its goal is rewarded as soon as
@@ -132,6 +135,7 @@ class KitchenEnv : public Env {
   int knob_qpos_ = 0, knob_dof_ = 0, switch_qpos_ = 0, switch_dof_ = 0;
   double ee_weight_ = 0.0;  // N, cancelled through qfrc_applied on the z slide
   std::array<bool, kitchen::kNumSubtasks> rewarded_{};
+  std::array<bool, kitchen::kNumSubtasks> reached_{};  // at its goal at some step end
   int completed_ = 0;
   int step_ = 0;
   bool success_ = false, done_ = false, physics_failed_ = false, left_workspace_ = false;
