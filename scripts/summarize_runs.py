@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """Markdown table of `spirl train` runs: a metrics.csv column at chosen environment steps,
-the mean over each method's seeds (the latest evaluation at or before each step).
+the mean over each method's seeds (the latest evaluation at or before each step, give or
+take --slack steps).
 
   scripts/summarize_runs.py runs/block_stack/spirl_s0 runs/block_stack/spirl_s1 \\
       runs/block_stack/ssp_s0 --label runs/block_stack/spirl_s0=SPiRL ... \\
@@ -29,13 +30,14 @@ def read_metrics(run_dir):
     return rows
 
 
-def value_at(rows, metric, step):
-    """The metric of the latest evaluation at or before `step`; None past the last one."""
-    if int(float(rows[-1]["env_steps"])) < step:
+def value_at(rows, metric, step, slack):
+    """The metric of the latest evaluation at or before `step` + `slack` (evaluations come
+    at episode boundaries, a few steps past their grid point); None past the last one."""
+    if int(float(rows[-1]["env_steps"])) + slack < step:
         return None
     best = None
     for row in rows:
-        if int(float(row["env_steps"])) <= step:
+        if int(float(row["env_steps"])) <= step + slack:
             best = row
     if best is None or metric not in best or best[metric] == "":
         return None
@@ -50,6 +52,8 @@ def main():
     parser.add_argument("--steps", default="0,25000,50000,100000,150000",
                         help="comma-separated environment steps")
     parser.add_argument("--label", action="append", default=[], help="DIR=NAME")
+    parser.add_argument("--slack", type=int, default=1000,
+                        help="an evaluation this many steps past a grid point counts for it")
     args = parser.parse_intermixed_args()
     steps = [int(s) for s in args.steps.split(",") if s]
     labels = {}
@@ -72,7 +76,7 @@ def main():
         for step in steps:
             parts = []
             for metric in args.metric:
-                values = [v for v in (value_at(r, metric, step) for r in runs) if v is not None]
+                values = [v for v in (value_at(r, metric, step, args.slack) for r in runs) if v is not None]
                 parts.append(f"{sum(values) / len(values):.2f}" if values else "-")
             cells.append(" / ".join(parts) if any(p != "-" for p in parts) else "-")
         print(f"| {name} | {len(runs)} | " + " | ".join(cells) + " |")
