@@ -127,6 +127,9 @@ TEST(KitchenCollectorTest, BadOptionsAreRefusedNamingTheField) {
   o = Small(1, 1);
   o.policy.action_noise = -0.1;
   EXPECT_NE(ValidateKitchenCollectOptions(o).message().find("action_noise"), std::string::npos);
+  o = Small(1, 1);
+  o.max_target_run = 5;
+  EXPECT_NE(ValidateKitchenCollectOptions(o).message().find("max_target_run"), std::string::npos);
   o = Small(0, 1);
   EXPECT_FALSE(ValidateKitchenCollectOptions(o).ok());
 }
@@ -138,6 +141,7 @@ TEST(KitchenCollectorTest, CollectConfigDefaultsAreTheDefaultDatasetAndRoundTrip
   EXPECT_EQ(defaults->max_steps, 280);
   EXPECT_EQ(defaults->min_subtasks, 3);
   EXPECT_EQ(defaults->max_subtasks, 4);
+  EXPECT_EQ(defaults->max_target_run, 2);
   EXPECT_DOUBLE_EQ(defaults->policy.action_noise, 0.1);
   EXPECT_FALSE(defaults->env.ordered_rewards);
   EXPECT_FALSE(defaults->env.end_when_done);
@@ -146,10 +150,12 @@ TEST(KitchenCollectorTest, CollectConfigDefaultsAreTheDefaultDatasetAndRoundTrip
   o.num_episodes = 7;
   o.policy.action_noise = 0.0;
   o.min_subtasks = 1;
+  o.max_target_run = 0;
   auto again = KitchenCollectOptionsFromConfig(KitchenCollectConfigFromOptions(o, "x.spirlds"));
   ASSERT_TRUE(again.ok());
   EXPECT_EQ(again->num_episodes, 7);
   EXPECT_EQ(again->min_subtasks, 1);
+  EXPECT_EQ(again->max_target_run, 0) << "0 (any order) must survive the round trip";
   EXPECT_DOUBLE_EQ(again->policy.action_noise, 0.0);
 }
 

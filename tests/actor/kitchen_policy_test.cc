@@ -105,5 +105,57 @@ TEST(KitchenPolicyTest, RandomPlansHoldDistinctSubtasksWithinTheSizeRange) {
   for (int i = 0; i < 4; ++i) EXPECT_GT(firsts[i], 60) << "subtask " << i << " first";
 }
 
+TEST(KitchenPolicyTest, LongestTargetRunCountsConsecutiveSubtasksInTheTargetOrder) {
+  using S = Subtask;
+  EXPECT_EQ(KitchenScriptedPolicy::LongestTargetRun({}), 0);
+  EXPECT_EQ(KitchenScriptedPolicy::LongestTargetRun({S::kKettle}), 1);
+  EXPECT_EQ(KitchenScriptedPolicy::LongestTargetRun(
+                {S::kLightSwitch, S::kBurnerKnob, S::kKettle, S::kMicrowave}),
+            1);
+  EXPECT_EQ(KitchenScriptedPolicy::LongestTargetRun(
+                {S::kLightSwitch, S::kMicrowave, S::kKettle}),
+            2);
+  // Subtasks of the target order with one left out between them do not follow each other.
+  EXPECT_EQ(KitchenScriptedPolicy::LongestTargetRun(
+                {S::kMicrowave, S::kBurnerKnob, S::kLightSwitch}),
+            2);
+  EXPECT_EQ(KitchenScriptedPolicy::LongestTargetRun(
+                {S::kLightSwitch, S::kKettle, S::kBurnerKnob, S::kMicrowave}),
+            2);
+  EXPECT_EQ(KitchenScriptedPolicy::LongestTargetRun(
+                {S::kKettle, S::kBurnerKnob, S::kLightSwitch, S::kMicrowave}),
+            3);
+  EXPECT_EQ(KitchenScriptedPolicy::LongestTargetRun(
+                {S::kMicrowave, S::kKettle, S::kBurnerKnob, S::kLightSwitch}),
+            4);
+}
+
+TEST(KitchenPolicyTest, RandomPlansKeepTheirTargetRunsShortWhenAsked) {
+  for (int limit : {1, 2, 3}) {
+    std::mt19937_64 rng(11);
+    std::vector<int> sizes(5, 0);
+    int at_limit = 0;
+    for (int k = 0; k < 600; ++k) {
+      const std::vector<Subtask> plan = KitchenScriptedPolicy::RandomPlan(3, 4, rng, limit);
+      ASSERT_GE(plan.size(), 3u);
+      ASSERT_LE(plan.size(), 4u);
+      ++sizes[plan.size()];
+      const int run = KitchenScriptedPolicy::LongestTargetRun(plan);
+      ASSERT_LE(run, limit) << "limit " << limit;
+      at_limit += run == limit ? 1 : 0;
+    }
+    EXPECT_GT(sizes[3], 150) << "limit " << limit;
+    EXPECT_GT(sizes[4], 150) << "limit " << limit;
+    EXPECT_GT(at_limit, 30) << "runs of exactly " << limit << " still occur";
+  }
+  // Without a limit, some plans hold 3 or more in a row (so the limit above did something).
+  std::mt19937_64 rng(11);
+  int long_runs = 0;
+  for (int k = 0; k < 600; ++k)
+    long_runs += KitchenScriptedPolicy::LongestTargetRun(
+                     KitchenScriptedPolicy::RandomPlan(3, 4, rng)) >= 3;
+  EXPECT_GT(long_runs, 20);
+}
+
 }  // namespace
 }  // namespace spirl::actor

@@ -11,6 +11,7 @@ StatusOr<KitchenCollectOptions> KitchenCollectOptionsFromConfig(
   if (c.max_steps() > 0) o.max_steps = static_cast<int>(c.max_steps());
   if (c.min_subtasks() > 0) o.min_subtasks = static_cast<int>(c.min_subtasks());
   if (c.max_subtasks() > 0) o.max_subtasks = static_cast<int>(c.max_subtasks());
+  if (c.has_max_target_run()) o.max_target_run = static_cast<int>(c.max_target_run());
   if (c.has_action_noise()) o.policy.action_noise = c.action_noise();
   if (c.frame_skip() > 0) o.env.frame_skip = static_cast<int>(c.frame_skip());
   if (c.action_scale() != 0.0) o.env.action_scale = c.action_scale();
@@ -34,6 +35,7 @@ proto::KitchenCollectConfig KitchenCollectConfigFromOptions(const KitchenCollect
   c.set_max_steps(static_cast<uint32_t>(o.max_steps));
   c.set_min_subtasks(static_cast<uint32_t>(o.min_subtasks));
   c.set_max_subtasks(static_cast<uint32_t>(o.max_subtasks));
+  c.set_max_target_run(static_cast<uint32_t>(o.max_target_run));
   c.set_action_noise(o.policy.action_noise);
   c.set_frame_skip(static_cast<uint32_t>(o.env.frame_skip));
   c.set_action_scale(o.env.action_scale);

@@ -89,6 +89,8 @@ Status ValidateKitchenCollectOptions(const KitchenCollectOptions& o) {
   if (o.min_subtasks < 1 || o.max_subtasks < o.min_subtasks ||
       o.max_subtasks > kitchen::kNumSubtasks)
     return InvalidArgumentError("collect: need 1 <= min_subtasks <= max_subtasks <= 4");
+  if (o.max_target_run < 0 || o.max_target_run > kitchen::kNumSubtasks)
+    return InvalidArgumentError("collect: max_target_run must be in [0, 4] (0 = any order)");
   if (!(o.policy.action_noise >= 0.0 && o.policy.action_noise <= 1.0))
     return InvalidArgumentError("collect: action_noise must be in [0, 1]");
   return ValidateKitchenEnvOptions(EnvOptions(o));
@@ -102,7 +104,8 @@ KitchenEpisodeResult RunKitchenEpisode(const KitchenCollectOptions& options, int
   env.Reset(scene_seed, obs);
   std::mt19937_64 rng(DeriveSeed(scene_seed, 1));
   KitchenScriptedPolicy policy(
-      KitchenScriptedPolicy::RandomPlan(options.min_subtasks, options.max_subtasks, rng),
+      KitchenScriptedPolicy::RandomPlan(options.min_subtasks, options.max_subtasks, rng,
+                                        options.max_target_run),
       options.policy);
   KitchenEpisodeResult out;
   dataset::Episode& episode = out.episode;
@@ -144,7 +147,8 @@ dataset::DatasetHeader KitchenDatasetHeader(const KitchenCollectOptions& options
   std::ostringstream line;
   line << "spirl collect kitchen seed=" << options.seed << " episodes=" << options.num_episodes
        << " max_steps=" << options.max_steps << " subtasks=" << options.min_subtasks << ".."
-       << options.max_subtasks << " action_noise=" << options.policy.action_noise
+       << options.max_subtasks << " max_target_run=" << options.max_target_run
+       << " action_noise=" << options.policy.action_noise
        << " frame_skip=" << e.frame_skip << " action_scale=" << e.action_scale
        << " start_noise=" << e.start_noise << " object_noise=" << e.object_noise
        << " rewards=unordered layout_id=scene_seed";

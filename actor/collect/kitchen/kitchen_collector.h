@@ -1,6 +1,7 @@
 #pragma once
 // The offline kitchen dataset: per episode, the scripted policy (kitchen_policy.h) completes
-// a random subset of 3..4 of the four subtasks in a random order under action noise. The
+// a random subset of 3..4 of the four subtasks in a random order under action noise (by
+// default never 3 or more in a row in the target task's order). The
 // environment rewards every subtask the first time it reaches its goal (unordered).
 // Data flow: episode index k -> worker thread (own environment, runs chunks of episodes)
 // -> reorder buffer -> sink, called on the caller's thread in index order, so the output
@@ -25,6 +26,10 @@ struct KitchenCollectOptions {
   int max_steps = 280;  // an episode ends when its plan is done, or after this many steps
   int min_subtasks = 3;
   int max_subtasks = 4;
+  // No plan holds more than this many consecutive subtasks of the target order (microwave,
+  // kettle, burner_knob, light_switch), so the target sequence and its 3-long pieces are
+  // never demonstrated, as kitchen-mixed never holds its target; 0 = plans in any order.
+  int max_target_run = 2;
   KitchenPolicyOptions policy;
   KitchenEnvOptions env = DefaultEnv();  // episode_length is set from max_steps
 

@@ -48,8 +48,15 @@ class KitchenScriptedPolicy {
  public:
   KitchenScriptedPolicy(std::vector<kitchen::Subtask> plan, const KitchenPolicyOptions& options);
 
-  // A random plan: between min_size and max_size distinct subtasks in a random order.
-  static std::vector<kitchen::Subtask> RandomPlan(int min_size, int max_size, std::mt19937_64& rng);
+  // A random plan: between min_size and max_size distinct subtasks in a random order. With
+  // max_target_run > 0, plans holding more than that many consecutive subtasks of the
+  // target order (kitchen::kAllSubtasks) are redrawn; 0 = any order.
+  static std::vector<kitchen::Subtask> RandomPlan(int min_size, int max_size, std::mt19937_64& rng,
+                                                  int max_target_run = 0);
+
+  // The length of the longest stretch of `plan` that follows the target order, e.g. 2 for
+  // (light_switch, microwave, kettle); 0 for an empty plan.
+  static int LongestTargetRun(const std::vector<kitchen::Subtask>& plan);
 
   // The next action (4 floats) for the environment's current state; noise from `rng`.
   void Act(const KitchenEnv& env, std::mt19937_64& rng, float* action);
