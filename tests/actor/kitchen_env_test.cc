@@ -134,8 +134,63 @@ TEST(KitchenEnvTest, HandSetJointStatesReachTheGoalsInTheSimulatedScene) {
   EXPECT_FALSE(held->done());
 }
 
-TEST(KitchenEnvTest, OrderedRewardsCreditOnlyTheNextSubtaskAndEachOnce) {
-  auto env = MakeKitchen();  // target task: ordered microwave, kettle, knob, switch
+TEST(KitchenEnvTest, StrictOrderCountsThePrefixDoneInOrderAndEndsWhenBroken) {
+  auto env = MakeKitchen();  // target task: microwave, kettle, knob, switch, strictly
+  std::vector<float> obs(env->observation_spec().dim);
+  env->Reset(0, obs);
+  env->SetDoorAngle(0.8);
+  StepResult r = env->Step(kHold, obs);
+  EXPECT_EQ(r.reward, 1.0f);
+  env->PlaceKettle(kitchen::kBurnerX, kitchen::kBurnerY);
+  r = env->Step(kHold, obs);
+  EXPECT_EQ(r.reward, 1.0f);
+  EXPECT_FALSE(r.done);
+  EXPECT_FALSE(env->sequence_broken());
+  env->SetSwitchPosition(0.07);  // before the knob: the sequence is broken
+  r = env->Step(kHold, obs);
+  EXPECT_EQ(r.reward, 0.0f);
+  EXPECT_TRUE(env->sequence_broken());
+  EXPECT_TRUE(r.done) << "nothing more can be earned";
+  EXPECT_FALSE(r.info.truncated);
+  EXPECT_FALSE(r.info.success);
+  EXPECT_EQ(env->subtasks_completed(), 2);
+  EXPECT_EQ(obs[30], 1.0f) << "the switch is completed in the observation, though unrewarded";
+
+  // Without end_when_done the episode goes on and earns nothing more.
+  KitchenEnvOptions go_on;
+  go_on.end_when_done = false;
+  auto env2 = MakeKitchen(go_on);
+  env2->Reset(0, obs);
+  env2->SetKnobAngle(1.0);  // out of turn at once
+  r = env2->Step(kHold, obs);
+  EXPECT_EQ(r.reward, 0.0f);
+  EXPECT_FALSE(r.done);
+  env2->SetDoorAngle(0.8);
+  env2->PlaceKettle(kitchen::kBurnerX, kitchen::kBurnerY);
+  env2->SetSwitchPosition(0.07);
+  for (int t = 0; t < 3; ++t) EXPECT_EQ(env2->Step(kHold, obs).reward, 0.0f);
+  EXPECT_EQ(env2->subtasks_completed(), 0);
+
+  // Two in one step in turn are both rewarded; a subtask outside `tasks` never breaks it.
+  KitchenEnvOptions two;
+  two.tasks = {Subtask::kMicrowave, Subtask::kKettle};
+  auto env3 = MakeKitchen(two);
+  env3->Reset(0, obs);
+  env3->SetKnobAngle(1.0);
+  EXPECT_EQ(env3->Step(kHold, obs).reward, 0.0f);
+  EXPECT_FALSE(env3->sequence_broken());
+  env3->SetDoorAngle(0.8);
+  env3->PlaceKettle(kitchen::kBurnerX, kitchen::kBurnerY);
+  r = env3->Step(kHold, obs);
+  EXPECT_EQ(r.reward, 2.0f);
+  EXPECT_TRUE(r.done);
+  EXPECT_TRUE(r.info.success);
+}
+
+TEST(KitchenEnvTest, LenientOrderedRewardsCreditOnlyTheNextSubtaskAndEachOnce) {
+  KitchenEnvOptions lenient;  // ordered microwave, kettle, knob, switch; early work kept
+  lenient.strict_order = false;
+  auto env = MakeKitchen(lenient);
   std::vector<float> obs(env->observation_spec().dim);
   env->Reset(0, obs);
   env->SetKnobAngle(1.0);  // out of order: no reward yet
@@ -315,12 +370,14 @@ TEST(KitchenEnvTest, ConfigDefaultsAreTheTargetTaskAndRoundTrip) {
   ASSERT_TRUE(defaults.ok()) << defaults.status().ToString();
   EXPECT_EQ(defaults->tasks.size(), 4u);
   EXPECT_TRUE(defaults->ordered_rewards);
+  EXPECT_TRUE(defaults->strict_order);
   EXPECT_EQ(defaults->episode_length, 280);
   EXPECT_EQ(defaults->frame_skip, 40);
   proto::KitchenEnvConfig c;
   c.add_tasks("light_switch");
   c.add_tasks("microwave");
   c.set_ordered_rewards(false);
+  c.set_strict_order(false);
   c.mutable_goals()->set_knob_angle(0.5);
   auto o = KitchenEnvOptionsFromConfig(c);
   ASSERT_TRUE(o.ok()) << o.status().ToString();
@@ -332,6 +389,7 @@ TEST(KitchenEnvTest, ConfigDefaultsAreTheTargetTaskAndRoundTrip) {
   ASSERT_TRUE(again.ok());
   EXPECT_EQ(again->tasks, o->tasks);
   EXPECT_EQ(again->ordered_rewards, o->ordered_rewards);
+  EXPECT_FALSE(again->strict_order);
   EXPECT_DOUBLE_EQ(again->goals.knob_angle, 0.5);
   c.add_tasks("toaster");
   auto bad = KitchenEnvOptionsFromConfig(c);

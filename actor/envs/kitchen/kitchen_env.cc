@@ -139,6 +139,7 @@ void KitchenEnv::Reset(uint64_t seed, std::span<float> obs) {
   data_->qfrc_applied[ee_dof_[2]] = ee_weight_;
   mj_forward(model_.get(), data_.get());
   rewarded_.fill(false);
+  sequence_broken_ = false;
   reached_.fill(false);
   completed_ = 0;
   step_ = 0;
@@ -215,12 +216,13 @@ StepResult KitchenEnv::Step(std::span<const float> action, std::span<float> obs)
     result.reward = CreditSubtasks();
     left_workspace_ = !KettleInWorkspace();
     success_ = completed_ == static_cast<int>(options_.tasks.size());
-    done_ =
-        (success_ && options_.end_when_done) || left_workspace_ || step_ >= options_.episode_length;
+    done_ = ((success_ || sequence_broken_) && options_.end_when_done) || left_workspace_ ||
+            step_ >= options_.episode_length;
   }
   result.done = done_;
   result.info.truncated = step_ >= options_.episode_length && !physics_failed_ &&
-                          !left_workspace_ && !(success_ && options_.end_when_done);
+                          !left_workspace_ &&
+                          !((success_ || sequence_broken_) && options_.end_when_done);
   result.info.at_goal = success_;
   result.info.success = success_;
   result.info.step = step_;
@@ -236,6 +238,7 @@ float KitchenEnv::CreditSubtasks() {
   }
   float reward = 0.0f;
   if (options_.ordered_rewards) {
+    if (sequence_broken_) return 0.0f;
     // The next unrewarded target, then (if it just got its reward) the one after it, ...
     for (Subtask s : options_.tasks) {
       if (rewarded(s)) continue;
@@ -243,6 +246,13 @@ float KitchenEnv::CreditSubtasks() {
       rewarded_[static_cast<int>(s)] = true;
       ++completed_;
       reward += 1.0f;
+    }
+    // The next target is not at its goal now; any later unrewarded one that is got there
+    // before its turn.
+    if (options_.strict_order) {
+      for (Subtask s : options_.tasks) {
+        if (!rewarded(s) && AtGoal(s)) sequence_broken_ = true;
+      }
     }
   } else {
     for (Subtask s : options_.tasks) {

@@ -23,11 +23,14 @@
 //                                order is completed but not yet rewarded; in the data, which
 //                                rewards any order, the two agree)
 // Reward: +1 the first time each subtask of `tasks` reaches its goal (kitchen_subtasks.h);
-// with ordered_rewards only the next unrewarded subtask of `tasks` can earn it (the
-// reference kitchen-mixed rule; a later subtask already at its goal is rewarded as soon as
-// it becomes next). Metric: subtasks completed (rewarded). Episodes end when every subtask
-// of `tasks` is rewarded (unless end_when_done is off; StepInfo::success is set either
-// way), after episode_length steps (truncated), when the kettle leaves
+// with ordered_rewards only the next unrewarded subtask of `tasks` can earn it. With
+// strict_order (the target task) a subtask of `tasks` that reaches its goal before its turn
+// breaks the sequence: nothing more is rewarded this episode, so the reward counts the
+// target order's prefix done in order. Without strict_order a later subtask already at its
+// goal is rewarded as soon as it becomes next. Metric: subtasks completed (rewarded).
+// Episodes end when every subtask of `tasks` is rewarded or the sequence is broken (unless
+// end_when_done is off; StepInfo::success is set either way), after episode_length steps
+// (truncated), when the kettle leaves
 // the workspace, or on a physics failure (NaN, excessive speed, a MuJoCo instability
 // warning), which adds failure_penalty.
 
@@ -51,11 +54,14 @@ struct KitchenEnvOptions {
   std::vector<kitchen::Subtask> tasks = {kitchen::kAllSubtasks.begin(),
                                          kitchen::kAllSubtasks.end()};
   bool ordered_rewards = true;
+  // With ordered_rewards: a target subtask done before its turn ends the rewards.
+  bool strict_order = true;
   int episode_length = 280;
   int frame_skip = 40;         // 40 x 2 ms: 0.08 s per control step
   double action_scale = 0.04;  // metres of servo target per control step at |a| = 1
   bool observe_completion = true;
-  // End the episode once every subtask of `tasks` is rewarded (the target task); data
+  // End the episode once every subtask of `tasks` is rewarded, or (strict_order) once the
+  // sequence is broken (the target task); data
   // collection turns this off so that each scripted plan runs to its end.
   bool end_when_done = true;
   double start_noise = 0.03;   // end-effector start x, y uniform within +- this (m)
@@ -108,6 +114,8 @@ class KitchenEnv : public Env {
   bool AtGoal(kitchen::Subtask subtask) const;
   // Whether the subtask was rewarded this episode.
   bool rewarded(kitchen::Subtask subtask) const { return rewarded_[static_cast<int>(subtask)]; }
+  // Whether a target subtask reached its goal out of turn this episode (strict_order).
+  bool sequence_broken() const { return sequence_broken_; }
   int subtasks_completed() const { return completed_; }
   bool physics_failed() const { return physics_failed_; }
   bool kettle_left_workspace() const { return left_workspace_; }
@@ -135,6 +143,7 @@ class KitchenEnv : public Env {
   int knob_qpos_ = 0, knob_dof_ = 0, switch_qpos_ = 0, switch_dof_ = 0;
   double ee_weight_ = 0.0;  // N, cancelled through qfrc_applied on the z slide
   std::array<bool, kitchen::kNumSubtasks> rewarded_{};
+  bool sequence_broken_ = false;
   std::array<bool, kitchen::kNumSubtasks> reached_{};  // at its goal at some step end
   int completed_ = 0;
   int step_ = 0;

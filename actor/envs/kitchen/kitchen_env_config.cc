@@ -13,6 +13,7 @@ StatusOr<KitchenEnvOptions> KitchenEnvOptionsFromConfig(const proto::KitchenEnvC
     }
   }
   if (c.has_ordered_rewards()) o.ordered_rewards = c.ordered_rewards();
+  if (c.has_strict_order()) o.strict_order = c.strict_order();
   if (c.episode_length() > 0) o.episode_length = static_cast<int>(c.episode_length());
   if (c.frame_skip() > 0) o.frame_skip = static_cast<int>(c.frame_skip());
   if (c.action_scale() != 0.0) o.action_scale = c.action_scale();
@@ -38,6 +39,7 @@ proto::KitchenEnvConfig KitchenEnvConfigFromOptions(const KitchenEnvOptions& o) 
   proto::KitchenEnvConfig c;
   for (kitchen::Subtask s : o.tasks) c.add_tasks(kitchen::SubtaskName(s));
   c.set_ordered_rewards(o.ordered_rewards);
+  c.set_strict_order(o.strict_order);
   c.set_episode_length(static_cast<uint32_t>(o.episode_length));
   c.set_frame_skip(static_cast<uint32_t>(o.frame_skip));
   c.set_action_scale(o.action_scale);
