@@ -112,13 +112,11 @@ TEST(KitchenPolicyTest, LongestTargetRunCountsConsecutiveSubtasksInTheTargetOrde
   EXPECT_EQ(KitchenScriptedPolicy::LongestTargetRun(
                 {S::kLightSwitch, S::kBurnerKnob, S::kKettle, S::kMicrowave}),
             1);
-  EXPECT_EQ(KitchenScriptedPolicy::LongestTargetRun(
-                {S::kLightSwitch, S::kMicrowave, S::kKettle}),
+  EXPECT_EQ(KitchenScriptedPolicy::LongestTargetRun({S::kLightSwitch, S::kMicrowave, S::kKettle}),
             2);
   // Subtasks of the target order with one left out between them do not follow each other.
-  EXPECT_EQ(KitchenScriptedPolicy::LongestTargetRun(
-                {S::kMicrowave, S::kBurnerKnob, S::kLightSwitch}),
-            2);
+  EXPECT_EQ(
+      KitchenScriptedPolicy::LongestTargetRun({S::kMicrowave, S::kBurnerKnob, S::kLightSwitch}), 2);
   EXPECT_EQ(KitchenScriptedPolicy::LongestTargetRun(
                 {S::kLightSwitch, S::kKettle, S::kBurnerKnob, S::kMicrowave}),
             2);
@@ -152,8 +150,8 @@ TEST(KitchenPolicyTest, RandomPlansKeepTheirTargetRunsShortWhenAsked) {
   std::mt19937_64 rng(11);
   int long_runs = 0;
   for (int k = 0; k < 600; ++k)
-    long_runs += KitchenScriptedPolicy::LongestTargetRun(
-                     KitchenScriptedPolicy::RandomPlan(3, 4, rng)) >= 3;
+    long_runs +=
+        KitchenScriptedPolicy::LongestTargetRun(KitchenScriptedPolicy::RandomPlan(3, 4, rng)) >= 3;
   EXPECT_GT(long_runs, 20);
 }
 

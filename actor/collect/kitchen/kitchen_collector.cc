@@ -148,10 +148,9 @@ dataset::DatasetHeader KitchenDatasetHeader(const KitchenCollectOptions& options
   line << "spirl collect kitchen seed=" << options.seed << " episodes=" << options.num_episodes
        << " max_steps=" << options.max_steps << " subtasks=" << options.min_subtasks << ".."
        << options.max_subtasks << " max_target_run=" << options.max_target_run
-       << " action_noise=" << options.policy.action_noise
-       << " frame_skip=" << e.frame_skip << " action_scale=" << e.action_scale
-       << " start_noise=" << e.start_noise << " object_noise=" << e.object_noise
-       << " rewards=unordered layout_id=scene_seed";
+       << " action_noise=" << options.policy.action_noise << " frame_skip=" << e.frame_skip
+       << " action_scale=" << e.action_scale << " start_noise=" << e.start_noise
+       << " object_noise=" << e.object_noise << " rewards=unordered layout_id=scene_seed";
   header.generator = line.str();
   return header;
 }

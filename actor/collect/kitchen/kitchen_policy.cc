@@ -65,8 +65,7 @@ std::vector<Subtask> KitchenScriptedPolicy::RandomPlan(int min_size, int max_siz
   max_size = std::clamp(max_size, min_size, kNumSubtasks);
   while (true) {
     std::vector<Subtask> order(kAllSubtasks.begin(), kAllSubtasks.end());
-    for (int i = kNumSubtasks - 1; i > 0; --i)
-      std::swap(order[i], order[UniformIndex(rng, i + 1)]);
+    for (int i = kNumSubtasks - 1; i > 0; --i) std::swap(order[i], order[UniformIndex(rng, i + 1)]);
     order.resize(min_size + UniformIndex(rng, max_size - min_size + 1));
     // Every size has plans with runs of 1 (the reverse order), so the redraws end; with
     // max_target_run 2, 5 of the 48 plans of 3..4 subtasks are redrawn.
@@ -78,8 +77,7 @@ int KitchenScriptedPolicy::LongestTargetRun(const std::vector<Subtask>& plan) {
   int longest = 0, run = 0;
   for (size_t i = 0; i < plan.size(); ++i) {
     // kAllSubtasks, the target order, is the enum's order.
-    const bool follows =
-        i > 0 && static_cast<int>(plan[i]) == static_cast<int>(plan[i - 1]) + 1;
+    const bool follows = i > 0 && static_cast<int>(plan[i]) == static_cast<int>(plan[i - 1]) + 1;
     run = follows ? run + 1 : 1;
     longest = std::max(longest, run);
   }
