@@ -62,6 +62,7 @@ RecordedEpisode TrainedPolicy::Play(uint64_t seed, bool stochastic,
       const nn::Vector a = executor_ ? executor_->Action(k, obs) : action;
       const StepResult r = env_->Step(std::span<const float>(a.data(), a.size()), obs);
       episode.total_reward += r.reward;
+      episode.success = episode.success || r.info.success;
       done = r.done;
       ++episode.length;
     }

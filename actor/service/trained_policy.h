@@ -27,7 +27,8 @@ struct RecordedEpisode {
   std::vector<std::vector<float>> observations;
   std::vector<std::vector<double>> states;  // what the caller's `state` callback returned
   double total_reward = 0.0;
-  int length = 0;  // low-level steps
+  int length = 0;        // low-level steps
+  bool success = false;  // some step reported info.success (maze: within the goal radius)
 };
 
 // The run's task, models and policy, ready to act.

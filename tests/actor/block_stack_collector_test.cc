@@ -12,6 +12,7 @@
 #include "common/dataset/dataset_reader.h"
 #include "common/dataset/dataset_writer.h"
 #include "common/io/temp_dir.h"
+#include "tests/shell_command.h"
 
 namespace spirl::actor {
 namespace {
@@ -108,15 +109,7 @@ TEST(BlockStackCollectorTest, RejectsInvalidOptionsNamingTheField) {
       CollectBlockStackEpisodes(options, [](const dataset::Episode&) { return OkStatus(); }).ok());
 }
 
-int RunCommand(const std::string& command, std::string* out) {
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return -1;
-  char buffer[4096];
-  size_t n;
-  while ((n = fread(buffer, 1, sizeof(buffer), pipe)) > 0) out->append(buffer, n);
-  const int status = pclose(pipe);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
+using ::spirl::testing_support::RunShellCommand;
 
 TEST(BlockStackCollectorTest, CollectCommandWritesTheDatasetAndReportsTheTowerSuccessRate) {
   if (!std::filesystem::exists(SPIRL_BINARY)) GTEST_SKIP() << "spirl binary not built";
@@ -124,19 +117,19 @@ TEST(BlockStackCollectorTest, CollectCommandWritesTheDatasetAndReportsTheTowerSu
   ASSERT_TRUE(dir.ok());
   const std::string data = dir->File("b.spirlds");
   std::string out;
-  ASSERT_EQ(
-      RunCommand(std::string(SPIRL_BINARY) + " collect --domain block_stack " + SPIRL_SOURCE_DIR +
-                     "/deploy/configs/block_stack/block_stack_collect.pbtxt -n 4 -o " + data +
-                     " 2>/dev/null",
-                 &out),
-      0);
+  ASSERT_EQ(RunShellCommand(std::string(SPIRL_BINARY) + " collect --domain block_stack " +
+                                SPIRL_SOURCE_DIR +
+                                "/deploy/configs/block_stack/block_stack_collect.pbtxt -n 4 -o " +
+                                data + " 2>/dev/null",
+                            &out),
+            0);
   EXPECT_NE(out.find("\"episodes\":4,"), std::string::npos) << out;
   EXPECT_NE(out.find("\"tower_success_rate\":"), std::string::npos) << out;
   EXPECT_TRUE(std::filesystem::exists(data));
   std::string refused;
-  EXPECT_EQ(RunCommand(std::string(SPIRL_BINARY) +
-                           " collect --domain block_stack --rows 9 -n 1 -o " + data + " 2>&1",
-                       &refused),
+  EXPECT_EQ(RunShellCommand(std::string(SPIRL_BINARY) +
+                                " collect --domain block_stack --rows 9 -n 1 -o " + data + " 2>&1",
+                            &refused),
             2);
   EXPECT_NE(refused.find("--rows is a maze flag"), std::string::npos) << refused;
 }

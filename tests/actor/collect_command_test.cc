@@ -6,19 +6,11 @@
 #include <string>
 
 #include "common/io/temp_dir.h"
+#include "tests/shell_command.h"
 
 namespace {
 
-// Runs `command`, returns its exit status and stdout.
-int RunCommand(const std::string& command, std::string* out) {
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return -1;
-  char buffer[4096];
-  size_t n;
-  while ((n = fread(buffer, 1, sizeof(buffer), pipe)) > 0) out->append(buffer, n);
-  const int status = pclose(pipe);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
+using ::spirl::testing_support::RunShellCommand;
 
 std::string LastLine(const std::string& text) {
   std::string trimmed = text;
@@ -33,10 +25,10 @@ TEST(CollectCommandTest, WritesTheDatasetAndPrintsAJsonSummaryAsTheLastLine) {
   ASSERT_TRUE(dir.ok());
   const std::string data = dir->File("small.spirlds");
   std::string out;
-  ASSERT_EQ(RunCommand(std::string(SPIRL_BINARY) +
-                           " collect -n 30 --rows 12 --cols 12 --max-goal-distance 12 -o " + data +
-                           " 2>/dev/null",
-                       &out),
+  ASSERT_EQ(RunShellCommand(std::string(SPIRL_BINARY) +
+                                " collect -n 30 --rows 12 --cols 12 --max-goal-distance 12 -o " +
+                                data + " 2>/dev/null",
+                            &out),
             0);
   const std::string summary = LastLine(out);
   EXPECT_EQ(summary.front(), '{');
@@ -48,9 +40,9 @@ TEST(CollectCommandTest, WritesTheDatasetAndPrintsAJsonSummaryAsTheLastLine) {
 
   const std::string svg = dir->File("sample.svg");
   std::string drawn;
-  ASSERT_EQ(RunCommand(std::string(SPIRL_BINARY) + " draw-maze --dataset " + data +
-                           " --panels 2 -o " + svg,
-                       &drawn),
+  ASSERT_EQ(RunShellCommand(std::string(SPIRL_BINARY) + " draw-maze --dataset " + data +
+                                " --panels 2 -o " + svg,
+                            &drawn),
             0);
   EXPECT_GT(std::filesystem::file_size(svg), 1000u);
 }
@@ -58,9 +50,9 @@ TEST(CollectCommandTest, WritesTheDatasetAndPrintsAJsonSummaryAsTheLastLine) {
 TEST(CollectCommandTest, RejectsBadFlagsWithTheUsageExitCode) {
   if (!std::filesystem::exists(SPIRL_BINARY)) GTEST_SKIP() << "spirl binary not built";
   std::string out;
-  EXPECT_EQ(RunCommand(std::string(SPIRL_BINARY) +
-                           " collect --min-goal-distance 9 --max-goal-distance 3 2>/dev/null",
-                       &out),
+  EXPECT_EQ(RunShellCommand(std::string(SPIRL_BINARY) +
+                                " collect --min-goal-distance 9 --max-goal-distance 3 2>/dev/null",
+                            &out),
             2);
 }
 

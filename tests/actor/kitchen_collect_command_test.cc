@@ -8,19 +8,11 @@
 
 #include "common/dataset/dataset_reader.h"
 #include "common/io/temp_dir.h"
+#include "tests/shell_command.h"
 
 namespace {
 
-// Runs `command`, returns its exit status and stdout.
-int RunCommand(const std::string& command, std::string* out) {
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return -1;
-  char buffer[4096];
-  size_t n;
-  while ((n = fread(buffer, 1, sizeof(buffer), pipe)) > 0) out->append(buffer, n);
-  const int status = pclose(pipe);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
+using ::spirl::testing_support::RunShellCommand;
 
 std::string LastLine(const std::string& text) {
   std::string trimmed = text;
@@ -35,10 +27,10 @@ TEST(KitchenCollectCommandTest, WritesTheDatasetAndReportsEachSubtasksSuccess) {
   ASSERT_TRUE(dir.ok());
   const std::string data = dir->File("kitchen.spirlds");
   std::string out;
-  ASSERT_EQ(RunCommand(std::string(SPIRL_BINARY) + " collect --domain kitchen " +
-                           SPIRL_SOURCE_DIR "/deploy/configs/kitchen/kitchen_collect.pbtxt" +
-                           " -n 4 --seed 3 -o " + data + " 2>/dev/null",
-                       &out),
+  ASSERT_EQ(RunShellCommand(std::string(SPIRL_BINARY) + " collect --domain kitchen " +
+                                SPIRL_SOURCE_DIR "/deploy/configs/kitchen/kitchen_collect.pbtxt" +
+                                " -n 4 --seed 3 -o " + data + " 2>/dev/null",
+                            &out),
             0);
   const std::string summary = LastLine(out);
   EXPECT_EQ(summary.front(), '{');
@@ -57,17 +49,17 @@ TEST(KitchenCollectCommandTest, WritesTheDatasetAndReportsEachSubtasksSuccess) {
 TEST(KitchenCollectCommandTest, PrintsTheResolvedConfigAndRefusesMazeFlags) {
   if (!std::filesystem::exists(SPIRL_BINARY)) GTEST_SKIP() << "spirl binary not built";
   std::string printed;
-  ASSERT_EQ(RunCommand(std::string(SPIRL_BINARY) +
-                           " collect --domain kitchen --print-config --action-noise 0.2",
-                       &printed),
+  ASSERT_EQ(RunShellCommand(std::string(SPIRL_BINARY) +
+                                " collect --domain kitchen --print-config --action-noise 0.2",
+                            &printed),
             0);
   EXPECT_NE(printed.find("out: \"data/kitchen.spirlds\""), std::string::npos) << printed;
   EXPECT_NE(printed.find("action_noise: 0.2"), std::string::npos) << printed;
   EXPECT_NE(printed.find("max_steps: 280"), std::string::npos) << printed;
   std::string refused;
-  EXPECT_EQ(
-      RunCommand(std::string(SPIRL_BINARY) + " collect --domain kitchen --rows 5 2>&1", &refused),
-      2);
+  EXPECT_EQ(RunShellCommand(std::string(SPIRL_BINARY) + " collect --domain kitchen --rows 5 2>&1",
+                            &refused),
+            2);
   EXPECT_NE(refused.find("maze flag"), std::string::npos) << refused;
 }
 

@@ -8,18 +8,13 @@
 #include <string>
 
 #include "common/io/temp_dir.h"
+#include "tests/shell_command.h"
 
 namespace {
 
 // Runs `command` with stderr folded into stdout; returns its exit status and output.
 int RunCommand(const std::string& command, std::string* out) {
-  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
-  if (pipe == nullptr) return -1;
-  char buffer[4096];
-  size_t n;
-  while ((n = fread(buffer, 1, sizeof(buffer), pipe)) > 0) out->append(buffer, n);
-  const int status = pclose(pipe);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return ::spirl::testing_support::RunShellCommand(command + " 2>&1", out);
 }
 
 TEST(KitchenRenderCommandTest, WritesAFilmstripAndAGifOfADatasetEpisodeAndOfAScriptedOne) {

@@ -1,8 +1,8 @@
 // Block stacking end to end at toy scale: collect a few scripted episodes, pretrain a
 // closed-loop skill model for a few steps, run SacTrainer (what `spirl train` runs) for a
-// few hundred environment steps on a 6-block task (the data has 5), and find the stacked-blocks metric in
-// metrics.csv; a model pretrained on blocks is refused for the maze. Plumbing only: nothing
-// here has to learn.
+// few hundred environment steps on a 6-block task (the data has 5), and find the stacked-blocks
+// metric in metrics.csv; a model pretrained on blocks is refused for the maze. Plumbing only:
+// nothing here has to learn.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -19,21 +19,12 @@
 #include "common/io/temp_dir.h"
 #include "learner/pretrain/pretrainer.h"
 #include "learner/sac/sac_trainer.h"
+#include "tests/shell_command.h"
 
 namespace spirl::learner {
 namespace {
 
-
-// Runs `command`, returns its exit status and output.
-int RunCommand(const std::string& command, std::string* out) {
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return -1;
-  char buffer[4096];
-  size_t n;
-  while ((n = fread(buffer, 1, sizeof(buffer), pipe)) > 0) out->append(buffer, n);
-  const int status = pclose(pipe);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
+using ::spirl::testing_support::RunShellCommand;
 
 std::vector<std::string> SplitCsvLine(const std::string& line) {
   std::vector<std::string> cells;
@@ -110,14 +101,12 @@ TEST_F(BlockStackSmokeTest, ClosedLoopPretrainingThenSacTrainerLogsStackedBlocks
     EXPECT_EQ((*pretrainer)->data().domain(), "block_stack");
     // The domain's defaults: block-count-independent inputs only, never "blocks".
     const std::vector<std::string> expected = {"gripper_position", "gripper_velocity",
-                                               "gripper_angle", "finger_opening",
-                                               "nearby_blocks"};
+                                               "gripper_angle", "finger_opening", "nearby_blocks"};
     const proto::SkillModelConfig& m = (*pretrainer)->config().model();
     EXPECT_EQ(std::vector<std::string>(m.prior_obs_parts().begin(), m.prior_obs_parts().end()),
               expected);
-    EXPECT_EQ(
-        std::vector<std::string>(m.decoder_obs_parts().begin(), m.decoder_obs_parts().end()),
-        expected);
+    EXPECT_EQ(std::vector<std::string>(m.decoder_obs_parts().begin(), m.decoder_obs_parts().end()),
+              expected);
     auto losses = (*pretrainer)->Run();
     ASSERT_TRUE(losses.ok()) << losses.status().ToString();
     EXPECT_TRUE(std::isfinite(losses->total));
@@ -176,10 +165,10 @@ TEST_F(BlockStackSmokeTest, ClosedLoopPretrainingThenSacTrainerLogsStackedBlocks
   if (std::filesystem::exists(SPIRL_BINARY)) {
     const std::string png = dir_->File("policy.png");
     std::string out;
-    const int rc = RunCommand("ASAN_OPTIONS=detect_leaks=0 " + std::string(SPIRL_BINARY) +
-                                  " render-blocks --run " + dir_->File("train") + " --frames 2 -o " +
-                                  png + " 2>&1",
-                              &out);
+    const int rc = RunShellCommand("ASAN_OPTIONS=detect_leaks=0 " + std::string(SPIRL_BINARY) +
+                                       " render-blocks --run " + dir_->File("train") +
+                                       " --frames 2 -o " + png + " 2>&1",
+                                   &out);
     if (rc != 0 && out.find("EGL") != std::string::npos) {
       GTEST_LOG_(INFO) << "no off-screen GL here, render not checked: " << out;
     } else {
@@ -192,9 +181,9 @@ TEST_F(BlockStackSmokeTest, ClosedLoopPretrainingThenSacTrainerLogsStackedBlocks
     }
     // A run directory without a trained agent is refused, naming the file.
     std::string refused;
-    EXPECT_NE(RunCommand(std::string(SPIRL_BINARY) + " render-blocks --run " + dir_->File("skills") +
-                             " -o " + dir_->File("none.png") + " 2>&1",
-                         &refused),
+    EXPECT_NE(RunShellCommand(std::string(SPIRL_BINARY) + " render-blocks --run " +
+                                  dir_->File("skills") + " -o " + dir_->File("none.png") + " 2>&1",
+                              &refused),
               0);
     EXPECT_NE(refused.find("config.pbtxt"), std::string::npos) << refused;
   }
@@ -206,8 +195,10 @@ TEST_F(BlockStackSmokeTest, ClosedLoopPretrainingThenSacTrainerLogsStackedBlocks
   maze.mutable_env()->set_layout("demo");
   auto refused = SacTrainer::Create(maze);
   ASSERT_EQ(refused.status().code(), StatusCode::kInvalidArgument) << refused.status().ToString();
-  EXPECT_NE(refused.status().message().find("\"block_stack\""), std::string::npos) << refused.status().ToString();
-  EXPECT_NE(refused.status().message().find("\"maze\""), std::string::npos) << refused.status().ToString();
+  EXPECT_NE(refused.status().message().find("\"block_stack\""), std::string::npos)
+      << refused.status().ToString();
+  EXPECT_NE(refused.status().message().find("\"maze\""), std::string::npos)
+      << refused.status().ToString();
 }
 
 }  // namespace

@@ -19,20 +19,12 @@
 #include "common/io/temp_dir.h"
 #include "learner/pretrain/pretrainer.h"
 #include "learner/sac/sac_trainer.h"
+#include "tests/shell_command.h"
 
 namespace spirl::learner {
 namespace {
 
-// Runs `command`, returns its exit status and output.
-int RunCommand(const std::string& command, std::string* out) {
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return -1;
-  char buffer[4096];
-  size_t n;
-  while ((n = fread(buffer, 1, sizeof(buffer), pipe)) > 0) out->append(buffer, n);
-  const int status = pclose(pipe);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
+using ::spirl::testing_support::RunShellCommand;
 
 TEST(KitchenSmokeTest, CollectPretrainTrainThenRenderTheTrainedPolicy) {
   auto dir = io::TempDirectory::Create("spirl_kitchen_smoke_");
@@ -111,10 +103,10 @@ TEST(KitchenSmokeTest, CollectPretrainTrainThenRenderTheTrainedPolicy) {
   // Leak checks are off in the child: Mesa's unloaded GL driver leaks (.ci/run).
   const std::string png = dir->File("policy.png");
   std::string out;
-  const int rc = RunCommand("ASAN_OPTIONS=detect_leaks=0 " + std::string(SPIRL_BINARY) +
-                                " render-kitchen --run " + dir->File("train") +
-                                " --frames 2 --width 64 --height 48 -o " + png + " 2>&1",
-                            &out);
+  const int rc = RunShellCommand("ASAN_OPTIONS=detect_leaks=0 " + std::string(SPIRL_BINARY) +
+                                     " render-kitchen --run " + dir->File("train") +
+                                     " --frames 2 --width 64 --height 48 -o " + png + " 2>&1",
+                                 &out);
   if (rc != 0 && out.find("EGL") != std::string::npos) {
     GTEST_LOG_(INFO) << "no off-screen GL here, render not checked: " << out;
     return;

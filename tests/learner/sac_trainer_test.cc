@@ -8,10 +8,12 @@
 
 #include "actor/collect/maze_collector.h"
 #include "actor/collect/maze_dataset_meta.h"
+#include "actor/service/policy_evaluation.h"
 #include "common/dataset/dataset_writer.h"
 #include "common/io/temp_dir.h"
 #include "learner/pretrain/flat_prior_trainer.h"
 #include "learner/pretrain/pretrainer.h"
+#include "tests/shell_command.h"
 
 namespace spirl::learner {
 namespace {
@@ -29,7 +31,8 @@ class SacTrainerTest : public ::testing::Test {
     const std::string data = dir_->File("maze.spirlds");
     auto writer = dataset::DatasetWriter::Create(data, actor::MazeDatasetHeader(collect));
     ASSERT_TRUE(writer.ok());
-    auto summary = actor::CollectMazeEpisodes(collect, [&](const dataset::Episode& e) { return (*writer)->Append(e); });
+    auto summary = actor::CollectMazeEpisodes(
+        collect, [&](const dataset::Episode& e) { return (*writer)->Append(e); });
     ASSERT_TRUE(summary.ok()) << summary.status().ToString();
     ASSERT_TRUE((*writer)->Close().ok());
     proto::PretrainConfig pretrain;
@@ -92,7 +95,8 @@ double SacTrainerTest::flat_nll_after_ = 0;
 
 TEST_F(SacTrainerTest, FlatPriorLearnsTheDatasetActions) {
   // Behaviour cloning of the scripted controller: the validation NLL of u = atanh(a) drops.
-  EXPECT_LT(flat_nll_after_, flat_nll_before_ - 1.0) << flat_nll_before_ << " -> " << flat_nll_after_;
+  EXPECT_LT(flat_nll_after_, flat_nll_before_ - 1.0)
+      << flat_nll_before_ << " -> " << flat_nll_after_;
   auto loaded = model::LoadFlatPrior(dir_->File("flat"));
   ASSERT_TRUE(loaded.ok()) << loaded.status().ToString();
   EXPECT_EQ(loaded->spec.model().latent_dim(), 2u);
@@ -112,7 +116,8 @@ TEST_F(SacTrainerTest, ShortSpirlRunOnTheDemoMazeBeatsTheUntrainedPolicy) {
 }
 
 TEST_F(SacTrainerTest, BaselineConfigsRun) {
-  for (proto::SacMethod method : {proto::SSP_NO_PRIOR, proto::FLAT_SAC, proto::FLAT_PRIOR, proto::BC_SAC}) {
+  for (proto::SacMethod method :
+       {proto::SSP_NO_PRIOR, proto::FLAT_SAC, proto::FLAT_PRIOR, proto::BC_SAC}) {
     proto::TrainConfig c = SmallTrainConfig(proto::SacMethod_Name(method), method);
     c.set_env_steps(2000);
     c.set_eval_every(2000);
@@ -158,6 +163,74 @@ TEST_F(SacTrainerTest, ResumedRunReproducesAnUninterruptedRunExactly) {
   std::vector<io::NamedTensor> b = (*resumed)->agent().CheckpointTensors();
   ASSERT_EQ(a.size(), b.size());
   for (size_t i = 0; i < a.size(); ++i) EXPECT_EQ(*a[i].value, *b[i].value) << a[i].name;
+}
+
+TEST_F(SacTrainerTest, EvaluatingTheSavedAgentReproducesTheTrainersEvaluation) {
+  // `spirl evaluate` plays the run's agent.spirlts; on the trainer's own episode seeds it
+  // must give exactly what the trainer's in-memory agent gives, for skill and flat agents.
+  for (proto::SacMethod method : {proto::SPIRL, proto::FLAT_PRIOR}) {
+    const std::string run = "evaluated_" + proto::SacMethod_Name(method);
+    proto::TrainConfig c = SmallTrainConfig(run, method);
+    c.set_env_steps(2000);
+    c.set_eval_every(2000);
+    c.set_eval_episodes(3);
+    c.set_warmup_transitions(200);
+    auto trainer = SacTrainer::Create(c);
+    ASSERT_TRUE(trainer.ok()) << trainer.status().ToString();
+    ASSERT_TRUE((*trainer)->Run().ok());
+    const uint64_t round = 7;
+    const EvalResult det = (*trainer)->Evaluate(true, round),
+                     sto = (*trainer)->Evaluate(false, round);
+
+    auto policy = actor::TrainedPolicy::Load(dir_->File(run));
+    ASSERT_TRUE(policy.ok()) << policy.status().ToString();
+    actor::EvaluationOptions options;
+    options.episodes = 3;
+    options.episode_seed = [&](int e, bool stochastic) {
+      return nn::MixSeed(round * 1000 + static_cast<uint64_t>(e) + (stochastic ? 500 : 0));
+    };
+    auto modes = actor::EvaluatePolicy(**policy, options);
+    ASSERT_TRUE(modes.ok()) << modes.status().ToString();
+    ASSERT_EQ(modes->size(), 2u);
+    EXPECT_FALSE((*modes)[0].stochastic);
+    EXPECT_NEAR((*modes)[0].mean_return, det.mean_return, 1e-9) << proto::SacMethod_Name(method);
+    EXPECT_NEAR((*modes)[0].success_rate, det.success_rate, 1e-9);
+    EXPECT_NEAR((*modes)[1].mean_return, sto.mean_return, 1e-9) << proto::SacMethod_Name(method);
+    EXPECT_NEAR((*modes)[1].success_rate, sto.success_rate, 1e-9);
+    // Some of these episodes reach the goal (return > 0), or equal returns would prove little.
+    EXPECT_GT(det.mean_return + sto.mean_return, 0.0) << proto::SacMethod_Name(method);
+
+    options.episodes = 0;
+    EXPECT_EQ(actor::EvaluatePolicy(**policy, options).status().code(),
+              StatusCode::kInvalidArgument);
+    options.episodes = 1;
+    options.deterministic = options.stochastic = false;
+    EXPECT_EQ(actor::EvaluatePolicy(**policy, options).status().code(),
+              StatusCode::kInvalidArgument);
+  }
+
+  // The command: one JSON line with the requested mode only; bad flags exit 2 naming them.
+  std::string out;
+  ASSERT_EQ(testing_support::RunShellCommand(std::string(SPIRL_BINARY) + " evaluate " +
+                                                 dir_->File("evaluated_SPIRL") +
+                                                 " --episodes 2 --mode deterministic 2>/dev/null",
+                                             &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("\"deterministic\":{\"success_rate\":"), std::string::npos) << out;
+  EXPECT_EQ(out.find("stochastic"), std::string::npos) << out;
+  out.clear();
+  EXPECT_EQ(
+      testing_support::RunShellCommand(std::string(SPIRL_BINARY) + " evaluate " +
+                                           dir_->File("evaluated_SPIRL") + " --episodes 0 2>&1",
+                                       &out),
+      2);
+  EXPECT_NE(out.find("--episodes"), std::string::npos) << out;
+  out.clear();
+  EXPECT_EQ(testing_support::RunShellCommand(
+                std::string(SPIRL_BINARY) + " evaluate " + dir_->File("skills") + " 2>&1", &out),
+            2);
+  EXPECT_NE(out.find("config.pbtxt"), std::string::npos) << out;
 }
 
 TEST(SacTrainerConfigTest, MissingSkillModelIsReported) {
