@@ -120,7 +120,8 @@ SPIRL_REGISTER_COMMAND(
                     "Continue from <run_dir>/checkpoint.spirlts (exact with checkpoint_replay: true)");
       app->footer(
           "Writes <run_dir>/config.pbtxt, metrics.csv, checkpoint.spirlts (at episode boundaries every\n"
-          "checkpoint_every env steps) and agent.spirlts. Ctrl-C stops; --resume continues from the checkpoint.");
+          "checkpoint_every env steps, at the end and on Ctrl-C) and agent.spirlts. Ctrl-C stops;\n"
+          "--resume continues from the checkpoint (with --env-steps, a finished run trains longer).");
       return [flags] { return RunTrain(*flags); };
     });
 

@@ -7,18 +7,28 @@
 
 #include "actor/envs/env_factory.h"
 #include "common/config/text_config.h"
+#include "common/config/train_config.h"
 #include "common/io/tensor_io.h"
 #include "common/metrics/metrics_csv.h"
-#include "common/config/train_config.h"
 
 namespace spirl::learner {
 namespace {
 
 std::vector<std::string> Columns(const std::string& score_name) {
-  std::vector<std::string> columns = {
-      "env_steps", "updates",     "success_rate", "return",     "success_rate_stochastic", "return_stochastic",
-      "q",         "critic_loss", "kl",           "alpha",      "updates_per_s",           "env_steps_per_s",
-      "train_episodes", "train_success_rate"};
+  std::vector<std::string> columns = {"env_steps",
+                                      "updates",
+                                      "success_rate",
+                                      "return",
+                                      "success_rate_stochastic",
+                                      "return_stochastic",
+                                      "q",
+                                      "critic_loss",
+                                      "kl",
+                                      "alpha",
+                                      "updates_per_s",
+                                      "env_steps_per_s",
+                                      "train_episodes",
+                                      "train_success_rate"};
   if (!score_name.empty()) {
     columns.push_back(score_name);
     columns.push_back(score_name + "_stochastic");
@@ -31,6 +41,7 @@ std::vector<std::string> Columns(const std::string& score_name) {
 // Counters as 24-bit halves in floats, so values up to 2^48 survive the float tensor format.
 namespace {
 constexpr int kCounters = 13;
+constexpr char kMidEpisodeTensor[] = "trainer/mid_episode";
 void EncodeCounter(int64_t v, nn::Matrix* m, int i) {
   (*m)(0, i) = static_cast<float>(v >> 24);
   (*m)(1, i) = static_cast<float>(v & 0xFFFFFF);
@@ -50,15 +61,19 @@ StatusOr<std::unique_ptr<SacTrainer>> SacTrainer::Create(proto::TrainConfig conf
   SPIRL_ASSIGN_OR_RETURN(t->score_name_, actor::EpisodeScoreName(t->config_));
   const ObsSpec& spec = t->env_->observation_spec();
   if (skills) {
-    SPIRL_ASSIGN_OR_RETURN(model::SkillExecutor executor, model::SkillExecutor::Create(t->models_.skill.model.get(), spec));
+    SPIRL_ASSIGN_OR_RETURN(model::SkillExecutor executor,
+                           model::SkillExecutor::Create(t->models_.skill.model.get(), spec));
     t->executor_ = std::make_unique<model::SkillExecutor>(std::move(executor));
   }
-  SPIRL_ASSIGN_OR_RETURN(t->agent_, CreateSacAgent(t->config_, t->models_, spec, t->env_->action_spec().dim));
-  t->replay_ = std::make_unique<replay::TransitionRing>(static_cast<int64_t>(t->config_.replay_capacity()), spec.dim,
-                                                        t->agent_->action_dim());
+  SPIRL_ASSIGN_OR_RETURN(t->agent_,
+                         CreateSacAgent(t->config_, t->models_, spec, t->env_->action_spec().dim));
+  t->replay_ = std::make_unique<replay::TransitionRing>(
+      static_cast<int64_t>(t->config_.replay_capacity()), spec.dim, t->agent_->action_dim());
   std::error_code ec;
   std::filesystem::create_directories(t->config_.run().run_dir(), ec);
-  if (ec) return InternalError("cannot create run directory " + t->config_.run().run_dir() + ": " + ec.message());
+  if (ec)
+    return InternalError("cannot create run directory " + t->config_.run().run_dir() + ": " +
+                         ec.message());
   const std::string config_path = t->RunPath("config.pbtxt");
   if (resume) {
     SPIRL_ASSIGN_OR_RETURN(auto stored, config::LoadTextConfig<proto::TrainConfig>(config_path));
@@ -101,7 +116,8 @@ std::pair<int, bool> SacTrainer::CollectTransition() {
     ++steps;
   }
   // Reaching the time limit ends the episode without bootstrapping (the reference's choice).
-  replay_->Insert(start, std::span<const float>(action.data(), action.size()), static_cast<float>(reward), obs_, done);
+  replay_->Insert(start, std::span<const float>(action.data(), action.size()),
+                  static_cast<float>(reward), obs_, done);
   ++transitions_;
   at_episode_start_ = done;
   if (done) {
@@ -138,7 +154,8 @@ EvalResult SacTrainer::Evaluate(bool deterministic, uint64_t round) {
   const int n = static_cast<int>(config_.eval_episodes());
   for (int e = 0; e < n; ++e) {
     const EpisodeOutcome episode = EvalEpisode(
-        deterministic, nn::MixSeed(round * 1000 + static_cast<uint64_t>(e) + (deterministic ? 0 : 500)));
+        deterministic,
+        nn::MixSeed(round * 1000 + static_cast<uint64_t>(e) + (deterministic ? 0 : 500)));
     result.success_rate += episode.success ? 1.0 / n : 0.0;
     result.mean_return += episode.ret / n;
     result.mean_score += episode.score / n;
@@ -158,16 +175,19 @@ Status SacTrainer::SaveAgent() {
 Status SacTrainer::SaveCheckpoint() {
   std::vector<io::NamedTensor> tensors = agent_->CheckpointTensors();
   nn::Matrix counters(2, kCounters);
-  const int64_t values[kCounters] = {env_steps_,    total_steps_, transitions_,      updates_,
-                                     episodes_,     next_eval_,   eval_round_,       next_checkpoint_,
-                                     replay_->size(), replay_->inserted(), window_updates_,
-                                     window_episodes_, window_successes_};
+  const int64_t values[kCounters] = {
+      env_steps_,      total_steps_,     transitions_,     updates_,        episodes_,
+      next_eval_,      eval_round_,      next_checkpoint_, replay_->size(), replay_->inserted(),
+      window_updates_, window_episodes_, window_successes_};
   for (int i = 0; i < kCounters; ++i) EncodeCounter(values[i], &counters, i);
   nn::Matrix window(1, 3);
   window << static_cast<float>(window_.q), static_cast<float>(window_.critic_loss),
       static_cast<float>(window_.divergence);
   tensors.push_back({"trainer/counters", &counters});
   tensors.push_back({"trainer/window", &window});
+  // Taken inside an episode (at the budget or on a stop): a resume abandons that episode.
+  nn::Matrix mid_episode = nn::Matrix::Constant(1, 1, at_episode_start_ ? 0.0f : 1.0f);
+  tensors.push_back({kMidEpisodeTensor, &mid_episode});
   nn::Matrix obs, action, reward, next_obs, done;
   if (config_.checkpoint_replay()) {
     const Eigen::Index n = replay_->size();
@@ -176,9 +196,12 @@ Status SacTrainer::SaveCheckpoint() {
     reward = replay_->reward_storage().leftCols(n);
     next_obs = replay_->next_obs_storage().leftCols(n);
     done = replay_->done_storage().leftCols(n);
-    for (auto& [name, m] : std::vector<std::pair<std::string, nn::Matrix*>>{
-             {"replay/obs", &obs}, {"replay/action", &action}, {"replay/reward", &reward},
-             {"replay/next_obs", &next_obs}, {"replay/done", &done}}) {
+    for (auto& [name, m] :
+         std::vector<std::pair<std::string, nn::Matrix*>>{{"replay/obs", &obs},
+                                                          {"replay/action", &action},
+                                                          {"replay/reward", &reward},
+                                                          {"replay/next_obs", &next_obs},
+                                                          {"replay/done", &done}}) {
       tensors.push_back({name, m});
     }
   }
@@ -187,8 +210,10 @@ Status SacTrainer::SaveCheckpoint() {
   set.set_model("sac_trainer_checkpoint");
   set.set_version(static_cast<uint64_t>(updates_));
   SPIRL_RETURN_IF_ERROR(io::SaveTensorSet(RunPath("checkpoint.spirlts"), set));
-  spdlog::info("checkpoint at {} env steps ({} updates{})", env_steps_, updates_,
-               config_.checkpoint_replay() ? ", with replay" : "");
+  checkpoint_steps_ = env_steps_;
+  spdlog::info("checkpoint at {} env steps ({} updates{}{})", env_steps_, updates_,
+               config_.checkpoint_replay() ? ", with replay" : "",
+               at_episode_start_ ? "" : ", mid-episode");
   return OkStatus();
 }
 
@@ -197,8 +222,9 @@ Status SacTrainer::LoadCheckpoint() {
   SPIRL_ASSIGN_OR_RETURN(proto::TensorSet set, io::LoadTensorSet(path));
   // The replay tensors' widths depend on the stored counters: read those first.
   int64_t replay_size = 0;
-  bool has_replay = false;
+  bool has_replay = false, has_mid_episode_flag = false;
   for (const proto::Tensor& t : set.tensors()) {
+    has_mid_episode_flag = has_mid_episode_flag || t.name() == kMidEpisodeTensor;
     if (t.name() == "trainer/counters" && t.data_size() == 2 * kCounters) {
       nn::Matrix c = Eigen::Map<const nn::Matrix>(t.data().data(), 2, kCounters);
       replay_size = DecodeCounter(c, 8);
@@ -210,18 +236,24 @@ Status SacTrainer::LoadCheckpoint() {
                                    " replay contents but checkpoint_replay is " +
                                    (config_.checkpoint_replay() ? "true" : "false"));
   }
-  if (replay_size > replay_->capacity()) return DataLossError(path + ": replay larger than replay_capacity");
+  if (replay_size > replay_->capacity())
+    return DataLossError(path + ": replay larger than replay_capacity");
   std::vector<io::NamedTensor> tensors = agent_->CheckpointTensors();
   nn::Matrix counters(2, kCounters), window(1, 3);
   tensors.push_back({"trainer/counters", &counters});
   tensors.push_back({"trainer/window", &window});
+  nn::Matrix mid_episode = nn::Matrix::Zero(1, 1);  // checkpoints before the flag: boundaries
+  if (has_mid_episode_flag) tensors.push_back({kMidEpisodeTensor, &mid_episode});
   const int obs_dim = replay_->obs_dim(), action_dim = replay_->action_dim();
   nn::Matrix obs(obs_dim, replay_size), action(action_dim, replay_size), reward(1, replay_size),
       next_obs(obs_dim, replay_size), done(1, replay_size);
   if (has_replay) {
-    for (auto& [name, m] : std::vector<std::pair<std::string, nn::Matrix*>>{
-             {"replay/obs", &obs}, {"replay/action", &action}, {"replay/reward", &reward},
-             {"replay/next_obs", &next_obs}, {"replay/done", &done}}) {
+    for (auto& [name, m] :
+         std::vector<std::pair<std::string, nn::Matrix*>>{{"replay/obs", &obs},
+                                                          {"replay/action", &action},
+                                                          {"replay/reward", &reward},
+                                                          {"replay/next_obs", &next_obs},
+                                                          {"replay/done", &done}}) {
       tensors.push_back({name, m});
     }
   }
@@ -248,28 +280,38 @@ Status SacTrainer::LoadCheckpoint() {
     replay_->done_storage().leftCols(replay_size) = done;
     replay_->RestoreCounters(replay_size, v[9]);
   }
+  if (mid_episode(0, 0) != 0.0f) {
+    // The environment's mid-episode state is not stored: start the next episode instead.
+    ++episodes_;
+    spdlog::warn(
+        "{} was taken inside an episode: that episode is abandoned, so the resumed run "
+        "is not the uninterrupted one",
+        path);
+  }
   spdlog::info("resumed from {} at {} env steps, {} updates{}", path, env_steps_, updates_,
                has_replay ? "" : " (replay dropped: warm-up refills it)");
   return OkStatus();
 }
 
 StatusOr<EvalResult> SacTrainer::Run(const std::atomic<bool>* stop) {
-  SPIRL_ASSIGN_OR_RETURN(metrics::MetricsCsv csv,
-                         updates_ > 0 || env_steps_ > 0
-                             ? metrics::MetricsCsv::Resume(RunPath("metrics.csv"), Columns(score_name_),
-                                                           static_cast<double>(env_steps_))
-                             : metrics::MetricsCsv::Create(RunPath("metrics.csv"), Columns(score_name_)));
+  SPIRL_ASSIGN_OR_RETURN(
+      metrics::MetricsCsv csv,
+      updates_ > 0 || env_steps_ > 0
+          ? metrics::MetricsCsv::Resume(RunPath("metrics.csv"), Columns(score_name_),
+                                        static_cast<double>(env_steps_))
+          : metrics::MetricsCsv::Create(RunPath("metrics.csv"), Columns(score_name_)));
   using Clock = std::chrono::steady_clock;
   // Warm-up from the (prior-initialised) policy; its steps are not counted. A resume
   // without the replay refills it the same way.
-  const int64_t warmup_target = static_cast<int64_t>(std::min<uint64_t>(config_.warmup_transitions(),
-                                                                        config_.replay_capacity()));
+  const int64_t warmup_target = static_cast<int64_t>(
+      std::min<uint64_t>(config_.warmup_transitions(), config_.replay_capacity()));
   int64_t warmup_done = 0;
   while (replay_->size() < warmup_target) {
     total_steps_ += CollectTransition().first;
     ++warmup_done;
   }
-  if (warmup_done > 0) spdlog::info("warm-up: {} transitions, {} episodes so far", warmup_done, episodes_);
+  if (warmup_done > 0)
+    spdlog::info("warm-up: {} transitions, {} episodes so far", warmup_done, episodes_);
 
   const int64_t budget = static_cast<int64_t>(config_.env_steps());
   auto interval_start = Clock::now();
@@ -280,26 +322,37 @@ StatusOr<EvalResult> SacTrainer::Run(const std::atomic<bool>* stop) {
       const uint64_t round = static_cast<uint64_t>(eval_round_);
       EvalResult det = Evaluate(true, round), sto = Evaluate(false, round);
       ++eval_round_;
-      const double seconds = std::max(1e-9, std::chrono::duration<double>(Clock::now() - interval_start).count());
+      const double seconds =
+          std::max(1e-9, std::chrono::duration<double>(Clock::now() - interval_start).count());
       const double n = std::max<int64_t>(1, window_updates_);
-      std::vector<double> row = {static_cast<double>(env_steps_), static_cast<double>(updates_),
-                                 det.success_rate, det.mean_return, sto.success_rate, sto.mean_return,
-                                 window_.q / n, window_.critic_loss / n, window_.divergence / n,
-                                 agent_->alpha(), interval_updates / seconds, interval_steps / seconds,
-                                 static_cast<double>(window_episodes_),
-                                 window_episodes_ > 0 ? static_cast<double>(window_successes_) / window_episodes_
-                                                      : NAN};
+      std::vector<double> row = {
+          static_cast<double>(env_steps_),
+          static_cast<double>(updates_),
+          det.success_rate,
+          det.mean_return,
+          sto.success_rate,
+          sto.mean_return,
+          window_.q / n,
+          window_.critic_loss / n,
+          window_.divergence / n,
+          agent_->alpha(),
+          interval_updates / seconds,
+          interval_steps / seconds,
+          static_cast<double>(window_episodes_),
+          window_episodes_ > 0 ? static_cast<double>(window_successes_) / window_episodes_ : NAN};
       if (!score_name_.empty()) {
         row.push_back(det.mean_score);
         row.push_back(sto.mean_score);
         spdlog::info("{} {:.2f} (stochastic {:.2f})", score_name_, det.mean_score, sto.mean_score);
       }
       SPIRL_RETURN_IF_ERROR(csv.Append(row));
-      spdlog::info("env steps {}/{}  updates {}  success {:.2f} (stochastic {:.2f})  return {:.1f}  q {:.2f}  "
-                   "critic {:.4f}  kl {:.3f}  alpha {:.4f}  | {:.0f} updates/s {:.0f} env steps/s",
-                   env_steps_, budget, updates_, det.success_rate, sto.success_rate, det.mean_return, window_.q / n,
-                   window_.critic_loss / n, window_.divergence / n, agent_->alpha(), interval_updates / seconds,
-                   interval_steps / seconds);
+      spdlog::info(
+          "env steps {}/{}  updates {}  success {:.2f} (stochastic {:.2f})  return {:.1f}  q "
+          "{:.2f}  "
+          "critic {:.4f}  kl {:.3f}  alpha {:.4f}  | {:.0f} updates/s {:.0f} env steps/s",
+          env_steps_, budget, updates_, det.success_rate, sto.success_rate, det.mean_return,
+          window_.q / n, window_.critic_loss / n, window_.divergence / n, agent_->alpha(),
+          interval_updates / seconds, interval_steps / seconds);
       window_ = SacMetrics{};
       window_updates_ = 0;
       window_episodes_ = window_successes_ = 0;
@@ -314,9 +367,10 @@ StatusOr<EvalResult> SacTrainer::Run(const std::atomic<bool>* stop) {
       next_checkpoint_ += static_cast<int64_t>(config_.checkpoint_every());
     }
     if (stop != nullptr && stop->load()) {
+      SPIRL_RETURN_IF_ERROR(SaveCheckpoint());
       SPIRL_RETURN_IF_ERROR(SaveAgent());
       return CancelledError("stopped at " + std::to_string(env_steps_) +
-                            " env steps; resume with --resume from the last checkpoint");
+                            " env steps (checkpoint written); --resume continues from there");
     }
     const int steps = CollectTransition().first;
     env_steps_ += steps;
@@ -324,10 +378,12 @@ StatusOr<EvalResult> SacTrainer::Run(const std::atomic<bool>* stop) {
     interval_steps += steps;
     for (uint32_t u = 0; u < config_.updates_per_transition(); ++u) {
       nn::Rng rng = root_.Fork("update").Fork(static_cast<uint64_t>(updates_));
-      replay::TransitionBatch batch = replay_->Sample(static_cast<int>(config_.agent().batch_size()), &rng);
+      replay::TransitionBatch batch =
+          replay_->Sample(static_cast<int>(config_.agent().batch_size()), &rng);
       SacMetrics m = agent_->Update(batch, &rng);
       if (!std::isfinite(m.critic_loss) || !std::isfinite(m.policy_loss)) {
-        return InternalError("SAC update " + std::to_string(updates_) + " produced a non-finite loss");
+        return InternalError("SAC update " + std::to_string(updates_) +
+                             " produced a non-finite loss");
       }
       ++updates_;
       ++interval_updates;
@@ -337,7 +393,8 @@ StatusOr<EvalResult> SacTrainer::Run(const std::atomic<bool>* stop) {
       ++window_updates_;
     }
   }
-  if (at_episode_start_) SPIRL_RETURN_IF_ERROR(SaveCheckpoint());
+  // Also inside an episode, so that a run of any length can be extended with --resume.
+  if (checkpoint_steps_ != env_steps_) SPIRL_RETURN_IF_ERROR(SaveCheckpoint());
   SPIRL_RETURN_IF_ERROR(SaveAgent());
   return last;
 }

@@ -10,12 +10,14 @@
 // the episode's max_stacked_blocks) add two columns after those: <score> and
 // <score>_stochastic, the mean over each mode's evaluation episodes.
 //
-// Checkpoints (checkpoint.spirlts, atomic) are taken at episode boundaries, where the
-// environment's next state is a pure function of the episode counter; they hold the agent
+// Checkpoints (checkpoint.spirlts, atomic) are taken every checkpoint_every env steps at
+// episode boundaries, where the environment's next state is a pure function of the episode
+// counter, and also at the budget and on a stop, wherever the episode is; they hold the agent
 // (networks, targets, alpha, optimiser states), the counters, the metrics window and, with
 // checkpoint_replay, the replay contents. All randomness is derived from counters
-// (transition, update, episode, evaluation round), so a resume with the replay reproduces
-// the uninterrupted run exactly; without the replay it refills it from scratch (warm-up).
+// (transition, update, episode, evaluation round), so a resume with the replay from a
+// boundary checkpoint reproduces the uninterrupted run exactly; without the replay it
+// refills it from scratch (warm-up); from a mid-episode one it abandons that episode.
 // agent.spirlts holds the final agent for evaluation.
 
 #include <atomic>
@@ -23,9 +25,9 @@
 #include <string>
 
 #include "actor/envs/env.h"
-#include "learner/pretrain/flat_prior_trainer.h"
 #include "common/model/skill_executor.h"
 #include "common/model/skill_model_io.h"
+#include "learner/pretrain/flat_prior_trainer.h"
 #include "learner/sac/agent_factory.h"
 #include "learner/sac/sac_agent.h"
 #include "proto/sac.pb.h"
@@ -46,7 +48,8 @@ class SacTrainer {
  public:
   // With `resume`, restores <run_dir>/checkpoint.spirlts; the config must equal the stored
   // one except for env_steps (to train longer).
-  static StatusOr<std::unique_ptr<SacTrainer>> Create(proto::TrainConfig config, bool resume = false);
+  static StatusOr<std::unique_ptr<SacTrainer>> Create(proto::TrainConfig config,
+                                                      bool resume = false);
 
   // Trains until config.env_steps; returns the last deterministic evaluation.
   StatusOr<EvalResult> Run(const std::atomic<bool>* stop = nullptr);
@@ -58,7 +61,8 @@ class SacTrainer {
   SacAgent& agent() { return *agent_; }
 
  private:
-  explicit SacTrainer(proto::TrainConfig config) : config_(std::move(config)), root_(config_.run().seed()) {}
+  explicit SacTrainer(proto::TrainConfig config)
+      : config_(std::move(config)), root_(config_.run().seed()) {}
   // Plays one high-level transition in the training env and stores it; returns its steps
   // and whether the episode ended.
   std::pair<int, bool> CollectTransition();
@@ -94,7 +98,8 @@ class SacTrainer {
   int64_t next_eval_ = 0;
   int64_t eval_round_ = 0;
   int64_t next_checkpoint_ = 0;
-  bool at_episode_start_ = true;  // the training env was just reset (checkpoints are taken here)
+  int64_t checkpoint_steps_ = -1;  // env steps of the last checkpoint this process wrote
+  bool at_episode_start_ = true;   // the training env was just reset (checkpoints are taken here)
   // Metrics accumulated since the last evaluation row.
   SacMetrics window_;
   int64_t window_updates_ = 0;

@@ -165,6 +165,46 @@ TEST_F(SacTrainerTest, ResumedRunReproducesAnUninterruptedRunExactly) {
   for (size_t i = 0; i < a.size(); ++i) EXPECT_EQ(*a[i].value, *b[i].value) << a[i].name;
 }
 
+TEST_F(SacTrainerTest, ARunEndingOrStoppedInsideAnEpisodeCanBeExtended) {
+  // 2,100 steps of 400-step episodes end inside the sixth episode, before any periodic
+  // checkpoint: the end-of-run checkpoint is what --resume continues from.
+  auto config = [&](uint64_t env_steps) {
+    proto::TrainConfig c = SmallTrainConfig("extended", proto::SPIRL);
+    c.mutable_env()->set_episode_length(400);
+    c.set_warmup_transitions(200);
+    c.set_env_steps(env_steps);
+    c.set_eval_every(1000);
+    c.set_eval_episodes(1);
+    c.set_checkpoint_every(100000);
+    return c;
+  };
+  {
+    auto first = SacTrainer::Create(config(2100));
+    ASSERT_TRUE(first.ok()) << first.status().ToString();
+    ASSERT_TRUE((*first)->Run().ok());
+  }
+  auto longer = SacTrainer::Create(config(4000), /*resume=*/true);
+  ASSERT_TRUE(longer.ok()) << longer.status().ToString();
+  EXPECT_EQ((*longer)->env_steps(), 2100);
+  EXPECT_EQ((*longer)->updates(), 210);
+  ASSERT_TRUE((*longer)->Run().ok());
+  EXPECT_EQ((*longer)->env_steps(), 4000);
+  EXPECT_EQ((*longer)->updates(), 400);
+
+  // A stop writes a checkpoint too, where it stops.
+  proto::TrainConfig stopped = config(4000);
+  stopped.mutable_run()->set_run_dir(dir_->File("stopped"));
+  auto trainer = SacTrainer::Create(stopped);
+  ASSERT_TRUE(trainer.ok()) << trainer.status().ToString();
+  const std::atomic<bool> stop{true};
+  EXPECT_EQ((*trainer)->Run(&stop).status().code(), StatusCode::kCancelled);
+  stopped.set_env_steps(1000);
+  auto resumed = SacTrainer::Create(stopped, /*resume=*/true);
+  ASSERT_TRUE(resumed.ok()) << resumed.status().ToString();
+  ASSERT_TRUE((*resumed)->Run().ok());
+  EXPECT_EQ((*resumed)->env_steps(), 1000);
+}
+
 TEST_F(SacTrainerTest, EvaluatingTheSavedAgentReproducesTheTrainersEvaluation) {
   // `spirl evaluate` plays the run's agent.spirlts; on the trainer's own episode seeds it
   // must give exactly what the trainer's in-memory agent gives, for skill and flat agents.
