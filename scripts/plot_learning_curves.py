@@ -54,6 +54,9 @@ def main():
     p.add_argument("--every", type=float, default=0,
                    help="resample every run on a grid of this many env steps (the latest evaluation at or "
                         "before each grid point), for runs that evaluate at different steps")
+    p.add_argument("--symlog-steps", type=float, default=0,
+                   help="logarithmic step axis above this many env steps (linear below, so step 0 "
+                        "shows), for methods run to very different budgets")
     a = p.parse_args()
     labels = dict(item.split("=", 1) for item in a.label)
     groups = {}
@@ -85,7 +88,9 @@ def main():
         if len(curves) > 1:
             ax.fill_between(xs, [min(c) for c in columns], [max(c) for c in columns], alpha=0.2,
                             color=line.get_color())
-    ax.set_xlabel("environment steps (after warm-up)")
+    if a.symlog_steps > 0:
+        ax.set_xscale("symlog", linthresh=a.symlog_steps)
+    ax.set_xlabel("environment steps (after warm-up)" + (", log scale" if a.symlog_steps > 0 else ""))
     ax.set_ylabel(a.metric.replace("_", " "))
     if a.title:
         ax.set_title(a.title)
