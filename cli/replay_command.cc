@@ -12,6 +12,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include "actor/envs/env_factory.h"
+#include "actor/service/actor_models.h"
 #include "cli/command_registry.h"
 #include "common/config/service_config.h"
 #include "common/logging/logging.h"
@@ -25,9 +27,38 @@ std::atomic<bool> g_replay_stop{false};
 void OnReplaySignal(int) { g_replay_stop.store(true); }
 
 struct ReplayFlags {
-  std::string config_path, bind, endpoint_file, run_dir;
+  std::string config_path, bind, endpoint_file, run_dir, env_spec;
   bool insecure = false;
 };
+
+// "OBS,ACTION,HORIZON" -> EnvSpec. Errors name the text.
+StatusOr<proto::EnvSpec> ParseEnvSpec(const std::string& text) {
+  unsigned long long v[3] = {0, 0, 0};
+  char tail = 0;
+  if (std::sscanf(text.c_str(), "%llu,%llu,%llu%c", &v[0], &v[1], &v[2], &tail) != 3 || v[0] == 0 || v[1] == 0 ||
+      v[2] == 0 || v[0] > (1u << 16) || v[1] > (1u << 16) || v[2] > (1u << 16)) {
+    return InvalidArgumentError("--env-spec '" + text + "' must be OBS_DIM,ACTION_DIM,HORIZON (positive integers)");
+  }
+  proto::EnvSpec spec;
+  spec.set_obs_dim(static_cast<uint32_t>(v[0]));
+  spec.set_action_dim(static_cast<uint32_t>(v[1]));
+  spec.set_horizon(static_cast<uint32_t>(v[2]));
+  return spec;
+}
+
+// The spec the actors and the learner of this config declare, derived as they derive it:
+// the task's observation size, and the skill model's latent size and horizon (or the
+// environment's action size and 1 for flat methods).
+StatusOr<proto::EnvSpec> DeriveEnvSpec(const proto::TrainConfig& train) {
+  SPIRL_ASSIGN_OR_RETURN(std::unique_ptr<actor::Env> env, actor::MakeEnv(train));
+  SPIRL_ASSIGN_OR_RETURN(actor::ActorModels models,
+                         actor::BuildActorModels(train, env->observation_spec(), env->action_spec().dim));
+  return models.env_spec;
+}
+
+std::string SpecText(const proto::EnvSpec& s) {
+  return std::to_string(s.obs_dim()) + "," + std::to_string(s.action_dim()) + "," + std::to_string(s.horizon());
+}
 
 int RunReplay(const ReplayFlags& flags) {
   auto loaded = config::LoadServiceConfig(flags.config_path);
@@ -41,6 +72,25 @@ int RunReplay(const ReplayFlags& flags) {
   if (Status s = logging::InitLogging(level.empty() ? "info" : level, "replay"); !s.ok()) {
     std::fprintf(stderr, "spirl replay: %s\n", s.ToString().c_str());
     return kExitUsage;
+  }
+  // The spec is pinned: --env-spec, else replay.env_spec, else derived from the config.
+  if (!flags.env_spec.empty()) {
+    auto spec = ParseEnvSpec(flags.env_spec);
+    if (!spec.ok()) {
+      std::fprintf(stderr, "spirl replay: %s\n", spec.status().ToString().c_str());
+      return kExitUsage;
+    }
+    *config.mutable_replay()->mutable_env_spec() = *spec;
+  } else if (!config.replay().has_env_spec()) {
+    auto spec = DeriveEnvSpec(config.train());
+    if (spec.ok()) {
+      *config.mutable_replay()->mutable_env_spec() = *spec;
+      spdlog::info("env spec {} (obs_dim,action_dim,horizon) derived from the config", SpecText(*spec));
+    } else {
+      spdlog::warn("cannot derive the env spec from the config ({}); it is not pinned, so the first actor or "
+                   "learner fixes it: set replay.env_spec or pass --env-spec OBS,ACTION,HORIZON",
+                   spec.status().ToString());
+    }
   }
   // Handlers before binding, so a signal during start-up still stops cleanly.
   std::signal(SIGINT, OnReplaySignal);
@@ -100,13 +150,18 @@ SPIRL_REGISTER_COMMAND(
       app->add_option("--endpoint-file", flags->endpoint_file,
                       "Write the bound endpoint (spirl.proto.Endpoints, text: replay) here once listening");
       app->add_option("--run-dir", flags->run_dir, "Override train.run.run_dir (where the checkpoint lives)");
+      app->add_option("--env-spec", flags->env_spec,
+                      "Pin the EnvSpec as OBS_DIM,ACTION_DIM,HORIZON (overrides replay.env_spec; default: derived "
+                      "from the config's task and pretrained models)");
       app->add_flag("--insecure", flags->insecure,
                     "Allow binding a non-loopback address without CURVE (security.insecure)");
       app->footer(
           "Table: train.replay_capacity items (FIFO eviction), replay.sampler uniform or prioritized,\n"
           "samples_per_insert / min_size_to_sample / error_buffer rate limiting (docs/protocol.md).\n"
-          "Restores <run_dir>/replay/checkpoint.spirlrb when present (a corrupt one is refused, exit 1);\n"
-          "writes it every replay.checkpoint_every_s seconds and at exit. Logs stats every 10 s.\n"
+          "Restores <run_dir>/replay/checkpoint.spirlrb when present (a corrupt one is refused, exit 1) and\n"
+          "replays the insert log after it (inserts-N.spirlwal); writes it every replay.checkpoint_every_s\n"
+          "seconds and at exit. Acks are durable (insert log, fsync per group) unless replay.durable_acks\n"
+          "is false. Queued bytes are bounded by replay.max_queued_bytes. Logs stats every 10 s.\n"
           "Ctrl-C / SIGTERM: final checkpoint, a JSON summary line on stdout, exit 0.");
       return [flags] { return RunReplay(*flags); };
     });

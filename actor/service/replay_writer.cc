@@ -205,8 +205,13 @@ void ReplayWriter::HandleReply(const net::Received& received) {
     case proto::Message::kError: {
       if (state_ != State::kReady) break;  // answers to sends from before the handshake
       const std::string& reason = m.error().reason();
-      if (reason.find("hello first") != std::string::npos || reason.find("expected sequence") != std::string::npos) {
-        spdlog::warn("{}: replay says \"{}\"; redoing the handshake", options_.client_id, reason);
+      const std::string& code = m.error().code();
+      if (code == "no_hello" || code == "sequence_gap" || net::IsTransientErrorCode(code) ||
+          reason.find("hello first") != std::string::npos || reason.find("expected sequence") != std::string::npos) {
+        // Not stored (refused for load, or out of step): the handshake's last_sequence says
+        // where to resend from.
+        spdlog::warn("{}: replay says \"{}\"{}; redoing the handshake", options_.client_id, reason,
+                     code.empty() ? "" : " (" + code + ")");
         ++stats_.reconnects;
         (void)StartHandshake(/*new_socket=*/false);
       } else {

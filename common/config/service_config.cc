@@ -55,6 +55,8 @@ Status ValidateServiceConfig(proto::ServiceConfig* c) {
   if (r->checkpoint_every_s() == 0) r->set_checkpoint_every_s(30);
   if (r->max_message_bytes() == 0) r->set_max_message_bytes(64u << 20);
   if (!r->has_session_idle_timeout_s()) r->set_session_idle_timeout_s(300);
+  if (!r->has_durable_acks()) r->set_durable_acks(true);
+  if (r->max_pending_samples() == 0) r->set_max_pending_samples(64);
   ConfigErrors re = errors.Nested("replay");
   re.RequireOneOf("sampler", r->sampler(), {"uniform", "prioritized"});
   re.RequirePositive("samples_per_insert", r->samples_per_insert());
@@ -66,6 +68,13 @@ Status ValidateServiceConfig(proto::ServiceConfig* c) {
   }
   re.RequireInRange<uint32_t>("credits", r->credits(), 1, 1024);
   re.RequireInRange<uint32_t>("max_message_bytes", r->max_message_bytes(), 1024, 1u << 30);
+  re.RequireInRange<uint32_t>("max_pending_samples", r->max_pending_samples(), 1, 1 << 16);
+  if (r->max_queued_bytes() != 0 && r->max_queued_bytes() < (1u << 20)) {
+    re.Add("max_queued_bytes", "must be at least 1 MiB (or 0 for the machine-sized default)");
+  }
+  if (r->has_env_spec() && (r->env_spec().obs_dim() == 0 || r->env_spec().action_dim() == 0)) {
+    re.Add("env_spec", "needs obs_dim and action_dim (and horizon; 1 for flat methods)");
+  }
 
   proto::LearnerServiceConfig* l = c->mutable_learner();
   DefaultString(l->mutable_replay(), kDefaultReplayEndpoint);

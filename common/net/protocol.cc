@@ -32,10 +32,19 @@ proto::Message MakeHello(proto::Role role, const std::string& client_id, const p
   return m;
 }
 
-proto::Message MakeError(const std::string& reason) {
+proto::Message MakeError(const std::string& reason, const std::string& code, uint64_t sequence,
+                         uint64_t request_id) {
   proto::Message m;
-  m.mutable_error()->set_reason(reason);
+  proto::Error* e = m.mutable_error();
+  e->set_reason(reason);
+  e->set_code(code);
+  e->set_sequence(sequence);
+  e->set_request_id(request_id);
   return m;
+}
+
+bool IsTransientErrorCode(const std::string& code) {
+  return code == "busy" || code == "over_budget" || code == "over_credit";
 }
 
 }  // namespace spirl::net

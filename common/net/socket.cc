@@ -106,7 +106,38 @@ bool Socket::ReadableNow() {
   return (socket_.get(zmq::sockopt::events) & ZMQ_POLLIN) != 0;
 }
 
+size_t RawReceived::bytes() const {
+  size_t n = 0;
+  for (const zmq::message_t& f : frames) n += f.size();
+  return n;
+}
+
+Received ParseReceived(RawReceived raw) {
+  Received r;
+  r.identity = std::move(raw.identity);
+  r.bytes = raw.bytes();
+  if (raw.frames.size() != 1) {
+    r.status = InvalidArgumentError("expected 1 payload frame, got " + std::to_string(raw.frames.size()));
+    return r;
+  }
+  zmq::message_t& payload = raw.frames[0];
+  // "User-Id" exists only on connections a ZAP handler approved (CURVE).
+  if (const char* user = zmq_msg_gets(payload.handle(), "User-Id"); user != nullptr) r.user_id = user;
+  if (!r.message.ParseFromArray(payload.data(), static_cast<int>(payload.size()))) {
+    r.status = InvalidArgumentError("malformed message (" + std::to_string(payload.size()) + " bytes do not parse)");
+  } else if (r.message.body_case() == proto::Message::BODY_NOT_SET) {
+    r.status = InvalidArgumentError("empty message (no body)");
+  }
+  return r;
+}
+
 std::optional<Received> Socket::Receive(std::chrono::milliseconds timeout) {
+  std::optional<RawReceived> raw = ReceiveRaw(timeout);
+  if (!raw) return std::nullopt;
+  return ParseReceived(std::move(*raw));
+}
+
+std::optional<RawReceived> Socket::ReceiveRaw(std::chrono::milliseconds timeout) {
   zmq::pollitem_t item{static_cast<void*>(socket_), 0, ZMQ_POLLIN, 0};
   if (!ReadableNow()) {
     PollIgnoringSignals(&item, 1, timeout);
@@ -125,27 +156,15 @@ std::optional<Received> Socket::Receive(std::chrono::milliseconds timeout) {
       if (e.num() != EINTR) throw;
     }
   }
-
   if (frames.empty()) return std::nullopt;
-  Received r;
+  RawReceived raw;
   size_t first = 0;
   if (IsRouter(type_)) {
-    r.identity = frames[0].to_string();
+    raw.identity = frames[0].to_string();
     first = 1;
   }
-  const size_t payload_frames = frames.size() - first;
-  if (payload_frames != 1) {
-    r.status = InvalidArgumentError("expected 1 payload frame, got " + std::to_string(payload_frames));
-    return r;
-  }
-  const zmq::message_t& payload = frames[first];
-  r.bytes = payload.size();
-  if (!r.message.ParseFromArray(payload.data(), static_cast<int>(payload.size()))) {
-    r.status = InvalidArgumentError("malformed message (" + std::to_string(payload.size()) + " bytes do not parse)");
-  } else if (r.message.body_case() == proto::Message::BODY_NOT_SET) {
-    r.status = InvalidArgumentError("empty message (no body)");
-  }
-  return r;
+  for (size_t i = first; i < frames.size(); ++i) raw.frames.push_back(std::move(frames[i]));
+  return raw;
 }
 
 std::vector<bool> WaitReadable(std::span<Socket* const> sockets, std::chrono::milliseconds timeout) {

@@ -46,9 +46,21 @@ struct SocketOptions {
 struct Received {
   std::string identity;             // ROUTER: the sender's routing id
   proto::Message message;
-  size_t bytes = 0;                 // payload size
+  size_t bytes = 0;                 // payload size (every frame's, for a refused multi-frame one)
+  std::string user_id;              // CURVE servers: the client's public key (Z85) as ZAP approved it
   Status status;
 };
+
+// The frames of one message as they arrived, before parsing (a server can refuse a large one
+// for its size without paying for the parse).
+struct RawReceived {
+  std::string identity;               // ROUTER: the sender's routing id
+  std::vector<zmq::message_t> frames; // the payload frames (one for a well-formed message)
+  size_t bytes() const;               // every payload frame's size
+};
+
+// Parses a RawReceived into a Received (status says why it was refused).
+Received ParseReceived(RawReceived raw);
 
 class Socket {
  public:
@@ -76,6 +88,8 @@ class Socket {
   // Waits up to `timeout` for one message; nullopt on timeout. Unparseable or multi-frame
   // garbage comes back with a non-OK status.
   std::optional<Received> Receive(std::chrono::milliseconds timeout);
+  // The same, unparsed.
+  std::optional<RawReceived> ReceiveRaw(std::chrono::milliseconds timeout);
 
   bool ReadableNow();
   zmq::socket_t& raw() { return socket_; }

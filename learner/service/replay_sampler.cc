@@ -167,14 +167,27 @@ Status ReplaySampler::Handle(const net::Received& received, std::optional<Sample
       return OkStatus();
     }
     case proto::Message::kError: {
-      const std::string& reason = m.error().reason();
-      if (reason == "hello first") {  // the server does not know this connection (it restarted)
+      const proto::Error& e = m.error();
+      const std::string& reason = e.reason();
+      if (reason == "hello first" || e.code() == "no_hello") {  // the server does not know this connection
         if (!hello_pending_) SendHello();
         return OkStatus();
       }
+      auto it = std::find(outstanding_.begin(), outstanding_.end(), e.request_id());
+      if (net::IsTransientErrorCode(e.code()) && it != outstanding_.end()) {
+        // Refused for load, not for what it asked: ask again (the replay answers at once, so
+        // this paces itself on the round trip).
+        ++stats_.reissues;
+        (void)SendRequest(*it);
+        return OkStatus();
+      }
       ++stats_.bad_replies;
-      // Replies come in request order: the error answers the oldest request.
-      if (!outstanding_.empty()) outstanding_.pop_front();
+      // The error names its request; an old server's does not, and answers the oldest.
+      if (it != outstanding_.end()) {
+        outstanding_.erase(it);
+      } else if (!outstanding_.empty()) {
+        outstanding_.pop_front();
+      }
       FillPipeline();
       return InvalidArgumentError("the replay answered an error: " + reason);
     }

@@ -98,6 +98,7 @@ std::string EncodeReplayCheckpoint(const ReplayCheckpoint& c) {
     io::AppendUint64LE(&body, static_cast<uint64_t>(item.times_sampled));
     AppendBytes(&body, *item.payload);
   }
+  io::AppendUint64LE(&body, c.log_segment);
   std::string file(kReplayCheckpointMagic, sizeof(kReplayCheckpointMagic));
   file.reserve(kFileHeaderBytes + body.size());
   io::AppendUint32LE(&file, kReplayCheckpointVersion);
@@ -116,7 +117,7 @@ StatusOr<ReplayCheckpoint> DecodeReplayCheckpoint(std::string_view bytes) {
     return DataLossError("not a replay checkpoint (wrong magic)");
   }
   const uint32_t version = io::LoadUint32LE(bytes.data() + 8);
-  if (version != kReplayCheckpointVersion) {
+  if (version != 1 && version != kReplayCheckpointVersion) {
     return DataLossError("replay checkpoint format version " + std::to_string(version) + ", this build reads " +
                          std::to_string(kReplayCheckpointVersion));
   }
@@ -161,6 +162,7 @@ StatusOr<ReplayCheckpoint> DecodeReplayCheckpoint(std::string_view bytes) {
     item.payload = std::make_shared<const std::string>(r.Bytes());
     c.table.items.push_back(std::move(item));
   }
+  if (version >= 2) c.log_segment = r.U64();
   if (!r.ok()) return DataLossError("replay checkpoint body is malformed: " + r.error());
   if (!r.at_end()) return DataLossError("replay checkpoint body has trailing bytes");
   return c;

@@ -21,7 +21,8 @@
 namespace spirl::replay {
 
 inline constexpr char kReplayCheckpointMagic[8] = {'S', 'P', 'I', 'R', 'L', 'R', 'B', '\0'};
-inline constexpr uint32_t kReplayCheckpointVersion = 1;
+// Version 2 added log_segment; version 1 files still load (log_segment 0: no insert log).
+inline constexpr uint32_t kReplayCheckpointVersion = 2;
 inline constexpr char kReplayCheckpointFile[] = "checkpoint.spirlrb";
 
 struct ReplayCheckpoint {
@@ -32,6 +33,9 @@ struct ReplayCheckpoint {
   uint64_t inserted_env_steps = 0;
   uint64_t duplicates_dropped = 0;
   double max_priority = 1.0;                      // priority given to new items
+  // The insert log (insert_log.h) segment the next batch went to: every batch of the
+  // segments before it is in this checkpoint; the segments from it on are replayed on start.
+  uint64_t log_segment = 0;
 };
 
 std::string EncodeReplayCheckpoint(const ReplayCheckpoint& checkpoint);

@@ -2,6 +2,9 @@
 
 #include <spdlog/spdlog.h>
 
+#include <malloc.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -28,6 +31,12 @@ constexpr int kIoBurst = 256;
 constexpr uint32_t kMaxSampleBatch = 65536;
 // Largest obs_dim / action_dim a hello may declare (keeps every array size within int).
 constexpr uint32_t kMaxSpecDim = 1 << 16;
+// Messages up to this size are parsed before the byte budget is consulted (hellos, stats
+// and sample requests, typical inserts); larger ones must fit the budget before the parse.
+constexpr size_t kSmallMessageBytes = 64 << 10;
+// Held insert replies are released by one sync once this many have gathered (or the insert
+// queue runs dry, or a batch must wait on the rate limiter).
+constexpr size_t kMaxHeldReplies = 256;
 
 std::string RandomHex() {
   std::random_device device;
@@ -67,7 +76,19 @@ void DropPending(const std::vector<Key>& pending, TableSnapshot* table) {
   table->next_key = cut;
 }
 
+// The bytes a SampleBatch reply holds per item: obs, next_obs, action, reward, done as
+// floats, key, probability and policy version, and protobuf's field overhead.
+int64_t SampleReplyBytesPerItem(const proto::EnvSpec& spec) {
+  return 4 * (2 * static_cast<int64_t>(spec.obs_dim()) + spec.action_dim() + 2) + 3 * 10 + 16;
+}
+
 }  // namespace
+
+int64_t DefaultMaxQueuedBytes() {
+  const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGESIZE);
+  const int64_t memory = pages > 0 && page > 0 ? static_cast<int64_t>(pages) * page : int64_t{4} << 30;
+  return std::clamp<int64_t>(memory / 16, int64_t{64} << 20, int64_t{2} << 30);
+}
 
 StatusOr<std::unique_ptr<ReplayServer>> ReplayServer::Create(proto::ServiceConfig config,
                                                              ReplayServerOptions options) {
@@ -91,8 +112,24 @@ StatusOr<std::unique_ptr<ReplayServer>> ReplayServer::Create(proto::ServiceConfi
   }
   SPIRL_ASSIGN_OR_RETURN(std::unique_ptr<Table> table,
                          Table::Create(table_options, std::move(sampler), std::make_unique<FifoSelector>()));
+  if (r.has_env_spec()) {
+    const proto::EnvSpec& e = r.env_spec();
+    if (e.obs_dim() == 0 || e.action_dim() == 0 || e.obs_dim() > kMaxSpecDim || e.action_dim() > kMaxSpecDim) {
+      return InvalidArgumentError("replay.env_spec " + SpecString(e) + " needs obs_dim and action_dim in 1.." +
+                                  std::to_string(kMaxSpecDim));
+    }
+  }
+  net::ClientRoles roles;
+  if (!config.security().server_key().empty()) {
+    SPIRL_ASSIGN_OR_RETURN(roles, net::ClientRoles::Load(config.security().authorized_clients()));
+  }
   std::unique_ptr<ReplayServer> server(new ReplayServer(std::move(config), std::move(options)));
   server->table_ = std::move(table);
+  server->roles_ = std::move(roles);
+  if (server->pinned_spec_) {
+    server->env_ = server->config_.replay().env_spec();
+    server->sample_reply_bytes_per_item_ = SampleReplyBytesPerItem(*server->env_);
+  }
   if (server->options_.checkpoints) SPIRL_RETURN_IF_ERROR(server->RestoreCheckpoint());
   return server;
 }
@@ -105,33 +142,85 @@ ReplayServer::ReplayServer(proto::ServiceConfig config, ReplayServerOptions opti
       checkpoint_path_((std::filesystem::path(RunDir(config_, options_)) / "replay" / kReplayCheckpointFile).string()),
       replies_endpoint_("inproc://spirl-replay-replies-" + instance_),
       context_(options_.context != nullptr ? options_.context : &net::DefaultContext()),
+      pinned_spec_(config_.replay().has_env_spec()),
+      budget_(options_.max_queued_bytes > 0                   ? options_.max_queued_bytes
+              : config_.replay().max_queued_bytes() > 0 ? static_cast<int64_t>(config_.replay().max_queued_bytes())
+                                                        : DefaultMaxQueuedBytes()),
       insert_queue_(options_.insert_queue_batches),
       sample_queue_(options_.sample_queue_requests) {}
 
 ReplayServer::~ReplayServer() { (void)Stop(); }
 
+std::string ReplayServer::LogDir() const { return std::filesystem::path(checkpoint_path_).parent_path().string(); }
+
 Status ReplayServer::RestoreCheckpoint() {
   SPIRL_ASSIGN_OR_RETURN(std::optional<ReplayCheckpoint> checkpoint, ReadReplayCheckpoint(checkpoint_path_));
-  if (!checkpoint) {
-    spdlog::info("no checkpoint at {}, starting empty", checkpoint_path_);
+  const bool had_checkpoint = checkpoint.has_value();
+  const int64_t checkpoint_inserts = checkpoint ? checkpoint->table.inserts : -1;
+  const int64_t checkpoint_samples = checkpoint ? checkpoint->table.samples : -1;
+  ReplayCheckpoint c = checkpoint ? std::move(*checkpoint) : ReplayCheckpoint{};
+  if (pinned_spec_ && c.env && !SameSpec(*c.env, *env_)) {
+    return FailedPreconditionError("checkpoint " + checkpoint_path_ + " holds transitions of env spec " +
+                                   SpecString(*c.env) + " but replay.env_spec pins " + SpecString(*env_) +
+                                   "; use another run_dir for another task");
+  }
+  // The insert log's segments from the checkpoint's on: batches acknowledged after it.
+  const int64_t capacity = static_cast<int64_t>(config_.train().replay_capacity());
+  const uint64_t before_transitions = c.inserted_transitions;
+  const std::optional<proto::EnvSpec> spec = pinned_spec_ ? env_ : c.env;
+  const size_t record_bytes = spec ? TransitionRecordBytes(spec->obs_dim(), spec->action_dim()) : 0;
+  auto visit = [&](LoggedBatch&& batch) -> Status {
+    uint64_t& last = c.last_sequence[batch.client_id];
+    if (batch.sequence <= last) return OkStatus();  // stored already (in the checkpoint)
+    for (const auto& t : batch.transitions) {
+      if (record_bytes != 0 && t->size() != record_bytes) {
+        return DataLossError("insert log batch " + std::to_string(batch.sequence) + " of '" + batch.client_id +
+                             "' holds a " + std::to_string(t->size()) + "-byte transition, env spec " +
+                             SpecString(*spec) + " needs " + std::to_string(record_bytes));
+      }
+      c.table.items.push_back({c.table.next_key++, t, c.max_priority, 0});
+      ++c.table.inserts;
+    }
+    last = batch.sequence;
+    c.inserted_transitions += batch.transitions.size();
+    c.inserted_env_steps += batch.env_steps;
+    newest_policy_version_.store(std::max(newest_policy_version_.load(), batch.newest_policy_version));
+    return OkStatus();
+  };
+  std::optional<InsertLogReplay> replayed;
+  if (config_.replay().durable_acks()) {
+    SPIRL_ASSIGN_OR_RETURN(replayed, ReplayInsertLog(LogDir(), c.log_segment, visit));
+    restored_log_segment_ = replayed->last_segment;
+    if (static_cast<int64_t>(c.table.items.size()) > capacity) {  // FIFO eviction, as the table would have
+      const int64_t evict = static_cast<int64_t>(c.table.items.size()) - capacity;
+      c.table.items.erase(c.table.items.begin(), c.table.items.begin() + evict);
+      c.table.evictions += evict;
+    }
+  }
+  if (!had_checkpoint && (!replayed || replayed->batches == 0)) {
+    spdlog::info("no checkpoint at {} and no insert log, starting empty", checkpoint_path_);
     return OkStatus();
   }
-  if (Status s = table_->Restore(checkpoint->table); !s.ok()) {
-    return s.WithContext("cannot restore replay checkpoint " + checkpoint_path_);
+  if (Status s = table_->Restore(c.table); !s.ok()) {
+    return s.WithContext("cannot restore replay checkpoint " + checkpoint_path_ + " and its insert log");
   }
   std::lock_guard<std::mutex> lock(state_mu_);
-  env_ = checkpoint->env;
-  last_sequence_ = checkpoint->last_sequence;
-  inserted_transitions_ = checkpoint->inserted_transitions;
-  inserted_env_steps_ = checkpoint->inserted_env_steps;
-  duplicates_dropped_ = checkpoint->duplicates_dropped;
-  last_checkpoint_inserts_ = checkpoint->inserted_transitions;
-  max_priority_ = checkpoint->max_priority;
-  checkpointed_inserts_ = checkpoint->table.inserts;
-  checkpointed_samples_ = checkpoint->table.samples;
-  spdlog::info("restored {} items, {} clients' sequences, {} transitions inserted from {}",
-               checkpoint->table.items.size(), checkpoint->last_sequence.size(), checkpoint->inserted_transitions,
-               checkpoint_path_);
+  if (!pinned_spec_) env_ = c.env;
+  if (env_) sample_reply_bytes_per_item_ = SampleReplyBytesPerItem(*env_);
+  last_sequence_ = c.last_sequence;
+  inserted_transitions_ = c.inserted_transitions;
+  inserted_env_steps_ = c.inserted_env_steps;
+  duplicates_dropped_ = c.duplicates_dropped;
+  last_checkpoint_inserts_ = before_transitions;
+  max_priority_ = c.max_priority;
+  if (replayed) log_replayed_batches_ = replayed->batches;
+  // The log's batches are not in the checkpoint file yet: the first periodic one takes them.
+  checkpointed_inserts_ = checkpoint_inserts;
+  checkpointed_samples_ = checkpoint_samples;
+  spdlog::info("restored {} items, {} clients' sequences, {} transitions inserted from {} and {} insert log "
+               "batches ({} transitions) after it",
+               c.table.items.size(), c.last_sequence.size(), c.inserted_transitions, checkpoint_path_,
+               replayed ? replayed->batches : 0, c.inserted_transitions - before_transitions);
   return OkStatus();
 }
 
@@ -160,16 +249,25 @@ StatusOr<std::string> ReplayServer::Start() {
   SPIRL_RETURN_IF_ERROR(insert_push_->Connect(replies_endpoint_));
   SPIRL_RETURN_IF_ERROR(sample_push_->Connect(replies_endpoint_));
 
+  if (options_.checkpoints && config_.replay().durable_acks()) {
+    auto log = InsertLog::Open(LogDir(), restored_log_segment_ + 1);
+    if (!log.ok()) return log.status().WithContext("cannot open the insert log");
+    log_ = std::move(log).value();
+  }
   started_ = true;
+  last_trim_ = Clock::now();
   next_checkpoint_ = Clock::now() + std::chrono::seconds(config_.replay().checkpoint_every_s());
   if (options_.checkpoints) checkpoint_thread_ = std::thread([this] { CheckpointLoop(); });
   insert_thread_ = std::thread([this] { InsertLoop(); });
   sample_thread_ = std::thread([this] { SampleLoop(); });
   io_thread_ = std::thread([this] { IoLoop(); });
   spdlog::info("serving on {} (instance {}, fingerprint {}, capacity {}, {} sampler, "
-               "samples_per_insert {}, min_size_to_sample {})",
+               "samples_per_insert {}, min_size_to_sample {}, env spec {}, {} acks, byte budget {} MiB)",
                endpoint_, instance_, fingerprint_, config_.train().replay_capacity(), config_.replay().sampler(),
-               config_.replay().samples_per_insert(), config_.replay().min_size_to_sample());
+               config_.replay().samples_per_insert(), config_.replay().min_size_to_sample(),
+               pinned_spec_ ? SpecString(*env_) + " pinned" : std::string("set by the first actor or learner"),
+               log_ ? "durable (insert log segment " + std::to_string(log_->segment()) + ")" : std::string("in-memory"),
+               budget_.limit() >> 20);
   return endpoint_;
 }
 
@@ -186,6 +284,10 @@ Status ReplayServer::Stop() {
   if (options_.checkpoints) {
     checkpoint_queue_.Close();
     checkpoint_thread_.join();
+    if (log_ && log_error_.ok()) {
+      // The final checkpoint holds everything: the log restarts empty after it.
+      if (StatusOr<uint64_t> segment = log_->Rotate(); !segment.ok()) log_error_ = segment.status();
+    }
     stop_status_ = WriteCheckpoint(TakeCheckpoint());
     if (!stop_status_.ok()) spdlog::error("final checkpoint failed: {}", stop_status_.ToString());
   }
@@ -218,6 +320,14 @@ proto::Stats ReplayServer::GetStats() const {
   s.set_duplicates_dropped(duplicates_dropped_.load());
   s.set_checkpoints(checkpoints_.load());
   s.set_last_checkpoint_inserts(last_checkpoint_inserts_.load());
+  s.set_queued_bytes(static_cast<uint64_t>(std::max<int64_t>(0, budget_.used())));
+  s.set_peak_queued_bytes(static_cast<uint64_t>(budget_.peak()));
+  s.set_max_queued_bytes(static_cast<uint64_t>(budget_.limit()));
+  const uint64_t syncs = log_syncs_.load();
+  s.set_log_syncs(syncs);
+  s.set_mean_log_sync_ms(syncs > 0 ? static_cast<double>(log_sync_micros_.load()) / 1000.0 / static_cast<double>(syncs)
+                                   : 0.0);
+  s.set_log_replayed_batches(log_replayed_batches_.load());
   std::lock_guard<std::mutex> lock(state_mu_);
   s.set_inserts_per_s(inserts_per_s_);
   s.set_samples_per_s(samples_per_s_);
@@ -267,14 +377,9 @@ void ReplayServer::IoLoop() {
   while (!stop_io_.load()) {
     const std::vector<bool> ready = net::WaitReadable(sockets, kIoPoll);
     if (ready[1]) ForwardReplies();
-    if (ready[0]) {
-      for (int i = 0; i < kIoBurst; ++i) {
-        std::optional<net::Received> received = router_->Receive(std::chrono::milliseconds(0));
-        if (!received) break;
-        HandleMessage(*received);
-      }
-    }
+    if (ready[0]) ReceiveBurst();
     const Clock::time_point now = Clock::now();
+    MaybeTrimMemory(now);
     if (options_.session_idle_timeout.count() > 0 && now - last_sweep >= sweep_every) {
       ExpireIdleSessions(now);
       last_sweep = now;
@@ -294,6 +399,45 @@ void ReplayServer::IoLoop() {
     }
   }
   ForwardReplies();
+}
+
+void ReplayServer::ReceiveBurst() {
+  for (int i = 0; i < kIoBurst; ++i) {
+    std::optional<net::RawReceived> raw = router_->ReceiveRaw(std::chrono::milliseconds(0));
+    if (!raw) return;
+    const size_t bytes = raw->bytes();
+    // A large message must fit the budget before it is parsed (its parse would double it);
+    // refused, it is dropped unparsed, so a flood of them costs little.
+    ByteBudget::Reservation reservation;
+    if (bytes > kSmallMessageBytes) {
+      std::optional<ByteBudget::Reservation> r = budget_.TryReserve(static_cast<int64_t>(bytes));
+      if (!r) {
+        const std::string identity = raw->identity;
+        raw.reset();
+        RejectToClient(identity, "over_budget",
+                       "a " + std::to_string(bytes) + "-byte message does not fit the replay's byte budget (" +
+                           std::to_string(budget_.used()) + " of " + std::to_string(budget_.limit()) +
+                           " bytes in use); retry later");
+        continue;
+      }
+      reservation = std::move(*r);
+    }
+    net::Received received = net::ParseReceived(std::move(*raw));
+    HandleMessage(received, std::move(reservation));
+  }
+}
+
+void ReplayServer::MaybeTrimMemory(Clock::time_point now) {
+  // After a burst of large messages, give the freed heap back to the system (glibc keeps it
+  // otherwise), at most once a second and only once nothing is queued.
+  peak_since_trim_ = std::max(peak_since_trim_, budget_.used());
+  if (peak_since_trim_ < (int64_t{16} << 20) || budget_.used() > (int64_t{1} << 20) ||
+      now - last_trim_ < std::chrono::seconds(1)) {
+    return;
+  }
+  ::malloc_trim(0);
+  last_trim_ = now;
+  peak_since_trim_ = 0;
 }
 
 void ReplayServer::ExpireIdleSessions(Clock::time_point now) {
@@ -341,22 +485,31 @@ void ReplayServer::SendToClient(const std::string& identity, const proto::Messag
   if (!s.ok()) spdlog::debug("{} to a client dropped: {}", net::BodyName(message), s.ToString());
 }
 
-void ReplayServer::RejectToClient(const std::string& identity, const std::string& reason, const std::string& message) {
-  CountRejected(reason, message);
-  SendToClient(identity, net::MakeError(message));
+void ReplayServer::RejectToClient(const std::string& identity, const std::string& code, const std::string& message,
+                                  uint64_t sequence, uint64_t request_id) {
+  CountRejected(code, message);
+  SendToClient(identity, net::MakeError(message, code, sequence, request_id));
 }
 
-void ReplayServer::HandleMessage(net::Received& received) {
+void ReplayServer::RefuseRequest(const std::string& identity, const proto::Message& message, const std::string& code,
+                                 const std::string& reason) {
+  const bool insert = message.body_case() == proto::Message::kInsert;
+  RejectToClient(identity, code, reason, insert ? message.insert().sequence() : 0,
+                 insert ? 0 : message.sample_request().request_id());
+}
+
+void ReplayServer::HandleMessage(net::Received& received, ByteBudget::Reservation bytes) {
   const std::string& identity = received.identity;
   if (!received.status.ok()) {
     RejectToClient(identity, "malformed", received.status.message());
     return;
   }
   proto::Message& message = received.message;
-  if (auto seen = sessions_.find(identity); seen != sessions_.end()) seen->second.last_seen = Clock::now();
+  auto session = sessions_.find(identity);
+  if (session != sessions_.end()) session->second.last_seen = Clock::now();
   switch (message.body_case()) {
     case proto::Message::kHello:
-      HandleHello(identity, message.hello());
+      HandleHello(identity, received.user_id, message.hello());
       return;
     case proto::Message::kStatsRequest: {
       proto::Message reply;
@@ -371,34 +524,80 @@ void ReplayServer::HandleMessage(net::Received& received) {
       RejectToClient(identity, "malformed", "the replay does not accept '" + net::BodyName(message) + "' messages");
       return;
   }
-  auto session = sessions_.find(identity);
   if (session == sessions_.end()) {
-    RejectToClient(identity, "no_hello", "hello first");
+    RefuseRequest(identity, message, "no_hello", "hello first");
     return;
   }
-  Request request{identity, session->second.client_id, {}};
+  Session& who = session->second;
   const bool insert = message.body_case() == proto::Message::kInsert;
+  if (insert && who.role != proto::ACTOR) {
+    RefuseRequest(identity, message, "wrong_role", "only actors insert; '" + who.client_id + "' said hello as " +
+                                                       net::RoleWord(who.role));
+    return;
+  }
+  if (!insert && who.role != proto::LEARNER) {
+    RefuseRequest(identity, message, "wrong_role", "only learners sample; '" + who.client_id + "' said hello as " +
+                                                       net::RoleWord(who.role));
+    return;
+  }
+  std::optional<proto::EnvSpec> spec;
+  {
+    std::lock_guard<std::mutex> lock(state_mu_);
+    spec = env_;
+  }
+  int64_t charge = static_cast<int64_t>(received.bytes);
   if (insert) {
-    if (session->second.role != proto::ACTOR) {
-      RejectToClient(identity, "wrong_role", "only actors insert; '" + session->second.client_id + "' is not one");
+    const proto::InsertBatch& batch = message.insert();
+    if (!batch.client_id().empty() && batch.client_id() != who.client_id) {
+      RefuseRequest(identity, message, "malformed",
+                    "insert names client_id '" + batch.client_id() + "' but the hello said '" + who.client_id + "'");
       return;
     }
-    if (!message.insert().client_id().empty() && message.insert().client_id() != session->second.client_id) {
-      RejectToClient(identity, "malformed",
-                     "insert names client_id '" + message.insert().client_id() + "' but the hello said '" +
-                         session->second.client_id + "'");
+    // Checked here, not behind the insert worker, so a refusal is never held up by the rate
+    // limiter holding someone else's insert.
+    if (!spec) {
+      RefuseRequest(identity, message, "internal", "the replay has no env spec yet");
       return;
+    }
+    {
+      const InsertCheck check = ValidateInsertBatch(batch, *spec);
+      if (!check.ok) {
+        RefuseRequest(identity, message, check.reason,
+                      "insert " + std::to_string(batch.sequence()) + " from '" + who.client_id + "': " + check.message);
+        return;
+      }
     }
   } else {
     const uint32_t n = message.sample_request().batch_size();
     if (n == 0 || n > kMaxSampleBatch) {
-      RejectToClient(identity, "malformed",
-                     "sample_request batch_size must be 1.." + std::to_string(kMaxSampleBatch) + ", got " +
-                         std::to_string(n));
+      RefuseRequest(identity, message, "malformed",
+                    "sample_request batch_size must be 1.." + std::to_string(kMaxSampleBatch) + ", got " +
+                        std::to_string(n));
       return;
     }
+    charge += static_cast<int64_t>(n) * sample_reply_bytes_per_item_;  // the reply it will become
   }
+  std::optional<RequestSlots::Slot> slot = insert ? who.inserts.TryTake() : who.samples.TryTake();
+  if (!slot) {
+    RefuseRequest(identity, message, "over_credit",
+                  insert ? "'" + who.client_id + "' has " + std::to_string(who.inserts.limit()) +
+                               " insert batches unacknowledged already (its credits)"
+                         : "'" + who.client_id + "' has " + std::to_string(who.samples.limit()) +
+                               " sample requests pending already (replay.max_pending_samples)");
+    return;
+  }
+  // Small messages are charged now, large ones were before their parse; a sample request
+  // also reserves the reply it will become.
+  const int64_t more = charge - bytes.bytes();
+  if (more > 0 && !budget_.TryGrow(&bytes, more)) {
+    RefuseRequest(identity, message, "over_budget",
+                  "the replay's byte budget is full (" + std::to_string(budget_.used()) + " of " +
+                      std::to_string(budget_.limit()) + " bytes queued or in flight); retry later");
+    return;
+  }
+  Request request{identity, who.client_id, {}, {}, std::move(*slot)};
   request.message = std::move(message);
+  request.bytes = std::move(bytes);
   BoundedQueue<Request>& queue = insert ? insert_queue_ : sample_queue_;
   if (!queue.TryPush(request)) {
     if (stop_workers_.load()) {
@@ -406,12 +605,12 @@ void ReplayServer::HandleMessage(net::Received& received) {
       // instead of taking an error for a verdict on their data.
       spdlog::debug("shutting down; {} from a client dropped", insert ? "insert" : "sample request");
     } else {
-      RejectToClient(identity, "busy", insert ? "insert queue full" : "sample queue full");
+      RefuseRequest(identity, request.message, "busy", insert ? "insert queue full" : "sample queue full");
     }
   }
 }
 
-void ReplayServer::HandleHello(const std::string& identity, const proto::Hello& hello) {
+void ReplayServer::HandleHello(const std::string& identity, const std::string& user_id, const proto::Hello& hello) {
   auto refuse = [&](const std::string& reason) {
     sessions_.erase(identity);
     open_sessions_.store(sessions_.size());
@@ -442,6 +641,10 @@ void ReplayServer::HandleHello(const std::string& identity, const proto::Hello& 
     refuse("role is unknown");
     return;
   }
+  if (Status allowed = roles_.Check(user_id, hello.role()); !allowed.ok()) {
+    refuse(allowed.message());
+    return;
+  }
   const bool fixes_spec = hello.role() == proto::ACTOR || hello.role() == proto::LEARNER;
   const proto::EnvSpec& env = hello.env();
   uint64_t last_sequence = 0;
@@ -454,7 +657,8 @@ void ReplayServer::HandleHello(const std::string& identity, const proto::Hello& 
     } else if (env.obs_dim() > kMaxSpecDim || env.action_dim() > kMaxSpecDim) {
       problem = "env spec " + SpecString(env) + " exceeds " + std::to_string(kMaxSpecDim) + " floats per array";
     } else if (env_ && (fixes_spec || has_env) && !SameSpec(*env_, env)) {
-      problem = "env spec " + SpecString(env) + " differs from the replay's " + SpecString(*env_);
+      problem = "env spec " + SpecString(env) + " differs from the replay's " + SpecString(*env_) +
+                (pinned_spec_ ? " (pinned by replay.env_spec)" : " (fixed by the first actor or learner)");
     }
     if (!problem.empty()) {
       lock.unlock();
@@ -463,13 +667,19 @@ void ReplayServer::HandleHello(const std::string& identity, const proto::Hello& 
     }
     if (!env_ && fixes_spec) {
       env_ = env;
-      spdlog::info("env spec {} fixed by '{}'", SpecString(env), hello.client_id());
+      sample_reply_bytes_per_item_ = SampleReplyBytesPerItem(env);
+      spdlog::warn("env spec {} fixed by '{}' (set replay.env_spec to pin it)", SpecString(env), hello.client_id());
     }
     clients_.insert(hello.client_id());
     auto it = last_sequence_.find(hello.client_id());
     if (it != last_sequence_.end()) last_sequence = it->second;
   }
-  sessions_[identity] = Session{hello.client_id(), hello.role(), Clock::now()};
+  Session& session = sessions_[identity];
+  session.client_id = hello.client_id();
+  session.role = hello.role();
+  session.last_seen = Clock::now();
+  session.inserts = RequestSlots(static_cast<int>(config_.replay().credits()));
+  session.samples = RequestSlots(static_cast<int>(std::max<uint32_t>(1, config_.replay().max_pending_samples())));
   open_sessions_.store(sessions_.size());
   proto::Message reply;
   proto::HelloReply* r = reply.mutable_hello_reply();
@@ -488,10 +698,46 @@ void ReplayServer::HandleHello(const std::string& identity, const proto::Hello& 
 
 void ReplayServer::InsertLoop() {
   while (!stop_workers_.load()) {
-    std::optional<Request> request = insert_queue_.Pop(Clock::now() + kWorkerSlice);
+    // With replies held for the log's sync, look for more work without waiting: the sync
+    // comes as soon as the queue runs dry.
+    const auto wait = held_.empty() ? kWorkerSlice : std::chrono::milliseconds(0);
+    std::optional<Request> request = insert_queue_.Pop(Clock::now() + wait);
     if (request) HandleInsert(*request);
+    if (!held_.empty() && (!request || held_.size() >= kMaxHeldReplies)) CommitHeldReplies();
     MaybeCheckpoint(false);
   }
+  CommitHeldReplies();  // what was stored before the stop
+}
+
+void ReplayServer::Hold(Request& request, proto::Message reply) {
+  held_.push_back(HeldReply{std::move(request.identity), std::move(reply), std::move(request.bytes),
+                            std::move(request.slot)});
+}
+
+void ReplayServer::CommitHeldReplies() {
+  if (held_.empty()) return;
+  if (log_ && log_error_.ok()) {
+    log_error_ = log_->Sync();
+    if (log_error_.ok()) {
+      log_syncs_.store(log_->syncs());
+      log_sync_micros_.store(log_->sync_micros());
+    } else {
+      spdlog::error("the insert log failed; refusing inserts from now on: {}", log_error_.ToString());
+    }
+  }
+  for (HeldReply& held : held_) {
+    if (!log_error_.ok() && held.message.has_insert_ack() && !held.message.insert_ack().duplicate()) {
+      // Stored in memory but not durably: no ack (the client keeps the batch).
+      held.message = net::MakeError("the replay's insert log failed: " + log_error_.message(), "internal",
+                                    held.message.insert_ack().sequence());
+    }
+    // The window and the bytes come back before the reply leaves, so a client answered at
+    // once may send its next batch without being refused.
+    held.slot.Release();
+    held.bytes.Release();
+    SendReply(*insert_push_, held.identity, held.message);
+  }
+  held_.clear();
 }
 
 void ReplayServer::HandleInsert(Request& request) {
@@ -505,11 +751,11 @@ void ReplayServer::HandleInsert(Request& request) {
     auto it = last_sequence_.find(request.client_id);
     if (it != last_sequence_.end()) last = it->second;
   }
-  const InsertCheck check = ValidateInsertBatch(batch, spec);
-  if (!check.ok) {
-    CountRejected(check.reason, "insert " + std::to_string(batch.sequence()) + " from '" + request.client_id +
-                                    "': " + check.message);
-    SendReply(*insert_push_, request.identity, net::MakeError(check.message));
+  if (!log_error_.ok()) {
+    CountRejected("internal", "insert " + std::to_string(batch.sequence()) + " from '" + request.client_id +
+                                  "': the insert log failed");
+    Hold(request, net::MakeError("the replay's insert log failed: " + log_error_.message(), "internal",
+                                 batch.sequence()));
     return;
   }
   proto::Message reply;
@@ -517,53 +763,68 @@ void ReplayServer::HandleInsert(Request& request) {
   ack->set_sequence(batch.sequence());
   ack->set_credits(config_.replay().credits());
   if (batch.sequence() <= last) {
+    // Acked only with the held replies, so never before the original's sync.
     ++duplicates_dropped_;
     ack->set_duplicate(true);
-    SendReply(*insert_push_, request.identity, reply);
+    Hold(request, std::move(reply));
     return;
   }
   if (batch.sequence() != last + 1) {
     const std::string message = "expected sequence " + std::to_string(last + 1);
     CountRejected("sequence_gap", "insert " + std::to_string(batch.sequence()) + " from '" + request.client_id +
                                       "': " + message);
-    SendReply(*insert_push_, request.identity, net::MakeError(message));
+    Hold(request, net::MakeError(message, "sequence_gap", batch.sequence()));
     return;
   }
   const int count = static_cast<int>(batch.count());
-  std::vector<std::shared_ptr<const std::string>> payloads;
-  payloads.reserve(static_cast<size_t>(count));
-  uint64_t env_steps = 0, newest_version = 0;
+  LoggedBatch logged;
+  logged.client_id = request.client_id;
+  logged.sequence = batch.sequence();
+  logged.transitions.reserve(static_cast<size_t>(count));
   for (int i = 0; i < count; ++i) {
     auto payload = std::make_shared<std::string>();
     EncodeTransitionFromBatch(batch, i, spec, payload.get());
-    payloads.push_back(std::move(payload));
-    env_steps += batch.env_steps(i);
-    newest_version = std::max(newest_version, batch.policy_version(i));
+    logged.transitions.push_back(std::move(payload));
+    logged.env_steps += batch.env_steps(i);
+    logged.newest_policy_version = std::max(logged.newest_policy_version, batch.policy_version(i));
   }
   pending_keys_.clear();
-  pending_keys_.reserve(payloads.size());
+  pending_keys_.reserve(logged.transitions.size());
+  bool waited = false;
   while (true) {
-    const Status s = table_->InsertBatch(payloads, max_priority_, Clock::now() + kWorkerSlice, &pending_keys_);
+    const Status s = table_->InsertBatch(logged.transitions, max_priority_, Clock::now() + kWorkerSlice, &pending_keys_);
     if (s.ok()) break;
     if (s.code() == StatusCode::kUnavailable && !stop_workers_.load()) {
-      MaybeCheckpoint(false);  // blocked on the rate limiter: checkpoints go on
+      // Blocked on the rate limiter: the replies already held go out first, and
+      // checkpoints go on.
+      if (!waited) CommitHeldReplies();
+      waited = true;
+      MaybeCheckpoint(false);
       continue;
     }
     if (s.code() != StatusCode::kCancelled) {
       spdlog::error("insert {} from '{}' failed: {}", batch.sequence(), request.client_id, s.ToString());
-      SendReply(*insert_push_, request.identity, net::MakeError(s.message()));
+      Hold(request, net::MakeError(s.message(), "internal", batch.sequence()));
     }
     return;  // not acked; pending_keys_ keeps the stored part out of the checkpoint
+  }
+  // Into the log after the table, so a checkpoint taken while this batch waited on the rate
+  // limiter (which leaves it out) never loses the batch: its record goes to the new segment.
+  if (log_) {
+    log_error_ = log_->Append(logged);
+    if (!log_error_.ok()) spdlog::error("the insert log failed: {}", log_error_.ToString());
   }
   {
     std::lock_guard<std::mutex> lock(state_mu_);
     last_sequence_[request.client_id] = batch.sequence();
   }
   inserted_transitions_ += static_cast<uint64_t>(count);
-  inserted_env_steps_ += env_steps;
-  if (newest_version > newest_policy_version_.load()) newest_policy_version_.store(newest_version);
+  inserted_env_steps_ += logged.env_steps;
+  if (logged.newest_policy_version > newest_policy_version_.load()) {
+    newest_policy_version_.store(logged.newest_policy_version);
+  }
   pending_keys_.clear();
-  SendReply(*insert_push_, request.identity, reply);
+  Hold(request, std::move(reply));
 }
 
 void ReplayServer::MaybeCheckpoint(bool force) {
@@ -573,7 +834,18 @@ void ReplayServer::MaybeCheckpoint(bool force) {
   next_checkpoint_ = now + std::chrono::seconds(config_.replay().checkpoint_every_s());
   const TableStats stats = table_->stats();
   if (!force && stats.inserts == checkpointed_inserts_ && stats.samples == checkpointed_samples_) return;
+  CommitHeldReplies();
   ReplayCheckpoint checkpoint = TakeCheckpoint();
+  if (log_ && log_error_.ok()) {
+    // Every batch logged so far is in this checkpoint; the log goes on in a new segment.
+    StatusOr<uint64_t> segment = log_->Rotate();
+    if (!segment.ok()) {
+      log_error_ = segment.status();
+      spdlog::error("the insert log failed; refusing inserts from now on: {}", log_error_.ToString());
+    } else {
+      checkpoint.log_segment = *segment;
+    }
+  }
   const int64_t inserts = checkpoint.table.inserts, samples = checkpoint.table.samples;
   if (checkpoint_queue_.TryPush(checkpoint)) {
     checkpointed_inserts_ = inserts;
@@ -596,6 +868,7 @@ ReplayCheckpoint ReplayServer::TakeCheckpoint() const {
   c.inserted_env_steps = inserted_env_steps_.load();
   c.duplicates_dropped = duplicates_dropped_.load();
   c.max_priority = max_priority_;
+  c.log_segment = log_ ? log_->segment() : 0;
   return c;
 }
 
@@ -618,6 +891,11 @@ Status ReplayServer::WriteCheckpoint(const ReplayCheckpoint& checkpoint) {
   std::filesystem::create_directories(dir, error);
   if (error) return UnavailableError("cannot create " + dir.string() + ": " + error.message());
   SPIRL_RETURN_IF_ERROR(WriteReplayCheckpoint(checkpoint_path_, checkpoint));
+  if (checkpoint.log_segment > 0) {
+    // The checkpoint on disk holds every batch of the older segments.
+    StatusOr<int> deleted = DeleteInsertLogSegmentsBefore(LogDir(), checkpoint.log_segment);
+    if (!deleted.ok()) spdlog::warn("cannot delete old insert log segments: {}", deleted.status().ToString());
+  }
   ++checkpoints_;
   last_checkpoint_inserts_ = checkpoint.inserted_transitions;
   spdlog::info("checkpoint of {} items ({} transitions inserted) written to {} in {:.0f} ms",
@@ -636,18 +914,24 @@ void ReplayServer::SampleLoop() {
   }
 }
 
-void ReplayServer::HandleSample(const Request& request) {
+void ReplayServer::HandleSample(Request& request) {
   const proto::SampleRequest& sample = request.message.sample_request();
+  // The slot and the bytes come back just before the reply leaves for the I/O thread.
+  auto answer = [&](const proto::Message& reply) {
+    request.slot.Release();
+    request.bytes.Release();
+    SendReply(*sample_push_, request.identity, reply);
+  };
   const std::optional<proto::EnvSpec> spec = env_spec();
   if (!spec) {
-    SendReply(*sample_push_, request.identity, net::MakeError("the replay has no env spec yet"));
+    answer(net::MakeError("the replay has no env spec yet", "internal", 0, sample.request_id()));
     return;
   }
   // Blocks on the rate limiter; Stop() closes the table to release it.
   StatusOr<std::vector<SampledItem>> items = table_->Sample(sample.batch_size(), kNoDeadline);
   if (!items.ok()) {
     if (items.status().code() != StatusCode::kCancelled) {
-      SendReply(*sample_push_, request.identity, net::MakeError(items.status().message()));
+      answer(net::MakeError(items.status().message(), "internal", 0, sample.request_id()));
     }
     return;
   }
@@ -669,8 +953,8 @@ void ReplayServer::HandleSample(const Request& request) {
     const SampledItem& item = (*items)[static_cast<size_t>(i)];
     if (Status s = DecodeTransitionInto(*item.payload, *spec, i, b); !s.ok()) {
       spdlog::error("item {} is corrupt: {}", item.key, s.ToString());
-      SendReply(*sample_push_, request.identity, net::MakeError("replay item " + std::to_string(item.key) +
-                                                                    " is corrupt: " + s.message()));
+      answer(net::MakeError("replay item " + std::to_string(item.key) + " is corrupt: " + s.message(), "internal", 0,
+                            sample.request_id()));
       return;
     }
     b->add_key(item.key);
@@ -686,7 +970,7 @@ void ReplayServer::HandleSample(const Request& request) {
     staleness_sum_ += staleness;
     staleness_count_ += static_cast<uint64_t>(n);
   }
-  SendReply(*sample_push_, request.identity, reply);
+  answer(reply);
 }
 
 }  // namespace spirl::replay

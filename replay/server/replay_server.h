@@ -9,6 +9,16 @@
 // takes checkpoints (table snapshot + sequences + counters at one batch boundary) and hands
 // them to the checkpoint thread, which writes <run_dir>/replay/checkpoint.spirlrb atomically
 // while serving goes on.
+// Durability: with replay.durable_acks (default) every stored batch is appended to the
+// insert log (insert_log.h) and acknowledged only after the log's fsync, one sync for all
+// the batches stored since the last (group commit); a restart restores the checkpoint and
+// replays the log segments after it, so a kill at any moment loses no acknowledged batch.
+// Limits: the bytes of everything queued or in flight are bounded by replay.max_queued_bytes
+// (ByteBudget), each session's inserts by its credit window and its sample requests by
+// replay.max_pending_samples; the I/O thread refuses beyond them at once, and refuses bad
+// shapes and non-finite values itself, so a client the rate limiter holds delays no other
+// client's stats or refusals. Roles: actors insert, learners sample, anyone asks for stats;
+// under CURVE a key may take only the roles its allow-list entry grants (net::ClientRoles).
 // Threading: Create/Start/Stop from one controlling thread; GetStats from any thread. The
 // object owns its four threads and joins them in Stop() (called by the destructor).
 
@@ -30,7 +40,10 @@
 #include "common/net/zap_authenticator.h"
 #include "common/status.h"
 #include "proto/service.pb.h"
+#include "common/net/client_roles.h"
 #include "replay/server/bounded_queue.h"
+#include "replay/server/byte_budget.h"
+#include "replay/server/insert_log.h"
 #include "replay/server/replay_checkpoint.h"
 #include "replay/table/table.h"
 
@@ -49,7 +62,12 @@ struct ReplayServerOptions {
   // the client's next insert or sample request is answered "hello first" and it redoes the
   // handshake. Keeps the session table bounded when clients reconnect often. 0 = never.
   std::chrono::milliseconds session_idle_timeout{std::chrono::minutes(5)};
+  // Overrides replay.max_queued_bytes (0 = the config's, or its machine-sized default).
+  int64_t max_queued_bytes = 0;
 };
+
+// replay.max_queued_bytes when set, else 1/16 of physical memory within 64 MiB .. 2 GiB.
+int64_t DefaultMaxQueuedBytes();
 
 class ReplayServer {
  public:
@@ -64,6 +82,9 @@ class ReplayServer {
   ReplayServer(const ReplayServer&) = delete;
   ReplayServer& operator=(const ReplayServer&) = delete;
 
+  // Errors also: FailedPrecondition naming both specs when replay.env_spec pins a spec other
+  // than the one the checkpoint holds; DataLoss naming the segment and byte for an insert
+  // log corrupt before its newest segment's tail.
   // Binds the ROUTER (options.bind or replay.bind; "tcp://127.0.0.1:*" picks a port) and
   // starts the threads. Returns the bound endpoint. Errors: the bind's; FailedPrecondition
   // when called twice.
@@ -87,43 +108,66 @@ class ReplayServer {
   const std::string& endpoint() const { return endpoint_; }
   const std::string& checkpoint_path() const { return checkpoint_path_; }
   const std::string& config_fingerprint() const { return fingerprint_; }
-  // The spec the first actor or learner (or the checkpoint) fixed, if any.
+  // The spec replay.env_spec pinned, or (unpinned) the one the first actor or learner or the
+  // checkpoint fixed, if any.
   std::optional<proto::EnvSpec> env_spec() const;
+  int64_t max_queued_bytes() const { return budget_.limit(); }
 
  private:
+  // A message a worker handles. `bytes` and `slot` hold its share of the byte budget and of
+  // its session's window until it is answered (released just before the reply is sent).
   struct Request {
     std::string identity;
     std::string client_id;
     proto::Message message;
+    ByteBudget::Reservation bytes;
+    RequestSlots::Slot slot;
+  };
+  // A reply the insert worker holds until the insert log's next sync.
+  struct HeldReply {
+    std::string identity;
+    proto::Message message;
+    ByteBudget::Reservation bytes;
+    RequestSlots::Slot slot;
   };
   struct Session {
     std::string client_id;
     proto::Role role = proto::ROLE_UNKNOWN;
     Clock::time_point last_seen;  // the connection's newest message
+    RequestSlots inserts{1};      // the credit window
+    RequestSlots samples{1};      // replay.max_pending_samples
   };
 
   ReplayServer(proto::ServiceConfig config, ReplayServerOptions options);
   Status RestoreCheckpoint();
+  std::string LogDir() const;
 
   // I/O thread.
   void IoLoop();
-  void HandleMessage(net::Received& received);
-  void HandleHello(const std::string& identity, const proto::Hello& hello);
+  void ReceiveBurst();
+  void HandleMessage(net::Received& received, ByteBudget::Reservation bytes);
+  void HandleHello(const std::string& identity, const std::string& user_id, const proto::Hello& hello);
+  void RefuseRequest(const std::string& identity, const proto::Message& message, const std::string& code,
+                     const std::string& reason);
+  void MaybeTrimMemory(Clock::time_point now);
   void ForwardReplies();
   void SendToClient(const std::string& identity, const proto::Message& message);
-  void RejectToClient(const std::string& identity, const std::string& reason, const std::string& message);
+  void RejectToClient(const std::string& identity, const std::string& code, const std::string& message,
+                      uint64_t sequence = 0, uint64_t request_id = 0);
   void LogStats(Clock::time_point now);
   void ExpireIdleSessions(Clock::time_point now);
 
   // Insert worker.
   void InsertLoop();
   void HandleInsert(Request& request);
+  void Hold(Request& request, proto::Message reply);
+  void CommitHeldReplies();
   void MaybeCheckpoint(bool force);
   ReplayCheckpoint TakeCheckpoint() const;
 
   // Sampler worker.
   void SampleLoop();
-  void HandleSample(const Request& request);
+  void HandleSample(Request& request);
 
   // Checkpoint thread.
   void CheckpointLoop();
@@ -142,6 +186,10 @@ class ReplayServer {
   zmq::context_t* context_;
   std::unique_ptr<Table> table_;
   std::string endpoint_;
+  const bool pinned_spec_;                   // replay.env_spec set
+  net::ClientRoles roles_;                   // CURVE key -> roles (empty without CURVE)
+  ByteBudget budget_;
+  int64_t sample_reply_bytes_per_item_ = 0;  // budget charged per sampled item
 
   std::unique_ptr<net::ZapAuthenticator> authenticator_;  // CURVE allow-list (security.server_key)
   std::unique_ptr<net::Socket> router_;      // I/O thread
@@ -155,6 +203,10 @@ class ReplayServer {
   BoundedQueue<ReplayCheckpoint> checkpoint_queue_{1};
 
   // Insert worker only (read by Stop after the join).
+  std::unique_ptr<InsertLog> log_;  // null without durable_acks or checkpoints
+  Status log_error_;                // sticky: the log failed, inserts are refused
+  uint64_t restored_log_segment_ = 0;  // highest segment found at start
+  std::vector<HeldReply> held_;     // replies waiting for the log's sync
   std::vector<Key> pending_keys_;  // keys of the batch being stored (not yet acked)
   Clock::time_point next_checkpoint_;
   int64_t checkpointed_inserts_ = -1, checkpointed_samples_ = -1;
@@ -179,6 +231,11 @@ class ReplayServer {
   std::atomic<uint64_t> last_checkpoint_inserts_{0};
   std::atomic<uint64_t> open_sessions_{0};         // written by the I/O thread
   std::atomic<uint64_t> expired_sessions_{0};
+  std::atomic<uint64_t> log_syncs_{0};             // written by the insert worker
+  std::atomic<uint64_t> log_sync_micros_{0};
+  std::atomic<uint64_t> log_replayed_batches_{0};  // at start
+  Clock::time_point last_trim_;                    // I/O thread
+  int64_t peak_since_trim_ = 0;                    // I/O thread
 
   std::atomic<bool> stop_workers_{false};
   std::atomic<bool> stop_io_{false};
