@@ -11,6 +11,8 @@
 #include <filesystem>
 #include <random>
 
+#include <google/protobuf/io/coded_stream.h>
+
 #include "common/config/service_config.h"
 #include "common/net/protocol.h"
 #include "common/net/socket_security.h"
@@ -82,6 +84,43 @@ int64_t SampleReplyBytesPerItem(const proto::EnvSpec& spec) {
   return 4 * (2 * static_cast<int64_t>(spec.obs_dim()) + spec.action_dim() + 2) + 3 * 10 + 16;
 }
 
+// The sequence of an InsertBatch (or the request_id of a SampleRequest) read off the first
+// bytes of a serialised Message without parsing the rest, so a message refused unparsed can
+// still be named in the Error. 0 when the bytes do not start that way.
+uint64_t PeekSequenceOrRequestId(const zmq::message_t& frame, bool* insert) {
+  namespace pio = google::protobuf::io;
+  pio::CodedInputStream in(static_cast<const uint8_t*>(frame.data()),
+                           static_cast<int>(std::min<size_t>(frame.size(), 1 << 16)));
+  const uint32_t outer = in.ReadTag();
+  const int body = static_cast<int>(outer >> 3);
+  *insert = body == proto::Message::kInsert;
+  if ((outer & 7) != 2 || (body != proto::Message::kInsert && body != proto::Message::kSampleRequest)) return 0;
+  uint32_t length = 0;
+  if (!in.ReadVarint32(&length)) return 0;
+  // InsertBatch: client_id = 1, sequence = 2; SampleRequest: request_id = 1.
+  const uint32_t wanted = *insert ? 2 : 1;
+  for (int field = 0; field < 4; ++field) {
+    const uint32_t tag = in.ReadTag();
+    if (tag == 0) return 0;
+    if (tag == (wanted << 3)) {
+      uint64_t v = 0;
+      return in.ReadVarint64(&v) ? v : 0;
+    }
+    if ((tag & 7) == 2) {
+      uint32_t n = 0;
+      if (!in.ReadVarint32(&n) || !in.Skip(static_cast<int>(n))) return 0;
+    } else if ((tag & 7) == 0) {
+      uint64_t skip = 0;
+      if (!in.ReadVarint64(&skip)) return 0;
+    } else {
+      return 0;
+    }
+  }
+  return 0;
+}
+
+int64_t MaxQueuedBytes(const proto::ServiceConfig& config, const ReplayServerOptions& options);
+
 }  // namespace
 
 int64_t DefaultMaxQueuedBytes() {
@@ -89,6 +128,14 @@ int64_t DefaultMaxQueuedBytes() {
   const int64_t memory = pages > 0 && page > 0 ? static_cast<int64_t>(pages) * page : int64_t{4} << 30;
   return std::clamp<int64_t>(memory / 16, int64_t{64} << 20, int64_t{2} << 30);
 }
+
+namespace {
+int64_t MaxQueuedBytes(const proto::ServiceConfig& config, const ReplayServerOptions& options) {
+  if (options.max_queued_bytes > 0) return options.max_queued_bytes;
+  if (config.replay().max_queued_bytes() > 0) return static_cast<int64_t>(config.replay().max_queued_bytes());
+  return DefaultMaxQueuedBytes();
+}
+}  // namespace
 
 StatusOr<std::unique_ptr<ReplayServer>> ReplayServer::Create(proto::ServiceConfig config,
                                                              ReplayServerOptions options) {
@@ -143,9 +190,8 @@ ReplayServer::ReplayServer(proto::ServiceConfig config, ReplayServerOptions opti
       replies_endpoint_("inproc://spirl-replay-replies-" + instance_),
       context_(options_.context != nullptr ? options_.context : &net::DefaultContext()),
       pinned_spec_(config_.replay().has_env_spec()),
-      budget_(options_.max_queued_bytes > 0                   ? options_.max_queued_bytes
-              : config_.replay().max_queued_bytes() > 0 ? static_cast<int64_t>(config_.replay().max_queued_bytes())
-                                                        : DefaultMaxQueuedBytes()),
+      insert_budget_(MaxQueuedBytes(config_, options_) - MaxQueuedBytes(config_, options_) / 4),
+      sample_budget_(MaxQueuedBytes(config_, options_) / 4),
       insert_queue_(options_.insert_queue_batches),
       sample_queue_(options_.sample_queue_requests) {}
 
@@ -267,7 +313,7 @@ StatusOr<std::string> ReplayServer::Start() {
                config_.replay().samples_per_insert(), config_.replay().min_size_to_sample(),
                pinned_spec_ ? SpecString(*env_) + " pinned" : std::string("set by the first actor or learner"),
                log_ ? "durable (insert log segment " + std::to_string(log_->segment()) + ")" : std::string("in-memory"),
-               budget_.limit() >> 20);
+               max_queued_bytes() >> 20);
   return endpoint_;
 }
 
@@ -320,9 +366,9 @@ proto::Stats ReplayServer::GetStats() const {
   s.set_duplicates_dropped(duplicates_dropped_.load());
   s.set_checkpoints(checkpoints_.load());
   s.set_last_checkpoint_inserts(last_checkpoint_inserts_.load());
-  s.set_queued_bytes(static_cast<uint64_t>(std::max<int64_t>(0, budget_.used())));
-  s.set_peak_queued_bytes(static_cast<uint64_t>(budget_.peak()));
-  s.set_max_queued_bytes(static_cast<uint64_t>(budget_.limit()));
+  s.set_queued_bytes(static_cast<uint64_t>(std::max<int64_t>(0, insert_budget_.used() + sample_budget_.used())));
+  s.set_peak_queued_bytes(static_cast<uint64_t>(insert_budget_.peak() + sample_budget_.peak()));
+  s.set_max_queued_bytes(static_cast<uint64_t>(max_queued_bytes()));
   const uint64_t syncs = log_syncs_.load();
   s.set_log_syncs(syncs);
   s.set_mean_log_sync_ms(syncs > 0 ? static_cast<double>(log_sync_micros_.load()) / 1000.0 / static_cast<double>(syncs)
@@ -410,14 +456,18 @@ void ReplayServer::ReceiveBurst() {
     // refused, it is dropped unparsed, so a flood of them costs little.
     ByteBudget::Reservation reservation;
     if (bytes > kSmallMessageBytes) {
-      std::optional<ByteBudget::Reservation> r = budget_.TryReserve(static_cast<int64_t>(bytes));
+      // Large messages are inserts (or garbage): charged to the inserts' share.
+      std::optional<ByteBudget::Reservation> r = insert_budget_.TryReserve(static_cast<int64_t>(bytes));
       if (!r) {
         const std::string identity = raw->identity;
+        bool insert = false;
+        const uint64_t id = raw->frames.size() == 1 ? PeekSequenceOrRequestId(raw->frames[0], &insert) : 0;
         raw.reset();
         RejectToClient(identity, "over_budget",
                        "a " + std::to_string(bytes) + "-byte message does not fit the replay's byte budget (" +
-                           std::to_string(budget_.used()) + " of " + std::to_string(budget_.limit()) +
-                           " bytes in use); retry later");
+                           std::to_string(insert_budget_.used()) + " of the " +
+                           std::to_string(insert_budget_.limit()) + " bytes inserts may hold in use); retry later",
+                       insert ? id : 0, insert ? 0 : id);
         continue;
       }
       reservation = std::move(*r);
@@ -430,8 +480,9 @@ void ReplayServer::ReceiveBurst() {
 void ReplayServer::MaybeTrimMemory(Clock::time_point now) {
   // After a burst of large messages, give the freed heap back to the system (glibc keeps it
   // otherwise), at most once a second and only once nothing is queued.
-  peak_since_trim_ = std::max(peak_since_trim_, budget_.used());
-  if (peak_since_trim_ < (int64_t{16} << 20) || budget_.used() > (int64_t{1} << 20) ||
+  const int64_t used = insert_budget_.used() + sample_budget_.used();
+  peak_since_trim_ = std::max(peak_since_trim_, used);
+  if (peak_since_trim_ < (int64_t{16} << 20) || used > (int64_t{1} << 20) ||
       now - last_trim_ < std::chrono::seconds(1)) {
     return;
   }
@@ -588,11 +639,14 @@ void ReplayServer::HandleMessage(net::Received& received, ByteBudget::Reservatio
   }
   // Small messages are charged now, large ones were before their parse; a sample request
   // also reserves the reply it will become.
+  if (!insert) bytes.Release();  // a (padded) sample request charged as an insert before its parse
   const int64_t more = charge - bytes.bytes();
-  if (more > 0 && !budget_.TryGrow(&bytes, more)) {
+  ByteBudget& budget = insert ? insert_budget_ : sample_budget_;
+  if (more > 0 && !budget.TryGrow(&bytes, more)) {
     RefuseRequest(identity, message, "over_budget",
-                  "the replay's byte budget is full (" + std::to_string(budget_.used()) + " of " +
-                      std::to_string(budget_.limit()) + " bytes queued or in flight); retry later");
+                  std::string("the replay's byte budget for ") + (insert ? "inserts" : "sample requests") +
+                      " is full (" + std::to_string(budget.used()) + " of " + std::to_string(budget.limit()) +
+                      " bytes queued or in flight); retry later");
     return;
   }
   Request request{identity, who.client_id, {}, {}, std::move(*slot)};
@@ -688,6 +742,7 @@ void ReplayServer::HandleHello(const std::string& identity, const std::string& u
   r->set_last_sequence(last_sequence);
   r->set_credits(config_.replay().credits());
   r->set_server_instance(instance_);
+  if (const std::optional<proto::EnvSpec> held = env_spec()) *r->mutable_env() = *held;
   SendToClient(identity, reply);
   spdlog::debug("accepted '{}' (role {}), last_sequence {}", hello.client_id(),
                 proto::Role_Name(hello.role()), last_sequence);

@@ -111,7 +111,7 @@ class ReplayServer {
   // The spec replay.env_spec pinned, or (unpinned) the one the first actor or learner or the
   // checkpoint fixed, if any.
   std::optional<proto::EnvSpec> env_spec() const;
-  int64_t max_queued_bytes() const { return budget_.limit(); }
+  int64_t max_queued_bytes() const { return insert_budget_.limit() + sample_budget_.limit(); }
 
  private:
   // A message a worker handles. `bytes` and `slot` hold its share of the byte budget and of
@@ -188,7 +188,11 @@ class ReplayServer {
   std::string endpoint_;
   const bool pinned_spec_;                   // replay.env_spec set
   net::ClientRoles roles_;                   // CURVE key -> roles (empty without CURVE)
-  ByteBudget budget_;
+  // The byte budget, split so that inserts waiting for samples can never take the room the
+  // sample requests that release them need: 3/4 for inserts, 1/4 for sample requests and
+  // their replies.
+  ByteBudget insert_budget_;
+  ByteBudget sample_budget_;
   int64_t sample_reply_bytes_per_item_ = 0;  // budget charged per sampled item
 
   std::unique_ptr<net::ZapAuthenticator> authenticator_;  // CURVE allow-list (security.server_key)

@@ -6,6 +6,8 @@
 
 #include <atomic>
 #include <chrono>
+#include <filesystem>
+#include <fstream>
 #include <cmath>
 #include <limits>
 #include <thread>
@@ -15,6 +17,7 @@
 #include "common/io/atomic_file.h"
 #include "common/io/temp_dir.h"
 #include "common/net/protocol.h"
+#include "replay/server/insert_log.h"
 #include "replay/server/replay_server.h"
 
 namespace spirl::replay {
@@ -136,6 +139,7 @@ class ReplayServerTest : public ::testing::Test {
     options.bind = "inproc://replay-" + std::to_string(++instance_);
     options.seed = 7;
     options.session_idle_timeout = session_idle_timeout_;
+    options.max_queued_bytes = max_queued_bytes_;
     auto server = ReplayServer::Create(config_, options);
     ASSERT_TRUE(server.ok()) << server.status().ToString();
     server_ = std::move(server).value();
@@ -173,6 +177,7 @@ class ReplayServerTest : public ::testing::Test {
   std::string endpoint_;
   int instance_ = 0;
   milliseconds session_idle_timeout_{std::chrono::minutes(5)};
+  int64_t max_queued_bytes_ = 0;
 };
 
 // Polls `condition` until it holds or 10 s pass; returns whether it held.
@@ -591,6 +596,256 @@ TEST_F(ReplayServerTest, ASessionInUseDoesNotExpire) {
   EXPECT_EQ(server_->open_sessions(), 1u);
   EXPECT_EQ(busy->Insert(Batch(1, 2)).sequence(), 1u);  // still accepted, no new hello
   EXPECT_EQ(idle->ExpectError(Batch(1, 2)), "hello first");
+}
+
+
+// ---------------------------------------------------------------------------------------
+// Durable acks, limits, fairness, the pinned spec and roles (docs/protocol.md).
+
+// What a kill -9 at this moment leaves on disk: the replay's files as they are now (a killed
+// process's writes stay in the page cache; only the process is gone).
+void CopyReplayFiles(const std::string& run_dir, const std::string& to_run_dir) {
+  std::filesystem::create_directories(to_run_dir);
+  std::filesystem::copy(std::filesystem::path(run_dir) / "replay", std::filesystem::path(to_run_dir) / "replay",
+                        std::filesystem::copy_options::recursive | std::filesystem::copy_options::overwrite_existing);
+}
+
+// samples_per_insert so small that inserts never wait for a learner.
+void LetInsertsRun(proto::ServiceConfig* config) {
+  config->mutable_replay()->set_samples_per_insert(0.001);
+  config->mutable_replay()->set_error_buffer(1e6);
+}
+
+TEST_F(ReplayServerTest, EveryAcknowledgedBatchSurvivesAKillAtThatMoment) {
+  LetInsertsRun(&config_);
+  config_.mutable_replay()->set_checkpoint_every_s(1);
+  StartServer();
+  auto actor = Actor();
+  Fill(*actor, 1, 5, 4);
+  // A periodic checkpoint: it takes batches 1..5 and the log starts a new segment.
+  ASSERT_TRUE(WaitFor([&] { return server_->GetStats().checkpoints() >= 1; }));
+  Fill(*actor, 6, 9, 4);
+  const std::string killed = dir_->File("killed_run");
+  CopyReplayFiles(dir_->path(), killed);  // right after the 9th ack
+  EXPECT_GE(server_->GetStats().log_syncs(), 1u);
+
+  // A server on what the kill left: every acknowledged batch is there.
+  config_.mutable_train()->mutable_run()->set_run_dir(killed);
+  server_.reset();  // (the original's own final checkpoint goes to the original directory)
+  StartServer();
+  auto again = NewClient();
+  const proto::HelloReply hello = again->Hello(proto::ACTOR, "actor-0", server_->config_fingerprint());
+  ASSERT_TRUE(hello.accepted()) << hello.reason();
+  EXPECT_EQ(hello.last_sequence(), 9u);
+  proto::Stats stats = again->Stats();
+  EXPECT_EQ(stats.size(), 36u);
+  EXPECT_EQ(stats.inserted_transitions(), 36u);
+  EXPECT_EQ(stats.inserted_env_steps(), 360u);
+  EXPECT_GE(stats.log_replayed_batches(), 4u);  // 6..9 at least came from the log
+  EXPECT_TRUE(again->Insert(Batch(9, 4)).duplicate());
+  EXPECT_FALSE(again->Insert(Batch(10, 4)).duplicate());
+  // And the values: what comes back is what was inserted (base 0: obs rows 0..3).
+  auto learner = Learner();
+  learner->Send(SampleRequest(1, 8));
+  const proto::SampleBatch b = learner->Next().sample_batch();
+  ASSERT_EQ(b.count(), 8u);
+  for (int i = 0; i < 8; ++i) {
+    const float v = b.obs(i * 6);
+    EXPECT_TRUE(v == 0.0f || v == 1.0f || v == 2.0f || v == 3.0f) << v;
+    EXPECT_EQ(b.next_obs(i * 6), v + 0.5f);
+  }
+}
+
+TEST_F(ReplayServerTest, WithoutDurableAcksAKillLosesWhatCameAfterTheCheckpoint) {
+  // The same kill, with the log off: the test above can fail.
+  LetInsertsRun(&config_);
+  config_.mutable_replay()->set_durable_acks(false);
+  StartServer();
+  auto actor = Actor();
+  Fill(*actor, 1, 4, 4);
+  const std::string killed = dir_->File("killed_run");
+  std::filesystem::create_directories(std::filesystem::path(dir_->path()) / "replay");
+  CopyReplayFiles(dir_->path(), killed);
+  config_.mutable_train()->mutable_run()->set_run_dir(killed);
+  server_.reset();
+  StartServer();
+  auto again = NewClient();
+  EXPECT_EQ(again->Hello(proto::ACTOR, "actor-0", server_->config_fingerprint()).last_sequence(), 0u);
+  EXPECT_EQ(again->Stats().size(), 0u);
+}
+
+TEST_F(ReplayServerTest, ATornLogTailIsCutAndTheAcknowledgedBatchesBeforeItKept) {
+  LetInsertsRun(&config_);
+  StartServer();
+  auto actor = Actor();
+  Fill(*actor, 1, 3, 4);
+  const std::string killed = dir_->File("killed_run");
+  CopyReplayFiles(dir_->path(), killed);
+  const std::string log_dir = (std::filesystem::path(killed) / "replay").string();
+  const std::vector<uint64_t> segments = ListInsertLogSegments(log_dir);
+  ASSERT_EQ(segments.size(), 1u);
+  {
+    // Half a record: the length and checksum of an append the kill interrupted.
+    std::ofstream out(InsertLogSegmentPath(log_dir, segments.back()), std::ios::binary | std::ios::app);
+    out.write("\x40\x00\x00\x00\x12\x34", 6);
+  }
+  config_.mutable_train()->mutable_run()->set_run_dir(killed);
+  server_.reset();
+  StartServer();
+  auto again = NewClient();
+  EXPECT_EQ(again->Hello(proto::ACTOR, "actor-0", server_->config_fingerprint()).last_sequence(), 3u);
+  EXPECT_EQ(again->Stats().size(), 12u);
+}
+
+TEST_F(ReplayServerTest, ACleanStopLeavesOneEmptyLogSegmentBesideTheCheckpoint) {
+  LetInsertsRun(&config_);
+  StartServer();
+  auto actor = Actor();
+  Fill(*actor, 1, 3, 4);
+  ASSERT_TRUE(server_->Stop().ok());
+  const std::string log_dir = (std::filesystem::path(dir_->path()) / "replay").string();
+  const std::vector<uint64_t> segments = ListInsertLogSegments(log_dir);
+  ASSERT_EQ(segments.size(), 1u);  // the older ones are in the checkpoint and were deleted
+  auto replayed = ReplayInsertLog(log_dir, 0, [](LoggedBatch&&) { return OkStatus(); });
+  ASSERT_TRUE(replayed.ok()) << replayed.status().ToString();
+  EXPECT_EQ(replayed->batches, 0u);
+}
+
+TEST_F(ReplayServerTest, APinnedSpecRefusesEveryOtherSpecEvenFromTheFirstClient) {
+  *config_.mutable_replay()->mutable_env_spec() = Spec();
+  StartServer();
+  ASSERT_TRUE(server_->env_spec().has_value());
+  proto::EnvSpec rogue;
+  rogue.set_obs_dim(5);
+  rogue.set_action_dim(3);
+  rogue.set_horizon(1);
+  auto client = NewClient();
+  const proto::HelloReply r = client->Hello(proto::ACTOR, "rogue", server_->config_fingerprint(), rogue);
+  EXPECT_FALSE(r.accepted());
+  EXPECT_NE(r.reason().find("obs_dim 5"), std::string::npos) << r.reason();
+  EXPECT_NE(r.reason().find("obs_dim 6"), std::string::npos) << r.reason();
+  EXPECT_NE(r.reason().find("pinned"), std::string::npos) << r.reason();
+  // The real actors are served, and the hello tells them the spec.
+  auto actor = NewClient();
+  const proto::HelloReply ok = actor->Hello(proto::ACTOR, "actor-0", server_->config_fingerprint());
+  ASSERT_TRUE(ok.accepted()) << ok.reason();
+  EXPECT_EQ(ok.env().obs_dim(), 6u);
+  EXPECT_EQ(ok.env().action_dim(), 3u);
+  EXPECT_EQ(ok.env().horizon(), 10u);
+}
+
+TEST_F(ReplayServerTest, ACheckpointOfAnotherSpecIsRefusedAtStartNamingBoth) {
+  StartServer();
+  auto actor = Actor();
+  Fill(*actor, 1, 2, 3);
+  ASSERT_TRUE(server_->Stop().ok());
+  server_.reset();
+  proto::EnvSpec other = Spec();
+  other.set_obs_dim(22);
+  *config_.mutable_replay()->mutable_env_spec() = other;
+  ReplayServerOptions options;
+  options.context = &context_;
+  auto server = ReplayServer::Create(config_, options);
+  ASSERT_FALSE(server.ok());
+  EXPECT_EQ(server.status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_NE(server.status().message().find("obs_dim 6"), std::string::npos) << server.status().ToString();
+  EXPECT_NE(server.status().message().find("obs_dim 22"), std::string::npos) << server.status().ToString();
+}
+
+TEST_F(ReplayServerTest, OnlyLearnersSampleAndOnlyActorsInsert) {
+  StartServer();
+  auto actor = Actor();
+  Fill(*actor, 1, 3, 4);
+  actor->Send(SampleRequest(17, 2));
+  proto::Message reply = actor->Next();
+  ASSERT_TRUE(reply.has_error()) << reply.DebugString();
+  EXPECT_EQ(reply.error().code(), "wrong_role");
+  EXPECT_EQ(reply.error().request_id(), 17u);
+  auto observer = NewClient();
+  ASSERT_TRUE(observer->Hello(proto::OBSERVER, "probe", server_->config_fingerprint(), proto::EnvSpec()).accepted());
+  observer->Send(Batch(1, 2));
+  reply = observer->Next();
+  ASSERT_TRUE(reply.has_error()) << reply.DebugString();
+  EXPECT_EQ(reply.error().code(), "wrong_role");
+  EXPECT_EQ(reply.error().sequence(), 1u);
+  EXPECT_EQ(observer->Stats().rejected().at("wrong_role"), 2u);
+  auto learner = Learner();
+  learner->Send(SampleRequest(1, 2));
+  EXPECT_TRUE(learner->Next().has_sample_batch());
+}
+
+TEST_F(ReplayServerTest, RefusalsAndStatsAreNotHeldBehindAnInsertTheRateLimiterHolds) {
+  // min size 10, buffer 2: without samples, inserts stop at 12 items.
+  StartServer();
+  auto held = Actor("actor-0");
+  Fill(*held, 1, 1, 8);
+  held->Send(Batch(2, 8));  // stores 4 of 8, then waits for samples
+  ASSERT_TRUE(WaitFor([&] { return server_->GetStats().size() == 12; }));
+  auto other = Actor("actor-1");
+  proto::Message bad = Batch(1, 2);
+  bad.mutable_insert()->mutable_obs()->RemoveLast();
+  other->Send(bad);
+  proto::Message reply = other->Next();
+  ASSERT_TRUE(reply.has_error()) << reply.DebugString();
+  EXPECT_EQ(reply.error().code(), "bad_shape");
+  EXPECT_EQ(reply.error().sequence(), 1u);
+  EXPECT_EQ(other->Stats().size(), 12u);
+  // All of that while the held insert is still waiting, unanswered.
+  EXPECT_FALSE(held->socket().Receive(milliseconds(0)).has_value());
+  auto learner = Learner();
+  learner->Send(SampleRequest(1, 4));
+  ASSERT_TRUE(learner->Next().has_sample_batch());
+  const proto::Message ack = held->Next();
+  ASSERT_TRUE(ack.has_insert_ack()) << ack.DebugString();
+  EXPECT_EQ(ack.insert_ack().sequence(), 2u);
+}
+
+TEST_F(ReplayServerTest, AClientBeyondItsCreditsIsRefusedNamingTheBatch) {
+  StartServer();  // credits 8; inserts stop at 12 items without samples
+  auto actor = Actor();
+  Fill(*actor, 1, 1, 8);
+  for (uint64_t s = 2; s <= 9; ++s) actor->Send(Batch(s, 8));  // 8 unacknowledged: the window
+  actor->Send(Batch(10, 8));                                     // one too many
+  proto::Message reply = actor->Next();
+  ASSERT_TRUE(reply.has_error()) << reply.DebugString();
+  EXPECT_EQ(reply.error().code(), "over_credit");
+  EXPECT_EQ(reply.error().sequence(), 10u);
+  EXPECT_TRUE(net::IsTransientErrorCode(reply.error().code()));
+  EXPECT_EQ(actor->Stats().rejected().at("over_credit"), 1u);
+}
+
+TEST_F(ReplayServerTest, QueuedBytesStayWithinTheBudgetAndComeBackAfterTheBurst) {
+  max_queued_bytes_ = 1 << 20;
+  config_.mutable_replay()->set_credits(1000);
+  StartServer();
+  auto actor = Actor();
+  Fill(*actor, 1, 1, 12);  // the limiter now holds every insert
+  // ~100 KB batches, 40 of them: 4 MB, four times the budget.
+  constexpr uint32_t kPerBatch = 1300;
+  for (uint64_t s = 2; s <= 41; ++s) actor->Send(Batch(s, kPerBatch));
+  int over_budget = 0;
+  for (int i = 0; i < 40; ++i) {
+    std::optional<net::Received> r = actor->socket().Receive(milliseconds(500));
+    if (!r) break;  // the rest are queued, waiting for samples
+    ASSERT_TRUE(r->message.has_error()) << r->message.DebugString();
+    EXPECT_EQ(r->message.error().code(), "over_budget");
+    EXPECT_GE(r->message.error().sequence(), 2u);
+    ++over_budget;
+  }
+  EXPECT_GE(over_budget, 25);  // at most ~10 fit in 1 MiB
+  proto::Stats stats = actor->Stats();
+  EXPECT_LE(stats.peak_queued_bytes(), stats.max_queued_bytes());
+  EXPECT_EQ(stats.max_queued_bytes(), 1u << 20);
+  EXPECT_GT(stats.queued_bytes(), 0u);
+  // Once the learner lets the queued batches in, the bytes come back.
+  const uint64_t expected = 12 + static_cast<uint64_t>(40 - over_budget) * kPerBatch;
+  auto learner = Learner();
+  for (uint64_t id = 1; server_->GetStats().inserted_transitions() < expected; ++id) {
+    learner->Send(SampleRequest(id, 2));  // small: the last never waits beyond the last insert
+    ASSERT_TRUE(learner->Next().has_sample_batch());
+  }
+  EXPECT_TRUE(WaitFor([&] { return server_->GetStats().queued_bytes() == 0; }))
+      << server_->GetStats().queued_bytes() << " bytes still queued";
 }
 
 }  // namespace
