@@ -10,6 +10,8 @@
 #include <vector>
 
 #include "cli/command_registry.h"
+#include "common/io/atomic_file.h"
+#include "common/net/client_roles.h"
 #include "common/net/curve_keys.h"
 
 namespace spirl::cli {
@@ -18,10 +20,17 @@ namespace {
 struct KeygenFlags {
   std::string out = "keys";
   std::vector<std::string> names;
+  std::string roles;  // written to NAME.roles beside NAME.pub when set
   bool force = false;
 };
 
 int RunKeygen(const KeygenFlags& flags) {
+  if (!flags.roles.empty()) {
+    if (auto roles = net::ParseRoles(flags.roles); !roles.ok()) {
+      std::fprintf(stderr, "spirl keygen: --roles: %s\n", roles.status().message().c_str());
+      return kExitUsage;
+    }
+  }
   std::error_code ec;
   std::filesystem::create_directories(flags.out, ec);
   if (ec) {
@@ -40,8 +49,15 @@ int RunKeygen(const KeygenFlags& flags) {
       std::fprintf(stderr, "spirl keygen: %s\n", s.ToString().c_str());
       return s.code() == StatusCode::kInvalidArgument ? kExitUsage : kExitFailure;
     }
-    std::printf("%s/%s.key (private) and %s.pub (public: %s)\n", flags.out.c_str(), name.c_str(), name.c_str(),
-                pair->public_key.c_str());
+    if (!flags.roles.empty()) {
+      const std::string roles_file = flags.out + "/" + name + ".roles";
+      if (Status w = io::WriteFileAtomically(roles_file, flags.roles + "\n"); !w.ok()) {
+        std::fprintf(stderr, "spirl keygen: %s\n", w.ToString().c_str());
+        return kExitFailure;
+      }
+    }
+    std::printf("%s/%s.key (private) and %s.pub (public: %s)%s\n", flags.out.c_str(), name.c_str(), name.c_str(),
+                pair->public_key.c_str(), flags.roles.empty() ? "" : (", " + name + ".roles: " + flags.roles).c_str());
   }
   return kExitOk;
 }
@@ -53,6 +69,10 @@ SPIRL_REGISTER_COMMAND(keygen, "keygen", "Make CURVE key pairs for the service's
   auto flags = std::make_shared<KeygenFlags>();
   app->add_option("names", flags->names, "Key names, e.g. server actor-0 actor-1 evaluator learner")->required();
   app->add_option("--out", flags->out, "Directory for NAME.key and NAME.pub (default: keys)");
+  app->add_option("--roles", flags->roles,
+                  "Write NAME.roles beside NAME.pub: the roles this key may take at the replay, e.g. actor or "
+                  "learner,observer (copy it into authorized_clients with the .pub; without it a key may take any "
+                  "role)");
   app->add_flag("--force", flags->force, "Replace existing key files");
   app->footer(
       "Then, in the service config: security { server_key: \"keys/server.key\" authorized_clients: \"keys/clients\"\n"

@@ -33,3 +33,10 @@ add_test(NAME DeployManifestsTest
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/deploy/check_manifests.py ${PROJECT_SOURCE_DIR}
                  $<TARGET_FILE:spirl>)
 set_tests_properties(DeployManifestsTest PROPERTIES LABELS deploy)
+
+# The Python client (clients/python/spirl_client.py) against real replay and learner
+# processes; skipped (exit 77) when python3-zmq, python3-protobuf or protoc is missing.
+add_test(NAME PythonClientTest
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/clients/python_client_test.py $<TARGET_FILE:spirl>
+                 ${PROJECT_SOURCE_DIR})
+set_tests_properties(PythonClientTest PROPERTIES LABELS "integration;python" SKIP_RETURN_CODE 77 TIMEOUT 180)

@@ -8,6 +8,7 @@
 
 #include "common/io/atomic_file.h"
 #include "common/io/temp_dir.h"
+#include "common/net/client_roles.h"
 #include "common/net/curve_keys.h"
 #include "common/net/socket.h"
 #include "common/net/socket_security.h"
@@ -78,6 +79,14 @@ TEST_F(CurveTest, AnAuthorizedClientIsServed) {
   EXPECT_GE(auth_->accepted(), 1);
 }
 
+TEST_F(CurveTest, AnAuthorizedClientsMessagesCarryItsKey) {
+  auto client = Client(&good_);
+  ASSERT_TRUE(client->Send(Ping(1), {}, /*dont_wait=*/false).ok());
+  auto got = server_->Receive(milliseconds(5000));
+  ASSERT_TRUE(got.has_value());
+  EXPECT_EQ(got->user_id, good_.public_key);  // what the replay checks roles against
+}
+
 TEST_F(CurveTest, AnUnknownKeyGetsNothingThroughAndIsCounted) {
   auto intruder = Client(&bad_);
   ASSERT_TRUE(intruder->Send(Ping(1)).ok());  // queued; never delivered
@@ -133,6 +142,37 @@ TEST(SocketSecurityTest, BindingBeyondThisMachineNeedsCurveOrInsecure) {
   proto::SecurityConfig curve;
   curve.set_server_key("/keys/server.key");
   EXPECT_TRUE(CheckBindAllowed("tcp://10.0.0.5:7460", curve).ok());
+}
+
+TEST(ClientRolesTest, RolesFilesBindKeysToRolesAndAKeyWithoutOneMayTakeAny) {
+  auto dir = io::TempDirectory::Create("spirl_roles_");
+  ASSERT_TRUE(dir.ok());
+  auto actor = GenerateCurveKeyPair(), learner = GenerateCurveKeyPair(), legacy = GenerateCurveKeyPair();
+  ASSERT_TRUE(actor.ok() && learner.ok() && legacy.ok());
+  ASSERT_TRUE(WriteCurveKeyFiles(dir->path(), "actor-0", *actor).ok());
+  ASSERT_TRUE(WriteCurveKeyFiles(dir->path(), "learner", *learner).ok());
+  ASSERT_TRUE(WriteCurveKeyFiles(dir->path(), "old", *legacy).ok());
+  ASSERT_TRUE(io::WriteFileAtomically(dir->File("actor-0.roles"), "actor\n").ok());
+  ASSERT_TRUE(io::WriteFileAtomically(dir->File("learner.roles"), "learner, observer").ok());
+  auto roles = ClientRoles::Load(dir->path());
+  ASSERT_TRUE(roles.ok()) << roles.status().ToString();
+  EXPECT_TRUE(roles->Check(actor->public_key, proto::ACTOR).ok());
+  const Status refused = roles->Check(actor->public_key, proto::LEARNER);
+  EXPECT_FALSE(refused.ok());
+  EXPECT_NE(refused.message().find("'actor-0' may take the roles [actor], not learner"), std::string::npos)
+      << refused.ToString();
+  EXPECT_TRUE(roles->Check(learner->public_key, proto::OBSERVER).ok());
+  EXPECT_FALSE(roles->Check(learner->public_key, proto::ACTOR).ok());
+  EXPECT_TRUE(roles->Check(legacy->public_key, proto::LEARNER).ok());
+  EXPECT_FALSE(roles->Check("", proto::ACTOR).ok());  // CURVE on, but no key on the connection
+  // Without CURVE nothing is enforced.
+  EXPECT_TRUE(ClientRoles().Check("", proto::LEARNER).ok());
+
+  ASSERT_TRUE(io::WriteFileAtomically(dir->File("old.roles"), "actor,admin").ok());
+  auto bad = ClientRoles::Load(dir->path());
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find("old.roles"), std::string::npos) << bad.status().ToString();
+  EXPECT_NE(bad.status().message().find("'admin'"), std::string::npos) << bad.status().ToString();
 }
 
 }  // namespace

@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include "common/io/atomic_file.h"
+#include "common/io/crc32c.h"
+#include "common/io/little_endian.h"
 #include "common/io/temp_dir.h"
 #include "replay/server/replay_checkpoint.h"
 
@@ -96,6 +98,32 @@ TEST(ReplayCheckpointFormatTest, ReadingNamesTheFileAndAMissingFileIsAFreshStart
   ASSERT_FALSE(bad.ok());
   EXPECT_EQ(bad.status().code(), StatusCode::kDataLoss);
   EXPECT_NE(bad.status().message().find(path), std::string::npos) << bad.status().ToString();
+}
+
+TEST(ReplayCheckpointFormatTest, KeepsTheLogSegmentAndStillReadsVersionOneFiles) {
+  ReplayCheckpoint c = Sample();
+  c.log_segment = 7;
+  const std::string v2 = EncodeReplayCheckpoint(c);
+  auto decoded = DecodeReplayCheckpoint(v2);
+  ASSERT_TRUE(decoded.ok()) << decoded.status().ToString();
+  EXPECT_EQ(decoded->log_segment, 7u);
+  // A version-1 file, as the builds before the insert log wrote it: the same body without
+  // the trailing log_segment, version 1 in the header.
+  std::string body = v2.substr(24, v2.size() - 24 - 8);
+  std::string v1(kReplayCheckpointMagic, 8);
+  io::AppendUint32LE(&v1, 1);
+  io::AppendUint32LE(&v1, io::Crc32c(body));
+  io::AppendUint64LE(&v1, body.size());
+  v1 += body;
+  auto old = DecodeReplayCheckpoint(v1);
+  ASSERT_TRUE(old.ok()) << old.status().ToString();
+  EXPECT_EQ(old->log_segment, 0u);
+  EXPECT_EQ(old->table.items.size(), 3u);
+  EXPECT_EQ(old->last_sequence.at("actor-0"), 12u);
+  // A version-2 header on a version-1 body is refused, not misread.
+  std::string wrong = v1;
+  wrong[8] = 2;
+  EXPECT_FALSE(DecodeReplayCheckpoint(wrong).ok());
 }
 
 }  // namespace

@@ -16,6 +16,7 @@
 #include "common/config/text_config.h"
 #include "common/io/atomic_file.h"
 #include "common/io/temp_dir.h"
+#include "common/net/curve_keys.h"
 #include "common/net/protocol.h"
 #include "replay/server/insert_log.h"
 #include "replay/server/replay_server.h"
@@ -846,6 +847,47 @@ TEST_F(ReplayServerTest, QueuedBytesStayWithinTheBudgetAndComeBackAfterTheBurst)
   }
   EXPECT_TRUE(WaitFor([&] { return server_->GetStats().queued_bytes() == 0; }))
       << server_->GetStats().queued_bytes() << " bytes still queued";
+}
+
+TEST_F(ReplayServerTest, UnderCurveAKeyTakesOnlyTheRolesItsAllowListEntryGrants) {
+  const std::string keys = dir_->File("keys");
+  auto server_keys = net::GenerateCurveKeyPair(), actor_keys = net::GenerateCurveKeyPair();
+  ASSERT_TRUE(server_keys.ok() && actor_keys.ok());
+  std::filesystem::create_directories(keys + "/clients");
+  ASSERT_TRUE(net::WriteCurveKeyFiles(keys, "server", *server_keys).ok());
+  ASSERT_TRUE(net::WriteCurveKeyFiles(keys + "/clients", "actor-0", *actor_keys).ok());
+  ASSERT_TRUE(io::WriteFileAtomically(keys + "/clients/actor-0.roles", "actor").ok());
+  config_.mutable_security()->set_server_key(keys + "/server.key");
+  config_.mutable_security()->set_authorized_clients(keys + "/clients");
+  ReplayServerOptions options;
+  options.context = &context_;
+  options.bind = "tcp://127.0.0.1:*";
+  auto server = ReplayServer::Create(config_, options);
+  ASSERT_TRUE(server.ok()) << server.status().ToString();
+  auto endpoint = (*server)->Start();
+  ASSERT_TRUE(endpoint.ok()) << endpoint.status().ToString();
+  net::SocketOptions curve;
+  curve.curve_server_key = server_keys->public_key;
+  curve.curve_public_key = actor_keys->public_key;
+  curve.curve_secret_key = actor_keys->secret_key;
+  auto connect = [&] {
+    auto socket = std::make_unique<net::Socket>(zmq::socket_type::dealer, curve, &context_);
+    EXPECT_TRUE(socket->Connect(*endpoint).ok());
+    return socket;
+  };
+  auto hello = [&](net::Socket& socket, proto::Role role, const std::string& id) {
+    EXPECT_TRUE(socket.Send(net::MakeHello(role, id, Spec(), (*server)->config_fingerprint())).ok());
+    std::optional<net::Received> r = socket.Receive(kReplyTimeout);
+    EXPECT_TRUE(r && r->message.has_hello_reply());
+    return r ? r->message.hello_reply() : proto::HelloReply();
+  };
+  auto as_learner = connect();
+  const proto::HelloReply refused = hello(*as_learner, proto::LEARNER, "learner");
+  EXPECT_FALSE(refused.accepted());
+  EXPECT_NE(refused.reason().find("may take the roles [actor], not learner"), std::string::npos) << refused.reason();
+  auto as_actor = connect();
+  EXPECT_TRUE(hello(*as_actor, proto::ACTOR, "actor-0").accepted());
+  ASSERT_TRUE((*server)->Stop().ok());
 }
 
 }  // namespace
