@@ -17,6 +17,7 @@
 #include "cli/command_registry.h"
 #include "common/config/service_config.h"
 #include "common/logging/logging.h"
+#include "common/malloc_tuning.h"
 #include "common/net/endpoint_file.h"
 #include "replay/server/replay_server.h"
 
@@ -61,6 +62,8 @@ std::string SpecText(const proto::EnvSpec& s) {
 }
 
 int RunReplay(const ReplayFlags& flags) {
+  // The replay holds messages, not GEMM buffers: give a burst's memory back.
+  TuneMallocForServing();
   auto loaded = config::LoadServiceConfig(flags.config_path);
   if (!loaded.ok()) {
     std::fprintf(stderr, "spirl replay: %s\n", loaded.status().ToString().c_str());
@@ -95,7 +98,11 @@ int RunReplay(const ReplayFlags& flags) {
   // Handlers before binding, so a signal during start-up still stops cleanly.
   std::signal(SIGINT, OnReplaySignal);
   std::signal(SIGTERM, OnReplaySignal);
+  // Two ZeroMQ I/O threads: one client's flood being read off its socket does not hold up
+  // another's message behind it.
+  static zmq::context_t* context = new zmq::context_t(2);  // outlives the server's sockets
   replay::ReplayServerOptions options;
+  options.context = context;
   options.bind = flags.bind;
   options.run_dir = flags.run_dir;
   options.session_idle_timeout = std::chrono::seconds(config.replay().session_idle_timeout_s());

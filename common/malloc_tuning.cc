@@ -14,6 +14,12 @@ bool TuneMallocForNumerics() {
   return applied;
 }
 
+bool TuneMallocForServing() {
+  const bool mmap_ok = mallopt(M_MMAP_THRESHOLD, 1 << 20) == 1;
+  const bool trim_ok = mallopt(M_TRIM_THRESHOLD, 8 << 20) == 1;
+  return mmap_ok && trim_ok;
+}
+
 // Applied before main() in every binary that links spirl_common's numerics, so no caller can
 // forget it; TuneMallocForNumerics() stays callable to make the dependency explicit.
 namespace {

@@ -456,6 +456,7 @@ void ReplayServer::ReceiveBurst() {
     // refused, it is dropped unparsed, so a flood of them costs little.
     ByteBudget::Reservation reservation;
     if (bytes > kSmallMessageBytes) {
+      large_bytes_since_trim_ += static_cast<int64_t>(bytes);
       // Large messages are inserts (or garbage): charged to the inserts' share.
       std::optional<ByteBudget::Reservation> r = insert_budget_.TryReserve(static_cast<int64_t>(bytes));
       if (!r) {
@@ -478,17 +479,16 @@ void ReplayServer::ReceiveBurst() {
 }
 
 void ReplayServer::MaybeTrimMemory(Clock::time_point now) {
-  // After a burst of large messages, give the freed heap back to the system (glibc keeps it
-  // otherwise), at most once a second and only once nothing is queued.
+  // After large messages, give the freed heap back to the system (glibc keeps it otherwise),
+  // at most once a second and only once little is queued.
   const int64_t used = insert_budget_.used() + sample_budget_.used();
-  peak_since_trim_ = std::max(peak_since_trim_, used);
-  if (peak_since_trim_ < (int64_t{16} << 20) || used > (int64_t{1} << 20) ||
+  if (large_bytes_since_trim_ == 0 || used > (int64_t{1} << 20) ||
       now - last_trim_ < std::chrono::seconds(1)) {
     return;
   }
   ::malloc_trim(0);
   last_trim_ = now;
-  peak_since_trim_ = 0;
+  large_bytes_since_trim_ = 0;
 }
 
 void ReplayServer::ExpireIdleSessions(Clock::time_point now) {

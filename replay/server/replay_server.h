@@ -239,7 +239,7 @@ class ReplayServer {
   std::atomic<uint64_t> log_sync_micros_{0};
   std::atomic<uint64_t> log_replayed_batches_{0};  // at start
   Clock::time_point last_trim_;                    // I/O thread
-  int64_t peak_since_trim_ = 0;                    // I/O thread
+  int64_t large_bytes_since_trim_ = 0;             // I/O thread: large messages received
 
   std::atomic<bool> stop_workers_{false};
   std::atomic<bool> stop_io_{false};
