@@ -10,7 +10,7 @@ PACKAGES=(
   libprotobuf-dev protobuf-compiler
   libspdlog-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  python3 python3-matplotlib python3-yaml
+  python3 python3-matplotlib python3-yaml python3-zmq python3-protobuf
 )
 # Off-screen rendering (`spirl render-blocks`): libEGL with Mesa's EGL and software GL,
 # loaded at run time (dlopen), so the build itself needs none of them.
