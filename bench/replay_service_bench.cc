@@ -2,6 +2,13 @@
 // rate limiter that never blocks, no checkpoints; server and client share this process:
 //   BM_ReplayInsertTcp/B: transitions/s stored by one actor-like client sending batches of B
 //     transitions with the protocol's credit window (8 unacked batches); items_per_second.
+//     In memory: no insert log, acks once stored.
+//   BM_ReplayInsertTcpDurable/B: the same with durable acks (the default): every batch in the
+//     insert log, fsync'd before its ack (group commit), in a temporary directory on the
+//     disk that holds /tmp; syncs_per_second and batches_per_sync say how the syncs were
+//     shared.
+//   BM_InsertLogAppendSync/B: the disk's own limit for that: one batch of B transitions
+//     appended and fsync'd per iteration (no grouping); sync_ms is the mean fsync.
 //   BM_ReplaySampleTcp/B/P: SampleBatch replies of B transitions per second to one
 //     learner-like client keeping P requests in flight; p50_us / p99_us are request -> reply
 //     latencies.
@@ -16,7 +23,9 @@
 
 #include "common/config/service_config.h"
 #include "common/config/text_config.h"
+#include "common/io/temp_dir.h"
 #include "common/net/protocol.h"
+#include "replay/server/insert_log.h"
 #include "replay/server/replay_server.h"
 
 namespace spirl::replay {
@@ -65,19 +74,30 @@ proto::Message MakeBatch(uint32_t count) {
 }
 
 struct Bench {
+  std::unique_ptr<io::TempDirectory> dir;  // durable: the checkpoint and the insert log
   std::unique_ptr<ReplayServer> server;
   std::unique_ptr<net::Socket> client;
 };
 
-// A server on tcp://127.0.0.1:* and a client that has said hello as `role`.
-Bench Connect(proto::Role role, const char* id) {
+// A server on tcp://127.0.0.1:* and a client that has said hello as `role`. `durable`: with
+// checkpoints (one an hour) and the insert log, in a temporary run directory.
+Bench Connect(proto::Role role, const char* id, bool durable = false) {
   spdlog::set_level(spdlog::level::warn);  // keep stdout for the JSON report
   Bench b;
   ReplayServerOptions options;
   options.bind = "tcp://127.0.0.1:*";
-  options.checkpoints = false;
+  options.checkpoints = durable;
   options.seed = 1;
-  auto server = ReplayServer::Create(BenchConfig(), options);
+  proto::ServiceConfig config = BenchConfig();
+  if (durable) {
+    auto dir = io::TempDirectory::Create("spirl_bench_replay_");
+    SPIRL_CHECK(dir.ok(), dir.status().ToString());
+    b.dir = std::make_unique<io::TempDirectory>(std::move(dir).value());
+    options.run_dir = b.dir->path();
+    config.mutable_replay()->set_checkpoint_every_s(3600);
+    config.mutable_replay()->set_durable_acks(true);
+  }
+  auto server = ReplayServer::Create(config, options);
   SPIRL_CHECK(server.ok(), server.status().ToString());
   b.server = std::move(server).value();
   auto endpoint = b.server->Start();
@@ -96,9 +116,10 @@ void ExpectAck(net::Socket& socket) {
               reply ? reply->message.DebugString() : std::string("no ack"));
 }
 
-void BM_ReplayInsertTcp(benchmark::State& state) {
+void InsertTcp(benchmark::State& state, bool durable) {
   const auto count = static_cast<uint32_t>(state.range(0));
-  Bench b = Connect(proto::ACTOR, "actor-0");
+  Bench b = Connect(proto::ACTOR, "actor-0", durable);
+  const auto start = std::chrono::steady_clock::now();
   proto::Message batch = MakeBatch(count);
   std::string bytes;
   uint64_t sequence = 0;
@@ -119,9 +140,45 @@ void BM_ReplayInsertTcp(benchmark::State& state) {
   }
   state.SetItemsProcessed(static_cast<int64_t>(state.iterations()) * count);
   state.SetBytesProcessed(static_cast<int64_t>(state.iterations()) * static_cast<int64_t>(bytes.size()));
-  state.counters["table_size"] = static_cast<double>(b.server->GetStats().size());
+  const proto::Stats stats = b.server->GetStats();
+  state.counters["table_size"] = static_cast<double>(stats.size());
+  if (durable) {
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    state.counters["syncs_per_second"] = static_cast<double>(stats.log_syncs()) / seconds;
+    state.counters["batches_per_sync"] =
+        static_cast<double>(state.iterations()) / std::max<double>(1.0, static_cast<double>(stats.log_syncs()));
+    state.counters["sync_ms"] = stats.mean_log_sync_ms();
+  }
+  b.server.reset();  // its final checkpoint goes to the temporary directory
 }
+
+void BM_ReplayInsertTcp(benchmark::State& state) { InsertTcp(state, /*durable=*/false); }
 BENCHMARK(BM_ReplayInsertTcp)->Arg(64)->Arg(256)->UseRealTime()->Unit(benchmark::kMicrosecond);
+
+void BM_ReplayInsertTcpDurable(benchmark::State& state) { InsertTcp(state, /*durable=*/true); }
+BENCHMARK(BM_ReplayInsertTcpDurable)->Arg(64)->Arg(256)->UseRealTime()->Unit(benchmark::kMicrosecond);
+
+void BM_InsertLogAppendSync(benchmark::State& state) {
+  const auto count = static_cast<int>(state.range(0));
+  auto dir = io::TempDirectory::Create("spirl_bench_log_");
+  SPIRL_CHECK(dir.ok(), dir.status().ToString());
+  auto log = InsertLog::Open(dir->File("replay"), 1);
+  SPIRL_CHECK(log.ok(), log.status().ToString());
+  LoggedBatch batch;
+  batch.client_id = "actor-0";
+  const auto record = std::make_shared<const std::string>(28 + 4 * (2 * kObsDim + kActionDim), 'x');
+  for (int i = 0; i < count; ++i) batch.transitions.push_back(record);
+  for (auto _ : state) {
+    ++batch.sequence;
+    SPIRL_CHECK((*log)->Append(batch).ok(), "append");
+    SPIRL_CHECK((*log)->Sync().ok(), "sync");
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations()) * count);
+  state.SetBytesProcessed(static_cast<int64_t>(state.iterations()) * count * static_cast<int64_t>(record->size()));
+  state.counters["sync_ms"] = static_cast<double>((*log)->sync_micros()) / 1000.0 /
+                              std::max<double>(1.0, static_cast<double>((*log)->syncs()));
+}
+BENCHMARK(BM_InsertLogAppendSync)->Arg(256)->UseRealTime()->Unit(benchmark::kMicrosecond);
 
 void BM_ReplaySampleTcp(benchmark::State& state) {
   const auto batch_size = static_cast<uint32_t>(state.range(0));

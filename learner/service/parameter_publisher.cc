@@ -62,11 +62,11 @@ void ParameterPublisher::Answer(const net::Received& r) {
     ++stats_.bad_requests;
     const std::string reason = !r.status.ok() ? r.status.message()
                                               : "expected snapshot_request, got " + net::BodyName(r.message);
-    (void)router_.Send(net::MakeError(reason), r.identity);
+    (void)router_.Send(net::MakeError(reason, "malformed"), r.identity);
     return;
   }
   if (version_ == 0) {
-    (void)router_.Send(net::MakeError("no snapshot yet"), r.identity);
+    (void)router_.Send(net::MakeError("no snapshot yet", "no_snapshot"), r.identity);
     return;
   }
   const bool newer = version_ > r.message.snapshot_request().have_version();
