@@ -91,6 +91,12 @@ Status RecordFileWriter::Sync() {
   return error_;
 }
 
+Status RecordFileWriter::SyncWritten() const {
+  if (fd_ < 0) return FailedPreconditionError(path_ + ": SyncWritten after Close");
+  if (::fdatasync(fd_) != 0) return ErrnoError("fdatasync", path_, errno);
+  return OkStatus();
+}
+
 Status RecordFileWriter::Close() {
   if (fd_ < 0) return FailedPreconditionError(path_ + ": Close called twice");
   Status status = Sync();

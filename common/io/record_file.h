@@ -33,6 +33,11 @@ class RecordFileWriter {
   Status Append(std::string_view payload);
   // Writes buffered records and fsyncs the file.
   Status Sync();
+  // Writes buffered records to the file (no sync).
+  Status Flush();
+  // fdatasyncs what Flush wrote. The one call another thread may make while this writer
+  // keeps appending (never while it closes); it leaves the writer's error state alone.
+  Status SyncWritten() const;
   // Sync() and close; later calls fail with FailedPrecondition.
   Status Close();
 
@@ -41,7 +46,6 @@ class RecordFileWriter {
 
  private:
   RecordFileWriter(std::string path, int fd) : path_(std::move(path)), fd_(fd) {}
-  Status Flush();
 
   std::string path_;
   int fd_ = -1;

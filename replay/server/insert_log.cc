@@ -218,6 +218,20 @@ Status InsertLog::Sync() {
   return OkStatus();
 }
 
+Status InsertLog::Write() {
+  appended_since_sync_ = 0;
+  return writer_->Flush();
+}
+
+Status InsertLog::SyncWritten() {
+  const auto start = std::chrono::steady_clock::now();
+  SPIRL_RETURN_IF_ERROR(writer_->SyncWritten());
+  sync_micros_ += static_cast<uint64_t>(
+      std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now() - start).count());
+  ++syncs_;
+  return OkStatus();
+}
+
 StatusOr<uint64_t> InsertLog::Rotate() {
   SPIRL_RETURN_IF_ERROR(writer_->Close());
   appended_since_sync_ = 0;

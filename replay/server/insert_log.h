@@ -8,9 +8,12 @@
 // (the insert worker acks them all after it). Rotate starts segment N+1, so a checkpoint
 // taken at that moment holds every batch of the segments before N+1, and once that
 // checkpoint is on disk DeleteInsertLogSegmentsBefore(dir, N+1) drops them.
-// Threading: an InsertLog is used by one thread (the insert worker); the free functions
-// touch only files and may run on any thread.
+// Threading: an InsertLog is used by one thread (the insert worker), except SyncWritten,
+// which one other thread (the replay's committer) may call while the owner keeps appending
+// and writing, but never during Rotate. The free functions touch only files and may run on
+// any thread.
 
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -75,14 +78,19 @@ class InsertLog {
   Status Append(const LoggedBatch& batch);
   // Writes what is buffered and fsyncs the segment: every batch appended so far is on disk.
   Status Sync();
+  // The two halves of Sync, for a sync on another thread while the owner goes on appending:
+  // Write hands what is buffered to the file (owner thread); SyncWritten makes what was
+  // written durable (any one thread) and counts the sync.
+  Status Write();
+  Status SyncWritten();
   // Syncs and closes the current segment and starts the next; returns its number.
   StatusOr<uint64_t> Rotate();
 
   uint64_t segment() const { return segment_; }
-  uint64_t syncs() const { return syncs_; }
+  uint64_t syncs() const { return syncs_.load(); }
   uint64_t appended_since_sync() const { return appended_since_sync_; }
-  // Cumulative time spent in Sync (microseconds), for stats and benchmarks.
-  uint64_t sync_micros() const { return sync_micros_; }
+  // Cumulative time spent in syncs (microseconds), for stats and benchmarks.
+  uint64_t sync_micros() const { return sync_micros_.load(); }
 
  private:
   InsertLog(std::string dir, uint64_t segment, std::unique_ptr<io::RecordFileWriter> writer)
@@ -92,7 +100,8 @@ class InsertLog {
   uint64_t segment_;
   std::unique_ptr<io::RecordFileWriter> writer_;
   std::string scratch_;  // the record being encoded, reused
-  uint64_t syncs_ = 0, appended_since_sync_ = 0, sync_micros_ = 0;
+  uint64_t appended_since_sync_ = 0;
+  std::atomic<uint64_t> syncs_{0}, sync_micros_{0};
 };
 
 }  // namespace spirl::replay

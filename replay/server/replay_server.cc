@@ -293,6 +293,8 @@ StatusOr<std::string> ReplayServer::Start() {
   insert_push_ = std::make_unique<net::Socket>(zmq::socket_type::push, inproc, context_);
   sample_push_ = std::make_unique<net::Socket>(zmq::socket_type::push, inproc, context_);
   SPIRL_RETURN_IF_ERROR(insert_push_->Connect(replies_endpoint_));
+  commit_push_ = std::make_unique<net::Socket>(zmq::socket_type::push, inproc, context_);
+  SPIRL_RETURN_IF_ERROR(commit_push_->Connect(replies_endpoint_));
   SPIRL_RETURN_IF_ERROR(sample_push_->Connect(replies_endpoint_));
 
   if (options_.checkpoints && config_.replay().durable_acks()) {
@@ -304,6 +306,7 @@ StatusOr<std::string> ReplayServer::Start() {
   last_trim_ = Clock::now();
   next_checkpoint_ = Clock::now() + std::chrono::seconds(config_.replay().checkpoint_every_s());
   if (options_.checkpoints) checkpoint_thread_ = std::thread([this] { CheckpointLoop(); });
+  if (log_) commit_thread_ = std::thread([this] { CommitLoop(); });
   insert_thread_ = std::thread([this] { InsertLoop(); });
   sample_thread_ = std::thread([this] { SampleLoop(); });
   io_thread_ = std::thread([this] { IoLoop(); });
@@ -327,6 +330,14 @@ Status ReplayServer::Stop() {
   table_->Close();
   insert_thread_.join();
   sample_thread_.join();
+  if (commit_thread_.joinable()) {
+    {
+      std::lock_guard<std::mutex> lock(commit_mu_);
+      stop_committer_ = true;
+    }
+    commit_cv_.notify_all();
+    commit_thread_.join();
+  }
   if (options_.checkpoints) {
     checkpoint_queue_.Close();
     checkpoint_thread_.join();
@@ -340,6 +351,7 @@ Status ReplayServer::Stop() {
   stop_io_ = true;
   io_thread_.join();
   insert_push_.reset();
+  commit_push_.reset();
   sample_push_.reset();
   replies_.reset();
   router_.reset();
@@ -758,10 +770,13 @@ void ReplayServer::InsertLoop() {
     const auto wait = held_.empty() ? kWorkerSlice : std::chrono::milliseconds(0);
     std::optional<Request> request = insert_queue_.Pop(Clock::now() + wait);
     if (request) HandleInsert(*request);
-    if (!held_.empty() && (!request || held_.size() >= kMaxHeldReplies)) CommitHeldReplies();
+    // Hand the stored batches to the committer whenever it is free (its sync then overlaps
+    // the next batches' storing), else once the queue runs dry or enough have gathered.
+    if (!held_.empty() && (!request || held_.size() >= kMaxHeldReplies || CommitterIdle())) CommitHeldReplies();
     MaybeCheckpoint(false);
   }
   CommitHeldReplies();  // what was stored before the stop
+  WaitCommitterIdle();
 }
 
 void ReplayServer::Hold(Request& request, proto::Message reply) {
@@ -769,30 +784,92 @@ void ReplayServer::Hold(Request& request, proto::Message reply) {
                             std::move(request.slot)});
 }
 
+Status ReplayServer::LogError() const {
+  if (!log_error_.ok()) return log_error_;
+  std::lock_guard<std::mutex> lock(commit_mu_);
+  return commit_error_;
+}
+
 void ReplayServer::CommitHeldReplies() {
   if (held_.empty()) return;
-  if (log_ && log_error_.ok()) {
-    log_error_ = log_->Sync();
-    if (log_error_.ok()) {
+  if (!log_) {  // acks mean "in memory": send them now
+    for (HeldReply& held : held_) {
+      held.slot.Release();
+      held.bytes.Release();
+      SendReply(*insert_push_, held.identity, held.message);
+    }
+    held_.clear();
+    return;
+  }
+  if (log_error_.ok()) {
+    log_error_ = log_->Write();  // the committer's fdatasync makes it durable
+    if (!log_error_.ok()) spdlog::error("the insert log failed; refusing inserts from now on: {}", log_error_.ToString());
+  }
+  if (!log_error_.ok()) {
+    for (HeldReply& held : held_) {
+      if (held.message.has_insert_ack() && !held.message.insert_ack().duplicate()) {
+        // Stored in memory but not durably: no ack (the client keeps the batch).
+        held.message = net::MakeError("the replay's insert log failed: " + log_error_.message(), "internal",
+                                      held.message.insert_ack().sequence());
+      }
+    }
+  }
+  {
+    std::lock_guard<std::mutex> lock(commit_mu_);
+    for (HeldReply& held : held_) commit_queue_.push_back(std::move(held));
+  }
+  commit_cv_.notify_all();
+  held_.clear();
+}
+
+bool ReplayServer::CommitterIdle() const {
+  if (!log_) return true;
+  std::lock_guard<std::mutex> lock(commit_mu_);
+  return commit_queue_.empty() && !committing_;
+}
+
+void ReplayServer::WaitCommitterIdle() {
+  std::unique_lock<std::mutex> lock(commit_mu_);
+  commit_cv_.wait(lock, [&] { return commit_queue_.empty() && !committing_; });
+}
+
+void ReplayServer::CommitLoop() {
+  while (true) {
+    std::vector<HeldReply> group;
+    Status error;
+    {
+      std::unique_lock<std::mutex> lock(commit_mu_);
+      commit_cv_.wait(lock, [&] { return stop_committer_ || !commit_queue_.empty(); });
+      if (commit_queue_.empty()) return;  // stopping, and nothing left
+      group.swap(commit_queue_);
+      committing_ = true;
+      error = commit_error_;
+    }
+    // One sync for every batch written so far: this group's, and any the worker wrote since.
+    if (error.ok()) {
+      error = log_->SyncWritten();
       log_syncs_.store(log_->syncs());
       log_sync_micros_.store(log_->sync_micros());
-    } else {
-      spdlog::error("the insert log failed; refusing inserts from now on: {}", log_error_.ToString());
+      if (!error.ok()) spdlog::error("the insert log failed; refusing inserts from now on: {}", error.ToString());
     }
-  }
-  for (HeldReply& held : held_) {
-    if (!log_error_.ok() && held.message.has_insert_ack() && !held.message.insert_ack().duplicate()) {
-      // Stored in memory but not durably: no ack (the client keeps the batch).
-      held.message = net::MakeError("the replay's insert log failed: " + log_error_.message(), "internal",
-                                    held.message.insert_ack().sequence());
+    for (HeldReply& held : group) {
+      if (!error.ok() && held.message.has_insert_ack() && !held.message.insert_ack().duplicate()) {
+        held.message = net::MakeError("the replay's insert log failed: " + error.message(), "internal",
+                                      held.message.insert_ack().sequence());
+      }
+      // The window and the bytes come back before the reply leaves, so a client answered at
+      // once may send its next batch without being refused.
+      held.slot.Release();
+      held.bytes.Release();
+      SendReply(*commit_push_, held.identity, held.message);
     }
-    // The window and the bytes come back before the reply leaves, so a client answered at
-    // once may send its next batch without being refused.
-    held.slot.Release();
-    held.bytes.Release();
-    SendReply(*insert_push_, held.identity, held.message);
+    {
+      std::lock_guard<std::mutex> lock(commit_mu_);
+      if (!error.ok() && commit_error_.ok()) commit_error_ = error;
+      committing_ = false;
+    }
+    commit_cv_.notify_all();
   }
-  held_.clear();
 }
 
 void ReplayServer::HandleInsert(Request& request) {
@@ -806,10 +883,10 @@ void ReplayServer::HandleInsert(Request& request) {
     auto it = last_sequence_.find(request.client_id);
     if (it != last_sequence_.end()) last = it->second;
   }
-  if (!log_error_.ok()) {
+  if (const Status failed = LogError(); !failed.ok()) {
     CountRejected("internal", "insert " + std::to_string(batch.sequence()) + " from '" + request.client_id +
                                   "': the insert log failed");
-    Hold(request, net::MakeError("the replay's insert log failed: " + log_error_.message(), "internal",
+    Hold(request, net::MakeError("the replay's insert log failed: " + failed.message(), "internal",
                                  batch.sequence()));
     return;
   }
@@ -890,6 +967,7 @@ void ReplayServer::MaybeCheckpoint(bool force) {
   const TableStats stats = table_->stats();
   if (!force && stats.inserts == checkpointed_inserts_ && stats.samples == checkpointed_samples_) return;
   CommitHeldReplies();
+  WaitCommitterIdle();  // no sync in flight while the segment changes
   ReplayCheckpoint checkpoint = TakeCheckpoint();
   if (log_ && log_error_.ok()) {
     // Every batch logged so far is in this checkpoint; the log goes on in a new segment.

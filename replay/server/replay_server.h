@@ -24,6 +24,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -162,6 +163,12 @@ class ReplayServer {
   void HandleInsert(Request& request);
   void Hold(Request& request, proto::Message reply);
   void CommitHeldReplies();
+  void WaitCommitterIdle();
+  bool CommitterIdle() const;
+  Status LogError() const;
+
+  // Committer thread.
+  void CommitLoop();
   void MaybeCheckpoint(bool force);
   ReplayCheckpoint TakeCheckpoint() const;
 
@@ -210,7 +217,18 @@ class ReplayServer {
   std::unique_ptr<InsertLog> log_;  // null without durable_acks or checkpoints
   Status log_error_;                // sticky: the log failed, inserts are refused
   uint64_t restored_log_segment_ = 0;  // highest segment found at start
-  std::vector<HeldReply> held_;     // replies waiting for the log's sync
+  std::vector<HeldReply> held_;     // replies of batches stored since the last commit
+
+  // The committer thread syncs the insert log for groups of held replies and then sends
+  // them, while the insert worker goes on storing the next batches (group commit, pipelined).
+  // Guards the fields below (commit_cv_ signals work and idleness).
+  mutable std::mutex commit_mu_;
+  std::condition_variable commit_cv_;
+  std::vector<HeldReply> commit_queue_;  // written to the log, waiting for its sync
+  bool committing_ = false;              // a group is being synced
+  bool stop_committer_ = false;
+  Status commit_error_;                  // a failed sync: inserts are refused from then on
+  std::unique_ptr<net::Socket> commit_push_;  // committer thread
   std::vector<Key> pending_keys_;  // keys of the batch being stored (not yet acked)
   Clock::time_point next_checkpoint_;
   int64_t checkpointed_inserts_ = -1, checkpointed_samples_ = -1;
@@ -246,7 +264,7 @@ class ReplayServer {
   bool started_ = false;
   bool stopped_ = false;
   Status stop_status_;
-  std::thread io_thread_, insert_thread_, sample_thread_, checkpoint_thread_;
+  std::thread io_thread_, insert_thread_, sample_thread_, checkpoint_thread_, commit_thread_;
 };
 
 }  // namespace spirl::replay
