@@ -1,4 +1,7 @@
 # One test binary per library folder; every *_test.cc in a folder joins its binary.
+# Tests in a folder listed in SPIRL_SERIAL_TEST_FOLDERS
+# run alone (RUN_SERIAL): they time round trips or sample memory under load.
+set(SPIRL_SERIAL_TEST_FOLDERS stress)
 function(spirl_test_binary name folder)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*_test.cc)
   if(NOT sources)
@@ -8,7 +11,11 @@ function(spirl_test_binary name folder)
   target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest_main GTest::gmock)
   target_compile_definitions(${name} PRIVATE SPIRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                              SPIRL_BINARY="$<TARGET_FILE:spirl>")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${folder})
+  if(folder IN_LIST SPIRL_SERIAL_TEST_FOLDERS)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${folder} RUN_SERIAL TRUE)
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${folder})
+  endif()
 endfunction()
 
 spirl_test_binary(spirl_common_tests common spirl_common)
@@ -16,6 +23,8 @@ spirl_test_binary(spirl_actor_tests actor spirl_actor)
 spirl_test_binary(spirl_replay_tests replay spirl_replay)
 spirl_test_binary(spirl_learner_tests learner spirl_learner)
 spirl_test_binary(spirl_integration_tests integration spirl_learner)
+# Real replay processes under SIGKILL and hostile load, each test alone on the machine.
+spirl_test_binary(spirl_stress_tests stress spirl_learner)
 
 # libFuzzer targets (-DSPIRL_FUZZ=ON with clang): tests/fuzz/*_fuzzer.cc, corpus in tests/fuzz/corpus.
 if(SPIRL_FUZZ)
