@@ -48,6 +48,15 @@ class FakeReplay {
     });
   }
   void SetSilent(bool silent) { Locked([&] { silent_ = silent; }); }
+  // The next `n` inserts are refused for load (Error code `code`, e.g. "over_budget"), as
+  // the real replay does when its byte budget or a window is full: not stored.
+  void RefuseInsertsForLoad(int n, std::string code) {
+    Locked([&] {
+      load_refusals_ = n;
+      load_code_ = std::move(code);
+    });
+  }
+  int load_refusals_left_locked() const { return load_refusals_; }
   // A restart from an older checkpoint: new instance, clients must say hello again, and
   // only sequences <= last survive.
   void Restart(uint64_t last) {
@@ -146,7 +155,10 @@ class FakeReplay {
           ++stats_requests_;
         } else if (m.has_insert()) {
           const proto::InsertBatch& b = m.insert();
-          if (!hello_done_.count(r->identity)) {
+          if (load_refusals_ > 0) {
+            --load_refusals_;
+            reply = net::MakeError("full; retry later", load_code_, b.sequence());
+          } else if (!hello_done_.count(r->identity)) {
             reply = net::MakeError("hello first");
           } else if (b.sequence() <= last_) {
             ++duplicates_;
@@ -183,6 +195,8 @@ class FakeReplay {
   uint64_t last_ = 0, acked_ = 0, max_outstanding_ = 0, duplicates_ = 0;
   int hellos_ = 0, restarts_ = 0, stats_requests_ = 0;
   bool withhold_ = false, release_ = false, silent_ = false;
+  int load_refusals_ = 0;
+  std::string load_code_;
   std::set<std::string> hello_done_;
   std::vector<std::pair<uint64_t, float>> stored_;  // (sequence, marker = reward[0])
   std::vector<proto::InsertBatch> batches_;         // the stored batches themselves

@@ -218,6 +218,22 @@ TEST(ReplayWriterTest, ReconnectsAndResendsWhenTheReplayStopsAnswering) {
   EXPECT_EQ(replay.stored()[0].first, 1u);
 }
 
+TEST(ReplayWriterTest, ABatchRefusedForLoadIsResentNotFatal) {
+  FakeReplay replay;
+  auto writer = ReplayWriter::Create(Options(replay)).value();
+  ASSERT_TRUE(writer->Connect(kDeadline).ok());
+  replay.RefuseInsertsForLoad(2, "over_budget");
+  ASSERT_TRUE(writer->Enqueue(Batch(0)).ok());
+  ASSERT_TRUE(writer->Enqueue(Batch(1)).ok());
+  ASSERT_TRUE(PumpUntil(*writer, [&] { return writer->pending() == 0; }));
+  EXPECT_TRUE(writer->connected());  // not failed: a load refusal is not a verdict on the data
+  const auto stored = replay.stored();
+  ASSERT_EQ(stored.size(), 2u);  // both, once each, in order
+  EXPECT_EQ(stored[0].first, 1u);
+  EXPECT_EQ(stored[1].first, 2u);
+  EXPECT_GE(writer->stats().handshakes, 2u);
+}
+
 TEST(ReplayWriterTest, SlowAcksFromALiveReplayDoNotCauseAReconnect) {
   FakeReplay replay;
   auto writer = ReplayWriter::Create(Options(replay)).value();  // reply timeout 200 ms

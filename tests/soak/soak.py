@@ -10,8 +10,8 @@ Stats (`spirl stats`). At the end it stops the cluster with SIGINT and checks:
     the middle of its life) + RSS_SLACK_MIB (the replay once its table is full);
   - transitions: an actor kill loses at most the killed actor's unacknowledged window (its
     acknowledged sequence survives: the restart continues right after it); a replay kill
-    loses at most what was acknowledged after its last checkpoint (checkpoint_every_s x the
-    insert rate) and the actors' resend windows recover it (losses they log are counted);
+    loses no acknowledged transition (acks are durable: the replay's insert log), so the
+    actors log no loss at all;
   - policy versions keep increasing, across the learner's restart too.
 Writes <run_dir>/soak_samples.csv, <run_dir>/soak_kills.csv and <run_dir>/soak_summary.json,
 prints the summary, and exits 1 when a check fails.
@@ -404,10 +404,11 @@ def analyse(samples, kills, failures, final_live, final_rss, final_stats, insert
         replay_kills.append({"t_s": k["t_s"], "inserted_before": k["replay_inserted_before"],
                              "checkpointed_before": k["replay_checkpoint_inserts_before"],
                              "acked_after_checkpoint": at_risk, "first_inserted_after_restart": restored})
-    bound = int(CHECKPOINT_EVERY_S * mean_rate * 1.5 + 32 * credits * ACTORS)
+    # Acks are durable (the replay's insert log): a replay kill loses nothing acknowledged.
+    bound = 0
     if lost_logged > bound:
-        failures.append(f"actors logged {lost_logged} transitions lost by the replay, beyond the checkpoint bound "
-                        f"{bound}")
+        failures.append(f"actors logged {lost_logged} acknowledged transitions lost by the replay; durable acks "
+                        f"allow none")
     final_inserted = final_stats.get("inserted_transitions") if final_stats else None
     if final_inserted is not None:
         final_inserted = int(final_inserted)
