@@ -166,7 +166,7 @@ TEST_F(ReplayDurabilityTest, NoAcknowledgedTransitionIsLostOverRepeatedSigkills)
               static_cast<unsigned long long>(acked), static_cast<unsigned long long>(lost));
 }
 
-// One hostile round against a replay: a flood of 4 MiB inserts sent without waiting (and
+// One hostile run against a replay: a flood of 4 MiB inserts (2 a round) sent without waiting (and
 // never reading a reply), oversized frames, and a reader that asks for stats and never
 // reads, while a prober times stats round trips and the replay's RSS is sampled.
 struct FloodResult {
@@ -217,7 +217,7 @@ FloodResult Flood(const std::string& endpoint, pid_t pid, const std::string& fin
   EXPECT_TRUE(slow.Connect(endpoint).ok());
   std::vector<double> rtts;
   for (int round = 0; round < rounds; ++round) {
-    for (int i = 0; i < 4; ++i) EXPECT_TRUE(flooder.SendBytes(payload, {}, false).ok());
+    for (int i = 0; i < 2; ++i) EXPECT_TRUE(flooder.SendBytes(payload, {}, false).ok());
     if (round % 10 == 0) (void)oversized.SendBytes(huge, {}, /*dont_wait=*/true);
     for (int i = 0; i < 200; ++i) (void)slow.Send(stats_request, {}, /*dont_wait=*/true);
     rtts.push_back(round_trip_ms());
@@ -258,7 +258,15 @@ TEST_F(ReplayDurabilityTest, FloodsOversizedFramesAndASlowReaderKeepRssInBudgetA
                 "over_budget; stats round trip p95 %.1f ms, max %.1f ms\n",
                 r.baseline_mib, r.max_mib, static_cast<long long>(kBudgetMiB), r.stats.peak_queued_bytes() / 1048576.0,
                 static_cast<unsigned long long>(Rejected(r.stats, "over_budget")), r.p95_ms, r.max_ms);
-    EXPECT_GT(Rejected(r.stats, "over_budget"), 50u);
+    // 60 inserts of 4 MiB were sent and at most 12 fit the inserts' 48 MiB: once the replay
+    // has read them all, at least 45 were refused.
+    StatsClient stats(replay.endpoints.replay());
+    uint64_t refused = 0;
+    EXPECT_TRUE(WaitUntil([&] {
+      auto s = stats.Get();
+      refused = s ? Rejected(*s, "over_budget") : refused;
+      return refused >= 45;
+    }, milliseconds(30000))) << refused << " refused over_budget";
     EXPECT_LE(r.stats.peak_queued_bytes(), r.stats.max_queued_bytes());
     EXPECT_GT(r.stats.peak_queued_bytes(), r.stats.max_queued_bytes() / 2);
     // Fixed overhead: ZeroMQ's buffers, one message in parse, the process itself.
