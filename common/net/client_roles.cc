@@ -12,11 +12,16 @@ namespace spirl::net {
 
 std::string RoleWord(proto::Role role) {
   switch (role) {
-    case proto::ACTOR: return "actor";
-    case proto::LEARNER: return "learner";
-    case proto::EVALUATOR: return "evaluator";
-    case proto::OBSERVER: return "observer";
-    default: return "unknown";
+    case proto::ACTOR:
+      return "actor";
+    case proto::LEARNER:
+      return "learner";
+    case proto::EVALUATOR:
+      return "evaluator";
+    case proto::OBSERVER:
+      return "observer";
+    default:
+      return "unknown";
   }
 }
 
@@ -35,15 +40,19 @@ StatusOr<std::set<proto::Role>> ParseRoles(const std::string& text) {
         known = true;
       }
     }
-    if (!known) return InvalidArgumentError("unknown role '" + word + "' (actor, learner, evaluator, observer)");
+    if (!known)
+      return InvalidArgumentError("unknown role '" + word +
+                                  "' (actor, learner, evaluator, observer)");
   }
-  if (roles.empty()) return InvalidArgumentError("no role listed (actor, learner, evaluator, observer)");
+  if (roles.empty())
+    return InvalidArgumentError("no role listed (actor, learner, evaluator, observer)");
   return roles;
 }
 
 StatusOr<ClientRoles> ClientRoles::Load(const std::string& dir) {
   std::error_code ec;
-  if (!std::filesystem::is_directory(dir, ec)) return NotFoundError("no authorized-clients directory " + dir);
+  if (!std::filesystem::is_directory(dir, ec))
+    return NotFoundError("no authorized-clients directory " + dir);
   ClientRoles result;
   result.enforced_ = true;
   for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
@@ -78,7 +87,8 @@ Status ClientRoles::Check(const std::string& key, proto::Role role) const {
   if (c.any_role || c.roles.count(role) > 0) return OkStatus();
   std::string roles;
   for (proto::Role r : c.roles) roles += (roles.empty() ? "" : ",") + RoleWord(r);
-  return FailedPreconditionError("key '" + c.name + "' may take the roles [" + roles + "], not " + RoleWord(role));
+  return FailedPreconditionError("key '" + c.name + "' may take the roles [" + roles + "], not " +
+                                 RoleWord(role));
 }
 
 }  // namespace spirl::net

@@ -16,9 +16,9 @@
 namespace spirl::net {
 
 struct AuthorizedClient {
-  std::string name;            // NAME of NAME.pub
-  bool any_role = true;        // no NAME.roles file
-  std::set<proto::Role> roles; // when !any_role
+  std::string name;             // NAME of NAME.pub
+  bool any_role = true;         // no NAME.roles file
+  std::set<proto::Role> roles;  // when !any_role
 };
 
 class ClientRoles {

@@ -1,9 +1,8 @@
 #include "replay/server/insert_log.h"
 
 #include <fcntl.h>
-#include <unistd.h>
-
 #include <spdlog/spdlog.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <charconv>
@@ -59,8 +58,8 @@ StatusOr<LoggedBatch> DecodeLoggedBatch(std::string_view bytes) {
   size_t pos = 0;
   auto take = [&](size_t n, const char* what) -> Status {
     if (bytes.size() - pos < n) {
-      return DataLossError("insert log record of " + std::to_string(bytes.size()) + " bytes ends before its " +
-                           what + " at byte " + std::to_string(pos));
+      return DataLossError("insert log record of " + std::to_string(bytes.size()) +
+                           " bytes ends before its " + what + " at byte " + std::to_string(pos));
     }
     return OkStatus();
   };
@@ -91,13 +90,15 @@ StatusOr<LoggedBatch> DecodeLoggedBatch(std::string_view bytes) {
     pos += n;
   }
   if (pos != bytes.size()) {
-    return DataLossError("insert log record has " + std::to_string(bytes.size() - pos) + " trailing bytes");
+    return DataLossError("insert log record has " + std::to_string(bytes.size() - pos) +
+                         " trailing bytes");
   }
   return b;
 }
 
 std::string InsertLogSegmentPath(const std::string& dir, uint64_t segment) {
-  return (std::filesystem::path(dir) / (kSegmentPrefix + std::to_string(segment) + kSegmentSuffix)).string();
+  return (std::filesystem::path(dir) / (kSegmentPrefix + std::to_string(segment) + kSegmentSuffix))
+      .string();
 }
 
 std::vector<uint64_t> ListInsertLogSegments(const std::string& dir) {
@@ -107,13 +108,16 @@ std::vector<uint64_t> ListInsertLogSegments(const std::string& dir) {
   const std::string_view prefix = kSegmentPrefix, suffix = kSegmentSuffix;
   for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
     const std::string name = entry.path().filename().string();
-    if (name.size() <= prefix.size() + suffix.size() || !name.starts_with(prefix) || !name.ends_with(suffix)) {
+    if (name.size() <= prefix.size() + suffix.size() || !name.starts_with(prefix) ||
+        !name.ends_with(suffix)) {
       continue;
     }
-    const std::string_view digits = std::string_view(name).substr(prefix.size(), name.size() - prefix.size() - suffix.size());
+    const std::string_view digits =
+        std::string_view(name).substr(prefix.size(), name.size() - prefix.size() - suffix.size());
     uint64_t n = 0;
     const auto [end, error] = std::from_chars(digits.data(), digits.data() + digits.size(), n);
-    if (error == std::errc() && end == digits.data() + digits.size() && n > 0) segments.push_back(n);
+    if (error == std::errc() && end == digits.data() + digits.size() && n > 0)
+      segments.push_back(n);
   }
   std::sort(segments.begin(), segments.end());
   return segments;
@@ -129,7 +133,8 @@ StatusOr<InsertLogReplay> ReplayInsertLog(const std::string& dir, uint64_t from_
     const bool newest = i + 1 == segments.size();
     const std::string path = InsertLogSegmentPath(dir, segments[i]);
     ++summary.segments;
-    StatusOr<std::unique_ptr<io::RecordFileReader>> reader = io::RecordFileReader::Open(path, kInsertLogMagic);
+    StatusOr<std::unique_ptr<io::RecordFileReader>> reader =
+        io::RecordFileReader::Open(path, kInsertLogMagic);
     uint64_t cut = 0;  // where a torn newest segment is cut (0: intact)
     bool torn = false;
     if (!reader.ok()) {
@@ -168,9 +173,11 @@ StatusOr<InsertLogReplay> ReplayInsertLog(const std::string& dir, uint64_t from_
         std::filesystem::resize_file(path, cut, ec);
       }
       if (ec) return io::ErrnoError(cut == 0 ? "remove" : "truncate", path, ec.value());
-      spdlog::warn("insert log {} ended in a torn record (a crash mid-append, never acknowledged): cut {} bytes at "
-                   "byte {}",
-                   path, size - std::min(size, cut), cut);
+      spdlog::warn(
+          "insert log {} ended in a torn record (a crash mid-append, never acknowledged): cut {} "
+          "bytes at "
+          "byte {}",
+          path, size - std::min(size, cut), cut);
     }
   }
   return summary;
@@ -193,8 +200,9 @@ StatusOr<std::unique_ptr<InsertLog>> InsertLog::Open(const std::string& dir, uin
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) return io::ErrnoError("create directory", dir, ec.value());
-  SPIRL_ASSIGN_OR_RETURN(std::unique_ptr<io::RecordFileWriter> writer,
-                         io::RecordFileWriter::Create(InsertLogSegmentPath(dir, segment), kInsertLogMagic));
+  SPIRL_ASSIGN_OR_RETURN(
+      std::unique_ptr<io::RecordFileWriter> writer,
+      io::RecordFileWriter::Create(InsertLogSegmentPath(dir, segment), kInsertLogMagic));
   SPIRL_RETURN_IF_ERROR(writer->Sync());  // the magic on disk: a segment is never empty
   SPIRL_RETURN_IF_ERROR(SyncDirectory(dir));
   return std::unique_ptr<InsertLog>(new InsertLog(dir, segment, std::move(writer)));
@@ -211,8 +219,9 @@ Status InsertLog::Sync() {
   if (appended_since_sync_ == 0) return OkStatus();
   const auto start = std::chrono::steady_clock::now();
   SPIRL_RETURN_IF_ERROR(writer_->Sync());
-  sync_micros_ += static_cast<uint64_t>(
-      std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now() - start).count());
+  sync_micros_ += static_cast<uint64_t>(std::chrono::duration_cast<std::chrono::microseconds>(
+                                            std::chrono::steady_clock::now() - start)
+                                            .count());
   ++syncs_;
   appended_since_sync_ = 0;
   return OkStatus();
@@ -226,8 +235,9 @@ Status InsertLog::Write() {
 Status InsertLog::SyncWritten() {
   const auto start = std::chrono::steady_clock::now();
   SPIRL_RETURN_IF_ERROR(writer_->SyncWritten());
-  sync_micros_ += static_cast<uint64_t>(
-      std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now() - start).count());
+  sync_micros_ += static_cast<uint64_t>(std::chrono::duration_cast<std::chrono::microseconds>(
+                                            std::chrono::steady_clock::now() - start)
+                                            .count());
   ++syncs_;
   return OkStatus();
 }
@@ -235,8 +245,8 @@ Status InsertLog::SyncWritten() {
 StatusOr<uint64_t> InsertLog::Rotate() {
   SPIRL_RETURN_IF_ERROR(writer_->Close());
   appended_since_sync_ = 0;
-  SPIRL_ASSIGN_OR_RETURN(writer_, io::RecordFileWriter::Create(InsertLogSegmentPath(dir_, segment_ + 1),
-                                                               kInsertLogMagic));
+  SPIRL_ASSIGN_OR_RETURN(writer_, io::RecordFileWriter::Create(
+                                      InsertLogSegmentPath(dir_, segment_ + 1), kInsertLogMagic));
   SPIRL_RETURN_IF_ERROR(writer_->Sync());
   SPIRL_RETURN_IF_ERROR(SyncDirectory(dir_));
   return ++segment_;

@@ -32,7 +32,7 @@ inline constexpr char kInsertLogMagic[] = "SPIRLWL1";
 struct LoggedBatch {
   std::string client_id;
   uint64_t sequence = 0;
-  uint64_t env_steps = 0;              // low-level steps of all its transitions
+  uint64_t env_steps = 0;  // low-level steps of all its transitions
   uint64_t newest_policy_version = 0;
   std::vector<std::shared_ptr<const std::string>> transitions;  // transition records
 };
@@ -48,10 +48,10 @@ std::string InsertLogSegmentPath(const std::string& dir, uint64_t segment);
 std::vector<uint64_t> ListInsertLogSegments(const std::string& dir);
 
 struct InsertLogReplay {
-  uint64_t segments = 0;        // segment files read
-  uint64_t batches = 0;         // records handed to the visitor
-  uint64_t torn_tail_bytes = 0; // bytes cut off the newest segment (a crash mid-append)
-  uint64_t last_segment = 0;    // highest segment number seen (0: none)
+  uint64_t segments = 0;         // segment files read
+  uint64_t batches = 0;          // records handed to the visitor
+  uint64_t torn_tail_bytes = 0;  // bytes cut off the newest segment (a crash mid-append)
+  uint64_t last_segment = 0;     // highest segment number seen (0: none)
 };
 
 // Reads every batch of the segments numbered >= `from_segment`, oldest first, and hands each

@@ -644,7 +644,7 @@ void ReplayServer::HandleMessage(net::Received& received, ByteBudget::Reservatio
   if (!slot) {
     RefuseRequest(identity, message, "over_credit",
                   insert ? "'" + who.client_id + "' has " + std::to_string(who.inserts.limit()) +
-                               " insert batches unacknowledged already (its credits)"
+                               " insert batches unacknowledged already (twice its credits)"
                          : "'" + who.client_id + "' has " + std::to_string(who.samples.limit()) +
                                " sample requests pending already (replay.max_pending_samples)");
     return;
@@ -744,7 +744,10 @@ void ReplayServer::HandleHello(const std::string& identity, const std::string& u
   session.client_id = hello.client_id();
   session.role = hello.role();
   session.last_seen = Clock::now();
-  session.inserts = RequestSlots(static_cast<int>(config_.replay().credits()));
+  // Twice the credit window: acks of batches sent before a re-handshake on this connection
+  // (or before a restart of an actor with the same routing id) can arrive after it, and a
+  // client that counts them as acks of its new batches runs up to one window ahead.
+  session.inserts = RequestSlots(static_cast<int>(2 * config_.replay().credits()));
   session.samples = RequestSlots(static_cast<int>(std::max<uint32_t>(1, config_.replay().max_pending_samples())));
   open_sessions_.store(sessions_.size());
   proto::Message reply;

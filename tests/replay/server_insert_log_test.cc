@@ -20,13 +20,14 @@ LoggedBatch Batch(const std::string& client, uint64_t sequence, int transitions)
   b.env_steps = 10u * static_cast<uint64_t>(transitions);
   b.newest_policy_version = sequence + 100;
   for (int i = 0; i < transitions; ++i) {
-    b.transitions.push_back(std::make_shared<const std::string>("t" + std::to_string(sequence) + "." +
-                                                                std::to_string(i)));
+    b.transitions.push_back(std::make_shared<const std::string>("t" + std::to_string(sequence) +
+                                                                "." + std::to_string(i)));
   }
   return b;
 }
 
-std::vector<LoggedBatch> ReplayAll(const std::string& dir, uint64_t from, InsertLogReplay* summary = nullptr) {
+std::vector<LoggedBatch> ReplayAll(const std::string& dir, uint64_t from,
+                                   InsertLogReplay* summary = nullptr) {
   std::vector<LoggedBatch> out;
   auto r = ReplayInsertLog(dir, from, [&](LoggedBatch&& b) {
     out.push_back(std::move(b));
@@ -143,7 +144,8 @@ TEST_F(InsertLogTest, CorruptionBeforeTheNewestSegmentIsRefusedNamingTheFile) {
   auto r = ReplayInsertLog(log_dir_, 0, [](LoggedBatch&&) { return OkStatus(); });
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.status().code(), StatusCode::kDataLoss);
-  EXPECT_NE(r.status().message().find("inserts-1.spirlwal"), std::string::npos) << r.status().ToString();
+  EXPECT_NE(r.status().message().find("inserts-1.spirlwal"), std::string::npos)
+      << r.status().ToString();
 }
 
 TEST_F(InsertLogTest, AVisitorErrorStopsTheReplay) {

@@ -82,7 +82,8 @@ class ReplayDurabilityTest : public ::testing::Test {
   }
   RunningDaemon StartReplay(const std::string& config, int start) {
     return StartDaemon({"replay", config, "--bind", "tcp://127.0.0.1:*", "--env-spec", "6,3,10"},
-                       dir_->File("replay-" + std::to_string(start) + ".log"), dir_->File("replay.endpoints"));
+                       dir_->File("replay-" + std::to_string(start) + ".log"),
+                       dir_->File("replay.endpoints"));
   }
   std::unique_ptr<io::TempDirectory> dir_;
 };
@@ -106,15 +107,17 @@ TEST_F(ReplayDurabilityTest, NoAcknowledgedTransitionIsLostOverRepeatedSigkills)
     ASSERT_TRUE(replay.process.has_value());
     net::Socket socket(zmq::socket_type::dealer);
     ASSERT_TRUE(socket.Connect(replay.endpoints.replay()).ok());
-    ASSERT_TRUE(socket.Send(net::MakeHello(proto::ACTOR, "actor-0", Spec(), fingerprint), {}, false).ok());
+    ASSERT_TRUE(
+        socket.Send(net::MakeHello(proto::ACTOR, "actor-0", Spec(), fingerprint), {}, false).ok());
     std::optional<net::Received> hello = socket.Receive(milliseconds(10000));
-    ASSERT_TRUE(hello && hello->message.has_hello_reply()) << "no hello reply after start " << start;
+    ASSERT_TRUE(hello && hello->message.has_hello_reply())
+        << "no hello reply after start " << start;
     ASSERT_TRUE(hello->message.hello_reply().accepted()) << hello->message.hello_reply().reason();
     const uint64_t stored = hello->message.hello_reply().last_sequence();
     // Everything acknowledged before the kill must have survived it.
     if (stored < acked) lost += acked - stored;
-    EXPECT_GE(stored, acked) << "start " << start << ": the replay lost acknowledged batches " << stored + 1
-                             << ".." << acked;
+    EXPECT_GE(stored, acked) << "start " << start << ": the replay lost acknowledged batches "
+                             << stored + 1 << ".." << acked;
     if (start > 0) {
       auto stats = StatsClient(replay.endpoints.replay()).Get();
       ASSERT_TRUE(stats.has_value());
@@ -174,8 +177,8 @@ struct FloodResult {
   proto::Stats stats;
 };
 
-FloodResult Flood(const std::string& endpoint, pid_t pid, const std::string& fingerprint, int rounds,
-                  net::Socket* flooder_out) {
+FloodResult Flood(const std::string& endpoint, pid_t pid, const std::string& fingerprint,
+                  int rounds, net::Socket* flooder_out) {
   FloodResult result;
   auto hello = [&](net::Socket& s, proto::Role role, const std::string& id) {
     EXPECT_TRUE(s.Send(net::MakeHello(role, id, Spec(), fingerprint), {}, false).ok());
@@ -207,7 +210,8 @@ FloodResult Flood(const std::string& endpoint, pid_t pid, const std::string& fin
   EXPECT_TRUE(flooder.Connect(endpoint).ok());
   hello(flooder, proto::ACTOR, "flooder");
   std::string payload;
-  EXPECT_TRUE(Batch(1, (4u << 20) / (4 * (2 * kObs + kAction + 2) + 12)).SerializeToString(&payload));
+  EXPECT_TRUE(
+      Batch(1, (4u << 20) / (4 * (2 * kObs + kAction + 2) + 12)).SerializeToString(&payload));
   // Oversized frames (beyond max_message_bytes): ZeroMQ drops that connection.
   net::Socket oversized(zmq::socket_type::dealer, big);
   EXPECT_TRUE(oversized.Connect(endpoint).ok());
@@ -253,24 +257,32 @@ TEST_F(ReplayDurabilityTest, FloodsOversizedFramesAndASlowReaderKeepRssInBudgetA
     RunningDaemon replay = StartReplay(config, 0);
     ASSERT_TRUE(replay.process.has_value());
     net::Socket flooder(zmq::socket_type::dealer);
-    const FloodResult r = Flood(replay.endpoints.replay(), replay.process->pid(), Fingerprint(c), 30, &flooder);
-    std::printf("held flood: RSS %.0f -> max %.0f MiB (budget %lld MiB), peak queued %.1f MiB, %llu inserts refused "
-                "over_budget; stats round trip p95 %.1f ms, max %.1f ms\n",
-                r.baseline_mib, r.max_mib, static_cast<long long>(kBudgetMiB), r.stats.peak_queued_bytes() / 1048576.0,
-                static_cast<unsigned long long>(Rejected(r.stats, "over_budget")), r.p95_ms, r.max_ms);
+    const FloodResult r =
+        Flood(replay.endpoints.replay(), replay.process->pid(), Fingerprint(c), 30, &flooder);
+    std::printf(
+        "held flood: RSS %.0f -> max %.0f MiB (budget %lld MiB), peak queued %.1f MiB, %llu "
+        "inserts refused "
+        "over_budget; stats round trip p95 %.1f ms, max %.1f ms\n",
+        r.baseline_mib, r.max_mib, static_cast<long long>(kBudgetMiB),
+        r.stats.peak_queued_bytes() / 1048576.0,
+        static_cast<unsigned long long>(Rejected(r.stats, "over_budget")), r.p95_ms, r.max_ms);
     // 60 inserts of 4 MiB were sent and at most 12 fit the inserts' 48 MiB: once the replay
     // has read them all, at least 45 were refused.
     StatsClient stats(replay.endpoints.replay());
     uint64_t refused = 0;
-    EXPECT_TRUE(WaitUntil([&] {
-      auto s = stats.Get();
-      refused = s ? Rejected(*s, "over_budget") : refused;
-      return refused >= 45;
-    }, milliseconds(30000))) << refused << " refused over_budget";
+    EXPECT_TRUE(WaitUntil(
+        [&] {
+          auto s = stats.Get();
+          refused = s ? Rejected(*s, "over_budget") : refused;
+          return refused >= 45;
+        },
+        milliseconds(30000)))
+        << refused << " refused over_budget";
     EXPECT_LE(r.stats.peak_queued_bytes(), r.stats.max_queued_bytes());
     EXPECT_GT(r.stats.peak_queued_bytes(), r.stats.max_queued_bytes() / 2);
     // Fixed overhead: ZeroMQ's buffers, one message in parse, the process itself.
-    EXPECT_LT(r.max_mib, r.baseline_mib + kBudgetMiB + 96) << "RSS grew beyond the budget plus overhead";
+    EXPECT_LT(r.max_mib, r.baseline_mib + kBudgetMiB + 96)
+        << "RSS grew beyond the budget plus overhead";
     EXPECT_LT(r.p95_ms, 50.0) << "stats round trips slowed down under the flood";
     replay.process->Signal(SIGKILL);
     ASSERT_TRUE(replay.process->Wait(milliseconds(10000)).has_value());
@@ -290,31 +302,37 @@ TEST_F(ReplayDurabilityTest, FloodsOversizedFramesAndASlowReaderKeepRssInBudgetA
   const pid_t pid = replay.process->pid();
   net::Socket flooder(zmq::socket_type::dealer);
   const FloodResult r = Flood(replay.endpoints.replay(), pid, Fingerprint(c), 30, &flooder);
-  std::printf("flowing flood: RSS %.0f -> max %.0f MiB, peak queued %.1f MiB; stats round trip p95 %.1f ms, max "
-              "%.1f ms\n",
-              r.baseline_mib, r.max_mib, r.stats.peak_queued_bytes() / 1048576.0, r.p95_ms, r.max_ms);
+  std::printf(
+      "flowing flood: RSS %.0f -> max %.0f MiB, peak queued %.1f MiB; stats round trip p95 %.1f "
+      "ms, max "
+      "%.1f ms\n",
+      r.baseline_mib, r.max_mib, r.stats.peak_queued_bytes() / 1048576.0, r.p95_ms, r.max_ms);
   EXPECT_LE(r.stats.peak_queued_bytes(), r.stats.max_queued_bytes());
   EXPECT_LT(r.max_mib, r.baseline_mib + kBudgetMiB + 96);
   flooder = net::Socket(zmq::socket_type::dealer);  // the flood ends
   StatsClient stats(replay.endpoints.replay());
   double after = RssMiB(pid);
   // The table's 20k items (~100 bytes each) stay; the flood's buffers go back.
-  const bool returned = WaitUntil([&] {
-    auto s = stats.Get();
-    after = RssMiB(pid);
-    return s && s->queued_bytes() == 0 && after < r.baseline_mib + 32;
-  }, milliseconds(30000));
+  const bool returned = WaitUntil(
+      [&] {
+        auto s = stats.Get();
+        after = RssMiB(pid);
+        return s && s->queued_bytes() == 0 && after < r.baseline_mib + 32;
+      },
+      milliseconds(30000));
   std::printf("RSS %.0f MiB once the flood ended\n", after);
   EXPECT_TRUE(returned) << "memory not returned after the burst: " << after << " MiB";
   // The replay is still whole: a well-behaved actor is served.
   net::Socket actor(zmq::socket_type::dealer);
   ASSERT_TRUE(actor.Connect(replay.endpoints.replay()).ok());
-  ASSERT_TRUE(actor.Send(net::MakeHello(proto::ACTOR, "actor-0", Spec(), Fingerprint(c)), {}, false).ok());
+  ASSERT_TRUE(
+      actor.Send(net::MakeHello(proto::ACTOR, "actor-0", Spec(), Fingerprint(c)), {}, false).ok());
   std::optional<net::Received> h = actor.Receive(milliseconds(10000));
   ASSERT_TRUE(h && h->message.has_hello_reply() && h->message.hello_reply().accepted());
   ASSERT_TRUE(actor.Send(Batch(1, 4), {}, false).ok());
   std::optional<net::Received> ack = actor.Receive(milliseconds(30000));
-  ASSERT_TRUE(ack && ack->message.has_insert_ack()) << (ack ? ack->message.DebugString() : "no reply");
+  ASSERT_TRUE(ack && ack->message.has_insert_ack())
+      << (ack ? ack->message.DebugString() : "no reply");
   replay.process->Signal(SIGTERM);
   ASSERT_TRUE(replay.process->Wait(milliseconds(30000)).has_value());
 }
