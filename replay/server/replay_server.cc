@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <filesystem>
 #include <random>
 
@@ -438,6 +439,7 @@ void ReplayServer::IoLoop() {
     if (ready[0]) ReceiveBurst();
     const Clock::time_point now = Clock::now();
     MaybeTrimMemory(now);
+    if (!deferred_hellos_.empty()) AnswerDeferredHellos();
     if (options_.session_idle_timeout.count() > 0 && now - last_sweep >= sweep_every) {
       ExpireIdleSessions(now);
       last_sweep = now;
@@ -519,6 +521,8 @@ void ReplayServer::ExpireIdleSessions(Clock::time_point now) {
     expired_sessions_ += expired;
     open_sessions_.store(sessions_.size());
   }
+  // Counters of clients with nothing in flight (no Slot shares their count) can go.
+  std::erase_if(client_inserts_, [](const auto& entry) { return entry.second.used() == 0; });
 }
 
 void ReplayServer::LogStats(Clock::time_point) {
@@ -661,7 +665,11 @@ void ReplayServer::HandleMessage(net::Received& received, ByteBudget::Reservatio
                       " bytes queued or in flight); retry later");
     return;
   }
-  Request request{identity, who.client_id, {}, {}, std::move(*slot)};
+  Request request{identity, who.client_id, {}, {}, std::move(*slot), {}};
+  if (insert) {
+    auto [counter, added] = client_inserts_.try_emplace(who.client_id, std::numeric_limits<int>::max());
+    request.client_slot = *counter->second.TryTake();
+  }
   request.message = std::move(message);
   request.bytes = std::move(bytes);
   BoundedQueue<Request>& queue = insert ? insert_queue_ : sample_queue_;
@@ -713,7 +721,6 @@ void ReplayServer::HandleHello(const std::string& identity, const std::string& u
   }
   const bool fixes_spec = hello.role() == proto::ACTOR || hello.role() == proto::LEARNER;
   const proto::EnvSpec& env = hello.env();
-  uint64_t last_sequence = 0;
   {
     std::unique_lock<std::mutex> lock(state_mu_);
     const bool has_env = env.obs_dim() != 0 || env.action_dim() != 0;
@@ -737,8 +744,6 @@ void ReplayServer::HandleHello(const std::string& identity, const std::string& u
       spdlog::warn("env spec {} fixed by '{}' (set replay.env_spec to pin it)", SpecString(env), hello.client_id());
     }
     clients_.insert(hello.client_id());
-    auto it = last_sequence_.find(hello.client_id());
-    if (it != last_sequence_.end()) last_sequence = it->second;
   }
   Session& session = sessions_[identity];
   session.client_id = hello.client_id();
@@ -750,6 +755,24 @@ void ReplayServer::HandleHello(const std::string& identity, const std::string& u
   session.inserts = RequestSlots(static_cast<int>(2 * config_.replay().credits()));
   session.samples = RequestSlots(static_cast<int>(std::max<uint32_t>(1, config_.replay().max_pending_samples())));
   open_sessions_.store(sessions_.size());
+  std::erase_if(deferred_hellos_, [&](const DeferredHello& d) { return d.identity == identity; });
+  auto pending = client_inserts_.find(hello.client_id());
+  if (hello.role() == proto::ACTOR && pending != client_inserts_.end() && pending->second.used() > 0) {
+    spdlog::debug("hello from '{}' answered once its {} queued batches are stored", hello.client_id(),
+                  pending->second.used());
+    deferred_hellos_.push_back({identity, hello.client_id()});
+    return;
+  }
+  AnswerHello(identity, hello.client_id());
+}
+
+void ReplayServer::AnswerHello(const std::string& identity, const std::string& client_id) {
+  uint64_t last_sequence = 0;
+  {
+    std::lock_guard<std::mutex> lock(state_mu_);
+    auto it = last_sequence_.find(client_id);
+    if (it != last_sequence_.end()) last_sequence = it->second;
+  }
   proto::Message reply;
   proto::HelloReply* r = reply.mutable_hello_reply();
   r->set_accepted(true);
@@ -759,8 +782,18 @@ void ReplayServer::HandleHello(const std::string& identity, const std::string& u
   r->set_server_instance(instance_);
   if (const std::optional<proto::EnvSpec> held = env_spec()) *r->mutable_env() = *held;
   SendToClient(identity, reply);
-  spdlog::debug("accepted '{}' (role {}), last_sequence {}", hello.client_id(),
-                proto::Role_Name(hello.role()), last_sequence);
+  spdlog::debug("accepted '{}', last_sequence {}", client_id, last_sequence);
+}
+
+void ReplayServer::AnswerDeferredHellos() {
+  std::erase_if(deferred_hellos_, [&](const DeferredHello& d) {
+    auto session = sessions_.find(d.identity);
+    if (session == sessions_.end() || session->second.client_id != d.client_id) return true;  // gone
+    auto pending = client_inserts_.find(d.client_id);
+    if (pending != client_inserts_.end() && pending->second.used() > 0) return false;  // still waiting
+    AnswerHello(d.identity, d.client_id);
+    return true;
+  });
 }
 
 // ---------------------------------------------------------------------------------------
@@ -784,7 +817,7 @@ void ReplayServer::InsertLoop() {
 
 void ReplayServer::Hold(Request& request, proto::Message reply) {
   held_.push_back(HeldReply{std::move(request.identity), std::move(reply), std::move(request.bytes),
-                            std::move(request.slot)});
+                            std::move(request.slot), std::move(request.client_slot)});
 }
 
 Status ReplayServer::LogError() const {
@@ -799,6 +832,7 @@ void ReplayServer::CommitHeldReplies() {
     for (HeldReply& held : held_) {
       held.slot.Release();
       held.bytes.Release();
+      held.client_slot.Release();
       SendReply(*insert_push_, held.identity, held.message);
     }
     held_.clear();
@@ -864,6 +898,7 @@ void ReplayServer::CommitLoop() {
       // once may send its next batch without being refused.
       held.slot.Release();
       held.bytes.Release();
+      held.client_slot.Release();
       SendReply(*commit_push_, held.identity, held.message);
     }
     {

@@ -123,6 +123,7 @@ class ReplayServer {
     proto::Message message;
     ByteBudget::Reservation bytes;
     RequestSlots::Slot slot;
+    RequestSlots::Slot client_slot;  // counts the client_id's inserts until answered
   };
   // A reply the insert worker holds until the insert log's next sync.
   struct HeldReply {
@@ -130,6 +131,14 @@ class ReplayServer {
     proto::Message message;
     ByteBudget::Reservation bytes;
     RequestSlots::Slot slot;
+    RequestSlots::Slot client_slot;
+  };
+  // An actor's hello answered only once none of its client_id's inserts is still queued,
+  // being stored or waiting for the log's sync: its last_sequence is then what is on disk,
+  // and a restarted actor does not reuse sequences its predecessor's queued batches take.
+  struct DeferredHello {
+    std::string identity;
+    std::string client_id;
   };
   struct Session {
     std::string client_id;
@@ -148,6 +157,8 @@ class ReplayServer {
   void ReceiveBurst();
   void HandleMessage(net::Received& received, ByteBudget::Reservation bytes);
   void HandleHello(const std::string& identity, const std::string& user_id, const proto::Hello& hello);
+  void AnswerHello(const std::string& identity, const std::string& client_id);
+  void AnswerDeferredHellos();
   void RefuseRequest(const std::string& identity, const proto::Message& message, const std::string& code,
                      const std::string& reason);
   void MaybeTrimMemory(Clock::time_point now);
@@ -208,6 +219,8 @@ class ReplayServer {
   std::unique_ptr<net::Socket> insert_push_; // insert worker
   std::unique_ptr<net::Socket> sample_push_; // sampler worker
   std::map<std::string, Session> sessions_;  // I/O thread: routing id -> accepted hello
+  std::map<std::string, RequestSlots> client_inserts_;  // I/O thread: client_id -> inserts in flight
+  std::vector<DeferredHello> deferred_hellos_;          // I/O thread
 
   BoundedQueue<Request> insert_queue_;
   BoundedQueue<Request> sample_queue_;

@@ -801,6 +801,32 @@ TEST_F(ReplayServerTest, RefusalsAndStatsAreNotHeldBehindAnInsertTheRateLimiterH
   EXPECT_EQ(ack.insert_ack().sequence(), 2u);
 }
 
+TEST_F(ReplayServerTest, AnActorsNewHelloWaitsUntilItsQueuedBatchesAreStored) {
+  // min size 10, buffer 2: without samples, inserts stop at 12 items.
+  StartServer();
+  auto old = Actor("actor-0");
+  Fill(*old, 1, 1, 8);
+  old->Send(Batch(2, 8));  // stores 4 of 8, then waits for samples
+  old->Send(Batch(3, 8));  // queued behind it
+  ASSERT_TRUE(WaitFor([&] { return server_->GetStats().size() == 12; }));
+  // The actor restarts (a new connection) while its batches 2 and 3 are still in the
+  // replay: its hello must not say "1", or it would number new data 2 and 3 and see it
+  // dropped as duplicates of its predecessor's.
+  auto restarted = NewClient();
+  restarted->Send(net::MakeHello(proto::ACTOR, "actor-0", Spec(), server_->config_fingerprint()));
+  EXPECT_FALSE(restarted->socket().Receive(milliseconds(300)).has_value()) << "answered before batches 2, 3";
+  // Other clients are not held up meanwhile.
+  auto other = NewClient();
+  EXPECT_TRUE(other->Hello(proto::ACTOR, "actor-1", server_->config_fingerprint()).accepted());
+  auto learner = Learner();
+  learner->Send(SampleRequest(1, 14));  // lets the 12 remaining items of batches 2 and 3 in
+  ASSERT_TRUE(learner->Next().has_sample_batch());
+  proto::Message reply = restarted->Next();
+  ASSERT_TRUE(reply.has_hello_reply()) << reply.DebugString();
+  EXPECT_TRUE(reply.hello_reply().accepted());
+  EXPECT_EQ(reply.hello_reply().last_sequence(), 3u);
+}
+
 TEST_F(ReplayServerTest, AClientBeyondItsCreditsIsRefusedNamingTheBatch) {
   StartServer();  // credits 8; inserts stop at 12 items without samples
   auto actor = Actor();
