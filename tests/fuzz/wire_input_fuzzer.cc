@@ -1,7 +1,7 @@
 // libFuzzer target over every decode-and-validate path the replay applies to bytes from the
 // network or the disk: protocol messages (insert batches validated against the spec, then
 // stored as transition records and decoded back), transition records, replay checkpoints,
-// and service configs. The first input byte picks the path. Built with -DSPIRL_FUZZ=ON and
+// insert log records and service configs. The first input byte picks the path. Built with -DSPIRL_FUZZ=ON and
 // clang (libFuzzer + ASan + UBSan); .ci/run runs it for a bounded time over
 // tests/fuzz/corpus/, which also keeps every crash found as a regression input.
 
@@ -15,6 +15,7 @@
 #include "common/config/service_config.h"
 #include "common/config/text_config.h"
 #include "proto/service.pb.h"
+#include "replay/server/insert_log.h"
 #include "replay/server/insert_validation.h"
 #include "replay/server/replay_checkpoint.h"
 #include "replay/server/transition_record.h"
@@ -74,6 +75,12 @@ void FuzzCheckpoint(std::string_view bytes) {
   Require(again.ok() && again->table.items.size() == c->table.items.size(), "a checkpoint round-trips");
 }
 
+void FuzzInsertLogRecord(std::string_view bytes) {
+  auto b = replay::DecodeLoggedBatch(bytes);
+  if (!b.ok()) return;
+  Require(replay::EncodeLoggedBatch(*b) == bytes, "a decoded insert log record re-encodes to the same bytes");
+}
+
 void FuzzConfig(std::string_view bytes) {
   auto c = config::ParseTextConfig<proto::ServiceConfig>(bytes, "<fuzz>");
   if (!c.ok()) return;
@@ -88,11 +95,12 @@ void FuzzConfig(std::string_view bytes) {
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size == 0) return 0;
   const std::string_view rest(reinterpret_cast<const char*>(data) + 1, size - 1);
-  switch (data[0] % 4) {
+  switch (data[0] % 5) {
     case 0: FuzzMessage(rest); break;
     case 1: FuzzRecord(rest); break;
     case 2: FuzzCheckpoint(rest); break;
     case 3: FuzzConfig(rest); break;
+    case 4: FuzzInsertLogRecord(rest); break;
   }
   return 0;
 }
