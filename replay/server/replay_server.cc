@@ -303,6 +303,11 @@ StatusOr<std::string> ReplayServer::Start() {
     if (!log.ok()) return log.status().WithContext("cannot open the insert log");
     log_ = std::move(log).value();
   }
+  // Described before the threads start: they change env_ (unpinned) and the log's segment.
+  const std::string spec_text =
+      pinned_spec_ ? SpecString(*env_) + " pinned" : std::string("set by the first actor or learner");
+  const std::string acks_text =
+      log_ ? "durable (insert log segment " + std::to_string(log_->segment()) + ")" : std::string("in-memory");
   started_ = true;
   last_trim_ = Clock::now();
   next_checkpoint_ = Clock::now() + std::chrono::seconds(config_.replay().checkpoint_every_s());
@@ -315,8 +320,7 @@ StatusOr<std::string> ReplayServer::Start() {
                "samples_per_insert {}, min_size_to_sample {}, env spec {}, {} acks, byte budget {} MiB)",
                endpoint_, instance_, fingerprint_, config_.train().replay_capacity(), config_.replay().sampler(),
                config_.replay().samples_per_insert(), config_.replay().min_size_to_sample(),
-               pinned_spec_ ? SpecString(*env_) + " pinned" : std::string("set by the first actor or learner"),
-               log_ ? "durable (insert log segment " + std::to_string(log_->segment()) + ")" : std::string("in-memory"),
+               spec_text, acks_text,
                max_queued_bytes() >> 20);
   return endpoint_;
 }
