@@ -512,7 +512,10 @@ void ReplayServer::MaybeTrimMemory(Clock::time_point now) {
 void ReplayServer::ExpireIdleSessions(Clock::time_point now) {
   uint64_t expired = 0;
   for (auto it = sessions_.begin(); it != sessions_.end();) {
-    if (now - it->second.last_seen > options_.session_idle_timeout) {
+    // A session waiting for replies (an ack behind the log's sync or the rate limiter, a
+    // sample the limiter holds) is not idle, however long that takes.
+    const bool waiting = it->second.inserts.used() > 0 || it->second.samples.used() > 0;
+    if (!waiting && now - it->second.last_seen > options_.session_idle_timeout) {
       spdlog::debug("session of '{}' expired after {} ms without a message", it->second.client_id,
                     options_.session_idle_timeout.count());
       it = sessions_.erase(it);

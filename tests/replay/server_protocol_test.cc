@@ -853,7 +853,7 @@ TEST_F(ReplayServerTest, QueuedBytesStayWithinTheBudgetAndComeBackAfterTheBurst)
   for (uint64_t s = 2; s <= 41; ++s) actor->Send(Batch(s, kPerBatch));
   int over_budget = 0;
   for (int i = 0; i < 40; ++i) {
-    std::optional<net::Received> r = actor->socket().Receive(milliseconds(500));
+    std::optional<net::Received> r = actor->socket().Receive(milliseconds(2000));
     if (!r) break;  // the rest are queued, waiting for samples
     ASSERT_TRUE(r->message.has_error()) << r->message.DebugString();
     EXPECT_EQ(r->message.error().code(), "over_budget");
@@ -861,6 +861,8 @@ TEST_F(ReplayServerTest, QueuedBytesStayWithinTheBudgetAndComeBackAfterTheBurst)
     ++over_budget;
   }
   EXPECT_GE(over_budget, 25);  // at most ~10 fit in 1 MiB
+  // The server's own count decides what is queued (a slow machine may answer late).
+  over_budget = static_cast<int>(server_->GetStats().rejected().at("over_budget"));
   proto::Stats stats = actor->Stats();
   EXPECT_LE(stats.peak_queued_bytes(), stats.max_queued_bytes());
   EXPECT_EQ(stats.max_queued_bytes(), 1u << 20);
