@@ -112,7 +112,8 @@ size_t RawReceived::bytes() const {
   return n;
 }
 
-Received ParseReceived(RawReceived raw) {
+// Not inlined: tests/tsan.supp names this frame (the parse reads a buffer libzmq handed over).
+[[gnu::noinline]] Received ParseReceived(RawReceived raw) {
   Received r;
   r.identity = std::move(raw.identity);
   r.bytes = raw.bytes();

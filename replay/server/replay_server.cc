@@ -88,7 +88,7 @@ int64_t SampleReplyBytesPerItem(const proto::EnvSpec& spec) {
 // The sequence of an InsertBatch (or the request_id of a SampleRequest) read off the first
 // bytes of a serialised Message without parsing the rest, so a message refused unparsed can
 // still be named in the Error. 0 when the bytes do not start that way.
-uint64_t PeekSequenceOrRequestId(const zmq::message_t& frame, bool* insert) {
+[[gnu::noinline]] uint64_t PeekSequenceOrRequestId(const zmq::message_t& frame, bool* insert) {
   namespace pio = google::protobuf::io;
   pio::CodedInputStream in(static_cast<const uint8_t*>(frame.data()),
                            static_cast<int>(std::min<size_t>(frame.size(), 1 << 16)));
