@@ -1,14 +1,13 @@
 #include "replay/server/insert_log.h"
 
-#include <fcntl.h>
 #include <spdlog/spdlog.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <charconv>
 #include <chrono>
 #include <filesystem>
 
+#include "common/io/atomic_file.h"
 #include "common/io/errno_status.h"
 #include "common/io/little_endian.h"
 
@@ -33,17 +32,6 @@ void EncodeInto(const LoggedBatch& b, std::string* out) {
     io::AppendUint32LE(out, static_cast<uint32_t>(t->size()));
     out->append(*t);
   }
-}
-
-// Creates `dir` and fsyncs it, so a new segment's name survives a power loss.
-Status SyncDirectory(const std::string& dir) {
-  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (fd < 0) return io::ErrnoError("open directory", dir, errno);
-  const int rc = ::fsync(fd);
-  const int error = errno;
-  ::close(fd);
-  if (rc != 0) return io::ErrnoError("fsync directory", dir, error);
-  return OkStatus();
 }
 
 }  // namespace
@@ -204,7 +192,7 @@ StatusOr<std::unique_ptr<InsertLog>> InsertLog::Open(const std::string& dir, uin
       std::unique_ptr<io::RecordFileWriter> writer,
       io::RecordFileWriter::Create(InsertLogSegmentPath(dir, segment), kInsertLogMagic));
   SPIRL_RETURN_IF_ERROR(writer->Sync());  // the magic on disk: a segment is never empty
-  SPIRL_RETURN_IF_ERROR(SyncDirectory(dir));
+  SPIRL_RETURN_IF_ERROR(io::SyncParentDirectory(InsertLogSegmentPath(dir, segment)));
   return std::unique_ptr<InsertLog>(new InsertLog(dir, segment, std::move(writer)));
 }
 
@@ -217,14 +205,8 @@ Status InsertLog::Append(const LoggedBatch& batch) {
 
 Status InsertLog::Sync() {
   if (appended_since_sync_ == 0) return OkStatus();
-  const auto start = std::chrono::steady_clock::now();
-  SPIRL_RETURN_IF_ERROR(writer_->Sync());
-  sync_micros_ += static_cast<uint64_t>(std::chrono::duration_cast<std::chrono::microseconds>(
-                                            std::chrono::steady_clock::now() - start)
-                                            .count());
-  ++syncs_;
-  appended_since_sync_ = 0;
-  return OkStatus();
+  SPIRL_RETURN_IF_ERROR(Write());
+  return SyncWritten();
 }
 
 Status InsertLog::Write() {
@@ -248,7 +230,7 @@ StatusOr<uint64_t> InsertLog::Rotate() {
   SPIRL_ASSIGN_OR_RETURN(writer_, io::RecordFileWriter::Create(
                                       InsertLogSegmentPath(dir_, segment_ + 1), kInsertLogMagic));
   SPIRL_RETURN_IF_ERROR(writer_->Sync());
-  SPIRL_RETURN_IF_ERROR(SyncDirectory(dir_));
+  SPIRL_RETURN_IF_ERROR(io::SyncParentDirectory(InsertLogSegmentPath(dir_, segment_ + 1)));
   return ++segment_;
 }
 

@@ -827,6 +827,13 @@ void ReplayServer::Hold(Request& request, proto::Message reply) {
                             std::move(request.slot), std::move(request.client_slot)});
 }
 
+void ReplayServer::RefuseUndurableAck(const Status& log_error, HeldReply* held) {
+  if (!held->message.has_insert_ack() || held->message.insert_ack().duplicate()) return;
+  // Stored in memory but not durably: no ack (the client keeps the batch).
+  held->message = net::MakeError("the replay's insert log failed: " + log_error.message(), "internal",
+                                 held->message.insert_ack().sequence());
+}
+
 Status ReplayServer::LogError() const {
   if (!log_error_.ok()) return log_error_;
   std::lock_guard<std::mutex> lock(commit_mu_);
@@ -850,13 +857,7 @@ void ReplayServer::CommitHeldReplies() {
     if (!log_error_.ok()) spdlog::error("the insert log failed; refusing inserts from now on: {}", log_error_.ToString());
   }
   if (!log_error_.ok()) {
-    for (HeldReply& held : held_) {
-      if (held.message.has_insert_ack() && !held.message.insert_ack().duplicate()) {
-        // Stored in memory but not durably: no ack (the client keeps the batch).
-        held.message = net::MakeError("the replay's insert log failed: " + log_error_.message(), "internal",
-                                      held.message.insert_ack().sequence());
-      }
-    }
+    for (HeldReply& held : held_) RefuseUndurableAck(log_error_, &held);
   }
   {
     std::lock_guard<std::mutex> lock(commit_mu_);
@@ -897,10 +898,7 @@ void ReplayServer::CommitLoop() {
       if (!error.ok()) spdlog::error("the insert log failed; refusing inserts from now on: {}", error.ToString());
     }
     for (HeldReply& held : group) {
-      if (!error.ok() && held.message.has_insert_ack() && !held.message.insert_ack().duplicate()) {
-        held.message = net::MakeError("the replay's insert log failed: " + error.message(), "internal",
-                                      held.message.insert_ack().sequence());
-      }
+      if (!error.ok()) RefuseUndurableAck(error, &held);
       // The window and the bytes come back before the reply leaves, so a client answered at
       // once may send its next batch without being refused.
       held.slot.Release();

@@ -177,6 +177,8 @@ class ReplayServer {
   void WaitCommitterIdle();
   bool CommitterIdle() const;
   Status LogError() const;
+  // An ack of a stored batch becomes an "internal" Error once the log failed (not durable).
+  static void RefuseUndurableAck(const Status& log_error, HeldReply* held);
 
   // Committer thread.
   void CommitLoop();
