@@ -60,13 +60,39 @@ find_package(mujoco REQUIRED)
 find_package(Threads REQUIRED)
 
 # Libraries, one per folder; dependencies run one way:
-# proto <- common <- {actor, replay} <- learner <- cli
+# proto <- common <- env_spec <- envs <- {collect, actor}; common <- replay;
+# {env_spec, replay} <- learner; {learner, envs} <- train; all <- cli
 add_subdirectory(proto)
 add_subdirectory(common)
-add_subdirectory(actor)
+add_subdirectory(env_spec)
+add_subdirectory(envs)
+add_subdirectory(collect)
 add_subdirectory(replay)
 add_subdirectory(learner)
+add_subdirectory(train)
+add_subdirectory(actor)
 add_subdirectory(cli)
+
+# The learner and the replay run without a simulator: fail the configure step if either
+# reaches MuJoCo through its link line (they get environment specs from spirl_env_spec).
+function(spirl_collect_links target out)
+  set(seen ${${out}})
+  get_target_property(links ${target} LINK_LIBRARIES)
+  foreach(link IN LISTS links)
+    if(TARGET ${link} AND NOT link IN_LIST seen)
+      list(APPEND seen ${link})
+      spirl_collect_links(${link} seen)
+    endif()
+  endforeach()
+  set(${out} ${seen} PARENT_SCOPE)
+endfunction()
+foreach(target spirl_learner spirl_replay spirl_env_spec)
+  set(links "")
+  spirl_collect_links(${target} links)
+  if("mujoco::mujoco" IN_LIST links)
+    message(FATAL_ERROR "${target} links MuJoCo (through: ${links}); it must not")
+  endif()
+endforeach()
 
 if(SPIRL_BUILD_TESTS)
   find_package(GTest REQUIRED)

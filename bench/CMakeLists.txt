@@ -1,4 +1,4 @@
 # spirl_bench: Google Benchmark binary; run with --benchmark_format=json.
 file(GLOB SPIRL_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
 add_executable(spirl_bench ${SPIRL_BENCH_SOURCES})
-target_link_libraries(spirl_bench PRIVATE spirl_learner spirl_actor spirl_replay spirl_common benchmark::benchmark)
+target_link_libraries(spirl_bench PRIVATE spirl_train spirl_collect spirl_actor spirl_learner spirl_replay spirl_common benchmark::benchmark)

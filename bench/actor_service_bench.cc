@@ -13,7 +13,8 @@
 
 #include <benchmark/benchmark.h>
 
-#include "actor/envs/maze_env_config.h"
+#include "env_spec/maze_env_config.h"
+#include "envs/env_factory.h"
 #include "actor/service/batched_skill_rollout.h"
 #include "common/config/config_errors.h"
 #include "common/config/train_config.h"
@@ -88,8 +89,8 @@ BENCHMARK(BM_ActorEnvBatchOnly)->Arg(16)->Unit(benchmark::kMicrosecond)->MinTime
 
 void BM_ActorRolloutPerEnvExecutor(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
-  std::vector<std::unique_ptr<MazeEnv>> envs;
-  for (int i = 0; i < n; ++i) envs.push_back(MakeMazeEnv(Demo()).value());
+  std::vector<std::unique_ptr<envs::MazeEnv>> envs;
+  for (int i = 0; i < n; ++i) envs.push_back(envs::MakeMazeEnv(Demo()).value());
   const ObsSpec spec = envs[0]->observation_spec();
   DefaultModels models(spec, proto::SkillModelConfig::OPEN_LOOP);
   std::vector<model::SkillExecutor> executors;

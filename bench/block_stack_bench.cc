@@ -5,8 +5,8 @@
 
 #include <random>
 
-#include "actor/collect/block_stack/block_stack_collector.h"
-#include "actor/envs/block_stack/block_stack_env.h"
+#include "collect/block_stack/block_stack_collector.h"
+#include "envs/block_stack/block_stack_env.h"
 
 namespace spirl::actor {
 namespace {
@@ -21,16 +21,16 @@ std::vector<float> RandomActions(int count) {
 }
 
 void StepBlocks(benchmark::State& state, int num_blocks) {
-  BlockStackEnvOptions options;
+  envs::BlockStackEnvOptions options;
   options.num_blocks = num_blocks;
-  auto env = BlockStackEnv::Create(options).value();
+  auto env = envs::BlockStackEnv::Create(options).value();
   std::vector<float> obs(env->observation_spec().dim);
   const std::vector<float> actions = RandomActions(4096);
   env->Reset(0, obs);
   uint64_t episode = 0;
   size_t t = 0;
   for (auto _ : state) {
-    const StepResult result =
+    const envs::StepResult result =
         env->Step(std::span<const float>(actions).subspan(3 * (t++ & 4095), 3), obs);
     if (result.done) env->Reset(++episode, obs);
     benchmark::DoNotOptimize(obs.data());
@@ -50,10 +50,10 @@ BENCHMARK(BM_BlockStackStepFiveBlocks);
 // Bare mj_step on the 11-block model at rest (gripper above the row): the floor under
 // BM_BlockStackStep's physics.
 void BM_BlockStackBareMjStep(benchmark::State& state) {
-  auto env = BlockStackEnv::Create({}).value();
+  auto env = envs::BlockStackEnv::Create({}).value();
   std::vector<float> obs(env->observation_spec().dim);
   env->Reset(0, obs);
-  MjDataPtr data = MakeMjData(env->model());
+  envs::MjDataPtr data = envs::MakeMjData(env->model());
   mj_copyData(data.get(), env->model(), env->data());
   for (auto _ : state) mj_step(env->model(), data.get());
   state.SetItemsProcessed(state.iterations());
@@ -62,13 +62,13 @@ BENCHMARK(BM_BlockStackBareMjStep);
 
 // One scripted collection episode (5 blocks, noise 0.1) per iteration; items = steps.
 void BM_BlockStackScriptedEpisode(benchmark::State& state) {
-  BlockStackCollectOptions options;
-  BlockStackEnvOptions env_options = options.env;
+  collect::BlockStackCollectOptions options;
+  envs::BlockStackEnvOptions env_options = options.env;
   env_options.episode_length = options.max_steps;
-  auto env = BlockStackEnv::Create(env_options).value();
+  auto env = envs::BlockStackEnv::Create(env_options).value();
   int64_t index = 0, steps = 0;
   for (auto _ : state) {
-    const BlockStackEpisodeResult r = RunBlockStackEpisode(options, index++, *env);
+    const collect::BlockStackEpisodeResult r = RunBlockStackEpisode(options, index++, *env);
     steps += r.episode.length();
     benchmark::DoNotOptimize(r.episode.rewards.data());
   }

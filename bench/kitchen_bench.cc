@@ -5,8 +5,8 @@
 
 #include <random>
 
-#include "actor/collect/kitchen/kitchen_collector.h"
-#include "actor/envs/kitchen/kitchen_env.h"
+#include "collect/kitchen/kitchen_collector.h"
+#include "envs/kitchen/kitchen_env.h"
 
 namespace spirl::actor {
 namespace {
@@ -26,15 +26,15 @@ std::vector<float> RandomActions(int count) {
 
 // The target task under random actions, one thread.
 void BM_KitchenStep(benchmark::State& state) {
-  const KitchenEnvOptions options;
-  auto env = KitchenEnv::Create(options).value();
+  const envs::KitchenEnvOptions options;
+  auto env = envs::KitchenEnv::Create(options).value();
   std::vector<float> obs(env->observation_spec().dim);
   const std::vector<float> actions = RandomActions(4096);
   env->Reset(0, obs);
   uint64_t episode = 0;
   size_t t = 0;
   for (auto _ : state) {
-    const StepResult result =
+    const envs::StepResult result =
         env->Step(std::span<const float>(actions).subspan(4 * (t++ & 4095), 4), obs);
     if (result.done) env->Reset(++episode, obs);
     benchmark::DoNotOptimize(obs.data());
@@ -47,10 +47,10 @@ BENCHMARK(BM_KitchenStep);
 
 // Bare mj_step of the kitchen model at rest: the floor under BM_KitchenStep's physics.
 void BM_KitchenBareMjStep(benchmark::State& state) {
-  auto env = KitchenEnv::Create().value();
+  auto env = envs::KitchenEnv::Create().value();
   std::vector<float> obs(env->observation_spec().dim);
   env->Reset(0, obs);
-  MjDataPtr data = MakeMjData(env->model());
+  envs::MjDataPtr data = envs::MakeMjData(env->model());
   mj_copyData(data.get(), env->model(), env->data());
   for (auto _ : state) mj_step(env->model(), data.get());
   state.SetItemsProcessed(state.iterations());
@@ -59,13 +59,13 @@ BENCHMARK(BM_KitchenBareMjStep);
 
 // One scripted collection episode (2..4 subtasks, noise 0.1) per iteration; items = steps.
 void BM_KitchenScriptedEpisode(benchmark::State& state) {
-  KitchenCollectOptions options;
-  KitchenEnvOptions env_options = options.env;
+  collect::KitchenCollectOptions options;
+  envs::KitchenEnvOptions env_options = options.env;
   env_options.episode_length = options.max_steps;
-  auto env = KitchenEnv::Create(env_options).value();
+  auto env = envs::KitchenEnv::Create(env_options).value();
   int64_t index = 0, steps = 0;
   for (auto _ : state) {
-    const KitchenEpisodeResult r = RunKitchenEpisode(options, index++, *env);
+    const collect::KitchenEpisodeResult r = RunKitchenEpisode(options, index++, *env);
     steps += r.episode.length();
     benchmark::DoNotOptimize(r.episode.rewards.data());
   }

@@ -14,7 +14,8 @@
 #include <filesystem>
 #include <thread>
 
-#include "actor/envs/maze_env_config.h"
+#include "env_spec/maze_env_config.h"
+#include "envs/env_factory.h"
 #include "common/config/config_errors.h"
 #include "common/config/train_config.h"
 #include "common/io/temp_dir.h"
@@ -38,7 +39,7 @@ struct BenchSetup {
   BenchSetup() {
     proto::TrainConfig& t = *config.mutable_train();
     t.mutable_env()->set_layout("demo");
-    auto env = actor::MakeMazeEnv(t.env());
+    auto env = envs::MakeMazeEnv(t.env());
     proto::SkillModelSpec spec;
     config::ConfigErrors errors;
     model::ResolveSkillModelConfig(spec.mutable_model(), "maze", errors);
@@ -116,7 +117,7 @@ void BM_LearnerAgentUpdate(benchmark::State& state) {
   proto::ServiceConfig c = setup.config;
   (void)config::ValidateTrainConfig(c.mutable_train());
   auto models = LoadPretrainedModels(c.train());
-  auto env = actor::MakeMazeEnv(c.train().env());
+  auto env = envs::MakeMazeEnv(c.train().env());
   if (!models.ok() || !env.ok()) {
     state.SkipWithError("setup failed");
     return;

@@ -1,4 +1,4 @@
 # spirl: the single command-line entry point; parses flags and calls into the libraries.
 file(GLOB SPIRL_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
 add_executable(spirl ${SPIRL_CLI_SOURCES})
-target_link_libraries(spirl PRIVATE spirl_learner spirl_actor spirl_replay spirl_common CLI11::CLI11)
+target_link_libraries(spirl PRIVATE spirl_train spirl_collect spirl_actor spirl_learner spirl_replay spirl_common CLI11::CLI11)

@@ -13,13 +13,13 @@
 #include <utility>
 #include <vector>
 
-#include "actor/collect/block_stack/block_stack_collect_config.h"
-#include "actor/collect/block_stack/block_stack_collector.h"
-#include "actor/collect/collect_config.h"
-#include "actor/collect/kitchen/kitchen_collect_config.h"
-#include "actor/collect/kitchen/kitchen_collector.h"
-#include "actor/collect/maze_collector.h"
-#include "actor/collect/maze_dataset_meta.h"
+#include "collect/block_stack/block_stack_collect_config.h"
+#include "collect/block_stack/block_stack_collector.h"
+#include "collect/collect_config.h"
+#include "collect/kitchen/kitchen_collect_config.h"
+#include "collect/kitchen/kitchen_collector.h"
+#include "collect/maze_collector.h"
+#include "collect/maze_dataset_meta.h"
 #include "cli/command_registry.h"
 #include "common/config/text_config.h"
 #include "common/dataset/dataset_writer.h"
@@ -31,9 +31,9 @@ struct CollectFlags {
   std::string config;  // optional .pbtxt (proto::MazeCollectConfig or BlockStackCollectConfig)
   std::string domain = "maze";
   std::string out;
-  actor::MazeCollectOptions flag_values;  // values of the flags; applied only where given
+  collect::MazeCollectOptions flag_values;  // values of the flags; applied only where given
   std::vector<std::pair<
-      CLI::Option*, std::function<void(actor::MazeCollectOptions&, actor::MazeCollectOptions&)>>>
+      CLI::Option*, std::function<void(collect::MazeCollectOptions&, collect::MazeCollectOptions&)>>>
       overrides;
   CLI::Option* out_option = nullptr;
   bool progress = true;
@@ -44,7 +44,7 @@ struct CollectFlags {
 class ProgressPrinter {
  public:
   explicit ProgressPrinter(int64_t total) : total_(total), tty_(isatty(STDERR_FILENO) != 0) {}
-  void Update(const actor::MazeCollectSummary& s) {
+  void Update(const collect::MazeCollectSummary& s) {
     const int percent = static_cast<int>(100 * s.episodes / total_);
     if (!tty_ && percent / 10 == last_decile_) return;
     last_decile_ = percent / 10;
@@ -66,18 +66,18 @@ class ProgressPrinter {
 };
 
 // Config file (if any), then the flags given on the command line, then validation.
-StatusOr<actor::MazeCollectOptions> ResolveOptions(CollectFlags& flags, std::string* out) {
+StatusOr<collect::MazeCollectOptions> ResolveOptions(CollectFlags& flags, std::string* out) {
   proto::MazeCollectConfig config;
   if (!flags.config.empty()) {
     SPIRL_ASSIGN_OR_RETURN(config, config::LoadTextConfig<proto::MazeCollectConfig>(flags.config));
   }
-  SPIRL_ASSIGN_OR_RETURN(actor::MazeCollectOptions options,
-                         actor::CollectOptionsFromConfig(config));
+  SPIRL_ASSIGN_OR_RETURN(collect::MazeCollectOptions options,
+                         collect::CollectOptionsFromConfig(config));
   for (auto& [option, apply] : flags.overrides) {
     if (option->count() > 0) apply(flags.flag_values, options);
   }
-  *out = flags.out_option->count() > 0 ? flags.out : actor::CollectOutput(config);
-  SPIRL_RETURN_IF_ERROR(actor::ValidateCollectOptions(options));
+  *out = flags.out_option->count() > 0 ? flags.out : collect::CollectOutput(config);
+  SPIRL_RETURN_IF_ERROR(collect::ValidateCollectOptions(options));
   return options;
 }
 
@@ -88,24 +88,24 @@ int RunCollect(CollectFlags& flags) {
     std::fprintf(stderr, "spirl collect: %s\n", resolved.status().ToString().c_str());
     return kExitUsage;
   }
-  const actor::MazeCollectOptions& options = *resolved;
+  const collect::MazeCollectOptions& options = *resolved;
   if (flags.print_config) {
     std::printf("%s",
-                config::PrintTextConfig(actor::CollectConfigFromOptions(options, out)).c_str());
+                config::PrintTextConfig(collect::CollectConfigFromOptions(options, out)).c_str());
     return kExitOk;
   }
   const std::filesystem::path parent = std::filesystem::path(out).parent_path();
   std::error_code ignored;
   if (!parent.empty()) std::filesystem::create_directories(parent, ignored);
-  auto writer = dataset::DatasetWriter::Create(out, actor::MazeDatasetHeader(options));
+  auto writer = dataset::DatasetWriter::Create(out, collect::MazeDatasetHeader(options));
   if (!writer.ok()) {
     std::fprintf(stderr, "spirl collect: %s\n", writer.status().ToString().c_str());
     return kExitFailure;
   }
   ProgressPrinter printer(options.num_episodes);
-  auto summary = actor::CollectMazeEpisodes(
+  auto summary = collect::CollectMazeEpisodes(
       options, [&](const dataset::Episode& episode) { return (*writer)->Append(episode); },
-      [&](const actor::MazeCollectSummary& s) {
+      [&](const collect::MazeCollectSummary& s) {
         if (flags.progress) printer.Update(s);
       });
   if (flags.progress) printer.Finish();
@@ -118,7 +118,7 @@ int RunCollect(CollectFlags& flags) {
     std::fprintf(stderr, "spirl collect: %s\n", closed.ToString().c_str());
     return kExitFailure;
   }
-  const actor::MazeCollectSummary& s = *summary;
+  const collect::MazeCollectSummary& s = *summary;
   std::printf(
       "{\"out\":\"%s\",\"episodes\":%lld,\"steps\":%lld,\"attempts\":%lld,\"reached_goal\":%lld,"
       "\"planner_success_rate\":%.4f,\"dropped_short\":%lld,\"layouts\":%lld,\"workers\":%d,"
@@ -145,10 +145,10 @@ int RunBlockStackCollect(CollectFlags& flags) {
     if (!loaded.ok()) return usage(loaded.status().ToString());
     config = *loaded;
   }
-  auto resolved = actor::BlockStackCollectOptionsFromConfig(config);
+  auto resolved = collect::BlockStackCollectOptionsFromConfig(config);
   if (!resolved.ok()) return usage(resolved.status().ToString());
-  actor::BlockStackCollectOptions options = *resolved;
-  const actor::MazeCollectOptions& v = flags.flag_values;
+  collect::BlockStackCollectOptions options = *resolved;
+  const collect::MazeCollectOptions& v = flags.flag_values;
   for (auto& [option, apply] : flags.overrides) {
     if (option->count() == 0) continue;
     if (option->check_lname("episodes")) {
@@ -167,29 +167,29 @@ int RunBlockStackCollect(CollectFlags& flags) {
                    "--max-steps, --action-noise and the rest from its config");
     }
   }
-  if (Status valid = actor::ValidateBlockStackCollectOptions(options); !valid.ok())
+  if (Status valid = collect::ValidateBlockStackCollectOptions(options); !valid.ok())
     return usage(valid.ToString());
   const std::string out =
-      flags.out_option->count() > 0 ? flags.out : actor::BlockStackCollectOutput(config);
+      flags.out_option->count() > 0 ? flags.out : collect::BlockStackCollectOutput(config);
   if (flags.print_config) {
     std::printf("%s", config::PrintTextConfig(
-                          actor::BlockStackCollectConfigFromOptions(options, out))
+                          collect::BlockStackCollectConfigFromOptions(options, out))
                           .c_str());
     return kExitOk;
   }
   const std::filesystem::path parent = std::filesystem::path(out).parent_path();
   std::error_code ignored;
   if (!parent.empty()) std::filesystem::create_directories(parent, ignored);
-  auto writer = dataset::DatasetWriter::Create(out, actor::BlockStackDatasetHeader(options));
+  auto writer = dataset::DatasetWriter::Create(out, collect::BlockStackDatasetHeader(options));
   if (!writer.ok()) {
     std::fprintf(stderr, "spirl collect: %s\n", writer.status().ToString().c_str());
     return kExitFailure;
   }
   const bool tty = isatty(STDERR_FILENO) != 0;
   int last_decile = -1;
-  auto summary = actor::CollectBlockStackEpisodes(
+  auto summary = collect::CollectBlockStackEpisodes(
       options, [&](const dataset::Episode& episode) { return (*writer)->Append(episode); },
-      [&](const actor::BlockStackCollectSummary& s) {
+      [&](const collect::BlockStackCollectSummary& s) {
         const int percent = static_cast<int>(100 * s.episodes / options.num_episodes);
         if (!flags.progress || (!tty && percent / 10 == last_decile)) return;
         last_decile = percent / 10;
@@ -208,7 +208,7 @@ int RunBlockStackCollect(CollectFlags& flags) {
     std::fprintf(stderr, "spirl collect: %s\n", closed.ToString().c_str());
     return kExitFailure;
   }
-  const actor::BlockStackCollectSummary& s = *summary;
+  const collect::BlockStackCollectSummary& s = *summary;
   std::printf(
       "{\"out\":\"%s\",\"domain\":\"block_stack\",\"episodes\":%lld,\"steps\":%lld,"
       "\"mean_episode_length\":%.1f,\"complete_plans\":%lld,\"towers_attempted\":%lld,"
@@ -239,10 +239,10 @@ int RunKitchenCollect(CollectFlags& flags) {
     if (!loaded.ok()) return usage(loaded.status().ToString());
     config = *loaded;
   }
-  auto resolved = actor::KitchenCollectOptionsFromConfig(config);
+  auto resolved = collect::KitchenCollectOptionsFromConfig(config);
   if (!resolved.ok()) return usage(resolved.status().ToString());
-  actor::KitchenCollectOptions options = *resolved;
-  const actor::MazeCollectOptions& v = flags.flag_values;
+  collect::KitchenCollectOptions options = *resolved;
+  const collect::MazeCollectOptions& v = flags.flag_values;
   for (auto& [option, apply] : flags.overrides) {
     if (option->count() == 0) continue;
     if (option->check_lname("episodes")) {
@@ -261,28 +261,28 @@ int RunKitchenCollect(CollectFlags& flags) {
                    "--max-steps, --action-noise and the rest from its config");
     }
   }
-  if (Status valid = actor::ValidateKitchenCollectOptions(options); !valid.ok())
+  if (Status valid = collect::ValidateKitchenCollectOptions(options); !valid.ok())
     return usage(valid.ToString());
   const std::string out =
-      flags.out_option->count() > 0 ? flags.out : actor::KitchenCollectOutput(config);
+      flags.out_option->count() > 0 ? flags.out : collect::KitchenCollectOutput(config);
   if (flags.print_config) {
     std::printf("%s",
-                config::PrintTextConfig(actor::KitchenCollectConfigFromOptions(options, out)).c_str());
+                config::PrintTextConfig(collect::KitchenCollectConfigFromOptions(options, out)).c_str());
     return kExitOk;
   }
   const std::filesystem::path parent = std::filesystem::path(out).parent_path();
   std::error_code ignored;
   if (!parent.empty()) std::filesystem::create_directories(parent, ignored);
-  auto writer = dataset::DatasetWriter::Create(out, actor::KitchenDatasetHeader(options));
+  auto writer = dataset::DatasetWriter::Create(out, collect::KitchenDatasetHeader(options));
   if (!writer.ok()) {
     std::fprintf(stderr, "spirl collect: %s\n", writer.status().ToString().c_str());
     return kExitFailure;
   }
   const bool tty = isatty(STDERR_FILENO) != 0;
   int last_decile = -1;
-  auto summary = actor::CollectKitchenEpisodes(
+  auto summary = collect::CollectKitchenEpisodes(
       options, [&](const dataset::Episode& episode) { return (*writer)->Append(episode); },
-      [&](const actor::KitchenCollectSummary& s) {
+      [&](const collect::KitchenCollectSummary& s) {
         const int percent = static_cast<int>(100 * s.episodes / options.num_episodes);
         if (!flags.progress || (!tty && percent / 10 == last_decile)) return;
         last_decile = percent / 10;
@@ -301,13 +301,13 @@ int RunKitchenCollect(CollectFlags& flags) {
     std::fprintf(stderr, "spirl collect: %s\n", closed.ToString().c_str());
     return kExitFailure;
   }
-  const actor::KitchenCollectSummary& s = *summary;
+  const collect::KitchenCollectSummary& s = *summary;
   std::string per_subtask;
-  for (actor::kitchen::Subtask t : actor::kitchen::kAllSubtasks) {
+  for (envs::kitchen::Subtask t : envs::kitchen::kAllSubtasks) {
     const int i = static_cast<int>(t);
     char item[160];
     std::snprintf(item, sizeof(item), "%s\"%s\":{\"attempted\":%lld,\"succeeded\":%lld,\"rate\":%.4f}",
-                  per_subtask.empty() ? "" : ",", actor::kitchen::SubtaskName(t),
+                  per_subtask.empty() ? "" : ",", envs::kitchen::SubtaskName(t),
                   static_cast<long long>(s.subtasks.attempted[i]),
                   static_cast<long long>(s.subtasks.succeeded[i]), s.success_rate(t));
     per_subtask += item;
@@ -327,17 +327,17 @@ int RunKitchenCollect(CollectFlags& flags) {
 
 std::function<int()> SetupCollect(CLI::App* app) {
   auto flags = std::make_shared<CollectFlags>();
-  actor::MazeCollectOptions& v = flags->flag_values;
+  collect::MazeCollectOptions& v = flags->flag_values;
   // Declares a flag bound to `field(flag_values)`; given on the command line, it overrides
   // the config file's value.
   auto add = [&](const char* name, auto field, const char* help) {
     CLI::Option* option = app->add_option(name, field(v), help)->capture_default_str();
     flags->overrides.emplace_back(
-        option, [field](actor::MazeCollectOptions& from, actor::MazeCollectOptions& to) {
+        option, [field](collect::MazeCollectOptions& from, collect::MazeCollectOptions& to) {
           field(to) = field(from);
         });
   };
-  using O = actor::MazeCollectOptions;
+  using O = collect::MazeCollectOptions;
   app->add_option("config", flags->config,
                   "Optional config file (.pbtxt, spirl.proto.MazeCollectConfig; "
                   "spirl.proto.BlockStackCollectConfig with --domain block_stack, "
@@ -365,10 +365,10 @@ std::function<int()> SetupCollect(CLI::App* app) {
       "--rows", [](O & o) -> auto& { return o.maze.rows; }, "Rows of each random layout");
   add(
       "--cols", [](O & o) -> auto& { return o.maze.cols; }, "Columns of each random layout");
-  static const std::map<std::string, actor::MazeStyle> kStyles = {
-      {"corridors", actor::MazeStyle::kCorridors},
-      {"rooms", actor::MazeStyle::kRooms},
-      {"mixed", actor::MazeStyle::kMixed}};
+  static const std::map<std::string, envs::MazeStyle> kStyles = {
+      {"corridors", envs::MazeStyle::kCorridors},
+      {"rooms", envs::MazeStyle::kRooms},
+      {"mixed", envs::MazeStyle::kMixed}};
   CLI::Option* style =
       app->add_option("--style", v.maze.style,
                       "Layout family: corridors, rooms (D4RL style) or mixed (each layout picks "

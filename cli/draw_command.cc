@@ -5,13 +5,13 @@
 #include <memory>
 #include <string>
 
-#include "actor/collect/maze_collector.h"
-#include "actor/collect/maze_dataset_meta.h"
-#include "actor/collect/waypoint_controller.h"
-#include "actor/envs/builtin_layouts.h"
-#include "actor/envs/maze_env.h"
-#include "actor/envs/maze_svg.h"
-#include "actor/envs/seeding.h"
+#include "collect/maze_collector.h"
+#include "collect/maze_dataset_meta.h"
+#include "collect/waypoint_controller.h"
+#include "envs/builtin_layouts.h"
+#include "envs/maze_env.h"
+#include "envs/maze_svg.h"
+#include "envs/seeding.h"
 #include "cli/command_registry.h"
 #include "common/dataset/dataset_reader.h"
 #include "common/io/atomic_file.h"
@@ -28,14 +28,14 @@ struct DrawFlags {
   int rollouts = 0;
   int max_steps = 2000;
   uint64_t seed = 0;
-  actor::MazeSvgOptions svg;
+  envs::MazeSvgOptions svg;
 };
 
 // One panel per layout: the first `panels` layouts of the file, up to `episodes` each.
-StatusOr<std::vector<actor::MazePanel>> DatasetPanels(const DrawFlags& flags) {
+StatusOr<std::vector<envs::MazePanel>> DatasetPanels(const DrawFlags& flags) {
   SPIRL_ASSIGN_OR_RETURN(auto reader, dataset::DatasetReader::Open(flags.dataset));
   const dataset::DatasetHeader& header = reader->header();
-  SPIRL_ASSIGN_OR_RETURN(actor::MazeGeneratorOptions maze, actor::MazeGeneratorFromHeader(header));
+  SPIRL_ASSIGN_OR_RETURN(envs::MazeGeneratorOptions maze, collect::MazeGeneratorFromHeader(header));
   int position = -1, goal = -1;
   for (const dataset::ObsPart& part : header.obs_parts) {
     if (part.name == "position" && part.size == 2) position = part.offset;
@@ -43,7 +43,7 @@ StatusOr<std::vector<actor::MazePanel>> DatasetPanels(const DrawFlags& flags) {
   }
   if (position < 0)
     return InvalidArgumentError(flags.dataset + ": observations have no 2-D 'position' part");
-  std::vector<actor::MazePanel> panels;
+  std::vector<envs::MazePanel> panels;
   std::vector<int> reached;
   uint64_t current_layout = 0;
   dataset::Episode episode;
@@ -52,15 +52,15 @@ StatusOr<std::vector<actor::MazePanel>> DatasetPanels(const DrawFlags& flags) {
     if (!more) break;
     if (panels.empty() || episode.layout_id != current_layout) {
       if (static_cast<int>(panels.size()) == flags.panels) break;
-      SPIRL_ASSIGN_OR_RETURN(actor::MazeLayout layout,
-                             actor::CollectedLayout(maze, episode.layout_id));
+      SPIRL_ASSIGN_OR_RETURN(envs::MazeLayout layout,
+                             collect::CollectedLayout(maze, episode.layout_id));
       panels.push_back({std::move(layout), {}, ""});
       reached.push_back(0);
       current_layout = episode.layout_id;
     }
-    actor::MazePanel& panel = panels.back();
+    envs::MazePanel& panel = panels.back();
     if (static_cast<int>(panel.trajectories.size()) >= flags.episodes) continue;
-    actor::MazeTrajectory trajectory;
+    envs::MazeTrajectory trajectory;
     trajectory.success = episode.success;
     for (int t = 0; t < episode.length(); ++t) {
       const auto obs = episode.observation(t, header.obs_dim);
@@ -80,25 +80,25 @@ StatusOr<std::vector<actor::MazePanel>> DatasetPanels(const DrawFlags& flags) {
 }
 
 // The layout alone, or with scripted-expert rollouts from its start to its goal.
-StatusOr<std::vector<actor::MazePanel>> LayoutPanel(const DrawFlags& flags) {
-  SPIRL_ASSIGN_OR_RETURN(actor::MazeLayout resolved, actor::ResolveLayout(flags.layout));
-  auto layout = std::make_shared<const actor::MazeLayout>(std::move(resolved));
-  actor::MazePanel panel{*layout, {}, layout->name()};
+StatusOr<std::vector<envs::MazePanel>> LayoutPanel(const DrawFlags& flags) {
+  SPIRL_ASSIGN_OR_RETURN(envs::MazeLayout resolved, envs::ResolveLayout(flags.layout));
+  auto layout = std::make_shared<const envs::MazeLayout>(std::move(resolved));
+  envs::MazePanel panel{*layout, {}, layout->name()};
   if (flags.rollouts > 0) {
-    actor::MazeEnvOptions options;
+    envs::MazeEnvOptions options;
     options.episode_length = flags.max_steps;
-    SPIRL_ASSIGN_OR_RETURN(auto env, actor::MazeEnv::Create(layout, options));
+    SPIRL_ASSIGN_OR_RETURN(auto env, envs::MazeEnv::Create(layout, options));
     std::vector<float> obs(env->observation_spec().dim);
     int successes = 0;
     for (int i = 0; i < flags.rollouts; ++i) {
-      const uint64_t seed = actor::DeriveSeed(flags.seed, static_cast<uint64_t>(i));
+      const uint64_t seed = envs::DeriveSeed(flags.seed, static_cast<uint64_t>(i));
       env->Reset(seed, obs);
-      actor::WaypointController expert(*layout, env->goal_cell(), {});
+      collect::WaypointController expert(*layout, env->goal_cell(), {});
       std::mt19937_64 rng(seed);
-      actor::MazeTrajectory trajectory;
+      envs::MazeTrajectory trajectory;
       trajectory.goal = std::make_pair(env->goal_cell().col + 0.5f, env->goal_cell().row + 0.5f);
       trajectory.xy = {obs[0], obs[1]};
-      actor::StepResult result;
+      envs::StepResult result;
       while (!result.done && !result.info.at_goal) {
         float action[2];
         expert.Act(env->x(), env->y(), env->vx(), env->vy(), rng, action);
@@ -115,7 +115,7 @@ StatusOr<std::vector<actor::MazePanel>> LayoutPanel(const DrawFlags& flags) {
     panel.title += ": scripted expert, " + std::to_string(successes) + "/" +
                    std::to_string(flags.rollouts) + " reached the goal";
   }
-  return std::vector<actor::MazePanel>{std::move(panel)};
+  return std::vector<envs::MazePanel>{std::move(panel)};
 }
 
 int RunDraw(const DrawFlags& flags) {
@@ -128,7 +128,7 @@ int RunDraw(const DrawFlags& flags) {
     std::fprintf(stderr, "spirl draw-maze: %s\n", panels.status().ToString().c_str());
     return kExitFailure;
   }
-  const std::string svg = actor::RenderMazeSvg(*panels, flags.svg);
+  const std::string svg = envs::RenderMazeSvg(*panels, flags.svg);
   if (Status written = io::WriteFileAtomically(flags.out, svg); !written.ok()) {
     std::fprintf(stderr, "spirl draw-maze: %s\n", written.ToString().c_str());
     return kExitFailure;

@@ -9,8 +9,8 @@
 #include <sstream>
 #include <string>
 
-#include "actor/envs/env_factory.h"
-#include "actor/service/policy_evaluation.h"
+#include "envs/env_factory.h"
+#include "train/policy_evaluation.h"
 #include "cli/command_registry.h"
 #include "common/logging/logging.h"
 
@@ -40,26 +40,26 @@ int RunEvaluate(const EvaluateFlags& flags) {
   }
   if (Status s = logging::InitLogging("warn", "evaluate"); !s.ok())
     return Fail(kExitUsage, s.ToString());
-  auto policy = actor::TrainedPolicy::Load(flags.run, flags.agent);
+  auto policy = train::TrainedPolicy::Load(flags.run, flags.agent);
   if (!policy.ok()) {
     return Fail(policy.status().code() == StatusCode::kInvalidArgument ? kExitUsage : kExitFailure,
                 policy.status().ToString());
   }
-  auto score_name = actor::EpisodeScoreName((*policy)->config());
+  auto score_name = envs::EpisodeScoreName((*policy)->config());
   if (!score_name.ok()) return Fail(kExitUsage, score_name.status().ToString());
-  actor::EvaluationOptions options;
+  train::EvaluationOptions options;
   options.episodes = flags.episodes;
   options.seed = flags.seed;
   options.deterministic = flags.mode != "stochastic";
   options.stochastic = flags.mode != "deterministic";
-  auto modes = actor::EvaluatePolicy(**policy, options);
+  auto modes = train::EvaluatePolicy(**policy, options);
   if (!modes.ok()) return Fail(kExitUsage, modes.status().ToString());
 
   const std::string& score = *score_name;
   std::ostringstream json;
   json << "{\"run_dir\":\"" << flags.run << "\",\"episodes\":" << flags.episodes
        << ",\"seed\":" << flags.seed;
-  for (const actor::ModeEvaluation& m : *modes) {
+  for (const train::ModeEvaluation& m : *modes) {
     const std::string name = ModeName(m.stochastic);
     std::fprintf(stderr, "evaluate: %-13s %d episodes: success %.3f +- %.3f, return %.2f +- %.2f",
                  name.c_str(), flags.episodes, m.success_rate, m.success_stderr, m.mean_return,
@@ -87,9 +87,9 @@ int RunEvaluate(const EvaluateFlags& flags) {
   if (!flags.csv.empty()) {
     std::ofstream out(flags.csv);
     out << "mode,episode,seed,success,return,length" << (score.empty() ? "" : "," + score) << "\n";
-    for (const actor::ModeEvaluation& m : *modes) {
+    for (const train::ModeEvaluation& m : *modes) {
       for (size_t e = 0; e < m.episodes.size(); ++e) {
-        const actor::EvaluatedEpisode& ep = m.episodes[e];
+        const train::EvaluatedEpisode& ep = m.episodes[e];
         out << ModeName(m.stochastic) << "," << e << "," << ep.seed << "," << (ep.success ? 1 : 0)
             << "," << ep.ret << "," << ep.length;
         if (!score.empty()) out << "," << ep.score;

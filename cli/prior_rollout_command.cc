@@ -5,10 +5,10 @@
 #include <cstdio>
 #include <string>
 
-#include "actor/envs/builtin_layouts.h"
+#include "envs/builtin_layouts.h"
 #include "cli/command_registry.h"
 #include "common/io/atomic_file.h"
-#include "learner/pretrain/prior_rollout.h"
+#include "train/prior_rollout.h"
 #include "common/model/skill_model_io.h"
 
 namespace spirl::cli {
@@ -18,7 +18,7 @@ struct PriorRolloutFlags {
   std::string run_dir;
   std::string layout = "target40";
   std::string out;
-  learner::PriorRolloutOptions options;
+  train::PriorRolloutOptions options;
 };
 
 int RunPriorRollout(const PriorRolloutFlags& flags) {
@@ -32,13 +32,13 @@ int RunPriorRollout(const PriorRolloutFlags& flags) {
                  loaded->spec.domain().c_str());
     return kExitUsage;
   }
-  auto layout = actor::ResolveLayout(flags.layout);
+  auto layout = envs::ResolveLayout(flags.layout);
   if (!layout.ok()) {
     std::fprintf(stderr, "spirl prior-rollout: %s\n", layout.status().ToString().c_str());
     return kExitUsage;
   }
-  std::vector<actor::MazePanel> panels;
-  auto stats = learner::RunPriorRollouts(loaded->model.get(), *layout, actor::MazeEnvOptions{}, flags.options, &panels);
+  std::vector<envs::MazePanel> panels;
+  auto stats = train::RunPriorRollouts(loaded->model.get(), *layout, envs::MazeEnvOptions{}, flags.options, &panels);
   if (!stats.ok()) {
     std::fprintf(stderr, "spirl prior-rollout: %s\n", stats.status().ToString().c_str());
     return kExitFailure;
@@ -48,22 +48,22 @@ int RunPriorRollout(const PriorRolloutFlags& flags) {
   std::string json = "{\"layout\":\"" + flags.layout + "\",\"episodes\":" + std::to_string(flags.options.episodes) +
                      ",\"steps\":" + std::to_string(flags.options.steps);
   for (const auto& s : *stats) {
-    std::printf("%-15s %12.1f %12.2f %14.1f %10.4f %14.2f\n", learner::RolloutPolicyName(s.policy), s.path_length,
+    std::printf("%-15s %12.1f %12.2f %14.1f %10.4f %14.2f\n", train::RolloutPolicyName(s.policy), s.path_length,
                 s.displacement, s.cells_visited, s.coverage, s.wall_hits_per_100);
     char buf[256];
     std::snprintf(buf, sizeof(buf),
                   ",\"%s\":{\"travel\":%.2f,\"reach\":%.3f,\"cells_visited\":%.2f,\"coverage\":%.5f,"
                   "\"wall_hits_per_100\":%.3f}",
-                  learner::RolloutPolicyName(s.policy), s.path_length, s.displacement, s.cells_visited, s.coverage,
+                  train::RolloutPolicyName(s.policy), s.path_length, s.displacement, s.cells_visited, s.coverage,
                   s.wall_hits_per_100);
     json += buf;
   }
   json += "}";
   const std::string out = flags.out.empty() ? flags.run_dir + "/prior_rollouts.svg" : flags.out;
-  actor::MazeSvgOptions svg;
+  envs::MazeSvgOptions svg;
   svg.columns = 3;
   svg.cell_pixels = layout->rows() > 25 ? 10 : 16;
-  if (Status s = io::WriteFileAtomically(out, actor::RenderMazeSvg(panels, svg)); !s.ok()) {
+  if (Status s = io::WriteFileAtomically(out, envs::RenderMazeSvg(panels, svg)); !s.ok()) {
     std::fprintf(stderr, "spirl prior-rollout: %s\n", s.ToString().c_str());
     return kExitFailure;
   }

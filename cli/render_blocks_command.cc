@@ -11,12 +11,12 @@
 #include <string>
 #include <vector>
 
-#include "actor/collect/block_stack/block_stack_collector.h"
-#include "actor/envs/block_stack/block_stack_renderer.h"
-#include "actor/envs/block_stack/gif_image.h"
-#include "actor/envs/block_stack/tower_metrics.h"
-#include "actor/envs/seeding.h"
-#include "actor/service/trained_policy.h"
+#include "collect/block_stack/block_stack_collector.h"
+#include "envs/block_stack/block_stack_renderer.h"
+#include "envs/block_stack/gif_image.h"
+#include "envs/block_stack/tower_metrics.h"
+#include "envs/seeding.h"
+#include "train/trained_policy.h"
 #include "cli/command_registry.h"
 #include "common/dataset/dataset_reader.h"
 
@@ -52,9 +52,9 @@ std::vector<int> FrameSteps(int length, int frames) {
 
 // `obs` starts with the block env's layout (8 gripper floats, then "blocks").
 std::string Label(int step, std::span<const float> obs, int num_blocks) {
-  std::vector<actor::BlockCentre> blocks(num_blocks);
+  std::vector<envs::BlockCentre> blocks(num_blocks);
   for (int i = 0; i < num_blocks; ++i) blocks[i] = {obs[9 + 3 * i], obs[10 + 3 * i]};
-  const actor::TowerState tower = actor::ComputeTowerState(blocks, actor::TowerTolerances{});
+  const envs::TowerState tower = envs::ComputeTowerState(blocks, envs::TowerTolerances{});
   return "t = " + std::to_string(step) + "   stacked " + std::to_string(tower.stacked_blocks);
 }
 
@@ -65,17 +65,17 @@ int Fail(int code, const std::string& message) {
 
 // One episode of the trained policy of flags.run on the run's task (deterministic unless
 // --stochastic), seeded --seed; every low-level state is kept for the pictures.
-int RenderPolicyEpisode(const RenderFlags& flags, const actor::BlockStackRenderOptions& options,
-                        std::vector<actor::RgbImage>* frames,
-                        std::vector<actor::RgbImage>* animation) {
-  auto policy = actor::TrainedPolicy::Load(flags.run, flags.agent);
+int RenderPolicyEpisode(const RenderFlags& flags, const envs::BlockStackRenderOptions& options,
+                        std::vector<envs::RgbImage>* frames,
+                        std::vector<envs::RgbImage>* animation) {
+  auto policy = train::TrainedPolicy::Load(flags.run, flags.agent);
   if (!policy.ok()) return Fail(kExitUsage, policy.status().ToString());
-  auto* blocks = dynamic_cast<actor::BlockStackEnv*>(&(*policy)->env());
+  auto* blocks = dynamic_cast<envs::BlockStackEnv*>(&(*policy)->env());
   if (blocks == nullptr) return Fail(kExitUsage, flags.run + " is not a block_stack run");
-  auto renderer = actor::BlockStackRenderer::Create(blocks->model(), options);
+  auto renderer = envs::BlockStackRenderer::Create(blocks->model(), options);
   if (!renderer.ok()) return Fail(kExitFailure, renderer.status().ToString());
   const int nq = blocks->model()->nq;
-  const actor::RecordedEpisode episode = (*policy)->Play(flags.seed, flags.stochastic, [&] {
+  const train::RecordedEpisode episode = (*policy)->Play(flags.seed, flags.stochastic, [&] {
     return std::vector<double>(blocks->data()->qpos, blocks->data()->qpos + nq);
   });
   const int n = blocks->num_blocks();
@@ -94,10 +94,10 @@ int RenderPolicyEpisode(const RenderFlags& flags, const actor::BlockStackRenderO
 }
 
 int RunRender(const RenderFlags& flags) {
-  actor::BlockStackRenderOptions render_options;
+  envs::BlockStackRenderOptions render_options;
   render_options.width = flags.width;
   render_options.height = flags.height;
-  std::vector<actor::RgbImage> frames, animation;
+  std::vector<envs::RgbImage> frames, animation;
   if (!flags.dataset.empty()) {
     auto reader = dataset::DatasetReader::Open(flags.dataset);
     if (!reader.ok()) return Fail(kExitFailure, reader.status().ToString());
@@ -114,8 +114,8 @@ int RunRender(const RenderFlags& flags) {
       if (!*more)
         return Fail(kExitUsage, "the dataset has only " + std::to_string(k) + " episodes");
     }
-    auto renderer = actor::BlockStackRenderer::Create(
-        actor::BlockStackEnv::ModelFor(num_blocks).get(), render_options);
+    auto renderer = envs::BlockStackRenderer::Create(
+        envs::BlockStackEnv::ModelFor(num_blocks).get(), render_options);
     if (!renderer.ok()) return Fail(kExitFailure, renderer.status().ToString());
     for (int t : FrameSteps(episode.length(), flags.frames)) {
       const auto obs = episode.observation(t, header.obs_dim);
@@ -129,26 +129,26 @@ int RunRender(const RenderFlags& flags) {
     if (int code = RenderPolicyEpisode(flags, render_options, &frames, &animation); code != kExitOk)
       return code;
   } else {
-    actor::BlockStackCollectOptions options;
+    collect::BlockStackCollectOptions options;
     options.seed = flags.seed;
     options.policy.action_noise = flags.action_noise;
     options.env.num_blocks = flags.blocks;
-    if (Status valid = actor::ValidateBlockStackCollectOptions(options); !valid.ok())
+    if (Status valid = collect::ValidateBlockStackCollectOptions(options); !valid.ok())
       return Fail(kExitUsage, valid.ToString());
-    actor::BlockStackEnvOptions env_options = options.env;
+    envs::BlockStackEnvOptions env_options = options.env;
     env_options.episode_length = options.max_steps;
-    auto env = actor::BlockStackEnv::Create(env_options);
+    auto env = envs::BlockStackEnv::Create(env_options);
     if (!env.ok()) return Fail(kExitUsage, env.status().ToString());
-    auto renderer = actor::BlockStackRenderer::Create((*env)->model(), render_options);
+    auto renderer = envs::BlockStackRenderer::Create((*env)->model(), render_options);
     if (!renderer.ok()) return Fail(kExitFailure, renderer.status().ToString());
     // The same episode as RunBlockStackEpisode(options, 0), recording every state.
-    const actor::BlockStackEpisodeResult result = actor::RunBlockStackEpisode(options, 0, **env);
+    const collect::BlockStackEpisodeResult result = collect::RunBlockStackEpisode(options, 0, **env);
     const int length = result.episode.length();
     std::vector<float> obs((*env)->observation_spec().dim);
     (*env)->Reset(result.episode.seed, obs);
-    std::mt19937_64 rng(actor::DeriveSeed(result.episode.seed, 1));
-    actor::PickPlacePolicy policy(
-        actor::PickPlacePolicy::RandomPlan(flags.blocks, options.min_tower_height,
+    std::mt19937_64 rng(envs::DeriveSeed(result.episode.seed, 1));
+    collect::PickPlacePolicy policy(
+        collect::PickPlacePolicy::RandomPlan(flags.blocks, options.min_tower_height,
                                            options.max_tower_height, rng),
         options.policy);
     // Every state of the episode (observation and joint positions), then the pictures.
@@ -172,13 +172,13 @@ int RunRender(const RenderFlags& flags) {
     std::fprintf(stderr, "render-blocks: scripted episode of %d steps, %d of %d towers built\n",
                  length, result.towers_built, result.towers_attempted);
   }
-  if (Status written = actor::WritePng(flags.out, actor::Filmstrip(frames, flags.columns));
+  if (Status written = envs::WritePng(flags.out, envs::Filmstrip(frames, flags.columns));
       !written.ok()) {
     return Fail(kExitFailure, written.ToString());
   }
   if (!flags.gif.empty()) {
     // Control steps are 20 ms (frame_skip 10 x 2 ms): real time at every stride-th step.
-    if (Status written = actor::WriteGif(flags.gif, animation, 2 * flags.gif_stride);
+    if (Status written = envs::WriteGif(flags.gif, animation, 2 * flags.gif_stride);
         !written.ok()) {
       return Fail(kExitFailure, written.ToString());
     }

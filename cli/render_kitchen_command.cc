@@ -12,18 +12,18 @@
 #include <string>
 #include <vector>
 
-#include "actor/collect/kitchen/kitchen_collector.h"
-#include "actor/envs/block_stack/gif_image.h"
-#include "actor/envs/kitchen/kitchen_renderer.h"
-#include "actor/envs/seeding.h"
-#include "actor/service/trained_policy.h"
+#include "collect/kitchen/kitchen_collector.h"
+#include "envs/block_stack/gif_image.h"
+#include "envs/kitchen/kitchen_renderer.h"
+#include "envs/seeding.h"
+#include "train/trained_policy.h"
 #include "cli/command_registry.h"
 #include "common/dataset/dataset_reader.h"
 
 namespace spirl::cli {
 namespace {
 
-namespace kitchen = actor::kitchen;
+namespace kitchen = envs::kitchen;
 
 struct RenderFlags {
   std::string out = "kitchen.png";
@@ -88,10 +88,10 @@ StatusOr<std::vector<kitchen::Subtask>> ParsePlan(const std::string& text) {
 }
 
 int RunRender(const RenderFlags& flags) {
-  actor::KitchenRenderOptions render_options;
+  envs::KitchenRenderOptions render_options;
   render_options.width = flags.width;
   render_options.height = flags.height;
-  std::vector<actor::RgbImage> frames, animation;
+  std::vector<envs::RgbImage> frames, animation;
   // Flags first (usage errors even where nothing can render), then the GL context.
   StatusOr<std::vector<kitchen::Subtask>> plan = ParsePlan(flags.subtasks);
   if (flags.dataset.empty() && flags.run.empty() && !plan.ok())
@@ -99,7 +99,7 @@ int RunRender(const RenderFlags& flags) {
   if (!(flags.action_noise >= 0.0 && flags.action_noise <= 1.0))
     return Fail(kExitUsage, "--action-noise must be in [0, 1]");
   auto renderer =
-      actor::KitchenRenderer::Create(actor::KitchenEnv::SharedModel().get(), render_options);
+      envs::KitchenRenderer::Create(envs::KitchenEnv::SharedModel().get(), render_options);
   if (!renderer.ok()) return Fail(kExitFailure, renderer.status().ToString());
   if (!flags.dataset.empty()) {
     auto reader = dataset::DatasetReader::Open(flags.dataset);
@@ -129,12 +129,12 @@ int RunRender(const RenderFlags& flags) {
                    return sum;
                  }());
   } else if (!flags.run.empty()) {
-    auto policy = actor::TrainedPolicy::Load(flags.run, flags.agent);
+    auto policy = train::TrainedPolicy::Load(flags.run, flags.agent);
     if (!policy.ok()) return Fail(kExitUsage, policy.status().ToString());
-    auto* env = dynamic_cast<actor::KitchenEnv*>(&(*policy)->env());
+    auto* env = dynamic_cast<envs::KitchenEnv*>(&(*policy)->env());
     if (env == nullptr) return Fail(kExitUsage, flags.run + " is not a kitchen run");
     const int nq = env->model()->nq;
-    const actor::RecordedEpisode episode = (*policy)->Play(flags.seed, flags.stochastic, [&] {
+    const train::RecordedEpisode episode = (*policy)->Play(flags.seed, flags.stochastic, [&] {
       return std::vector<double>(env->data()->qpos, env->data()->qpos + nq);
     });
     auto picture = [&](int t) {
@@ -150,16 +150,16 @@ int RunRender(const RenderFlags& flags) {
                  episode.total_reward, env->subtasks_completed());
   } else {
     // The target task's environment, rewarding the plan's subtasks in the plan's order.
-    actor::KitchenEnvOptions env_options;
+    envs::KitchenEnvOptions env_options;
     env_options.tasks = *plan;
-    auto env = actor::KitchenEnv::Create(env_options);
+    auto env = envs::KitchenEnv::Create(env_options);
     if (!env.ok()) return Fail(kExitUsage, env.status().ToString());
-    actor::KitchenPolicyOptions policy_options;
+    collect::KitchenPolicyOptions policy_options;
     policy_options.action_noise = flags.action_noise;
-    actor::KitchenScriptedPolicy policy(*plan, policy_options);
+    collect::KitchenScriptedPolicy policy(*plan, policy_options);
     std::vector<float> obs((*env)->observation_spec().dim);
     (*env)->Reset(flags.seed, obs);
-    std::mt19937_64 rng(actor::DeriveSeed(flags.seed, 1));
+    std::mt19937_64 rng(envs::DeriveSeed(flags.seed, 1));
     const int nq = (*env)->model()->nq;
     std::vector<std::vector<float>> observations;
     std::vector<std::vector<double>> states;
@@ -183,13 +183,13 @@ int RunRender(const RenderFlags& flags) {
     std::fprintf(stderr, "render-kitchen: scripted episode (%s) of %d steps, return %.0f\n",
                  kitchen::SubtaskListString(*plan).c_str(), length, ret);
   }
-  if (Status written = actor::WritePng(flags.out, actor::KitchenFilmstrip(frames, flags.columns));
+  if (Status written = envs::WritePng(flags.out, envs::KitchenFilmstrip(frames, flags.columns));
       !written.ok()) {
     return Fail(kExitFailure, written.ToString());
   }
   if (!flags.gif.empty()) {
     // Control steps are 80 ms (frame_skip 40 x 2 ms): real time at every stride-th step.
-    if (Status written = actor::WriteGif(flags.gif, animation, 8 * flags.gif_stride);
+    if (Status written = envs::WriteGif(flags.gif, animation, 8 * flags.gif_stride);
         !written.ok()) {
       return Fail(kExitFailure, written.ToString());
     }

@@ -12,8 +12,8 @@
 
 #include <spdlog/spdlog.h>
 
-#include "actor/envs/env_factory.h"
-#include "actor/service/actor_models.h"
+#include "env_spec/env_spec.h"
+#include "common/model/actor_models.h"
 #include "cli/command_registry.h"
 #include "common/config/service_config.h"
 #include "common/logging/logging.h"
@@ -51,9 +51,9 @@ StatusOr<proto::EnvSpec> ParseEnvSpec(const std::string& text) {
 // the task's observation size, and the skill model's latent size and horizon (or the
 // environment's action size and 1 for flat methods).
 StatusOr<proto::EnvSpec> DeriveEnvSpec(const proto::TrainConfig& train) {
-  SPIRL_ASSIGN_OR_RETURN(std::unique_ptr<actor::Env> env, actor::MakeEnv(train));
-  SPIRL_ASSIGN_OR_RETURN(actor::ActorModels models,
-                         actor::BuildActorModels(train, env->observation_spec(), env->action_spec().dim));
+  SPIRL_ASSIGN_OR_RETURN(envs::EnvSpec task, envs::EnvSpecFor(train));
+  SPIRL_ASSIGN_OR_RETURN(model::ActorModels models,
+                         model::BuildActorModels(train, task.observation, task.action.dim));
   return models.env_spec;
 }
 

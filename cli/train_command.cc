@@ -6,12 +6,12 @@
 #include <map>
 #include <string>
 
-#include "actor/envs/env_factory.h"
+#include "envs/env_factory.h"
 #include "cli/command_registry.h"
 #include "common/config/train_config.h"
 #include "common/config/text_config.h"
 #include "common/logging/logging.h"
-#include "learner/sac/sac_trainer.h"
+#include "train/sac_trainer.h"
 
 namespace spirl::cli {
 namespace {
@@ -73,7 +73,7 @@ int RunTrain(const TrainFlags& flags) {
     std::fprintf(stderr, "spirl train: %s\n", s.ToString().c_str());
     return kExitUsage;
   }
-  auto trainer = learner::SacTrainer::Create(config, flags.resume);
+  auto trainer = train::SacTrainer::Create(config, flags.resume);
   if (!trainer.ok()) {
     std::fprintf(stderr, "spirl train: %s\n", trainer.status().ToString().c_str());
     return trainer.status().code() == StatusCode::kInvalidArgument ? kExitUsage : kExitFailure;
@@ -86,7 +86,7 @@ int RunTrain(const TrainFlags& flags) {
     return kExitFailure;
   }
   // Domains with an episode score (block stacking: stacked blocks) report it too.
-  auto score_name = actor::EpisodeScoreName((*trainer)->config());
+  auto score_name = envs::EpisodeScoreName((*trainer)->config());
   const std::string score = score_name.ok() ? *score_name : "";
   const std::string score_json =
       score.empty() ? "" : ",\"" + score + "\":" + std::to_string(result->mean_score);

@@ -13,9 +13,13 @@ WORKDIR /src
 COPY CMakeLists.txt ./
 COPY proto proto
 COPY common common
-COPY actor actor
+COPY env_spec env_spec
+COPY envs envs
+COPY collect collect
 COPY replay replay
 COPY learner learner
+COPY train train
+COPY actor actor
 COPY cli cli
 RUN cmake -S . -B /build -DCMAKE_BUILD_TYPE=Release -DSPIRL_BUILD_TESTS=OFF -DSPIRL_BUILD_BENCH=OFF \
  && cmake --build /build -j "$(nproc)" --target spirl

@@ -19,10 +19,14 @@ function(spirl_test_binary name folder)
 endfunction()
 
 spirl_test_binary(spirl_common_tests common spirl_common)
+spirl_test_binary(spirl_env_spec_tests env_spec spirl_env_spec)
+spirl_test_binary(spirl_envs_tests envs spirl_envs)
+spirl_test_binary(spirl_collect_tests collect spirl_collect)
 spirl_test_binary(spirl_actor_tests actor spirl_actor)
 spirl_test_binary(spirl_replay_tests replay spirl_replay)
 spirl_test_binary(spirl_learner_tests learner spirl_learner)
-spirl_test_binary(spirl_integration_tests integration spirl_learner)
+spirl_test_binary(spirl_train_tests train spirl_train spirl_collect)
+spirl_test_binary(spirl_integration_tests integration spirl_train spirl_collect spirl_actor)
 # Real replay processes under SIGKILL and hostile load, each test alone on the machine.
 spirl_test_binary(spirl_stress_tests stress spirl_learner)
 
@@ -49,3 +53,7 @@ add_test(NAME PythonClientTest
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/clients/python_client_test.py $<TARGET_FILE:spirl>
                  ${PROJECT_SOURCE_DIR})
 set_tests_properties(PythonClientTest PROPERTIES LABELS "integration;python" SKIP_RETURN_CODE 77 TIMEOUT 180)
+
+# Every library folder includes only from the folders below it (docs/architecture.md).
+add_test(NAME LayoutTest COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/check_layout.py ${PROJECT_SOURCE_DIR})
+set_tests_properties(LayoutTest PROPERTIES LABELS lint)

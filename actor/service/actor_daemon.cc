@@ -16,10 +16,10 @@ StatusOr<std::unique_ptr<ActorDaemon>> ActorDaemon::Create(ActorDaemonOptions op
   auto d = std::unique_ptr<ActorDaemon>(new ActorDaemon(std::move(options)));
   const proto::ServiceConfig& config = d->options_.config;
   d->client_id_ = "actor-" + std::to_string(d->options_.index);
-  SPIRL_ASSIGN_OR_RETURN(std::unique_ptr<EnvBatch> envs,
+  SPIRL_ASSIGN_OR_RETURN(std::unique_ptr<envs::EnvBatch> envs,
                          BatchedSkillRollout::MakeEnvs(config.train(), static_cast<int>(config.actor().envs())));
   SPIRL_ASSIGN_OR_RETURN(d->models_,
-                         BuildActorModels(config.train(), envs->observation_spec(), envs->action_spec().dim));
+                         model::BuildActorModels(config.train(), envs->observation_spec(), envs->action_spec().dim));
   SPIRL_ASSIGN_OR_RETURN(d->rollout_,
                          BatchedSkillRollout::Create(std::move(envs), d->models_.policy.get(),
                                                      d->models_.skill.model.get(),

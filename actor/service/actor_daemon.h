@@ -15,7 +15,7 @@
 #include <memory>
 #include <string>
 
-#include "actor/service/actor_models.h"
+#include "common/model/actor_models.h"
 #include "actor/service/batched_skill_rollout.h"
 #include "actor/service/parameter_client.h"
 #include "actor/service/replay_writer.h"
@@ -63,7 +63,7 @@ class ActorDaemon {
 
   ActorDaemonOptions options_;
   std::string client_id_;
-  ActorModels models_;
+  model::ActorModels models_;
   std::unique_ptr<BatchedSkillRollout> rollout_;
   std::unique_ptr<ReplayWriter> writer_;
   std::unique_ptr<ParameterClient> params_;

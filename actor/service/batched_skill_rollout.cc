@@ -2,8 +2,8 @@
 
 #include <algorithm>
 
-#include "actor/envs/env_factory.h"
-#include "actor/envs/seeding.h"
+#include "envs/env_factory.h"
+#include "envs/seeding.h"
 #include "common/model/skill_decoder.h"
 
 namespace spirl::actor {
@@ -16,21 +16,21 @@ std::vector<std::string> Names(const google::protobuf::RepeatedPtrField<std::str
 }  // namespace
 
 uint64_t BatchedSkillRollout::EpisodeSeed(uint64_t seed, uint64_t stream, int env, uint64_t episode) {
-  return DeriveSeed(DeriveSeed(DeriveSeed(seed, stream), static_cast<uint64_t>(env)), episode);
+  return envs::DeriveSeed(envs::DeriveSeed(envs::DeriveSeed(seed, stream), static_cast<uint64_t>(env)), episode);
 }
 
-StatusOr<std::unique_ptr<EnvBatch>> BatchedSkillRollout::MakeEnvs(const proto::TrainConfig& train, int n) {
+StatusOr<std::unique_ptr<envs::EnvBatch>> BatchedSkillRollout::MakeEnvs(const proto::TrainConfig& train, int n) {
   if (n < 1) return InvalidArgumentError("an actor needs at least one environment");
-  return MakeEnvBatch(train, n, /*auto_reset=*/false);
+  return envs::MakeEnvBatch(train, n, /*auto_reset=*/false);
 }
 
-StatusOr<std::unique_ptr<EnvBatch>> BatchedSkillRollout::MakeEnvs(const proto::MazeEnvConfig& config, int n) {
+StatusOr<std::unique_ptr<envs::EnvBatch>> BatchedSkillRollout::MakeEnvs(const proto::MazeEnvConfig& config, int n) {
   proto::TrainConfig train;
   *train.mutable_env() = config;
   return MakeEnvs(train, n);
 }
 
-StatusOr<std::unique_ptr<BatchedSkillRollout>> BatchedSkillRollout::Create(std::unique_ptr<EnvBatch> envs,
+StatusOr<std::unique_ptr<BatchedSkillRollout>> BatchedSkillRollout::Create(std::unique_ptr<envs::EnvBatch> envs,
                                                                            model::PolicyNet* policy,
                                                                            model::SkillModel* skill,
                                                                            RolloutOptions options) {
@@ -140,7 +140,7 @@ void BatchedSkillRollout::Step(uint64_t policy_version, TransitionBlock* out) {
   const int n = envs_->size();
   env_steps_ += n;
   for (int i = 0; i < n; ++i) {
-    const StepResult& result = envs_->results()[i];
+    const envs::StepResult& result = envs_->results()[i];
     reward_[i] += result.reward;
     ++t_[i];
     if (!result.done && t_[i] < horizon_) continue;

@@ -20,7 +20,7 @@
 #include <memory>
 #include <vector>
 
-#include "actor/envs/env_batch.h"
+#include "envs/env_batch.h"
 #include "actor/service/transition_block.h"
 #include "common/model/policy_net.h"
 #include "common/model/skill_model.h"
@@ -43,14 +43,14 @@ class BatchedSkillRollout {
   // for flat ones. Errors: InvalidArgument when the policy's action size does not match the
   // skill latent (or the env action for flat methods) or the decoder's inputs do not match
   // the observation spec.
-  static StatusOr<std::unique_ptr<BatchedSkillRollout>> Create(std::unique_ptr<EnvBatch> envs,
+  static StatusOr<std::unique_ptr<BatchedSkillRollout>> Create(std::unique_ptr<envs::EnvBatch> envs,
                                                                model::PolicyNet* policy, model::SkillModel* skill,
                                                                RolloutOptions options);
   // `train`'s task (either domain, actor::MakeEnvBatch), n copies sharing one compiled
   // model, without auto-reset.
-  static StatusOr<std::unique_ptr<EnvBatch>> MakeEnvs(const proto::TrainConfig& train, int n);
+  static StatusOr<std::unique_ptr<envs::EnvBatch>> MakeEnvs(const proto::TrainConfig& train, int n);
   // The maze task `config`, the same way.
-  static StatusOr<std::unique_ptr<EnvBatch>> MakeEnvs(const proto::MazeEnvConfig& config, int n);
+  static StatusOr<std::unique_ptr<envs::EnvBatch>> MakeEnvs(const proto::MazeEnvConfig& config, int n);
 
   static uint64_t EpisodeSeed(uint64_t seed, uint64_t stream, int env, uint64_t episode);
 
@@ -66,14 +66,14 @@ class BatchedSkillRollout {
   int64_t transitions() const { return transitions_; }
   int64_t episodes() const { return episodes_; }
   int64_t successes() const { return successes_; }
-  EnvBatch& envs() { return *envs_; }
+  envs::EnvBatch& envs() { return *envs_; }
 
  private:
   BatchedSkillRollout() = default;
   void ChooseActions();
   void FillLowLevelActions();
 
-  std::unique_ptr<EnvBatch> envs_;
+  std::unique_ptr<envs::EnvBatch> envs_;
   model::PolicyNet* policy_ = nullptr;
   model::SkillModel* skill_ = nullptr;
   bool closed_loop_ = false;

@@ -6,7 +6,7 @@
 #include <filesystem>
 #include <limits>
 
-#include "actor/envs/env_factory.h"
+#include "envs/env_factory.h"
 #include "actor/service/policy_snapshot.h"
 #include "common/io/atomic_file.h"
 #include "common/net/socket_security.h"
@@ -49,9 +49,9 @@ std::string RowJson(const EvalRow& r, const std::string& score_name) {
 StatusOr<std::unique_ptr<Evaluator>> Evaluator::Create(EvaluatorOptions options) {
   auto e = std::unique_ptr<Evaluator>(new Evaluator(std::move(options)));
   const proto::ServiceConfig& config = e->options_.config;
-  SPIRL_ASSIGN_OR_RETURN(e->env_, MakeEnv(config.train()));
-  SPIRL_ASSIGN_OR_RETURN(e->score_name_, EpisodeScoreName(config.train()));
-  SPIRL_ASSIGN_OR_RETURN(e->models_, BuildActorModels(config.train(), e->env_->observation_spec(),
+  SPIRL_ASSIGN_OR_RETURN(e->env_, envs::MakeEnv(config.train()));
+  SPIRL_ASSIGN_OR_RETURN(e->score_name_, envs::EpisodeScoreName(config.train()));
+  SPIRL_ASSIGN_OR_RETURN(e->models_, model::BuildActorModels(config.train(), e->env_->observation_spec(),
                                                       e->env_->action_spec().dim));
   if (e->models_.skill.model) {
     SPIRL_ASSIGN_OR_RETURN(model::SkillExecutor executor,
@@ -95,13 +95,13 @@ std::tuple<bool, double, double> Evaluator::Episode(bool deterministic, uint64_t
     if (executor_) executor_->Begin(action);
     for (int k = 0; k < horizon && !done; ++k) {
       nn::Vector a = executor_ ? executor_->Action(k, obs) : action;
-      StepResult r = env_->Step(std::span<const float>(a.data(), a.size()), obs);
+      envs::StepResult r = env_->Step(std::span<const float>(a.data(), a.size()), obs);
       ret += r.reward;
       done = r.done;
       success = success || r.info.success;
     }
   }
-  return {success, ret, EpisodeScore(*env_).value_or(0.0)};
+  return {success, ret, envs::EpisodeScore(*env_).value_or(0.0)};
 }
 
 EvalOutcome Evaluator::Evaluate(bool deterministic, uint64_t round) {

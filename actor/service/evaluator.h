@@ -22,8 +22,8 @@
 #include <string>
 #include <tuple>
 
-#include "actor/envs/env.h"
-#include "actor/service/actor_models.h"
+#include "envs/env.h"
+#include "common/model/actor_models.h"
 #include "actor/service/parameter_client.h"
 #include "common/metrics/metrics_csv.h"
 #include "common/model/skill_executor.h"
@@ -78,8 +78,8 @@ class Evaluator {
   std::string RunPath(const char* file) const { return options_.config.train().run().run_dir() + "/" + file; }
 
   EvaluatorOptions options_;
-  ActorModels models_;
-  std::unique_ptr<Env> env_;
+  model::ActorModels models_;
+  std::unique_ptr<envs::Env> env_;
   std::string score_name_;  // the domain's score column ("" = none)
   std::unique_ptr<model::SkillExecutor> executor_;
   std::unique_ptr<ParameterClient> params_;

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <filesystem>
 
-#include "actor/envs/env_factory.h"
+#include "env_spec/env_spec.h"
 #include "common/config/service_config.h"
 #include "common/io/tensor_io.h"
 #include "common/metrics/metrics_csv.h"
@@ -49,12 +49,12 @@ StatusOr<std::unique_ptr<LearnerDaemon>> LearnerDaemon::Create(proto::ServiceCon
   auto d = std::unique_ptr<LearnerDaemon>(new LearnerDaemon(std::move(config), options));
   const proto::TrainConfig& train = d->config_.train();
   d->fingerprint_ = config::ConfigFingerprint(d->config_);
-  // The agent exactly as SacTrainer builds it: pretrained models, then the env's spec.
+  // The agent exactly as SacTrainer builds it: pretrained models, then the task's spec
+  // (computed from the config; the learner builds no environment).
   SPIRL_ASSIGN_OR_RETURN(d->models_, LoadPretrainedModels(train));
-  SPIRL_ASSIGN_OR_RETURN(std::unique_ptr<actor::Env> env, actor::MakeEnv(train));
-  const ObsSpec& spec = env->observation_spec();
-  SPIRL_ASSIGN_OR_RETURN(d->agent_, CreateSacAgent(train, d->models_, spec, env->action_spec().dim));
-  d->env_spec_ = MakeEnvSpec(train, d->models_, spec, d->agent_->action_dim());
+  SPIRL_ASSIGN_OR_RETURN(envs::EnvSpec task, envs::EnvSpecFor(train));
+  SPIRL_ASSIGN_OR_RETURN(d->agent_, CreateSacAgent(train, d->models_, task.observation, task.action.dim));
+  d->env_spec_ = MakeEnvSpec(train, d->models_, task.observation, d->agent_->action_dim());
 
   std::error_code ec;
   std::filesystem::create_directories(train.run().run_dir(), ec);

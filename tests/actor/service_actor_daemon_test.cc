@@ -9,8 +9,9 @@
 #include <fstream>
 #include <sstream>
 
-#include "actor/envs/env_factory.h"
-#include "actor/envs/maze_env_config.h"
+#include "envs/env_factory.h"
+#include "env_spec/maze_env_config.h"
+#include "envs/env_factory.h"
 #include "actor/service/evaluator.h"
 #include "actor/service/policy_snapshot.h"
 #include "common/config/config_errors.h"
@@ -65,8 +66,8 @@ struct RunFixture {
 
 // The learner's version-1 snapshot: a policy of the run's shape.
 proto::ParameterSnapshot FirstSnapshot(const proto::ServiceConfig& config, uint64_t version, uint64_t updates) {
-  auto env = MakeMazeEnv(config.train().env()).value();
-  ActorModels m = BuildActorModels(config.train(), env->observation_spec(), env->action_spec().dim).value();
+  auto env = envs::MakeMazeEnv(config.train().env()).value();
+  model::ActorModels m = model::BuildActorModels(config.train(), env->observation_spec(), env->action_spec().dim).value();
   proto::ParameterSnapshot s;
   s.set_version(version);
   s.set_updates(updates);
@@ -234,8 +235,8 @@ struct BlockRunFixture {
 };
 
 proto::ParameterSnapshot BlockSnapshot(const proto::ServiceConfig& config, uint64_t version) {
-  auto env = MakeEnv(config.train()).value();
-  ActorModels m = BuildActorModels(config.train(), env->observation_spec(), env->action_spec().dim).value();
+  auto env = envs::MakeEnv(config.train()).value();
+  model::ActorModels m = model::BuildActorModels(config.train(), env->observation_spec(), env->action_spec().dim).value();
   proto::ParameterSnapshot s;
   s.set_version(version);
   *s.mutable_policy() = PolicyTensors(m.policy.get()).value();

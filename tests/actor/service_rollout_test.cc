@@ -8,7 +8,8 @@
 
 #include <map>
 
-#include "actor/envs/maze_env_config.h"
+#include "env_spec/maze_env_config.h"
+#include "envs/env_factory.h"
 #include "common/config/config_errors.h"
 #include "common/config/train_config.h"
 #include "common/model/skill_executor.h"
@@ -61,7 +62,7 @@ std::unique_ptr<BatchedSkillRollout> MakeRollout(const Models& m, int n, int epi
   return BatchedSkillRollout::Create(std::move(envs), m.policy.get(), m.skill.get(), options).value();
 }
 
-ObsSpec Spec() { return MakeMazeEnv(DemoMaze(10)).value()->observation_spec(); }
+ObsSpec Spec() { return envs::MakeMazeEnv(DemoMaze(10)).value()->observation_spec(); }
 
 std::span<const float> Row(const std::vector<float>& v, int i, int width) {
   return std::span<const float>(v).subspan(static_cast<size_t>(i) * width, width);
@@ -126,7 +127,7 @@ void ExpectMatchesPerEnvExecutor(proto::SkillModelConfig::Decoder decoder) {
   for (int t = 0; t < 60; ++t) rollout->Step(1, &block);
   auto executor = model::SkillExecutor::Create(m.skill.get(), spec).value();
   for (int env = 0; env < n; ++env) {
-    auto reference = MakeMazeEnv(DemoMaze(length)).value();
+    auto reference = envs::MakeMazeEnv(DemoMaze(length)).value();
     std::vector<float> obs(spec.dim);
     uint64_t episode = 0;
     reference->Reset(BatchedSkillRollout::EpisodeSeed(options.seed, options.stream, env, episode), obs);
@@ -143,7 +144,7 @@ void ExpectMatchesPerEnvExecutor(proto::SkillModelConfig::Decoder decoder) {
       uint32_t steps = 0;
       for (int k = 0; k < executor.horizon() && !done; ++k) {
         const nn::Vector a = executor.Action(k, obs);
-        StepResult r = reference->Step(std::span<const float>(a.data(), a.size()), obs);
+        envs::StepResult r = reference->Step(std::span<const float>(a.data(), a.size()), obs);
         reward += r.reward;
         done = r.done;
         ++steps;
@@ -175,7 +176,7 @@ TEST(BatchedSkillRolloutTest, FlatPolicyActsInTheEnvironmentsActionSpaceOneStepP
   TransitionBlock block(rollout->obs_dim(), rollout->action_dim());
   for (int t = 0; t < 8; ++t) rollout->Step(2, &block);
   ASSERT_EQ(block.size(), 16);
-  auto reference = MakeMazeEnv(DemoMaze(8)).value();
+  auto reference = envs::MakeMazeEnv(DemoMaze(8)).value();
   std::vector<float> obs(spec.dim);
   reference->Reset(BatchedSkillRollout::EpisodeSeed(3, 0, 1, 0), obs);
   int step = 0;
@@ -184,7 +185,7 @@ TEST(BatchedSkillRolloutTest, FlatPolicyActsInTheEnvironmentsActionSpaceOneStepP
     if (block.env[i] != 1) continue;
     const nn::Vector a = m.policy->Act(obs, nullptr, true);
     ExpectNear(Row(block.action, i, 2), std::span<const float>(a.data(), a.size()), "flat action");
-    StepResult r = reference->Step(std::span<const float>(a.data(), a.size()), obs);
+    envs::StepResult r = reference->Step(std::span<const float>(a.data(), a.size()), obs);
     ExpectNear(Row(block.next_obs, i, spec.dim), obs, "next obs");
     EXPECT_EQ(block.done[i], r.done ? 1.0f : 0.0f);
     ++step;

@@ -153,6 +153,13 @@ def check_dockerfile(root, binary):
     check("USER " in runtime and "USER root" not in runtime, "Dockerfile: the runtime stage must run as non-root")
     check("HEALTHCHECK" in runtime, "Dockerfile: the runtime stage needs a healthcheck")
     check("-dev" not in runtime, "Dockerfile: the runtime stage installs -dev packages")
+    # The build stage copies every folder the top-level CMakeLists.txt builds spirl from.
+    with open(os.path.join(root, "CMakeLists.txt")) as f:
+        folders = re.findall(r"^add_subdirectory\((\w+)\)", f.read(), re.M)
+    for folder in folders:
+        if folder not in ("tests", "bench"):
+            check(f"COPY {folder} {folder}" in stages[1] if len(stages) > 1 else False,
+                  f"Dockerfile: the build stage does not copy {folder}/ (CMakeLists.txt adds it)")
     if binary and os.path.exists(binary):
         libs = re.findall(r"=> (\S+)", subprocess.run(["ldd", binary], capture_output=True, text=True).stdout)
         base = {"libc6", "libgcc-s1", "libstdc++6", "zlib1g"}

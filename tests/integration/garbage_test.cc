@@ -7,7 +7,8 @@
 
 #include <random>
 
-#include "actor/envs/maze_env_config.h"
+#include "env_spec/maze_env_config.h"
+#include "envs/env_factory.h"
 #include "learner/sac/agent_factory.h"
 #include "tests/integration/service_cluster.h"
 
@@ -30,7 +31,7 @@ io::TempDirectory* GarbageTest::dir_ = nullptr;
 // The EnvSpec and fingerprint a real actor of `config` announces.
 std::pair<proto::EnvSpec, std::string> ActorIdentity(proto::ServiceConfig config) {
   EXPECT_TRUE(config::ValidateServiceConfig(&config).ok());
-  auto env = actor::MakeMazeEnv(config.train().env());
+  auto env = envs::MakeMazeEnv(config.train().env());
   EXPECT_TRUE(env.ok());
   auto models = learner::LoadPretrainedModels(config.train());
   EXPECT_TRUE(models.ok());

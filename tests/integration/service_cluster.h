@@ -12,8 +12,8 @@
 #include <thread>
 #include <vector>
 
-#include "actor/collect/maze_collector.h"
-#include "actor/collect/maze_dataset_meta.h"
+#include "collect/maze_collector.h"
+#include "collect/maze_dataset_meta.h"
 #include "common/config/service_config.h"
 #include "common/config/text_config.h"
 #include "common/dataset/dataset_writer.h"
@@ -41,13 +41,13 @@ inline bool WaitUntil(const std::function<bool()>& condition, milliseconds timeo
 
 // Collects a small maze dataset and pretrains a small skill model into `dir`/skills.
 inline void MakeSkillModel(const io::TempDirectory& dir) {
-  actor::MazeCollectOptions collect;
+  collect::MazeCollectOptions collect;
   collect.num_episodes = 100;
   collect.seed = 3;
   const std::string data = dir.File("maze.spirlds");
-  auto writer = dataset::DatasetWriter::Create(data, actor::MazeDatasetHeader(collect));
+  auto writer = dataset::DatasetWriter::Create(data, collect::MazeDatasetHeader(collect));
   ASSERT_TRUE(writer.ok()) << writer.status().ToString();
-  auto summary = actor::CollectMazeEpisodes(collect, [&](const dataset::Episode& e) { return (*writer)->Append(e); });
+  auto summary = collect::CollectMazeEpisodes(collect, [&](const dataset::Episode& e) { return (*writer)->Append(e); });
   ASSERT_TRUE(summary.ok()) << summary.status().ToString();
   ASSERT_TRUE((*writer)->Close().ok());
   proto::PretrainConfig pretrain;

@@ -11,7 +11,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "actor/envs/maze_env_config.h"
+#include "env_spec/maze_env_config.h"
 #include "common/config/config_errors.h"
 #include "common/config/service_config.h"
 #include "common/io/temp_dir.h"

@@ -21,7 +21,7 @@
 
 #include <filesystem>
 
-#include "actor/envs/maze_env_config.h"
+#include "env_spec/maze_env_config.h"
 #include "common/config/config_errors.h"
 #include "common/model/skill_model_config.h"
 #include "common/model/skill_model_io.h"
@@ -174,7 +174,8 @@ inline bool WaitUntil(const std::function<bool()>& condition,
 inline Status SaveSmallSkillModel(const std::string& dir) {
   proto::MazeEnvConfig env_config;
   env_config.set_layout("demo");
-  SPIRL_ASSIGN_OR_RETURN(std::unique_ptr<actor::MazeEnv> env, actor::MakeMazeEnv(env_config));
+  SPIRL_ASSIGN_OR_RETURN(envs::MazeEnvOptions env_options, envs::MazeEnvOptionsFromConfig(env_config));
+  const ObsSpec env_spec = envs::MazeObservationSpec(env_options);
   proto::SkillModelSpec spec;
   proto::SkillModelConfig* c = spec.mutable_model();
   c->set_horizon(3);
@@ -185,7 +186,7 @@ inline Status SaveSmallSkillModel(const std::string& dir) {
   model::ResolveSkillModelConfig(c, "maze", errors);
   SPIRL_RETURN_IF_ERROR(errors.ToStatus());
   int prior_dim = 0;
-  for (const std::string& part : c->prior_obs_parts()) prior_dim += env->observation_spec().Find(part)->size;
+  for (const std::string& part : c->prior_obs_parts()) prior_dim += env_spec.Find(part)->size;
   spec.set_domain("maze");
   spec.set_action_dim(2);
   spec.set_prior_input_dim(static_cast<uint32_t>(prior_dim));

@@ -1,0 +1,203 @@
+#include "collect/block_stack/block_stack_collector.h"
+
+#include <chrono>
+#include <condition_variable>
+#include <map>
+#include <mutex>
+#include <sstream>
+#include <thread>
+#include <vector>
+
+#include "env_spec/block_stack/block_stack_env_config.h"
+#include "envs/seeding.h"
+
+namespace spirl::collect {
+namespace {
+
+constexpr int64_t kChunkEpisodes = 16;      // episodes a worker runs per claim
+constexpr int64_t kLookaheadPerWorker = 3;  // chunks a worker may run ahead of the sink
+
+envs::BlockStackEnvOptions EnvOptions(const BlockStackCollectOptions& options) {
+  envs::BlockStackEnvOptions env = options.env;
+  env.episode_length = options.max_steps;
+  return env;
+}
+
+using Chunk = StatusOr<std::vector<BlockStackEpisodeResult>>;
+
+// Shared state of one collection: workers claim chunk indices and deposit results; the
+// caller's thread drains them in index order.
+struct CollectState {
+  std::mutex mutex;
+  std::condition_variable changed;
+  int64_t next_claim = 0;
+  int64_t next_drain = 0;
+  int64_t window = 0;
+  bool stop = false;
+  std::map<int64_t, Chunk> done;
+};
+
+Chunk RunChunk(const BlockStackCollectOptions& options, int64_t chunk, envs::BlockStackEnv& env) {
+  std::vector<BlockStackEpisodeResult> results;
+  results.reserve(kChunkEpisodes);
+  for (int64_t k = 0; k < kChunkEpisodes; ++k)
+    results.push_back(RunBlockStackEpisode(options, chunk * kChunkEpisodes + k, env));
+  return results;
+}
+
+void WorkerLoop(const BlockStackCollectOptions& options, CollectState& state) {
+  auto env = envs::BlockStackEnv::Create(EnvOptions(options));
+  while (true) {
+    int64_t index;
+    {
+      std::unique_lock<std::mutex> lock(state.mutex);
+      state.changed.wait(
+          lock, [&] { return state.stop || state.next_claim < state.next_drain + state.window; });
+      if (state.stop) return;
+      index = state.next_claim++;
+    }
+    Chunk result = env.ok() ? RunChunk(options, index, **env) : Chunk(env.status());
+    {
+      std::lock_guard<std::mutex> lock(state.mutex);
+      state.done.emplace(index, std::move(result));
+    }
+    state.changed.notify_all();
+  }
+}
+
+}  // namespace
+
+Status ValidateBlockStackCollectOptions(const BlockStackCollectOptions& o) {
+  if (o.num_episodes <= 0) return InvalidArgumentError("collect: episodes must be positive");
+  if (o.num_workers < 1 || o.num_workers > 256)
+    return InvalidArgumentError("collect: workers must be in [1, 256]");
+  if (o.max_steps <= 0) return InvalidArgumentError("collect: max_steps must be positive");
+  if (o.min_tower_height < 2 || o.max_tower_height < o.min_tower_height)
+    return InvalidArgumentError("collect: need 2 <= min_tower_height <= max_tower_height");
+  if (o.env.num_blocks < 2)
+    return InvalidArgumentError("collect: num_blocks must be at least 2 (one tower)");
+  if (!(o.policy.action_noise >= 0.0 && o.policy.action_noise <= 1.0))
+    return InvalidArgumentError("collect: action_noise must be in [0, 1]");
+  return envs::ValidateBlockStackEnvOptions(EnvOptions(o));
+}
+
+BlockStackEpisodeResult RunBlockStackEpisode(const BlockStackCollectOptions& options, int64_t index,
+                                             envs::BlockStackEnv& env) {
+  const uint64_t scene_seed = envs::DeriveSeed(options.seed, static_cast<uint64_t>(index));
+  const int obs_dim = env.observation_spec().dim;
+  std::vector<float> obs(obs_dim);
+  env.Reset(scene_seed, obs);
+  std::mt19937_64 rng(envs::DeriveSeed(scene_seed, 1));
+  PickPlacePolicy policy(PickPlacePolicy::RandomPlan(env.num_blocks(), options.min_tower_height,
+                                                     options.max_tower_height, rng),
+                         options.policy);
+  BlockStackEpisodeResult out;
+  dataset::Episode& episode = out.episode;
+  episode.layout_id = scene_seed;
+  episode.seed = scene_seed;
+  episode.observations.reserve(static_cast<size_t>(options.max_steps) * obs_dim);
+  episode.actions.reserve(static_cast<size_t>(options.max_steps) * 3);
+  episode.rewards.reserve(options.max_steps);
+  for (int t = 0; t < options.max_steps && !policy.finished(); ++t) {
+    episode.observations.insert(episode.observations.end(), obs.begin(), obs.end());
+    float action[3];
+    policy.Act(env, rng, action);
+    episode.actions.insert(episode.actions.end(), action, action + 3);
+    const envs::StepResult result = env.Step(action, obs);
+    episode.rewards.push_back(result.reward);
+    if (result.done) break;
+  }
+  out.physics_failed = env.physics_failed();
+  out.complete_plan = policy.finished();
+  out.towers_attempted = policy.towers_attempted();
+  out.towers_built = policy.towers_built();
+  out.towers_failed = policy.towers_failed();
+  out.placements = policy.placements_done();
+  episode.success =
+      out.complete_plan && out.towers_built == out.towers_attempted && out.towers_built > 0;
+  return out;
+}
+
+dataset::DatasetHeader BlockStackDatasetHeader(const BlockStackCollectOptions& options) {
+  auto env = envs::BlockStackEnv::Create(EnvOptions(options));
+  SPIRL_CHECK(env.ok(), env.status().ToString());
+  dataset::DatasetHeader header;
+  header.domain = "block_stack";
+  header.obs_dim = (*env)->observation_spec().dim;
+  header.action_dim = (*env)->action_spec().dim;
+  for (const ObsPart& part : (*env)->observation_spec().parts)
+    header.obs_parts.push_back({part.name, part.offset, part.size});
+  const envs::BlockStackEnvOptions& e = options.env;
+  std::ostringstream line;
+  line << "spirl collect block_stack num_blocks=" << e.num_blocks << " seed=" << options.seed
+       << " episodes=" << options.num_episodes << " max_steps=" << options.max_steps
+       << " tower_height=" << options.min_tower_height << ".." << options.max_tower_height
+       << " action_noise=" << options.policy.action_noise << " frame_skip=" << e.frame_skip
+       << " action_scale=" << e.action_scale << " placement_half_width=" << e.placement_half_width
+       << " min_block_gap=" << e.min_block_gap << " layout_id=scene_seed";
+  header.generator = line.str();
+  return header;
+}
+
+StatusOr<BlockStackCollectSummary> CollectBlockStackEpisodes(
+    const BlockStackCollectOptions& options, const BlockStackEpisodeSink& sink,
+    const BlockStackCollectProgress& progress) {
+  SPIRL_RETURN_IF_ERROR(ValidateBlockStackCollectOptions(options));
+  const auto started = std::chrono::steady_clock::now();
+  auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  };
+  CollectState state;
+  state.window = kLookaheadPerWorker * options.num_workers;
+  std::vector<std::thread> workers;
+  for (int w = 0; w < options.num_workers; ++w)
+    workers.emplace_back(WorkerLoop, std::cref(options), std::ref(state));
+
+  BlockStackCollectSummary summary;
+  Status status;
+  while (summary.episodes < options.num_episodes && status.ok()) {
+    Chunk chunk = InternalError("unset");
+    {
+      std::unique_lock<std::mutex> lock(state.mutex);
+      state.changed.wait(lock, [&] { return state.done.count(state.next_drain) > 0; });
+      auto it = state.done.find(state.next_drain);
+      chunk = std::move(it->second);
+      state.done.erase(it);
+      ++state.next_drain;
+    }
+    state.changed.notify_all();
+    if (!chunk.ok()) {
+      status = chunk.status();
+      break;
+    }
+    for (const BlockStackEpisodeResult& r : *chunk) {
+      if (summary.episodes >= options.num_episodes) break;
+      if (r.physics_failed) {
+        ++summary.physics_failures;
+        continue;
+      }
+      status = sink(r.episode);
+      if (!status.ok()) break;
+      ++summary.episodes;
+      summary.steps += r.episode.length();
+      summary.complete_plans += r.complete_plan ? 1 : 0;
+      summary.towers_attempted += r.towers_attempted;
+      summary.towers_built += r.towers_built;
+      summary.towers_failed += r.towers_failed;
+      summary.placements += r.placements;
+    }
+    summary.seconds = elapsed();
+    if (progress && status.ok()) progress(summary);
+  }
+  {
+    std::lock_guard<std::mutex> lock(state.mutex);
+    state.stop = true;
+  }
+  state.changed.notify_all();
+  for (std::thread& worker : workers) worker.join();
+  if (!status.ok()) return status;
+  summary.seconds = elapsed();
+  return summary;
+}
+
+}  // namespace spirl::collect

@@ -1,0 +1,85 @@
+#pragma once
+// The offline block-stacking dataset: 5 randomly placed blocks per episode, the scripted
+// pick-and-place policy building a random plan of towers (heights 2..4) with action noise.
+// Data flow: episode index k -> worker thread (own environment, runs chunks of episodes)
+// -> reorder buffer -> sink, called on the caller's thread in index order, so the output
+// depends only on the options and the seed, never on thread timing.
+
+#include <cstdint>
+#include <functional>
+
+#include "collect/block_stack/pick_place_policy.h"
+#include "envs/block_stack/block_stack_env.h"
+#include "common/dataset/dataset_header.h"
+#include "common/dataset/episode.h"
+#include "common/status.h"
+
+namespace spirl::collect {
+
+// What to collect; the defaults make the project's default block-stacking dataset.
+struct BlockStackCollectOptions {
+  int64_t num_episodes = 4000;  // ~0.9M steps (mean episode ~225 steps)
+  uint64_t seed = 0;
+  int num_workers = 2;
+  int max_steps = 300;  // an episode ends when its plan is done, or after this many steps
+  int min_tower_height = 2;
+  int max_tower_height = 4;
+  PickPlaceOptions policy;
+  envs::BlockStackEnvOptions env = DefaultEnv();  // episode_length is set from max_steps
+
+  // 5 blocks at random places, the collection's scene.
+  static envs::BlockStackEnvOptions DefaultEnv() {
+    envs::BlockStackEnvOptions env;
+    env.num_blocks = 5;
+    env.placement = envs::BlockPlacement::kRandom;
+    return env;
+  }
+};
+
+// Counts of one collection run.
+struct BlockStackCollectSummary {
+  int64_t episodes = 0;          // passed to the sink
+  int64_t steps = 0;             // steps in those episodes
+  int64_t complete_plans = 0;    // episodes whose whole plan finished within max_steps
+  int64_t towers_attempted = 0;  // towers whose first placement began
+  int64_t towers_built = 0;      // towers standing complete after their last placement
+  int64_t towers_failed = 0;     // a block slipped, fell or was misplaced
+  int64_t placements = 0;        // blocks put where planned
+  int64_t physics_failures = 0;  // episodes dropped because the simulation failed
+  double seconds = 0.0;
+  // Towers built / towers attempted (unfinished towers count as not built).
+  double success_rate() const {
+    return towers_attempted ? double(towers_built) / towers_attempted : 0.0;
+  }
+};
+
+// One episode's record and the policy's counts.
+struct BlockStackEpisodeResult {
+  dataset::Episode episode;
+  bool complete_plan = false;
+  bool physics_failed = false;
+  int towers_attempted = 0, towers_built = 0, towers_failed = 0, placements = 0;
+};
+
+using BlockStackEpisodeSink = std::function<Status(const dataset::Episode&)>;
+using BlockStackCollectProgress = std::function<void(const BlockStackCollectSummary&)>;
+
+// Checks the options (kInvalidArgument naming the field).
+Status ValidateBlockStackCollectOptions(const BlockStackCollectOptions& options);
+
+// Runs episode `index` of a collection on `env` (made from options.env with
+// episode_length = max_steps); deterministic in (options, index).
+BlockStackEpisodeResult RunBlockStackEpisode(const BlockStackCollectOptions& options, int64_t index,
+                                             envs::BlockStackEnv& env);
+
+// The dataset header: domain "block_stack", the observation parts, a generator line with
+// every setting. An episode's layout_id and seed are both its scene seed.
+dataset::DatasetHeader BlockStackDatasetHeader(const BlockStackCollectOptions& options);
+
+// Runs the collection on options.num_workers threads; episodes lost to a physics failure
+// are dropped (counted) and replaced by later ones.
+StatusOr<BlockStackCollectSummary> CollectBlockStackEpisodes(
+    const BlockStackCollectOptions& options, const BlockStackEpisodeSink& sink,
+    const BlockStackCollectProgress& progress = nullptr);
+
+}  // namespace spirl::collect

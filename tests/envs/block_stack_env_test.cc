@@ -1,0 +1,276 @@
+// BlockStackEnv: observation layout, tower reward on hand-placed scenes, determinism, long
+// random rollouts, and the episode-ending rules.
+#include "envs/block_stack/block_stack_env.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include "env_spec/block_stack/block_stack_env_config.h"
+
+namespace spirl::envs {
+namespace {
+
+std::unique_ptr<BlockStackEnv> MakeEnv(BlockStackEnvOptions options = {}) {
+  auto env = BlockStackEnv::Create(options);
+  EXPECT_TRUE(env.ok()) << env.status().ToString();
+  return std::move(env).value();
+}
+
+const float kHold[3] = {0.0f, 0.0f, -1.0f};  // stay put, fingers open
+
+TEST(BlockStackEnvTest, ObservationIsThePapers41DimensionsForElevenBlocksThenTheLocalView) {
+  auto env = MakeEnv();
+  const ObsSpec& spec = env->observation_spec();
+  ASSERT_EQ(spec.dim, 41 + 8);
+  EXPECT_EQ(spec.ToString(),
+            "gripper_position:3,gripper_velocity:3,gripper_angle:1,finger_opening:1,blocks:33,"
+            "nearby_blocks:8");
+  EXPECT_EQ(env->action_spec().dim, 3);
+  std::vector<float> obs(spec.dim);
+  env->Reset(0, obs);
+  EXPECT_FLOAT_EQ(obs[1], 0.0f);      // gripper y
+  EXPECT_FLOAT_EQ(obs[2], 0.3f);      // gripper z
+  EXPECT_NEAR(obs[7], 0.094f, 1e-6);  // open fingers: 4 mm + 2 x 45 mm
+  for (int i = 0; i < 11; ++i) {
+    EXPECT_EQ(obs[8 + 3 * i], 0.0f) << "block " << i << " x";
+    EXPECT_NEAR(obs[9 + 3 * i], (i - 5) * 0.12f, 1e-6) << "block " << i << " y";
+    EXPECT_NEAR(obs[10 + 3 * i], 0.025f, 1e-6) << "block " << i << " z";
+  }
+  // The gripper is above block 5 (y = 0): nearest is block 5, then blocks 4 and 6 at
+  // +-0.12 (equal distance: the lower index first), then block 3 at -0.24.
+  const float* view = obs.data() + 41;
+  const float expected_dy[4] = {0.0f, -0.12f, 0.12f, -0.24f};
+  for (int j = 0; j < 4; ++j) {
+    EXPECT_NEAR(view[2 * j], expected_dy[j], 1e-6) << "nearby block " << j << " dy";
+    EXPECT_NEAR(view[2 * j + 1], 0.025f - 0.3f, 1e-6) << "nearby block " << j << " dz";
+  }
+  // The observation follows the state: move the gripper and block 3 by hand.
+  env->PlaceGripper(-0.2, 0.4, 0.06);
+  env->PlaceBlock(3, 0.33, 0.2);
+  env->WriteObservation(obs);
+  EXPECT_FLOAT_EQ(obs[1], -0.2f);
+  EXPECT_FLOAT_EQ(obs[2], 0.4f);
+  EXPECT_NEAR(obs[7], 0.06f, 1e-6);
+  EXPECT_FLOAT_EQ(obs[9 + 9], 0.33f);
+  EXPECT_FLOAT_EQ(obs[10 + 9], 0.2f);
+  // Now block 4 (y = -0.12) is nearest, then 2 (-0.36), 5 (0.0) and 1 (-0.48); block 3,
+  // lifted to (0.33, 0.2), is farther than all of them.
+  const float moved_dy[4] = {-0.12f + 0.2f, -0.36f + 0.2f, 0.0f + 0.2f, -0.48f + 0.2f};
+  for (int j = 0; j < 4; ++j) {
+    EXPECT_NEAR(view[2 * j], moved_dy[j], 1e-6) << "nearby block " << j << " dy";
+    EXPECT_NEAR(view[2 * j + 1], 0.025f - 0.4f, 1e-6) << "nearby block " << j << " dz";
+  }
+}
+
+TEST(BlockStackEnvTest, TheLocalViewReadsTheSameForAnyNumberOfBlocksAndCanBeTurnedOff) {
+  // Two scenes that agree near the gripper: 5 blocks and 11 blocks in rows of equal spacing.
+  BlockStackEnvOptions five;
+  five.num_blocks = 5;
+  auto small = MakeEnv(five);
+  auto large = MakeEnv();
+  std::vector<float> a(small->observation_spec().dim), b(large->observation_spec().dim);
+  small->Reset(0, a);
+  large->Reset(0, b);
+  const ObsPart* va = small->observation_spec().Find("nearby_blocks");
+  const ObsPart* vb = large->observation_spec().Find("nearby_blocks");
+  ASSERT_NE(va, nullptr);
+  ASSERT_NE(vb, nullptr);
+  ASSERT_EQ(va->size, vb->size);
+  for (int j = 0; j < va->size; ++j) EXPECT_FLOAT_EQ(a[va->offset + j], b[vb->offset + j]) << j;
+
+  BlockStackEnvOptions off;
+  off.nearby_blocks = 0;
+  auto plain = MakeEnv(off);
+  EXPECT_EQ(plain->observation_spec().dim, 41);
+  EXPECT_EQ(plain->observation_spec().Find("nearby_blocks"), nullptr);
+  BlockStackEnvOptions negative;
+  negative.nearby_blocks = -1;
+  EXPECT_FALSE(BlockStackEnv::Create(negative).ok());
+}
+
+// Stacks blocks 0 and 1 onto block 5 (at y = 0 in the row): a tower of three.
+void BuildTowerOfThree(BlockStackEnv& env) {
+  env.PlaceGripper(0.5, 0.5, 0.094);
+  env.PlaceBlock(0, 0.0, 0.075);
+  env.PlaceBlock(1, 0.0, 0.125);
+}
+
+TEST(BlockStackEnvTest, ATowerOfThreeIsTenCentimetresHighAndEarnsFiftyTimesItsHeight) {
+  auto env = MakeEnv();
+  std::vector<float> obs(env->observation_spec().dim);
+  env->Reset(0, obs);
+  BuildTowerOfThree(*env);
+  for (int t = 0; t < 50; ++t) {
+    const StepResult r = env->Step(kHold, obs);
+    ASSERT_FALSE(r.done);
+    // require_grasp (default): no block was held, so only the height term counts.
+    EXPECT_NEAR(r.reward, 50.0 * 0.10, 0.1) << "step " << t;
+  }
+  EXPECT_EQ(env->stacked_blocks(), 2);
+  EXPECT_NEAR(env->tower_state().tower_height, 0.10, 0.002);
+  EXPECT_NEAR(obs[10 + 3 * 1], 0.125f, 0.002f);  // the top block stays on the tower
+}
+
+TEST(BlockStackEnvTest, WithoutTheGraspRuleEachBlockAboveAnotherAddsTwo) {
+  BlockStackEnvOptions options;
+  options.require_grasp = false;
+  auto env = MakeEnv(options);
+  std::vector<float> obs(env->observation_spec().dim);
+  env->Reset(0, obs);
+  BuildTowerOfThree(*env);
+  const StepResult r = env->Step(kHold, obs);
+  EXPECT_NEAR(r.reward, 50.0 * 0.10 + 2 * 2.0, 0.1);
+  // A block on the table alone earns nothing, and a lone lifted block (in the air, no
+  // block under it) earns the lift term but is no tower.
+  env->Reset(0, obs);
+  EXPECT_NEAR(env->Step(kHold, obs).reward, 0.0, 1e-3);
+  env->PlaceBlock(0, 0.06, 0.3);
+  const TowerState tower = env->tower_state();
+  EXPECT_TRUE(tower.lifted[0]);
+  EXPECT_FALSE(tower.supported[0]);
+  EXPECT_EQ(tower.stacked_blocks, 0);
+  EXPECT_NEAR(tower.tower_height, 0.0, 1e-3);
+}
+
+TEST(BlockStackEnvTest, SameSeedAndActionsGiveTheSameObservations) {
+  BlockStackEnvOptions options;
+  options.placement = BlockPlacement::kRandom;
+  options.num_blocks = 5;
+  options.episode_length = 300;
+  auto a = MakeEnv(options), b = MakeEnv(options);
+  const int dim = a->observation_spec().dim;  // 8 + 15 + the 8-float local view
+  std::vector<float> obs_a(dim), obs_b(dim), obs_c(dim);
+  a->Reset(7, obs_a);
+  b->Reset(7, obs_b);
+  EXPECT_EQ(obs_a, obs_b);
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  for (int t = 0; t < 300; ++t) {
+    const float action[3] = {u(rng), u(rng), u(rng)};
+    const StepResult ra = a->Step(action, obs_a);
+    const StepResult rb = b->Step(action, obs_b);
+    ASSERT_EQ(obs_a, obs_b) << "step " << t;
+    ASSERT_EQ(ra.reward, rb.reward);
+    ASSERT_EQ(ra.done, rb.done);
+    if (ra.done) break;
+  }
+  b->Reset(8, obs_c);
+  a->Reset(7, obs_a);
+  EXPECT_NE(obs_a, obs_c) << "another seed places the blocks elsewhere";
+}
+
+TEST(BlockStackEnvTest, LongRandomActionRolloutsStayFiniteAndEndAtTheTimeLimit) {
+  auto env = MakeEnv();  // 11 blocks, 1000-step episodes
+  std::vector<float> obs(env->observation_spec().dim);
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  for (int episode = 0; episode < 4; ++episode) {
+    env->Reset(episode, obs);
+    // Episodes 0 and 1: uniform actions; 2 and 3: bang-bang (the harshest inputs).
+    const bool bang = episode >= 2;
+    StepResult r;
+    int t = 0;
+    do {
+      float action[3];
+      for (float& a : action) a = bang ? (u(rng) < 0 ? -1.0f : 1.0f) : u(rng);
+      r = env->Step(action, obs);
+      ++t;
+      for (float v : obs) ASSERT_TRUE(std::isfinite(v)) << "episode " << episode << " step " << t;
+      ASSERT_TRUE(std::isfinite(r.reward));
+    } while (!r.done);
+    EXPECT_FALSE(env->physics_failed()) << "episode " << episode;
+    EXPECT_FALSE(env->block_left_workspace()) << "episode " << episode;
+    EXPECT_EQ(t, 1000);
+    EXPECT_TRUE(r.info.truncated);
+    for (int i = 0; i < 11; ++i) {
+      EXPECT_LT(std::abs(env->block(i).y), 0.8 + 0.03) << "walls hold block " << i;
+      EXPECT_GT(env->block(i).z, 0.0);
+    }
+  }
+}
+
+TEST(BlockStackEnvTest, APhysicsFailureEndsTheEpisodeWithThePenalty) {
+  BlockStackEnvOptions options;
+  options.failure_penalty = -7.0;
+  auto env = MakeEnv(options);
+  std::vector<float> obs(env->observation_spec().dim);
+  env->Reset(0, obs);
+  // MuJoCo reports the instability through its global warning hook, which by default
+  // prints and appends to MUJOCO_LOG.TXT in the working directory; silence it here.
+  void (*previous)(const char*) = mju_user_warning;
+  mju_user_warning = [](const char*) {};
+  env->PlaceBlock(2, std::numeric_limits<double>::quiet_NaN(), 0.025);
+  const StepResult r = env->Step(kHold, obs);
+  mju_user_warning = previous;
+  EXPECT_TRUE(r.done);
+  EXPECT_FALSE(r.info.truncated);
+  EXPECT_TRUE(env->physics_failed());
+  EXPECT_EQ(r.reward, -7.0f);
+  env->Reset(1, obs);  // a reset recovers
+  EXPECT_FALSE(env->Step(kHold, obs).done);
+}
+
+TEST(BlockStackEnvTest, ABlockOutsideTheWorkspaceEndsTheEpisode) {
+  auto env = MakeEnv();
+  std::vector<float> obs(env->observation_spec().dim);
+  env->Reset(0, obs);
+  env->PlaceBlock(4, 2.0, 0.025);  // beyond the right wall
+  const StepResult r = env->Step(kHold, obs);
+  EXPECT_TRUE(r.done);
+  EXPECT_TRUE(env->block_left_workspace());
+  EXPECT_FALSE(r.info.truncated);
+}
+
+TEST(BlockStackEnvTest, GripperStaysAboveTheTableAndBetweenTheWalls) {
+  auto env = MakeEnv();
+  std::vector<float> obs(env->observation_spec().dim);
+  env->Reset(0, obs);
+  const float down_right[3] = {1.0f, -1.0f, 1.0f};
+  for (int t = 0; t < 200; ++t) env->Step(down_right, obs);
+  EXPECT_GE(env->gripper_z(), kGripperMinZ - 0.005);
+  EXPECT_LT(env->gripper_y(), 0.8 - 0.05);
+}
+
+TEST(BlockStackEnvTest, RejectsInvalidOptionsNamingTheField) {
+  BlockStackEnvOptions options;
+  options.frame_skip = 0;
+  auto env = BlockStackEnv::Create(options);
+  ASSERT_FALSE(env.ok());
+  EXPECT_NE(env.status().message().find("frame_skip"), std::string::npos);
+  options = {};
+  options.row_spacing = 0.2;  // 11 blocks x 0.2 m do not fit between the walls
+  EXPECT_FALSE(BlockStackEnv::Create(options).ok());
+  options = {};
+  options.num_blocks = 5;
+  EXPECT_FALSE(BlockStackEnv::Create(options, BlockStackEnv::ModelFor(11)).ok())
+      << "a model with another block count is refused";
+}
+
+TEST(BlockStackEnvTest, ConfigRoundTripsThroughTheOptions) {
+  BlockStackEnvOptions options;
+  options.num_blocks = 5;
+  options.placement = BlockPlacement::kRandom;
+  options.require_grasp = false;
+  options.failure_penalty = -3.0;
+  auto back = BlockStackEnvOptionsFromConfig(BlockStackEnvConfigFromOptions(options));
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  EXPECT_EQ(back->num_blocks, 5);
+  EXPECT_EQ(back->placement, BlockPlacement::kRandom);
+  EXPECT_FALSE(back->require_grasp);
+  EXPECT_EQ(back->failure_penalty, -3.0);
+  auto defaults = BlockStackEnvOptionsFromConfig(proto::BlockStackEnvConfig());
+  ASSERT_TRUE(defaults.ok());
+  EXPECT_EQ(defaults->num_blocks, 11);
+  EXPECT_EQ(defaults->episode_length, 1000);
+  EXPECT_TRUE(defaults->require_grasp);
+  proto::BlockStackEnvConfig bad;
+  bad.set_num_blocks(100);
+  EXPECT_FALSE(BlockStackEnvOptionsFromConfig(bad).ok());
+}
+
+}  // namespace
+}  // namespace spirl::envs

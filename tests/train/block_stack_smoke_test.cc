@@ -1,0 +1,205 @@
+// Block stacking end to end at toy scale: collect a few scripted episodes, pretrain a
+// closed-loop skill model for a few steps, run SacTrainer (what `spirl train` runs) for a
+// few hundred environment steps on a 6-block task (the data has 5), and find the stacked-blocks
+// metric in metrics.csv; a model pretrained on blocks is refused for the maze. Plumbing only:
+// nothing here has to learn.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "collect/block_stack/block_stack_collector.h"
+#include "common/dataset/dataset_writer.h"
+#include "common/io/temp_dir.h"
+#include "learner/pretrain/pretrainer.h"
+#include "train/sac_trainer.h"
+#include "tests/shell_command.h"
+
+namespace spirl::train {
+namespace {
+
+using ::spirl::testing_support::RunShellCommand;
+
+std::vector<std::string> SplitCsvLine(const std::string& line) {
+  std::vector<std::string> cells;
+  std::stringstream in(line);
+  for (std::string cell; std::getline(in, cell, ',');) cells.push_back(cell);
+  return cells;
+}
+
+class BlockStackSmokeTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    auto dir = io::TempDirectory::Create("spirl_block_smoke_");
+    ASSERT_TRUE(dir.ok());
+    dir_ = new io::TempDirectory(std::move(dir).value());
+    collect::BlockStackCollectOptions collect;
+    collect.num_episodes = 10;
+    collect.num_workers = 1;
+    collect.seed = 3;
+    auto writer = dataset::DatasetWriter::Create(Data(), collect::BlockStackDatasetHeader(collect));
+    ASSERT_TRUE(writer.ok()) << writer.status().ToString();
+    auto summary = collect::CollectBlockStackEpisodes(
+        collect, [&](const dataset::Episode& e) { return (*writer)->Append(e); });
+    ASSERT_TRUE(summary.ok()) << summary.status().ToString();
+    ASSERT_TRUE((*writer)->Close().ok());
+  }
+  static void TearDownTestSuite() { delete dir_; }
+
+  static std::string Data() { return dir_->File("blocks.spirlds"); }
+
+  // A tiny closed-loop skill model on the domain's default parts (the gripper and the
+  // nearby_blocks view), as pretrain_block_stack.pbtxt.
+  static proto::PretrainConfig SmallPretrain(const std::string& run) {
+    proto::PretrainConfig c;
+    c.set_dataset(Data());
+    c.mutable_run()->set_run_dir(dir_->File(run));
+    c.mutable_run()->set_log_level("warn");
+    proto::SkillModelConfig* m = c.mutable_model();
+    m->set_decoder(proto::SkillModelConfig::CLOSED_LOOP);
+    m->set_hidden(32);
+    m->set_closed_loop_layers(2);
+    m->set_prior_layers(2);
+    c.set_beta(1e-4f);
+    c.set_validation_fraction(0.3f);  // 3 of the 10 episodes
+    c.set_steps(40);
+    c.set_batch_size(16);
+    c.set_log_every(20);
+    c.set_validation_every(40);
+    c.set_validation_batches(2);
+    c.set_checkpoint_every(40);
+    return c;
+  }
+
+  static io::TempDirectory* dir_;
+};
+io::TempDirectory* BlockStackSmokeTest::dir_ = nullptr;
+
+TEST_F(BlockStackSmokeTest, PretrainingRefusesAPriorPartTheDatasetLacksNamingIt) {
+  proto::PretrainConfig c = SmallPretrain("bad_parts");
+  c.mutable_model()->clear_prior_obs_parts();
+  c.mutable_model()->add_prior_obs_parts("walls");  // a maze part
+  auto trainer = learner::Pretrainer::Create(c, false);
+  ASSERT_FALSE(trainer.ok());
+  const std::string message = trainer.status().ToString();
+  EXPECT_NE(message.find("prior_obs_parts"), std::string::npos) << message;
+  EXPECT_NE(message.find("'walls'"), std::string::npos) << message;
+  EXPECT_NE(message.find("gripper_position"), std::string::npos)
+      << "should list the dataset's parts: " << message;
+}
+
+TEST_F(BlockStackSmokeTest, ClosedLoopPretrainingThenSacTrainerLogsStackedBlocks) {
+  {
+    auto pretrainer = learner::Pretrainer::Create(SmallPretrain("skills"), false);
+    ASSERT_TRUE(pretrainer.ok()) << pretrainer.status().ToString();
+    EXPECT_EQ((*pretrainer)->data().domain(), "block_stack");
+    // The domain's defaults: block-count-independent inputs only, never "blocks".
+    const std::vector<std::string> expected = {"gripper_position", "gripper_velocity",
+                                               "gripper_angle", "finger_opening", "nearby_blocks"};
+    const proto::SkillModelConfig& m = (*pretrainer)->config().model();
+    EXPECT_EQ(std::vector<std::string>(m.prior_obs_parts().begin(), m.prior_obs_parts().end()),
+              expected);
+    EXPECT_EQ(std::vector<std::string>(m.decoder_obs_parts().begin(), m.decoder_obs_parts().end()),
+              expected);
+    auto losses = (*pretrainer)->Run();
+    ASSERT_TRUE(losses.ok()) << losses.status().ToString();
+    EXPECT_TRUE(std::isfinite(losses->total));
+  }
+  proto::TrainConfig c;
+  c.set_skill_model(dir_->File("skills"));
+  c.mutable_run()->set_run_dir(dir_->File("train"));
+  c.mutable_run()->set_seed(2);
+  c.mutable_run()->set_log_level("warn");
+  c.mutable_block_stack()->set_num_blocks(6);  // more blocks than the data's 5
+  c.mutable_block_stack()->set_episode_length(100);
+  c.mutable_agent()->set_method(proto::SPIRL);
+  c.mutable_agent()->set_target_divergence(5.0f);
+  c.mutable_agent()->set_batch_size(16);
+  c.mutable_agent()->add_critic_hidden(32);
+  c.mutable_agent()->add_critic_hidden(32);
+  c.set_warmup_transitions(20);
+  c.set_env_steps(300);
+  c.set_eval_every(300);
+  c.set_eval_episodes(1);
+  c.set_checkpoint_every(1000000);
+  auto trainer = SacTrainer::Create(c);
+  ASSERT_TRUE(trainer.ok()) << trainer.status().ToString();
+  // The policy sees the 6 blocks beside the gripper (the default extras of the domain).
+  ASSERT_EQ((*trainer)->config().agent().policy_extra_obs_parts_size(), 1);
+  EXPECT_EQ((*trainer)->config().agent().policy_extra_obs_parts(0), "blocks");
+  auto result = (*trainer)->Run();
+  ASSERT_TRUE(result.ok()) << result.status().ToString();
+  EXPECT_GE((*trainer)->env_steps(), 300);
+  EXPECT_GT((*trainer)->updates(), 0);
+  EXPECT_GE(result->mean_score, 0.0);
+  EXPECT_LE(result->mean_score, 5.0);  // 6 blocks: at most 5 stacked on the first
+
+  std::ifstream csv(dir_->File("train/metrics.csv"));
+  ASSERT_TRUE(csv.good());
+  std::string header_line, last_line;
+  std::getline(csv, header_line);
+  int rows = 0;
+  for (std::string line; std::getline(csv, line);) {
+    if (!line.empty()) last_line = line, ++rows;
+  }
+  const std::vector<std::string> header = SplitCsvLine(header_line);
+  const auto column = std::find(header.begin(), header.end(), "stacked_blocks");
+  ASSERT_NE(column, header.end()) << header_line;
+  EXPECT_NE(std::find(header.begin(), header.end(), "stacked_blocks_stochastic"), header.end())
+      << header_line;
+  EXPECT_NE(std::find(header.begin(), header.end(), "success_rate"), header.end()) << header_line;
+  EXPECT_EQ(rows, 2);  // evaluations at 0 and at the budget
+  const std::vector<std::string> last = SplitCsvLine(last_line);
+  ASSERT_EQ(last.size(), header.size()) << last_line;
+  const double stacked = std::stod(last[column - header.begin()]);
+  EXPECT_DOUBLE_EQ(stacked, result->mean_score);
+
+  // `spirl render-blocks --run` replays the trained policy on the run's own task (6 blocks,
+  // 100 steps). Leak checks are off in the child: Mesa's unloaded GL driver leaks (.ci/run).
+  if (std::filesystem::exists(SPIRL_BINARY)) {
+    const std::string png = dir_->File("policy.png");
+    std::string out;
+    const int rc = RunShellCommand("ASAN_OPTIONS=detect_leaks=0 " + std::string(SPIRL_BINARY) +
+                                       " render-blocks --run " + dir_->File("train") +
+                                       " --frames 2 -o " + png + " 2>&1",
+                                   &out);
+    if (rc != 0 && out.find("EGL") != std::string::npos) {
+      GTEST_LOG_(INFO) << "no off-screen GL here, render not checked: " << out;
+    } else {
+      ASSERT_EQ(rc, 0) << out;
+      EXPECT_NE(out.find("deterministic policy episode of 100 steps"), std::string::npos) << out;
+      std::ifstream picture(png, std::ios::binary);
+      char signature[8] = {};
+      picture.read(signature, 8);
+      EXPECT_EQ(std::string(signature + 1, 3), "PNG") << png;
+    }
+    // A run directory without a trained agent is refused, naming the file.
+    std::string refused;
+    EXPECT_NE(RunShellCommand(std::string(SPIRL_BINARY) + " render-blocks --run " +
+                                  dir_->File("skills") + " -o " + dir_->File("none.png") + " 2>&1",
+                              &refused),
+              0);
+    EXPECT_NE(refused.find("config.pbtxt"), std::string::npos) << refused;
+  }
+
+  // The block-stacking skill model cannot drive the maze: refused, naming both domains.
+  proto::TrainConfig maze;
+  maze.set_skill_model(dir_->File("skills"));
+  maze.mutable_run()->set_run_dir(dir_->File("maze_train"));
+  maze.mutable_env()->set_layout("demo");
+  auto refused = SacTrainer::Create(maze);
+  ASSERT_EQ(refused.status().code(), StatusCode::kInvalidArgument) << refused.status().ToString();
+  EXPECT_NE(refused.status().message().find("\"block_stack\""), std::string::npos)
+      << refused.status().ToString();
+  EXPECT_NE(refused.status().message().find("\"maze\""), std::string::npos)
+      << refused.status().ToString();
+}
+
+}  // namespace
+}  // namespace spirl::train

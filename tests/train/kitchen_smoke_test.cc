@@ -1,0 +1,123 @@
+// Kitchen end to end at toy scale: collect a few scripted episodes, pretrain the closed-loop
+// skill model of pretrain_kitchen.pbtxt's shape for a few steps, run SacTrainer (what `spirl
+// train` runs) for a few hundred environment steps on the ordered four-subtask task, find
+// the subtasks_completed metric in metrics.csv, and render the trained policy with `spirl
+// render-kitchen --run`. Plumbing only: nothing here has to learn.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "collect/kitchen/kitchen_collector.h"
+#include "common/dataset/dataset_writer.h"
+#include "common/io/temp_dir.h"
+#include "learner/pretrain/pretrainer.h"
+#include "train/sac_trainer.h"
+#include "tests/shell_command.h"
+
+namespace spirl::train {
+namespace {
+
+using ::spirl::testing_support::RunShellCommand;
+
+TEST(KitchenSmokeTest, CollectPretrainTrainThenRenderTheTrainedPolicy) {
+  auto dir = io::TempDirectory::Create("spirl_kitchen_smoke_");
+  ASSERT_TRUE(dir.ok());
+  const std::string data = dir->File("kitchen.spirlds");
+  {
+    collect::KitchenCollectOptions collect;
+    collect.num_episodes = 6;
+    collect.num_workers = 1;
+    collect.seed = 5;
+    auto writer = dataset::DatasetWriter::Create(data, collect::KitchenDatasetHeader(collect));
+    ASSERT_TRUE(writer.ok()) << writer.status().ToString();
+    auto summary = collect::CollectKitchenEpisodes(
+        collect, [&](const dataset::Episode& e) { return (*writer)->Append(e); });
+    ASSERT_TRUE(summary.ok()) << summary.status().ToString();
+    ASSERT_TRUE((*writer)->Close().ok());
+  }
+  {
+    proto::PretrainConfig c;
+    c.set_dataset(data);
+    c.mutable_run()->set_run_dir(dir->File("skills"));
+    c.mutable_run()->set_log_level("warn");
+    proto::SkillModelConfig* m = c.mutable_model();
+    m->set_decoder(proto::SkillModelConfig::CLOSED_LOOP);
+    m->set_hidden(32);
+    m->set_closed_loop_layers(2);
+    m->set_prior_layers(2);
+    c.set_beta(5e-4f);
+    c.set_grad_clip_norm(1.0f);
+    c.set_validation_fraction(0.34f);  // 2 of the 6 episodes
+    c.set_steps(40);
+    c.set_batch_size(16);
+    c.set_log_every(20);
+    c.set_validation_every(40);
+    c.set_validation_batches(2);
+    c.set_checkpoint_every(40);
+    auto pretrainer = learner::Pretrainer::Create(c, false);
+    ASSERT_TRUE(pretrainer.ok()) << pretrainer.status().ToString();
+    EXPECT_EQ((*pretrainer)->data().domain(), "kitchen");
+    auto losses = (*pretrainer)->Run();
+    ASSERT_TRUE(losses.ok()) << losses.status().ToString();
+    EXPECT_TRUE(std::isfinite(losses->total));
+  }
+  proto::TrainConfig c;
+  c.set_skill_model(dir->File("skills"));
+  c.mutable_run()->set_run_dir(dir->File("train"));
+  c.mutable_run()->set_seed(2);
+  c.mutable_run()->set_log_level("warn");
+  c.mutable_kitchen();  // the target task: four subtasks in order, 280 steps
+  c.mutable_agent()->set_method(proto::SPIRL);
+  c.mutable_agent()->set_target_divergence(5.0f);
+  c.mutable_agent()->set_batch_size(16);
+  c.mutable_agent()->add_critic_hidden(32);
+  c.mutable_agent()->add_critic_hidden(32);
+  c.set_warmup_transitions(20);
+  c.set_env_steps(300);
+  c.set_eval_every(300);
+  c.set_eval_episodes(1);
+  c.set_checkpoint_every(1000000);
+  auto trainer = SacTrainer::Create(c);
+  ASSERT_TRUE(trainer.ok()) << trainer.status().ToString();
+  auto result = trainer->get()->Run();
+  ASSERT_TRUE(result.ok()) << result.status().ToString();
+  EXPECT_GE((*trainer)->env_steps(), 300);
+  EXPECT_GE(result->mean_score, 0.0);
+  EXPECT_LE(result->mean_score, 4.0);
+
+  std::ifstream csv(dir->File("train/metrics.csv"));
+  ASSERT_TRUE(csv.good());
+  std::string header;
+  std::getline(csv, header);
+  EXPECT_NE(header.find(",subtasks_completed,"), std::string::npos) << header;
+  EXPECT_NE(header.find(",subtasks_completed_stochastic"), std::string::npos) << header;
+
+  if (!std::filesystem::exists(SPIRL_BINARY)) return;
+  // Leak checks are off in the child: Mesa's unloaded GL driver leaks (.ci/run).
+  const std::string png = dir->File("policy.png");
+  std::string out;
+  const int rc = RunShellCommand("ASAN_OPTIONS=detect_leaks=0 " + std::string(SPIRL_BINARY) +
+                                     " render-kitchen --run " + dir->File("train") +
+                                     " --frames 2 --width 64 --height 48 -o " + png + " 2>&1",
+                                 &out);
+  if (rc != 0 && out.find("EGL") != std::string::npos) {
+    GTEST_LOG_(INFO) << "no off-screen GL here, render not checked: " << out;
+    return;
+  }
+  ASSERT_EQ(rc, 0) << out;
+  EXPECT_NE(out.find("deterministic policy episode of"), std::string::npos) << out;
+  std::ifstream picture(png, std::ios::binary);
+  char signature[8] = {};
+  picture.read(signature, 8);
+  EXPECT_EQ(std::string(signature + 1, 3), "PNG") << png;
+}
+
+}  // namespace
+}  // namespace spirl::train

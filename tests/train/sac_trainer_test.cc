@@ -1,0 +1,286 @@
+// `spirl train` end to end at toy scale: collect a small maze dataset, pretrain a small skill
+// model, then run SPiRL on the demo maze for a short fixed-seed budget. The trained policy's
+// return (steps spent at the goal) must clearly beat the untrained, prior-initialised one.
+
+#include "train/sac_trainer.h"
+
+#include <gtest/gtest.h>
+
+#include "collect/maze_collector.h"
+#include "collect/maze_dataset_meta.h"
+#include "train/policy_evaluation.h"
+#include "common/dataset/dataset_writer.h"
+#include "common/io/temp_dir.h"
+#include "learner/pretrain/flat_prior_trainer.h"
+#include "learner/pretrain/pretrainer.h"
+#include "tests/shell_command.h"
+
+namespace spirl::train {
+namespace {
+
+// A small skill model trained on 200 scripted maze episodes; shared by the tests below.
+class SacTrainerTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    auto dir = io::TempDirectory::Create("spirl_sac_");
+    ASSERT_TRUE(dir.ok());
+    dir_ = new io::TempDirectory(std::move(dir).value());
+    collect::MazeCollectOptions collect;
+    collect.num_episodes = 200;
+    collect.seed = 5;
+    const std::string data = dir_->File("maze.spirlds");
+    auto writer = dataset::DatasetWriter::Create(data, collect::MazeDatasetHeader(collect));
+    ASSERT_TRUE(writer.ok());
+    auto summary = collect::CollectMazeEpisodes(
+        collect, [&](const dataset::Episode& e) { return (*writer)->Append(e); });
+    ASSERT_TRUE(summary.ok()) << summary.status().ToString();
+    ASSERT_TRUE((*writer)->Close().ok());
+    proto::PretrainConfig pretrain;
+    pretrain.set_dataset(data);
+    pretrain.mutable_run()->set_run_dir(dir_->File("skills"));
+    pretrain.mutable_run()->set_log_level("warn");
+    pretrain.mutable_model()->set_hidden(64);
+    pretrain.mutable_model()->set_prior_layers(3);
+    pretrain.set_steps(3000);
+    pretrain.set_batch_size(64);
+    pretrain.set_log_every(500);
+    pretrain.set_validation_every(3000);
+    pretrain.set_checkpoint_every(3000);
+    auto trainer = learner::Pretrainer::Create(pretrain, false);
+    ASSERT_TRUE(trainer.ok()) << trainer.status().ToString();
+    ASSERT_TRUE((*trainer)->Run().ok());
+    // The flat p(a|s) of the flat-prior and BC + SAC baselines.
+    pretrain.set_flat(true);
+    pretrain.mutable_run()->set_run_dir(dir_->File("flat"));
+    pretrain.set_steps(1000);
+    pretrain.set_validation_every(1000);
+    pretrain.set_checkpoint_every(1000);
+    auto flat = learner::FlatPriorTrainer::Create(pretrain);
+    ASSERT_TRUE(flat.ok()) << flat.status().ToString();
+    const double untrained = (*flat)->ValidationNll();
+    auto trained = (*flat)->Run();
+    ASSERT_TRUE(trained.ok()) << trained.status().ToString();
+    flat_nll_before_ = untrained;
+    flat_nll_after_ = *trained;
+  }
+  static void TearDownTestSuite() { delete dir_; }
+
+  static proto::TrainConfig SmallTrainConfig(const std::string& run, proto::SacMethod method) {
+    proto::TrainConfig c;
+    c.set_skill_model(dir_->File("skills"));
+    c.set_flat_prior(dir_->File("flat"));
+    c.mutable_run()->set_run_dir(dir_->File(run));
+    c.mutable_run()->set_seed(1);
+    c.mutable_run()->set_log_level("warn");
+    c.mutable_env()->set_layout("demo");
+    c.mutable_env()->set_episode_length(2000);
+    c.mutable_agent()->set_method(method);
+    c.mutable_agent()->set_batch_size(64);
+    c.mutable_agent()->add_critic_hidden(64);
+    c.mutable_agent()->add_critic_hidden(64);
+    c.set_warmup_transitions(400);
+    // 100k steps: at 60k one of four seeds was still at 0; at 100k seeds 1-4 all succeed.
+    c.set_env_steps(100000);
+    c.set_eval_every(100000);
+    c.set_eval_episodes(6);
+    return c;
+  }
+
+  static io::TempDirectory* dir_;
+  static double flat_nll_before_, flat_nll_after_;
+};
+io::TempDirectory* SacTrainerTest::dir_ = nullptr;
+double SacTrainerTest::flat_nll_before_ = 0;
+double SacTrainerTest::flat_nll_after_ = 0;
+
+TEST_F(SacTrainerTest, FlatPriorLearnsTheDatasetActions) {
+  // Behaviour cloning of the scripted controller: the validation NLL of u = atanh(a) drops.
+  EXPECT_LT(flat_nll_after_, flat_nll_before_ - 1.0)
+      << flat_nll_before_ << " -> " << flat_nll_after_;
+  auto loaded = model::LoadFlatPrior(dir_->File("flat"));
+  ASSERT_TRUE(loaded.ok()) << loaded.status().ToString();
+  EXPECT_EQ(loaded->spec.model().latent_dim(), 2u);
+}
+
+TEST_F(SacTrainerTest, ShortSpirlRunOnTheDemoMazeBeatsTheUntrainedPolicy) {
+  auto trainer = SacTrainer::Create(SmallTrainConfig("spirl", proto::SPIRL));
+  ASSERT_TRUE(trainer.ok()) << trainer.status().ToString();
+  const EvalResult before = (*trainer)->Evaluate(/*deterministic=*/true, /*round=*/99);
+  auto after = (*trainer)->Run();
+  ASSERT_TRUE(after.ok()) << after.status().ToString();
+  EXPECT_GT(after->mean_return, before.mean_return + 50.0)
+      << "return before " << before.mean_return << " after " << after->mean_return;
+  EXPECT_GE(after->success_rate, before.success_rate);
+  RecordProperty("return_before", std::to_string(before.mean_return));
+  RecordProperty("return_after", std::to_string(after->mean_return));
+}
+
+TEST_F(SacTrainerTest, BaselineConfigsRun) {
+  for (proto::SacMethod method :
+       {proto::SSP_NO_PRIOR, proto::FLAT_SAC, proto::FLAT_PRIOR, proto::BC_SAC}) {
+    proto::TrainConfig c = SmallTrainConfig(proto::SacMethod_Name(method), method);
+    c.set_env_steps(2000);
+    c.set_eval_every(2000);
+    c.set_eval_episodes(1);
+    c.set_warmup_transitions(200);
+    auto trainer = SacTrainer::Create(c);
+    ASSERT_TRUE(trainer.ok()) << trainer.status().ToString();
+    auto result = (*trainer)->Run();
+    ASSERT_TRUE(result.ok()) << proto::SacMethod_Name(method) << ": " << result.status().ToString();
+    EXPECT_GT((*trainer)->updates(), 0);
+  }
+}
+
+TEST_F(SacTrainerTest, ResumedRunReproducesAnUninterruptedRunExactly) {
+  auto config = [&](const std::string& run, uint64_t env_steps) {
+    proto::TrainConfig c = SmallTrainConfig(run, proto::SPIRL);
+    c.mutable_env()->set_episode_length(400);  // 40 skills: checkpoints land on episode ends
+    c.set_warmup_transitions(400);
+    c.set_env_steps(env_steps);
+    c.set_eval_every(2000);
+    c.set_eval_episodes(1);
+    c.set_checkpoint_every(4000);
+    c.set_checkpoint_replay(true);
+    return c;
+  };
+  auto straight = SacTrainer::Create(config("straight", 8000));
+  ASSERT_TRUE(straight.ok()) << straight.status().ToString();
+  ASSERT_TRUE((*straight)->Run().ok());
+  {
+    auto first = SacTrainer::Create(config("resumed", 4000));
+    ASSERT_TRUE(first.ok());
+    ASSERT_TRUE((*first)->Run().ok());
+  }
+  proto::TrainConfig changed = config("resumed", 8000);
+  changed.mutable_agent()->set_tau(0.5f);
+  EXPECT_FALSE(SacTrainer::Create(changed, /*resume=*/true).ok());
+  auto resumed = SacTrainer::Create(config("resumed", 8000), /*resume=*/true);
+  ASSERT_TRUE(resumed.ok()) << resumed.status().ToString();
+  EXPECT_EQ((*resumed)->env_steps(), 4000);
+  ASSERT_TRUE((*resumed)->Run().ok());
+  EXPECT_EQ((*resumed)->updates(), (*straight)->updates());
+  std::vector<io::NamedTensor> a = (*straight)->agent().CheckpointTensors();
+  std::vector<io::NamedTensor> b = (*resumed)->agent().CheckpointTensors();
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) EXPECT_EQ(*a[i].value, *b[i].value) << a[i].name;
+}
+
+TEST_F(SacTrainerTest, ARunEndingOrStoppedInsideAnEpisodeCanBeExtended) {
+  // 2,100 steps of 400-step episodes end inside the sixth episode, before any periodic
+  // checkpoint: the end-of-run checkpoint is what --resume continues from.
+  auto config = [&](uint64_t env_steps) {
+    proto::TrainConfig c = SmallTrainConfig("extended", proto::SPIRL);
+    c.mutable_env()->set_episode_length(400);
+    c.set_warmup_transitions(200);
+    c.set_env_steps(env_steps);
+    c.set_eval_every(1000);
+    c.set_eval_episodes(1);
+    c.set_checkpoint_every(100000);
+    return c;
+  };
+  {
+    auto first = SacTrainer::Create(config(2100));
+    ASSERT_TRUE(first.ok()) << first.status().ToString();
+    ASSERT_TRUE((*first)->Run().ok());
+  }
+  auto longer = SacTrainer::Create(config(4000), /*resume=*/true);
+  ASSERT_TRUE(longer.ok()) << longer.status().ToString();
+  EXPECT_EQ((*longer)->env_steps(), 2100);
+  EXPECT_EQ((*longer)->updates(), 210);
+  ASSERT_TRUE((*longer)->Run().ok());
+  EXPECT_EQ((*longer)->env_steps(), 4000);
+  EXPECT_EQ((*longer)->updates(), 400);
+
+  // A stop writes a checkpoint too, where it stops.
+  proto::TrainConfig stopped = config(4000);
+  stopped.mutable_run()->set_run_dir(dir_->File("stopped"));
+  auto trainer = SacTrainer::Create(stopped);
+  ASSERT_TRUE(trainer.ok()) << trainer.status().ToString();
+  const std::atomic<bool> stop{true};
+  EXPECT_EQ((*trainer)->Run(&stop).status().code(), StatusCode::kCancelled);
+  stopped.set_env_steps(1000);
+  auto resumed = SacTrainer::Create(stopped, /*resume=*/true);
+  ASSERT_TRUE(resumed.ok()) << resumed.status().ToString();
+  ASSERT_TRUE((*resumed)->Run().ok());
+  EXPECT_EQ((*resumed)->env_steps(), 1000);
+}
+
+TEST_F(SacTrainerTest, EvaluatingTheSavedAgentReproducesTheTrainersEvaluation) {
+  // `spirl evaluate` plays the run's agent.spirlts; on the trainer's own episode seeds it
+  // must give exactly what the trainer's in-memory agent gives, for skill and flat agents.
+  for (proto::SacMethod method : {proto::SPIRL, proto::FLAT_PRIOR}) {
+    const std::string run = "evaluated_" + proto::SacMethod_Name(method);
+    proto::TrainConfig c = SmallTrainConfig(run, method);
+    c.set_env_steps(2000);
+    c.set_eval_every(2000);
+    c.set_eval_episodes(3);
+    c.set_warmup_transitions(200);
+    auto trainer = SacTrainer::Create(c);
+    ASSERT_TRUE(trainer.ok()) << trainer.status().ToString();
+    ASSERT_TRUE((*trainer)->Run().ok());
+    const uint64_t round = 7;
+    const EvalResult det = (*trainer)->Evaluate(true, round),
+                     sto = (*trainer)->Evaluate(false, round);
+
+    auto policy = train::TrainedPolicy::Load(dir_->File(run));
+    ASSERT_TRUE(policy.ok()) << policy.status().ToString();
+    train::EvaluationOptions options;
+    options.episodes = 3;
+    options.episode_seed = [&](int e, bool stochastic) {
+      return nn::MixSeed(round * 1000 + static_cast<uint64_t>(e) + (stochastic ? 500 : 0));
+    };
+    auto modes = train::EvaluatePolicy(**policy, options);
+    ASSERT_TRUE(modes.ok()) << modes.status().ToString();
+    ASSERT_EQ(modes->size(), 2u);
+    EXPECT_FALSE((*modes)[0].stochastic);
+    EXPECT_NEAR((*modes)[0].mean_return, det.mean_return, 1e-9) << proto::SacMethod_Name(method);
+    EXPECT_NEAR((*modes)[0].success_rate, det.success_rate, 1e-9);
+    EXPECT_NEAR((*modes)[1].mean_return, sto.mean_return, 1e-9) << proto::SacMethod_Name(method);
+    EXPECT_NEAR((*modes)[1].success_rate, sto.success_rate, 1e-9);
+    // Some of these episodes reach the goal (return > 0), or equal returns would prove little.
+    EXPECT_GT(det.mean_return + sto.mean_return, 0.0) << proto::SacMethod_Name(method);
+
+    options.episodes = 0;
+    EXPECT_EQ(train::EvaluatePolicy(**policy, options).status().code(),
+              StatusCode::kInvalidArgument);
+    options.episodes = 1;
+    options.deterministic = options.stochastic = false;
+    EXPECT_EQ(train::EvaluatePolicy(**policy, options).status().code(),
+              StatusCode::kInvalidArgument);
+  }
+
+  // The command: one JSON line with the requested mode only; bad flags exit 2 naming them.
+  std::string out;
+  ASSERT_EQ(testing_support::RunShellCommand(std::string(SPIRL_BINARY) + " evaluate " +
+                                                 dir_->File("evaluated_SPIRL") +
+                                                 " --episodes 2 --mode deterministic 2>/dev/null",
+                                             &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("\"deterministic\":{\"success_rate\":"), std::string::npos) << out;
+  EXPECT_EQ(out.find("stochastic"), std::string::npos) << out;
+  out.clear();
+  EXPECT_EQ(
+      testing_support::RunShellCommand(std::string(SPIRL_BINARY) + " evaluate " +
+                                           dir_->File("evaluated_SPIRL") + " --episodes 0 2>&1",
+                                       &out),
+      2);
+  EXPECT_NE(out.find("--episodes"), std::string::npos) << out;
+  out.clear();
+  EXPECT_EQ(testing_support::RunShellCommand(
+                std::string(SPIRL_BINARY) + " evaluate " + dir_->File("skills") + " 2>&1", &out),
+            2);
+  EXPECT_NE(out.find("config.pbtxt"), std::string::npos) << out;
+}
+
+TEST(SacTrainerConfigTest, MissingSkillModelIsReported) {
+  proto::TrainConfig c;
+  c.set_skill_model("/nonexistent/skills");
+  c.mutable_run()->set_run_dir("/tmp/unused");
+  auto trainer = SacTrainer::Create(c);
+  ASSERT_FALSE(trainer.ok());
+  EXPECT_EQ(trainer.status().code(), StatusCode::kNotFound) << trainer.status().ToString();
+}
+
+}  // namespace
+}  // namespace spirl::train

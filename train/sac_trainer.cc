@@ -1,0 +1,402 @@
+#include "train/sac_trainer.h"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <filesystem>
+
+#include "envs/env_factory.h"
+#include "common/config/text_config.h"
+#include "common/config/train_config.h"
+#include "common/io/tensor_io.h"
+#include "common/metrics/metrics_csv.h"
+
+namespace spirl::train {
+namespace {
+
+std::vector<std::string> Columns(const std::string& score_name) {
+  std::vector<std::string> columns = {"env_steps",
+                                      "updates",
+                                      "success_rate",
+                                      "return",
+                                      "success_rate_stochastic",
+                                      "return_stochastic",
+                                      "q",
+                                      "critic_loss",
+                                      "kl",
+                                      "alpha",
+                                      "updates_per_s",
+                                      "env_steps_per_s",
+                                      "train_episodes",
+                                      "train_success_rate"};
+  if (!score_name.empty()) {
+    columns.push_back(score_name);
+    columns.push_back(score_name + "_stochastic");
+  }
+  return columns;
+}
+
+}  // namespace
+
+// Counters as 24-bit halves in floats, so values up to 2^48 survive the float tensor format.
+namespace {
+constexpr int kCounters = 13;
+constexpr char kMidEpisodeTensor[] = "trainer/mid_episode";
+void EncodeCounter(int64_t v, nn::Matrix* m, int i) {
+  (*m)(0, i) = static_cast<float>(v >> 24);
+  (*m)(1, i) = static_cast<float>(v & 0xFFFFFF);
+}
+int64_t DecodeCounter(const nn::Matrix& m, int i) {
+  return (static_cast<int64_t>(m(0, i)) << 24) + static_cast<int64_t>(m(1, i));
+}
+}  // namespace
+
+StatusOr<std::unique_ptr<SacTrainer>> SacTrainer::Create(proto::TrainConfig config, bool resume) {
+  SPIRL_RETURN_IF_ERROR(config::ValidateTrainConfig(&config));
+  auto t = std::unique_ptr<SacTrainer>(new SacTrainer(config));
+  const bool skills = config::IsSkillMethod(t->config_.agent().method());
+  SPIRL_ASSIGN_OR_RETURN(t->models_, learner::LoadPretrainedModels(t->config_));
+  SPIRL_ASSIGN_OR_RETURN(t->env_, envs::MakeEnv(t->config_));
+  SPIRL_ASSIGN_OR_RETURN(t->eval_env_, envs::MakeEnv(t->config_));
+  SPIRL_ASSIGN_OR_RETURN(t->score_name_, envs::EpisodeScoreName(t->config_));
+  const ObsSpec& spec = t->env_->observation_spec();
+  if (skills) {
+    SPIRL_ASSIGN_OR_RETURN(model::SkillExecutor executor,
+                           model::SkillExecutor::Create(t->models_.skill.model.get(), spec));
+    t->executor_ = std::make_unique<model::SkillExecutor>(std::move(executor));
+  }
+  SPIRL_ASSIGN_OR_RETURN(t->agent_,
+                         learner::CreateSacAgent(t->config_, t->models_, spec, t->env_->action_spec().dim));
+  t->replay_ = std::make_unique<replay::TransitionRing>(
+      static_cast<int64_t>(t->config_.replay_capacity()), spec.dim, t->agent_->action_dim());
+  std::error_code ec;
+  std::filesystem::create_directories(t->config_.run().run_dir(), ec);
+  if (ec)
+    return InternalError("cannot create run directory " + t->config_.run().run_dir() + ": " +
+                         ec.message());
+  const std::string config_path = t->RunPath("config.pbtxt");
+  if (resume) {
+    SPIRL_ASSIGN_OR_RETURN(auto stored, config::LoadTextConfig<proto::TrainConfig>(config_path));
+    stored.set_env_steps(t->config_.env_steps());
+    if (config::PrintTextConfig(stored) != config::PrintTextConfig(t->config_)) {
+      return FailedPreconditionError("--resume: the config differs from the run's " + config_path +
+                                     " (only env_steps may change)");
+    }
+  }
+  SPIRL_RETURN_IF_ERROR(config::SaveTextConfig(config_path, t->config_));
+  t->obs_.resize(spec.dim);
+  if (resume) {
+    SPIRL_RETURN_IF_ERROR(t->LoadCheckpoint());
+  } else {
+    t->next_checkpoint_ = static_cast<int64_t>(t->config_.checkpoint_every());
+  }
+  t->ResetTrainingEnv();
+  return t;
+}
+
+void SacTrainer::ResetTrainingEnv() {
+  env_->Reset(nn::MixSeed(config_.run().seed() * 7919ULL + static_cast<uint64_t>(episodes_)), obs_);
+}
+
+std::pair<int, bool> SacTrainer::CollectTransition() {
+  nn::Rng rng = root_.Fork("act").Fork(static_cast<uint64_t>(transitions_));
+  const std::vector<float> start = obs_;
+  nn::Vector action = agent_->Act(start, &rng, /*deterministic=*/false);
+  double reward = 0;
+  bool done = false, success = false;
+  int steps = 0;
+  const int horizon = executor_ ? executor_->horizon() : 1;
+  if (executor_) executor_->Begin(action);
+  for (int k = 0; k < horizon && !done; ++k) {
+    nn::Vector a = executor_ ? executor_->Action(k, obs_) : action;
+    envs::StepResult r = env_->Step(std::span<const float>(a.data(), a.size()), obs_);
+    reward += r.reward;
+    done = r.done;
+    success = r.info.success;
+    ++steps;
+  }
+  // Reaching the time limit ends the episode without bootstrapping (the reference's choice).
+  replay_->Insert(start, std::span<const float>(action.data(), action.size()),
+                  static_cast<float>(reward), obs_, done);
+  ++transitions_;
+  at_episode_start_ = done;
+  if (done) {
+    ++window_episodes_;
+    if (success) ++window_successes_;
+    ++episodes_;
+    ResetTrainingEnv();
+  }
+  return {steps, done};
+}
+SacTrainer::EpisodeOutcome SacTrainer::EvalEpisode(bool deterministic, uint64_t seed) {
+  std::vector<float> obs(eval_env_->observation_spec().dim);
+  eval_env_->Reset(seed, obs);
+  nn::Rng rng(seed);
+  double ret = 0;
+  bool done = false, success = false;
+  while (!done) {
+    nn::Vector action = agent_->Act(obs, &rng, deterministic);
+    const int horizon = executor_ ? executor_->horizon() : 1;
+    if (executor_) executor_->Begin(action);
+    for (int k = 0; k < horizon && !done; ++k) {
+      nn::Vector a = executor_ ? executor_->Action(k, obs) : action;
+      envs::StepResult r = eval_env_->Step(std::span<const float>(a.data(), a.size()), obs);
+      ret += r.reward;
+      done = r.done;
+      success = success || r.info.success;
+    }
+  }
+  return {.success = success, .ret = ret, .score = envs::EpisodeScore(*eval_env_).value_or(0.0)};
+}
+
+EvalResult SacTrainer::Evaluate(bool deterministic, uint64_t round) {
+  EvalResult result;
+  const int n = static_cast<int>(config_.eval_episodes());
+  for (int e = 0; e < n; ++e) {
+    const EpisodeOutcome episode = EvalEpisode(
+        deterministic,
+        nn::MixSeed(round * 1000 + static_cast<uint64_t>(e) + (deterministic ? 0 : 500)));
+    result.success_rate += episode.success ? 1.0 / n : 0.0;
+    result.mean_return += episode.ret / n;
+    result.mean_score += episode.score / n;
+  }
+  result.episodes = n;
+  return result;
+}
+
+Status SacTrainer::SaveAgent() {
+  proto::TensorSet set;
+  SPIRL_RETURN_IF_ERROR(io::PackTensors(agent_->CheckpointTensors(), &set));
+  set.set_model("sac_agent");
+  set.set_version(static_cast<uint64_t>(updates_));
+  return io::SaveTensorSet(RunPath("agent.spirlts"), set);
+}
+
+Status SacTrainer::SaveCheckpoint() {
+  std::vector<io::NamedTensor> tensors = agent_->CheckpointTensors();
+  nn::Matrix counters(2, kCounters);
+  const int64_t values[kCounters] = {
+      env_steps_,      total_steps_,     transitions_,     updates_,        episodes_,
+      next_eval_,      eval_round_,      next_checkpoint_, replay_->size(), replay_->inserted(),
+      window_updates_, window_episodes_, window_successes_};
+  for (int i = 0; i < kCounters; ++i) EncodeCounter(values[i], &counters, i);
+  nn::Matrix window(1, 3);
+  window << static_cast<float>(window_.q), static_cast<float>(window_.critic_loss),
+      static_cast<float>(window_.divergence);
+  tensors.push_back({"trainer/counters", &counters});
+  tensors.push_back({"trainer/window", &window});
+  // Taken inside an episode (at the budget or on a stop): a resume abandons that episode.
+  nn::Matrix mid_episode = nn::Matrix::Constant(1, 1, at_episode_start_ ? 0.0f : 1.0f);
+  tensors.push_back({kMidEpisodeTensor, &mid_episode});
+  nn::Matrix obs, action, reward, next_obs, done;
+  if (config_.checkpoint_replay()) {
+    const Eigen::Index n = replay_->size();
+    obs = replay_->obs_storage().leftCols(n);
+    action = replay_->action_storage().leftCols(n);
+    reward = replay_->reward_storage().leftCols(n);
+    next_obs = replay_->next_obs_storage().leftCols(n);
+    done = replay_->done_storage().leftCols(n);
+    for (auto& [name, m] :
+         std::vector<std::pair<std::string, nn::Matrix*>>{{"replay/obs", &obs},
+                                                          {"replay/action", &action},
+                                                          {"replay/reward", &reward},
+                                                          {"replay/next_obs", &next_obs},
+                                                          {"replay/done", &done}}) {
+      tensors.push_back({name, m});
+    }
+  }
+  proto::TensorSet set;
+  SPIRL_RETURN_IF_ERROR(io::PackTensors(tensors, &set));
+  set.set_model("sac_trainer_checkpoint");
+  set.set_version(static_cast<uint64_t>(updates_));
+  SPIRL_RETURN_IF_ERROR(io::SaveTensorSet(RunPath("checkpoint.spirlts"), set));
+  checkpoint_steps_ = env_steps_;
+  spdlog::info("checkpoint at {} env steps ({} updates{}{})", env_steps_, updates_,
+               config_.checkpoint_replay() ? ", with replay" : "",
+               at_episode_start_ ? "" : ", mid-episode");
+  return OkStatus();
+}
+
+Status SacTrainer::LoadCheckpoint() {
+  const std::string path = RunPath("checkpoint.spirlts");
+  SPIRL_ASSIGN_OR_RETURN(proto::TensorSet set, io::LoadTensorSet(path));
+  // The replay tensors' widths depend on the stored counters: read those first.
+  int64_t replay_size = 0;
+  bool has_replay = false, has_mid_episode_flag = false;
+  for (const proto::Tensor& t : set.tensors()) {
+    has_mid_episode_flag = has_mid_episode_flag || t.name() == kMidEpisodeTensor;
+    if (t.name() == "trainer/counters" && t.data_size() == 2 * kCounters) {
+      nn::Matrix c = Eigen::Map<const nn::Matrix>(t.data().data(), 2, kCounters);
+      replay_size = DecodeCounter(c, 8);
+    }
+    has_replay = has_replay || t.name() == "replay/obs";
+  }
+  if (has_replay != config_.checkpoint_replay()) {
+    return FailedPreconditionError(path + (has_replay ? " holds" : " lacks") +
+                                   " replay contents but checkpoint_replay is " +
+                                   (config_.checkpoint_replay() ? "true" : "false"));
+  }
+  if (replay_size > replay_->capacity())
+    return DataLossError(path + ": replay larger than replay_capacity");
+  std::vector<io::NamedTensor> tensors = agent_->CheckpointTensors();
+  nn::Matrix counters(2, kCounters), window(1, 3);
+  tensors.push_back({"trainer/counters", &counters});
+  tensors.push_back({"trainer/window", &window});
+  nn::Matrix mid_episode = nn::Matrix::Zero(1, 1);  // checkpoints before the flag: boundaries
+  if (has_mid_episode_flag) tensors.push_back({kMidEpisodeTensor, &mid_episode});
+  const int obs_dim = replay_->obs_dim(), action_dim = replay_->action_dim();
+  nn::Matrix obs(obs_dim, replay_size), action(action_dim, replay_size), reward(1, replay_size),
+      next_obs(obs_dim, replay_size), done(1, replay_size);
+  if (has_replay) {
+    for (auto& [name, m] :
+         std::vector<std::pair<std::string, nn::Matrix*>>{{"replay/obs", &obs},
+                                                          {"replay/action", &action},
+                                                          {"replay/reward", &reward},
+                                                          {"replay/next_obs", &next_obs},
+                                                          {"replay/done", &done}}) {
+      tensors.push_back({name, m});
+    }
+  }
+  SPIRL_RETURN_IF_ERROR(io::UnpackTensors(set, tensors).WithContext(path));
+  int64_t v[kCounters];
+  for (int i = 0; i < kCounters; ++i) v[i] = DecodeCounter(counters, i);
+  env_steps_ = v[0];
+  total_steps_ = v[1];
+  transitions_ = v[2];
+  updates_ = v[3];
+  episodes_ = v[4];
+  next_eval_ = v[5];
+  eval_round_ = v[6];
+  next_checkpoint_ = v[7];
+  window_updates_ = v[10];
+  window_episodes_ = v[11];
+  window_successes_ = v[12];
+  window_ = learner::SacMetrics{.critic_loss = window(0, 1), .q = window(0, 0), .divergence = window(0, 2)};
+  if (has_replay) {
+    replay_->obs_storage().leftCols(replay_size) = obs;
+    replay_->action_storage().leftCols(replay_size) = action;
+    replay_->reward_storage().leftCols(replay_size) = reward;
+    replay_->next_obs_storage().leftCols(replay_size) = next_obs;
+    replay_->done_storage().leftCols(replay_size) = done;
+    replay_->RestoreCounters(replay_size, v[9]);
+  }
+  if (mid_episode(0, 0) != 0.0f) {
+    // The environment's mid-episode state is not stored: start the next episode instead.
+    ++episodes_;
+    spdlog::warn(
+        "{} was taken inside an episode: that episode is abandoned, so the resumed run "
+        "is not the uninterrupted one",
+        path);
+  }
+  spdlog::info("resumed from {} at {} env steps, {} updates{}", path, env_steps_, updates_,
+               has_replay ? "" : " (replay dropped: warm-up refills it)");
+  return OkStatus();
+}
+
+StatusOr<EvalResult> SacTrainer::Run(const std::atomic<bool>* stop) {
+  SPIRL_ASSIGN_OR_RETURN(
+      metrics::MetricsCsv csv,
+      updates_ > 0 || env_steps_ > 0
+          ? metrics::MetricsCsv::Resume(RunPath("metrics.csv"), Columns(score_name_),
+                                        static_cast<double>(env_steps_))
+          : metrics::MetricsCsv::Create(RunPath("metrics.csv"), Columns(score_name_)));
+  using Clock = std::chrono::steady_clock;
+  // Warm-up from the (prior-initialised) policy; its steps are not counted. A resume
+  // without the replay refills it the same way.
+  const int64_t warmup_target = static_cast<int64_t>(
+      std::min<uint64_t>(config_.warmup_transitions(), config_.replay_capacity()));
+  int64_t warmup_done = 0;
+  while (replay_->size() < warmup_target) {
+    total_steps_ += CollectTransition().first;
+    ++warmup_done;
+  }
+  if (warmup_done > 0)
+    spdlog::info("warm-up: {} transitions, {} episodes so far", warmup_done, episodes_);
+
+  const int64_t budget = static_cast<int64_t>(config_.env_steps());
+  auto interval_start = Clock::now();
+  int64_t interval_steps = 0, interval_updates = 0;
+  EvalResult last;
+  while (true) {
+    if (env_steps_ >= next_eval_ || env_steps_ >= budget) {
+      const uint64_t round = static_cast<uint64_t>(eval_round_);
+      EvalResult det = Evaluate(true, round), sto = Evaluate(false, round);
+      ++eval_round_;
+      const double seconds =
+          std::max(1e-9, std::chrono::duration<double>(Clock::now() - interval_start).count());
+      const double n = std::max<int64_t>(1, window_updates_);
+      std::vector<double> row = {
+          static_cast<double>(env_steps_),
+          static_cast<double>(updates_),
+          det.success_rate,
+          det.mean_return,
+          sto.success_rate,
+          sto.mean_return,
+          window_.q / n,
+          window_.critic_loss / n,
+          window_.divergence / n,
+          agent_->alpha(),
+          interval_updates / seconds,
+          interval_steps / seconds,
+          static_cast<double>(window_episodes_),
+          window_episodes_ > 0 ? static_cast<double>(window_successes_) / window_episodes_ : NAN};
+      if (!score_name_.empty()) {
+        row.push_back(det.mean_score);
+        row.push_back(sto.mean_score);
+        spdlog::info("{} {:.2f} (stochastic {:.2f})", score_name_, det.mean_score, sto.mean_score);
+      }
+      SPIRL_RETURN_IF_ERROR(csv.Append(row));
+      spdlog::info(
+          "env steps {}/{}  updates {}  success {:.2f} (stochastic {:.2f})  return {:.1f}  q "
+          "{:.2f}  "
+          "critic {:.4f}  kl {:.3f}  alpha {:.4f}  | {:.0f} updates/s {:.0f} env steps/s",
+          env_steps_, budget, updates_, det.success_rate, sto.success_rate, det.mean_return,
+          window_.q / n, window_.critic_loss / n, window_.divergence / n, agent_->alpha(),
+          interval_updates / seconds, interval_steps / seconds);
+      window_ = learner::SacMetrics{};
+      window_updates_ = 0;
+      window_episodes_ = window_successes_ = 0;
+      interval_start = Clock::now();
+      interval_steps = interval_updates = 0;
+      last = det;
+      next_eval_ += static_cast<int64_t>(config_.eval_every());
+      if (env_steps_ >= budget) break;
+    }
+    if (at_episode_start_ && env_steps_ >= next_checkpoint_) {
+      SPIRL_RETURN_IF_ERROR(SaveCheckpoint());
+      next_checkpoint_ += static_cast<int64_t>(config_.checkpoint_every());
+    }
+    if (stop != nullptr && stop->load()) {
+      SPIRL_RETURN_IF_ERROR(SaveCheckpoint());
+      SPIRL_RETURN_IF_ERROR(SaveAgent());
+      return CancelledError("stopped at " + std::to_string(env_steps_) +
+                            " env steps (checkpoint written); --resume continues from there");
+    }
+    const int steps = CollectTransition().first;
+    env_steps_ += steps;
+    total_steps_ += steps;
+    interval_steps += steps;
+    for (uint32_t u = 0; u < config_.updates_per_transition(); ++u) {
+      nn::Rng rng = root_.Fork("update").Fork(static_cast<uint64_t>(updates_));
+      replay::TransitionBatch batch =
+          replay_->Sample(static_cast<int>(config_.agent().batch_size()), &rng);
+      learner::SacMetrics m = agent_->Update(batch, &rng);
+      if (!std::isfinite(m.critic_loss) || !std::isfinite(m.policy_loss)) {
+        return InternalError("SAC update " + std::to_string(updates_) +
+                             " produced a non-finite loss");
+      }
+      ++updates_;
+      ++interval_updates;
+      window_.q += m.q;
+      window_.critic_loss += m.critic_loss;
+      window_.divergence += m.divergence;
+      ++window_updates_;
+    }
+  }
+  // Also inside an episode, so that a run of any length can be extended with --resume.
+  if (checkpoint_steps_ != env_steps_) SPIRL_RETURN_IF_ERROR(SaveCheckpoint());
+  SPIRL_RETURN_IF_ERROR(SaveAgent());
+  return last;
+}
+
+}  // namespace spirl::train

@@ -1,0 +1,75 @@
+#include "train/trained_policy.h"
+
+#include "envs/env_factory.h"
+#include "common/config/text_config.h"
+#include "common/config/train_config.h"
+#include "common/io/tensor_io.h"
+#include "common/nn/parameter_io.h"
+
+namespace spirl::train {
+namespace {
+
+// The policy's tensors out of an agent file, by the policy's own names.
+Status LoadPolicyTensors(const std::string& path, model::PolicyNet* policy) {
+  SPIRL_ASSIGN_OR_RETURN(proto::TensorSet agent, io::LoadTensorSet(path));
+  const std::vector<io::NamedTensor> expected = nn::ValuesAsNamedTensors(policy->State());
+  proto::TensorSet only_policy;
+  only_policy.set_format_version(agent.format_version());
+  for (const proto::Tensor& t : agent.tensors()) {
+    for (const io::NamedTensor& e : expected) {
+      if (e.name == t.name()) *only_policy.add_tensors() = t;
+    }
+  }
+  return io::UnpackTensors(only_policy, expected).WithContext(path);
+}
+
+}  // namespace
+
+StatusOr<std::unique_ptr<TrainedPolicy>> TrainedPolicy::Load(const std::string& run_dir,
+                                                             const std::string& agent_path) {
+  std::unique_ptr<TrainedPolicy> p(new TrainedPolicy());
+  SPIRL_ASSIGN_OR_RETURN(p->config_,
+                         config::LoadTextConfig<proto::TrainConfig>(run_dir + "/config.pbtxt"));
+  SPIRL_RETURN_IF_ERROR(
+      config::ValidateTrainConfig(&p->config_).WithContext(run_dir + "/config.pbtxt"));
+  SPIRL_ASSIGN_OR_RETURN(p->env_, envs::MakeEnv(p->config_));
+  const ObsSpec& spec = p->env_->observation_spec();
+  SPIRL_ASSIGN_OR_RETURN(p->models_,
+                         model::BuildActorModels(p->config_, spec, p->env_->action_spec().dim));
+  SPIRL_RETURN_IF_ERROR(LoadPolicyTensors(
+      agent_path.empty() ? run_dir + "/agent.spirlts" : agent_path, p->models_.policy.get()));
+  if (p->models_.skill.model != nullptr) {
+    SPIRL_ASSIGN_OR_RETURN(model::SkillExecutor executor,
+                           model::SkillExecutor::Create(p->models_.skill.model.get(), spec));
+    p->executor_.emplace(std::move(executor));
+  }
+  return p;
+}
+
+RecordedEpisode TrainedPolicy::Play(uint64_t seed, bool stochastic,
+                                    const std::function<std::vector<double>()>& state) {
+  RecordedEpisode episode;
+  std::vector<float> obs(env_->observation_spec().dim);
+  env_->Reset(seed, obs);
+  nn::Rng rng(seed);
+  for (bool done = false; !done;) {
+    const nn::Vector action = models_.policy->Act(obs, &rng, !stochastic);
+    const int horizon = executor_ ? executor_->horizon() : 1;
+    if (executor_) executor_->Begin(action);
+    for (int k = 0; k < horizon && !done; ++k) {
+      episode.observations.push_back(obs);
+      episode.states.push_back(state());
+      const nn::Vector a = executor_ ? executor_->Action(k, obs) : action;
+      const envs::StepResult r = env_->Step(std::span<const float>(a.data(), a.size()), obs);
+      episode.total_reward += r.reward;
+      episode.success = episode.success || r.info.success;
+      done = r.done;
+      ++episode.length;
+    }
+  }
+  episode.observations.push_back(obs);
+  episode.states.push_back(state());
+  return episode;
+}
+
+}  // namespace spirl::train

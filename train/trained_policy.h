@@ -1,0 +1,61 @@
+#pragma once
+// A trained policy of a `spirl train` run directory, replayed on the run's own task: what
+// `spirl render-blocks --run` and `spirl render-kitchen --run` draw. Loads
+// <run>/config.pbtxt, builds the task through env_factory and the policy (and, for skill
+// methods, the frozen decoder) as an actor does, then fills the policy's tensors from the
+// agent file (agent.spirlts or a checkpoint, which also hold critics and optimiser state).
+// Threading: not thread-safe; one owner thread.
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "envs/env.h"
+#include "common/model/actor_models.h"
+#include "common/model/skill_executor.h"
+#include "common/status.h"
+#include "proto/sac.pb.h"
+
+namespace spirl::train {
+
+// Every low-level step of one episode: observations[t] and states[t] before step t, plus the
+// final ones (length + 1 entries each).
+struct RecordedEpisode {
+  std::vector<std::vector<float>> observations;
+  std::vector<std::vector<double>> states;  // what the caller's `state` callback returned
+  double total_reward = 0.0;
+  int length = 0;        // low-level steps
+  bool success = false;  // some step reported info.success (maze: within the goal radius)
+};
+
+// The run's task, models and policy, ready to act.
+class TrainedPolicy {
+ public:
+  // kInvalidArgument: no or a bad config.pbtxt in `run_dir`; kNotFound / kDataLoss: the
+  // agent file (default <run_dir>/agent.spirlts) is missing or corrupt; kInvalidArgument:
+  // it lacks one of the policy's tensors or has another shape. Errors name the path.
+  static StatusOr<std::unique_ptr<TrainedPolicy>> Load(const std::string& run_dir,
+                                                       const std::string& agent_path = "");
+
+  const proto::TrainConfig& config() const { return config_; }
+  envs::Env& env() { return *env_; }
+
+  // One episode from Reset(seed): the policy's mean (or samples with `stochastic`), each
+  // skill decoded for its horizon. `state` is called before every step and at the end
+  // (e.g. to copy the simulator's joint positions).
+  RecordedEpisode Play(uint64_t seed, bool stochastic,
+                       const std::function<std::vector<double>()>& state);
+
+ private:
+  TrainedPolicy() = default;
+
+  proto::TrainConfig config_;
+  std::unique_ptr<envs::Env> env_;
+  model::ActorModels models_;
+  std::optional<model::SkillExecutor> executor_;
+};
+
+}  // namespace spirl::train
