@@ -18,6 +18,17 @@ option(SPIRL_TSAN "Build with ThreadSanitizer (cannot be combined with SPIRL_SAN
 option(SPIRL_FUZZ "Build the libFuzzer targets (clang; implies ASan + UBSan)" OFF)
 option(SPIRL_BUILD_TESTS "Build the unit and integration tests" ON)
 option(SPIRL_BUILD_BENCH "Build the spirl_bench benchmark binary" ON)
+option(SPIRL_UNITY_BUILD "Compile each target's sources in batches (unity build): a full build costs ~3x less CPU" ON)
+
+# A unity build compiles 8 sources per translation unit, so the heavy headers (Eigen,
+# protobuf, gtest) are parsed and their templates instantiated once per batch instead of
+# once per file (measured 3-3.7x less CPU for a library, docs/benchmarks.md "Build time").
+# Names at namespace scope in one .cc, anonymous namespaces included, must therefore not
+# clash with another .cc of the same target; -DSPIRL_UNITY_BUILD=OFF builds file by file.
+if(SPIRL_UNITY_BUILD)
+  set(CMAKE_UNITY_BUILD ON)
+  set(CMAKE_UNITY_BUILD_BATCH_SIZE 8)
+endif()
 
 if(SPIRL_NATIVE)
   add_compile_options(-march=native)

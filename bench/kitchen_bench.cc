@@ -12,7 +12,7 @@ namespace spirl::actor {
 namespace {
 
 // Pre-drawn actions, each held for 5 steps so the end effector travels and makes contact.
-std::vector<float> RandomActions(int count) {
+std::vector<float> RandomKitchenActions(int count) {
   std::mt19937_64 rng(1);
   std::uniform_real_distribution<float> u(-1.0f, 1.0f);
   std::vector<float> actions(4 * count);
@@ -29,7 +29,7 @@ void BM_KitchenStep(benchmark::State& state) {
   const envs::KitchenEnvOptions options;
   auto env = envs::KitchenEnv::Create(options).value();
   std::vector<float> obs(env->observation_spec().dim);
-  const std::vector<float> actions = RandomActions(4096);
+  const std::vector<float> actions = RandomKitchenActions(4096);
   env->Reset(0, obs);
   uint64_t episode = 0;
   size_t t = 0;

@@ -3,9 +3,9 @@
 #include <chrono>
 #include <condition_variable>
 #include <map>
-#include <mutex>
 #include <thread>
 
+#include "common/sync/mutex.h"
 #include "collect/layout_episodes.h"
 
 namespace spirl::collect {
@@ -17,28 +17,27 @@ constexpr int64_t kLookaheadPerWorker = 3;
 // Shared state of one collection: workers claim layout indices and deposit results; the
 // caller's thread drains them in index order.
 struct CollectState {
-  std::mutex mutex;
+  Mutex mutex;
   std::condition_variable changed;
-  int64_t next_claim = 0;  // next layout index to hand to a worker
-  int64_t next_drain = 0;  // next layout index the sink needs
-  int64_t window = 0;      // claims may not pass next_drain + window
-  bool stop = false;
-  std::map<int64_t, StatusOr<LayoutEpisodes>> done;
+  int64_t next_claim SPIRL_GUARDED_BY(mutex) = 0;  // next layout index to hand to a worker
+  int64_t next_drain SPIRL_GUARDED_BY(mutex) = 0;  // next layout index the sink needs
+  int64_t window = 0;  // claims may not pass next_drain + window (set before the workers start)
+  bool stop SPIRL_GUARDED_BY(mutex) = false;
+  std::map<int64_t, StatusOr<LayoutEpisodes>> done SPIRL_GUARDED_BY(mutex);
 };
 
 void WorkerLoop(const MazeCollectOptions& options, CollectState& state) {
   while (true) {
     int64_t index;
     {
-      std::unique_lock<std::mutex> lock(state.mutex);
-      state.changed.wait(
-          lock, [&] { return state.stop || state.next_claim < state.next_drain + state.window; });
+      MutexLock lock(&state.mutex);
+      while (!(state.stop || state.next_claim < state.next_drain + state.window)) lock.Wait(&state.changed);
       if (state.stop) return;
       index = state.next_claim++;
     }
     StatusOr<LayoutEpisodes> result = RunLayoutEpisodes(options, index);
     {
-      std::lock_guard<std::mutex> lock(state.mutex);
+      MutexLock lock(&state.mutex);
       state.done.emplace(index, std::move(result));
     }
     state.changed.notify_all();
@@ -80,7 +79,7 @@ StatusOr<MazeCollectSummary> CollectMazeEpisodes(const MazeCollectOptions& optio
     workers.emplace_back(WorkerLoop, std::cref(options), std::ref(state));
   auto stop_workers = [&] {
     {
-      std::lock_guard<std::mutex> lock(state.mutex);
+      MutexLock lock(&state.mutex);
       state.stop = true;
     }
     state.changed.notify_all();
@@ -92,8 +91,8 @@ StatusOr<MazeCollectSummary> CollectMazeEpisodes(const MazeCollectOptions& optio
   while (summary.episodes < options.num_episodes && status.ok()) {
     StatusOr<LayoutEpisodes> result = InternalError("unset");
     {
-      std::unique_lock<std::mutex> lock(state.mutex);
-      state.changed.wait(lock, [&] { return state.done.count(state.next_drain) > 0; });
+      MutexLock lock(&state.mutex);
+      while (!(state.done.count(state.next_drain) > 0)) lock.Wait(&state.changed);
       auto it = state.done.find(state.next_drain);
       result = std::move(it->second);
       state.done.erase(it);

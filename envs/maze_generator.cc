@@ -11,8 +11,8 @@
 namespace spirl::envs {
 namespace {
 
-constexpr int kDr[4] = {-1, 1, 0, 0};
-constexpr int kDc[4] = {0, 0, -1, 1};
+constexpr int kGeneratorDr[4] = {-1, 1, 0, 0};
+constexpr int kGeneratorDc[4] = {0, 0, -1, 1};
 
 // Carves corridors between lattice cells (odd row, odd col) with an iterative backtracker.
 void CarveLattice(MazeLayout& layout, std::mt19937_64& rng) {
@@ -32,7 +32,7 @@ void CarveLattice(MazeLayout& layout, std::mt19937_64& rng) {
     int options[4];
     int count = 0;
     for (int k = 0; k < 4; ++k) {
-      const int i = cell.row + kDr[k], j = cell.col + kDc[k];
+      const int i = cell.row + kGeneratorDr[k], j = cell.col + kGeneratorDc[k];
       if (i < 0 || j < 0 || i >= lattice_rows || j >= lattice_cols) continue;
       if (!visited[static_cast<size_t>(i) * lattice_cols + j]) options[count++] = k;
     }
@@ -41,8 +41,8 @@ void CarveLattice(MazeLayout& layout, std::mt19937_64& rng) {
       continue;
     }
     const int k = options[UniformIndex(rng, count)];
-    const int i = cell.row + kDr[k], j = cell.col + kDc[k];
-    layout.SetWall(2 * cell.row + 1 + kDr[k], 2 * cell.col + 1 + kDc[k], false);
+    const int i = cell.row + kGeneratorDr[k], j = cell.col + kGeneratorDc[k];
+    layout.SetWall(2 * cell.row + 1 + kGeneratorDr[k], 2 * cell.col + 1 + kGeneratorDc[k], false);
     visit(i, j);
     stack.push_back({i, j});
   }

@@ -1,13 +1,13 @@
 #include "envs/mujoco_handles.h"
+#include "common/sync/mutex.h"
 
 #include <cstring>
-#include <mutex>
 
 namespace spirl::envs {
 
 StatusOr<SharedMjModel> CompileMjcf(const std::string& xml) {
   // MuJoCo's XML loader keeps parser state in globals; one load at a time.
-  static std::mutex load_mutex;
+  static Mutex load_mutex;
   constexpr const char* kFileName = "spirl_model.xml";
   auto vfs = std::make_unique<mjVFS>();  // ~2 MB: keep it off the stack
   mj_defaultVFS(vfs.get());
@@ -19,7 +19,7 @@ StatusOr<SharedMjModel> CompileMjcf(const std::string& xml) {
   char error[1024] = {0};
   mjModel* raw = nullptr;
   {
-    std::lock_guard<std::mutex> lock(load_mutex);
+    MutexLock lock(&load_mutex);
     raw = mj_loadXML(kFileName, vfs.get(), error, sizeof(error));
   }
   mj_deleteVFS(vfs.get());

@@ -16,6 +16,8 @@ foreach(proto_file ${SPIRL_PROTO_FILES})
 endforeach()
 add_library(spirl_proto STATIC ${SPIRL_PROTO_SOURCES})
 target_link_libraries(spirl_proto PUBLIC protobuf::libprotobuf)
+# protoc's files each define the same file-local tables: they cannot share a unity batch.
+set_target_properties(spirl_proto PROPERTIES UNITY_BUILD OFF)
 target_include_directories(spirl_proto PUBLIC ${PROJECT_BINARY_DIR})
 # Generated code trips some of our warnings; it is not ours to fix.
 target_compile_options(spirl_proto PRIVATE -w)

@@ -18,6 +18,16 @@ function(spirl_test_binary name folder)
   endif()
 endfunction()
 
+# Test files whose file-local helpers share names with another test of their binary compile
+# on their own rather than in a unity batch (see SPIRL_UNITY_BUILD).
+set_source_files_properties(
+  envs/env_factory_test.cc collect/kitchen_collector_test.cc actor/kitchen_collect_command_test.cc
+  actor/service_actor_daemon_test.cc actor/service_replay_writer_test.cc replay/table_snapshot_test.cc
+  replay/table_test.cc learner/service_parameter_publisher_test.cc envs/kitchen_env_factory_test.cc
+  envs/env_spec_test.cc replay/table_threads_test.cc learner/service_replay_sampler_test.cc
+  envs/kitchen_env_test.cc envs/kitchen_render_test.cc
+  PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
+
 spirl_test_binary(spirl_common_tests common spirl_common)
 spirl_test_binary(spirl_env_spec_tests env_spec spirl_env_spec)
 spirl_test_binary(spirl_envs_tests envs spirl_envs)

@@ -3,11 +3,11 @@
 #include <chrono>
 #include <condition_variable>
 #include <map>
-#include <mutex>
 #include <sstream>
 #include <thread>
 #include <vector>
 
+#include "common/sync/mutex.h"
 #include "env_spec/block_stack/block_stack_env_config.h"
 #include "envs/seeding.h"
 
@@ -28,13 +28,13 @@ using Chunk = StatusOr<std::vector<BlockStackEpisodeResult>>;
 // Shared state of one collection: workers claim chunk indices and deposit results; the
 // caller's thread drains them in index order.
 struct CollectState {
-  std::mutex mutex;
+  Mutex mutex;
   std::condition_variable changed;
-  int64_t next_claim = 0;
-  int64_t next_drain = 0;
+  int64_t next_claim SPIRL_GUARDED_BY(mutex) = 0;
+  int64_t next_drain SPIRL_GUARDED_BY(mutex) = 0;
   int64_t window = 0;
-  bool stop = false;
-  std::map<int64_t, Chunk> done;
+  bool stop SPIRL_GUARDED_BY(mutex) = false;
+  std::map<int64_t, Chunk> done SPIRL_GUARDED_BY(mutex);
 };
 
 Chunk RunChunk(const BlockStackCollectOptions& options, int64_t chunk, envs::BlockStackEnv& env) {
@@ -50,15 +50,14 @@ void WorkerLoop(const BlockStackCollectOptions& options, CollectState& state) {
   while (true) {
     int64_t index;
     {
-      std::unique_lock<std::mutex> lock(state.mutex);
-      state.changed.wait(
-          lock, [&] { return state.stop || state.next_claim < state.next_drain + state.window; });
+      MutexLock lock(&state.mutex);
+      while (!(state.stop || state.next_claim < state.next_drain + state.window)) lock.Wait(&state.changed);
       if (state.stop) return;
       index = state.next_claim++;
     }
     Chunk result = env.ok() ? RunChunk(options, index, **env) : Chunk(env.status());
     {
-      std::lock_guard<std::mutex> lock(state.mutex);
+      MutexLock lock(&state.mutex);
       state.done.emplace(index, std::move(result));
     }
     state.changed.notify_all();
@@ -158,8 +157,8 @@ StatusOr<BlockStackCollectSummary> CollectBlockStackEpisodes(
   while (summary.episodes < options.num_episodes && status.ok()) {
     Chunk chunk = InternalError("unset");
     {
-      std::unique_lock<std::mutex> lock(state.mutex);
-      state.changed.wait(lock, [&] { return state.done.count(state.next_drain) > 0; });
+      MutexLock lock(&state.mutex);
+      while (!(state.done.count(state.next_drain) > 0)) lock.Wait(&state.changed);
       auto it = state.done.find(state.next_drain);
       chunk = std::move(it->second);
       state.done.erase(it);
@@ -190,7 +189,7 @@ StatusOr<BlockStackCollectSummary> CollectBlockStackEpisodes(
     if (progress && status.ok()) progress(summary);
   }
   {
-    std::lock_guard<std::mutex> lock(state.mutex);
+    MutexLock lock(&state.mutex);
     state.stop = true;
   }
   state.changed.notify_all();

@@ -4,11 +4,11 @@
 #include <chrono>
 #include <condition_variable>
 #include <map>
-#include <mutex>
 #include <sstream>
 #include <thread>
 #include <vector>
 
+#include "common/sync/mutex.h"
 #include "envs/seeding.h"
 
 namespace spirl::collect {
@@ -28,15 +28,15 @@ using Chunk = StatusOr<std::vector<KitchenEpisodeResult>>;
 // Shared state of one collection: workers claim chunk indices and deposit results; the
 // caller's thread drains them in index order.
 struct CollectState {
-  std::mutex mutex;
+  Mutex mutex;
   std::condition_variable changed;
-  int64_t next_claim = 0;
-  int64_t next_drain = 0;
+  int64_t next_claim SPIRL_GUARDED_BY(mutex) = 0;
+  int64_t next_drain SPIRL_GUARDED_BY(mutex) = 0;
   int64_t window = 0;
-  int64_t limit = 0;  // chunks that may be claimed: enough for the episodes still missing
+  int64_t limit SPIRL_GUARDED_BY(mutex) = 0;  // chunks that may be claimed: enough for the episodes still missing
   int64_t chunk_episodes = 1;
-  bool stop = false;
-  std::map<int64_t, Chunk> done;
+  bool stop SPIRL_GUARDED_BY(mutex) = false;
+  std::map<int64_t, Chunk> done SPIRL_GUARDED_BY(mutex);
 };
 
 Chunk RunChunk(const KitchenCollectOptions& options, int64_t chunk, int64_t size, envs::KitchenEnv& env) {
@@ -52,18 +52,15 @@ void WorkerLoop(const KitchenCollectOptions& options, CollectState& state) {
   while (true) {
     int64_t index;
     {
-      std::unique_lock<std::mutex> lock(state.mutex);
-      state.changed.wait(lock, [&] {
-        return state.stop || (state.next_claim < state.next_drain + state.window &&
-                              state.next_claim < state.limit);
-      });
+      MutexLock lock(&state.mutex);
+      while (!(state.stop || (state.next_claim < state.next_drain + state.window && state.next_claim < state.limit))) lock.Wait(&state.changed);
       if (state.stop) return;
       index = state.next_claim++;
     }
     Chunk result =
         env.ok() ? RunChunk(options, index, state.chunk_episodes, **env) : Chunk(env.status());
     {
-      std::lock_guard<std::mutex> lock(state.mutex);
+      MutexLock lock(&state.mutex);
       state.done.emplace(index, std::move(result));
     }
     state.changed.notify_all();
@@ -171,7 +168,10 @@ StatusOr<KitchenCollectSummary> CollectKitchenEpisodes(const KitchenCollectOptio
   auto chunks_for = [&](int64_t episodes) {
     return (episodes + state.chunk_episodes - 1) / state.chunk_episodes;
   };
-  state.limit = chunks_for(options.num_episodes);
+  {
+    MutexLock lock(&state.mutex);  // no worker runs yet; the lock is for the analysis
+    state.limit = chunks_for(options.num_episodes);
+  }
   std::vector<std::thread> workers;
   for (int w = 0; w < options.num_workers; ++w)
     workers.emplace_back(WorkerLoop, std::cref(options), std::ref(state));
@@ -181,8 +181,8 @@ StatusOr<KitchenCollectSummary> CollectKitchenEpisodes(const KitchenCollectOptio
   while (summary.episodes < options.num_episodes && status.ok()) {
     Chunk chunk = InternalError("unset");
     {
-      std::unique_lock<std::mutex> lock(state.mutex);
-      state.changed.wait(lock, [&] { return state.done.count(state.next_drain) > 0; });
+      MutexLock lock(&state.mutex);
+      while (!(state.done.count(state.next_drain) > 0)) lock.Wait(&state.changed);
       auto it = state.done.find(state.next_drain);
       chunk = std::move(it->second);
       state.done.erase(it);
@@ -212,7 +212,7 @@ StatusOr<KitchenCollectSummary> CollectKitchenEpisodes(const KitchenCollectOptio
     }
     {
       // Episodes dropped for physics failures are replaced by further chunks.
-      std::lock_guard<std::mutex> lock(state.mutex);
+      MutexLock lock(&state.mutex);
       state.limit = std::max(
           state.limit, state.next_drain + chunks_for(options.num_episodes - summary.episodes));
     }
@@ -221,7 +221,7 @@ StatusOr<KitchenCollectSummary> CollectKitchenEpisodes(const KitchenCollectOptio
     if (progress && status.ok()) progress(summary);
   }
   {
-    std::lock_guard<std::mutex> lock(state.mutex);
+    MutexLock lock(&state.mutex);
     state.stop = true;
   }
   state.changed.notify_all();

@@ -4,15 +4,15 @@
 
 namespace spirl::model {
 namespace {
-std::vector<std::string> Names(const google::protobuf::RepeatedPtrField<std::string>& names) {
+std::vector<std::string> ExecutorPartNames(const google::protobuf::RepeatedPtrField<std::string>& names) {
   return {names.begin(), names.end()};
 }
 }  // namespace
 
 StatusOr<SkillExecutor> SkillExecutor::Create(SkillModel* model, const ObsSpec& spec) {
   const auto& c = model->config();
-  SPIRL_ASSIGN_OR_RETURN(ObsSelector prior, ObsSelector::Create(spec, Names(c.prior_obs_parts())));
-  SPIRL_ASSIGN_OR_RETURN(ObsSelector decoder, ObsSelector::Create(spec, Names(c.decoder_obs_parts())));
+  SPIRL_ASSIGN_OR_RETURN(ObsSelector prior, ObsSelector::Create(spec, ExecutorPartNames(c.prior_obs_parts())));
+  SPIRL_ASSIGN_OR_RETURN(ObsSelector decoder, ObsSelector::Create(spec, ExecutorPartNames(c.decoder_obs_parts())));
   if (prior.dim() != model->dims().prior_input_dim) {
     return InvalidArgumentError("the environment's prior input (" + prior.spec().ToString() + ") has " +
                                 std::to_string(prior.dim()) + " dims, the skill model expects " +

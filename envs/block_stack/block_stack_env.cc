@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
-#include <mutex>
 
+#include "common/sync/mutex.h"
 #include "envs/seeding.h"
 
 namespace spirl::envs {
@@ -28,9 +28,9 @@ int JointId(const mjModel* m, const std::string& name) {
 }  // namespace
 
 SharedMjModel BlockStackEnv::ModelFor(int num_blocks) {
-  static std::mutex mutex;
+  static Mutex mutex;
   static std::map<int, SharedMjModel> models;
-  std::lock_guard<std::mutex> lock(mutex);
+  MutexLock lock(&mutex);
   SharedMjModel& model = models[num_blocks];
   if (model == nullptr) {
     BlockStackModelOptions options;

@@ -8,8 +8,9 @@
 #include <cstdint>
 #include <deque>
 #include <functional>
-#include <mutex>
 #include <thread>
+
+#include "common/sync/mutex.h"
 
 namespace spirl::learner {
 
@@ -23,9 +24,9 @@ class OrderedPrefetcher {
   }
   OrderedPrefetcher(const OrderedPrefetcher&) = delete;
   OrderedPrefetcher& operator=(const OrderedPrefetcher&) = delete;
-  ~OrderedPrefetcher() {
+  ~OrderedPrefetcher() SPIRL_EXCLUDES(mu_) {
     {
-      std::lock_guard<std::mutex> lock(mu_);
+      MutexLock lock(&mu_);
       stop_ = true;
     }
     cv_.notify_all();
@@ -33,10 +34,10 @@ class OrderedPrefetcher {
   }
 
   // The item for the next index.
-  T Next() {
+  T Next() SPIRL_EXCLUDES(mu_) {
     if (!thread_.joinable()) return make_(next_take_++);
-    std::unique_lock<std::mutex> lock(mu_);
-    cv_.wait(lock, [this] { return !queue_.empty(); });
+    MutexLock lock(&mu_);
+    while (queue_.empty()) lock.Wait(&cv_);
     T item = std::move(queue_.front());
     queue_.pop_front();
     ++next_take_;
@@ -45,18 +46,18 @@ class OrderedPrefetcher {
   }
 
  private:
-  void Loop() {
+  void Loop() SPIRL_EXCLUDES(mu_) {
     while (true) {
       int64_t index;
       {
-        std::unique_lock<std::mutex> lock(mu_);
-        cv_.wait(lock, [this] { return stop_ || static_cast<int>(queue_.size()) < capacity_; });
+        MutexLock lock(&mu_);
+        while (!stop_ && static_cast<int>(queue_.size()) >= capacity_) lock.Wait(&cv_);
         if (stop_) return;
         index = next_make_++;
       }
       T item = make_(index);
       {
-        std::lock_guard<std::mutex> lock(mu_);
+        MutexLock lock(&mu_);
         queue_.push_back(std::move(item));
       }
       cv_.notify_all();
@@ -67,10 +68,10 @@ class OrderedPrefetcher {
   int64_t next_make_;
   int64_t next_take_;
   int capacity_;
-  std::mutex mu_;
+  Mutex mu_;
   std::condition_variable cv_;
-  std::deque<T> queue_;
-  bool stop_ = false;
+  std::deque<T> queue_ SPIRL_GUARDED_BY(mu_);
+  bool stop_ SPIRL_GUARDED_BY(mu_) = false;
   std::thread thread_;
 };
 

@@ -7,8 +7,9 @@
 #include <condition_variable>
 #include <cstddef>
 #include <deque>
-#include <mutex>
 #include <optional>
+
+#include "common/sync/mutex.h"
 
 namespace spirl::replay {
 
@@ -20,9 +21,9 @@ class BoundedQueue {
   BoundedQueue& operator=(const BoundedQueue&) = delete;
 
   // Appends unless full or closed; returns whether it did (on false `value` is untouched).
-  bool TryPush(T& value) {
+  bool TryPush(T& value) SPIRL_EXCLUDES(mu_) {
     {
-      std::lock_guard<std::mutex> lock(mu_);
+      MutexLock lock(&mu_);
       if (closed_ || items_.size() >= capacity_) return false;
       items_.push_back(std::move(value));
     }
@@ -31,9 +32,11 @@ class BoundedQueue {
   }
 
   // The oldest element, waiting until `deadline`; nullopt on timeout or once closed and empty.
-  std::optional<T> Pop(std::chrono::steady_clock::time_point deadline) {
-    std::unique_lock<std::mutex> lock(mu_);
-    not_empty_.wait_until(lock, deadline, [&] { return closed_ || !items_.empty(); });
+  std::optional<T> Pop(std::chrono::steady_clock::time_point deadline) SPIRL_EXCLUDES(mu_) {
+    MutexLock lock(&mu_);
+    while (!closed_ && items_.empty()) {
+      if (!lock.WaitUntil(&not_empty_, deadline)) break;
+    }
     if (items_.empty()) return std::nullopt;
     T value = std::move(items_.front());
     items_.pop_front();
@@ -41,25 +44,25 @@ class BoundedQueue {
   }
 
   // Later pushes fail; Pop drains what is left, then returns nullopt at once.
-  void Close() {
+  void Close() SPIRL_EXCLUDES(mu_) {
     {
-      std::lock_guard<std::mutex> lock(mu_);
+      MutexLock lock(&mu_);
       closed_ = true;
     }
     not_empty_.notify_all();
   }
 
-  size_t size() const {
-    std::lock_guard<std::mutex> lock(mu_);
+  size_t size() const SPIRL_EXCLUDES(mu_) {
+    MutexLock lock(&mu_);
     return items_.size();
   }
 
  private:
   const size_t capacity_;
-  mutable std::mutex mu_;
+  mutable Mutex mu_;
   std::condition_variable not_empty_;
-  std::deque<T> items_;
-  bool closed_ = false;
+  std::deque<T> items_ SPIRL_GUARDED_BY(mu_);
+  bool closed_ SPIRL_GUARDED_BY(mu_) = false;
 };
 
 }  // namespace spirl::replay

@@ -175,6 +175,7 @@ StatusOr<std::unique_ptr<ReplayServer>> ReplayServer::Create(proto::ServiceConfi
   server->table_ = std::move(table);
   server->roles_ = std::move(roles);
   if (server->pinned_spec_) {
+    MutexLock lock(&server->state_mu_);
     server->env_ = server->config_.replay().env_spec();
     server->sample_reply_bytes_per_item_ = SampleReplyBytesPerItem(*server->env_);
   }
@@ -206,9 +207,10 @@ Status ReplayServer::RestoreCheckpoint() {
   const int64_t checkpoint_inserts = checkpoint ? checkpoint->table.inserts : -1;
   const int64_t checkpoint_samples = checkpoint ? checkpoint->table.samples : -1;
   ReplayCheckpoint c = checkpoint ? std::move(*checkpoint) : ReplayCheckpoint{};
-  if (pinned_spec_ && c.env && !SameSpec(*c.env, *env_)) {
+  const proto::EnvSpec& pinned = config_.replay().env_spec();
+  if (pinned_spec_ && c.env && !SameSpec(*c.env, pinned)) {
     return FailedPreconditionError("checkpoint " + checkpoint_path_ + " holds transitions of env spec " +
-                                   SpecString(*c.env) + " but replay.env_spec pins " + SpecString(*env_) +
+                                   SpecString(*c.env) + " but replay.env_spec pins " + SpecString(pinned) +
                                    "; use another run_dir for another task");
   }
   // The insert log's segments from the checkpoint's on: batches acknowledged after it.
@@ -251,7 +253,7 @@ Status ReplayServer::RestoreCheckpoint() {
   if (Status s = table_->Restore(c.table); !s.ok()) {
     return s.WithContext("cannot restore replay checkpoint " + checkpoint_path_ + " and its insert log");
   }
-  std::lock_guard<std::mutex> lock(state_mu_);
+  MutexLock lock(&state_mu_);
   if (!pinned_spec_) env_ = c.env;
   if (env_) sample_reply_bytes_per_item_ = SampleReplyBytesPerItem(*env_);
   last_sequence_ = c.last_sequence;
@@ -305,7 +307,8 @@ StatusOr<std::string> ReplayServer::Start() {
   }
   // Described before the threads start: they change env_ (unpinned) and the log's segment.
   const std::string spec_text =
-      pinned_spec_ ? SpecString(*env_) + " pinned" : std::string("set by the first actor or learner");
+      pinned_spec_ ? SpecString(config_.replay().env_spec()) + " pinned"
+                   : std::string("set by the first actor or learner");
   const std::string acks_text =
       log_ ? "durable (insert log segment " + std::to_string(log_->segment()) + ")" : std::string("in-memory");
   started_ = true;
@@ -337,7 +340,7 @@ Status ReplayServer::Stop() {
   sample_thread_.join();
   if (commit_thread_.joinable()) {
     {
-      std::lock_guard<std::mutex> lock(commit_mu_);
+      MutexLock lock(&commit_mu_);
       stop_committer_ = true;
     }
     commit_cv_.notify_all();
@@ -366,7 +369,7 @@ Status ReplayServer::Stop() {
 }
 
 std::optional<proto::EnvSpec> ReplayServer::env_spec() const {
-  std::lock_guard<std::mutex> lock(state_mu_);
+  MutexLock lock(&state_mu_);
   return env_;
 }
 
@@ -391,7 +394,7 @@ proto::Stats ReplayServer::GetStats() const {
   s.set_mean_log_sync_ms(syncs > 0 ? static_cast<double>(log_sync_micros_.load()) / 1000.0 / static_cast<double>(syncs)
                                    : 0.0);
   s.set_log_replayed_batches(log_replayed_batches_.load());
-  std::lock_guard<std::mutex> lock(state_mu_);
+  MutexLock lock(&state_mu_);
   s.set_inserts_per_s(inserts_per_s_);
   s.set_samples_per_s(samples_per_s_);
   for (const auto& [reason, count] : rejected_) (*s.mutable_rejected())[reason] = count;
@@ -403,7 +406,7 @@ proto::Stats ReplayServer::GetStats() const {
 void ReplayServer::CountRejected(const std::string& reason, const std::string& message) {
   uint64_t count = 0;
   {
-    std::lock_guard<std::mutex> lock(state_mu_);
+    MutexLock lock(&state_mu_);
     count = ++rejected_[reason];
   }
   // The first of each kind is a warning; a flood of them stays at debug level.
@@ -452,7 +455,7 @@ void ReplayServer::IoLoop() {
       const double dt = std::chrono::duration<double>(now - last_tick).count();
       const uint64_t inserted = inserted_transitions_.load(), sampled = sampled_transitions_.load();
       {
-        std::lock_guard<std::mutex> lock(state_mu_);
+        MutexLock lock(&state_mu_);
         inserts_per_s_ = static_cast<double>(inserted - last_inserted) / dt;
         samples_per_s_ = static_cast<double>(sampled - last_sampled) / dt;
       }
@@ -616,7 +619,7 @@ void ReplayServer::HandleMessage(net::Received& received, ByteBudget::Reservatio
   }
   std::optional<proto::EnvSpec> spec;
   {
-    std::lock_guard<std::mutex> lock(state_mu_);
+    MutexLock lock(&state_mu_);
     spec = env_;
   }
   int64_t charge = static_cast<int64_t>(received.bytes);
@@ -729,7 +732,7 @@ void ReplayServer::HandleHello(const std::string& identity, const std::string& u
   const bool fixes_spec = hello.role() == proto::ACTOR || hello.role() == proto::LEARNER;
   const proto::EnvSpec& env = hello.env();
   {
-    std::unique_lock<std::mutex> lock(state_mu_);
+    MutexLock lock(&state_mu_);
     const bool has_env = env.obs_dim() != 0 || env.action_dim() != 0;
     std::string problem;
     if (fixes_spec && (env.obs_dim() == 0 || env.action_dim() == 0)) {
@@ -741,7 +744,7 @@ void ReplayServer::HandleHello(const std::string& identity, const std::string& u
                 (pinned_spec_ ? " (pinned by replay.env_spec)" : " (fixed by the first actor or learner)");
     }
     if (!problem.empty()) {
-      lock.unlock();
+      lock.Unlock();
       refuse(problem);
       return;
     }
@@ -776,7 +779,7 @@ void ReplayServer::HandleHello(const std::string& identity, const std::string& u
 void ReplayServer::AnswerHello(const std::string& identity, const std::string& client_id) {
   uint64_t last_sequence = 0;
   {
-    std::lock_guard<std::mutex> lock(state_mu_);
+    MutexLock lock(&state_mu_);
     auto it = last_sequence_.find(client_id);
     if (it != last_sequence_.end()) last_sequence = it->second;
   }
@@ -836,7 +839,7 @@ void ReplayServer::RefuseUndurableAck(const Status& log_error, HeldReply* held) 
 
 Status ReplayServer::LogError() const {
   if (!log_error_.ok()) return log_error_;
-  std::lock_guard<std::mutex> lock(commit_mu_);
+  MutexLock lock(&commit_mu_);
   return commit_error_;
 }
 
@@ -860,7 +863,7 @@ void ReplayServer::CommitHeldReplies() {
     for (HeldReply& held : held_) RefuseUndurableAck(log_error_, &held);
   }
   {
-    std::lock_guard<std::mutex> lock(commit_mu_);
+    MutexLock lock(&commit_mu_);
     for (HeldReply& held : held_) commit_queue_.push_back(std::move(held));
   }
   commit_cv_.notify_all();
@@ -869,13 +872,13 @@ void ReplayServer::CommitHeldReplies() {
 
 bool ReplayServer::CommitterIdle() const {
   if (!log_) return true;
-  std::lock_guard<std::mutex> lock(commit_mu_);
+  MutexLock lock(&commit_mu_);
   return commit_queue_.empty() && !committing_;
 }
 
 void ReplayServer::WaitCommitterIdle() {
-  std::unique_lock<std::mutex> lock(commit_mu_);
-  commit_cv_.wait(lock, [&] { return commit_queue_.empty() && !committing_; });
+  MutexLock lock(&commit_mu_);
+  while (!commit_queue_.empty() || committing_) lock.Wait(&commit_cv_);
 }
 
 void ReplayServer::CommitLoop() {
@@ -883,8 +886,8 @@ void ReplayServer::CommitLoop() {
     std::vector<HeldReply> group;
     Status error;
     {
-      std::unique_lock<std::mutex> lock(commit_mu_);
-      commit_cv_.wait(lock, [&] { return stop_committer_ || !commit_queue_.empty(); });
+      MutexLock lock(&commit_mu_);
+      while (!stop_committer_ && commit_queue_.empty()) lock.Wait(&commit_cv_);
       if (commit_queue_.empty()) return;  // stopping, and nothing left
       group.swap(commit_queue_);
       committing_ = true;
@@ -907,7 +910,7 @@ void ReplayServer::CommitLoop() {
       SendReply(*commit_push_, held.identity, held.message);
     }
     {
-      std::lock_guard<std::mutex> lock(commit_mu_);
+      MutexLock lock(&commit_mu_);
       if (!error.ok() && commit_error_.ok()) commit_error_ = error;
       committing_ = false;
     }
@@ -920,7 +923,7 @@ void ReplayServer::HandleInsert(Request& request) {
   proto::EnvSpec spec;
   uint64_t last = 0;
   {
-    std::lock_guard<std::mutex> lock(state_mu_);
+    MutexLock lock(&state_mu_);
     if (!env_) return;  // unreachable: an accepted actor fixed it
     spec = *env_;
     auto it = last_sequence_.find(request.client_id);
@@ -990,7 +993,7 @@ void ReplayServer::HandleInsert(Request& request) {
     if (!log_error_.ok()) spdlog::error("the insert log failed: {}", log_error_.ToString());
   }
   {
-    std::lock_guard<std::mutex> lock(state_mu_);
+    MutexLock lock(&state_mu_);
     last_sequence_[request.client_id] = batch.sequence();
   }
   inserted_transitions_ += static_cast<uint64_t>(count);
@@ -1036,7 +1039,7 @@ ReplayCheckpoint ReplayServer::TakeCheckpoint() const {
   c.table = table_->Snapshot();
   DropPending(pending_keys_, &c.table);
   {
-    std::lock_guard<std::mutex> lock(state_mu_);
+    MutexLock lock(&state_mu_);
     c.last_sequence = last_sequence_;
     c.env = env_;
   }
@@ -1142,7 +1145,7 @@ void ReplayServer::HandleSample(Request& request) {
   b->set_inserted_env_steps(inserted_env_steps_.load());
   sampled_transitions_ += static_cast<uint64_t>(n);
   {
-    std::lock_guard<std::mutex> lock(state_mu_);
+    MutexLock lock(&state_mu_);
     staleness_sum_ += staleness;
     staleness_count_ += static_cast<uint64_t>(n);
   }

@@ -28,7 +28,6 @@
 #include <cstdint>
 #include <map>
 #include <memory>
-#include <mutex>
 #include <optional>
 #include <set>
 #include <string>
@@ -40,6 +39,7 @@
 #include "common/net/socket.h"
 #include "common/net/zap_authenticator.h"
 #include "common/status.h"
+#include "common/sync/mutex.h"
 #include "proto/service.pb.h"
 #include "common/net/client_roles.h"
 #include "replay/server/bounded_queue.h"
@@ -237,12 +237,14 @@ class ReplayServer {
   // The committer thread syncs the insert log for groups of held replies and then sends
   // them, while the insert worker goes on storing the next batches (group commit, pipelined).
   // Guards the fields below (commit_cv_ signals work and idleness).
-  mutable std::mutex commit_mu_;
+  mutable Mutex commit_mu_;
   std::condition_variable commit_cv_;
-  std::vector<HeldReply> commit_queue_;  // written to the log, waiting for its sync
-  bool committing_ = false;              // a group is being synced
-  bool stop_committer_ = false;
-  Status commit_error_;                  // a failed sync: inserts are refused from then on
+  // Written to the log, waiting for its sync.
+  std::vector<HeldReply> commit_queue_ SPIRL_GUARDED_BY(commit_mu_);
+  bool committing_ SPIRL_GUARDED_BY(commit_mu_) = false;  // a group is being synced
+  bool stop_committer_ SPIRL_GUARDED_BY(commit_mu_) = false;
+  // A failed sync: inserts are refused from then on.
+  Status commit_error_ SPIRL_GUARDED_BY(commit_mu_);
   std::unique_ptr<net::Socket> commit_push_;  // committer thread
   std::vector<Key> pending_keys_;  // keys of the batch being stored (not yet acked)
   Clock::time_point next_checkpoint_;
@@ -250,14 +252,16 @@ class ReplayServer {
   double max_priority_ = 1.0;
 
   // Guards the fields below: written by the I/O thread and the insert worker.
-  mutable std::mutex state_mu_;
-  std::optional<proto::EnvSpec> env_;
-  std::map<std::string, uint64_t> last_sequence_;  // written by the insert worker only
-  std::set<std::string> clients_;
-  std::map<std::string, uint64_t> rejected_;
-  double staleness_sum_ = 0.0;
-  uint64_t staleness_count_ = 0;
-  double inserts_per_s_ = 0.0, samples_per_s_ = 0.0;
+  mutable Mutex state_mu_;
+  std::optional<proto::EnvSpec> env_ SPIRL_GUARDED_BY(state_mu_);
+  // Written by the insert worker only.
+  std::map<std::string, uint64_t> last_sequence_ SPIRL_GUARDED_BY(state_mu_);
+  std::set<std::string> clients_ SPIRL_GUARDED_BY(state_mu_);
+  std::map<std::string, uint64_t> rejected_ SPIRL_GUARDED_BY(state_mu_);
+  double staleness_sum_ SPIRL_GUARDED_BY(state_mu_) = 0.0;
+  uint64_t staleness_count_ SPIRL_GUARDED_BY(state_mu_) = 0;
+  double inserts_per_s_ SPIRL_GUARDED_BY(state_mu_) = 0.0;
+  double samples_per_s_ SPIRL_GUARDED_BY(state_mu_) = 0.0;
 
   std::atomic<uint64_t> inserted_transitions_{0};  // written by the insert worker
   std::atomic<uint64_t> inserted_env_steps_{0};

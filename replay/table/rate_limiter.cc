@@ -125,19 +125,18 @@ void RateLimiter::Cancel() {
 }
 
 template <typename Ready>
-Status RateLimiter::Await(std::unique_lock<std::mutex>& lock, Deadline deadline,
+Status RateLimiter::Await(MutexLock& lock, Deadline deadline,
                           std::condition_variable& cv, int64_t* waiting, Ready ready,
                           const char* verb, int64_t count) {
-  SPIRL_CHECK(lock.owns_lock(), "RateLimiter::Await needs the table's lock held");
   while (true) {
     if (cancelled_) return CancelledError(WaitMessage("cancelled while waiting to", verb, count));
     if (ready()) return OkStatus();
     ++*waiting;
     bool timed_out = false;
     if (deadline == kNoDeadline) {
-      cv.wait(lock);
+      lock.Wait(&cv);
     } else {
-      timed_out = cv.wait_until(lock, deadline) == std::cv_status::timeout;
+      timed_out = !lock.WaitUntil(&cv, deadline);
     }
     --*waiting;
     if (timed_out) {
@@ -149,14 +148,14 @@ Status RateLimiter::Await(std::unique_lock<std::mutex>& lock, Deadline deadline,
   }
 }
 
-Status RateLimiter::AwaitCanInsert(std::unique_lock<std::mutex>& lock, Deadline deadline,
+Status RateLimiter::AwaitCanInsert(MutexLock& lock, Deadline deadline,
                                    int64_t num_inserts) {
   return Await(
       lock, deadline, can_insert_cv_, &waiting_inserts_, [&] { return CanInsert(num_inserts); },
       "insert", num_inserts);
 }
 
-Status RateLimiter::AwaitCanSample(std::unique_lock<std::mutex>& lock, Deadline deadline,
+Status RateLimiter::AwaitCanSample(MutexLock& lock, Deadline deadline,
                                    int64_t num_samples) {
   return Await(
       lock, deadline, can_sample_cv_, &waiting_samples_, [&] { return CanSample(num_samples); },

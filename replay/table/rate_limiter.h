@@ -16,10 +16,10 @@
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
-#include <mutex>
 #include <string>
 
 #include "common/status.h"
+#include "common/sync/mutex.h"
 
 namespace spirl::replay {
 
@@ -70,9 +70,9 @@ class RateLimiter {
   // Block, releasing `lock` (on the table's mutex) while waiting, until Can*(n) holds.
   // Errors: Cancelled once Cancel() was called (also for waiters already blocked);
   // Unavailable when `deadline` passes first (a deadline in the past makes it a try).
-  Status AwaitCanInsert(std::unique_lock<std::mutex>& lock, Deadline deadline,
+  Status AwaitCanInsert(MutexLock& lock, Deadline deadline,
                         int64_t num_inserts = 1);
-  Status AwaitCanSample(std::unique_lock<std::mutex>& lock, Deadline deadline,
+  Status AwaitCanSample(MutexLock& lock, Deadline deadline,
                         int64_t num_samples = 1);
 
   // Sets the counters (restoring a checkpoint); 0 <= deletes <= inserts, samples >= 0 (checked).
@@ -95,7 +95,7 @@ class RateLimiter {
 
  private:
   template <typename Ready>
-  Status Await(std::unique_lock<std::mutex>& lock, Deadline deadline, std::condition_variable& cv,
+  Status Await(MutexLock& lock, Deadline deadline, std::condition_variable& cv,
                int64_t* waiting, Ready ready, const char* verb, int64_t count);
 
   RateLimiterOptions options_;

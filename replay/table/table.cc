@@ -44,7 +44,7 @@ StatusOr<Key> Table::Insert(std::string payload, double priority, Deadline deadl
   SPIRL_RETURN_IF_ERROR(Named(ValidatePriority(priority)));
   // Allocate outside the lock.
   auto shared = std::make_shared<const std::string>(std::move(payload));
-  std::unique_lock<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   if (closed_) return ClosedErrorLocked();
   Status status = rate_limiter_.AwaitCanInsert(lock, deadline);
   if (!status.ok()) return closed_ ? ClosedErrorLocked() : Named(status);
@@ -55,7 +55,7 @@ Status Table::InsertBatch(std::span<const std::shared_ptr<const std::string>> pa
                           Deadline deadline, std::vector<Key>* keys) {
   SPIRL_RETURN_IF_ERROR(Named(ValidatePriority(priority)));
   SPIRL_CHECK(keys->size() <= payloads.size(), "InsertBatch: more keys than payloads");
-  std::unique_lock<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   if (closed_) return ClosedErrorLocked();
   while (keys->size() < payloads.size()) {
     Status status = rate_limiter_.AwaitCanInsert(lock, deadline);
@@ -108,7 +108,7 @@ StatusOr<std::vector<SampledItem>> Table::Sample(int64_t num_items, Deadline dea
   }
   std::vector<SampledItem> out;
   out.reserve(static_cast<size_t>(num_items));
-  std::unique_lock<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   if (closed_) return ClosedErrorLocked();
   while (static_cast<int64_t>(out.size()) < num_items) {
     Status status = rate_limiter_.AwaitCanSample(lock, deadline);
@@ -145,7 +145,7 @@ StatusOr<int64_t> Table::UpdatePriorities(std::span<const KeyPriority> updates) 
       return valid.WithContext("table '" + name() + "': key " + std::to_string(update.key));
     }
   }
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   if (closed_) return ClosedErrorLocked();
   int64_t applied = 0;
   for (const KeyPriority& update : updates) {
@@ -162,23 +162,23 @@ StatusOr<int64_t> Table::UpdatePriorities(std::span<const KeyPriority> updates) 
 }
 
 void Table::Close() {
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   closed_ = true;
   rate_limiter_.Cancel();
 }
 
 bool Table::closed() const {
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   return closed_;
 }
 
 int64_t Table::size() const {
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   return static_cast<int64_t>(items_.size());
 }
 
 TableStats Table::stats() const {
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   TableStats stats = stats_;
   stats.size = static_cast<int64_t>(items_.size());
   stats.waiting_inserts = rate_limiter_.waiting_inserts();
@@ -187,7 +187,7 @@ TableStats Table::stats() const {
 }
 
 std::string Table::DebugString() const {
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   std::ostringstream out;
   out << "Table(name=" << options_.name << ", capacity=" << options_.capacity
       << ", size=" << items_.size() << ", sampler=" << sampler_->DebugString()

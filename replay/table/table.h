@@ -8,7 +8,6 @@
 
 #include <cstdint>
 #include <memory>
-#include <mutex>
 #include <span>
 #include <string>
 #include <unordered_map>
@@ -16,6 +15,7 @@
 
 #include "common/nn/random.h"
 #include "common/status.h"
+#include "common/sync/mutex.h"
 #include "replay/table/item_selector.h"
 #include "replay/table/rate_limiter.h"
 #include "replay/table/table_snapshot.h"
@@ -76,7 +76,8 @@ class Table {
   // choice when the table is full. Errors: InvalidArgument for a negative, NaN or infinite
   // priority (or one the sampler cannot weigh); Unavailable when the rate limiter still
   // forbids the insert at `deadline`; Cancelled once the table is closed.
-  StatusOr<Key> Insert(std::string payload, double priority, Deadline deadline);
+  StatusOr<Key> Insert(std::string payload, double priority, Deadline deadline)
+      SPIRL_EXCLUDES(mu_);
 
   // Inserts payloads[keys->size()], payloads[keys->size() + 1], ... under one lock, waiting
   // on the rate limiter item by item (releasing the lock only while waiting), and appends
@@ -84,39 +85,40 @@ class Table {
   // same `keys`. Returns OK once every payload is stored. Errors: as Insert (Unavailable at
   // `deadline`, Cancelled once closed); items stored before the error stay stored and keyed.
   Status InsertBatch(std::span<const std::shared_ptr<const std::string>> payloads, double priority,
-                     Deadline deadline, std::vector<Key>* keys);
+                     Deadline deadline, std::vector<Key>* keys) SPIRL_EXCLUDES(mu_);
 
   // Draws `num_items` items (with replacement) from the sampler, waiting on the rate
   // limiter item by item so inserts can interleave. Errors: InvalidArgument for
   // num_items < 1; Unavailable when the whole batch is not drawn by `deadline`; Cancelled
   // once the table is closed. On an error the items drawn so far are dropped but stay
   // counted as samples (they consumed the samples-per-insert budget).
-  StatusOr<std::vector<SampledItem>> Sample(int64_t num_items, Deadline deadline);
+  StatusOr<std::vector<SampledItem>> Sample(int64_t num_items, Deadline deadline)
+      SPIRL_EXCLUDES(mu_);
 
   // Sets new priorities; keys no longer in the table (evicted since they were sampled) are
   // skipped. Returns how many were applied. Errors: InvalidArgument for a bad priority
   // (nothing is applied); Cancelled once the table is closed.
-  StatusOr<int64_t> UpdatePriorities(std::span<const KeyPriority> updates);
+  StatusOr<int64_t> UpdatePriorities(std::span<const KeyPriority> updates) SPIRL_EXCLUDES(mu_);
 
   // Closes the table for good: blocked and later Insert/Sample/UpdatePriorities return
   // Cancelled. Idempotent.
-  void Close();
+  void Close() SPIRL_EXCLUDES(mu_);
 
   // Copies the contents and counters under the lock (O(size) pointer copies; inserts and
   // samples wait only for that copy).
-  TableSnapshot Snapshot() const;
+  TableSnapshot Snapshot() const SPIRL_EXCLUDES(mu_);
   // Loads a snapshot into a table that has had no inserts, keeping the keys, priorities and
   // counters, so the rate limiter resumes where it was. Errors: FailedPrecondition if the
   // table has been used; InvalidArgument if the snapshot holds more items than the capacity,
   // keys that are not ascending or not below next_key, bad priorities, or counters that
   // contradict its items; Cancelled once closed. On error the table stays empty.
-  Status Restore(const TableSnapshot& snapshot);
+  Status Restore(const TableSnapshot& snapshot) SPIRL_EXCLUDES(mu_);
 
-  bool closed() const;
-  int64_t size() const;
-  TableStats stats() const;
+  bool closed() const SPIRL_EXCLUDES(mu_);
+  int64_t size() const SPIRL_EXCLUDES(mu_);
+  TableStats stats() const SPIRL_EXCLUDES(mu_);
   const std::string& name() const { return options_.name; }
-  std::string DebugString() const;
+  std::string DebugString() const SPIRL_EXCLUDES(mu_);
 
  private:
   struct Item {
@@ -128,25 +130,26 @@ class Table {
   Table(TableOptions options, std::unique_ptr<ItemSelector> sampler,
         std::unique_ptr<ItemSelector> remover);
 
-  StatusOr<Key> InsertLocked(std::shared_ptr<const std::string> payload, double priority);
-  void EvictLocked();
-  void DeleteLocked(Key key);
-  void SampleLocked(int64_t count, std::vector<SampledItem>* out);
-  Status ClosedErrorLocked() const;
+  StatusOr<Key> InsertLocked(std::shared_ptr<const std::string> payload, double priority)
+      SPIRL_REQUIRES(mu_);
+  void EvictLocked() SPIRL_REQUIRES(mu_);
+  void DeleteLocked(Key key) SPIRL_REQUIRES(mu_);
+  void SampleLocked(int64_t count, std::vector<SampledItem>* out) SPIRL_REQUIRES(mu_);
+  Status ClosedErrorLocked() const SPIRL_REQUIRES(mu_);
   // `status` with the table's name as context (built only for errors).
   Status Named(const Status& status) const;
 
   const TableOptions options_;
   // Guards everything below; the rate limiter's condition variables wait on it.
-  mutable std::mutex mu_;
-  std::unique_ptr<ItemSelector> sampler_;
-  std::unique_ptr<ItemSelector> remover_;
-  RateLimiter rate_limiter_;
-  nn::Rng rng_;
-  std::unordered_map<Key, Item> items_;
-  Key next_key_ = 1;
-  bool closed_ = false;
-  TableStats stats_;
+  mutable Mutex mu_;
+  const std::unique_ptr<ItemSelector> sampler_ SPIRL_PT_GUARDED_BY(mu_);
+  const std::unique_ptr<ItemSelector> remover_ SPIRL_PT_GUARDED_BY(mu_);
+  RateLimiter rate_limiter_ SPIRL_GUARDED_BY(mu_);
+  nn::Rng rng_ SPIRL_GUARDED_BY(mu_);
+  std::unordered_map<Key, Item> items_ SPIRL_GUARDED_BY(mu_);
+  Key next_key_ SPIRL_GUARDED_BY(mu_) = 1;
+  bool closed_ SPIRL_GUARDED_BY(mu_) = false;
+  TableStats stats_ SPIRL_GUARDED_BY(mu_);
 };
 
 }  // namespace spirl::replay

@@ -8,7 +8,7 @@ namespace spirl::replay {
 TableSnapshot Table::Snapshot() const {
   TableSnapshot snapshot;
   {
-    std::lock_guard<std::mutex> lock(mu_);
+    MutexLock lock(&mu_);
     snapshot.items.reserve(items_.size());
     for (const auto& [key, item] : items_) {
       snapshot.items.push_back({key, item.payload, item.priority, item.times_sampled});
@@ -55,7 +55,7 @@ Status Table::Restore(const TableSnapshot& snapshot) {
         ", evictions " + std::to_string(snapshot.evictions) + ", items " + std::to_string(n) +
         ", next_key " + std::to_string(snapshot.next_key)));
   }
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   if (closed_) return ClosedErrorLocked();
   if (stats_.inserts != 0 || next_key_ != 1) {
     return Named(FailedPreconditionError("Restore needs a table that has had no inserts"));

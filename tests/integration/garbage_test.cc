@@ -58,7 +58,9 @@ TEST_F(GarbageTest, ServersSurviveGarbageKeepServingAndCountEveryRejection) {
   ASSERT_TRUE(WaitUntil([&] { auto s = stats.Get(); return s && s->inserted_transitions() > 100; },
                         milliseconds(120000)));
 
-  auto [spec, fingerprint] = ActorIdentity(c);
+  const auto identity = ActorIdentity(c);
+  const auto& spec = identity.first;
+  const auto& fingerprint = identity.second;
   std::mt19937 rng(7);
   auto random_bytes = [&](size_t n) {
     std::string s(n, '\0');

@@ -5,7 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <future>
-#include <mutex>
+#include "common/sync/mutex.h"
 #include <thread>
 
 namespace spirl::replay {
@@ -151,8 +151,8 @@ TEST(RateLimiterTest, TheNarrowestValidWindowNeverDeadlocks) {
 }
 
 TEST(RateLimiterTest, AwaitWithAPastDeadlineIsATry) {
-  std::mutex mu;
-  std::unique_lock<std::mutex> lock(mu);
+  Mutex mu;
+  MutexLock lock(&mu);
   RateLimiter limiter(RateLimiterOptions::MinSize(1));
   const Status blocked = limiter.AwaitCanSample(lock, PastDeadline());
   EXPECT_EQ(blocked.code(), StatusCode::kUnavailable);
@@ -164,8 +164,8 @@ TEST(RateLimiterTest, AwaitWithAPastDeadlineIsATry) {
 }
 
 TEST(RateLimiterTest, AShortDeadlineReturnsUnavailableAfterWaiting) {
-  std::mutex mu;
-  std::unique_lock<std::mutex> lock(mu);
+  Mutex mu;
+  MutexLock lock(&mu);
   RateLimiter limiter(RateLimiterOptions::MinSize(1));
   const Deadline deadline = Clock::now() + std::chrono::milliseconds(20);
   EXPECT_EQ(limiter.AwaitCanSample(lock, deadline).code(), StatusCode::kUnavailable);
@@ -174,20 +174,20 @@ TEST(RateLimiterTest, AShortDeadlineReturnsUnavailableAfterWaiting) {
 }
 
 TEST(RateLimiterTest, ABlockedSamplerIsReleasedByAnInsert) {
-  std::mutex mu;
+  Mutex mu;
   RateLimiter limiter(RateLimiterOptions::MinSize(1));
   // Released by the insert, well before this deadline: a wake-up that came only from the
   // timeout's re-check would fail the last expectation below.
   const Deadline deadline = FarDeadline();
   std::promise<void> about_to_wait;
   auto result = std::async(std::launch::async, [&] {
-    std::unique_lock<std::mutex> lock(mu);
+    MutexLock lock(&mu);
     about_to_wait.set_value();  // still holding the lock: it is only released inside the wait
     return limiter.AwaitCanSample(lock, deadline);
   });
   about_to_wait.get_future().wait();
   {
-    std::lock_guard<std::mutex> lock(mu);  // acquired only once the sampler is waiting
+    MutexLock lock(&mu);  // acquired only once the sampler is waiting
     EXPECT_EQ(limiter.waiting_samples(), 1);
     limiter.Insert();
   }
@@ -197,20 +197,20 @@ TEST(RateLimiterTest, ABlockedSamplerIsReleasedByAnInsert) {
 }
 
 TEST(RateLimiterTest, ABlockedInserterIsReleasedByASample) {
-  std::mutex mu;
+  Mutex mu;
   RateLimiter limiter(RateLimiterOptions::SampleToInsertRatio(1.0, 1, 1.0));  // [0, 2]
   limiter.Insert(2);
   ASSERT_FALSE(limiter.CanInsert());
   const Deadline deadline = FarDeadline();
   std::promise<void> about_to_wait;
   auto result = std::async(std::launch::async, [&] {
-    std::unique_lock<std::mutex> lock(mu);
+    MutexLock lock(&mu);
     about_to_wait.set_value();
     return limiter.AwaitCanInsert(lock, deadline);
   });
   about_to_wait.get_future().wait();
   {
-    std::lock_guard<std::mutex> lock(mu);
+    MutexLock lock(&mu);
     EXPECT_EQ(limiter.waiting_inserts(), 1);
     limiter.Sample();
   }
@@ -219,21 +219,21 @@ TEST(RateLimiterTest, ABlockedInserterIsReleasedByASample) {
 }
 
 TEST(RateLimiterTest, CancelReleasesWaitersWithCancelledAndStaysCancelled) {
-  std::mutex mu;
+  Mutex mu;
   RateLimiter limiter(RateLimiterOptions::MinSize(1));
   std::promise<void> about_to_wait;
   auto result = std::async(std::launch::async, [&] {
-    std::unique_lock<std::mutex> lock(mu);
+    MutexLock lock(&mu);
     about_to_wait.set_value();
     return limiter.AwaitCanSample(lock, kNoDeadline);
   });
   about_to_wait.get_future().wait();
   {
-    std::lock_guard<std::mutex> lock(mu);
+    MutexLock lock(&mu);
     limiter.Cancel();
   }
   EXPECT_EQ(result.get().code(), StatusCode::kCancelled);
-  std::unique_lock<std::mutex> lock(mu);
+  MutexLock lock(&mu);
   EXPECT_TRUE(limiter.cancelled());
   EXPECT_EQ(limiter.AwaitCanInsert(lock, FarDeadline()).code(), StatusCode::kCancelled);
 }
