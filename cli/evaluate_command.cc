@@ -89,7 +89,7 @@ int RunEvaluate(const EvaluateFlags& flags) {
     out << "mode,episode,seed,success,return,length" << (score.empty() ? "" : "," + score) << "\n";
     for (const train::ModeEvaluation& m : *modes) {
       for (size_t e = 0; e < m.episodes.size(); ++e) {
-        const train::EvaluatedEpisode& ep = m.episodes[e];
+        const envs::EpisodeResult& ep = m.episodes[e];
         out << ModeName(m.stochastic) << "," << e << "," << ep.seed << "," << (ep.success ? 1 : 0)
             << "," << ep.ret << "," << ep.length;
         if (!score.empty()) out << "," << ep.score;

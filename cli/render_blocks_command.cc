@@ -75,12 +75,16 @@ int RenderPolicyEpisode(const RenderFlags& flags, const envs::BlockStackRenderOp
   auto renderer = envs::BlockStackRenderer::Create(blocks->model(), options);
   if (!renderer.ok()) return Fail(kExitFailure, renderer.status().ToString());
   const int nq = blocks->model()->nq;
-  const train::RecordedEpisode episode = (*policy)->Play(flags.seed, flags.stochastic, [&] {
-    return std::vector<double>(blocks->data()->qpos, blocks->data()->qpos + nq);
-  });
+  std::vector<std::vector<float>> observations;  // [t]: before step t, then the last one
+  std::vector<std::vector<double>> states;       // the joint positions with them
+  const envs::EpisodeResult episode =
+      (*policy)->Play(flags.seed, flags.stochastic, [&](int, std::span<const float> obs) {
+        observations.emplace_back(obs.begin(), obs.end());
+        states.emplace_back(blocks->data()->qpos, blocks->data()->qpos + nq);
+      });
   const int n = blocks->num_blocks();
   auto picture = [&](int t) {
-    return (*renderer)->RenderQpos(episode.states[t], Label(t, episode.observations[t], n));
+    return (*renderer)->RenderQpos(states[t], Label(t, observations[t], n));
   };
   for (int t : FrameSteps(episode.length + 1, flags.frames)) frames->push_back(picture(t));
   for (int t = 0; !flags.gif.empty() && t <= episode.length; t += flags.gif_stride)
@@ -89,7 +93,7 @@ int RenderPolicyEpisode(const RenderFlags& flags, const envs::BlockStackRenderOp
                "render-blocks: %s policy episode of %d steps, return %.1f, at most %d blocks "
                "stacked\n",
                flags.stochastic ? "stochastic" : "deterministic", episode.length,
-               episode.total_reward, blocks->max_stacked_blocks());
+               episode.ret, blocks->max_stacked_blocks());
   return kExitOk;
 }
 

@@ -134,11 +134,15 @@ int RunRender(const RenderFlags& flags) {
     auto* env = dynamic_cast<envs::KitchenEnv*>(&(*policy)->env());
     if (env == nullptr) return Fail(kExitUsage, flags.run + " is not a kitchen run");
     const int nq = env->model()->nq;
-    const train::RecordedEpisode episode = (*policy)->Play(flags.seed, flags.stochastic, [&] {
-      return std::vector<double>(env->data()->qpos, env->data()->qpos + nq);
-    });
+    std::vector<std::vector<float>> observations;  // [t]: before step t, then the last one
+    std::vector<std::vector<double>> states;       // the joint positions with them
+    const envs::EpisodeResult episode =
+        (*policy)->Play(flags.seed, flags.stochastic, [&](int, std::span<const float> obs) {
+          observations.emplace_back(obs.begin(), obs.end());
+          states.emplace_back(env->data()->qpos, env->data()->qpos + nq);
+        });
     auto picture = [&](int t) {
-      return (*renderer)->RenderQpos(episode.states[t], Label(t, episode.observations[t]));
+      return (*renderer)->RenderQpos(states[t], Label(t, observations[t]));
     };
     for (int t : FrameSteps(episode.length + 1, flags.frames)) frames.push_back(picture(t));
     for (int t = 0; !flags.gif.empty() && t <= episode.length; t += flags.gif_stride)
@@ -147,7 +151,7 @@ int RunRender(const RenderFlags& flags) {
                  "render-kitchen: %s policy episode of %d steps, return %.0f, %d subtasks "
                  "completed\n",
                  flags.stochastic ? "stochastic" : "deterministic", episode.length,
-                 episode.total_reward, env->subtasks_completed());
+                 episode.ret, env->subtasks_completed());
   } else {
     // The target task's environment, rewarding the plan's subtasks in the plan's order.
     envs::KitchenEnvOptions env_options;

@@ -4,6 +4,7 @@
 // batch of environments can fill one contiguous N x obs_dim array without copies.
 
 #include <cstdint>
+#include <optional>
 #include <span>
 
 #include "common/obs/obs_spec.h"
@@ -43,6 +44,11 @@ class Env {
   // Applies `action` (action_spec().dim floats) for one control step and writes the next
   // observation. Stepping after done is a programmer error.
   virtual StepResult Step(std::span<const float> action, std::span<float> obs) = 0;
+
+  // The domain's episode score of the current (or just finished) episode, the metric
+  // besides success: stacked blocks for block stacking, subtasks completed for the kitchen;
+  // nullopt for environments without one (the maze).
+  virtual std::optional<double> episode_score() const { return std::nullopt; }
 };
 
 }  // namespace spirl::envs

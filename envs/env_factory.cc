@@ -87,14 +87,6 @@ StatusOr<std::string> EpisodeScoreName(const proto::TrainConfig& config) {
   return std::string();
 }
 
-std::optional<double> EpisodeScore(const Env& env) {
-  if (const auto* blocks = dynamic_cast<const BlockStackEnv*>(&env))
-    return blocks->max_stacked_blocks();
-  if (const auto* kitchen = dynamic_cast<const KitchenEnv*>(&env))
-    return kitchen->subtasks_completed();
-  return std::nullopt;
-}
-
 StatusOr<std::unique_ptr<MazeEnv>> MakeMazeEnv(const proto::MazeEnvConfig& config) {
   SPIRL_ASSIGN_OR_RETURN(MazeEnvOptions options, MazeEnvOptionsFromConfig(config));
   SPIRL_ASSIGN_OR_RETURN(MazeLayout layout,

@@ -1,14 +1,13 @@
 #pragma once
 // The downstream task of a TrainConfig, whatever its domain: the one place where `spirl
-// train`, the actor daemon and the evaluator create environments, plus each domain's
-// episode score (the metric besides success: stacked blocks for block stacking, subtasks
-// completed for the kitchen).
+// train`, the actor daemon and the evaluator create environments, plus the name of each
+// domain's episode score (the metric besides success, Env::episode_score: stacked blocks for
+// block stacking, subtasks completed for the kitchen).
 //   TrainConfig -> config::TrainDomain -> maze (`env`) | block_stack (`block_stack`)
 //                                         | kitchen (`kitchen`) -> Env(s)
 // Threading: plain functions; the environments they return are not thread-safe (env.h).
 
 #include <memory>
-#include <optional>
 #include <string>
 
 #include "envs/env.h"
@@ -34,11 +33,6 @@ StatusOr<std::unique_ptr<EnvBatch>> MakeEnvBatch(const proto::TrainConfig& confi
 // success is its metric). "stacked_blocks" for block stacking, "subtasks_completed" for the
 // kitchen. Errors as TrainDomain.
 StatusOr<std::string> EpisodeScoreName(const proto::TrainConfig& config);
-
-// The episode score of `env`'s current (or just finished) episode: max_stacked_blocks() of
-// a BlockStackEnv, subtasks_completed() of a KitchenEnv; nullopt for environments without a
-// score.
-std::optional<double> EpisodeScore(const Env& env);
 
 // Resolves the config's layout (default "target40") and creates the environment.
 StatusOr<std::unique_ptr<MazeEnv>> MakeMazeEnv(const proto::MazeEnvConfig& config);

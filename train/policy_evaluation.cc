@@ -2,7 +2,6 @@
 
 #include <cmath>
 
-#include "envs/env_factory.h"
 #include "common/nn/random.h"
 
 namespace spirl::train {
@@ -33,7 +32,7 @@ uint64_t EvaluationEpisodeSeed(uint64_t seed, int episode, bool stochastic) {
 void Summarize(ModeEvaluation* mode, bool has_score) {
   std::vector<double> successes, returns, scores;
   mode->score_counts.clear();
-  for (const EvaluatedEpisode& e : mode->episodes) {
+  for (const envs::EpisodeResult& e : mode->episodes) {
     successes.push_back(e.success ? 1.0 : 0.0);
     returns.push_back(e.ret);
     scores.push_back(e.score);
@@ -54,7 +53,7 @@ StatusOr<std::vector<ModeEvaluation>> EvaluatePolicy(TrainedPolicy& policy,
     return InvalidArgumentError(
         "evaluation needs the deterministic or the stochastic mode (or both)");
   }
-  const bool has_score = envs::EpisodeScore(policy.env()).has_value();
+  const bool has_score = policy.env().episode_score().has_value();
   std::vector<ModeEvaluation> modes;
   for (bool stochastic : {false, true}) {
     if (stochastic ? !options.stochastic : !options.deterministic) continue;
@@ -64,13 +63,7 @@ StatusOr<std::vector<ModeEvaluation>> EvaluatePolicy(TrainedPolicy& policy,
       const uint64_t seed = options.episode_seed
                                 ? options.episode_seed(e, stochastic)
                                 : EvaluationEpisodeSeed(options.seed, e, stochastic);
-      const RecordedEpisode played =
-          policy.Play(seed, stochastic, [] { return std::vector<double>(); });
-      mode.episodes.push_back({.seed = seed,
-                               .success = played.success,
-                               .ret = played.total_reward,
-                               .score = envs::EpisodeScore(policy.env()).value_or(0.0),
-                               .length = played.length});
+      mode.episodes.push_back(policy.Play(seed, stochastic));
     }
     Summarize(&mode, has_score);
     modes.push_back(std::move(mode));

@@ -13,24 +13,16 @@
 #include <string>
 #include <vector>
 
+#include "envs/episode_runner.h"
 #include "train/trained_policy.h"
 #include "common/status.h"
 
 namespace spirl::train {
 
-// Outcome of one evaluation episode.
-struct EvaluatedEpisode {
-  uint64_t seed = 0;
-  bool success = false;
-  double ret = 0.0;
-  double score = 0.0;  // the domain's episode score; 0 where it has none
-  int length = 0;      // low-level steps
-};
-
 // One mode's episodes and their summary.
 struct ModeEvaluation {
   bool stochastic = false;
-  std::vector<EvaluatedEpisode> episodes;
+  std::vector<envs::EpisodeResult> episodes;
   double success_rate = 0.0, success_stderr = 0.0;
   double mean_return = 0.0, return_stderr = 0.0;
   double mean_score = 0.0, score_stderr = 0.0;

@@ -4,6 +4,7 @@
 #include <set>
 
 #include "common/model/skill_executor.h"
+#include "envs/episode_runner.h"
 
 namespace spirl::train {
 
@@ -28,6 +29,7 @@ StatusOr<std::vector<RolloutStats>> RunPriorRollouts(model::SkillModel* model, c
   SPIRL_ASSIGN_OR_RETURN(model::SkillExecutor executor, model::SkillExecutor::Create(model, env->observation_spec()));
   const double free_cells = static_cast<double>(layout.FreeCells().size());
   const int action_dim = env->action_spec().dim;
+  envs::EpisodeRunner skills(env.get(), &executor), flat(env.get(), nullptr);
 
   std::vector<RolloutStats> all;
   nn::Rng root(options.seed);
@@ -38,30 +40,30 @@ StatusOr<std::vector<RolloutStats>> RunPriorRollouts(model::SkillModel* model, c
     for (int e = 0; e < options.episodes; ++e) {
       // The same start states for every policy: episode e uses reset seed (seed, e).
       nn::Rng rng = root.Fork(RolloutPolicyName(policy)).Fork(static_cast<uint64_t>(e));
-      std::vector<float> obs(env->observation_spec().dim);
-      env->Reset(nn::MixSeed(options.seed * 1000003ULL + static_cast<uint64_t>(e)), obs);
       envs::MazeTrajectory trajectory;
-      const double x0 = env->x(), y0 = env->y();
-      double px = x0, py = y0, path = 0;
+      double x0 = 0, y0 = 0, px = 0, py = 0, path = 0;
       int hits = 0;
       bool touching = false;
       std::set<std::pair<int, int>> cells;
-      nn::Vector action(action_dim);
-      for (int t = 0; t < options.steps; ++t) {
-        const int k = t % executor.horizon();
+      // Random actions are a flat policy (one every step); the others pick skills.
+      const envs::EpisodePolicy pick = [&](std::span<const float> obs) -> nn::Vector {
         if (policy == RolloutPolicy::kRandomAction) {
+          nn::Vector action(action_dim);
           for (int i = 0; i < action_dim; ++i) action(i) = rng.Uniform(-1.0f, 1.0f);
-        } else {
-          if (k == 0) {
-            nn::Vector z = policy == RolloutPolicy::kPrior
-                               ? executor.SamplePrior(obs, &rng, /*deterministic=*/false)
-                               : rng.NormalMatrix(executor.latent_dim(), 1).col(0);
-            executor.Begin(z);
-          }
-          action = executor.Action(k, obs);
+          return action;
         }
-        envs::StepResult r = env->Step(std::span<const float>(action.data(), action_dim), obs);
+        return policy == RolloutPolicy::kPrior
+                   ? executor.SamplePrior(obs, &rng, /*deterministic=*/false)
+                   : nn::Vector(rng.NormalMatrix(executor.latent_dim(), 1).col(0));
+      };
+      // The episode ends at options.steps (the env's episode_length).
+      const envs::EpisodeObserver track = [&](int step, std::span<const float>) {
         const double x = env->x(), y = env->y();
+        if (step == 0) {
+          x0 = px = x;
+          y0 = py = y;
+          return;
+        }
         path += std::hypot(x - px, y - py);
         px = x;
         py = y;
@@ -71,8 +73,9 @@ StatusOr<std::vector<RolloutStats>> RunPriorRollouts(model::SkillModel* model, c
         cells.insert({static_cast<int>(std::floor(y)), static_cast<int>(std::floor(x))});
         trajectory.xy.push_back(static_cast<float>(x));
         trajectory.xy.push_back(static_cast<float>(y));
-        if (r.done) break;
-      }
+      };
+      (policy == RolloutPolicy::kRandomAction ? flat : skills)
+          .Run(nn::MixSeed(options.seed * 1000003ULL + static_cast<uint64_t>(e)), pick, track);
       stats.path_length += path / options.episodes;
       stats.displacement += std::hypot(px - x0, py - y0) / options.episodes;
       stats.wall_hits_per_100 += 100.0 * hits / options.steps / options.episodes;

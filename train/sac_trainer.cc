@@ -84,7 +84,8 @@ StatusOr<std::unique_ptr<SacTrainer>> SacTrainer::Create(proto::TrainConfig conf
     }
   }
   SPIRL_RETURN_IF_ERROR(config::SaveTextConfig(config_path, t->config_));
-  t->obs_.resize(spec.dim);
+  t->runner_.emplace(t->env_.get(), t->executor_.get());
+  t->eval_runner_.emplace(t->eval_env_.get(), t->executor_.get());
   if (resume) {
     SPIRL_RETURN_IF_ERROR(t->LoadCheckpoint());
   } else {
@@ -95,73 +96,39 @@ StatusOr<std::unique_ptr<SacTrainer>> SacTrainer::Create(proto::TrainConfig conf
 }
 
 void SacTrainer::ResetTrainingEnv() {
-  env_->Reset(nn::MixSeed(config_.run().seed() * 7919ULL + static_cast<uint64_t>(episodes_)), obs_);
+  runner_->Reset(nn::MixSeed(config_.run().seed() * 7919ULL + static_cast<uint64_t>(episodes_)));
 }
 
 std::pair<int, bool> SacTrainer::CollectTransition() {
   nn::Rng rng = root_.Fork("act").Fork(static_cast<uint64_t>(transitions_));
-  const std::vector<float> start = obs_;
-  nn::Vector action = agent_->Act(start, &rng, /*deterministic=*/false);
-  double reward = 0;
-  bool done = false, success = false;
-  int steps = 0;
-  const int horizon = executor_ ? executor_->horizon() : 1;
-  if (executor_) executor_->Begin(action);
-  for (int k = 0; k < horizon && !done; ++k) {
-    nn::Vector a = executor_ ? executor_->Action(k, obs_) : action;
-    envs::StepResult r = env_->Step(std::span<const float>(a.data(), a.size()), obs_);
-    reward += r.reward;
-    done = r.done;
-    success = r.info.success;
-    ++steps;
-  }
+  const std::vector<float> start(runner_->obs().begin(), runner_->obs().end());
+  const envs::Decision d = runner_->Step([&](std::span<const float> obs) {
+    return agent_->Act(obs, &rng, /*deterministic=*/false);
+  });
   // Reaching the time limit ends the episode without bootstrapping (the reference's choice).
-  replay_->Insert(start, std::span<const float>(action.data(), action.size()),
-                  static_cast<float>(reward), obs_, done);
+  replay_->Insert(start, std::span<const float>(d.action.data(), d.action.size()),
+                  static_cast<float>(d.reward), runner_->obs(), d.done);
   ++transitions_;
-  at_episode_start_ = done;
-  if (done) {
+  at_episode_start_ = d.done;
+  if (d.done) {
     ++window_episodes_;
-    if (success) ++window_successes_;
+    if (runner_->episode().success) ++window_successes_;
     ++episodes_;
     ResetTrainingEnv();
   }
-  return {steps, done};
-}
-SacTrainer::EpisodeOutcome SacTrainer::EvalEpisode(bool deterministic, uint64_t seed) {
-  std::vector<float> obs(eval_env_->observation_spec().dim);
-  eval_env_->Reset(seed, obs);
-  nn::Rng rng(seed);
-  double ret = 0;
-  bool done = false, success = false;
-  while (!done) {
-    nn::Vector action = agent_->Act(obs, &rng, deterministic);
-    const int horizon = executor_ ? executor_->horizon() : 1;
-    if (executor_) executor_->Begin(action);
-    for (int k = 0; k < horizon && !done; ++k) {
-      nn::Vector a = executor_ ? executor_->Action(k, obs) : action;
-      envs::StepResult r = eval_env_->Step(std::span<const float>(a.data(), a.size()), obs);
-      ret += r.reward;
-      done = r.done;
-      success = success || r.info.success;
-    }
-  }
-  return {.success = success, .ret = ret, .score = envs::EpisodeScore(*eval_env_).value_or(0.0)};
+  return {d.steps, d.done};
 }
 
-EvalResult SacTrainer::Evaluate(bool deterministic, uint64_t round) {
-  EvalResult result;
-  const int n = static_cast<int>(config_.eval_episodes());
-  for (int e = 0; e < n; ++e) {
-    const EpisodeOutcome episode = EvalEpisode(
-        deterministic,
-        nn::MixSeed(round * 1000 + static_cast<uint64_t>(e) + (deterministic ? 0 : 500)));
-    result.success_rate += episode.success ? 1.0 / n : 0.0;
-    result.mean_return += episode.ret / n;
-    result.mean_score += episode.score / n;
+envs::EpisodeSummary SacTrainer::Evaluate(bool deterministic, uint64_t round) {
+  std::vector<envs::EpisodeResult> episodes;
+  for (int e = 0; e < static_cast<int>(config_.eval_episodes()); ++e) {
+    const uint64_t seed = envs::EvaluationSeed(round, e, !deterministic);
+    nn::Rng rng(seed);
+    episodes.push_back(eval_runner_->Run(seed, [&](std::span<const float> obs) {
+      return agent_->Act(obs, &rng, deterministic);
+    }));
   }
-  result.episodes = n;
-  return result;
+  return envs::SummarizeEpisodes(episodes);
 }
 
 Status SacTrainer::SaveAgent() {
@@ -293,7 +260,7 @@ Status SacTrainer::LoadCheckpoint() {
   return OkStatus();
 }
 
-StatusOr<EvalResult> SacTrainer::Run(const std::atomic<bool>* stop) {
+StatusOr<envs::EpisodeSummary> SacTrainer::Run(const std::atomic<bool>* stop) {
   SPIRL_ASSIGN_OR_RETURN(
       metrics::MetricsCsv csv,
       updates_ > 0 || env_steps_ > 0
@@ -316,11 +283,11 @@ StatusOr<EvalResult> SacTrainer::Run(const std::atomic<bool>* stop) {
   const int64_t budget = static_cast<int64_t>(config_.env_steps());
   auto interval_start = Clock::now();
   int64_t interval_steps = 0, interval_updates = 0;
-  EvalResult last;
+  envs::EpisodeSummary last;
   while (true) {
     if (env_steps_ >= next_eval_ || env_steps_ >= budget) {
       const uint64_t round = static_cast<uint64_t>(eval_round_);
-      EvalResult det = Evaluate(true, round), sto = Evaluate(false, round);
+      envs::EpisodeSummary det = Evaluate(true, round), sto = Evaluate(false, round);
       ++eval_round_;
       const double seconds =
           std::max(1e-9, std::chrono::duration<double>(Clock::now() - interval_start).count());

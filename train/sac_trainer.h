@@ -6,7 +6,9 @@
 // with periodic deterministic and stochastic evaluation episodes and a metrics CSV
 // (env steps count low-level steps after warm-up, as in the paper; train_success_rate is
 // the fraction of training episodes since the last row that reached the goal radius).
-// Domains with an episode score (actor::EpisodeScoreName: block stacking's "stacked_blocks",
+// Both the training and the evaluation episodes are played by envs::EpisodeRunner;
+// evaluation episode e of round r is seeded envs::EvaluationSeed(r, e, mode).
+// Domains with an episode score (envs::EpisodeScoreName: block stacking's "stacked_blocks",
 // the episode's max_stacked_blocks) add two columns after those: <score> and
 // <score>_stochastic, the mean over each mode's evaluation episodes.
 //
@@ -22,9 +24,11 @@
 
 #include <atomic>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "envs/env.h"
+#include "envs/episode_runner.h"
 #include "common/model/skill_executor.h"
 #include "common/model/skill_model_io.h"
 #include "learner/pretrain/flat_prior_trainer.h"
@@ -35,14 +39,6 @@
 
 namespace spirl::train {
 
-// Evaluation outcome over episodes of one mode.
-struct EvalResult {
-  double success_rate = 0;
-  double mean_return = 0;
-  double mean_score = 0;  // the domain's episode score (actor::EpisodeScore); 0 without one
-  int episodes = 0;
-};
-
 // Owns the environment(s), agent, replay and run directory of one training run.
 class SacTrainer {
  public:
@@ -52,8 +48,9 @@ class SacTrainer {
                                                       bool resume = false);
 
   // Trains until config.env_steps; returns the last deterministic evaluation.
-  StatusOr<EvalResult> Run(const std::atomic<bool>* stop = nullptr);
-  EvalResult Evaluate(bool deterministic, uint64_t round);
+  StatusOr<envs::EpisodeSummary> Run(const std::atomic<bool>* stop = nullptr);
+  // The eval_episodes episodes of evaluation round `round` in one mode, in the eval env.
+  envs::EpisodeSummary Evaluate(bool deterministic, uint64_t round);
 
   const proto::TrainConfig& config() const { return config_; }
   int64_t env_steps() const { return env_steps_; }
@@ -67,14 +64,6 @@ class SacTrainer {
   // and whether the episode ended.
   std::pair<int, bool> CollectTransition();
   void ResetTrainingEnv();
-  // One evaluation episode's outcome.
-  struct EpisodeOutcome {
-    bool success = false;
-    double ret = 0;
-    double score = 0;
-  };
-  // Runs one episode in the eval env.
-  EpisodeOutcome EvalEpisode(bool deterministic, uint64_t seed);
   std::string RunPath(const std::string& f) const { return config_.run().run_dir() + "/" + f; }
   Status SaveAgent();
   Status SaveCheckpoint();
@@ -85,10 +74,10 @@ class SacTrainer {
   learner::PretrainedModels models_;  // the skill model / flat prior the agent refers to
   std::unique_ptr<model::SkillExecutor> executor_;
   std::unique_ptr<envs::Env> env_, eval_env_;
+  std::optional<envs::EpisodeRunner> runner_, eval_runner_;  // on env_ and eval_env_
   std::string score_name_;  // the domain's score column ("" = none)
   std::unique_ptr<learner::SacAgent> agent_;
   std::unique_ptr<replay::TransitionRing> replay_;
-  std::vector<float> obs_;
   // Counters; every random stream is derived from them.
   int64_t env_steps_ = 0;    // after warm-up
   int64_t total_steps_ = 0;  // including warm-up

@@ -43,33 +43,17 @@ StatusOr<std::unique_ptr<TrainedPolicy>> TrainedPolicy::Load(const std::string& 
                            model::SkillExecutor::Create(p->models_.skill.model.get(), spec));
     p->executor_.emplace(std::move(executor));
   }
+  p->runner_.emplace(p->env_.get(), p->executor_ ? &*p->executor_ : nullptr);
   return p;
 }
 
-RecordedEpisode TrainedPolicy::Play(uint64_t seed, bool stochastic,
-                                    const std::function<std::vector<double>()>& state) {
-  RecordedEpisode episode;
-  std::vector<float> obs(env_->observation_spec().dim);
-  env_->Reset(seed, obs);
+envs::EpisodeResult TrainedPolicy::Play(uint64_t seed, bool stochastic,
+                                        const envs::EpisodeObserver& observer) {
   nn::Rng rng(seed);
-  for (bool done = false; !done;) {
-    const nn::Vector action = models_.policy->Act(obs, &rng, !stochastic);
-    const int horizon = executor_ ? executor_->horizon() : 1;
-    if (executor_) executor_->Begin(action);
-    for (int k = 0; k < horizon && !done; ++k) {
-      episode.observations.push_back(obs);
-      episode.states.push_back(state());
-      const nn::Vector a = executor_ ? executor_->Action(k, obs) : action;
-      const envs::StepResult r = env_->Step(std::span<const float>(a.data(), a.size()), obs);
-      episode.total_reward += r.reward;
-      episode.success = episode.success || r.info.success;
-      done = r.done;
-      ++episode.length;
-    }
-  }
-  episode.observations.push_back(obs);
-  episode.states.push_back(state());
-  return episode;
+  return runner_->Run(
+      seed,
+      [&](std::span<const float> obs) { return models_.policy->Act(obs, &rng, !stochastic); },
+      observer);
 }
 
 }  // namespace spirl::train

@@ -4,6 +4,7 @@
 // <run>/config.pbtxt, builds the task through env_factory and the policy (and, for skill
 // methods, the frozen decoder) as an actor does, then fills the policy's tensors from the
 // agent file (agent.spirlts or a checkpoint, which also hold critics and optimiser state).
+// Episodes are played by envs::EpisodeRunner, as in training and evaluation.
 // Threading: not thread-safe; one owner thread.
 
 #include <cstdint>
@@ -14,22 +15,13 @@
 #include <vector>
 
 #include "envs/env.h"
+#include "envs/episode_runner.h"
 #include "common/model/actor_models.h"
 #include "common/model/skill_executor.h"
 #include "common/status.h"
 #include "proto/sac.pb.h"
 
 namespace spirl::train {
-
-// Every low-level step of one episode: observations[t] and states[t] before step t, plus the
-// final ones (length + 1 entries each).
-struct RecordedEpisode {
-  std::vector<std::vector<float>> observations;
-  std::vector<std::vector<double>> states;  // what the caller's `state` callback returned
-  double total_reward = 0.0;
-  int length = 0;        // low-level steps
-  bool success = false;  // some step reported info.success (maze: within the goal radius)
-};
 
 // The run's task, models and policy, ready to act.
 class TrainedPolicy {
@@ -44,10 +36,10 @@ class TrainedPolicy {
   envs::Env& env() { return *env_; }
 
   // One episode from Reset(seed): the policy's mean (or samples with `stochastic`), each
-  // skill decoded for its horizon. `state` is called before every step and at the end
-  // (e.g. to copy the simulator's joint positions).
-  RecordedEpisode Play(uint64_t seed, bool stochastic,
-                       const std::function<std::vector<double>()>& state);
+  // skill decoded for its horizon; the policy's stream is Rng(seed). `observer` sees every
+  // observation, the env in its state (e.g. to copy the simulator's joint positions).
+  envs::EpisodeResult Play(uint64_t seed, bool stochastic,
+                           const envs::EpisodeObserver& observer = {});
 
  private:
   TrainedPolicy() = default;
@@ -56,6 +48,7 @@ class TrainedPolicy {
   std::unique_ptr<envs::Env> env_;
   model::ActorModels models_;
   std::optional<model::SkillExecutor> executor_;
+  std::optional<envs::EpisodeRunner> runner_;  // on env_ with executor_
 };
 
 }  // namespace spirl::train

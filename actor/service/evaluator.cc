@@ -58,6 +58,7 @@ StatusOr<std::unique_ptr<Evaluator>> Evaluator::Create(EvaluatorOptions options)
                            model::SkillExecutor::Create(e->models_.skill.model.get(), e->env_->observation_spec()));
     e->executor_ = std::make_unique<model::SkillExecutor>(std::move(executor));
   }
+  e->runner_.emplace(e->env_.get(), e->executor_.get());
   const std::string& run_dir = config.train().run().run_dir();
   std::error_code ec;
   std::filesystem::create_directories(run_dir, ec);
@@ -82,39 +83,16 @@ StatusOr<std::unique_ptr<Evaluator>> Evaluator::Create(EvaluatorOptions options)
   return e;
 }
 
-std::tuple<bool, double, double> Evaluator::Episode(bool deterministic, uint64_t seed) {
-  std::vector<float> obs(env_->observation_spec().dim);
-  env_->Reset(seed, obs);
-  nn::Rng rng(seed);
-  double ret = 0;
-  bool done = false, success = false;
-  model::PolicyNet& policy = *models_.policy;
-  while (!done) {
-    nn::Vector action = policy.Act(obs, &rng, deterministic);
-    const int horizon = executor_ ? executor_->horizon() : 1;
-    if (executor_) executor_->Begin(action);
-    for (int k = 0; k < horizon && !done; ++k) {
-      nn::Vector a = executor_ ? executor_->Action(k, obs) : action;
-      envs::StepResult r = env_->Step(std::span<const float>(a.data(), a.size()), obs);
-      ret += r.reward;
-      done = r.done;
-      success = success || r.info.success;
-    }
+envs::EpisodeSummary Evaluator::Evaluate(bool deterministic, uint64_t round) {
+  std::vector<envs::EpisodeResult> episodes;
+  for (int e = 0; e < static_cast<int>(options_.config.actor().eval_episodes()); ++e) {
+    const uint64_t seed = envs::EvaluationSeed(round, e, !deterministic);
+    nn::Rng rng(seed);
+    episodes.push_back(runner_->Run(seed, [&](std::span<const float> obs) {
+      return models_.policy->Act(obs, &rng, deterministic);
+    }));
   }
-  return {success, ret, envs::EpisodeScore(*env_).value_or(0.0)};
-}
-
-EvalOutcome Evaluator::Evaluate(bool deterministic, uint64_t round) {
-  EvalOutcome out;
-  const int n = static_cast<int>(options_.config.actor().eval_episodes());
-  for (int e = 0; e < n; ++e) {
-    auto [success, ret, score] =
-        Episode(deterministic, nn::MixSeed(round * 1000 + static_cast<uint64_t>(e) + (deterministic ? 0 : 500)));
-    out.success_rate += success ? 1.0 / n : 0.0;
-    out.mean_return += ret / n;
-    out.mean_score += score / n;
-  }
-  return out;
+  return envs::SummarizeEpisodes(episodes);
 }
 
 Status Evaluator::WriteSummary(const EvalRow& row) {

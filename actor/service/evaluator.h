@@ -2,9 +2,9 @@
 // Evaluator: `spirl actor CONFIG --eval` — follows the learner's snapshots and, whenever
 // one arrives with updates >= (last evaluated updates + actor.eval_every_updates) (the
 // first snapshot is always evaluated), plays actor.eval_episodes deterministic and as many
-// stochastic episodes on its own environment (train.env), exactly like
-// SacTrainer::EvalEpisode: one SkillExecutor, episode e of round r seeded
-// MixSeed(r * 1000 + e (+ 500 for stochastic)). It inserts nothing.
+// stochastic episodes on its own environment (train.env), exactly like SacTrainer::Evaluate:
+// one envs::EpisodeRunner (one SkillExecutor), episode e of round r seeded
+// envs::EvaluationSeed(r, e, mode). It inserts nothing.
 //   ParameterClient -> PolicyNet -> eval episodes -> <run_dir>/metrics.csv (one row per
 //   evaluation: env_steps, updates, success_rate, return, success_rate_stochastic,
 //   return_stochastic, policy_version, wall_s, then for a domain with an episode score
@@ -20,9 +20,9 @@
 #include <memory>
 #include <optional>
 #include <string>
-#include <tuple>
 
 #include "envs/env.h"
+#include "envs/episode_runner.h"
 #include "common/model/actor_models.h"
 #include "actor/service/parameter_client.h"
 #include "common/metrics/metrics_csv.h"
@@ -37,17 +37,10 @@ struct EvaluatorOptions {
   zmq::context_t* context = nullptr;
 };
 
-// One mode's outcome over eval_episodes episodes.
-struct EvalOutcome {
-  double success_rate = 0;
-  double mean_return = 0;
-  double mean_score = 0;  // the domain's episode score (actor::EpisodeScore); 0 without one
-};
-
 // One metrics row.
 struct EvalRow {
   uint64_t env_steps = 0, updates = 0, policy_version = 0;
-  EvalOutcome deterministic, stochastic;
+  envs::EpisodeSummary deterministic, stochastic;  // over eval_episodes episodes each
   double wall_s = 0;
 };
 
@@ -64,7 +57,7 @@ class Evaluator {
   Status Run(const std::atomic<bool>& stop);
 
   // The episodes of evaluation round `round` with the current parameters.
-  EvalOutcome Evaluate(bool deterministic, uint64_t round);
+  envs::EpisodeSummary Evaluate(bool deterministic, uint64_t round);
   // Loads a snapshot and, if it is due, evaluates it and writes the row; returns it.
   StatusOr<std::optional<EvalRow>> Consider(const proto::ParameterSnapshot& snapshot);
 
@@ -72,8 +65,6 @@ class Evaluator {
 
  private:
   explicit Evaluator(EvaluatorOptions options) : options_(std::move(options)) {}
-  // One episode: (success, return, score).
-  std::tuple<bool, double, double> Episode(bool deterministic, uint64_t seed);
   Status WriteSummary(const EvalRow& row);
   std::string RunPath(const char* file) const { return options_.config.train().run().run_dir() + "/" + file; }
 
@@ -82,6 +73,7 @@ class Evaluator {
   std::unique_ptr<envs::Env> env_;
   std::string score_name_;  // the domain's score column ("" = none)
   std::unique_ptr<model::SkillExecutor> executor_;
+  std::optional<envs::EpisodeRunner> runner_;  // on env_ with executor_
   std::unique_ptr<ParameterClient> params_;
   std::optional<metrics::MetricsCsv> csv_;
   std::chrono::steady_clock::time_point start_;

@@ -56,6 +56,8 @@ class BlockStackEnv : public Env {
   const ActionSpec& action_spec() const override { return action_spec_; }
   void Reset(uint64_t seed, std::span<float> obs) override;
   StepResult Step(std::span<const float> action, std::span<float> obs) override;
+  // max_stacked_blocks().
+  std::optional<double> episode_score() const override { return max_stacked_blocks(); }
 
   // Hand-placed scenes (tests, demos): after Reset, put block i / the gripper somewhere at
   // rest, then call WriteObservation for the matching observation. Velocities are zeroed.

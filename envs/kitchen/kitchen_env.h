@@ -66,6 +66,8 @@ class KitchenEnv : public Env {
   const ActionSpec& action_spec() const override { return action_spec_; }
   void Reset(uint64_t seed, std::span<float> obs) override;
   StepResult Step(std::span<const float> action, std::span<float> obs) override;
+  // subtasks_completed().
+  std::optional<double> episode_score() const override { return subtasks_completed(); }
 
   // Hand-set scenes (tests, demos), after Reset: each puts a joint somewhere at rest
   // (velocities zeroed) and updates the kinematics; WriteObservation gives the matching

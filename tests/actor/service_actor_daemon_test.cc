@@ -173,7 +173,7 @@ TEST(EvaluatorTest, SameRoundAndParametersGiveTheSameEvaluation) {
   FakeLearner learner;
   RunFixture setup(replay, learner);
   auto evaluator = Evaluator::Create({.config = setup.config}).value();
-  const EvalOutcome a = evaluator->Evaluate(false, 4), b = evaluator->Evaluate(false, 4);
+  const envs::EpisodeSummary a = evaluator->Evaluate(false, 4), b = evaluator->Evaluate(false, 4);
   EXPECT_EQ(a.mean_return, b.mean_return);
   EXPECT_EQ(a.success_rate, b.success_rate);
 }

@@ -129,18 +129,18 @@ TEST(EnvFactoryTest, TheEpisodeScoreIsStackedBlocksForBlockStackingAndAbsentForT
   auto env = MakeEnv(c).value();
   std::vector<float> obs(env->observation_spec().dim);
   env->Reset(0, obs);
-  ASSERT_EQ(EpisodeScore(*env), 0.0);
+  ASSERT_EQ(env->episode_score(), 0.0);
   auto& blocks = dynamic_cast<BlockStackEnv&>(*env);
   blocks.PlaceGripper(0.5, 0.5, 0.094);
   blocks.PlaceBlock(0, 0.0, 0.075);  // a tower of three: two blocks stacked on block 5
   blocks.PlaceBlock(1, 0.0, 0.125);
   const std::vector<float> hold = {0.0f, 0.0f, -1.0f};
   for (int t = 0; t < 10; ++t) env->Step(hold, obs);
-  EXPECT_EQ(EpisodeScore(*env), 2.0);
-  EXPECT_EQ(EpisodeScore(*env), blocks.max_stacked_blocks());
+  EXPECT_EQ(env->episode_score(), 2.0);
+  EXPECT_EQ(env->episode_score(), blocks.max_stacked_blocks());
 
   auto maze = MakeEnv(MazeTask()).value();
-  EXPECT_FALSE(EpisodeScore(*maze).has_value());
+  EXPECT_FALSE(maze->episode_score().has_value());
 }
 
 }  // namespace

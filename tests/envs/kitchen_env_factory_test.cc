@@ -77,11 +77,11 @@ TEST(KitchenEnvFactoryTest, BatchesShareTheModelAndTheScoreIsSubtasksCompleted) 
   auto* kitchen = dynamic_cast<KitchenEnv*>(env->get());
   std::vector<float> obs(kitchen->observation_spec().dim);
   kitchen->Reset(0, obs);
-  EXPECT_EQ(EpisodeScore(*kitchen), 0.0);
+  EXPECT_EQ(kitchen->episode_score(), 0.0);
   kitchen->SetDoorAngle(1.0);
   const float hold[4] = {0, 0, 0, -1};
   kitchen->Step(hold, obs);
-  EXPECT_EQ(EpisodeScore(*kitchen), 1.0);
+  EXPECT_EQ(kitchen->episode_score(), 1.0);
 }
 
 TEST(KitchenEnvFactoryTest, TrainConfigValidationKeepsTheKitchenTaskAndNeedsNoExtraPolicyInputs) {

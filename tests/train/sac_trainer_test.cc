@@ -105,7 +105,7 @@ TEST_F(SacTrainerTest, FlatPriorLearnsTheDatasetActions) {
 TEST_F(SacTrainerTest, ShortSpirlRunOnTheDemoMazeBeatsTheUntrainedPolicy) {
   auto trainer = SacTrainer::Create(SmallTrainConfig("spirl", proto::SPIRL));
   ASSERT_TRUE(trainer.ok()) << trainer.status().ToString();
-  const EvalResult before = (*trainer)->Evaluate(/*deterministic=*/true, /*round=*/99);
+  const envs::EpisodeSummary before = (*trainer)->Evaluate(/*deterministic=*/true, /*round=*/99);
   auto after = (*trainer)->Run();
   ASSERT_TRUE(after.ok()) << after.status().ToString();
   EXPECT_GT(after->mean_return, before.mean_return + 50.0)
@@ -219,15 +219,15 @@ TEST_F(SacTrainerTest, EvaluatingTheSavedAgentReproducesTheTrainersEvaluation) {
     ASSERT_TRUE(trainer.ok()) << trainer.status().ToString();
     ASSERT_TRUE((*trainer)->Run().ok());
     const uint64_t round = 7;
-    const EvalResult det = (*trainer)->Evaluate(true, round),
-                     sto = (*trainer)->Evaluate(false, round);
+    const envs::EpisodeSummary det = (*trainer)->Evaluate(true, round),
+                               sto = (*trainer)->Evaluate(false, round);
 
     auto policy = train::TrainedPolicy::Load(dir_->File(run));
     ASSERT_TRUE(policy.ok()) << policy.status().ToString();
     train::EvaluationOptions options;
     options.episodes = 3;
     options.episode_seed = [&](int e, bool stochastic) {
-      return nn::MixSeed(round * 1000 + static_cast<uint64_t>(e) + (stochastic ? 500 : 0));
+      return envs::EvaluationSeed(round, e, stochastic);
     };
     auto modes = train::EvaluatePolicy(**policy, options);
     ASSERT_TRUE(modes.ok()) << modes.status().ToString();
