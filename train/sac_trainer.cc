@@ -4,10 +4,12 @@
 
 #include <chrono>
 #include <filesystem>
+#include <map>
 
 #include "envs/env_factory.h"
 #include "common/config/text_config.h"
 #include "common/config/train_config.h"
+#include "common/io/counters.h"
 #include "common/io/tensor_io.h"
 #include "common/metrics/metrics_csv.h"
 
@@ -38,16 +40,20 @@ std::vector<std::string> Columns(const std::string& score_name) {
 
 }  // namespace
 
-// Counters as 24-bit halves in floats, so values up to 2^48 survive the float tensor format.
 namespace {
-constexpr int kCounters = 13;
 constexpr char kMidEpisodeTensor[] = "trainer/mid_episode";
-void EncodeCounter(int64_t v, nn::Matrix* m, int i) {
-  (*m)(0, i) = static_cast<float>(v >> 24);
-  (*m)(1, i) = static_cast<float>(v & 0xFFFFFF);
-}
-int64_t DecodeCounter(const nn::Matrix& m, int i) {
-  return (static_cast<int64_t>(m(0, i)) << 24) + static_cast<int64_t>(m(1, i));
+constexpr char kReplaySizeCounter[] = "replay/size";
+// Checkpoints written before named counters held the trainer's counters as the columns of
+// one 2 x 13 float tensor (common/io/counters.h), in this order.
+constexpr char kLegacyCounterTensor[] = "trainer/counters";
+const std::vector<std::string>& LegacyCounterOrder() {
+  static const std::vector<std::string> order = {
+      "trainer/env_steps",      "trainer/total_steps",     "trainer/transitions",
+      "trainer/updates",        "trainer/episodes",        "trainer/next_eval",
+      "trainer/eval_round",     "trainer/next_checkpoint", "replay/size",
+      "replay/inserted",        "trainer/window_updates",  "trainer/window_episodes",
+      "trainer/window_successes"};
+  return order;
 }
 }  // namespace
 
@@ -167,23 +173,45 @@ EvalResult SacTrainer::Evaluate(bool deterministic, uint64_t round) {
 Status SacTrainer::SaveAgent() {
   proto::TensorSet set;
   SPIRL_RETURN_IF_ERROR(io::PackTensors(agent_->CheckpointTensors(), &set));
+  SPIRL_RETURN_IF_ERROR(io::PackCounters(agent_->CheckpointCounters(), &set));
   set.set_model("sac_agent");
   set.set_version(static_cast<uint64_t>(updates_));
   return io::SaveTensorSet(RunPath("agent.spirlts"), set);
 }
 
+std::vector<io::NamedCounter> SacTrainer::CheckpointCounters(int64_t* replay_size,
+                                                             int64_t* replay_inserted) {
+  std::vector<io::NamedCounter> counters = {{"trainer/env_steps", &env_steps_},
+                                            {"trainer/total_steps", &total_steps_},
+                                            {"trainer/transitions", &transitions_},
+                                            {"trainer/updates", &updates_},
+                                            {"trainer/episodes", &episodes_},
+                                            {"trainer/next_eval", &next_eval_},
+                                            {"trainer/eval_round", &eval_round_},
+                                            {"trainer/next_checkpoint", &next_checkpoint_},
+                                            {kReplaySizeCounter, replay_size},
+                                            {"replay/inserted", replay_inserted},
+                                            {"trainer/window_updates", &window_updates_},
+                                            {"trainer/window_episodes", &window_episodes_},
+                                            {"trainer/window_successes", &window_successes_}};
+  for (io::NamedCounter& c : agent_->CheckpointCounters()) counters.push_back(std::move(c));
+  return counters;
+}
+
+std::map<std::string, int64_t> SacTrainer::CounterValues() {
+  int64_t replay_size = replay_->size(), replay_inserted = replay_->inserted();
+  std::map<std::string, int64_t> values;
+  for (const io::NamedCounter& c : CheckpointCounters(&replay_size, &replay_inserted)) {
+    values[c.name] = *c.value;
+  }
+  return values;
+}
+
 Status SacTrainer::SaveCheckpoint() {
   std::vector<io::NamedTensor> tensors = agent_->CheckpointTensors();
-  nn::Matrix counters(2, kCounters);
-  const int64_t values[kCounters] = {
-      env_steps_,      total_steps_,     transitions_,     updates_,        episodes_,
-      next_eval_,      eval_round_,      next_checkpoint_, replay_->size(), replay_->inserted(),
-      window_updates_, window_episodes_, window_successes_};
-  for (int i = 0; i < kCounters; ++i) EncodeCounter(values[i], &counters, i);
   nn::Matrix window(1, 3);
   window << static_cast<float>(window_.q), static_cast<float>(window_.critic_loss),
       static_cast<float>(window_.divergence);
-  tensors.push_back({"trainer/counters", &counters});
   tensors.push_back({"trainer/window", &window});
   // Taken inside an episode (at the budget or on a stop): a resume abandons that episode.
   nn::Matrix mid_episode = nn::Matrix::Constant(1, 1, at_episode_start_ ? 0.0f : 1.0f);
@@ -207,6 +235,8 @@ Status SacTrainer::SaveCheckpoint() {
   }
   proto::TensorSet set;
   SPIRL_RETURN_IF_ERROR(io::PackTensors(tensors, &set));
+  int64_t replay_size = replay_->size(), replay_inserted = replay_->inserted();
+  SPIRL_RETURN_IF_ERROR(io::PackCounters(CheckpointCounters(&replay_size, &replay_inserted), &set));
   set.set_model("sac_trainer_checkpoint");
   set.set_version(static_cast<uint64_t>(updates_));
   SPIRL_RETURN_IF_ERROR(io::SaveTensorSet(RunPath("checkpoint.spirlts"), set));
@@ -220,15 +250,25 @@ Status SacTrainer::SaveCheckpoint() {
 Status SacTrainer::LoadCheckpoint() {
   const std::string path = RunPath("checkpoint.spirlts");
   SPIRL_ASSIGN_OR_RETURN(proto::TensorSet set, io::LoadTensorSet(path));
-  // The replay tensors' widths depend on the stored counters: read those first.
-  int64_t replay_size = 0;
+  int64_t replay_size = 0, replay_inserted = 0;
+  std::vector<io::NamedCounter> counters = CheckpointCounters(&replay_size, &replay_inserted);
+  // A checkpoint from before named counters: its counter tensors become named counters.
+  std::vector<std::string> agent_counter_names;
+  for (const io::NamedCounter& c : agent_->CheckpointCounters()) {
+    agent_counter_names.push_back(c.name);
+  }
+  SPIRL_RETURN_IF_ERROR(
+      io::UpgradeLegacyCounterColumns(&set, kLegacyCounterTensor, LegacyCounterOrder())
+          .WithContext(path));
+  SPIRL_RETURN_IF_ERROR(
+      io::UpgradeLegacyCounterTensors(&set, agent_counter_names).WithContext(path));
+  // The replay tensors' widths depend on the stored replay size: read it first.
+  StatusOr<int64_t> stored_replay_size = io::FindCounter(set, kReplaySizeCounter);
+  if (!stored_replay_size.ok()) return stored_replay_size.status().WithContext(path);
+  replay_size = *stored_replay_size;
   bool has_replay = false, has_mid_episode_flag = false;
   for (const proto::Tensor& t : set.tensors()) {
     has_mid_episode_flag = has_mid_episode_flag || t.name() == kMidEpisodeTensor;
-    if (t.name() == "trainer/counters" && t.data_size() == 2 * kCounters) {
-      nn::Matrix c = Eigen::Map<const nn::Matrix>(t.data().data(), 2, kCounters);
-      replay_size = DecodeCounter(c, 8);
-    }
     has_replay = has_replay || t.name() == "replay/obs";
   }
   if (has_replay != config_.checkpoint_replay()) {
@@ -239,8 +279,7 @@ Status SacTrainer::LoadCheckpoint() {
   if (replay_size > replay_->capacity())
     return DataLossError(path + ": replay larger than replay_capacity");
   std::vector<io::NamedTensor> tensors = agent_->CheckpointTensors();
-  nn::Matrix counters(2, kCounters), window(1, 3);
-  tensors.push_back({"trainer/counters", &counters});
+  nn::Matrix window(1, 3);
   tensors.push_back({"trainer/window", &window});
   nn::Matrix mid_episode = nn::Matrix::Zero(1, 1);  // checkpoints before the flag: boundaries
   if (has_mid_episode_flag) tensors.push_back({kMidEpisodeTensor, &mid_episode});
@@ -258,19 +297,7 @@ Status SacTrainer::LoadCheckpoint() {
     }
   }
   SPIRL_RETURN_IF_ERROR(io::UnpackTensors(set, tensors).WithContext(path));
-  int64_t v[kCounters];
-  for (int i = 0; i < kCounters; ++i) v[i] = DecodeCounter(counters, i);
-  env_steps_ = v[0];
-  total_steps_ = v[1];
-  transitions_ = v[2];
-  updates_ = v[3];
-  episodes_ = v[4];
-  next_eval_ = v[5];
-  eval_round_ = v[6];
-  next_checkpoint_ = v[7];
-  window_updates_ = v[10];
-  window_episodes_ = v[11];
-  window_successes_ = v[12];
+  SPIRL_RETURN_IF_ERROR(io::UnpackCounters(set, counters).WithContext(path));
   window_ = learner::SacMetrics{.critic_loss = window(0, 1), .q = window(0, 0), .divergence = window(0, 2)};
   if (has_replay) {
     replay_->obs_storage().leftCols(replay_size) = obs;
@@ -278,7 +305,7 @@ Status SacTrainer::LoadCheckpoint() {
     replay_->reward_storage().leftCols(replay_size) = reward;
     replay_->next_obs_storage().leftCols(replay_size) = next_obs;
     replay_->done_storage().leftCols(replay_size) = done;
-    replay_->RestoreCounters(replay_size, v[9]);
+    replay_->RestoreCounters(replay_size, replay_inserted);
   }
   if (mid_episode(0, 0) != 0.0f) {
     // The environment's mid-episode state is not stored: start the next episode instead.

@@ -13,18 +13,22 @@
 // Checkpoints (checkpoint.spirlts, atomic) are taken every checkpoint_every env steps at
 // episode boundaries, where the environment's next state is a pure function of the episode
 // counter, and also at the budget and on a stop, wherever the episode is; they hold the agent
-// (networks, targets, alpha, optimiser states), the counters, the metrics window and, with
-// checkpoint_replay, the replay contents. All randomness is derived from counters
+// (networks, targets, alpha, optimiser states), the counters (by name, exactly; see
+// CheckpointCounters), the metrics window and, with checkpoint_replay, the replay contents.
+// Checkpoints from before named counters (counters in the float tensor "trainer/counters")
+// still load. All randomness is derived from counters
 // (transition, update, episode, evaluation round), so a resume with the replay from a
 // boundary checkpoint reproduces the uninterrupted run exactly; without the replay it
 // refills it from scratch (warm-up); from a mid-episode one it abandons that episode.
 // agent.spirlts holds the final agent for evaluation.
 
 #include <atomic>
+#include <map>
 #include <memory>
 #include <string>
 
 #include "envs/env.h"
+#include "common/io/counters.h"
 #include "common/model/skill_executor.h"
 #include "common/model/skill_model_io.h"
 #include "learner/pretrain/flat_prior_trainer.h"
@@ -59,6 +63,8 @@ class SacTrainer {
   int64_t env_steps() const { return env_steps_; }
   int64_t updates() const { return updates_; }
   learner::SacAgent& agent() { return *agent_; }
+  // The counters a checkpoint stores now, by name (with the agent's optimiser step counts).
+  std::map<std::string, int64_t> CounterValues();
 
  private:
   explicit SacTrainer(proto::TrainConfig config)
@@ -79,6 +85,9 @@ class SacTrainer {
   Status SaveAgent();
   Status SaveCheckpoint();
   Status LoadCheckpoint();
+  // The checkpoint's counters by name, pointing at this trainer's members and the agent's
+  // optimisers; the replay's size and inserted count at the two given.
+  std::vector<io::NamedCounter> CheckpointCounters(int64_t* replay_size, int64_t* replay_inserted);
 
   proto::TrainConfig config_;
   nn::Rng root_;

@@ -18,21 +18,18 @@ struct AdamOptions {
 };
 
 // The Adam optimiser over a parameter list.
-class Adam : public Optimizer {
+class Adam : public MomentOptimizer {
  public:
   explicit Adam(nn::ParameterList params, const AdamOptions& options = {});
 
-  void Step() override;
-  std::vector<NamedMatrix> State() override { return state_.Named(params_); }
-  Status ValidateState() const override { return state_.Validate(params_); }
-
   const AdamOptions& options() const { return options_; }
-  // Updates applied so far to parameter i.
-  int64_t step_count(size_t i) const { return state_.step(i); }
 
  private:
+  // p -= lr / (1 - beta1^t) * m / (sqrt(v) / sqrt(1 - beta2^t) + eps).
+  void Apply(nn::Parameter& p, const nn::Matrix& exp_avg, const nn::Matrix& exp_avg_sq,
+             const MomentStep& step) override;
+
   AdamOptions options_;
-  MomentState state_;
 };
 
 }  // namespace spirl::optim

@@ -2,12 +2,14 @@
 // Optimizer: the interface of the gradient-descent optimisers. An optimiser updates the
 // trainable parameters of an nn::ParameterList from their Parameter::grad; frozen parameters
 // (trainable == false) are skipped and their state is left untouched. Its state is exposed as
-// named matrices so that checkpoints can save it and a resumed run continues exactly.
+// named matrices and named integer counters (common/io/counters.h) so that checkpoints can
+// save it and a resumed run continues exactly.
 
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "common/io/counters.h"
 #include "common/nn/parameter.h"
 #include "common/status.h"
 
@@ -28,6 +30,9 @@ class Optimizer {
   // Every state matrix in a fixed order. The pointers stay valid for the optimiser's lifetime;
   // writing saved values into them (then ValidateState()) restores the optimiser exactly.
   virtual std::vector<NamedMatrix> State() = 0;
+  // Every integer state (step counts, "<parameter name>/step") in a fixed order; the pointers
+  // stay valid for the optimiser's lifetime, as State()'s.
+  virtual std::vector<io::NamedCounter> Counters() = 0;
   // Checks the state after a load: shapes match the parameters, step counts are valid.
   virtual Status ValidateState() const = 0;
 

@@ -23,23 +23,21 @@ struct RAdamOptions {
 };
 
 // The RAdam optimiser over a parameter list.
-class RAdam : public Optimizer {
+class RAdam : public MomentOptimizer {
  public:
   explicit RAdam(nn::ParameterList params, const RAdamOptions& options = {});
 
-  void Step() override;
-  std::vector<NamedMatrix> State() override { return state_.Named(params_); }
-  Status ValidateState() const override { return state_.Validate(params_); }
-
   const RAdamOptions& options() const { return options_; }
-  int64_t step_count(size_t i) const { return state_.step(i); }
   // rho_t after t steps, and whether step t uses the rectified (adaptive) update.
   double Rho(int64_t t) const;
   bool IsRectified(int64_t t) const { return Rho(t) > 5.0; }
 
  private:
+  // The rectified update once rho_t > 5, else p -= lr * m / (1 - beta1^t).
+  void Apply(nn::Parameter& p, const nn::Matrix& exp_avg, const nn::Matrix& exp_avg_sq,
+             const MomentStep& step) override;
+
   RAdamOptions options_;
-  MomentState state_;
 };
 
 }  // namespace spirl::optim

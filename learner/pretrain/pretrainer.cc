@@ -7,6 +7,7 @@
 #include <filesystem>
 
 #include "common/config/text_config.h"
+#include "common/io/counters.h"
 #include "common/io/tensor_io.h"
 #include "common/nn/parameter_io.h"
 #include "common/optim/clip_grad_norm.h"
@@ -143,6 +144,8 @@ Status Pretrainer::SaveCheckpoint() {
   for (auto& t : nn::MatricesAsNamedTensors(optimizer_->State(), "optimizer")) tensors.push_back(t);
   proto::TensorSet set;
   SPIRL_RETURN_IF_ERROR(io::PackTensors(tensors, &set));
+  SPIRL_RETURN_IF_ERROR(
+      io::PackCounters(io::CountersUnderPrefix(optimizer_->Counters(), "optimizer"), &set));
   set.set_model("skill_pretrain_checkpoint");
   set.set_version(static_cast<uint64_t>(step_));
   SPIRL_RETURN_IF_ERROR(io::SaveTensorSet(RunPath(kCheckpointFile), set));
@@ -154,7 +157,15 @@ Status Pretrainer::LoadCheckpoint() {
   SPIRL_ASSIGN_OR_RETURN(proto::TensorSet set, io::LoadTensorSet(RunPath(kCheckpointFile)));
   std::vector<io::NamedTensor> tensors = nn::ValuesAsNamedTensors(model_->State());
   for (auto& t : nn::MatricesAsNamedTensors(optimizer_->State(), "optimizer")) tensors.push_back(t);
+  // A checkpoint from before named counters holds the step counts as float tensors.
+  const std::vector<io::NamedCounter> counters =
+      io::CountersUnderPrefix(optimizer_->Counters(), "optimizer");
+  std::vector<std::string> counter_names;
+  for (const io::NamedCounter& c : counters) counter_names.push_back(c.name);
+  SPIRL_RETURN_IF_ERROR(
+      io::UpgradeLegacyCounterTensors(&set, counter_names).WithContext(RunPath(kCheckpointFile)));
   SPIRL_RETURN_IF_ERROR(io::UnpackTensors(set, tensors).WithContext(RunPath(kCheckpointFile)));
+  SPIRL_RETURN_IF_ERROR(io::UnpackCounters(set, counters).WithContext(RunPath(kCheckpointFile)));
   SPIRL_RETURN_IF_ERROR(optimizer_->ValidateState().WithContext(RunPath(kCheckpointFile)));
   step_ = static_cast<int64_t>(set.version());
   spdlog::info("resumed from {} at step {}", RunPath(kCheckpointFile), step_);

@@ -230,4 +230,16 @@ std::vector<io::NamedTensor> SacAgent::CheckpointTensors() {
   return tensors;
 }
 
+std::vector<io::NamedCounter> SacAgent::CheckpointCounters() {
+  std::vector<io::NamedCounter> counters;
+  for (auto [optimizer, prefix] : {std::pair{policy_optimizer_.get(), "optimizer/policy"},
+                                   std::pair{critic_optimizer_.get(), "optimizer/critic"},
+                                   std::pair{alpha_optimizer_.get(), "optimizer/alpha"}}) {
+    for (io::NamedCounter& c : io::CountersUnderPrefix(optimizer->Counters(), prefix)) {
+      counters.push_back(std::move(c));
+    }
+  }
+  return counters;
+}
+
 }  // namespace spirl::learner

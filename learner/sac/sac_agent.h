@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "common/obs/obs_spec.h"
+#include "common/io/counters.h"
 #include "common/io/tensor_io.h"
 #include "common/model/policy_net.h"
 #include "common/model/skill_model.h"
@@ -53,8 +54,10 @@ class SacAgent {
   int action_dim() const { return action_dim_; }
   double alpha() const;
   const proto::SacAgentConfig& config() const { return config_; }
-  // Everything an exact resume needs: networks, targets, alpha, optimiser states.
+  // Everything an exact resume needs: networks, targets, alpha, optimiser moments, with
+  // CheckpointCounters (the optimisers' step counts, "optimizer/<which>/<param>/step").
   std::vector<io::NamedTensor> CheckpointTensors();
+  std::vector<io::NamedCounter> CheckpointCounters();
   // Parameters of the policy (what actors need) and of the critics.
   nn::ParameterList PolicyParameters() { return policy_->Parameters(); }
   // The policy network itself (snapshots publish its State()).

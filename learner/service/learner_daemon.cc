@@ -4,9 +4,11 @@
 
 #include <cmath>
 #include <filesystem>
+#include <map>
 
 #include "env_spec/env_spec.h"
 #include "common/config/service_config.h"
+#include "common/io/counters.h"
 #include "common/io/tensor_io.h"
 #include "common/metrics/metrics_csv.h"
 #include "common/net/endpoint_file.h"
@@ -27,15 +29,15 @@ const std::vector<std::string>& Columns() {
 constexpr char kCheckpointModelPrefix[] = "learner_checkpoint/";
 constexpr int kBadRepliesInARow = 100;
 
-// Counters as 24-bit halves in floats, so values up to 2^48 survive the float tensor format
-// (as SacTrainer stores its counters).
-enum Counter { kUpdates, kEnvSteps, kOffset, kHasOffset, kVersion, kCounters };
-void EncodeCounter(int64_t v, nn::Matrix* m, int i) {
-  (*m)(0, i) = static_cast<float>(v >> 24);
-  (*m)(1, i) = static_cast<float>(v & 0xFFFFFF);
-}
-int64_t DecodeCounter(const nn::Matrix& m, int i) {
-  return (static_cast<int64_t>(m(0, i)) << 24) + static_cast<int64_t>(m(1, i));
+constexpr char kHasOffsetCounter[] = "learner/has_offset";
+// Checkpoints written before named counters held the counters as the columns of one 2 x 5
+// float tensor (common/io/counters.h), in this order.
+constexpr char kLegacyCounterTensor[] = "learner/counters";
+const std::vector<std::string>& LegacyCounterOrder() {
+  static const std::vector<std::string> order = {"learner/updates", "learner/env_steps",
+                                                 "learner/env_step_offset", kHasOffsetCounter,
+                                                 "learner/version"};
+  return order;
 }
 
 }  // namespace
@@ -112,20 +114,37 @@ Status LearnerDaemon::PublishNext() {
 Status LearnerDaemon::SaveAgent() {
   proto::TensorSet set;
   SPIRL_RETURN_IF_ERROR(io::PackTensors(agent_->CheckpointTensors(), &set));
+  SPIRL_RETURN_IF_ERROR(io::PackCounters(agent_->CheckpointCounters(), &set));
   set.set_model("sac_agent");
   set.set_version(static_cast<uint64_t>(updates_));
   return io::SaveTensorSet(RunPath(kAgentFile), set);
 }
 
+std::vector<io::NamedCounter> LearnerDaemon::CheckpointCounters(int64_t* has_offset,
+                                                                int64_t* version) {
+  std::vector<io::NamedCounter> counters = {{"learner/updates", &updates_},
+                                            {"learner/env_steps", &env_steps_},
+                                            {"learner/env_step_offset", &env_step_offset_},
+                                            {kHasOffsetCounter, has_offset},
+                                            {"learner/version", version}};
+  for (io::NamedCounter& c : agent_->CheckpointCounters()) counters.push_back(std::move(c));
+  return counters;
+}
+
+std::map<std::string, int64_t> LearnerDaemon::CounterValues() {
+  int64_t has_offset = has_offset_ ? 1 : 0, version = static_cast<int64_t>(version_);
+  std::map<std::string, int64_t> values;
+  for (const io::NamedCounter& c : CheckpointCounters(&has_offset, &version)) {
+    values[c.name] = *c.value;
+  }
+  return values;
+}
+
 Status LearnerDaemon::SaveCheckpoint() {
-  std::vector<io::NamedTensor> tensors = agent_->CheckpointTensors();
-  nn::Matrix counters(2, kCounters);
-  const int64_t values[kCounters] = {updates_, env_steps_, env_step_offset_, has_offset_ ? 1 : 0,
-                                     static_cast<int64_t>(version_)};
-  for (int i = 0; i < kCounters; ++i) EncodeCounter(values[i], &counters, i);
-  tensors.push_back({"learner/counters", &counters});
+  int64_t has_offset = has_offset_ ? 1 : 0, version = static_cast<int64_t>(version_);
   proto::TensorSet set;
-  SPIRL_RETURN_IF_ERROR(io::PackTensors(tensors, &set));
+  SPIRL_RETURN_IF_ERROR(io::PackTensors(agent_->CheckpointTensors(), &set));
+  SPIRL_RETURN_IF_ERROR(io::PackCounters(CheckpointCounters(&has_offset, &version), &set));
   set.set_model(kCheckpointModelPrefix + fingerprint_);
   set.set_version(static_cast<uint64_t>(updates_));
   SPIRL_RETURN_IF_ERROR(io::SaveTensorSet(RunPath(kLearnerCheckpointFile), set));
@@ -144,15 +163,26 @@ Status LearnerDaemon::LoadCheckpoint() {
                                    ", this config is " + kCheckpointModelPrefix + fingerprint_ +
                                    "): the environment, agent or replay ratio differ");
   }
-  std::vector<io::NamedTensor> tensors = agent_->CheckpointTensors();
-  nn::Matrix counters(2, kCounters);
-  tensors.push_back({"learner/counters", &counters});
-  SPIRL_RETURN_IF_ERROR(io::UnpackTensors(set, tensors).WithContext(path));
-  updates_ = DecodeCounter(counters, kUpdates);
-  env_steps_ = DecodeCounter(counters, kEnvSteps);
-  env_step_offset_ = DecodeCounter(counters, kOffset);
-  has_offset_ = DecodeCounter(counters, kHasOffset) != 0;
-  version_ = static_cast<uint64_t>(DecodeCounter(counters, kVersion));
+  // A checkpoint from before named counters: its counter tensors become named counters.
+  int64_t has_offset = 0, version = 0;
+  std::vector<io::NamedCounter> counters = CheckpointCounters(&has_offset, &version);
+  std::vector<std::string> agent_counter_names;
+  for (const io::NamedCounter& c : agent_->CheckpointCounters()) {
+    agent_counter_names.push_back(c.name);
+  }
+  SPIRL_RETURN_IF_ERROR(
+      io::UpgradeLegacyCounterColumns(&set, kLegacyCounterTensor, LegacyCounterOrder())
+          .WithContext(path));
+  SPIRL_RETURN_IF_ERROR(
+      io::UpgradeLegacyCounterTensors(&set, agent_counter_names).WithContext(path));
+  SPIRL_RETURN_IF_ERROR(io::UnpackTensors(set, agent_->CheckpointTensors()).WithContext(path));
+  SPIRL_RETURN_IF_ERROR(io::UnpackCounters(set, counters).WithContext(path));
+  if (has_offset > 1) {
+    return InvalidArgumentError(path + ": counter \"" + kHasOffsetCounter + "\" is " +
+                                std::to_string(has_offset) + ", not 0 or 1");
+  }
+  has_offset_ = has_offset != 0;
+  version_ = static_cast<uint64_t>(version);
   spdlog::info("learner resumed from {} at {} updates, {} env steps, version {}", path, updates_, env_steps_,
                version_);
   return OkStatus();

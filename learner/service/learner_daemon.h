@@ -8,9 +8,10 @@
 // streams. Env steps (metrics, train.env_steps budget) count low-level steps after warm-up:
 // the replay's inserted_env_steps minus its value at the first update.
 // Files in run.run_dir: learner_metrics.csv (a row every metrics_every updates, flushed),
-// learner_checkpoint.spirlts (atomic: agent tensors, counters, warm-up offset, snapshot
-// version; config fingerprint in the set's model field), agent.spirlts at the end of the
-// budget (as SacTrainer::SaveAgent).
+// learner_checkpoint.spirlts (atomic: agent tensors; counters by name: updates, env steps,
+// warm-up offset, snapshot version, optimiser steps; config fingerprint in the set's model
+// field; a checkpoint with the older "learner/counters" float tensor still loads),
+// agent.spirlts at the end of the budget (as SacTrainer::SaveAgent).
 // Snapshot versions: 1 is the initial (prior-initialised) policy, served from Create on; a
 // resume publishes at once a version above any the previous process can have published
 // (checkpointed version + ceil(checkpoint_every / publish_every) + 1), so versions strictly
@@ -20,9 +21,11 @@
 #include <atomic>
 #include <chrono>
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <string>
 
+#include "common/io/counters.h"
 #include "common/net/zap_authenticator.h"
 #include "learner/sac/agent_factory.h"
 #include "learner/sac/sac_agent.h"
@@ -78,6 +81,8 @@ class LearnerDaemon {
   int64_t updates() const { return updates_; }
   int64_t env_steps() const { return env_steps_; }
   uint64_t version() const { return version_; }
+  // The counters a checkpoint stores now, by name (with the agent's optimiser step counts).
+  std::map<std::string, int64_t> CounterValues();
   SacAgent& agent() { return *agent_; }
   ParameterPublisher& publisher() { return *publisher_; }
   const std::string& params_endpoint() const { return publisher_->params_endpoint(); }
@@ -87,6 +92,9 @@ class LearnerDaemon {
  private:
   LearnerDaemon(proto::ServiceConfig config, const LearnerDaemonOptions& options);
   Status LoadCheckpoint();
+  // The checkpoint's counters by name, pointing at this daemon's members and the agent's
+  // optimisers; has_offset_ (as 0 or 1) and version_ at the two given.
+  std::vector<io::NamedCounter> CheckpointCounters(int64_t* has_offset, int64_t* version);
   Status SaveAgent();
   Status PublishNext();
 

@@ -13,7 +13,6 @@
 #include "common/nn/random.h"
 #include "common/optim/adam.h"
 #include "common/optim/clip_grad_norm.h"
-#include "common/optim/moment_state.h"
 #include "common/optim/polyak.h"
 #include "common/optim/radam.h"
 
@@ -249,20 +248,30 @@ void ExpectResumeFromSavedStateIsExact() {
     b->grad = grads[2 * s + 1];
     original.Step();
   }
-  // "Checkpoint": copy parameter values and every named state matrix into a fresh optimiser.
+  // "Checkpoint": copy parameter values, every named state matrix and every named counter
+  // into a fresh optimiser.
   auto w2 = MakeParam("w", w->value), b2 = MakeParam("b", b->value);
   Opt resumed({w2.get(), b2.get()}, {});
   const auto saved = original.State();
   const auto target = resumed.State();
-  ASSERT_EQ(saved.size(), 6u);
+  ASSERT_EQ(saved.size(), 4u);
   ASSERT_EQ(target.size(), saved.size());
-  EXPECT_EQ(saved[0].first, "w/step");
-  EXPECT_EQ(saved[1].first, "w/exp_avg");
-  EXPECT_EQ(saved[2].first, "w/exp_avg_sq");
-  EXPECT_EQ(saved[3].first, "b/step");
+  EXPECT_EQ(saved[0].first, "w/exp_avg");
+  EXPECT_EQ(saved[1].first, "w/exp_avg_sq");
+  EXPECT_EQ(saved[2].first, "b/exp_avg");
   for (size_t i = 0; i < saved.size(); ++i) {
     ASSERT_EQ(saved[i].first, target[i].first);
     *target[i].second = *saved[i].second;
+  }
+  const auto saved_steps = original.Counters();
+  const auto target_steps = resumed.Counters();
+  ASSERT_EQ(saved_steps.size(), 2u);
+  ASSERT_EQ(target_steps.size(), 2u);
+  EXPECT_EQ(saved_steps[0].name, "w/step");
+  EXPECT_EQ(saved_steps[1].name, "b/step");
+  for (size_t i = 0; i < saved_steps.size(); ++i) {
+    ASSERT_EQ(saved_steps[i].name, target_steps[i].name);
+    *target_steps[i].value = *saved_steps[i].value;
   }
   ASSERT_TRUE(resumed.ValidateState().ok());
   EXPECT_EQ(resumed.step_count(0), 7);
@@ -283,37 +292,101 @@ TEST(OptimRAdamTest, ResumingFromSavedStateContinuesExactly) {
   ExpectResumeFromSavedStateIsExact<RAdam>();
 }
 
-TEST(OptimStateTest, StepCountsAboveFloatPrecisionRoundTripExactly) {
-  for (int64_t step : {int64_t{0}, int64_t{1}, int64_t{16777217}, int64_t{123456789012}}) {
-    Matrix encoded;
-    EncodeStep(step, &encoded);
-    EXPECT_EQ(DecodeStep(encoded), step);
+TEST(OptimStateTest, StepCountsAboveFloatPrecisionKeepCountingExactly) {
+  // A loaded step count drives the bias correction: past float's exact range (2^24 + 1) and
+  // past 32 bits the state keeps counting exactly.
+  for (int64_t loaded : {int64_t{16777217}, (int64_t{1} << 32) + 1}) {
+    auto p = MakeParam("w", Matrix::Zero(1, 1));
+    Adam adam({p.get()});
+    ASSERT_EQ(adam.Counters().size(), 1u);
+    *adam.Counters()[0].value = loaded;
+    ASSERT_TRUE(adam.ValidateState().ok());
+    p->grad(0, 0) = 1.0f;
+    adam.Step();
+    EXPECT_EQ(adam.step_count(0), loaded + 1);
   }
-  EXPECT_EQ(DecodeStep(Matrix::Constant(1, 2, 0.5f)), -1);
-  EXPECT_EQ(DecodeStep(Matrix::Constant(1, 2, -1.0f)), -1);
-  EXPECT_EQ(DecodeStep(Matrix::Zero(1, 3)), -1);
-
-  // A loaded step count drives the bias correction: at t = 16777217 (past float's exact range)
-  // the state keeps counting exactly.
-  auto p = MakeParam("w", Matrix::Zero(1, 1));
-  Adam adam({p.get()});
-  EncodeStep(16777217, adam.State()[0].second);
-  p->grad(0, 0) = 1.0f;
-  adam.Step();
-  EXPECT_EQ(adam.step_count(0), 16777218);
 }
 
-TEST(OptimStateTest, ValidateStateRejectsMismatchedShapes) {
+TEST(OptimStateTest, ValidateStateRejectsMismatchedShapesAndNegativeSteps) {
   auto p = MakeParam("w", Matrix::Zero(2, 2));
   RAdam radam({p.get()});
   EXPECT_TRUE(radam.ValidateState().ok());
-  *radam.State()[1].second = Matrix::Zero(3, 2);
+  *radam.State()[0].second = Matrix::Zero(3, 2);
   const Status status = radam.ValidateState();
   EXPECT_FALSE(status.ok());
   EXPECT_NE(status.message().find("w"), std::string::npos) << status.ToString();
-  *radam.State()[1].second = Matrix::Zero(2, 2);
-  *radam.State()[0].second = Matrix::Constant(1, 2, 0.25f);
-  EXPECT_FALSE(radam.ValidateState().ok());
+  *radam.State()[0].second = Matrix::Zero(2, 2);
+  *radam.Counters()[0].value = -1;
+  const Status negative = radam.ValidateState();
+  EXPECT_FALSE(negative.ok());
+  EXPECT_NE(negative.message().find("w/step"), std::string::npos) << negative.ToString();
+}
+
+// Twelve fixed-seed steps on a 2 x 3 and a 3 x 1 parameter; the values of both, in order.
+template <typename Opt, typename Options>
+std::vector<float> TwelveFixedSeedSteps(const Options& options) {
+  nn::Rng rng(11);
+  Parameter w("w", 2, 3), b("b", 3, 1);
+  w.value = rng.NormalMatrix(2, 3);
+  b.value = rng.NormalMatrix(3, 1);
+  Opt opt({&w, &b}, options);
+  for (int s = 0; s < 12; ++s) {
+    w.grad = rng.NormalMatrix(2, 3) + 0.5f * w.value;
+    b.grad = rng.NormalMatrix(3, 1) * 3.0f;
+    opt.Step();
+  }
+  std::vector<float> values(w.value.data(), w.value.data() + w.value.size());
+  values.insert(values.end(), b.value.data(), b.value.data() + b.value.size());
+  return values;
+}
+
+void ExpectWithinOneUlp(const std::vector<float>& got, const std::vector<float>& want) {
+  ASSERT_EQ(got.size(), want.size());
+  for (size_t i = 0; i < got.size(); ++i) {
+    const float up = std::nextafter(want[i], std::numeric_limits<float>::infinity());
+    const float down = std::nextafter(want[i], -std::numeric_limits<float>::infinity());
+    EXPECT_TRUE(got[i] == want[i] || got[i] == up || got[i] == down)
+        << "value " << i << ": " << std::hexfloat << got[i] << " != " << want[i];
+  }
+}
+
+TEST(OptimGoldenTest, FixedSeedUpdatesGiveThePreRefactorValues) {
+  // Recorded with Adam and RAdam as they were before they shared MomentOptimizer (GCC 12,
+  // Release: -O3 -march=x86-64-v3). Other optimisation levels contract a * b + c into FMAs
+  // differently and round differently, so other builds skip this (bits are not portable).
+#if !(defined(NDEBUG) && defined(__OPTIMIZE__) && defined(__FMA__)) || defined(__clang__)
+  GTEST_SKIP() << "the recorded values are those of the optimised GCC (Release) build";
+#endif
+  ExpectWithinOneUlp(TwelveFixedSeedSteps<Adam>(AdamOptions{.lr = 1e-2}),
+                     {0x1.d34002p-4f, 0x1.032734p+1f, 0x1.78a75cp-1f, 0x1.bb00dap-5f,
+                      -0x1.fbceecp-5f, 0x1.9b8334p-2f, 0x1.bb3d3ap-7f, 0x1.2925ap-1f,
+                      0x1.26b1a6p-2f});
+  const AdamOptions decayed{
+      .lr = 3e-2, .beta1 = 0.8, .beta2 = 0.99, .eps = 1e-3, .weight_decay = 0.1};
+  ExpectWithinOneUlp(TwelveFixedSeedSteps<Adam>(decayed),
+                     {0x1.e8bc8p-4f, 0x1.dbd64ap+0f, 0x1.45755ap-1f, -0x1.869fa6p-7f,
+                      -0x1.05cc5ep-8f, 0x1.8f731cp-2f, 0x1.d99a8ap-6f, 0x1.3e5da8p-1f,
+                      0x1.71e33cp-2f});
+  // beta2 0.98: rho_t > 5 from step 6 on, so both RAdam branches run.
+  ExpectWithinOneUlp(TwelveFixedSeedSteps<RAdam>(RAdamOptions{.lr = 1e-2, .beta2 = 0.98}),
+                     {0x1.f91a94p-4f, 0x1.07e9p+1f, 0x1.82d2d2p-1f, 0x1.fd9182p-5f,
+                      -0x1.2ab298p-4f, 0x1.9b5132p-2f, 0x1.beac56p-7f, 0x1.30b10ap-1f,
+                      0x1.50cd94p-2f});
+  const std::vector<float> l2 = {0x1.0ca72p-3f, 0x1.04031ep+1f, 0x1.706f4ep-1f,
+                                 0x1.0e911ap-5f, -0x1.547548p-5f, 0x1.9e7aeap-2f,
+                                 0x1.8fd6dcp-6f, 0x1.42592ap-1f, 0x1.acd8e8p-2f};
+  const std::vector<float> decoupled = {0x1.0b1108p-3f, 0x1.025cc6p+1f, 0x1.6e50d4p-1f,
+                                        0x1.0d5968p-5f, -0x1.532b88p-5f, 0x1.9c317p-2f,
+                                        0x1.8d6154p-6f, 0x1.40347p-1f, 0x1.a9de9p-2f};
+  for (bool decouple : {false, true}) {
+    SCOPED_TRACE(decouple ? "decoupled" : "L2");
+    const RAdamOptions options{.lr = 2e-2,
+                               .beta2 = 0.98,
+                               .eps = 1e-2,
+                               .weight_decay = 0.05,
+                               .decoupled_weight_decay = decouple};
+    ExpectWithinOneUlp(TwelveFixedSeedSteps<RAdam>(options), decouple ? decoupled : l2);
+  }
 }
 
 TEST(OptimClipGradNormTest, ScalesGradientsToTheMaxNormAndReturnsThePreClipNorm) {

@@ -73,13 +73,19 @@ class LearnerDaemonTest : public ::testing::Test {
     o.metrics_every = 2;
     return o;
   }
-  // Every tensor of the agent's checkpoint, by name.
+  // Every tensor and counter of the agent's checkpoint, by name.
   static void ExpectSameAgent(SacAgent& a, SacAgent& b) {
     std::vector<io::NamedTensor> x = a.CheckpointTensors(), y = b.CheckpointTensors();
     ASSERT_EQ(x.size(), y.size());
     for (size_t i = 0; i < x.size(); ++i) {
       ASSERT_EQ(x[i].name, y[i].name);
       EXPECT_EQ(*x[i].value, *y[i].value) << x[i].name;
+    }
+    std::vector<io::NamedCounter> cx = a.CheckpointCounters(), cy = b.CheckpointCounters();
+    ASSERT_EQ(cx.size(), cy.size());
+    for (size_t i = 0; i < cx.size(); ++i) {
+      ASSERT_EQ(cx[i].name, cy[i].name);
+      EXPECT_EQ(*cx[i].value, *cy[i].value) << cx[i].name;
     }
   }
 

@@ -163,6 +163,7 @@ TEST_F(SacTrainerTest, ResumedRunReproducesAnUninterruptedRunExactly) {
   std::vector<io::NamedTensor> b = (*resumed)->agent().CheckpointTensors();
   ASSERT_EQ(a.size(), b.size());
   for (size_t i = 0; i < a.size(); ++i) EXPECT_EQ(*a[i].value, *b[i].value) << a[i].name;
+  EXPECT_EQ((*straight)->CounterValues(), (*resumed)->CounterValues());
 }
 
 TEST_F(SacTrainerTest, ARunEndingOrStoppedInsideAnEpisodeCanBeExtended) {
