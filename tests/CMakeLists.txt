@@ -25,7 +25,8 @@ set_source_files_properties(
   actor/service_actor_daemon_test.cc actor/service_replay_writer_test.cc replay/table_snapshot_test.cc
   replay/table_test.cc learner/service_parameter_publisher_test.cc envs/kitchen_env_factory_test.cc
   envs/env_spec_test.cc replay/table_threads_test.cc learner/service_replay_sampler_test.cc
-  envs/kitchen_env_test.cc envs/kitchen_render_test.cc
+  envs/kitchen_env_test.cc envs/kitchen_render_test.cc common/ops_gradient_test.cc
+  learner/service_learner_daemon_test.cc
   PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 
 spirl_test_binary(spirl_common_tests common spirl_common)
