@@ -38,6 +38,11 @@ endif()
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O3 -g -DNDEBUG")
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  # Lock annotations (common/sync/thread_annotations.h) are checked by clang, and a
+  # violation fails the build (GCC ignores them; CI's TSan stage builds with clang).
+  add_compile_options(-Wthread-safety -Werror=thread-safety)
+endif()
 
 if(SPIRL_FUZZ)
   add_compile_options(-O1 -g -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer

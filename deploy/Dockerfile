@@ -1,7 +1,30 @@
-# spirl container image: a build stage with the -dev packages, and a slim runtime stage with
-# only the runtime libraries and the `spirl` binary, running as a non-root user.
-#   docker build -f deploy/Dockerfile -t spirl .            (from the repository root)
+# spirl container image: a slim runtime stage with only the runtime libraries and the
+# `spirl` binary, running as a non-root user, and two ways to fill it:
+#   docker build -f deploy/Dockerfile -t spirl .             builds spirl from source inside
+#                                                            (the build stage, -dev packages)
+#   docker build -f deploy/Dockerfile --target prebuilt -t spirl .
+#                                                            takes build/spirl from the host
+#                                                            (a bookworm build of this tree;
+#                                                            CI uses it to build once)
 ARG BASE=debian:bookworm
+
+FROM ${BASE} AS runtime
+RUN apt-get update -qq && apt-get install -y -qq --no-install-recommends \
+      libmujoco2.2.2 libprotobuf32 libspdlog1.10 libfmt9 libzmq5 && rm -rf /var/lib/apt/lists/* \
+ && useradd --create-home --uid 10001 spirl && mkdir -p /runs /models /keys && chown spirl /runs
+COPY deploy/configs /etc/spirl
+USER spirl
+WORKDIR /home/spirl
+# Servers write their endpoint file once they listen (--endpoint-file /tmp/endpoints);
+# clients have no file and stay healthy while their process runs.
+HEALTHCHECK --interval=10s --timeout=3s --start-period=60s \
+  CMD test ! -e /tmp/expect-endpoints || test -s /tmp/endpoints
+ENTRYPOINT ["spirl"]
+CMD ["--help"]
+
+# The host's build/spirl (stages after this one are not built with --target prebuilt).
+FROM runtime AS prebuilt
+COPY build/spirl /usr/local/bin/spirl
 
 FROM ${BASE} AS build
 RUN apt-get update -qq && apt-get install -y -qq --no-install-recommends \
@@ -24,17 +47,6 @@ COPY cli cli
 RUN cmake -S . -B /build -DCMAKE_BUILD_TYPE=Release -DSPIRL_BUILD_TESTS=OFF -DSPIRL_BUILD_BENCH=OFF \
  && cmake --build /build -j "$(nproc)" --target spirl
 
-FROM ${BASE}
-RUN apt-get update -qq && apt-get install -y -qq --no-install-recommends \
-      libmujoco2.2.2 libprotobuf32 libspdlog1.10 libfmt9 libzmq5 && rm -rf /var/lib/apt/lists/* \
- && useradd --create-home --uid 10001 spirl && mkdir -p /runs /models /keys && chown spirl /runs
+# The default image: spirl built from source above.
+FROM runtime
 COPY --from=build /build/spirl /usr/local/bin/spirl
-COPY deploy/configs /etc/spirl
-USER spirl
-WORKDIR /home/spirl
-# Servers write their endpoint file once they listen (--endpoint-file /tmp/endpoints);
-# clients have no file and stay healthy while their process runs.
-HEALTHCHECK --interval=10s --timeout=3s --start-period=60s \
-  CMD test ! -e /tmp/expect-endpoints || test -s /tmp/endpoints
-ENTRYPOINT ["spirl"]
-CMD ["--help"]

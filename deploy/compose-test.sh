@@ -5,7 +5,8 @@
 # and 2 actors on a tiny pretrained model, checks that transitions flow and parameter
 # versions increase, kills an actor container and checks that it comes back and the data keep
 # flowing, then tears down everything it started.
-# Usage: deploy/compose-test.sh   (root; needs build/spirl for the tiny model and the probe)
+# Usage: deploy/compose-test.sh   (root; needs build/spirl: the image, the tiny model)
+#        FROM_SOURCE=1 deploy/compose-test.sh   (the image compiles spirl itself)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 EXTRA_PACKAGES="docker.io docker-compose debootstrap" scripts/install-deps.sh
@@ -46,8 +47,14 @@ build/spirl collect --out "$WORK/maze.spirlds" -n 100 >/dev/null
 build/spirl pretrain --dataset "$WORK/maze.spirlds" --run-dir "$WORK/skills" --steps 200 >/dev/null
 chmod -R a+rX "$WORK"
 
-compose build --quiet
-compose up -d --scale actor=2
+# The image takes the host's build/spirl (Dockerfile target `prebuilt`), so CI compiles the
+# tree once; FROM_SOURCE=1 builds the default image, which compiles spirl inside.
+if [ "${FROM_SOURCE:-0}" = 1 ]; then
+  compose build --quiet
+else
+  docker build -q -f deploy/Dockerfile --target prebuilt -t spirl:latest . >/dev/null
+fi
+compose up -d --no-build --scale actor=2
 # Ask the replay for its stats from inside the compose network.
 stats() { compose exec -T replay spirl stats tcp://127.0.0.1:7460 --timeout-ms 2000 2>/dev/null; }
 field() { stats | python3 -c "import json,sys; print(int(json.load(sys.stdin).get('$1', 0)))" 2>/dev/null || echo 0; }

@@ -41,6 +41,20 @@ spirl_test_binary(spirl_integration_tests integration spirl_train spirl_collect 
 # Real replay processes under SIGKILL and hostile load, each test alone on the machine.
 spirl_test_binary(spirl_stress_tests stress spirl_learner)
 
+# ThreadSanitizer builds: a program with two real races through std::string::compare and a
+# stream write, run with tests/tsan.supp; it passes only if TSan reports both, so the
+# suppressions cannot hide races in the project's own string and stream code.
+if(SPIRL_TSAN)
+  add_executable(spirl_tsan_race_canary tsan/race_canary.cc)
+  target_compile_options(spirl_tsan_race_canary PRIVATE -O0)
+  target_link_libraries(spirl_tsan_race_canary PRIVATE Threads::Threads)
+  add_test(NAME TsanSuppressionsKeepRealRacesTest COMMAND spirl_tsan_race_canary)
+  set_tests_properties(TsanSuppressionsKeepRealRacesTest PROPERTIES
+    LABELS tsan
+    ENVIRONMENT "TSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/tests/tsan.supp exitcode=0 log_path=stderr"
+    PASS_REGULAR_EXPRESSION "ThreadSanitizer: data race(.|\n)*ThreadSanitizer: data race")
+endif()
+
 # libFuzzer targets (-DSPIRL_FUZZ=ON with clang): tests/fuzz/*_fuzzer.cc, corpus in tests/fuzz/corpus.
 if(SPIRL_FUZZ)
   file(GLOB fuzzers CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/*_fuzzer.cc)

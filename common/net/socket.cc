@@ -18,6 +18,14 @@ void PollIgnoringSignals(zmq::pollitem_t* items, size_t count, std::chrono::mill
 
 }  // namespace
 
+// The project's only call into zmq_connect. Not inlined, so ThreadSanitizer reports see this
+// frame: libzmq's I/O thread reads the endpoint strings zmq_connect allocates here through
+// its uninstrumented pipes, and tests/tsan.supp names this function (not the libstdc++
+// functions those reads run in) to suppress that report.
+[[gnu::noinline]] void ConnectThroughLibzmq(zmq::socket_t& socket, const std::string& endpoint) {
+  socket.connect(endpoint);
+}
+
 zmq::context_t& DefaultContext() {
   static zmq::context_t* context = new zmq::context_t(1);  // never destroyed: sockets may outlive statics
   return *context;
@@ -61,7 +69,7 @@ StatusOr<std::string> Socket::Bind(const std::string& endpoint) {
 
 Status Socket::Connect(const std::string& endpoint) {
   try {
-    socket_.connect(endpoint);
+    ConnectThroughLibzmq(socket_, endpoint);
   } catch (const zmq::error_t& e) {
     return InvalidArgumentError("cannot connect to '" + endpoint + "': " + e.what());
   }

@@ -147,18 +147,27 @@ def check_dockerfile(root, binary):
     with open(os.path.join(root, "deploy", "Dockerfile")) as f:
         text = f.read()
     check("ARG BASE=debian:bookworm" in text, "Dockerfile: base image must be a build argument defaulting to debian:bookworm")
-    stages = text.split("\nFROM ")
-    check(len(stages) >= 3, "Dockerfile must be multi-stage (build and runtime)")
-    runtime = stages[-1]
+    stages = {}
+    for stage in text.split("\nFROM ")[1:]:
+        m = re.match(r"(\S+)(?: AS (\w+))?", stage)
+        stages[m.group(2) or "final"] = (m.group(1), stage)
+    check({"runtime", "prebuilt", "build", "final"} <= set(stages),
+          "Dockerfile needs the stages runtime, prebuilt, build and a final one")
+    runtime = stages.get("runtime", ("", ""))[1]
     check("USER " in runtime and "USER root" not in runtime, "Dockerfile: the runtime stage must run as non-root")
     check("HEALTHCHECK" in runtime, "Dockerfile: the runtime stage needs a healthcheck")
     check("-dev" not in runtime, "Dockerfile: the runtime stage installs -dev packages")
+    for name in ("prebuilt", "final"):
+        base, body = stages.get(name, ("", ""))
+        check(base == "runtime", f"Dockerfile: the {name} stage must start FROM runtime")
+        check("USER root" not in body and "apt-get" not in body, f"Dockerfile: the {name} stage adds only the binary")
     # The build stage copies every folder the top-level CMakeLists.txt builds spirl from.
     with open(os.path.join(root, "CMakeLists.txt")) as f:
         folders = re.findall(r"^add_subdirectory\((\w+)\)", f.read(), re.M)
+    build = stages.get("build", ("", ""))[1]
     for folder in folders:
         if folder not in ("tests", "bench"):
-            check(f"COPY {folder} {folder}" in stages[1] if len(stages) > 1 else False,
+            check(f"COPY {folder} {folder}" in build,
                   f"Dockerfile: the build stage does not copy {folder}/ (CMakeLists.txt adds it)")
     if binary and os.path.exists(binary):
         libs = re.findall(r"=> (\S+)", subprocess.run(["ldd", binary], capture_output=True, text=True).stdout)
