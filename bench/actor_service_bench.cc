@@ -13,13 +13,13 @@
 
 #include <benchmark/benchmark.h>
 
-#include "env_spec/maze_env_config.h"
-#include "envs/env_factory.h"
 #include "actor/service/batched_skill_rollout.h"
 #include "common/config/config_errors.h"
 #include "common/config/train_config.h"
 #include "common/model/skill_executor.h"
 #include "common/model/skill_model_config.h"
+#include "env_spec/maze_env_config.h"
+#include "envs/env_factory.h"
 
 namespace spirl::actor {
 namespace {
@@ -41,7 +41,10 @@ struct DefaultModels {
     nn::Rng rng(1);
     const int state_dim = decoder == proto::SkillModelConfig::CLOSED_LOOP ? spec.dim : 0;
     skill = std::make_unique<model::SkillModel>(
-        c, model::SkillModelDims{.action_dim = 2, .prior_input_dim = 18, .decoder_state_dim = state_dim}, &rng);
+        c,
+        model::SkillModelDims{
+            .action_dim = 2, .prior_input_dim = 18, .decoder_state_dim = state_dim},
+        &rng);
     proto::SacAgentConfig agent;
     config::ResolveSacAgentConfig(&agent, errors);
     policy = model::PolicyNet::Create(agent, spec, 10, &skill->config(), &rng).value();
@@ -52,8 +55,9 @@ void RunRollout(benchmark::State& state, proto::SkillModelConfig::Decoder decode
   const int n = static_cast<int>(state.range(0));
   auto envs = BatchedSkillRollout::MakeEnvs(Demo(), n).value();
   DefaultModels models(envs->observation_spec(), decoder);
-  auto rollout =
-      BatchedSkillRollout::Create(std::move(envs), models.policy.get(), models.skill.get(), {.seed = 1}).value();
+  auto rollout = BatchedSkillRollout::Create(std::move(envs), models.policy.get(),
+                                             models.skill.get(), {.seed = 1})
+                     .value();
   TransitionBlock block(rollout->obs_dim(), rollout->action_dim());
   for (auto _ : state) {
     rollout->Step(1, &block);
@@ -64,10 +68,14 @@ void RunRollout(benchmark::State& state, proto::SkillModelConfig::Decoder decode
       benchmark::Counter(static_cast<double>(state.iterations() * n), benchmark::Counter::kIsRate);
 }
 
-void BM_ActorRollout(benchmark::State& state) { RunRollout(state, proto::SkillModelConfig::OPEN_LOOP); }
+void BM_ActorRollout(benchmark::State& state) {
+  RunRollout(state, proto::SkillModelConfig::OPEN_LOOP);
+}
 BENCHMARK(BM_ActorRollout)->Arg(16)->Arg(64)->Unit(benchmark::kMicrosecond)->MinTime(2.0);
 
-void BM_ActorRolloutClosedLoop(benchmark::State& state) { RunRollout(state, proto::SkillModelConfig::CLOSED_LOOP); }
+void BM_ActorRolloutClosedLoop(benchmark::State& state) {
+  RunRollout(state, proto::SkillModelConfig::CLOSED_LOOP);
+}
 BENCHMARK(BM_ActorRolloutClosedLoop)->Arg(16)->Unit(benchmark::kMicrosecond)->MinTime(2.0);
 
 void BM_ActorEnvBatchOnly(benchmark::State& state) {
@@ -115,7 +123,8 @@ void BM_ActorRolloutPerEnvExecutor(benchmark::State& state) {
     }
   }
   state.SetItemsProcessed(steps);
-  state.counters["env_steps_per_s"] = benchmark::Counter(static_cast<double>(steps), benchmark::Counter::kIsRate);
+  state.counters["env_steps_per_s"] =
+      benchmark::Counter(static_cast<double>(steps), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_ActorRolloutPerEnvExecutor)->Arg(16)->Unit(benchmark::kMicrosecond)->MinTime(2.0);
 

@@ -14,8 +14,6 @@
 #include <filesystem>
 #include <thread>
 
-#include "env_spec/maze_env_config.h"
-#include "envs/env_factory.h"
 #include "common/config/config_errors.h"
 #include "common/config/train_config.h"
 #include "common/io/temp_dir.h"
@@ -23,6 +21,8 @@
 #include "common/model/skill_model_config.h"
 #include "common/model/skill_model_io.h"
 #include "common/net/socket.h"
+#include "env_spec/maze_env_config.h"
+#include "envs/env_factory.h"
 #include "learner/sac/agent_factory.h"
 #include "learner/service/learner_daemon.h"
 
@@ -44,7 +44,8 @@ struct BenchSetup {
     config::ConfigErrors errors;
     model::ResolveSkillModelConfig(spec.mutable_model(), "maze", errors);
     int prior_dim = 0;
-    for (const std::string& p : spec.model().prior_obs_parts()) prior_dim += (*env)->observation_spec().Find(p)->size;
+    for (const std::string& p : spec.model().prior_obs_parts())
+      prior_dim += (*env)->observation_spec().Find(p)->size;
     spec.set_domain("maze");
     spec.set_action_dim(2);
     spec.set_prior_input_dim(static_cast<uint32_t>(prior_dim));
@@ -90,10 +91,13 @@ class InstantReplay {
         nn::Rng rng(7);
         proto::SampleBatch* b = batch.mutable_sample_batch();
         b->set_count(kBatch);
-        for (uint32_t k = 0; k < kBatch * env_.obs_dim(); ++k) b->add_obs(static_cast<float>(rng.Normal()));
-        for (uint32_t k = 0; k < kBatch * env_.action_dim(); ++k) b->add_action(rng.Uniform(-1.5f, 1.5f));
+        for (uint32_t k = 0; k < kBatch * env_.obs_dim(); ++k)
+          b->add_obs(static_cast<float>(rng.Normal()));
+        for (uint32_t k = 0; k < kBatch * env_.action_dim(); ++k)
+          b->add_action(rng.Uniform(-1.5f, 1.5f));
         for (uint32_t k = 0; k < kBatch; ++k) b->add_reward(rng.Uniform(0, 1));
-        for (uint32_t k = 0; k < kBatch * env_.obs_dim(); ++k) b->add_next_obs(static_cast<float>(rng.Normal()));
+        for (uint32_t k = 0; k < kBatch * env_.obs_dim(); ++k)
+          b->add_next_obs(static_cast<float>(rng.Normal()));
         for (uint32_t k = 0; k < kBatch; ++k) b->add_done(k % 16 == 0 ? 1.0f : 0.0f);
         for (uint32_t k = 0; k < kBatch; ++k) b->add_policy_version(1);
       } else if (r->message.has_sample_request()) {
@@ -122,18 +126,21 @@ void BM_LearnerAgentUpdate(benchmark::State& state) {
     state.SkipWithError("setup failed");
     return;
   }
-  auto agent = CreateSacAgent(c.train(), *models, (*env)->observation_spec(), (*env)->action_spec().dim);
+  auto agent =
+      CreateSacAgent(c.train(), *models, (*env)->observation_spec(), (*env)->action_spec().dim);
   if (!agent.ok()) {
     state.SkipWithError(agent.status().ToString().c_str());
     return;
   }
   const int obs_dim = (*env)->observation_spec().dim;
   nn::Rng rng(1);
-  replay::TransitionBatch b{rng.NormalMatrix(obs_dim, kBatch), rng.UniformMatrix((*agent)->action_dim(), kBatch, -1.5, 1.5),
+  replay::TransitionBatch b{rng.NormalMatrix(obs_dim, kBatch),
+                            rng.UniformMatrix((*agent)->action_dim(), kBatch, -1.5, 1.5),
                             rng.UniformMatrix(1, kBatch, 0, 1), rng.NormalMatrix(obs_dim, kBatch),
                             nn::Matrix::Zero(1, kBatch)};
   for (auto _ : state) benchmark::DoNotOptimize((*agent)->Update(b, &rng).critic_loss);
-  state.counters["updates_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["updates_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_LearnerAgentUpdate)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 
@@ -146,12 +153,15 @@ void BM_LearnerDaemonUpdates(benchmark::State& state) {
   int64_t updates = 0;
   for (auto _ : state) {
     const int n = run.fetch_add(1);
-    InstantReplay replay(tcp ? "tcp://127.0.0.1:*" : "inproc://learner-bench-replay-" + std::to_string(n));
+    InstantReplay replay(tcp ? "tcp://127.0.0.1:*"
+                             : "inproc://learner-bench-replay-" + std::to_string(n));
     proto::ServiceConfig c = setup.config;
     c.mutable_train()->mutable_run()->set_run_dir(setup.dir.File("run" + std::to_string(n)));
     c.mutable_learner()->set_replay(replay.endpoint());
-    c.mutable_learner()->set_params_bind(tcp ? "tcp://127.0.0.1:*" : "inproc://learner-bench-params-" + std::to_string(n));
-    c.mutable_learner()->set_snapshot_bind(tcp ? "tcp://127.0.0.1:*" : "inproc://learner-bench-snap-" + std::to_string(n));
+    c.mutable_learner()->set_params_bind(
+        tcp ? "tcp://127.0.0.1:*" : "inproc://learner-bench-params-" + std::to_string(n));
+    c.mutable_learner()->set_snapshot_bind(
+        tcp ? "tcp://127.0.0.1:*" : "inproc://learner-bench-snap-" + std::to_string(n));
     auto daemon = LearnerDaemon::Create(c);
     if (!daemon.ok()) {
       state.SkipWithError(daemon.status().ToString().c_str());
@@ -159,7 +169,8 @@ void BM_LearnerDaemonUpdates(benchmark::State& state) {
     }
     const auto start = std::chrono::steady_clock::now();
     auto result = (*daemon)->Run();
-    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (!result.ok()) {
       state.SkipWithError(result.status().ToString().c_str());
       return;
@@ -170,10 +181,17 @@ void BM_LearnerDaemonUpdates(benchmark::State& state) {
     waiting += result->replay_wait_s;
   }
   state.counters["updates_per_s"] = static_cast<double>(updates) / std::max(1e-9, seconds);
-  state.counters["replay_wait_ms_per_update"] = 1e3 * waiting / static_cast<double>(std::max<int64_t>(1, updates));
-  state.counters["updates_per_run"] = static_cast<double>(updates) / static_cast<double>(state.iterations());
+  state.counters["replay_wait_ms_per_update"] =
+      1e3 * waiting / static_cast<double>(std::max<int64_t>(1, updates));
+  state.counters["updates_per_run"] =
+      static_cast<double>(updates) / static_cast<double>(state.iterations());
 }
-BENCHMARK(BM_LearnerDaemonUpdates)->Arg(0)->Arg(1)->UseManualTime()->Iterations(3)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LearnerDaemonUpdates)
+    ->Arg(0)
+    ->Arg(1)
+    ->UseManualTime()
+    ->Iterations(3)
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace spirl::learner

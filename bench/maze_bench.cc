@@ -14,7 +14,8 @@ namespace spirl::actor {
 namespace {
 
 std::shared_ptr<const envs::MazeLayout> Target40() {
-  static auto layout = std::make_shared<const envs::MazeLayout>(envs::BuiltinLayout("target40").value());
+  static auto layout =
+      std::make_shared<const envs::MazeLayout>(envs::BuiltinLayout("target40").value());
   return layout;
 }
 

@@ -15,8 +15,11 @@ void BM_MlpForwardBackward(benchmark::State& state) {
   const int width = static_cast<int>(state.range(0));
   const int batch = 256;
   Rng rng(1);
-  Mlp mlp("mlp", MlpSpec{.input = 30, .hidden = {width, width, width, width, width}, .output = 20,
-                         .activation = Activation::kLeakyRelu},
+  Mlp mlp("mlp",
+          MlpSpec{.input = 30,
+                  .hidden = {width, width, width, width, width},
+                  .output = 20,
+                  .activation = Activation::kLeakyRelu},
           &rng);
   ParameterList params = mlp.Parameters();
   optim::Adam adam(params, optim::AdamOptions{.lr = 3e-4});
@@ -26,7 +29,8 @@ void BM_MlpForwardBackward(benchmark::State& state) {
   for (auto _ : state) {
     tape.Clear();
     ZeroGrads(params);
-    Var loss = MseLoss(mlp.Forward(tape, tape.Constant(x), /*training=*/true), tape.Constant(target));
+    Var loss =
+        MseLoss(mlp.Forward(tape, tape.Constant(x), /*training=*/true), tape.Constant(target));
     tape.Backward(loss);
     adam.Step();
     benchmark::DoNotOptimize(loss.scalar());

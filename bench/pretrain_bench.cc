@@ -31,7 +31,8 @@ void BM_SkillPretrainStep(benchmark::State& state) {
     radam.Step();
     benchmark::DoNotOptimize(losses.total.scalar());
   }
-  state.counters["steps_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["steps_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_SkillPretrainStep)->Arg(128)->Unit(benchmark::kMillisecond);
 

@@ -63,7 +63,8 @@ proto::Message MakeBatch(uint32_t count) {
     b->add_obs(0.001f * static_cast<float>(i));
     b->add_next_obs(0.002f * static_cast<float>(i));
   }
-  for (uint32_t i = 0; i < count * kActionDim; ++i) b->add_action(0.01f * static_cast<float>(i % 100));
+  for (uint32_t i = 0; i < count * kActionDim; ++i)
+    b->add_action(0.01f * static_cast<float>(i % 100));
   for (uint32_t i = 0; i < count; ++i) {
     b->add_reward(-1.0f);
     b->add_done(0.0f);
@@ -104,7 +105,10 @@ Bench Connect(proto::Role role, const char* id, bool durable = false) {
   SPIRL_CHECK(endpoint.ok(), endpoint.status().ToString());
   b.client = std::make_unique<net::Socket>(zmq::socket_type::dealer);
   SPIRL_CHECK(b.client->Connect(*endpoint).ok(), "connect");
-  SPIRL_CHECK(b.client->Send(net::MakeHello(role, id, Spec(), b.server->config_fingerprint()), {}, false).ok(), "");
+  SPIRL_CHECK(
+      b.client->Send(net::MakeHello(role, id, Spec(), b.server->config_fingerprint()), {}, false)
+          .ok(),
+      "");
   auto reply = b.client->Receive(kTimeout);
   SPIRL_CHECK(reply && reply->message.hello_reply().accepted(), "hello refused");
   return b;
@@ -139,14 +143,17 @@ void InsertTcp(benchmark::State& state, bool durable) {
     --in_flight;
   }
   state.SetItemsProcessed(static_cast<int64_t>(state.iterations()) * count);
-  state.SetBytesProcessed(static_cast<int64_t>(state.iterations()) * static_cast<int64_t>(bytes.size()));
+  state.SetBytesProcessed(static_cast<int64_t>(state.iterations()) *
+                          static_cast<int64_t>(bytes.size()));
   const proto::Stats stats = b.server->GetStats();
   state.counters["table_size"] = static_cast<double>(stats.size());
   if (durable) {
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     state.counters["syncs_per_second"] = static_cast<double>(stats.log_syncs()) / seconds;
     state.counters["batches_per_sync"] =
-        static_cast<double>(state.iterations()) / std::max<double>(1.0, static_cast<double>(stats.log_syncs()));
+        static_cast<double>(state.iterations()) /
+        std::max<double>(1.0, static_cast<double>(stats.log_syncs()));
     state.counters["sync_ms"] = stats.mean_log_sync_ms();
   }
   b.server.reset();  // its final checkpoint goes to the temporary directory
@@ -156,7 +163,11 @@ void BM_ReplayInsertTcp(benchmark::State& state) { InsertTcp(state, /*durable=*/
 BENCHMARK(BM_ReplayInsertTcp)->Arg(64)->Arg(256)->UseRealTime()->Unit(benchmark::kMicrosecond);
 
 void BM_ReplayInsertTcpDurable(benchmark::State& state) { InsertTcp(state, /*durable=*/true); }
-BENCHMARK(BM_ReplayInsertTcpDurable)->Arg(64)->Arg(256)->UseRealTime()->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ReplayInsertTcpDurable)
+    ->Arg(64)
+    ->Arg(256)
+    ->UseRealTime()
+    ->Unit(benchmark::kMicrosecond);
 
 void BM_InsertLogAppendSync(benchmark::State& state) {
   const auto count = static_cast<int>(state.range(0));
@@ -174,7 +185,8 @@ void BM_InsertLogAppendSync(benchmark::State& state) {
     SPIRL_CHECK((*log)->Sync().ok(), "sync");
   }
   state.SetItemsProcessed(static_cast<int64_t>(state.iterations()) * count);
-  state.SetBytesProcessed(static_cast<int64_t>(state.iterations()) * count * static_cast<int64_t>(record->size()));
+  state.SetBytesProcessed(static_cast<int64_t>(state.iterations()) * count *
+                          static_cast<int64_t>(record->size()));
   state.counters["sync_ms"] = static_cast<double>((*log)->sync_micros()) / 1000.0 /
                               std::max<double>(1.0, static_cast<double>((*log)->syncs()));
 }
@@ -194,8 +206,12 @@ void BM_ReplaySampleTcp(benchmark::State& state) {
   }
   net::Socket learner(zmq::socket_type::dealer);
   SPIRL_CHECK(learner.Connect(actor.server->endpoint()).ok(), "connect");
-  SPIRL_CHECK(learner.Send(net::MakeHello(proto::LEARNER, "learner", Spec(), actor.server->config_fingerprint()),
-                           {}, false).ok(), "");
+  SPIRL_CHECK(learner
+                  .Send(net::MakeHello(proto::LEARNER, "learner", Spec(),
+                                       actor.server->config_fingerprint()),
+                        {}, false)
+                  .ok(),
+              "");
   SPIRL_CHECK(learner.Receive(kTimeout).has_value(), "hello");
 
   using Clock = std::chrono::steady_clock;
@@ -212,9 +228,11 @@ void BM_ReplaySampleTcp(benchmark::State& state) {
   };
   auto receive = [&] {
     auto reply = learner.Receive(kTimeout);
-    SPIRL_CHECK(reply && reply->message.has_sample_batch() && reply->message.sample_batch().count() == batch_size,
+    SPIRL_CHECK(reply && reply->message.has_sample_batch() &&
+                    reply->message.sample_batch().count() == batch_size,
                 "bad sample reply");
-    latencies_us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - sent.front()).count());
+    latencies_us.push_back(
+        std::chrono::duration<double, std::micro>(Clock::now() - sent.front()).count());
     sent.pop_front();
   };
   for (uint32_t i = 0; i < prefetch; ++i) send();
@@ -225,14 +243,21 @@ void BM_ReplaySampleTcp(benchmark::State& state) {
   while (!sent.empty()) receive();
   std::sort(latencies_us.begin(), latencies_us.end());
   auto percentile = [&](double p) {
-    return latencies_us[std::min(latencies_us.size() - 1, static_cast<size_t>(p * static_cast<double>(latencies_us.size())))];
+    return latencies_us[std::min(
+        latencies_us.size() - 1,
+        static_cast<size_t>(p * static_cast<double>(latencies_us.size())))];
   };
   state.SetItemsProcessed(static_cast<int64_t>(state.iterations()) * batch_size);
-  state.counters["batches_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["batches_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   state.counters["p50_us"] = percentile(0.50);
   state.counters["p99_us"] = percentile(0.99);
 }
-BENCHMARK(BM_ReplaySampleTcp)->Args({256, 1})->Args({256, 4})->UseRealTime()->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ReplaySampleTcp)
+    ->Args({256, 1})
+    ->Args({256, 4})
+    ->UseRealTime()
+    ->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace spirl::replay

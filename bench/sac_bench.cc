@@ -6,10 +6,10 @@
 #include <benchmark/benchmark.h>
 
 #include "common/config/config_errors.h"
+#include "common/config/train_config.h"
 #include "common/model/skill_model.h"
 #include "common/model/skill_model_config.h"
 #include "learner/sac/sac_agent.h"
-#include "common/config/train_config.h"
 
 namespace spirl::learner {
 namespace {
@@ -31,7 +31,8 @@ void BM_PriorSacUpdate(benchmark::State& state) {
   const int batch = static_cast<int>(state.range(0));
   MazeSizes sizes;
   nn::Rng rng(1);
-  model::SkillModel skill(sizes.model_config, model::SkillModelDims{.action_dim = 2, .prior_input_dim = 18}, &rng);
+  model::SkillModel skill(sizes.model_config,
+                          model::SkillModelDims{.action_dim = 2, .prior_input_dim = 18}, &rng);
   proto::SacAgentConfig config;
   config.set_batch_size(batch);
   config::ConfigErrors errors;
@@ -41,11 +42,12 @@ void BM_PriorSacUpdate(benchmark::State& state) {
     state.SkipWithError(agent.status().ToString().c_str());
     return;
   }
-  replay::TransitionBatch b{rng.NormalMatrix(sizes.spec.dim, batch), rng.UniformMatrix(10, batch, -2, 2),
-                            rng.UniformMatrix(1, batch, 0, 1), rng.NormalMatrix(sizes.spec.dim, batch),
-                            nn::Matrix::Zero(1, batch)};
+  replay::TransitionBatch b{rng.NormalMatrix(sizes.spec.dim, batch),
+                            rng.UniformMatrix(10, batch, -2, 2), rng.UniformMatrix(1, batch, 0, 1),
+                            rng.NormalMatrix(sizes.spec.dim, batch), nn::Matrix::Zero(1, batch)};
   for (auto _ : state) benchmark::DoNotOptimize((*agent)->Update(b, &rng).critic_loss);
-  state.counters["updates_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["updates_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_PriorSacUpdate)->Arg(256)->Unit(benchmark::kMillisecond);
 
@@ -53,7 +55,8 @@ void BM_SkillDecode(benchmark::State& state) {
   const int envs = static_cast<int>(state.range(0));
   MazeSizes sizes;
   nn::Rng rng(2);
-  model::SkillModel skill(sizes.model_config, model::SkillModelDims{.action_dim = 2, .prior_input_dim = 18}, &rng);
+  model::SkillModel skill(sizes.model_config,
+                          model::SkillModelDims{.action_dim = 2, .prior_input_dim = 18}, &rng);
   const nn::Matrix z = rng.NormalMatrix(10, envs);
   for (auto _ : state) {
     nn::Tape tape;

@@ -1,10 +1,10 @@
 // `spirl actor CONFIG [--id N] [--eval]`: one actor (or the evaluator) of the distributed
 // service (actor/service/actor_daemon.h, evaluator.h). Flag parsing only.
 
-#include <atomic>
 #include <pthread.h>
 #include <signal.h>
 
+#include <atomic>
 #include <csignal>
 #include <cstdio>
 #include <string>
@@ -84,8 +84,8 @@ int RunActor(const ActorFlags& flags) {
     }
     result = (*evaluator)->Run(signals.stop());
   } else {
-    auto daemon = actor::ActorDaemon::Create(
-        actor::ActorDaemonOptions{.config = config, .index = flags.id, .max_env_steps = flags.max_env_steps});
+    auto daemon = actor::ActorDaemon::Create(actor::ActorDaemonOptions{
+        .config = config, .index = flags.id, .max_env_steps = flags.max_env_steps});
     if (!daemon.ok()) {
       std::fprintf(stderr, "spirl actor: %s\n", daemon.status().ToString().c_str());
       return daemon.status().code() == StatusCode::kInvalidArgument ? kExitUsage : kExitFailure;
@@ -102,32 +102,45 @@ int RunActor(const ActorFlags& flags) {
 }  // namespace
 
 SPIRL_REGISTER_COMMAND(
-    actor, "actor", "One actor (env batch -> policy -> decoder -> replay) or, with --eval, the evaluator", 42,
+    actor, "actor",
+    "One actor (env batch -> policy -> decoder -> replay) or, with --eval, the evaluator", 42,
     [](CLI::App* app) {
       auto flags = std::make_shared<ActorFlags>();
-      app->add_option("config", flags->config_path, "ServiceConfig (.pbtxt) shared by every daemon of the run")
+      app->add_option("config", flags->config_path,
+                      "ServiceConfig (.pbtxt) shared by every daemon of the run")
           ->required()
           ->check(CLI::ExistingFile);
-      app->add_option("--id", flags->id, "Actor index N: client id \"actor-N\" and its seed stream (default 0)")
+      app->add_option("--id", flags->id,
+                      "Actor index N: client id \"actor-N\" and its seed stream (default 0)")
           ->check(CLI::NonNegativeNumber);
       app->add_flag("--eval", flags->eval,
-                    "Run the evaluator instead (client id \"evaluator\"): no inserts; evaluates snapshots every "
+                    "Run the evaluator instead (client id \"evaluator\"): no inserts; evaluates "
+                    "snapshots every "
                     "actor.eval_every_updates learner updates");
-      app->add_option("--replay", flags->replay, "Replay endpoint (overrides actor.replay; unused with --eval)");
-      app->add_option("--params", flags->params, "Learner PUB endpoint for snapshots (overrides actor.params)");
+      app->add_option("--replay", flags->replay,
+                      "Replay endpoint (overrides actor.replay; unused with --eval)");
+      app->add_option("--params", flags->params,
+                      "Learner PUB endpoint for snapshots (overrides actor.params)");
       app->add_option("--snapshot", flags->snapshot,
                       "Learner snapshot ROUTER endpoint (overrides actor.snapshot)");
-      app->add_option("--run-dir", flags->run_dir, "Override train.run.run_dir (where --eval writes its files)");
-      app->add_option("--max-env-steps", flags->max_env_steps,
-                      "Stop after this many low-level environment steps (default: until SIGINT/SIGTERM)");
+      app->add_option("--run-dir", flags->run_dir,
+                      "Override train.run.run_dir (where --eval writes its files)");
+      app->add_option(
+          "--max-env-steps", flags->max_env_steps,
+          "Stop after this many low-level environment steps (default: until SIGINT/SIGTERM)");
       app->footer(
-          "An actor waits for the replay's handshake and the learner's first snapshot, then steps actor.envs\n"
-          "environments and sends actor.batch_transitions transitions per acknowledged insert batch. It stops\n"
-          "stepping while actor.max_pending_batches are unacknowledged. Exit 0 after a clean stop (SIGINT,\n"
-          "SIGTERM or --max-env-steps), 1 with the reason when the replay refuses it or a daemon error occurs,\n"
+          "An actor waits for the replay's handshake and the learner's first snapshot, then steps "
+          "actor.envs\n"
+          "environments and sends actor.batch_transitions transitions per acknowledged insert "
+          "batch. It stops\n"
+          "stepping while actor.max_pending_batches are unacknowledged. Exit 0 after a clean stop "
+          "(SIGINT,\n"
+          "SIGTERM or --max-env-steps), 1 with the reason when the replay refuses it or a daemon "
+          "error occurs,\n"
           "2 for a bad config.\n"
           "--eval writes <run_dir>/metrics.csv (env_steps, updates, success_rate, return,\n"
-          "success_rate_stochastic, return_stochastic, policy_version, wall_s) and <run_dir>/eval_summary.json.");
+          "success_rate_stochastic, return_stochastic, policy_version, wall_s) and "
+          "<run_dir>/eval_summary.json.");
       return [flags] { return RunActor(*flags); };
     });
 

@@ -13,6 +13,7 @@
 #include <utility>
 #include <vector>
 
+#include "cli/command_registry.h"
 #include "collect/block_stack/block_stack_collect_config.h"
 #include "collect/block_stack/block_stack_collector.h"
 #include "collect/collect_config.h"
@@ -20,7 +21,6 @@
 #include "collect/kitchen/kitchen_collector.h"
 #include "collect/maze_collector.h"
 #include "collect/maze_dataset_meta.h"
-#include "cli/command_registry.h"
 #include "common/config/text_config.h"
 #include "common/dataset/dataset_writer.h"
 
@@ -32,8 +32,8 @@ struct CollectFlags {
   std::string domain = "maze";
   std::string out;
   collect::MazeCollectOptions flag_values;  // values of the flags; applied only where given
-  std::vector<std::pair<
-      CLI::Option*, std::function<void(collect::MazeCollectOptions&, collect::MazeCollectOptions&)>>>
+  std::vector<std::pair<CLI::Option*, std::function<void(collect::MazeCollectOptions&,
+                                                         collect::MazeCollectOptions&)>>>
       overrides;
   CLI::Option* out_option = nullptr;
   bool progress = true;
@@ -172,9 +172,9 @@ int RunBlockStackCollect(CollectFlags& flags) {
   const std::string out =
       flags.out_option->count() > 0 ? flags.out : collect::BlockStackCollectOutput(config);
   if (flags.print_config) {
-    std::printf("%s", config::PrintTextConfig(
-                          collect::BlockStackCollectConfigFromOptions(options, out))
-                          .c_str());
+    std::printf(
+        "%s",
+        config::PrintTextConfig(collect::BlockStackCollectConfigFromOptions(options, out)).c_str());
     return kExitOk;
   }
   const std::filesystem::path parent = std::filesystem::path(out).parent_path();
@@ -195,8 +195,7 @@ int RunBlockStackCollect(CollectFlags& flags) {
         last_decile = percent / 10;
         std::fprintf(stderr, "%scollect: %3d%%  %lld episodes  %lld steps  towers %.3f  %.1fs%s",
                      tty ? "\r" : "", percent, static_cast<long long>(s.episodes),
-                     static_cast<long long>(s.steps), s.success_rate(), s.seconds,
-                     tty ? "" : "\n");
+                     static_cast<long long>(s.steps), s.success_rate(), s.seconds, tty ? "" : "\n");
       });
   if (flags.progress && tty) std::fprintf(stderr, "\n");
   if (!summary.ok()) {
@@ -266,8 +265,9 @@ int RunKitchenCollect(CollectFlags& flags) {
   const std::string out =
       flags.out_option->count() > 0 ? flags.out : collect::KitchenCollectOutput(config);
   if (flags.print_config) {
-    std::printf("%s",
-                config::PrintTextConfig(collect::KitchenCollectConfigFromOptions(options, out)).c_str());
+    std::printf(
+        "%s",
+        config::PrintTextConfig(collect::KitchenCollectConfigFromOptions(options, out)).c_str());
     return kExitOk;
   }
   const std::filesystem::path parent = std::filesystem::path(out).parent_path();
@@ -306,7 +306,8 @@ int RunKitchenCollect(CollectFlags& flags) {
   for (envs::kitchen::Subtask t : envs::kitchen::kAllSubtasks) {
     const int i = static_cast<int>(t);
     char item[160];
-    std::snprintf(item, sizeof(item), "%s\"%s\":{\"attempted\":%lld,\"succeeded\":%lld,\"rate\":%.4f}",
+    std::snprintf(item, sizeof(item),
+                  "%s\"%s\":{\"attempted\":%lld,\"succeeded\":%lld,\"rate\":%.4f}",
                   per_subtask.empty() ? "" : ",", envs::kitchen::SubtaskName(t),
                   static_cast<long long>(s.subtasks.attempted[i]),
                   static_cast<long long>(s.subtasks.succeeded[i]), s.success_rate(t));
@@ -320,8 +321,8 @@ int RunKitchenCollect(CollectFlags& flags) {
       out.c_str(), static_cast<long long>(s.episodes), static_cast<long long>(s.steps),
       s.episodes ? double(s.steps) / s.episodes : 0.0, static_cast<long long>(s.complete_plans),
       static_cast<long long>(s.successful_plans), s.overall_success_rate(), per_subtask.c_str(),
-      static_cast<long long>(s.physics_failures), options.policy.action_noise,
-      options.num_workers, static_cast<unsigned long long>(bytes), s.seconds);
+      static_cast<long long>(s.physics_failures), options.policy.action_noise, options.num_workers,
+      static_cast<unsigned long long>(bytes), s.seconds);
   return kExitOk;
 }
 
@@ -423,7 +424,6 @@ std::function<int()> SetupCollect(CLI::App* app) {
 SPIRL_REGISTER_COMMAND(collect, "collect",
                        "Collect an offline dataset: maze (planner + PD controller), block_stack "
                        "(scripted pick-and-place) or kitchen (scripted subtasks)",
-                       10,
-                       SetupCollect);
+                       10, SetupCollect);
 
 }  // namespace spirl::cli

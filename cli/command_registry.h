@@ -3,7 +3,6 @@
 // with a static SPIRL_REGISTER_COMMAND, so adding a command never touches main.cc.
 
 #include <CLI/CLI.hpp>
-
 #include <functional>
 #include <string>
 #include <vector>
@@ -27,9 +26,9 @@ struct CommandRegistrar {
 
 // Exit codes shared by every subcommand.
 inline constexpr int kExitOk = 0;
-inline constexpr int kExitFailure = 1;     // the job ran and failed (bad data, I/O, ...)
-inline constexpr int kExitUsage = 2;       // bad flags or config
-inline constexpr int kExitNotBuilt = 3;    // the subcommand is declared but not implemented yet
+inline constexpr int kExitFailure = 1;   // the job ran and failed (bad data, I/O, ...)
+inline constexpr int kExitUsage = 2;     // bad flags or config
+inline constexpr int kExitNotBuilt = 3;  // the subcommand is declared but not implemented yet
 
 }  // namespace spirl::cli
 

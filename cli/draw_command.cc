@@ -5,16 +5,16 @@
 #include <memory>
 #include <string>
 
+#include "cli/command_registry.h"
 #include "collect/maze_collector.h"
 #include "collect/maze_dataset_meta.h"
 #include "collect/waypoint_controller.h"
+#include "common/dataset/dataset_reader.h"
+#include "common/io/atomic_file.h"
 #include "envs/builtin_layouts.h"
 #include "envs/maze_env.h"
 #include "envs/maze_svg.h"
 #include "envs/seeding.h"
-#include "cli/command_registry.h"
-#include "common/dataset/dataset_reader.h"
-#include "common/io/atomic_file.h"
 
 namespace spirl::cli {
 namespace {

@@ -9,10 +9,10 @@
 #include <sstream>
 #include <string>
 
-#include "envs/env_factory.h"
-#include "train/policy_evaluation.h"
 #include "cli/command_registry.h"
 #include "common/logging/logging.h"
+#include "envs/env_factory.h"
+#include "train/policy_evaluation.h"
 
 namespace spirl::cli {
 namespace {

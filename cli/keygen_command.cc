@@ -34,7 +34,8 @@ int RunKeygen(const KeygenFlags& flags) {
   std::error_code ec;
   std::filesystem::create_directories(flags.out, ec);
   if (ec) {
-    std::fprintf(stderr, "spirl keygen: cannot create %s: %s\n", flags.out.c_str(), ec.message().c_str());
+    std::fprintf(stderr, "spirl keygen: cannot create %s: %s\n", flags.out.c_str(),
+                 ec.message().c_str());
     return kExitFailure;
   }
   for (const std::string& name : flags.names) {
@@ -56,29 +57,39 @@ int RunKeygen(const KeygenFlags& flags) {
         return kExitFailure;
       }
     }
-    std::printf("%s/%s.key (private) and %s.pub (public: %s)%s\n", flags.out.c_str(), name.c_str(), name.c_str(),
-                pair->public_key.c_str(), flags.roles.empty() ? "" : (", " + name + ".roles: " + flags.roles).c_str());
+    std::printf("%s/%s.key (private) and %s.pub (public: %s)%s\n", flags.out.c_str(), name.c_str(),
+                name.c_str(), pair->public_key.c_str(),
+                flags.roles.empty() ? "" : (", " + name + ".roles: " + flags.roles).c_str());
   }
   return kExitOk;
 }
 
 }  // namespace
 
-SPIRL_REGISTER_COMMAND(keygen, "keygen", "Make CURVE key pairs for the service's encryption and authentication", 55,
+SPIRL_REGISTER_COMMAND(keygen, "keygen",
+                       "Make CURVE key pairs for the service's encryption and authentication", 55,
                        [](CLI::App* app) {
-  auto flags = std::make_shared<KeygenFlags>();
-  app->add_option("names", flags->names, "Key names, e.g. server actor-0 actor-1 evaluator learner")->required();
-  app->add_option("--out", flags->out, "Directory for NAME.key and NAME.pub (default: keys)");
-  app->add_option("--roles", flags->roles,
-                  "Write NAME.roles beside NAME.pub: the roles this key may take at the replay, e.g. actor or "
-                  "learner,observer (copy it into authorized_clients with the .pub; without it a key may take any "
-                  "role)");
-  app->add_flag("--force", flags->force, "Replace existing key files");
-  app->footer(
-      "Then, in the service config: security { server_key: \"keys/server.key\" authorized_clients: \"keys/clients\"\n"
-      "client_key: \"keys/actor-0.key\" server_public_key: \"keys/server.pub\" } (copy the clients' .pub files\n"
-      "into keys/clients). Servers accept only those clients; others can neither insert nor read parameters.");
-  return std::function<int()>([flags] { return RunKeygen(*flags); });
-});
+                         auto flags = std::make_shared<KeygenFlags>();
+                         app->add_option("names", flags->names,
+                                         "Key names, e.g. server actor-0 actor-1 evaluator learner")
+                             ->required();
+                         app->add_option("--out", flags->out,
+                                         "Directory for NAME.key and NAME.pub (default: keys)");
+                         app->add_option("--roles", flags->roles,
+                                         "Write NAME.roles beside NAME.pub: the roles this key may "
+                                         "take at the replay, e.g. actor or "
+                                         "learner,observer (copy it into authorized_clients with "
+                                         "the .pub; without it a key may take any "
+                                         "role)");
+                         app->add_flag("--force", flags->force, "Replace existing key files");
+                         app->footer(
+                             "Then, in the service config: security { server_key: "
+                             "\"keys/server.key\" authorized_clients: \"keys/clients\"\n"
+                             "client_key: \"keys/actor-0.key\" server_public_key: "
+                             "\"keys/server.pub\" } (copy the clients' .pub files\n"
+                             "into keys/clients). Servers accept only those clients; others can "
+                             "neither insert nor read parameters.");
+                         return std::function<int()>([flags] { return RunKeygen(*flags); });
+                       });
 
 }  // namespace spirl::cli

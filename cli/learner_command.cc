@@ -65,7 +65,8 @@ int RunLearner(const LearnerFlags& flags) {
   proto::ServiceConfig config = *std::move(loaded);
   if (!flags.replay.empty()) config.mutable_learner()->set_replay(flags.replay);
   if (!flags.params_bind.empty()) config.mutable_learner()->set_params_bind(flags.params_bind);
-  if (!flags.snapshot_bind.empty()) config.mutable_learner()->set_snapshot_bind(flags.snapshot_bind);
+  if (!flags.snapshot_bind.empty())
+    config.mutable_learner()->set_snapshot_bind(flags.snapshot_bind);
   if (flags.insecure) config.mutable_security()->set_insecure(true);
   if (!flags.run_dir.empty()) config.mutable_train()->mutable_run()->set_run_dir(flags.run_dir);
   const std::string& level = config.train().run().log_level();
@@ -86,10 +87,11 @@ int RunLearner(const LearnerFlags& flags) {
     std::fprintf(stderr, "spirl learner: %s\n", result.status().ToString().c_str());
     return kExitFailure;
   }
-  std::printf("{\"run_dir\":\"%s\",\"env_steps\":%lld,\"updates\":%lld,\"version\":%llu,\"stopped\":%s}\n",
-              (*daemon)->config().train().run().run_dir().c_str(), static_cast<long long>(result->env_steps),
-              static_cast<long long>(result->updates), static_cast<unsigned long long>(result->version),
-              result->budget_reached ? "false" : "true");
+  std::printf(
+      "{\"run_dir\":\"%s\",\"env_steps\":%lld,\"updates\":%lld,\"version\":%llu,\"stopped\":%s}\n",
+      (*daemon)->config().train().run().run_dir().c_str(),
+      static_cast<long long>(result->env_steps), static_cast<long long>(result->updates),
+      static_cast<unsigned long long>(result->version), result->budget_reached ? "false" : "true");
   std::fflush(stdout);
   return kExitOk;
 }
@@ -97,30 +99,39 @@ int RunLearner(const LearnerFlags& flags) {
 }  // namespace
 
 SPIRL_REGISTER_COMMAND(
-    learner, "learner", "The learner daemon: replay batches -> SAC updates -> parameter snapshots", 41,
-    [](CLI::App* app) {
+    learner, "learner", "The learner daemon: replay batches -> SAC updates -> parameter snapshots",
+    41, [](CLI::App* app) {
       auto flags = std::make_shared<LearnerFlags>();
-      app->add_option("config", flags->config_path, "ServiceConfig (.pbtxt), the file every daemon of the run loads")
+      app->add_option("config", flags->config_path,
+                      "ServiceConfig (.pbtxt), the file every daemon of the run loads")
           ->required()
           ->check(CLI::ExistingFile);
-      app->add_flag("--resume", flags->resume,
-                    "Continue from <run_dir>/learner_checkpoint.spirlts (updates, snapshot version, env-step "
-                    "offset); the config's fingerprint must match");
+      app->add_flag(
+          "--resume", flags->resume,
+          "Continue from <run_dir>/learner_checkpoint.spirlts (updates, snapshot version, env-step "
+          "offset); the config's fingerprint must match");
       app->add_option("--replay", flags->replay, "Override learner.replay (the replay's endpoint)");
-      app->add_option("--params-bind", flags->params_bind,
-                      "Override learner.params_bind (PUB for snapshots; tcp://HOST:* picks a free port)");
+      app->add_option(
+          "--params-bind", flags->params_bind,
+          "Override learner.params_bind (PUB for snapshots; tcp://HOST:* picks a free port)");
       app->add_option("--snapshot-bind", flags->snapshot_bind,
-                      "Override learner.snapshot_bind (ROUTER answering SnapshotRequest; tcp://HOST:* picks a port)");
+                      "Override learner.snapshot_bind (ROUTER answering SnapshotRequest; "
+                      "tcp://HOST:* picks a port)");
       app->add_option("--endpoint-file", flags->endpoint_file,
-                      "Write the bound endpoints (spirl.proto.Endpoints, text: params, snapshot) here once listening");
+                      "Write the bound endpoints (spirl.proto.Endpoints, text: params, snapshot) "
+                      "here once listening");
       app->add_option("--run-dir", flags->run_dir, "Override train.run.run_dir");
       app->add_flag("--insecure", flags->insecure,
                     "Allow binding non-loopback addresses without CURVE (security.insecure)");
       app->footer(
-          "Trains until train.env_steps environment steps after warm-up (the replay's inserted_env_steps\n"
-          "minus those inserted before the first update), one update per batch. Publishes a snapshot every\n"
-          "learner.publish_every updates (version 1 = the prior-initialised policy, served from start).\n"
-          "Writes <run_dir>/learner_metrics.csv, learner_checkpoint.spirlts (every learner.checkpoint_every\n"
+          "Trains until train.env_steps environment steps after warm-up (the replay's "
+          "inserted_env_steps\n"
+          "minus those inserted before the first update), one update per batch. Publishes a "
+          "snapshot every\n"
+          "learner.publish_every updates (version 1 = the prior-initialised policy, served from "
+          "start).\n"
+          "Writes <run_dir>/learner_metrics.csv, learner_checkpoint.spirlts (every "
+          "learner.checkpoint_every\n"
           "updates and at exit) and, at the budget, agent.spirlts. Prints a JSON line at the end.\n"
           "Ctrl-C / SIGTERM: checkpoint and exit 0; --resume continues.");
       return [flags] { return RunLearner(*flags); };

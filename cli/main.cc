@@ -22,7 +22,8 @@ int main(int argc, char** argv) {
   spirl::TuneMallocForNumerics();
   CLI::App app{
       "spirl: skill-prior reinforcement learning (SPiRL) as a distributed actor-learner service.\n"
-      "Offline: `spirl collect` makes a dataset, `spirl pretrain` learns skills and a skill prior.\n"
+      "Offline: `spirl collect` makes a dataset, `spirl pretrain` learns skills and a skill "
+      "prior.\n"
       "Online: `spirl replay`, `spirl learner` and `spirl actor` run the distributed SAC service;\n"
       "`spirl run CONFIG` launches all of them as processes on this machine."};
   app.require_subcommand(1);

@@ -42,8 +42,10 @@ int RunPretrain(const PretrainFlags& flags) {
   if (flags.seed >= 0) config.mutable_run()->set_seed(static_cast<uint64_t>(flags.seed));
   if (config.dataset().empty()) config.set_dataset("data/maze.spirlds");
   if (flags.flat) config.set_flat(true);
-  if (config.run().run_dir().empty()) config.mutable_run()->set_run_dir(config.flat() ? "runs/flat_prior" : "runs/pretrain");
-  if (Status s = logging::InitLogging(config.run().log_level().empty() ? "info" : config.run().log_level(), "pretrain");
+  if (config.run().run_dir().empty())
+    config.mutable_run()->set_run_dir(config.flat() ? "runs/flat_prior" : "runs/pretrain");
+  if (Status s = logging::InitLogging(
+          config.run().log_level().empty() ? "info" : config.run().log_level(), "pretrain");
       !s.ok()) {
     std::fprintf(stderr, "spirl pretrain: %s\n", s.ToString().c_str());
     return kExitUsage;
@@ -65,7 +67,8 @@ int RunPretrain(const PretrainFlags& flags) {
       std::fprintf(stderr, "spirl pretrain: %s\n", nll.status().ToString().c_str());
       return kExitFailure;
     }
-    std::printf("{\"run_dir\":\"%s\",\"flat\":true,\"val_nll\":%.5f}\n", config.run().run_dir().c_str(), *nll);
+    std::printf("{\"run_dir\":\"%s\",\"flat\":true,\"val_nll\":%.5f}\n",
+                config.run().run_dir().c_str(), *nll);
     return kExitOk;
   }
   auto trainer = learner::Pretrainer::Create(config, flags.resume);
@@ -82,10 +85,11 @@ int RunPretrain(const PretrainFlags& flags) {
   }
   const learner::SkillLossMeans& v = *result;
   std::printf(
-      "{\"run_dir\":\"%s\",\"steps\":%lld,\"val_reconstruction\":%.6f,\"val_baseline_reconstruction\":%.6f,"
+      "{\"run_dir\":\"%s\",\"steps\":%lld,\"val_reconstruction\":%.6f,\"val_baseline_"
+      "reconstruction\":%.6f,"
       "\"val_kl\":%.5f,\"val_prior_nll\":%.5f}\n",
-      (*trainer)->config().run().run_dir().c_str(), static_cast<long long>((*trainer)->step()), v.reconstruction,
-      v.baseline_reconstruction, v.kl, v.prior_nll);
+      (*trainer)->config().run().run_dir().c_str(), static_cast<long long>((*trainer)->step()),
+      v.reconstruction, v.baseline_reconstruction, v.kl, v.prior_nll);
   return kExitOk;
 }
 
@@ -99,16 +103,19 @@ SPIRL_REGISTER_COMMAND(
       app->add_option("config", flags->config_path,
                       "PretrainConfig (.pbtxt); omitted = reference defaults on data/maze.spirlds")
           ->check(CLI::ExistingFile);
-      app->add_flag("--resume", flags->resume, "Continue the run in run_dir from its checkpoint, exactly");
-      app->add_flag("--flat", flags->flat,
-                    "Flat mode: learn a flat action prior p(a|s) (= behaviour cloning) instead of skills; "
-                    "default run dir runs/flat_prior");
+      app->add_flag("--resume", flags->resume,
+                    "Continue the run in run_dir from its checkpoint, exactly");
+      app->add_flag(
+          "--flat", flags->flat,
+          "Flat mode: learn a flat action prior p(a|s) (= behaviour cloning) instead of skills; "
+          "default run dir runs/flat_prior");
       app->add_option("--dataset", flags->dataset, "Override the config's dataset path");
       app->add_option("--run-dir", flags->run_dir, "Override run.run_dir (default runs/pretrain)");
       app->add_option("--steps", flags->steps, "Override the number of optimisation steps");
       app->add_option("--seed", flags->seed, "Override run.seed");
       app->footer(
-          "Writes <run_dir>/config.pbtxt, metrics.csv, checkpoint.spirlts and skill_model.{spirlts,pbtxt}.\n"
+          "Writes <run_dir>/config.pbtxt, metrics.csv, checkpoint.spirlts and "
+          "skill_model.{spirlts,pbtxt}.\n"
           "Ctrl-C writes a checkpoint and stops; --resume continues with identical losses.");
       return [flags] { return RunPretrain(*flags); };
     });

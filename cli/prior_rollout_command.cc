@@ -5,11 +5,11 @@
 #include <cstdio>
 #include <string>
 
-#include "envs/builtin_layouts.h"
 #include "cli/command_registry.h"
 #include "common/io/atomic_file.h"
-#include "train/prior_rollout.h"
 #include "common/model/skill_model_io.h"
+#include "envs/builtin_layouts.h"
+#include "train/prior_rollout.h"
 
 namespace spirl::cli {
 namespace {
@@ -28,8 +28,10 @@ int RunPriorRollout(const PriorRolloutFlags& flags) {
     return kExitFailure;
   }
   if (loaded->spec.domain() != "maze") {
-    std::fprintf(stderr, "spirl prior-rollout: the skill model was trained on domain '%s'; only maze is supported\n",
-                 loaded->spec.domain().c_str());
+    std::fprintf(
+        stderr,
+        "spirl prior-rollout: the skill model was trained on domain '%s'; only maze is supported\n",
+        loaded->spec.domain().c_str());
     return kExitUsage;
   }
   auto layout = envs::ResolveLayout(flags.layout);
@@ -38,24 +40,27 @@ int RunPriorRollout(const PriorRolloutFlags& flags) {
     return kExitUsage;
   }
   std::vector<envs::MazePanel> panels;
-  auto stats = train::RunPriorRollouts(loaded->model.get(), *layout, envs::MazeEnvOptions{}, flags.options, &panels);
+  auto stats = train::RunPriorRollouts(loaded->model.get(), *layout, envs::MazeEnvOptions{},
+                                       flags.options, &panels);
   if (!stats.ok()) {
     std::fprintf(stderr, "spirl prior-rollout: %s\n", stats.status().ToString().c_str());
     return kExitFailure;
   }
-  std::printf("%-15s %12s %12s %14s %10s %14s\n", "policy", "travel", "reach", "cells visited", "coverage",
-              "wall hits/100");
-  std::string json = "{\"layout\":\"" + flags.layout + "\",\"episodes\":" + std::to_string(flags.options.episodes) +
+  std::printf("%-15s %12s %12s %14s %10s %14s\n", "policy", "travel", "reach", "cells visited",
+              "coverage", "wall hits/100");
+  std::string json = "{\"layout\":\"" + flags.layout +
+                     "\",\"episodes\":" + std::to_string(flags.options.episodes) +
                      ",\"steps\":" + std::to_string(flags.options.steps);
   for (const auto& s : *stats) {
-    std::printf("%-15s %12.1f %12.2f %14.1f %10.4f %14.2f\n", train::RolloutPolicyName(s.policy), s.path_length,
-                s.displacement, s.cells_visited, s.coverage, s.wall_hits_per_100);
+    std::printf("%-15s %12.1f %12.2f %14.1f %10.4f %14.2f\n", train::RolloutPolicyName(s.policy),
+                s.path_length, s.displacement, s.cells_visited, s.coverage, s.wall_hits_per_100);
     char buf[256];
-    std::snprintf(buf, sizeof(buf),
-                  ",\"%s\":{\"travel\":%.2f,\"reach\":%.3f,\"cells_visited\":%.2f,\"coverage\":%.5f,"
-                  "\"wall_hits_per_100\":%.3f}",
-                  train::RolloutPolicyName(s.policy), s.path_length, s.displacement, s.cells_visited, s.coverage,
-                  s.wall_hits_per_100);
+    std::snprintf(
+        buf, sizeof(buf),
+        ",\"%s\":{\"travel\":%.2f,\"reach\":%.3f,\"cells_visited\":%.2f,\"coverage\":%.5f,"
+        "\"wall_hits_per_100\":%.3f}",
+        train::RolloutPolicyName(s.policy), s.path_length, s.displacement, s.cells_visited,
+        s.coverage, s.wall_hits_per_100);
     json += buf;
   }
   json += "}";
@@ -79,16 +84,21 @@ SPIRL_REGISTER_COMMAND(
     "Execute prior-sampled skills in a maze with no RL, against random actions and random z", 21,
     [](CLI::App* app) {
       auto flags = std::make_shared<PriorRolloutFlags>();
-      app->add_option("run_dir", flags->run_dir, "A `spirl pretrain` run directory (holds skill_model.*)")
+      app->add_option("run_dir", flags->run_dir,
+                      "A `spirl pretrain` run directory (holds skill_model.*)")
           ->required()
           ->check(CLI::ExistingDirectory);
-      app->add_option("--layout", flags->layout, "Maze: a built-in name, random:ROWSxCOLS:SEED, or a layout file")
+      app->add_option("--layout", flags->layout,
+                      "Maze: a built-in name, random:ROWSxCOLS:SEED, or a layout file")
           ->capture_default_str();
-      app->add_option("--episodes", flags->options.episodes, "Episodes per policy")->capture_default_str()
+      app->add_option("--episodes", flags->options.episodes, "Episodes per policy")
+          ->capture_default_str()
           ->check(CLI::Range(1, 100000));
-      app->add_option("--steps", flags->options.steps, "Low-level steps per episode")->capture_default_str()
+      app->add_option("--steps", flags->options.steps, "Low-level steps per episode")
+          ->capture_default_str()
           ->check(CLI::Range(1, 1000000));
-      app->add_option("--seed", flags->options.seed, "Seed of starts and skill samples")->capture_default_str();
+      app->add_option("--seed", flags->options.seed, "Seed of starts and skill samples")
+          ->capture_default_str();
       app->add_option("--out", flags->out, "SVG picture (default RUN_DIR/prior_rollouts.svg)");
       return [flags] { return RunPriorRollout(*flags); };
     });

@@ -11,14 +11,14 @@
 #include <string>
 #include <vector>
 
+#include "cli/command_registry.h"
 #include "collect/block_stack/block_stack_collector.h"
+#include "common/dataset/dataset_reader.h"
 #include "envs/block_stack/block_stack_renderer.h"
 #include "envs/block_stack/gif_image.h"
 #include "envs/block_stack/tower_metrics.h"
 #include "envs/seeding.h"
 #include "train/trained_policy.h"
-#include "cli/command_registry.h"
-#include "common/dataset/dataset_reader.h"
 
 namespace spirl::cli {
 namespace {
@@ -92,8 +92,8 @@ int RenderPolicyEpisode(const RenderFlags& flags, const envs::BlockStackRenderOp
   std::fprintf(stderr,
                "render-blocks: %s policy episode of %d steps, return %.1f, at most %d blocks "
                "stacked\n",
-               flags.stochastic ? "stochastic" : "deterministic", episode.length,
-               episode.ret, blocks->max_stacked_blocks());
+               flags.stochastic ? "stochastic" : "deterministic", episode.length, episode.ret,
+               blocks->max_stacked_blocks());
   return kExitOk;
 }
 
@@ -146,14 +146,15 @@ int RunRender(const RenderFlags& flags) {
     auto renderer = envs::BlockStackRenderer::Create((*env)->model(), render_options);
     if (!renderer.ok()) return Fail(kExitFailure, renderer.status().ToString());
     // The same episode as RunBlockStackEpisode(options, 0), recording every state.
-    const collect::BlockStackEpisodeResult result = collect::RunBlockStackEpisode(options, 0, **env);
+    const collect::BlockStackEpisodeResult result =
+        collect::RunBlockStackEpisode(options, 0, **env);
     const int length = result.episode.length();
     std::vector<float> obs((*env)->observation_spec().dim);
     (*env)->Reset(result.episode.seed, obs);
     std::mt19937_64 rng(envs::DeriveSeed(result.episode.seed, 1));
     collect::PickPlacePolicy policy(
         collect::PickPlacePolicy::RandomPlan(flags.blocks, options.min_tower_height,
-                                           options.max_tower_height, rng),
+                                             options.max_tower_height, rng),
         options.policy);
     // Every state of the episode (observation and joint positions), then the pictures.
     const int nq = (*env)->model()->nq;

@@ -12,13 +12,13 @@
 #include <string>
 #include <vector>
 
+#include "cli/command_registry.h"
 #include "collect/kitchen/kitchen_collector.h"
+#include "common/dataset/dataset_reader.h"
 #include "envs/block_stack/gif_image.h"
 #include "envs/kitchen/kitchen_renderer.h"
 #include "envs/seeding.h"
 #include "train/trained_policy.h"
-#include "cli/command_registry.h"
-#include "common/dataset/dataset_reader.h"
 
 namespace spirl::cli {
 namespace {
@@ -150,8 +150,8 @@ int RunRender(const RenderFlags& flags) {
     std::fprintf(stderr,
                  "render-kitchen: %s policy episode of %d steps, return %.0f, %d subtasks "
                  "completed\n",
-                 flags.stochastic ? "stochastic" : "deterministic", episode.length,
-                 episode.ret, env->subtasks_completed());
+                 flags.stochastic ? "stochastic" : "deterministic", episode.length, episode.ret,
+                 env->subtasks_completed());
   } else {
     // The target task's environment, rewarding the plan's subtasks in the plan's order.
     envs::KitchenEnvOptions env_options;
@@ -219,7 +219,8 @@ std::function<int()> SetupRender(CLI::App* app) {
                 "With --run: sample the policy instead of acting on its mean");
   app->add_option("--episode", flags->episode, "With --dataset: which episode (0-based)")
       ->capture_default_str();
-  app->add_option("--seed", flags->seed, "Scripted episode: scene and noise seed; --run: the episode's seed")
+  app->add_option("--seed", flags->seed,
+                  "Scripted episode: scene and noise seed; --run: the episode's seed")
       ->capture_default_str();
   app->add_option("--action-noise", flags->action_noise, "Scripted episode: action noise std")
       ->capture_default_str();
@@ -244,8 +245,9 @@ std::function<int()> SetupRender(CLI::App* app) {
 
 }  // namespace
 
-SPIRL_REGISTER_COMMAND(render_kitchen, "render-kitchen",
-                       "Render a kitchen episode (dataset, scripted or a trained policy's) to a PNG filmstrip and GIF",
-                       47, SetupRender);
+SPIRL_REGISTER_COMMAND(
+    render_kitchen, "render-kitchen",
+    "Render a kitchen episode (dataset, scripted or a trained policy's) to a PNG filmstrip and GIF",
+    47, SetupRender);
 
 }  // namespace spirl::cli

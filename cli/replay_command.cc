@@ -2,6 +2,8 @@
 // (replay/server/replay_server.h): actors insert acked, sequenced batches, learners draw
 // rate-limited, pipelined samples; checkpoints every replay.checkpoint_every_s and at exit.
 
+#include <spdlog/spdlog.h>
+
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -10,15 +12,13 @@
 #include <string>
 #include <thread>
 
-#include <spdlog/spdlog.h>
-
-#include "env_spec/env_spec.h"
-#include "common/model/actor_models.h"
 #include "cli/command_registry.h"
 #include "common/config/service_config.h"
 #include "common/logging/logging.h"
 #include "common/malloc_tuning.h"
+#include "common/model/actor_models.h"
 #include "common/net/endpoint_file.h"
+#include "env_spec/env_spec.h"
 #include "replay/server/replay_server.h"
 
 namespace spirl::cli {
@@ -36,9 +36,10 @@ struct ReplayFlags {
 StatusOr<proto::EnvSpec> ParseEnvSpec(const std::string& text) {
   unsigned long long v[3] = {0, 0, 0};
   char tail = 0;
-  if (std::sscanf(text.c_str(), "%llu,%llu,%llu%c", &v[0], &v[1], &v[2], &tail) != 3 || v[0] == 0 || v[1] == 0 ||
-      v[2] == 0 || v[0] > (1u << 16) || v[1] > (1u << 16) || v[2] > (1u << 16)) {
-    return InvalidArgumentError("--env-spec '" + text + "' must be OBS_DIM,ACTION_DIM,HORIZON (positive integers)");
+  if (std::sscanf(text.c_str(), "%llu,%llu,%llu%c", &v[0], &v[1], &v[2], &tail) != 3 || v[0] == 0 ||
+      v[1] == 0 || v[2] == 0 || v[0] > (1u << 16) || v[1] > (1u << 16) || v[2] > (1u << 16)) {
+    return InvalidArgumentError("--env-spec '" + text +
+                                "' must be OBS_DIM,ACTION_DIM,HORIZON (positive integers)");
   }
   proto::EnvSpec spec;
   spec.set_obs_dim(static_cast<uint32_t>(v[0]));
@@ -58,7 +59,8 @@ StatusOr<proto::EnvSpec> DeriveEnvSpec(const proto::TrainConfig& train) {
 }
 
 std::string SpecText(const proto::EnvSpec& s) {
-  return std::to_string(s.obs_dim()) + "," + std::to_string(s.action_dim()) + "," + std::to_string(s.horizon());
+  return std::to_string(s.obs_dim()) + "," + std::to_string(s.action_dim()) + "," +
+         std::to_string(s.horizon());
 }
 
 int RunReplay(const ReplayFlags& flags) {
@@ -88,11 +90,14 @@ int RunReplay(const ReplayFlags& flags) {
     auto spec = DeriveEnvSpec(config.train());
     if (spec.ok()) {
       *config.mutable_replay()->mutable_env_spec() = *spec;
-      spdlog::info("env spec {} (obs_dim,action_dim,horizon) derived from the config", SpecText(*spec));
+      spdlog::info("env spec {} (obs_dim,action_dim,horizon) derived from the config",
+                   SpecText(*spec));
     } else {
-      spdlog::warn("cannot derive the env spec from the config ({}); it is not pinned, so the first actor or "
-                   "learner fixes it: set replay.env_spec or pass --env-spec OBS,ACTION,HORIZON",
-                   spec.status().ToString());
+      spdlog::warn(
+          "cannot derive the env spec from the config ({}); it is not pinned, so the first actor "
+          "or "
+          "learner fixes it: set replay.env_spec or pass --env-spec OBS,ACTION,HORIZON",
+          spec.status().ToString());
     }
   }
   // Handlers before binding, so a signal during start-up still stops cleanly.
@@ -129,12 +134,14 @@ int RunReplay(const ReplayFlags& flags) {
   spdlog::info("signal received, stopping");
   const Status stopped = (*server)->Stop();
   const proto::Stats stats = (*server)->GetStats();
-  std::printf("{\"endpoint\":\"%s\",\"size\":%llu,\"inserted_transitions\":%llu,\"sampled_transitions\":%llu,"
-              "\"checkpoints\":%llu,\"checkpoint\":\"%s\"}\n",
-              endpoint->c_str(), static_cast<unsigned long long>(stats.size()),
-              static_cast<unsigned long long>(stats.inserted_transitions()),
-              static_cast<unsigned long long>(stats.sampled_transitions()),
-              static_cast<unsigned long long>(stats.checkpoints()), (*server)->checkpoint_path().c_str());
+  std::printf(
+      "{\"endpoint\":\"%s\",\"size\":%llu,\"inserted_transitions\":%llu,\"sampled_transitions\":%"
+      "llu,"
+      "\"checkpoints\":%llu,\"checkpoint\":\"%s\"}\n",
+      endpoint->c_str(), static_cast<unsigned long long>(stats.size()),
+      static_cast<unsigned long long>(stats.inserted_transitions()),
+      static_cast<unsigned long long>(stats.sampled_transitions()),
+      static_cast<unsigned long long>(stats.checkpoints()), (*server)->checkpoint_path().c_str());
   std::fflush(stdout);
   if (!stopped.ok()) {
     std::fprintf(stderr, "spirl replay: final checkpoint failed: %s\n", stopped.ToString().c_str());
@@ -146,28 +153,39 @@ int RunReplay(const ReplayFlags& flags) {
 }  // namespace
 
 SPIRL_REGISTER_COMMAND(
-    replay, "replay", "The replay daemon: acked inserts from actors, rate-limited samples for the learner", 40,
+    replay, "replay",
+    "The replay daemon: acked inserts from actors, rate-limited samples for the learner", 40,
     [](CLI::App* app) {
       auto flags = std::make_shared<ReplayFlags>();
-      app->add_option("config", flags->config_path, "ServiceConfig (.pbtxt), the file every daemon of the run loads")
+      app->add_option("config", flags->config_path,
+                      "ServiceConfig (.pbtxt), the file every daemon of the run loads")
           ->required()
           ->check(CLI::ExistingFile);
       app->add_option("--bind", flags->bind,
-                      "Override replay.bind (ROUTER; default tcp://127.0.0.1:7460; tcp://HOST:* picks a free port)");
-      app->add_option("--endpoint-file", flags->endpoint_file,
-                      "Write the bound endpoint (spirl.proto.Endpoints, text: replay) here once listening");
-      app->add_option("--run-dir", flags->run_dir, "Override train.run.run_dir (where the checkpoint lives)");
+                      "Override replay.bind (ROUTER; default tcp://127.0.0.1:7460; tcp://HOST:* "
+                      "picks a free port)");
+      app->add_option(
+          "--endpoint-file", flags->endpoint_file,
+          "Write the bound endpoint (spirl.proto.Endpoints, text: replay) here once listening");
+      app->add_option("--run-dir", flags->run_dir,
+                      "Override train.run.run_dir (where the checkpoint lives)");
       app->add_option("--env-spec", flags->env_spec,
-                      "Pin the EnvSpec as OBS_DIM,ACTION_DIM,HORIZON (overrides replay.env_spec; default: derived "
+                      "Pin the EnvSpec as OBS_DIM,ACTION_DIM,HORIZON (overrides replay.env_spec; "
+                      "default: derived "
                       "from the config's task and pretrained models)");
       app->add_flag("--insecure", flags->insecure,
                     "Allow binding a non-loopback address without CURVE (security.insecure)");
       app->footer(
-          "Table: train.replay_capacity items (FIFO eviction), replay.sampler uniform or prioritized,\n"
-          "samples_per_insert / min_size_to_sample / error_buffer rate limiting (docs/protocol.md).\n"
-          "Restores <run_dir>/replay/checkpoint.spirlrb when present (a corrupt one is refused, exit 1) and\n"
-          "replays the insert log after it (inserts-N.spirlwal); writes it every replay.checkpoint_every_s\n"
-          "seconds and at exit. Acks are durable (insert log, fsync per group) unless replay.durable_acks\n"
+          "Table: train.replay_capacity items (FIFO eviction), replay.sampler uniform or "
+          "prioritized,\n"
+          "samples_per_insert / min_size_to_sample / error_buffer rate limiting "
+          "(docs/protocol.md).\n"
+          "Restores <run_dir>/replay/checkpoint.spirlrb when present (a corrupt one is refused, "
+          "exit 1) and\n"
+          "replays the insert log after it (inserts-N.spirlwal); writes it every "
+          "replay.checkpoint_every_s\n"
+          "seconds and at exit. Acks are durable (insert log, fsync per group) unless "
+          "replay.durable_acks\n"
           "is false. Queued bytes are bounded by replay.max_queued_bytes. Logs stats every 10 s.\n"
           "Ctrl-C / SIGTERM: final checkpoint, a JSON summary line on stdout, exit 0.");
       return [flags] { return RunReplay(*flags); };

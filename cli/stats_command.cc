@@ -26,7 +26,8 @@ int RunStats(const StatsFlags& flags) {
     auto keys = net::ReadCurveKeyFile(flags.client_key);
     auto server = net::ReadCurvePublicKey(flags.server_public_key);
     if (!keys.ok() || !server.ok()) {
-      std::fprintf(stderr, "spirl stats: %s\n", (keys.ok() ? server.status() : keys.status()).ToString().c_str());
+      std::fprintf(stderr, "spirl stats: %s\n",
+                   (keys.ok() ? server.status() : keys.status()).ToString().c_str());
       return kExitUsage;
     }
     options.curve_public_key = keys->public_key;
@@ -40,7 +41,8 @@ int RunStats(const StatsFlags& flags) {
   }
   proto::Message request;
   request.mutable_stats_request();
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(flags.timeout_ms);
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::milliseconds(flags.timeout_ms);
   if (Status s = socket.Send(request, {}, /*dont_wait=*/false); !s.ok()) {
     std::fprintf(stderr, "spirl stats: %s\n", s.ToString().c_str());
     return kExitFailure;
@@ -55,20 +57,27 @@ int RunStats(const StatsFlags& flags) {
     std::printf("%s\n", json.c_str());
     return kExitOk;
   }
-  std::fprintf(stderr, "spirl stats: no answer from %s within %d ms\n", flags.endpoint.c_str(), flags.timeout_ms);
+  std::fprintf(stderr, "spirl stats: no answer from %s within %d ms\n", flags.endpoint.c_str(),
+               flags.timeout_ms);
   return kExitFailure;
 }
 
 }  // namespace
 
-SPIRL_REGISTER_COMMAND(stats, "stats", "Print a replay server's stats as JSON (a health and progress probe)", 56,
+SPIRL_REGISTER_COMMAND(stats, "stats",
+                       "Print a replay server's stats as JSON (a health and progress probe)", 56,
                        [](CLI::App* app) {
-  auto flags = std::make_shared<StatsFlags>();
-  app->add_option("endpoint", flags->endpoint, "The replay's endpoint, e.g. tcp://127.0.0.1:7460")->required();
-  app->add_option("--timeout-ms", flags->timeout_ms, "How long to wait for the answer (default 5000)");
-  app->add_option("--client-key", flags->client_key, "This client's key file, when the replay uses CURVE");
-  app->add_option("--server-public-key", flags->server_public_key, "The servers' .pub file, with --client-key");
-  return std::function<int()>([flags] { return RunStats(*flags); });
-});
+                         auto flags = std::make_shared<StatsFlags>();
+                         app->add_option("endpoint", flags->endpoint,
+                                         "The replay's endpoint, e.g. tcp://127.0.0.1:7460")
+                             ->required();
+                         app->add_option("--timeout-ms", flags->timeout_ms,
+                                         "How long to wait for the answer (default 5000)");
+                         app->add_option("--client-key", flags->client_key,
+                                         "This client's key file, when the replay uses CURVE");
+                         app->add_option("--server-public-key", flags->server_public_key,
+                                         "The servers' .pub file, with --client-key");
+                         return std::function<int()>([flags] { return RunStats(*flags); });
+                       });
 
 }  // namespace spirl::cli

@@ -6,11 +6,11 @@
 #include <map>
 #include <string>
 
-#include "envs/env_factory.h"
 #include "cli/command_registry.h"
-#include "common/config/train_config.h"
 #include "common/config/text_config.h"
+#include "common/config/train_config.h"
 #include "common/logging/logging.h"
+#include "envs/env_factory.h"
 #include "train/sac_trainer.h"
 
 namespace spirl::cli {
@@ -46,7 +46,8 @@ int RunTrain(const TrainFlags& flags) {
   if (!flags.layout.empty()) {
     auto domain = config::TrainDomain(config);
     if (domain.ok() && *domain != config::kMazeDomain) {
-      std::fprintf(stderr, "spirl train: --layout is a maze setting; the config's domain is \"%s\"\n",
+      std::fprintf(stderr,
+                   "spirl train: --layout is a maze setting; the config's domain is \"%s\"\n",
                    domain->c_str());
       return kExitUsage;
     }
@@ -58,17 +59,22 @@ int RunTrain(const TrainFlags& flags) {
   if (flags.seed >= 0) config.mutable_run()->set_seed(static_cast<uint64_t>(flags.seed));
   if (!flags.method.empty()) {
     static const std::map<std::string, proto::SacMethod> kMethods = {
-        {"spirl", proto::SPIRL},           {"ssp", proto::SSP_NO_PRIOR}, {"sac", proto::FLAT_SAC},
-        {"flat-prior", proto::FLAT_PRIOR}, {"bc-sac", proto::BC_SAC}};
+        {"spirl", proto::SPIRL},
+        {"ssp", proto::SSP_NO_PRIOR},
+        {"sac", proto::FLAT_SAC},
+        {"flat-prior", proto::FLAT_PRIOR},
+        {"bc-sac", proto::BC_SAC}};
     auto it = kMethods.find(flags.method);
     if (it == kMethods.end()) {
-      std::fprintf(stderr, "spirl train: --method must be spirl, ssp, sac, flat-prior or bc-sac, got '%s'\n",
-                   flags.method.c_str());
+      std::fprintf(
+          stderr, "spirl train: --method must be spirl, ssp, sac, flat-prior or bc-sac, got '%s'\n",
+          flags.method.c_str());
       return kExitUsage;
     }
     config.mutable_agent()->set_method(it->second);
   }
-  if (Status s = logging::InitLogging(config.run().log_level().empty() ? "info" : config.run().log_level(), "train");
+  if (Status s = logging::InitLogging(
+          config.run().log_level().empty() ? "info" : config.run().log_level(), "train");
       !s.ok()) {
     std::fprintf(stderr, "spirl train: %s\n", s.ToString().c_str());
     return kExitUsage;
@@ -90,38 +96,52 @@ int RunTrain(const TrainFlags& flags) {
   const std::string score = score_name.ok() ? *score_name : "";
   const std::string score_json =
       score.empty() ? "" : ",\"" + score + "\":" + std::to_string(result->mean_score);
-  std::printf("{\"run_dir\":\"%s\",\"env_steps\":%lld,\"updates\":%lld,\"success_rate\":%.3f,\"return\":%.2f%s}\n",
-              (*trainer)->config().run().run_dir().c_str(), static_cast<long long>((*trainer)->env_steps()),
-              static_cast<long long>((*trainer)->updates()), result->success_rate, result->mean_return,
-              score_json.c_str());
+  std::printf(
+      "{\"run_dir\":\"%s\",\"env_steps\":%lld,\"updates\":%lld,\"success_rate\":%.3f,\"return\":%."
+      "2f%s}\n",
+      (*trainer)->config().run().run_dir().c_str(), static_cast<long long>((*trainer)->env_steps()),
+      static_cast<long long>((*trainer)->updates()), result->success_rate, result->mean_return,
+      score_json.c_str());
   return kExitOk;
 }
 
 }  // namespace
 
 SPIRL_REGISTER_COMMAND(
-    train, "train", "Prior-regularised SAC in one process (sampler + replay + learner)", 30, [](CLI::App* app) {
+    train, "train", "Prior-regularised SAC in one process (sampler + replay + learner)", 30,
+    [](CLI::App* app) {
       auto flags = std::make_shared<TrainFlags>();
-      app->add_option("config", flags->config_path, "TrainConfig (.pbtxt); omitted = SPiRL on the demo maze")
+      app->add_option("config", flags->config_path,
+                      "TrainConfig (.pbtxt); omitted = SPiRL on the demo maze")
           ->check(CLI::ExistingFile);
-      app->add_option("--skill-model", flags->skill_model, "`spirl pretrain` run dir (default runs/pretrain)");
+      app->add_option("--skill-model", flags->skill_model,
+                      "`spirl pretrain` run dir (default runs/pretrain)");
       app->add_option("--run-dir", flags->run_dir, "Override run.run_dir (default runs/train)");
-      app->add_option("--layout", flags->layout, "Override env.layout (built-in name, random:RxC:SEED, or file)");
-      app->add_option("--flat-prior", flags->flat_prior,
-                      "`spirl pretrain --flat` run dir for flat-prior / bc-sac (default runs/flat_prior)");
+      app->add_option("--layout", flags->layout,
+                      "Override env.layout (built-in name, random:RxC:SEED, or file)");
+      app->add_option(
+          "--flat-prior", flags->flat_prior,
+          "`spirl pretrain --flat` run dir for flat-prior / bc-sac (default runs/flat_prior)");
       app->add_option("--method", flags->method,
-                      "spirl (default), ssp (skill space, N(0,I) prior), sac (flat, entropy), flat-prior (flat, KL to "
+                      "spirl (default), ssp (skill space, N(0,I) prior), sac (flat, entropy), "
+                      "flat-prior (flat, KL to "
                       "p(a|s)) or bc-sac (flat, entropy, BC-initialised policy)");
-      app->add_option("--env-steps", flags->env_steps, "Environment steps after warm-up (default 300000)");
-      app->add_option("--eval-every", flags->eval_every, "Environment steps between evaluations (default 20000)");
-      app->add_option("--warmup", flags->warmup, "Warm-up transitions before updates (default 5000)");
+      app->add_option("--env-steps", flags->env_steps,
+                      "Environment steps after warm-up (default 300000)");
+      app->add_option("--eval-every", flags->eval_every,
+                      "Environment steps between evaluations (default 20000)");
+      app->add_option("--warmup", flags->warmup,
+                      "Warm-up transitions before updates (default 5000)");
       app->add_option("--seed", flags->seed, "Override run.seed");
-      app->add_flag("--resume", flags->resume,
-                    "Continue from <run_dir>/checkpoint.spirlts (exact with checkpoint_replay: true)");
+      app->add_flag(
+          "--resume", flags->resume,
+          "Continue from <run_dir>/checkpoint.spirlts (exact with checkpoint_replay: true)");
       app->footer(
-          "Writes <run_dir>/config.pbtxt, metrics.csv, checkpoint.spirlts (at episode boundaries every\n"
+          "Writes <run_dir>/config.pbtxt, metrics.csv, checkpoint.spirlts (at episode boundaries "
+          "every\n"
           "checkpoint_every env steps, at the end and on Ctrl-C) and agent.spirlts. Ctrl-C stops;\n"
-          "--resume continues from the checkpoint (with --env-steps, a finished run trains longer).");
+          "--resume continues from the checkpoint (with --env-steps, a finished run trains "
+          "longer).");
       return [flags] { return RunTrain(*flags); };
     });
 

@@ -50,7 +50,8 @@ StatusOr<LayoutEpisodes> RunLayoutEpisodes(const MazeCollectOptions& options,
   env_options.episode_length = options.max_steps;
   env_options.goal_radius = options.goal_tolerance;
   env_options.random_start_goal = false;
-  SPIRL_ASSIGN_OR_RETURN(std::unique_ptr<envs::MazeEnv> env, envs::MazeEnv::Create(layout, env_options));
+  SPIRL_ASSIGN_OR_RETURN(std::unique_ptr<envs::MazeEnv> env,
+                         envs::MazeEnv::Create(layout, env_options));
   const int obs_dim = env->observation_spec().dim;
   std::vector<float> obs(obs_dim);
   std::mt19937_64 layout_rng(envs::DeriveSeed(out.layout_id, 0x5eed));

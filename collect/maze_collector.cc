@@ -5,8 +5,8 @@
 #include <map>
 #include <thread>
 
-#include "common/sync/mutex.h"
 #include "collect/layout_episodes.h"
+#include "common/sync/mutex.h"
 
 namespace spirl::collect {
 namespace {
@@ -31,7 +31,8 @@ void WorkerLoop(const MazeCollectOptions& options, CollectState& state) {
     int64_t index;
     {
       MutexLock lock(&state.mutex);
-      while (!(state.stop || state.next_claim < state.next_drain + state.window)) lock.Wait(&state.changed);
+      while (!(state.stop || state.next_claim < state.next_drain + state.window))
+        lock.Wait(&state.changed);
       if (state.stop) return;
       index = state.next_claim++;
     }

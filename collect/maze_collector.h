@@ -9,11 +9,11 @@
 #include <functional>
 
 #include "collect/waypoint_controller.h"
-#include "envs/maze_env.h"
-#include "envs/maze_generator.h"
 #include "common/dataset/dataset_header.h"
 #include "common/dataset/episode.h"
 #include "common/status.h"
+#include "envs/maze_env.h"
+#include "envs/maze_generator.h"
 
 namespace spirl::collect {
 

@@ -6,7 +6,8 @@
 
 namespace spirl::collect {
 
-StatusOr<envs::MazeLayout> CollectedLayout(const envs::MazeGeneratorOptions& maze, uint64_t layout_id) {
+StatusOr<envs::MazeLayout> CollectedLayout(const envs::MazeGeneratorOptions& maze,
+                                           uint64_t layout_id) {
   envs::MazeGeneratorOptions options = maze;
   options.place_start_goal = true;  // episodes pick their own; these make the layout complete
   return envs::GenerateMaze(options, layout_id);
@@ -28,7 +29,8 @@ dataset::DatasetHeader MazeDatasetHeader(const MazeCollectOptions& options) {
   }
   std::ostringstream line;
   line << "spirl collect maze rows=" << options.maze.rows << " cols=" << options.maze.cols
-       << " style=" << envs::MazeStyleName(options.maze.style) << " loop_probability=" << options.maze.loop_probability
+       << " style=" << envs::MazeStyleName(options.maze.style)
+       << " loop_probability=" << options.maze.loop_probability
        << " edge_open_probability=" << options.maze.edge_open_probability
        << " seed=" << options.seed << " episodes=" << options.num_episodes
        << " episodes_per_layout=" << options.episodes_per_layout

@@ -6,9 +6,9 @@
 #include <cstdint>
 
 #include "collect/maze_collector.h"
-#include "envs/maze_generator.h"
 #include "common/dataset/dataset_header.h"
 #include "common/status.h"
+#include "envs/maze_generator.h"
 
 namespace spirl::collect {
 
@@ -21,6 +21,7 @@ dataset::DatasetHeader MazeDatasetHeader(const MazeCollectOptions& options);
 StatusOr<envs::MazeGeneratorOptions> MazeGeneratorFromHeader(const dataset::DatasetHeader& header);
 
 // The layout of dataset layout id `layout_id` (the generator seed stored in every episode).
-StatusOr<envs::MazeLayout> CollectedLayout(const envs::MazeGeneratorOptions& maze, uint64_t layout_id);
+StatusOr<envs::MazeLayout> CollectedLayout(const envs::MazeGeneratorOptions& maze,
+                                           uint64_t layout_id);
 
 }  // namespace spirl::collect

@@ -6,8 +6,8 @@
 #include <random>
 #include <vector>
 
-#include "envs/grid_distance.h"
 #include "env_spec/maze_layout.h"
+#include "envs/grid_distance.h"
 
 namespace spirl::collect {
 
@@ -47,7 +47,7 @@ class WaypointController {
   WaypointControllerOptions options_;
   envs::GridDistances to_goal_;
   std::vector<envs::GridCell> path_;  // cells from the planning cell to the goal
-  size_t next_ = 0;             // index in path_ of the waypoint being approached
+  size_t next_ = 0;                   // index in path_ of the waypoint being approached
   double target_x_ = 0.0, target_y_ = 0.0;
 };
 

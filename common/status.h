@@ -13,15 +13,15 @@ namespace spirl {
 
 enum class StatusCode {
   kOk = 0,
-  kInvalidArgument,   // malformed input: config, file contents, message, dimensions
-  kNotFound,          // a file, field or name that does not exist
-  kDataLoss,          // corrupt or truncated data (checksums, short reads)
-  kFailedPrecondition,// the call is not valid in the current state
-  kOutOfRange,        // end of stream, index past the end
-  kUnavailable,       // a peer or resource is unreachable for now; retrying may help
-  kResourceExhausted, // capacity, credit or size limits exceeded
-  kInternal,          // a broken invariant that is not the caller's fault
-  kCancelled,         // the operation was stopped on request (shutdown)
+  kInvalidArgument,     // malformed input: config, file contents, message, dimensions
+  kNotFound,            // a file, field or name that does not exist
+  kDataLoss,            // corrupt or truncated data (checksums, short reads)
+  kFailedPrecondition,  // the call is not valid in the current state
+  kOutOfRange,          // end of stream, index past the end
+  kUnavailable,         // a peer or resource is unreachable for now; retrying may help
+  kResourceExhausted,   // capacity, credit or size limits exceeded
+  kInternal,            // a broken invariant that is not the caller's fault
+  kCancelled,           // the operation was stopped on request (shutdown)
 };
 
 const char* StatusCodeName(StatusCode code);
@@ -46,32 +46,49 @@ class [[nodiscard]] Status {
 };
 
 inline Status OkStatus() { return Status(); }
-inline Status InvalidArgumentError(std::string m) { return {StatusCode::kInvalidArgument, std::move(m)}; }
+inline Status InvalidArgumentError(std::string m) {
+  return {StatusCode::kInvalidArgument, std::move(m)};
+}
 inline Status NotFoundError(std::string m) { return {StatusCode::kNotFound, std::move(m)}; }
 inline Status DataLossError(std::string m) { return {StatusCode::kDataLoss, std::move(m)}; }
-inline Status FailedPreconditionError(std::string m) { return {StatusCode::kFailedPrecondition, std::move(m)}; }
+inline Status FailedPreconditionError(std::string m) {
+  return {StatusCode::kFailedPrecondition, std::move(m)};
+}
 inline Status OutOfRangeError(std::string m) { return {StatusCode::kOutOfRange, std::move(m)}; }
 inline Status UnavailableError(std::string m) { return {StatusCode::kUnavailable, std::move(m)}; }
-inline Status ResourceExhaustedError(std::string m) { return {StatusCode::kResourceExhausted, std::move(m)}; }
+inline Status ResourceExhaustedError(std::string m) {
+  return {StatusCode::kResourceExhausted, std::move(m)};
+}
 inline Status InternalError(std::string m) { return {StatusCode::kInternal, std::move(m)}; }
 inline Status CancelledError(std::string m) { return {StatusCode::kCancelled, std::move(m)}; }
 
-[[noreturn]] void CheckFailed(const char* file, int line, const char* condition, const std::string& message);
+[[noreturn]] void CheckFailed(const char* file, int line, const char* condition,
+                              const std::string& message);
 
 // Either a value or a non-OK Status.
 template <typename T>
 class [[nodiscard]] StatusOr {
  public:
-  StatusOr(T value) : value_(std::move(value)) {}  // NOLINT(google-explicit-constructor)
+  StatusOr(T value) : value_(std::move(value)) {}         // NOLINT(google-explicit-constructor)
   StatusOr(Status status) : status_(std::move(status)) {  // NOLINT(google-explicit-constructor)
-    if (status_.ok()) CheckFailed(__FILE__, __LINE__, "!status.ok()", "StatusOr built from OK status");
+    if (status_.ok())
+      CheckFailed(__FILE__, __LINE__, "!status.ok()", "StatusOr built from OK status");
   }
 
   bool ok() const { return status_.ok(); }
   const Status& status() const { return status_; }
-  T& value() & { CheckOk(); return *value_; }
-  const T& value() const& { CheckOk(); return *value_; }
-  T&& value() && { CheckOk(); return std::move(*value_); }
+  T& value() & {
+    CheckOk();
+    return *value_;
+  }
+  const T& value() const& {
+    CheckOk();
+    return *value_;
+  }
+  T&& value() && {
+    CheckOk();
+    return std::move(*value_);
+  }
   T& operator*() & { return value(); }
   const T& operator*() const& { return value(); }
   T* operator->() { return &value(); }
@@ -79,7 +96,8 @@ class [[nodiscard]] StatusOr {
 
  private:
   void CheckOk() const {
-    if (!status_.ok()) CheckFailed(__FILE__, __LINE__, "ok()", "value() on error: " + status_.ToString());
+    if (!status_.ok())
+      CheckFailed(__FILE__, __LINE__, "ok()", "value() on error: " + status_.ToString());
   }
   Status status_;
   std::optional<T> value_;
@@ -88,8 +106,8 @@ class [[nodiscard]] StatusOr {
 }  // namespace spirl
 
 // Aborts with a message when a programmer invariant does not hold (always on, also in Release).
-#define SPIRL_CHECK(cond, ...)                                                       \
-  do {                                                                               \
+#define SPIRL_CHECK(cond, ...)                                                              \
+  do {                                                                                      \
     if (!(cond)) ::spirl::CheckFailed(__FILE__, __LINE__, #cond, std::string(__VA_ARGS__)); \
   } while (0)
 
@@ -97,10 +115,10 @@ class [[nodiscard]] StatusOr {
 #define SPIRL_CONCAT(a, b) SPIRL_CONCAT_INNER(a, b)
 
 // Returns the Status from the enclosing function when it is not OK.
-#define SPIRL_RETURN_IF_ERROR(expr)                 \
-  do {                                              \
-    ::spirl::Status spirl_status_ = (expr);         \
-    if (!spirl_status_.ok()) return spirl_status_;  \
+#define SPIRL_RETURN_IF_ERROR(expr)                \
+  do {                                             \
+    ::spirl::Status spirl_status_ = (expr);        \
+    if (!spirl_status_.ok()) return spirl_status_; \
   } while (0)
 
 // Declares `lhs` from a StatusOr expression, or returns its error.

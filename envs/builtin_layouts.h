@@ -5,8 +5,8 @@
 #include <string>
 #include <vector>
 
-#include "env_spec/maze_layout.h"
 #include "common/status.h"
+#include "env_spec/maze_layout.h"
 
 namespace spirl::envs {
 

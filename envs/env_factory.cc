@@ -2,13 +2,13 @@
 
 #include <vector>
 
-#include "envs/block_stack/block_stack_env.h"
-#include "env_spec/block_stack/block_stack_env_config.h"
-#include "envs/kitchen/kitchen_env.h"
-#include "env_spec/kitchen/kitchen_env_config.h"
-#include "envs/maze_env.h"
-#include "envs/builtin_layouts.h"
 #include "common/config/train_config.h"
+#include "env_spec/block_stack/block_stack_env_config.h"
+#include "env_spec/kitchen/kitchen_env_config.h"
+#include "envs/block_stack/block_stack_env.h"
+#include "envs/builtin_layouts.h"
+#include "envs/kitchen/kitchen_env.h"
+#include "envs/maze_env.h"
 
 namespace spirl::envs {
 namespace {

@@ -10,11 +10,11 @@
 #include <memory>
 #include <string>
 
+#include "common/status.h"
 #include "envs/env.h"
 #include "envs/env_batch.h"
 #include "envs/maze_env.h"
 #include "proto/maze.pb.h"
-#include "common/status.h"
 #include "proto/sac.pb.h"
 
 namespace spirl::envs {

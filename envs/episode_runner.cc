@@ -1,7 +1,7 @@
 #include "envs/episode_runner.h"
 
-#include "common/status.h"
 #include "common/nn/random.h"
+#include "common/status.h"
 
 namespace spirl::envs {
 

@@ -32,12 +32,12 @@ using EpisodeObserver = std::function<void(int step, std::span<const float> obs)
 
 // What one episode came to.
 struct EpisodeResult {
-  uint64_t seed = 0;      // the Reset seed
-  bool success = false;   // some step reported info.success
-  double ret = 0.0;       // summed reward
-  double score = 0.0;     // Env::episode_score() after the last step; 0 where it has none
-  int length = 0;         // low-level steps
-  int decisions = 0;      // policy calls (skills for skill agents, steps for flat ones)
+  uint64_t seed = 0;     // the Reset seed
+  bool success = false;  // some step reported info.success
+  double ret = 0.0;      // summed reward
+  double score = 0.0;    // Env::episode_score() after the last step; 0 where it has none
+  int length = 0;        // low-level steps
+  int decisions = 0;     // policy calls (skills for skill agents, steps for flat ones)
 };
 
 // One mode's means over episodes: success_rate, mean_return and mean_score add x / n per

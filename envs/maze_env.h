@@ -10,13 +10,13 @@
 #include <optional>
 #include <random>
 
-#include "envs/env.h"
-#include "env_spec/maze_layout.h"
+#include "common/status.h"
 #include "env_spec/maze_env_config.h"
+#include "env_spec/maze_layout.h"
 #include "env_spec/maze_mjcf.h"
+#include "envs/env.h"
 #include "envs/mujoco_handles.h"
 #include "envs/wall_rays.h"
-#include "common/status.h"
 
 namespace spirl::envs {
 

@@ -80,9 +80,12 @@ void OpenEdges(MazeLayout& layout, double p, std::mt19937_64& rng) {
 
 const char* MazeStyleName(MazeStyle style) {
   switch (style) {
-    case MazeStyle::kCorridors: return "corridors";
-    case MazeStyle::kRooms: return "rooms";
-    case MazeStyle::kMixed: return "mixed";
+    case MazeStyle::kCorridors:
+      return "corridors";
+    case MazeStyle::kRooms:
+      return "rooms";
+    case MazeStyle::kMixed:
+      return "mixed";
   }
   return "?";
 }
@@ -143,7 +146,8 @@ StatusOr<MazeLayout> GenerateMaze(const MazeGeneratorOptions& options, uint64_t 
                                 std::to_string(options.rows) + " x " +
                                 std::to_string(options.cols));
   }
-  if (!(options.start_goal_distance_fraction >= 0.0 && options.start_goal_distance_fraction <= 10.0))
+  if (!(options.start_goal_distance_fraction >= 0.0 &&
+        options.start_goal_distance_fraction <= 10.0))
     return InvalidArgumentError("start_goal_distance_fraction must be in [0, 10]");
   for (double p : {options.loop_probability, options.edge_open_probability}) {
     if (!(p >= 0.0 && p <= 1.0))

@@ -7,9 +7,9 @@
 #include <cstdint>
 #include <string>
 
+#include "common/status.h"
 #include "env_spec/maze_layout.h"
 #include "envs/room_maze_generator.h"
-#include "common/status.h"
 
 namespace spirl::envs {
 

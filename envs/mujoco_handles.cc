@@ -1,7 +1,8 @@
 #include "envs/mujoco_handles.h"
-#include "common/sync/mutex.h"
 
 #include <cstring>
+
+#include "common/sync/mutex.h"
 
 namespace spirl::envs {
 

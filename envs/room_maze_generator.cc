@@ -38,8 +38,8 @@ class Field {
     sums_.assign(size_t(rows_ + 1) * (cols_ + 1), 0);
     for (int r = 0; r < rows_; ++r) {
       for (int c = 0; c < cols_; ++c) {
-        sums_[Index(r + 1, c + 1)] = wall(r, c) + sums_[Index(r, c + 1)] + sums_[Index(r + 1, c)] -
-                                     sums_[Index(r, c)];
+        sums_[Index(r + 1, c + 1)] =
+            wall(r, c) + sums_[Index(r, c + 1)] + sums_[Index(r + 1, c)] - sums_[Index(r, c)];
       }
     }
   }
@@ -73,8 +73,8 @@ Segment SampleSegment(Field& field, const RoomMazeOptions& o, std::mt19937_64& r
   s.door = 1 + UniformIndex(rng, s.length - 2);
 
   field.Integrate();
-  const int starts = along - s.length + 1;           // along-axis start positions
-  const int lines = across - (kWindowWidth - 1);     // across-axis centre positions
+  const int starts = along - s.length + 1;        // along-axis start positions
+  const int lines = across - (kWindowWidth - 1);  // across-axis centre positions
   std::vector<double> weight(size_t(starts) * lines);
   double total = 0.0;
   for (int a = 0; a < starts; ++a) {

@@ -7,8 +7,8 @@
 
 #include <cstdint>
 
-#include "env_spec/maze_layout.h"
 #include "common/status.h"
+#include "env_spec/maze_layout.h"
 
 namespace spirl::envs {
 
@@ -16,7 +16,7 @@ namespace spirl::envs {
 struct RoomMazeOptions {
   int rows = 20;  // including the one-cell outer wall on every side
   int cols = 20;
-  double wall_coverage = 0.25;  // stop once this fraction of the inner field is wall
+  double wall_coverage = 0.25;     // stop once this fraction of the inner field is wall
   double min_wall_fraction = 0.3;  // wall segment length, as a fraction of the inner side
   double max_wall_fraction = 0.5;
   // Higher values keep segments further from existing walls (less overlap).

@@ -13,9 +13,9 @@
 #include <string>
 #include <vector>
 
+#include "common/status.h"
 #include "envs/episode_runner.h"
 #include "train/trained_policy.h"
-#include "common/status.h"
 
 namespace spirl::train {
 

@@ -10,14 +10,18 @@ namespace spirl::train {
 
 const char* RolloutPolicyName(RolloutPolicy policy) {
   switch (policy) {
-    case RolloutPolicy::kPrior: return "prior";
-    case RolloutPolicy::kRandomSkill: return "random_z";
-    case RolloutPolicy::kRandomAction: return "random_actions";
+    case RolloutPolicy::kPrior:
+      return "prior";
+    case RolloutPolicy::kRandomSkill:
+      return "random_z";
+    case RolloutPolicy::kRandomAction:
+      return "random_actions";
   }
   return "?";
 }
 
-StatusOr<std::vector<RolloutStats>> RunPriorRollouts(model::SkillModel* model, const envs::MazeLayout& layout,
+StatusOr<std::vector<RolloutStats>> RunPriorRollouts(model::SkillModel* model,
+                                                     const envs::MazeLayout& layout,
                                                      const envs::MazeEnvOptions& env_options,
                                                      const PriorRolloutOptions& options,
                                                      std::vector<envs::MazePanel>* panels) {
@@ -26,14 +30,16 @@ StatusOr<std::vector<RolloutStats>> RunPriorRollouts(model::SkillModel* model, c
   env_opts.episode_length = options.steps;
   auto shared_layout = std::make_shared<const envs::MazeLayout>(layout);
   SPIRL_ASSIGN_OR_RETURN(auto env, envs::MazeEnv::Create(shared_layout, env_opts));
-  SPIRL_ASSIGN_OR_RETURN(model::SkillExecutor executor, model::SkillExecutor::Create(model, env->observation_spec()));
+  SPIRL_ASSIGN_OR_RETURN(model::SkillExecutor executor,
+                         model::SkillExecutor::Create(model, env->observation_spec()));
   const double free_cells = static_cast<double>(layout.FreeCells().size());
   const int action_dim = env->action_spec().dim;
   envs::EpisodeRunner skills(env.get(), &executor), flat(env.get(), nullptr);
 
   std::vector<RolloutStats> all;
   nn::Rng root(options.seed);
-  for (RolloutPolicy policy : {RolloutPolicy::kPrior, RolloutPolicy::kRandomSkill, RolloutPolicy::kRandomAction}) {
+  for (RolloutPolicy policy :
+       {RolloutPolicy::kPrior, RolloutPolicy::kRandomSkill, RolloutPolicy::kRandomAction}) {
     RolloutStats stats;
     stats.policy = policy;
     envs::MazePanel panel{layout, {}, ""};
@@ -85,8 +91,9 @@ StatusOr<std::vector<RolloutStats>> RunPriorRollouts(model::SkillModel* model, c
     stats.episodes = options.episodes;
     stats.coverage = stats.cells_visited / free_cells;
     char title[160];
-    std::snprintf(title, sizeof(title), "%s: travel %.0f, reach %.1f, %.0f cells", RolloutPolicyName(policy),
-                  stats.path_length, stats.displacement, stats.cells_visited);
+    std::snprintf(title, sizeof(title), "%s: travel %.0f, reach %.1f, %.0f cells",
+                  RolloutPolicyName(policy), stats.path_length, stats.displacement,
+                  stats.cells_visited);
     panel.title = title;
     if (panels != nullptr) panels->push_back(std::move(panel));
     all.push_back(stats);

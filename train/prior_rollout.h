@@ -7,9 +7,9 @@
 #include <string>
 #include <vector>
 
+#include "common/model/skill_model.h"
 #include "envs/maze_env.h"
 #include "envs/maze_svg.h"
-#include "common/model/skill_model.h"
 
 namespace spirl::train {
 
@@ -35,7 +35,8 @@ struct RolloutStats {
 
 // Rolls out every policy on `layout` (random free start per episode) and returns their
 // statistics, adding the trajectories of each policy to `panels` (one panel per policy).
-StatusOr<std::vector<RolloutStats>> RunPriorRollouts(model::SkillModel* model, const envs::MazeLayout& layout,
+StatusOr<std::vector<RolloutStats>> RunPriorRollouts(model::SkillModel* model,
+                                                     const envs::MazeLayout& layout,
                                                      const envs::MazeEnvOptions& env_options,
                                                      const PriorRolloutOptions& options,
                                                      std::vector<envs::MazePanel>* panels);

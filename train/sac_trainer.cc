@@ -6,12 +6,12 @@
 #include <filesystem>
 #include <map>
 
-#include "envs/env_factory.h"
 #include "common/config/text_config.h"
 #include "common/config/train_config.h"
 #include "common/io/counters.h"
 #include "common/io/tensor_io.h"
 #include "common/metrics/metrics_csv.h"
+#include "envs/env_factory.h"
 
 namespace spirl::train {
 namespace {
@@ -48,10 +48,10 @@ constexpr char kReplaySizeCounter[] = "replay/size";
 constexpr char kLegacyCounterTensor[] = "trainer/counters";
 const std::vector<std::string>& LegacyCounterOrder() {
   static const std::vector<std::string> order = {
-      "trainer/env_steps",      "trainer/total_steps",     "trainer/transitions",
-      "trainer/updates",        "trainer/episodes",        "trainer/next_eval",
-      "trainer/eval_round",     "trainer/next_checkpoint", "replay/size",
-      "replay/inserted",        "trainer/window_updates",  "trainer/window_episodes",
+      "trainer/env_steps",       "trainer/total_steps",     "trainer/transitions",
+      "trainer/updates",         "trainer/episodes",        "trainer/next_eval",
+      "trainer/eval_round",      "trainer/next_checkpoint", "replay/size",
+      "replay/inserted",         "trainer/window_updates",  "trainer/window_episodes",
       "trainer/window_successes"};
   return order;
 }
@@ -71,8 +71,8 @@ StatusOr<std::unique_ptr<SacTrainer>> SacTrainer::Create(proto::TrainConfig conf
                            model::SkillExecutor::Create(t->models_.skill.model.get(), spec));
     t->executor_ = std::make_unique<model::SkillExecutor>(std::move(executor));
   }
-  SPIRL_ASSIGN_OR_RETURN(t->agent_,
-                         learner::CreateSacAgent(t->config_, t->models_, spec, t->env_->action_spec().dim));
+  SPIRL_ASSIGN_OR_RETURN(
+      t->agent_, learner::CreateSacAgent(t->config_, t->models_, spec, t->env_->action_spec().dim));
   t->replay_ = std::make_unique<replay::TransitionRing>(
       static_cast<int64_t>(t->config_.replay_capacity()), spec.dim, t->agent_->action_dim());
   std::error_code ec;
@@ -108,9 +108,8 @@ void SacTrainer::ResetTrainingEnv() {
 std::pair<int, bool> SacTrainer::CollectTransition() {
   nn::Rng rng = root_.Fork("act").Fork(static_cast<uint64_t>(transitions_));
   const std::vector<float> start(runner_->obs().begin(), runner_->obs().end());
-  const envs::Decision d = runner_->Step([&](std::span<const float> obs) {
-    return agent_->Act(obs, &rng, /*deterministic=*/false);
-  });
+  const envs::Decision d = runner_->Step(
+      [&](std::span<const float> obs) { return agent_->Act(obs, &rng, /*deterministic=*/false); });
   // Reaching the time limit ends the episode without bootstrapping (the reference's choice).
   replay_->Insert(start, std::span<const float>(d.action.data(), d.action.size()),
                   static_cast<float>(d.reward), runner_->obs(), d.done);
@@ -130,9 +129,8 @@ envs::EpisodeSummary SacTrainer::Evaluate(bool deterministic, uint64_t round) {
   for (int e = 0; e < static_cast<int>(config_.eval_episodes()); ++e) {
     const uint64_t seed = envs::EvaluationSeed(round, e, !deterministic);
     nn::Rng rng(seed);
-    episodes.push_back(eval_runner_->Run(seed, [&](std::span<const float> obs) {
-      return agent_->Act(obs, &rng, deterministic);
-    }));
+    episodes.push_back(eval_runner_->Run(
+        seed, [&](std::span<const float> obs) { return agent_->Act(obs, &rng, deterministic); }));
   }
   return envs::SummarizeEpisodes(episodes);
 }
@@ -265,7 +263,8 @@ Status SacTrainer::LoadCheckpoint() {
   }
   SPIRL_RETURN_IF_ERROR(io::UnpackTensors(set, tensors).WithContext(path));
   SPIRL_RETURN_IF_ERROR(io::UnpackCounters(set, counters).WithContext(path));
-  window_ = learner::SacMetrics{.critic_loss = window(0, 1), .q = window(0, 0), .divergence = window(0, 2)};
+  window_ = learner::SacMetrics{
+      .critic_loss = window(0, 1), .q = window(0, 0), .divergence = window(0, 2)};
   if (has_replay) {
     replay_->obs_storage().leftCols(replay_size) = obs;
     replay_->action_storage().leftCols(replay_size) = action;

@@ -30,11 +30,11 @@
 #include <optional>
 #include <string>
 
-#include "envs/env.h"
-#include "envs/episode_runner.h"
 #include "common/io/counters.h"
 #include "common/model/skill_executor.h"
 #include "common/model/skill_model_io.h"
+#include "envs/env.h"
+#include "envs/episode_runner.h"
 #include "learner/pretrain/flat_prior_trainer.h"
 #include "learner/sac/agent_factory.h"
 #include "learner/sac/sac_agent.h"

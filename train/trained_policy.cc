@@ -1,10 +1,10 @@
 #include "train/trained_policy.h"
 
-#include "envs/env_factory.h"
 #include "common/config/text_config.h"
 #include "common/config/train_config.h"
 #include "common/io/tensor_io.h"
 #include "common/nn/parameter_io.h"
+#include "envs/env_factory.h"
 
 namespace spirl::train {
 namespace {
@@ -51,8 +51,7 @@ envs::EpisodeResult TrainedPolicy::Play(uint64_t seed, bool stochastic,
                                         const envs::EpisodeObserver& observer) {
   nn::Rng rng(seed);
   return runner_->Run(
-      seed,
-      [&](std::span<const float> obs) { return models_.policy->Act(obs, &rng, !stochastic); },
+      seed, [&](std::span<const float> obs) { return models_.policy->Act(obs, &rng, !stochastic); },
       observer);
 }
 

@@ -14,11 +14,11 @@
 #include <string>
 #include <vector>
 
-#include "envs/env.h"
-#include "envs/episode_runner.h"
 #include "common/model/actor_models.h"
 #include "common/model/skill_executor.h"
 #include "common/status.h"
+#include "envs/env.h"
+#include "envs/episode_runner.h"
 #include "proto/sac.pb.h"
 
 namespace spirl::train {

@@ -15,18 +15,18 @@
 #include <memory>
 #include <string>
 
-#include "common/model/actor_models.h"
 #include "actor/service/batched_skill_rollout.h"
 #include "actor/service/parameter_client.h"
 #include "actor/service/replay_writer.h"
+#include "common/model/actor_models.h"
 #include "proto/service.pb.h"
 
 namespace spirl::actor {
 
 struct ActorDaemonOptions {
-  proto::ServiceConfig config;       // validated (config::LoadServiceConfig)
-  int index = 0;                     // actor index: client id "actor-<index>", seed stream
-  uint64_t max_env_steps = 0;        // stop after this many low-level steps (0 = until stopped)
+  proto::ServiceConfig config;  // validated (config::LoadServiceConfig)
+  int index = 0;                // actor index: client id "actor-<index>", seed stream
+  uint64_t max_env_steps = 0;   // stop after this many low-level steps (0 = until stopped)
   std::chrono::milliseconds log_every{10000};
   std::chrono::milliseconds reply_timeout{2000};  // ReplayWriter's
   zmq::context_t* context = nullptr;
@@ -39,7 +39,7 @@ struct ActorDaemonStats {
   uint64_t policy_version = 0;
   uint64_t snapshots_loaded = 0;
   uint64_t snapshots_rejected = 0;
-  double backpressure_s = 0;         // time spent not stepping because the queue was full
+  double backpressure_s = 0;  // time spent not stepping because the queue was full
 };
 
 class ActorDaemon {

@@ -2,9 +2,9 @@
 
 #include <algorithm>
 
+#include "common/model/skill_decoder.h"
 #include "envs/env_factory.h"
 #include "envs/seeding.h"
-#include "common/model/skill_decoder.h"
 
 namespace spirl::actor {
 namespace {
@@ -15,26 +15,30 @@ std::vector<std::string> Names(const google::protobuf::RepeatedPtrField<std::str
 
 }  // namespace
 
-uint64_t BatchedSkillRollout::EpisodeSeed(uint64_t seed, uint64_t stream, int env, uint64_t episode) {
-  return envs::DeriveSeed(envs::DeriveSeed(envs::DeriveSeed(seed, stream), static_cast<uint64_t>(env)), episode);
+uint64_t BatchedSkillRollout::EpisodeSeed(uint64_t seed, uint64_t stream, int env,
+                                          uint64_t episode) {
+  return envs::DeriveSeed(
+      envs::DeriveSeed(envs::DeriveSeed(seed, stream), static_cast<uint64_t>(env)), episode);
 }
 
-StatusOr<std::unique_ptr<envs::EnvBatch>> BatchedSkillRollout::MakeEnvs(const proto::TrainConfig& train, int n) {
+StatusOr<std::unique_ptr<envs::EnvBatch>> BatchedSkillRollout::MakeEnvs(
+    const proto::TrainConfig& train, int n) {
   if (n < 1) return InvalidArgumentError("an actor needs at least one environment");
   return envs::MakeEnvBatch(train, n, /*auto_reset=*/false);
 }
 
-StatusOr<std::unique_ptr<envs::EnvBatch>> BatchedSkillRollout::MakeEnvs(const proto::MazeEnvConfig& config, int n) {
+StatusOr<std::unique_ptr<envs::EnvBatch>> BatchedSkillRollout::MakeEnvs(
+    const proto::MazeEnvConfig& config, int n) {
   proto::TrainConfig train;
   *train.mutable_env() = config;
   return MakeEnvs(train, n);
 }
 
-StatusOr<std::unique_ptr<BatchedSkillRollout>> BatchedSkillRollout::Create(std::unique_ptr<envs::EnvBatch> envs,
-                                                                           model::PolicyNet* policy,
-                                                                           model::SkillModel* skill,
-                                                                           RolloutOptions options) {
-  SPIRL_CHECK(envs != nullptr && policy != nullptr, "BatchedSkillRollout needs environments and a policy");
+StatusOr<std::unique_ptr<BatchedSkillRollout>> BatchedSkillRollout::Create(
+    std::unique_ptr<envs::EnvBatch> envs, model::PolicyNet* policy, model::SkillModel* skill,
+    RolloutOptions options) {
+  SPIRL_CHECK(envs != nullptr && policy != nullptr,
+              "BatchedSkillRollout needs environments and a policy");
   auto r = std::unique_ptr<BatchedSkillRollout>(new BatchedSkillRollout());
   r->policy_ = policy;
   r->skill_ = skill;
@@ -50,19 +54,21 @@ StatusOr<std::unique_ptr<BatchedSkillRollout>> BatchedSkillRollout::Create(std::
     r->closed_loop_ = skill->decoder().closed_loop();
     if (static_cast<int>(c.latent_dim()) != r->action_dim_) {
       return InvalidArgumentError("the policy acts in " + std::to_string(r->action_dim_) +
-                                  " dims, the skill model's latent has " + std::to_string(c.latent_dim()));
+                                  " dims, the skill model's latent has " +
+                                  std::to_string(c.latent_dim()));
     }
     if (skill->decoder().action_dim() != r->env_action_dim_) {
-      return InvalidArgumentError("the skill decoder outputs " + std::to_string(skill->decoder().action_dim()) +
-                                  " action dims, the environment takes " + std::to_string(r->env_action_dim_));
+      return InvalidArgumentError(
+          "the skill decoder outputs " + std::to_string(skill->decoder().action_dim()) +
+          " action dims, the environment takes " + std::to_string(r->env_action_dim_));
     }
     if (r->closed_loop_) {
-      SPIRL_ASSIGN_OR_RETURN(r->decoder_select_,
-                             ObsSelector::Create(envs->observation_spec(), Names(c.decoder_obs_parts())));
+      SPIRL_ASSIGN_OR_RETURN(r->decoder_select_, ObsSelector::Create(envs->observation_spec(),
+                                                                     Names(c.decoder_obs_parts())));
       if (r->decoder_select_.dim() != skill->decoder().state_dim()) {
-        return InvalidArgumentError("the environment's decoder input has " + std::to_string(r->decoder_select_.dim()) +
-                                    " dims, the skill decoder expects " +
-                                    std::to_string(skill->decoder().state_dim()));
+        return InvalidArgumentError(
+            "the environment's decoder input has " + std::to_string(r->decoder_select_.dim()) +
+            " dims, the skill decoder expects " + std::to_string(skill->decoder().state_dim()));
       }
       r->decoder_in_.resize(r->decoder_select_.dim(), n);
     } else {
@@ -70,7 +76,8 @@ StatusOr<std::unique_ptr<BatchedSkillRollout>> BatchedSkillRollout::Create(std::
     }
   } else if (r->action_dim_ != r->env_action_dim_) {
     return InvalidArgumentError("a flat policy acts in " + std::to_string(r->action_dim_) +
-                                " dims, the environment takes " + std::to_string(r->env_action_dim_));
+                                " dims, the environment takes " +
+                                std::to_string(r->env_action_dim_));
   }
   r->envs_ = std::move(envs);
   r->start_.resize(r->obs_dim_, n);
@@ -107,7 +114,8 @@ void BatchedSkillRollout::ChooseActions() {
   for (int t = 0; t < horizon_; ++t) {
     const nn::Matrix& a = plan[t].value();
     for (int c = 0; c < k; ++c) {
-      plan_.block(static_cast<Eigen::Index>(t) * env_action_dim_, needs_[c], env_action_dim_, 1) = a.col(c);
+      plan_.block(static_cast<Eigen::Index>(t) * env_action_dim_, needs_[c], env_action_dim_, 1) =
+          a.col(c);
     }
   }
 }
@@ -120,13 +128,15 @@ void BatchedSkillRollout::FillLowLevelActions() {
   }
   if (!closed_loop_) {
     for (int i = 0; i < n; ++i) {
-      low_level_.col(i) = plan_.block(static_cast<Eigen::Index>(t_[i]) * env_action_dim_, i, env_action_dim_, 1);
+      low_level_.col(i) =
+          plan_.block(static_cast<Eigen::Index>(t_[i]) * env_action_dim_, i, env_action_dim_, 1);
     }
     return;
   }
   for (int i = 0; i < n; ++i) {
-    decoder_select_.Apply(envs_->observation(i),
-                          std::span<float>(decoder_in_.col(i).data(), static_cast<size_t>(decoder_in_.rows())));
+    decoder_select_.Apply(
+        envs_->observation(i),
+        std::span<float>(decoder_in_.col(i).data(), static_cast<size_t>(decoder_in_.rows())));
   }
   nn::Tape tape;
   auto& decoder = static_cast<model::ClosedLoopDecoder&>(skill_->decoder());
@@ -146,8 +156,8 @@ void BatchedSkillRollout::Step(uint64_t policy_version, TransitionBlock* out) {
     if (!result.done && t_[i] < horizon_) continue;
     out->Append(std::span<const float>(start_.col(i).data(), static_cast<size_t>(obs_dim_)),
                 std::span<const float>(z_.col(i).data(), static_cast<size_t>(action_dim_)),
-                static_cast<float>(reward_[i]), envs_->observation(i), result.done, static_cast<uint32_t>(t_[i]),
-                policy_version, i);
+                static_cast<float>(reward_[i]), envs_->observation(i), result.done,
+                static_cast<uint32_t>(t_[i]), policy_version, i);
     ++transitions_;
     t_[i] = 0;
     if (result.done) {

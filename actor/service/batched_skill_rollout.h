@@ -20,20 +20,20 @@
 #include <memory>
 #include <vector>
 
-#include "envs/env_batch.h"
 #include "actor/service/transition_block.h"
 #include "common/model/policy_net.h"
 #include "common/model/skill_model.h"
 #include "common/obs/obs_spec.h"
 #include "common/status.h"
+#include "envs/env_batch.h"
 #include "proto/maze.pb.h"
 #include "proto/sac.pb.h"
 
 namespace spirl::actor {
 
 struct RolloutOptions {
-  uint64_t seed = 0;       // the run seed
-  uint64_t stream = 0;     // this actor's index (distinct actors, distinct streams)
+  uint64_t seed = 0;           // the run seed
+  uint64_t stream = 0;         // this actor's index (distinct actors, distinct streams)
   bool deterministic = false;  // act with the policy mean (evaluation); training samples
 };
 
@@ -44,13 +44,15 @@ class BatchedSkillRollout {
   // skill latent (or the env action for flat methods) or the decoder's inputs do not match
   // the observation spec.
   static StatusOr<std::unique_ptr<BatchedSkillRollout>> Create(std::unique_ptr<envs::EnvBatch> envs,
-                                                               model::PolicyNet* policy, model::SkillModel* skill,
+                                                               model::PolicyNet* policy,
+                                                               model::SkillModel* skill,
                                                                RolloutOptions options);
   // `train`'s task (either domain, actor::MakeEnvBatch), n copies sharing one compiled
   // model, without auto-reset.
   static StatusOr<std::unique_ptr<envs::EnvBatch>> MakeEnvs(const proto::TrainConfig& train, int n);
   // The maze task `config`, the same way.
-  static StatusOr<std::unique_ptr<envs::EnvBatch>> MakeEnvs(const proto::MazeEnvConfig& config, int n);
+  static StatusOr<std::unique_ptr<envs::EnvBatch>> MakeEnvs(const proto::MazeEnvConfig& config,
+                                                            int n);
 
   static uint64_t EpisodeSeed(uint64_t seed, uint64_t stream, int env, uint64_t episode);
 

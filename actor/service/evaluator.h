@@ -21,12 +21,12 @@
 #include <optional>
 #include <string>
 
-#include "envs/env.h"
-#include "envs/episode_runner.h"
-#include "common/model/actor_models.h"
 #include "actor/service/parameter_client.h"
 #include "common/metrics/metrics_csv.h"
+#include "common/model/actor_models.h"
 #include "common/model/skill_executor.h"
+#include "envs/env.h"
+#include "envs/episode_runner.h"
 #include "proto/service.pb.h"
 
 namespace spirl::actor {
@@ -66,7 +66,9 @@ class Evaluator {
  private:
   explicit Evaluator(EvaluatorOptions options) : options_(std::move(options)) {}
   Status WriteSummary(const EvalRow& row);
-  std::string RunPath(const char* file) const { return options_.config.train().run().run_dir() + "/" + file; }
+  std::string RunPath(const char* file) const {
+    return options_.config.train().run().run_dir() + "/" + file;
+  }
 
   EvaluatorOptions options_;
   model::ActorModels models_;

@@ -23,11 +23,12 @@
 namespace spirl::actor {
 
 struct ParameterClientOptions {
-  std::string params;     // the learner's PUB endpoint
-  std::string snapshot;   // the learner's snapshot ROUTER endpoint
+  std::string params;                               // the learner's PUB endpoint
+  std::string snapshot;                             // the learner's snapshot ROUTER endpoint
   std::chrono::milliseconds request_timeout{2000};  // re-ask when a request stays unanswered
-  zmq::context_t* context = nullptr;                 // nullptr = net::DefaultContext()
-  net::SocketOptions curve;  // CURVE keys (net::ApplyClientSecurity / ApplyServerSecurity); none by default
+  zmq::context_t* context = nullptr;                // nullptr = net::DefaultContext()
+  net::SocketOptions
+      curve;  // CURVE keys (net::ApplyClientSecurity / ApplyServerSecurity); none by default
 };
 
 class ParameterClient {

@@ -11,8 +11,10 @@ namespace spirl::actor {
 
 StatusOr<std::unique_ptr<ReplayWriter>> ReplayWriter::Create(ReplayWriterOptions options) {
   if (options.client_id.empty()) return InvalidArgumentError("ReplayWriter needs a client id");
-  if (options.endpoint.empty()) return InvalidArgumentError("ReplayWriter needs the replay endpoint");
-  if (options.max_pending_batches == 0) return InvalidArgumentError("max_pending_batches must be >= 1");
+  if (options.endpoint.empty())
+    return InvalidArgumentError("ReplayWriter needs the replay endpoint");
+  if (options.max_pending_batches == 0)
+    return InvalidArgumentError("max_pending_batches must be >= 1");
   auto writer = std::unique_ptr<ReplayWriter>(new ReplayWriter(std::move(options)));
   writer->current_timeout_ = writer->options_.reply_timeout;
   SPIRL_RETURN_IF_ERROR(writer->OpenSocket());
@@ -36,8 +38,11 @@ Status ReplayWriter::StartHandshake(bool new_socket) {
   state_ = State::kHandshaking;
   sent_through_ = stats_.acked_sequence;  // nothing is in flight on the new handshake
   waiting_since_ = Clock::now();
-  Status s = socket_->Send(net::MakeHello(options_.role, options_.client_id, options_.env, options_.config_fingerprint));
-  if (!s.ok()) spdlog::warn("{}: cannot send hello to {}: {}", options_.client_id, options_.endpoint, s.ToString());
+  Status s = socket_->Send(
+      net::MakeHello(options_.role, options_.client_id, options_.env, options_.config_fingerprint));
+  if (!s.ok())
+    spdlog::warn("{}: cannot send hello to {}: {}", options_.client_id, options_.endpoint,
+                 s.ToString());
   return OkStatus();
 }
 
@@ -47,7 +52,8 @@ Status ReplayWriter::Connect(std::chrono::milliseconds timeout) {
   if (state_ == State::kIdle) SPIRL_RETURN_IF_ERROR(StartHandshake(/*new_socket=*/false));
   const auto deadline = Clock::now() + timeout;
   while (state_ == State::kHandshaking) {
-    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
+    const auto left =
+        std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
     if (left.count() <= 0) break;
     SPIRL_RETURN_IF_ERROR(Pump(left));
   }
@@ -58,9 +64,11 @@ Status ReplayWriter::Connect(std::chrono::milliseconds timeout) {
 
 Status ReplayWriter::Enqueue(proto::InsertBatch batch) {
   if (state_ == State::kRefused || state_ == State::kFailed) return fatal_;
-  if (!ever_accepted_) return FailedPreconditionError("ReplayWriter::Enqueue before the first accepted handshake");
+  if (!ever_accepted_)
+    return FailedPreconditionError("ReplayWriter::Enqueue before the first accepted handshake");
   if (!CanEnqueue()) {
-    return ResourceExhaustedError("pending queue full (" + std::to_string(options_.max_pending_batches) + " batches)");
+    return ResourceExhaustedError("pending queue full (" +
+                                  std::to_string(options_.max_pending_batches) + " batches)");
   }
   Held held;
   proto::InsertBatch* insert = held.message.mutable_insert();
@@ -101,15 +109,15 @@ void ReplayWriter::HandleHelloReply(const proto::HelloReply& reply) {
   if (state_ != State::kHandshaking) return;  // a late duplicate
   if (!reply.accepted()) {
     state_ = State::kRefused;
-    fatal_ = FailedPreconditionError("the replay at " + options_.endpoint + " refused " + options_.client_id + ": " +
-                                     reply.reason());
+    fatal_ = FailedPreconditionError("the replay at " + options_.endpoint + " refused " +
+                                     options_.client_id + ": " + reply.reason());
     spdlog::error("{}", fatal_.message());
     return;
   }
   const uint64_t last = reply.last_sequence();
   if (!stats_.server_instance.empty() && reply.server_instance() != stats_.server_instance) {
-    spdlog::warn("{}: the replay restarted (instance {} -> {}); it holds through sequence {}", options_.client_id,
-                 stats_.server_instance, reply.server_instance(), last);
+    spdlog::warn("{}: the replay restarted (instance {} -> {}); it holds through sequence {}",
+                 options_.client_id, stats_.server_instance, reply.server_instance(), last);
   }
   stats_.server_instance = reply.server_instance();
   stats_.credits = std::max<uint32_t>(1, reply.credits());
@@ -121,8 +129,8 @@ void ReplayWriter::HandleHelloReply(const proto::HelloReply& reply) {
     sent_through_ = last;
     state_ = State::kReady;
     waiting_since_.reset();
-    spdlog::info("{}: connected to the replay at {} (instance {}), sequences continue at {}", options_.client_id,
-                 options_.endpoint, stats_.server_instance, next_sequence_);
+    spdlog::info("{}: connected to the replay at {} (instance {}), sequences continue at {}",
+                 options_.client_id, options_.endpoint, stats_.server_instance, next_sequence_);
     return;
   }
   // Everything held, oldest first: what the server has (<= last) stays acknowledged, the
@@ -146,8 +154,10 @@ void ReplayWriter::HandleHelloReply(const proto::HelloReply& reply) {
     const uint64_t lost = first_unsent_old - (last + 1);
     stats_.lost_batches += lost;
     stats_.lost_transitions += lost * options_.nominal_batch_transitions;
-    spdlog::warn("{}: the replay lost {} acknowledged batches (about {} transitions) older than the resend window",
-                 options_.client_id, lost, lost * options_.nominal_batch_transitions);
+    spdlog::warn(
+        "{}: the replay lost {} acknowledged batches (about {} transitions) older than the resend "
+        "window",
+        options_.client_id, lost, lost * options_.nominal_batch_transitions);
   }
   uint64_t sequence = last;
   for (Held& h : pending_) h.message.mutable_insert()->set_sequence(++sequence);
@@ -160,16 +170,16 @@ void ReplayWriter::HandleHelloReply(const proto::HelloReply& reply) {
   SendWithinCredits();
   stats_.resent_batches += std::min<uint64_t>(stats_.sent_batches - before, pending_.size());
   if (!pending_.empty()) {
-    spdlog::info("{}: re-handshake accepted (replay holds through {}), resending {} batches", options_.client_id, last,
-                 pending_.size());
+    spdlog::info("{}: re-handshake accepted (replay holds through {}), resending {} batches",
+                 options_.client_id, last, pending_.size());
   }
 }
 
 void ReplayWriter::HandleAck(const proto::InsertAck& ack) {
   if (state_ != State::kReady) return;  // answers to the previous connection's sends
   if (ack.sequence() > sent_through_) {
-    spdlog::warn("{}: ack for sequence {} beyond what was sent ({}); ignored", options_.client_id, ack.sequence(),
-                 sent_through_);
+    spdlog::warn("{}: ack for sequence {} beyond what was sent ({}); ignored", options_.client_id,
+                 ack.sequence(), sent_through_);
     return;
   }
   if (ack.credits() > 0) stats_.credits = ack.credits();
@@ -180,7 +190,8 @@ void ReplayWriter::HandleReply(const net::Received& received) {
   current_timeout_ = options_.reply_timeout;
   probe_sent_ = false;
   if (!received.status.ok()) {
-    spdlog::warn("{}: unreadable reply from the replay: {}", options_.client_id, received.status.ToString());
+    spdlog::warn("{}: unreadable reply from the replay: {}", options_.client_id,
+                 received.status.ToString());
     return;
   }
   const proto::Message& m = received.message;
@@ -194,8 +205,8 @@ void ReplayWriter::HandleReply(const net::Received& received) {
     case proto::Message::kStats:
       // The answer to a probe: alive (acks are only slow) unless it is another instance.
       if (state_ == State::kReady && m.stats().server_instance() != stats_.server_instance) {
-        spdlog::warn("{}: the replay restarted (instance {} -> {}); redoing the handshake", options_.client_id,
-                     stats_.server_instance, m.stats().server_instance());
+        spdlog::warn("{}: the replay restarted (instance {} -> {}); redoing the handshake",
+                     options_.client_id, stats_.server_instance, m.stats().server_instance());
         ++stats_.reconnects;
         (void)StartHandshake(/*new_socket=*/false);
       } else {
@@ -207,7 +218,8 @@ void ReplayWriter::HandleReply(const net::Received& received) {
       const std::string& reason = m.error().reason();
       const std::string& code = m.error().code();
       if (code == "no_hello" || code == "sequence_gap" || net::IsTransientErrorCode(code) ||
-          reason.find("hello first") != std::string::npos || reason.find("expected sequence") != std::string::npos) {
+          reason.find("hello first") != std::string::npos ||
+          reason.find("expected sequence") != std::string::npos) {
         // Not stored (refused for load, or out of step): the handshake's last_sequence says
         // where to resend from.
         spdlog::warn("{}: replay says \"{}\"{}; redoing the handshake", options_.client_id, reason,
@@ -216,13 +228,15 @@ void ReplayWriter::HandleReply(const net::Received& received) {
         (void)StartHandshake(/*new_socket=*/false);
       } else {
         state_ = State::kFailed;
-        fatal_ = InternalError("the replay rejected a batch from " + options_.client_id + ": " + reason);
+        fatal_ =
+            InternalError("the replay rejected a batch from " + options_.client_id + ": " + reason);
         spdlog::error("{}", fatal_.message());
       }
       break;
     }
     default:
-      spdlog::warn("{}: unexpected {} from the replay; ignored", options_.client_id, net::BodyName(m));
+      spdlog::warn("{}: unexpected {} from the replay; ignored", options_.client_id,
+                   net::BodyName(m));
   }
   if (state_ == State::kReady) {
     if (in_flight() == 0) {
@@ -247,8 +261,8 @@ void ReplayWriter::CheckTimeout() {
       return;
     }
   }
-  spdlog::warn("{}: no reply from the replay at {} for {} ms; reconnecting", options_.client_id, options_.endpoint,
-               current_timeout_.count());
+  spdlog::warn("{}: no reply from the replay at {} for {} ms; reconnecting", options_.client_id,
+               options_.endpoint, current_timeout_.count());
   probe_sent_ = false;
   ++stats_.reconnects;
   current_timeout_ = std::min(2 * current_timeout_, options_.max_reply_timeout);
@@ -262,8 +276,8 @@ Status ReplayWriter::Pump(std::chrono::milliseconds timeout) {
   SendWithinCredits();
   std::chrono::milliseconds wait{0};
   if (waiting_since_) {
-    const auto until_timeout =
-        std::chrono::duration_cast<std::chrono::milliseconds>(*waiting_since_ + current_timeout_ - Clock::now());
+    const auto until_timeout = std::chrono::duration_cast<std::chrono::milliseconds>(
+        *waiting_since_ + current_timeout_ - Clock::now());
     wait = std::clamp(until_timeout, std::chrono::milliseconds(0), timeout);
   }
   try {
@@ -283,9 +297,11 @@ Status ReplayWriter::Pump(std::chrono::milliseconds timeout) {
 Status ReplayWriter::Flush(std::chrono::milliseconds timeout) {
   const auto deadline = Clock::now() + timeout;
   while (!pending_.empty()) {
-    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
+    const auto left =
+        std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
     if (left.count() <= 0) {
-      return UnavailableError(std::to_string(pending_.size()) + " batches still unacknowledged by the replay");
+      return UnavailableError(std::to_string(pending_.size()) +
+                              " batches still unacknowledged by the replay");
     }
     SPIRL_RETURN_IF_ERROR(Pump(std::min(left, std::chrono::milliseconds(50))));
   }

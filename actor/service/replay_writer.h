@@ -9,11 +9,11 @@
 // are only slow (the replay's rate limiter holds them) and it keeps waiting; a new
 // server_instance, no answer within another timeout (the timeout then doubles up to
 // max_reply_timeout, and the writer reconnects with a fresh socket), or an Error ("hello
-// first" after a server restart, "expected sequence N") makes it redo the handshake; it then resends every batch it holds after the new
-// last_sequence, renumbered consecutively from last_sequence + 1 so the server sees no gap,
-// and counts what a restarted server lost that the resend window no longer held.
-// Threading: not thread-safe; one thread (the actor loop) calls every method. Nothing runs
-// in the background: the socket is only served inside Connect, Pump and Flush.
+// first" after a server restart, "expected sequence N") makes it redo the handshake; it then
+// resends every batch it holds after the new last_sequence, renumbered consecutively from
+// last_sequence + 1 so the server sees no gap, and counts what a restarted server lost that the
+// resend window no longer held. Threading: not thread-safe; one thread (the actor loop) calls every
+// method. Nothing runs in the background: the socket is only served inside Connect, Pump and Flush.
 
 #include <algorithm>
 #include <chrono>
@@ -30,33 +30,34 @@
 namespace spirl::actor {
 
 struct ReplayWriterOptions {
-  std::string endpoint;                  // the replay's ROUTER
-  std::string client_id;                 // "actor-0"; also the DEALER routing id
+  std::string endpoint;   // the replay's ROUTER
+  std::string client_id;  // "actor-0"; also the DEALER routing id
   proto::Role role = proto::ACTOR;
   proto::EnvSpec env;
-  std::string config_fingerprint;        // config::ConfigFingerprint
-  uint32_t max_pending_batches = 256;    // unacknowledged batches held (enqueued + in flight)
-  uint32_t resend_window = 1024;         // acknowledged batches kept for a restarted replay
+  std::string config_fingerprint;           // config::ConfigFingerprint
+  uint32_t max_pending_batches = 256;       // unacknowledged batches held (enqueued + in flight)
+  uint32_t resend_window = 1024;            // acknowledged batches kept for a restarted replay
   uint32_t nominal_batch_transitions = 32;  // to estimate losses of batches no longer held
   // No reply for this long while waiting for one -> reconnect; doubles on every consecutive
   // timeout up to max_reply_timeout, back to reply_timeout after any reply.
   std::chrono::milliseconds reply_timeout{2000};
   std::chrono::milliseconds max_reply_timeout{16000};
-  zmq::context_t* context = nullptr;     // nullptr = net::DefaultContext()
-  net::SocketOptions curve;  // CURVE keys (net::ApplyClientSecurity / ApplyServerSecurity); none by default
+  zmq::context_t* context = nullptr;  // nullptr = net::DefaultContext()
+  net::SocketOptions
+      curve;  // CURVE keys (net::ApplyClientSecurity / ApplyServerSecurity); none by default
 };
 
 // Counters for logs and tests.
 struct ReplayWriterStats {
   uint64_t enqueued_batches = 0;
-  uint64_t sent_batches = 0;             // including resends
+  uint64_t sent_batches = 0;  // including resends
   uint64_t resent_batches = 0;
-  uint64_t acked_sequence = 0;           // cumulative ack (server's view after a handshake)
-  uint64_t handshakes = 0;               // accepted ones
-  uint64_t reconnects = 0;               // timeouts, errors and server restarts
-  uint64_t slow_ack_probes = 0;          // timeouts answered by a live replay (rate-limited acks)
-  uint64_t lost_batches = 0;             // acknowledged, then lost by a restarted replay
-  uint64_t lost_transitions = 0;         // ... their transitions (lost_batches x nominal size)
+  uint64_t acked_sequence = 0;    // cumulative ack (server's view after a handshake)
+  uint64_t handshakes = 0;        // accepted ones
+  uint64_t reconnects = 0;        // timeouts, errors and server restarts
+  uint64_t slow_ack_probes = 0;   // timeouts answered by a live replay (rate-limited acks)
+  uint64_t lost_batches = 0;      // acknowledged, then lost by a restarted replay
+  uint64_t lost_transitions = 0;  // ... their transitions (lost_batches x nominal size)
   uint32_t credits = 0;
   std::string server_instance;
 };
@@ -128,11 +129,11 @@ class ReplayWriter {
   State state_ = State::kIdle;
   Status fatal_;
   bool ever_accepted_ = false;
-  bool probe_sent_ = false;            // a StatsRequest asks whether a silent replay is alive
+  bool probe_sent_ = false;  // a StatsRequest asks whether a silent replay is alive
   uint64_t next_sequence_ = 0;
-  uint64_t sent_through_ = 0;          // highest sequence sent on this connection
-  std::deque<Held> pending_;           // unacknowledged, ascending consecutive sequences
-  std::deque<Held> acked_;             // acknowledged, newest resend_window of them
+  uint64_t sent_through_ = 0;  // highest sequence sent on this connection
+  std::deque<Held> pending_;   // unacknowledged, ascending consecutive sequences
+  std::deque<Held> acked_;     // acknowledged, newest resend_window of them
   std::optional<Clock::time_point> waiting_since_;  // a reply is owed since then
   std::chrono::milliseconds current_timeout_{0};
   ReplayWriterStats stats_;

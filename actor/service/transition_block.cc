@@ -25,10 +25,11 @@ void TransitionBlock::Clear() {
   env.clear();
 }
 
-void TransitionBlock::Append(std::span<const float> start, std::span<const float> executed, float sum_reward,
-                             std::span<const float> next, bool is_done, uint32_t steps, uint64_t version,
-                             int env_index) {
-  SPIRL_CHECK(static_cast<int>(start.size()) == obs_dim && static_cast<int>(next.size()) == obs_dim &&
+void TransitionBlock::Append(std::span<const float> start, std::span<const float> executed,
+                             float sum_reward, std::span<const float> next, bool is_done,
+                             uint32_t steps, uint64_t version, int env_index) {
+  SPIRL_CHECK(static_cast<int>(start.size()) == obs_dim &&
+                  static_cast<int>(next.size()) == obs_dim &&
                   static_cast<int>(executed.size()) == action_dim,
               "TransitionBlock::Append: wrong observation or action size");
   obs.insert(obs.end(), start.begin(), start.end());

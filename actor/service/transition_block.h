@@ -25,7 +25,8 @@ struct TransitionBlock {
   int size() const { return static_cast<int>(reward.size()); }
   void Clear();
   void Append(std::span<const float> start, std::span<const float> executed, float sum_reward,
-              std::span<const float> next, bool is_done, uint32_t steps, uint64_t version, int env_index);
+              std::span<const float> next, bool is_done, uint32_t steps, uint64_t version,
+              int env_index);
   // The first n (<= size()) transitions as an InsertBatch (client_id and sequence unset);
   // they are removed from the block.
   proto::InsertBatch TakeBatch(int n);

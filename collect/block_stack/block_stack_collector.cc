@@ -51,7 +51,8 @@ void WorkerLoop(const BlockStackCollectOptions& options, CollectState& state) {
     int64_t index;
     {
       MutexLock lock(&state.mutex);
-      while (!(state.stop || state.next_claim < state.next_drain + state.window)) lock.Wait(&state.changed);
+      while (!(state.stop || state.next_claim < state.next_drain + state.window))
+        lock.Wait(&state.changed);
       if (state.stop) return;
       index = state.next_claim++;
     }

@@ -9,10 +9,10 @@
 #include <functional>
 
 #include "collect/block_stack/pick_place_policy.h"
-#include "envs/block_stack/block_stack_env.h"
 #include "common/dataset/dataset_header.h"
 #include "common/dataset/episode.h"
 #include "common/status.h"
+#include "envs/block_stack/block_stack_env.h"
 
 namespace spirl::collect {
 

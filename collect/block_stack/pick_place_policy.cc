@@ -34,7 +34,8 @@ std::vector<TowerPlan> PickPlacePolicy::RandomPlan(int num_blocks, int min_heigh
                                                    std::mt19937_64& rng) {
   std::vector<int> order(num_blocks);
   for (int i = 0; i < num_blocks; ++i) order[i] = i;
-  for (int i = num_blocks - 1; i > 0; --i) std::swap(order[i], order[envs::UniformIndex(rng, i + 1)]);
+  for (int i = num_blocks - 1; i > 0; --i)
+    std::swap(order[i], order[envs::UniformIndex(rng, i + 1)]);
   std::vector<TowerPlan> plan;
   size_t next = 0;
   while (order.size() - next >= 2) {
@@ -74,8 +75,8 @@ void PickPlacePolicy::FinishPlacement(const envs::BlockStackEnv& env, bool ok) {
     // The tower counts as built when every block still rests on the one below.
     bool standing = true;
     for (size_t k = 1; k < blocks.size(); ++k) {
-      standing =
-          standing && envs::RestsOn(env.block(blocks[k]), env.block(blocks[k - 1]), env.tolerances());
+      standing = standing &&
+                 envs::RestsOn(env.block(blocks[k]), env.block(blocks[k - 1]), env.tolerances());
     }
     ++(standing ? built_ : failed_);
   } else {

@@ -33,13 +33,15 @@ struct CollectState {
   int64_t next_claim SPIRL_GUARDED_BY(mutex) = 0;
   int64_t next_drain SPIRL_GUARDED_BY(mutex) = 0;
   int64_t window = 0;
-  int64_t limit SPIRL_GUARDED_BY(mutex) = 0;  // chunks that may be claimed: enough for the episodes still missing
+  int64_t limit SPIRL_GUARDED_BY(mutex) =
+      0;  // chunks that may be claimed: enough for the episodes still missing
   int64_t chunk_episodes = 1;
   bool stop SPIRL_GUARDED_BY(mutex) = false;
   std::map<int64_t, Chunk> done SPIRL_GUARDED_BY(mutex);
 };
 
-Chunk RunChunk(const KitchenCollectOptions& options, int64_t chunk, int64_t size, envs::KitchenEnv& env) {
+Chunk RunChunk(const KitchenCollectOptions& options, int64_t chunk, int64_t size,
+               envs::KitchenEnv& env) {
   std::vector<KitchenEpisodeResult> results;
   results.reserve(size);
   for (int64_t k = 0; k < size; ++k)
@@ -53,7 +55,9 @@ void WorkerLoop(const KitchenCollectOptions& options, CollectState& state) {
     int64_t index;
     {
       MutexLock lock(&state.mutex);
-      while (!(state.stop || (state.next_claim < state.next_drain + state.window && state.next_claim < state.limit))) lock.Wait(&state.changed);
+      while (!(state.stop || (state.next_claim < state.next_drain + state.window &&
+                              state.next_claim < state.limit)))
+        lock.Wait(&state.changed);
       if (state.stop) return;
       index = state.next_claim++;
     }

@@ -11,10 +11,10 @@
 #include <functional>
 
 #include "collect/kitchen/kitchen_policy.h"
-#include "envs/kitchen/kitchen_env.h"
 #include "common/dataset/dataset_header.h"
 #include "common/dataset/episode.h"
 #include "common/status.h"
+#include "envs/kitchen/kitchen_env.h"
 
 namespace spirl::collect {
 

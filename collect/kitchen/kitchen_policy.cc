@@ -65,7 +65,8 @@ std::vector<Subtask> KitchenScriptedPolicy::RandomPlan(int min_size, int max_siz
   max_size = std::clamp(max_size, min_size, kNumSubtasks);
   while (true) {
     std::vector<Subtask> order(kAllSubtasks.begin(), kAllSubtasks.end());
-    for (int i = kNumSubtasks - 1; i > 0; --i) std::swap(order[i], order[envs::UniformIndex(rng, i + 1)]);
+    for (int i = kNumSubtasks - 1; i > 0; --i)
+      std::swap(order[i], order[envs::UniformIndex(rng, i + 1)]);
     order.resize(min_size + envs::UniformIndex(rng, max_size - min_size + 1));
     // Every size has plans with runs of 1 (the reverse order), so the redraws end; with
     // max_target_run 2, 5 of the 48 plans of 3..4 subtasks are redrawn.
@@ -152,10 +153,8 @@ void KitchenScriptedPolicy::Act(const envs::KitchenEnv& env, std::mt19937_64& rn
       static_cast<float>(std::clamp(t.grip + options_.action_noise * Gaussian(rng), -1.0, 1.0));
 }
 
-std::optional<KitchenScriptedPolicy::Target> KitchenScriptedPolicy::Approach(const envs::KitchenEnv& env,
-                                                                             double ax, double ay,
-                                                                             double az, double grip,
-                                                                             Phase next) {
+std::optional<KitchenScriptedPolicy::Target> KitchenScriptedPolicy::Approach(
+    const envs::KitchenEnv& env, double ax, double ay, double az, double grip, Phase next) {
   const double px = env.ee(0), py = env.ee(1), pz = env.ee(2);
   const double reach = ReachTolerance(env);
   switch (phase_) {
@@ -183,7 +182,8 @@ std::optional<KitchenScriptedPolicy::Target> KitchenScriptedPolicy::Approach(con
   }
 }
 
-std::optional<KitchenScriptedPolicy::Target> KitchenScriptedPolicy::Release(const envs::KitchenEnv& env) {
+std::optional<KitchenScriptedPolicy::Target> KitchenScriptedPolicy::Release(
+    const envs::KitchenEnv& env) {
   if (phase_ == Phase::kOpen) {
     if (phase_steps_ >= options_.open_steps) Enter(Phase::kRetreat);
     return Target{hold_x_, hold_y_, hold_z_, -1.0, 1.0};

@@ -46,13 +46,15 @@ struct KitchenSubtaskCounts {
 // Drives one KitchenEnv through a plan of subtasks.
 class KitchenScriptedPolicy {
  public:
-  KitchenScriptedPolicy(std::vector<envs::kitchen::Subtask> plan, const KitchenPolicyOptions& options);
+  KitchenScriptedPolicy(std::vector<envs::kitchen::Subtask> plan,
+                        const KitchenPolicyOptions& options);
 
   // A random plan: between min_size and max_size distinct subtasks in a random order. With
   // max_target_run > 0, plans holding more than that many consecutive subtasks of the
   // target order (kitchen::kAllSubtasks) are redrawn; 0 = any order.
-  static std::vector<envs::kitchen::Subtask> RandomPlan(int min_size, int max_size, std::mt19937_64& rng,
-                                                  int max_target_run = 0);
+  static std::vector<envs::kitchen::Subtask> RandomPlan(int min_size, int max_size,
+                                                        std::mt19937_64& rng,
+                                                        int max_target_run = 0);
 
   // The length of the longest stretch of `plan` that follows the target order, e.g. 2 for
   // (light_switch, microwave, kettle); 0 for an empty plan.

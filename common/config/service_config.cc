@@ -47,7 +47,8 @@ Status ValidateServiceConfig(proto::ServiceConfig* c) {
   DefaultString(r->mutable_sampler(), "uniform");
   if (r->priority_exponent() == 0) r->set_priority_exponent(0.6);
   if (r->samples_per_insert() == 0) {
-    r->set_samples_per_insert(static_cast<double>(t.agent().batch_size()) * t.updates_per_transition());
+    r->set_samples_per_insert(static_cast<double>(t.agent().batch_size()) *
+                              t.updates_per_transition());
   }
   if (r->error_buffer() == 0) r->set_error_buffer(100.0 * r->samples_per_insert());
   if (r->min_size_to_sample() == 0) r->set_min_size_to_sample(t.warmup_transitions());
@@ -61,7 +62,9 @@ Status ValidateServiceConfig(proto::ServiceConfig* c) {
   re.RequireOneOf("sampler", r->sampler(), {"uniform", "prioritized"});
   re.RequirePositive("samples_per_insert", r->samples_per_insert());
   if (r->error_buffer() < (r->samples_per_insert() + 1) / 2) {
-    re.Add("error_buffer", "must be >= (samples_per_insert + 1) / 2 so inserts and samples cannot block each other");
+    re.Add(
+        "error_buffer",
+        "must be >= (samples_per_insert + 1) / 2 so inserts and samples cannot block each other");
   }
   if (r->min_size_to_sample() > t.replay_capacity()) {
     re.Add("min_size_to_sample", "exceeds train.replay_capacity; sampling could never start");
@@ -103,7 +106,8 @@ Status ValidateServiceConfig(proto::ServiceConfig* c) {
   const proto::SecurityConfig& sec = c->security();
   ConfigErrors se = errors.Nested("security");
   if (!sec.server_key().empty() && sec.authorized_clients().empty()) {
-    se.Add("authorized_clients", "is required with server_key (the directory of clients' .pub files)");
+    se.Add("authorized_clients",
+           "is required with server_key (the directory of clients' .pub files)");
   }
   if (sec.client_key().empty() != sec.server_public_key().empty()) {
     se.Add(sec.client_key().empty() ? "client_key" : "server_public_key",
@@ -132,12 +136,14 @@ std::string ConfigFingerprint(const proto::ServiceConfig& config) {
   } else {
     *meaning.mutable_train()->mutable_env() = config.train().env();
   }
-  if (!config.train().domain().empty()) meaning.mutable_train()->set_domain(config.train().domain());
+  if (!config.train().domain().empty())
+    meaning.mutable_train()->set_domain(config.train().domain());
   *meaning.mutable_train()->mutable_agent() = config.train().agent();
   meaning.mutable_train()->set_updates_per_transition(config.train().updates_per_transition());
   meaning.mutable_replay()->set_samples_per_insert(config.replay().samples_per_insert());
   char hex[17];
-  std::snprintf(hex, sizeof(hex), "%016llx", static_cast<unsigned long long>(Fnv1a64(DeterministicBytes(meaning))));
+  std::snprintf(hex, sizeof(hex), "%016llx",
+                static_cast<unsigned long long>(Fnv1a64(DeterministicBytes(meaning))));
   return hex;
 }
 

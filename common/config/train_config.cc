@@ -4,8 +4,12 @@
 
 namespace spirl::config {
 
-bool IsSkillMethod(proto::SacMethod method) { return method == proto::SPIRL || method == proto::SSP_NO_PRIOR; }
-bool UsesFlatPrior(proto::SacMethod method) { return method == proto::FLAT_PRIOR || method == proto::BC_SAC; }
+bool IsSkillMethod(proto::SacMethod method) {
+  return method == proto::SPIRL || method == proto::SSP_NO_PRIOR;
+}
+bool UsesFlatPrior(proto::SacMethod method) {
+  return method == proto::FLAT_PRIOR || method == proto::BC_SAC;
+}
 bool HasPriorShapedPolicy(proto::SacMethod method) { return method != proto::FLAT_SAC; }
 
 void ResolveSacAgentConfig(proto::SacAgentConfig* c, ConfigErrors errors) {
@@ -26,7 +30,8 @@ void ResolveSacAgentConfig(proto::SacAgentConfig* c, ConfigErrors errors) {
   if (c->kl_samples() == 0) c->set_kl_samples(10);
   if (c->kl_clamp() == 0) c->set_kl_clamp(100.0f);
   if (c->skill_scale() == 0) c->set_skill_scale(2.0f);
-  if (c->policy_extra_obs_parts().empty() && !c->no_policy_extra_obs() && HasPriorShapedPolicy(c->method())) {
+  if (c->policy_extra_obs_parts().empty() && !c->no_policy_extra_obs() &&
+      HasPriorShapedPolicy(c->method())) {
     c->add_policy_extra_obs_parts("position");
   }
   errors.RequireInRange("gamma", c->gamma(), 0.0f, 1.0f);
@@ -37,7 +42,8 @@ void ResolveSacAgentConfig(proto::SacAgentConfig* c, ConfigErrors errors) {
   errors.RequireInRange<uint32_t>("kl_samples", c->kl_samples(), 1, 1000);
   errors.RequirePositive("kl_clamp", c->kl_clamp());
   errors.RequirePositive("skill_scale", c->skill_scale());
-  for (uint32_t h : c->critic_hidden()) errors.RequireInRange<uint32_t>("critic_hidden", h, 1, 8192);
+  for (uint32_t h : c->critic_hidden())
+    errors.RequireInRange<uint32_t>("critic_hidden", h, 1, 8192);
 }
 
 StatusOr<std::string> TrainDomain(const proto::TrainConfig& c) {
@@ -51,23 +57,26 @@ StatusOr<std::string> TrainDomain(const proto::TrainConfig& c) {
   }
   if (domain == kMazeDomain) {
     if (c.has_block_stack()) {
-      return InvalidArgumentError("block_stack: is set but domain is \"maze\" (a config has one task: "
-                                  "`env` for the maze or `block_stack` for block stacking)");
+      return InvalidArgumentError(
+          "block_stack: is set but domain is \"maze\" (a config has one task: "
+          "`env` for the maze or `block_stack` for block stacking)");
     }
     return domain;
   }
   if (domain == kBlockStackDomain) {
     if (c.has_env()) {
-      return InvalidArgumentError("env: the maze task is set but domain is \"block_stack\" (a config has "
-                                  "one task: `env` for the maze or `block_stack` for block stacking)");
+      return InvalidArgumentError(
+          "env: the maze task is set but domain is \"block_stack\" (a config has "
+          "one task: `env` for the maze or `block_stack` for block stacking)");
     }
     return domain;
   }
   if (domain == kKitchenDomain) {
     if (c.has_env() || c.has_block_stack()) {
-      return InvalidArgumentError(std::string(c.has_env() ? "env" : "block_stack") +
-                                  ": another domain's task is set but domain is \"kitchen\" (a config "
-                                  "has one task: `kitchen` for the kitchen)");
+      return InvalidArgumentError(
+          std::string(c.has_env() ? "env" : "block_stack") +
+          ": another domain's task is set but domain is \"kitchen\" (a config "
+          "has one task: `kitchen` for the kitchen)");
     }
     return domain;
   }
@@ -83,9 +92,9 @@ Status ValidateTrainConfig(proto::TrainConfig* c) {
   // Block stacking: the policy sees the block positions beside the prior's inputs (the
   // prior is trained on fewer blocks than the task has, so it sees the gripper only).
   if (*domain == kBlockStackDomain && c->agent().policy_extra_obs_parts().empty() &&
-      !c->agent().no_policy_extra_obs() && HasPriorShapedPolicy(c->agent().method() == proto::SAC_METHOD_DEFAULT
-                                                                    ? proto::SPIRL
-                                                                    : c->agent().method())) {
+      !c->agent().no_policy_extra_obs() &&
+      HasPriorShapedPolicy(
+          c->agent().method() == proto::SAC_METHOD_DEFAULT ? proto::SPIRL : c->agent().method())) {
     c->mutable_agent()->add_policy_extra_obs_parts("blocks");
   }
   // Kitchen: the prior sees the whole observation (data and task share it), so the policy

@@ -29,8 +29,8 @@ inline constexpr char kKitchenDomain[] = "kitchen";
 // validation first; does not modify the config.
 StatusOr<std::string> TrainDomain(const proto::TrainConfig& config);
 
-bool IsSkillMethod(proto::SacMethod method);      // acts in skill space (needs a skill model)
-bool UsesFlatPrior(proto::SacMethod method);      // needs a flat-mode pretrained p(a|s)
+bool IsSkillMethod(proto::SacMethod method);         // acts in skill space (needs a skill model)
+bool UsesFlatPrior(proto::SacMethod method);         // needs a flat-mode pretrained p(a|s)
 bool HasPriorShapedPolicy(proto::SacMethod method);  // policy = prior architecture (BatchNorm MLP)
 
 }  // namespace spirl::config

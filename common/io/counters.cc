@@ -140,15 +140,15 @@ Status UpgradeLegacyCounterColumns(proto::TensorSet* set, std::string_view tenso
   values.reserve(names.size());
   for (int64_t i = 0; i < n; ++i) {
     if (HasCounter(*set, names[i])) {
-      return CounterError(names[i], "stored both by name and in the legacy tensor " +
-                                        Quoted(tensor_name));
+      return CounterError(names[i],
+                          "stored both by name and in the legacy tensor " + Quoted(tensor_name));
     }
     // Column-major: column i is {data[2i], data[2i + 1]} = {high, low}.
-    StatusOr<int64_t> v = DecodeLegacyCounter(t.data(static_cast<int>(2 * i)),
-                                              t.data(static_cast<int>(2 * i + 1)));
+    StatusOr<int64_t> v =
+        DecodeLegacyCounter(t.data(static_cast<int>(2 * i)), t.data(static_cast<int>(2 * i + 1)));
     if (!v.ok()) {
-      return v.status().WithContext("legacy counter tensor " + Quoted(tensor_name) +
-                                    ", column " + std::to_string(i) + " (" + names[i] + ")");
+      return v.status().WithContext("legacy counter tensor " + Quoted(tensor_name) + ", column " +
+                                    std::to_string(i) + " (" + names[i] + ")");
     }
     values.push_back(*v);
   }

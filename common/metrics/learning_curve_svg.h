@@ -21,7 +21,7 @@ std::string LearningCurveSvg(const std::string& title, const std::string& y_labe
                              const std::vector<CurveSeries>& series);
 
 // Writes LearningCurveSvg(...) to `path` atomically.
-Status WriteLearningCurveSvg(const std::string& path, const std::string& title, const std::string& y_label,
-                             const std::vector<CurveSeries>& series);
+Status WriteLearningCurveSvg(const std::string& path, const std::string& title,
+                             const std::string& y_label, const std::vector<CurveSeries>& series);
 
 }  // namespace spirl::metrics

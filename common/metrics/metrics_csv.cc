@@ -38,15 +38,16 @@ StatusOr<MetricsCsv> MetricsCsv::Resume(const std::string& path, std::vector<std
   std::string header;
   std::getline(in, header);
   if (header != JoinHeader(columns)) {
-    return InvalidArgumentError("metrics file " + path + " has header '" + header + "', expected '" +
-                                JoinHeader(columns) + "'");
+    return InvalidArgumentError("metrics file " + path + " has header '" + header +
+                                "', expected '" + JoinHeader(columns) + "'");
   }
   std::string kept = header + "\n", line;
   while (std::getline(in, line)) {
     if (line.empty()) continue;
     char* end = nullptr;
     const double first = std::strtod(line.c_str(), &end);
-    if (end == line.c_str() || first > keep_through) continue;  // torn last line or past the resume point
+    if (end == line.c_str() || first > keep_through)
+      continue;  // torn last line or past the resume point
     kept += line + "\n";
   }
   in.close();

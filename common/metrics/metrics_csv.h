@@ -18,7 +18,8 @@ class MetricsCsv {
   static StatusOr<MetricsCsv> Create(const std::string& path, std::vector<std::string> columns);
   // Opens an existing file for appending after keeping only rows whose first column is
   // <= `keep_through` (the step a run resumes from). The header must equal `columns`.
-  static StatusOr<MetricsCsv> Resume(const std::string& path, std::vector<std::string> columns, double keep_through);
+  static StatusOr<MetricsCsv> Resume(const std::string& path, std::vector<std::string> columns,
+                                     double keep_through);
 
   MetricsCsv(MetricsCsv&& other) noexcept;
   MetricsCsv& operator=(MetricsCsv&& other) noexcept;

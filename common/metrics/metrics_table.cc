@@ -52,8 +52,9 @@ StatusOr<MetricsTable> ReadMetricsCsv(const std::string& path) {
     }
     std::vector<std::string> cells = SplitCells(line);
     if (cells.size() != table.columns.size()) {
-      return DataLossError(path + ":" + std::to_string(line_number) + ": " + std::to_string(cells.size()) +
-                           " cells, the header has " + std::to_string(table.columns.size()));
+      return DataLossError(path + ":" + std::to_string(line_number) + ": " +
+                           std::to_string(cells.size()) + " cells, the header has " +
+                           std::to_string(table.columns.size()));
     }
     std::vector<double> row;
     for (const std::string& c : cells) {
@@ -64,7 +65,8 @@ StatusOr<MetricsTable> ReadMetricsCsv(const std::string& path) {
       char* parsed_end = nullptr;
       const double v = std::strtod(c.c_str(), &parsed_end);
       if (parsed_end == c.c_str() || *parsed_end != '\0') {
-        return DataLossError(path + ":" + std::to_string(line_number) + ": '" + c + "' is not a number");
+        return DataLossError(path + ":" + std::to_string(line_number) + ": '" + c +
+                             "' is not a number");
       }
       row.push_back(v);
     }

@@ -4,7 +4,8 @@
 
 namespace spirl::model {
 
-StatusOr<ActorModels> BuildActorModels(const proto::TrainConfig& train, const ObsSpec& spec, int env_action_dim) {
+StatusOr<ActorModels> BuildActorModels(const proto::TrainConfig& train, const ObsSpec& spec,
+                                       int env_action_dim) {
   ActorModels m;
   const proto::SacMethod method = train.agent().method();
   const proto::SkillModelConfig* prior_config = nullptr;
@@ -28,7 +29,8 @@ StatusOr<ActorModels> BuildActorModels(const proto::TrainConfig& train, const Ob
   if (!config::HasPriorShapedPolicy(method)) prior_config = nullptr;
   // The initial values do not matter: the actor waits for the learner's first snapshot.
   nn::Rng init(train.run().seed());
-  SPIRL_ASSIGN_OR_RETURN(m.policy, model::PolicyNet::Create(train.agent(), spec, action_dim, prior_config, &init));
+  SPIRL_ASSIGN_OR_RETURN(
+      m.policy, model::PolicyNet::Create(train.agent(), spec, action_dim, prior_config, &init));
   m.env_spec.set_obs_dim(static_cast<uint32_t>(spec.dim));
   m.env_spec.set_action_dim(static_cast<uint32_t>(action_dim));
   return m;

@@ -17,15 +17,16 @@
 namespace spirl::model {
 
 struct ActorModels {
-  model::LoadedSkillModel skill;          // skill methods only (skill.model == nullptr otherwise)
-  model::LoadedFlatPrior flat_prior;      // FLAT_PRIOR / BC_SAC: its spec shapes the policy
+  model::LoadedSkillModel skill;      // skill methods only (skill.model == nullptr otherwise)
+  model::LoadedFlatPrior flat_prior;  // FLAT_PRIOR / BC_SAC: its spec shapes the policy
   std::unique_ptr<model::PolicyNet> policy;
-  proto::EnvSpec env_spec;                // obs_dim, executed action dim, horizon (1 = flat)
+  proto::EnvSpec env_spec;  // obs_dim, executed action dim, horizon (1 = flat)
 };
 
 // `train` must be validated (config::ValidateTrainConfig). Loads train.skill_model or
 // train.flat_prior as the method needs. Errors: the model files are missing or do not fit
 // the environment (`spec`, `env_action_dim`), naming the path.
-StatusOr<ActorModels> BuildActorModels(const proto::TrainConfig& train, const ObsSpec& spec, int env_action_dim);
+StatusOr<ActorModels> BuildActorModels(const proto::TrainConfig& train, const ObsSpec& spec,
+                                       int env_action_dim);
 
 }  // namespace spirl::model

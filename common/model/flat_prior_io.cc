@@ -15,10 +15,11 @@ StatusOr<LoadedFlatPrior> LoadFlatPrior(const std::string& dir) {
     return InvalidArgumentError(spec_path + ": prior_input_dim and model.latent_dim must be set");
   }
   nn::Rng rng(0);
-  loaded.net =
-      std::make_unique<SkillPriorNet>("prior", loaded.spec.model(), static_cast<int>(loaded.spec.prior_input_dim()), &rng);
+  loaded.net = std::make_unique<SkillPriorNet>(
+      "prior", loaded.spec.model(), static_cast<int>(loaded.spec.prior_input_dim()), &rng);
   SPIRL_ASSIGN_OR_RETURN(proto::TensorSet set, io::LoadTensorSet(weights_path));
-  SPIRL_RETURN_IF_ERROR(io::UnpackTensors(set, nn::ValuesAsNamedTensors(loaded.net->State())).WithContext(weights_path));
+  SPIRL_RETURN_IF_ERROR(io::UnpackTensors(set, nn::ValuesAsNamedTensors(loaded.net->State()))
+                            .WithContext(weights_path));
   return loaded;
 }
 

@@ -23,8 +23,9 @@ nn::Matrix Select(const ObsSelector& selector, const nn::Matrix& obs) {
 
 }  // namespace
 
-StatusOr<std::unique_ptr<PolicyNet>> PolicyNet::Create(const proto::SacAgentConfig& config, const ObsSpec& spec,
-                                                       int action_dim, const proto::SkillModelConfig* prior_config,
+StatusOr<std::unique_ptr<PolicyNet>> PolicyNet::Create(const proto::SacAgentConfig& config,
+                                                       const ObsSpec& spec, int action_dim,
+                                                       const proto::SkillModelConfig* prior_config,
                                                        nn::Rng* init) {
   const proto::SacMethod method = config.method();
   auto net = std::unique_ptr<PolicyNet>(new PolicyNet());
@@ -32,10 +33,12 @@ StatusOr<std::unique_ptr<PolicyNet>> PolicyNet::Create(const proto::SacAgentConf
   net->action_scale_ = config::IsSkillMethod(method) ? config.skill_scale() : 1.0f;
   if (config::HasPriorShapedPolicy(method)) {
     if (prior_config == nullptr) {
-      return InvalidArgumentError(proto::SacMethod_Name(method) + " needs the pretrained prior's model config");
+      return InvalidArgumentError(proto::SacMethod_Name(method) +
+                                  " needs the pretrained prior's model config");
     }
     auto prior_select = ObsSelector::Create(spec, Names(prior_config->prior_obs_parts()));
-    if (!prior_select.ok()) return prior_select.status().WithContext("prior_obs_parts of the pretrained prior");
+    if (!prior_select.ok())
+      return prior_select.status().WithContext("prior_obs_parts of the pretrained prior");
     net->prior_select_ = *prior_select;
     net->prior_dim_ = net->prior_select_.dim();
     if (config.policy_extra_obs_parts_size() > 0) {
@@ -45,24 +48,28 @@ StatusOr<std::unique_ptr<PolicyNet>> PolicyNet::Create(const proto::SacAgentConf
       net->extra_dim_ = net->extra_select_.dim();
     }
     if (static_cast<int>(prior_config->latent_dim()) != action_dim) {
-      return InvalidArgumentError("the pretrained prior models " + std::to_string(prior_config->latent_dim()) +
+      return InvalidArgumentError("the pretrained prior models " +
+                                  std::to_string(prior_config->latent_dim()) +
                                   " dims, the agent acts in " + std::to_string(action_dim));
     }
     proto::SkillModelConfig policy_config = *prior_config;
     policy_config.set_prior(proto::SkillModelConfig::GAUSSIAN);
-    auto policy = std::make_unique<SkillPriorNet>("policy", policy_config, net->prior_dim_ + net->extra_dim_, init);
+    auto policy = std::make_unique<SkillPriorNet>("policy", policy_config,
+                                                  net->prior_dim_ + net->extra_dim_, init);
     net->skill_policy_ = policy.get();
     net->module_ = std::move(policy);
   } else {
-    SPIRL_ASSIGN_OR_RETURN(net->prior_select_, ObsSelector::Create(spec, Names(config.policy_extra_obs_parts())));
+    SPIRL_ASSIGN_OR_RETURN(net->prior_select_,
+                           ObsSelector::Create(spec, Names(config.policy_extra_obs_parts())));
     net->prior_dim_ = net->prior_select_.dim();
     auto policy = std::make_unique<nn::Mlp>(
         "policy",
-        nn::MlpSpec{.input = net->prior_dim_,
-                    .hidden = {config.flat_policy_hidden().begin(), config.flat_policy_hidden().end()},
-                    .output = 2 * action_dim,
-                    .activation = nn::Activation::kLeakyRelu,
-                    .leaky_slope = 0.2f},
+        nn::MlpSpec{
+            .input = net->prior_dim_,
+            .hidden = {config.flat_policy_hidden().begin(), config.flat_policy_hidden().end()},
+            .output = 2 * action_dim,
+            .activation = nn::Activation::kLeakyRelu,
+            .leaky_slope = 0.2f},
         init);
     net->flat_policy_ = policy.get();
     net->module_ = std::move(policy);
@@ -83,8 +90,10 @@ nn::Matrix PolicyNet::Input(const nn::Matrix& obs) const {
 
 nn::DiagGaussian PolicyNet::Forward(nn::Tape& tape, const nn::Matrix& obs) {
   nn::Var in = tape.Constant(Input(obs));
-  if (skill_policy_ != nullptr) return skill_policy_->Forward(tape, in, /*training=*/false).gaussian();
-  return nn::DiagGaussian::FromMeanLogStd(flat_policy_->Forward(tape, in, false), nn::LogStdBounds{-10.0f, 2.0f});
+  if (skill_policy_ != nullptr)
+    return skill_policy_->Forward(tape, in, /*training=*/false).gaussian();
+  return nn::DiagGaussian::FromMeanLogStd(flat_policy_->Forward(tape, in, false),
+                                          nn::LogStdBounds{-10.0f, 2.0f});
 }
 
 nn::Matrix PolicyNet::Act(const nn::Matrix& obs, nn::Rng* rng, bool deterministic) {

@@ -26,8 +26,9 @@ class PolicyNet {
   // pretrained prior's model config (the skill model's, or the flat prior's), required for
   // every method but FLAT_SAC. Errors: InvalidArgument when an observation part is unknown or
   // the prior's input / output sizes do not match `spec` and `action_dim`.
-  static StatusOr<std::unique_ptr<PolicyNet>> Create(const proto::SacAgentConfig& config, const ObsSpec& spec,
-                                                     int action_dim, const proto::SkillModelConfig* prior_config,
+  static StatusOr<std::unique_ptr<PolicyNet>> Create(const proto::SacAgentConfig& config,
+                                                     const ObsSpec& spec, int action_dim,
+                                                     const proto::SkillModelConfig* prior_config,
                                                      nn::Rng* init);
 
   // Policy input (prior features, then extra parts) of full observations (obs_dim x B).

@@ -17,7 +17,7 @@ class PriorDistribution {
   explicit PriorDistribution(nn::GaussianMixture mixture) : mixture_(std::move(mixture)) {}
 
   bool is_gaussian() const { return gaussian_.has_value(); }
-  const nn::DiagGaussian& gaussian() const { return *gaussian_; }  // only when is_gaussian()
+  const nn::DiagGaussian& gaussian() const { return *gaussian_; }   // only when is_gaussian()
   const nn::GaussianMixture& mixture() const { return *mixture_; }  // only when !is_gaussian()
 
   // log p(z) summed over latent dims: 1 x batch.

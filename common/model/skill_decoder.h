@@ -19,7 +19,8 @@ class SkillDecoder : public nn::Module {
  public:
   // z: nz x batch. states: the H decoder states (state_dim x batch each) for a closed-loop
   // decoder; ignored (may be empty) for an open-loop one. Returns H action_dim x batch Vars.
-  virtual std::vector<nn::Var> Decode(nn::Tape& tape, const nn::Var& z, const std::vector<nn::Var>& states) = 0;
+  virtual std::vector<nn::Var> Decode(nn::Tape& tape, const nn::Var& z,
+                                      const std::vector<nn::Var>& states) = 0;
   virtual bool closed_loop() const = 0;
   virtual int action_dim() const = 0;
   // Decoder-state dimension a closed-loop decoder reads (0 for open loop).
@@ -29,8 +30,10 @@ class SkillDecoder : public nn::Module {
 // Autoregressive LSTM decoder; its actions depend on z only.
 class OpenLoopDecoder : public SkillDecoder {
  public:
-  OpenLoopDecoder(const std::string& name, const proto::SkillModelConfig& config, int action_dim, nn::Rng* rng);
-  std::vector<nn::Var> Decode(nn::Tape& tape, const nn::Var& z, const std::vector<nn::Var>& states) override;
+  OpenLoopDecoder(const std::string& name, const proto::SkillModelConfig& config, int action_dim,
+                  nn::Rng* rng);
+  std::vector<nn::Var> Decode(nn::Tape& tape, const nn::Var& z,
+                              const std::vector<nn::Var>& states) override;
   bool closed_loop() const override { return false; }
   int action_dim() const override { return output_.out_features(); }
   int state_dim() const override { return 0; }
@@ -46,9 +49,10 @@ class OpenLoopDecoder : public SkillDecoder {
 // MLP decoder over [s_t; z]; run once per step with the state actually observed.
 class ClosedLoopDecoder : public SkillDecoder {
  public:
-  ClosedLoopDecoder(const std::string& name, const proto::SkillModelConfig& config, int state_dim, int action_dim,
-                    nn::Rng* rng);
-  std::vector<nn::Var> Decode(nn::Tape& tape, const nn::Var& z, const std::vector<nn::Var>& states) override;
+  ClosedLoopDecoder(const std::string& name, const proto::SkillModelConfig& config, int state_dim,
+                    int action_dim, nn::Rng* rng);
+  std::vector<nn::Var> Decode(nn::Tape& tape, const nn::Var& z,
+                              const std::vector<nn::Var>& states) override;
   // One step: the action for state s (state_dim x batch) under skill z.
   nn::Var DecodeStep(nn::Tape& tape, const nn::Var& z, const nn::Var& s);
   bool closed_loop() const override { return true; }
@@ -62,7 +66,8 @@ class ClosedLoopDecoder : public SkillDecoder {
 };
 
 // Builds the decoder the config asks for.
-std::unique_ptr<SkillDecoder> MakeSkillDecoder(const std::string& name, const proto::SkillModelConfig& config,
-                                               int state_dim, int action_dim, nn::Rng* rng);
+std::unique_ptr<SkillDecoder> MakeSkillDecoder(const std::string& name,
+                                               const proto::SkillModelConfig& config, int state_dim,
+                                               int action_dim, nn::Rng* rng);
 
 }  // namespace spirl::model

@@ -17,7 +17,8 @@ namespace spirl::model {
 // The skill posterior network.
 class SkillEncoder : public nn::Module {
  public:
-  SkillEncoder(const std::string& name, const proto::SkillModelConfig& config, int input_dim, nn::Rng* rng);
+  SkillEncoder(const std::string& name, const proto::SkillModelConfig& config, int input_dim,
+               nn::Rng* rng);
 
   // steps: H inputs, each input_dim x batch.
   nn::DiagGaussian Forward(nn::Tape& tape, const std::vector<nn::Var>& steps);

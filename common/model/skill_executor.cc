@@ -4,23 +4,28 @@
 
 namespace spirl::model {
 namespace {
-std::vector<std::string> ExecutorPartNames(const google::protobuf::RepeatedPtrField<std::string>& names) {
+std::vector<std::string> ExecutorPartNames(
+    const google::protobuf::RepeatedPtrField<std::string>& names) {
   return {names.begin(), names.end()};
 }
 }  // namespace
 
 StatusOr<SkillExecutor> SkillExecutor::Create(SkillModel* model, const ObsSpec& spec) {
   const auto& c = model->config();
-  SPIRL_ASSIGN_OR_RETURN(ObsSelector prior, ObsSelector::Create(spec, ExecutorPartNames(c.prior_obs_parts())));
-  SPIRL_ASSIGN_OR_RETURN(ObsSelector decoder, ObsSelector::Create(spec, ExecutorPartNames(c.decoder_obs_parts())));
+  SPIRL_ASSIGN_OR_RETURN(ObsSelector prior,
+                         ObsSelector::Create(spec, ExecutorPartNames(c.prior_obs_parts())));
+  SPIRL_ASSIGN_OR_RETURN(ObsSelector decoder,
+                         ObsSelector::Create(spec, ExecutorPartNames(c.decoder_obs_parts())));
   if (prior.dim() != model->dims().prior_input_dim) {
-    return InvalidArgumentError("the environment's prior input (" + prior.spec().ToString() + ") has " +
-                                std::to_string(prior.dim()) + " dims, the skill model expects " +
+    return InvalidArgumentError("the environment's prior input (" + prior.spec().ToString() +
+                                ") has " + std::to_string(prior.dim()) +
+                                " dims, the skill model expects " +
                                 std::to_string(model->dims().prior_input_dim));
   }
   if (model->decoder().closed_loop() && decoder.dim() != model->dims().decoder_state_dim) {
-    return InvalidArgumentError("the environment's decoder input has " + std::to_string(decoder.dim()) +
-                                " dims, the skill model expects " + std::to_string(model->dims().decoder_state_dim));
+    return InvalidArgumentError("the environment's decoder input has " +
+                                std::to_string(decoder.dim()) + " dims, the skill model expects " +
+                                std::to_string(model->dims().decoder_state_dim));
   }
   return SkillExecutor(model, std::move(prior), std::move(decoder));
 }
@@ -31,9 +36,11 @@ nn::Vector SkillExecutor::PriorInput(std::span<const float> obs) const {
   return s;
 }
 
-nn::Vector SkillExecutor::SamplePrior(std::span<const float> obs, nn::Rng* rng, bool deterministic) const {
+nn::Vector SkillExecutor::SamplePrior(std::span<const float> obs, nn::Rng* rng,
+                                      bool deterministic) const {
   nn::Tape tape;
-  PriorDistribution p = model_->prior().Forward(tape, tape.Constant(PriorInput(obs)), /*training=*/false);
+  PriorDistribution p =
+      model_->prior().Forward(tape, tape.Constant(PriorInput(obs)), /*training=*/false);
   if (deterministic) return p.Mode().col(0);
   return p.Sample(tape, rng).value().col(0);
 }

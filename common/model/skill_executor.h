@@ -7,8 +7,8 @@
 #include <span>
 #include <vector>
 
-#include "common/obs/obs_spec.h"
 #include "common/model/skill_model.h"
+#include "common/obs/obs_spec.h"
 #include "common/status.h"
 
 namespace spirl::model {

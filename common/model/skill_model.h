@@ -47,7 +47,8 @@ class SkillModel : public nn::Module {
   SkillModel(const proto::SkillModelConfig& config, const SkillModelDims& dims, nn::Rng* rng);
 
   // training: BatchNorm in batch-statistics mode; noise draws the posterior samples.
-  SkillLosses Loss(nn::Tape& tape, const SkillBatch& batch, float beta, nn::Rng* noise, bool training);
+  SkillLosses Loss(nn::Tape& tape, const SkillBatch& batch, float beta, nn::Rng* noise,
+                   bool training);
 
   void CollectParameters(nn::ParameterList* out) override;
   void CollectBuffers(nn::ParameterList* out) override;

@@ -21,9 +21,11 @@ void ResolveSkillModelConfig(proto::SkillModelConfig* c, const std::string& doma
   if (c->horizon() == 0) c->set_horizon(10);
   if (c->latent_dim() == 0) c->set_latent_dim(10);
   if (c->hidden() == 0) c->set_hidden(128);
-  if (c->decoder() == proto::SkillModelConfig::DECODER_DEFAULT) c->set_decoder(proto::SkillModelConfig::OPEN_LOOP);
+  if (c->decoder() == proto::SkillModelConfig::DECODER_DEFAULT)
+    c->set_decoder(proto::SkillModelConfig::OPEN_LOOP);
   if (c->closed_loop_layers() == 0) c->set_closed_loop_layers(5);
-  if (c->prior() == proto::SkillModelConfig::PRIOR_DEFAULT) c->set_prior(proto::SkillModelConfig::GAUSSIAN);
+  if (c->prior() == proto::SkillModelConfig::PRIOR_DEFAULT)
+    c->set_prior(proto::SkillModelConfig::GAUSSIAN);
   if (c->gmm_components() == 0) c->set_gmm_components(5);
   if (c->prior_layers() == 0) c->set_prior_layers(7);
   if (c->prior_obs_parts().empty()) {
@@ -42,7 +44,8 @@ void ResolveSkillModelConfig(proto::SkillModelConfig* c, const std::string& doma
   errors.RequireInRange<uint32_t>("closed_loop_layers", c->closed_loop_layers(), 1, 64);
   errors.RequireInRange<uint32_t>("gmm_components", c->gmm_components(), 1, 64);
   errors.RequireInRange<uint32_t>("prior_layers", c->prior_layers(), 1, 64);
-  if (!(c->log_std_min() < c->log_std_max())) errors.Add("log_std_min", "must be below log_std_max");
+  if (!(c->log_std_min() < c->log_std_max()))
+    errors.Add("log_std_min", "must be below log_std_max");
 }
 
 }  // namespace spirl::model

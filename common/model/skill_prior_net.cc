@@ -17,16 +17,18 @@ nn::MlpSpec SkillPriorNet::Spec(const proto::SkillModelConfig& c, int input_dim)
                      .batch_norm_from = 1};
 }
 
-SkillPriorNet::SkillPriorNet(const std::string& name, const proto::SkillModelConfig& config, int input_dim,
-                             nn::Rng* rng)
-    : config_(config), latent_dim_(static_cast<int>(config.latent_dim())), mlp_(name, Spec(config, input_dim), rng) {}
+SkillPriorNet::SkillPriorNet(const std::string& name, const proto::SkillModelConfig& config,
+                             int input_dim, nn::Rng* rng)
+    : config_(config),
+      latent_dim_(static_cast<int>(config.latent_dim())),
+      mlp_(name, Spec(config, input_dim), rng) {}
 
 PriorDistribution SkillPriorNet::Forward(nn::Tape& tape, const nn::Var& s, bool training) {
   nn::Var out = mlp_.Forward(tape, s, training);
   const nn::LogStdBounds bounds{config_.log_std_min(), config_.log_std_max()};
   if (config_.prior() == proto::SkillModelConfig::GMM) {
-    return PriorDistribution(
-        nn::GaussianMixture::FromNetworkOutput(out, static_cast<int>(config_.gmm_components()), latent_dim_, bounds));
+    return PriorDistribution(nn::GaussianMixture::FromNetworkOutput(
+        out, static_cast<int>(config_.gmm_components()), latent_dim_, bounds));
   }
   return PriorDistribution(nn::DiagGaussian::FromMeanLogStd(out, bounds));
 }

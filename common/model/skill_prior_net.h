@@ -16,7 +16,8 @@ namespace spirl::model {
 // State-conditioned distribution over skills; input is the selected prior features.
 class SkillPriorNet : public nn::Module {
  public:
-  SkillPriorNet(const std::string& name, const proto::SkillModelConfig& config, int input_dim, nn::Rng* rng);
+  SkillPriorNet(const std::string& name, const proto::SkillModelConfig& config, int input_dim,
+                nn::Rng* rng);
 
   // s: input_dim x batch. training selects BatchNorm's mode (batch statistics + running
   // update) versus frozen running statistics.

@@ -43,15 +43,17 @@ StatusOr<CurveKeyPair> GenerateCurveKeyPair() {
   return CurveKeyPair{pub, sec};
 }
 
-Status WriteCurveKeyFiles(const std::string& dir, const std::string& name, const CurveKeyPair& keys) {
+Status WriteCurveKeyFiles(const std::string& dir, const std::string& name,
+                          const CurveKeyPair& keys) {
   if (name.empty() || name.find('/') != std::string::npos) {
     return InvalidArgumentError("key name '" + name + "' must be non-empty and have no '/'");
   }
   const std::string pub = dir + "/" + name + ".pub", key = dir + "/" + name + ".key";
-  SPIRL_RETURN_IF_ERROR(io::WriteFileAtomically(pub, "# spirl CURVE public key\n" + keys.public_key + "\n"));
+  SPIRL_RETURN_IF_ERROR(
+      io::WriteFileAtomically(pub, "# spirl CURVE public key\n" + keys.public_key + "\n"));
   SPIRL_RETURN_IF_ERROR(io::WriteFileAtomically(
-      key, "# spirl CURVE key pair: public, then secret. Keep this file private.\n" + keys.public_key + "\n" +
-               keys.secret_key + "\n"));
+      key, "# spirl CURVE key pair: public, then secret. Keep this file private.\n" +
+               keys.public_key + "\n" + keys.secret_key + "\n"));
   if (::chmod(key.c_str(), 0600) != 0) return InternalError("cannot make " + key + " private");
   return OkStatus();
 }
@@ -60,7 +62,8 @@ StatusOr<CurveKeyPair> ReadCurveKeyFile(const std::string& path) {
   SPIRL_ASSIGN_OR_RETURN(std::string text, io::ReadFile(path));
   std::vector<std::string> lines = Lines(text);
   if (lines.size() < 2 || !IsZ85Key(lines[0]) || !IsZ85Key(lines[1])) {
-    return InvalidArgumentError(path + ": not a spirl key file (expected a public and a secret Z85 key, "
+    return InvalidArgumentError(path +
+                                ": not a spirl key file (expected a public and a secret Z85 key, "
                                 "40 characters each; make one with `spirl keygen`)");
   }
   return CurveKeyPair{lines[0], lines[1]};
@@ -70,7 +73,8 @@ StatusOr<std::string> ReadCurvePublicKey(const std::string& path) {
   SPIRL_ASSIGN_OR_RETURN(std::string text, io::ReadFile(path));
   std::vector<std::string> lines = Lines(text);
   if (lines.empty() || !IsZ85Key(lines[0])) {
-    return InvalidArgumentError(path + ": not a public key file (expected one Z85 key of 40 characters)");
+    return InvalidArgumentError(path +
+                                ": not a public key file (expected one Z85 key of 40 characters)");
   }
   return lines[0];
 }

@@ -19,7 +19,8 @@ StatusOr<CurveKeyPair> GenerateCurveKeyPair();
 
 // Writes <dir>/<name>.pub and <dir>/<name>.key (0600) atomically. Errors: InvalidArgument for
 // a name with a '/', Internal for I/O.
-Status WriteCurveKeyFiles(const std::string& dir, const std::string& name, const CurveKeyPair& keys);
+Status WriteCurveKeyFiles(const std::string& dir, const std::string& name,
+                          const CurveKeyPair& keys);
 
 // Reads a NAME.key file (both keys). Errors: NotFound, InvalidArgument naming the file when a
 // key is not 40 Z85 characters.

@@ -11,13 +11,15 @@ Status WriteEndpointFile(const std::string& path, const proto::Endpoints& endpoi
   return config::SaveTextConfig(path, endpoints);
 }
 
-StatusOr<proto::Endpoints> WaitForEndpointFile(const std::string& path, std::chrono::milliseconds timeout) {
+StatusOr<proto::Endpoints> WaitForEndpointFile(const std::string& path,
+                                               std::chrono::milliseconds timeout) {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   while (true) {
     std::error_code ec;
     if (std::filesystem::exists(path, ec)) return config::LoadTextConfig<proto::Endpoints>(path);
     if (std::chrono::steady_clock::now() >= deadline) {
-      return UnavailableError("no endpoint file " + path + " after " + std::to_string(timeout.count()) + " ms");
+      return UnavailableError("no endpoint file " + path + " after " +
+                              std::to_string(timeout.count()) + " ms");
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }

@@ -17,7 +17,8 @@ Status WriteEndpointFile(const std::string& path, const proto::Endpoints& endpoi
 // Waits until `path` exists and parses, checking every 10 ms, for up to `timeout`.
 // Errors: DeadlineExceeded-like Unavailable naming the path on timeout; InvalidArgument if
 // the file exists but is malformed.
-StatusOr<proto::Endpoints> WaitForEndpointFile(const std::string& path, std::chrono::milliseconds timeout);
+StatusOr<proto::Endpoints> WaitForEndpointFile(const std::string& path,
+                                               std::chrono::milliseconds timeout);
 
 // "tcp://0.0.0.0:7460" -> "tcp://127.0.0.1:7460": an address a local client can connect to
 // (a wildcard bind is not connectable by name). Other endpoints are returned unchanged.

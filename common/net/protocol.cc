@@ -4,18 +4,30 @@ namespace spirl::net {
 
 std::string BodyName(const proto::Message& message) {
   switch (message.body_case()) {
-    case proto::Message::kHello: return "hello";
-    case proto::Message::kHelloReply: return "hello_reply";
-    case proto::Message::kInsert: return "insert";
-    case proto::Message::kInsertAck: return "insert_ack";
-    case proto::Message::kSampleRequest: return "sample_request";
-    case proto::Message::kSampleBatch: return "sample_batch";
-    case proto::Message::kSnapshot: return "snapshot";
-    case proto::Message::kSnapshotRequest: return "snapshot_request";
-    case proto::Message::kStatsRequest: return "stats_request";
-    case proto::Message::kStats: return "stats";
-    case proto::Message::kError: return "error";
-    case proto::Message::BODY_NOT_SET: break;
+    case proto::Message::kHello:
+      return "hello";
+    case proto::Message::kHelloReply:
+      return "hello_reply";
+    case proto::Message::kInsert:
+      return "insert";
+    case proto::Message::kInsertAck:
+      return "insert_ack";
+    case proto::Message::kSampleRequest:
+      return "sample_request";
+    case proto::Message::kSampleBatch:
+      return "sample_batch";
+    case proto::Message::kSnapshot:
+      return "snapshot";
+    case proto::Message::kSnapshotRequest:
+      return "snapshot_request";
+    case proto::Message::kStatsRequest:
+      return "stats_request";
+    case proto::Message::kStats:
+      return "stats";
+    case proto::Message::kError:
+      return "error";
+    case proto::Message::BODY_NOT_SET:
+      break;
   }
   return "empty";
 }

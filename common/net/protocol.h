@@ -20,8 +20,8 @@ proto::Message MakeHello(proto::Role role, const std::string& client_id, const p
 
 // An Error message with `reason` (for people) and `code` (the Stats.rejected key, for
 // programs); `sequence` / `request_id` name the insert or sample request it refuses (0: none).
-proto::Message MakeError(const std::string& reason, const std::string& code = "", uint64_t sequence = 0,
-                         uint64_t request_id = 0);
+proto::Message MakeError(const std::string& reason, const std::string& code = "",
+                         uint64_t sequence = 0, uint64_t request_id = 0);
 
 // Error codes a client may retry after a pause (the server refused for load, not for the data).
 bool IsTransientErrorCode(const std::string& code);

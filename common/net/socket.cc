@@ -27,7 +27,8 @@ void PollIgnoringSignals(zmq::pollitem_t* items, size_t count, std::chrono::mill
 }
 
 zmq::context_t& DefaultContext() {
-  static zmq::context_t* context = new zmq::context_t(1);  // never destroyed: sockets may outlive statics
+  static zmq::context_t* context =
+      new zmq::context_t(1);  // never destroyed: sockets may outlive statics
   return *context;
 }
 
@@ -61,7 +62,8 @@ StatusOr<std::string> Socket::Bind(const std::string& endpoint) {
   try {
     socket_.bind(endpoint);
   } catch (const zmq::error_t& e) {
-    if (e.num() == EADDRINUSE) return UnavailableError("cannot bind " + endpoint + ": address in use");
+    if (e.num() == EADDRINUSE)
+      return UnavailableError("cannot bind " + endpoint + ": address in use");
     return InvalidArgumentError("cannot bind '" + endpoint + "': " + e.what());
   }
   return socket_.get(zmq::sockopt::last_endpoint);
@@ -89,7 +91,8 @@ void Socket::SubscribeAll() { socket_.set(zmq::sockopt::subscribe, ""); }
 
 Status Socket::Send(const proto::Message& message, std::string_view identity, bool dont_wait) {
   std::string payload;
-  if (!message.SerializeToString(&payload)) return InternalError("cannot serialise a protocol message");
+  if (!message.SerializeToString(&payload))
+    return InternalError("cannot serialise a protocol message");
   return SendBytes(payload, identity, dont_wait);
 }
 
@@ -98,11 +101,13 @@ Status Socket::SendBytes(std::string_view payload, std::string_view identity, bo
   try {
     if (IsRouter(type_)) {
       if (identity.empty()) return InternalError("a ROUTER send needs the peer identity");
-      if (!socket_.send(zmq::buffer(identity.data(), identity.size()), flags | zmq::send_flags::sndmore)) {
+      if (!socket_.send(zmq::buffer(identity.data(), identity.size()),
+                        flags | zmq::send_flags::sndmore)) {
         return UnavailableError("peer queue full");
       }
     }
-    if (!socket_.send(zmq::buffer(payload.data(), payload.size()), flags)) return UnavailableError("peer queue full");
+    if (!socket_.send(zmq::buffer(payload.data(), payload.size()), flags))
+      return UnavailableError("peer queue full");
   } catch (const zmq::error_t& e) {
     if (e.num() == EHOSTUNREACH) return UnavailableError("peer is gone");
     return UnavailableError(std::string("send failed: ") + e.what());
@@ -110,9 +115,7 @@ Status Socket::SendBytes(std::string_view payload, std::string_view identity, bo
   return OkStatus();
 }
 
-bool Socket::ReadableNow() {
-  return (socket_.get(zmq::sockopt::events) & ZMQ_POLLIN) != 0;
-}
+bool Socket::ReadableNow() { return (socket_.get(zmq::sockopt::events) & ZMQ_POLLIN) != 0; }
 
 size_t RawReceived::bytes() const {
   size_t n = 0;
@@ -126,14 +129,17 @@ size_t RawReceived::bytes() const {
   r.identity = std::move(raw.identity);
   r.bytes = raw.bytes();
   if (raw.frames.size() != 1) {
-    r.status = InvalidArgumentError("expected 1 payload frame, got " + std::to_string(raw.frames.size()));
+    r.status =
+        InvalidArgumentError("expected 1 payload frame, got " + std::to_string(raw.frames.size()));
     return r;
   }
   zmq::message_t& payload = raw.frames[0];
   // "User-Id" exists only on connections a ZAP handler approved (CURVE).
-  if (const char* user = zmq_msg_gets(payload.handle(), "User-Id"); user != nullptr) r.user_id = user;
+  if (const char* user = zmq_msg_gets(payload.handle(), "User-Id"); user != nullptr)
+    r.user_id = user;
   if (!r.message.ParseFromArray(payload.data(), static_cast<int>(payload.size()))) {
-    r.status = InvalidArgumentError("malformed message (" + std::to_string(payload.size()) + " bytes do not parse)");
+    r.status = InvalidArgumentError("malformed message (" + std::to_string(payload.size()) +
+                                    " bytes do not parse)");
   } else if (r.message.body_case() == proto::Message::BODY_NOT_SET) {
     r.status = InvalidArgumentError("empty message (no body)");
   }
@@ -176,7 +182,8 @@ std::optional<RawReceived> Socket::ReceiveRaw(std::chrono::milliseconds timeout)
   return raw;
 }
 
-std::vector<bool> WaitReadable(std::span<Socket* const> sockets, std::chrono::milliseconds timeout) {
+std::vector<bool> WaitReadable(std::span<Socket* const> sockets,
+                               std::chrono::milliseconds timeout) {
   std::vector<zmq::pollitem_t> items;
   items.reserve(sockets.size());
   for (Socket* s : sockets) items.push_back({static_cast<void*>(s->raw()), 0, ZMQ_POLLIN, 0});

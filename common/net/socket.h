@@ -14,7 +14,6 @@
 #include <string>
 #include <string_view>
 #include <vector>
-
 #include <zmq.hpp>
 
 #include "common/status.h"
@@ -27,16 +26,16 @@ zmq::context_t& DefaultContext();
 
 struct SocketOptions {
   int64_t max_message_bytes = 64 << 20;
-  int send_hwm = 1000;              // messages queued per peer before sends block / drop
+  int send_hwm = 1000;  // messages queued per peer before sends block / drop
   int receive_hwm = 1000;
   int reconnect_ms = 100;
   int reconnect_max_ms = 5000;
-  int heartbeat_ms = 1000;          // 0 disables heartbeats
-  bool conflate = false;            // SUB: keep only the newest message (latest wins)
-  std::string identity;             // DEALER: routing id the server sees (empty = random)
-  // CURVE (see socket_security.h). A server sets curve_server and its secret key; a ZapAuthenticator
-  // on the context decides who may connect. A client sets the server's public key and its
-  // own key pair. All keys Z85.
+  int heartbeat_ms = 1000;  // 0 disables heartbeats
+  bool conflate = false;    // SUB: keep only the newest message (latest wins)
+  std::string identity;     // DEALER: routing id the server sees (empty = random)
+  // CURVE (see socket_security.h). A server sets curve_server and its secret key; a
+  // ZapAuthenticator on the context decides who may connect. A client sets the server's public key
+  // and its own key pair. All keys Z85.
   bool curve_server = false;
   std::string curve_public_key, curve_secret_key, curve_server_key;
 };
@@ -44,19 +43,19 @@ struct SocketOptions {
 // One received message. `status` is OK when `message` parsed; otherwise it says why the
 // frames were refused (the identity is still set, so a server can answer with an Error).
 struct Received {
-  std::string identity;             // ROUTER: the sender's routing id
+  std::string identity;  // ROUTER: the sender's routing id
   proto::Message message;
-  size_t bytes = 0;                 // payload size (every frame's, for a refused multi-frame one)
-  std::string user_id;              // CURVE servers: the client's public key (Z85) as ZAP approved it
+  size_t bytes = 0;     // payload size (every frame's, for a refused multi-frame one)
+  std::string user_id;  // CURVE servers: the client's public key (Z85) as ZAP approved it
   Status status;
 };
 
 // The frames of one message as they arrived, before parsing (a server can refuse a large one
 // for its size without paying for the parse).
 struct RawReceived {
-  std::string identity;               // ROUTER: the sender's routing id
-  std::vector<zmq::message_t> frames; // the payload frames (one for a well-formed message)
-  size_t bytes() const;               // every payload frame's size
+  std::string identity;                // ROUTER: the sender's routing id
+  std::vector<zmq::message_t> frames;  // the payload frames (one for a well-formed message)
+  size_t bytes() const;                // every payload frame's size
 };
 
 // Parses a RawReceived into a Received (status says why it was refused).
@@ -65,7 +64,8 @@ Received ParseReceived(RawReceived raw);
 class Socket {
  public:
   // `context` defaults to DefaultContext().
-  explicit Socket(zmq::socket_type type, const SocketOptions& options = {}, zmq::context_t* context = nullptr);
+  explicit Socket(zmq::socket_type type, const SocketOptions& options = {},
+                  zmq::context_t* context = nullptr);
   Socket(Socket&&) = default;
   Socket& operator=(Socket&&) = default;
 

@@ -32,7 +32,7 @@ Status CheckBindAllowed(const std::string& endpoint, const proto::SecurityConfig
 
 // Starts the process's authenticator when security.server_key is set (nullptr otherwise).
 // Errors: LoadAuthorizedKeys' and ZapAuthenticator::Start's.
-StatusOr<std::unique_ptr<ZapAuthenticator>> StartAuthenticator(const proto::SecurityConfig& security,
-                                                               zmq::context_t* context = nullptr);
+StatusOr<std::unique_ptr<ZapAuthenticator>> StartAuthenticator(
+    const proto::SecurityConfig& security, zmq::context_t* context = nullptr);
 
 }  // namespace spirl::net

@@ -24,7 +24,8 @@ StatusOr<std::unique_ptr<ZapAuthenticator>> ZapAuthenticator::Start(std::set<std
   } catch (const zmq::error_t& e) {
     return UnavailableError(std::string("cannot start the CURVE authenticator: ") + e.what());
   }
-  auto auth = std::unique_ptr<ZapAuthenticator>(new ZapAuthenticator(std::move(allowed), std::move(socket)));
+  auto auth = std::unique_ptr<ZapAuthenticator>(
+      new ZapAuthenticator(std::move(allowed), std::move(socket)));
   auth->thread_ = std::thread([a = auth.get()] { a->Serve(); });
   return auth;
 }
@@ -53,7 +54,9 @@ void ZapAuthenticator::Serve() {
       frames.push_back(std::move(frame));
     } while (socket_.get(zmq::sockopt::rcvmore));
     // A REP socket must answer every request, even a malformed one.
-    const auto frame = [&](size_t i) { return i < frames.size() ? frames[i].to_string() : std::string(); };
+    const auto frame = [&](size_t i) {
+      return i < frames.size() ? frames[i].to_string() : std::string();
+    };
     const std::string request_id = frame(1);
     const std::string address = frame(3);
     const std::string mechanism = frames.size() >= 6 ? frame(5) : "malformed ZAP request";
@@ -71,17 +74,19 @@ void ZapAuthenticator::Serve() {
       spdlog::warn("refused a {} connection from {}{}", mechanism, address,
                    key.empty() ? " (no CURVE key)" : " (key " + key + " is not authorized)");
     }
-    const std::vector<std::string> reply = {"1.0", request_id, ok ? "200" : "400",
-                                            ok ? "OK" : "not authorized", ok ? key : "", ""};
+    const std::vector<std::string> reply = {
+        "1.0", request_id, ok ? "200" : "400", ok ? "OK" : "not authorized", ok ? key : "", ""};
     for (size_t i = 0; i < reply.size(); ++i) {
-      socket_.send(zmq::buffer(reply[i]), i + 1 < reply.size() ? zmq::send_flags::sndmore : zmq::send_flags::none);
+      socket_.send(zmq::buffer(reply[i]),
+                   i + 1 < reply.size() ? zmq::send_flags::sndmore : zmq::send_flags::none);
     }
   }
 }
 
 StatusOr<std::set<std::string>> LoadAuthorizedKeys(const std::string& dir) {
   std::error_code ec;
-  if (!std::filesystem::is_directory(dir, ec)) return NotFoundError("no authorized-clients directory " + dir);
+  if (!std::filesystem::is_directory(dir, ec))
+    return NotFoundError("no authorized-clients directory " + dir);
   std::set<std::string> keys;
   for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
     if (entry.path().extension() != ".pub") continue;

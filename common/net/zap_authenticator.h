@@ -11,7 +11,6 @@
 #include <set>
 #include <string>
 #include <thread>
-
 #include <zmq.hpp>
 
 #include "common/status.h"

@@ -36,12 +36,14 @@ Var BatchNorm1d::Forward(Tape& tape, const Var& x, bool training) {
   }
   Vector inv_std = (var.array() + eps_).rsqrt();
   Matrix xhat = (x.value().colwise() - mean).array().colwise() * inv_std.array();
-  Matrix y = (xhat.array().colwise() * gamma.value().col(0).array()).colwise() + beta.value().col(0).array();
+  Matrix y = (xhat.array().colwise() * gamma.value().col(0).array()).colwise() +
+             beta.value().col(0).array();
   return tape.Record(std::move(y), {x, gamma, beta},
-                     [x, gamma, beta, training, xhat = std::move(xhat), inv_std = std::move(inv_std)](
-                         Tape& t, const Var& out) {
+                     [x, gamma, beta, training, xhat = std::move(xhat),
+                      inv_std = std::move(inv_std)](Tape& t, const Var& out) {
                        const Matrix& g = out.grad();
-                       if (gamma.requires_grad()) t.AccumulateGrad(gamma, g.cwiseProduct(xhat).rowwise().sum());
+                       if (gamma.requires_grad())
+                         t.AccumulateGrad(gamma, g.cwiseProduct(xhat).rowwise().sum());
                        if (beta.requires_grad()) t.AccumulateGrad(beta, g.rowwise().sum());
                        if (!x.requires_grad()) return;
                        Matrix dxhat = g.array().colwise() * gamma.value().col(0).array();
@@ -49,7 +51,8 @@ Var BatchNorm1d::Forward(Tape& tape, const Var& x, bool training) {
                          t.AccumulateGrad(x, (dxhat.array().colwise() * inv_std.array()).matrix());
                          return;
                        }
-                       // Batch statistics depend on x: dx = inv_std/N (N dxhat - sum dxhat - xhat sum(dxhat xhat)).
+                       // Batch statistics depend on x: dx = inv_std/N (N dxhat - sum dxhat - xhat
+                       // sum(dxhat xhat)).
                        const float n_f = static_cast<float>(g.cols());
                        Vector sum_dxhat = dxhat.rowwise().sum();
                        Vector sum_dxhat_xhat = dxhat.cwiseProduct(xhat).rowwise().sum();

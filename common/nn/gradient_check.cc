@@ -18,11 +18,12 @@ double Project(const Matrix& out, const Matrix& weights) {
 }
 
 // Compares one analytic entry with its numeric estimate, keeping the worst.
-void Compare(double analytic, double numeric, const std::string& where, const GradientCheckOptions& options,
-             GradientCheckResult* result) {
+void Compare(double analytic, double numeric, const std::string& where,
+             const GradientCheckOptions& options, GradientCheckResult* result) {
   const double err = std::abs(analytic - numeric);
   const double allowed =
-      options.absolute_tolerance + options.relative_tolerance * std::max(std::abs(analytic), std::abs(numeric));
+      options.absolute_tolerance +
+      options.relative_tolerance * std::max(std::abs(analytic), std::abs(numeric));
   if (err > result->max_abs_error) result->max_abs_error = err;
   if (err > allowed && result->ok) {
     result->ok = false;
@@ -75,7 +76,8 @@ GradientCheckResult CheckGradients(const TapeProgram& program, const std::vector
   return result;
 }
 
-GradientCheckResult CheckParameterGradients(const ParameterProgram& program, const ParameterList& params,
+GradientCheckResult CheckParameterGradients(const ParameterProgram& program,
+                                            const ParameterList& params,
                                             const GradientCheckOptions& options) {
   GradientCheckResult result;
   Rng rng(54321);

@@ -12,7 +12,7 @@
 namespace spirl::nn {
 
 struct GradientCheckOptions {
-  float step = 1e-2f;           // central-difference step
+  float step = 1e-2f;  // central-difference step
   double relative_tolerance = 2e-2;
   double absolute_tolerance = 2e-3;
 };
@@ -34,7 +34,8 @@ GradientCheckResult CheckGradients(const TapeProgram& program, const std::vector
 // Same for a program whose differentiable leaves are Parameters (whole networks):
 // compares Parameter::grad with finite differences of every parameter value.
 using ParameterProgram = std::function<Var(Tape& tape)>;
-GradientCheckResult CheckParameterGradients(const ParameterProgram& program, const ParameterList& params,
+GradientCheckResult CheckParameterGradients(const ParameterProgram& program,
+                                            const ParameterList& params,
                                             const GradientCheckOptions& options = {});
 
 }  // namespace spirl::nn

@@ -14,7 +14,8 @@ void XavierNormal(Parameter* weight, Rng* rng, float gain) {
 void TorchLinearDefault(Parameter* weight, Parameter* bias, Rng* rng) {
   const float bound = 1.0f / std::sqrt(static_cast<float>(weight->value.cols()));
   weight->value = rng->UniformMatrix(weight->value.rows(), weight->value.cols(), -bound, bound);
-  if (bias != nullptr) bias->value = rng->UniformMatrix(bias->value.rows(), bias->value.cols(), -bound, bound);
+  if (bias != nullptr)
+    bias->value = rng->UniformMatrix(bias->value.rows(), bias->value.cols(), -bound, bound);
 }
 
 void Zeros(Parameter* p) { p->value.setZero(); }

@@ -39,7 +39,8 @@ class LstmCell : public Module {
   LstmState Step(Tape& tape, const Var& x, const LstmState& state);
   // One step on precomputed input gates W_ih x + b: columns [col, col + batch) of
   // `input_gates` (4H x N), so all steps' input gates can come from one product.
-  LstmState StepFromInputGates(Tape& tape, const Var& input_gates, int col, int batch, const LstmState& state);
+  LstmState StepFromInputGates(Tape& tape, const Var& input_gates, int col, int batch,
+                               const LstmState& state);
   // Folds a preceding Linear (w_pre: input_size x k, b_pre) into the input path; then
   // Affine(folded.weight, u, folded.bias) are the input gates for narrow inputs u.
   FoldedLstmInput FoldInput(Tape& tape, const Var& w_pre, const Var& b_pre);
@@ -56,6 +57,7 @@ class LstmCell : public Module {
 
 // The fused step, exposed for gradient tests: gates = input_gates[:, col:col+B] + w_hidden h
 // (h, c from `state`; skipped when state.zero), returns [h'; c'] stacked (2H x B).
-Var LstmStepOp(const Var& input_gates, int col, int batch, const Var& w_hidden, const LstmState& state);
+Var LstmStepOp(const Var& input_gates, int col, int batch, const Var& w_hidden,
+               const LstmState& state);
 
 }  // namespace spirl::nn

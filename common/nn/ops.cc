@@ -28,10 +28,14 @@ Broadcast BroadcastKind(const Matrix& a, const Matrix& b, const char* op) {
 // b expanded to a's shape.
 Matrix Expand(const Matrix& b, Broadcast kind, Eigen::Index rows, Eigen::Index cols) {
   switch (kind) {
-    case Broadcast::kSame: return b;
-    case Broadcast::kScalar: return Matrix::Constant(rows, cols, b(0, 0));
-    case Broadcast::kColumn: return b.replicate(1, cols);
-    case Broadcast::kRow: return b.replicate(rows, 1);
+    case Broadcast::kSame:
+      return b;
+    case Broadcast::kScalar:
+      return Matrix::Constant(rows, cols, b(0, 0));
+    case Broadcast::kColumn:
+      return b.replicate(1, cols);
+    case Broadcast::kRow:
+      return b.replicate(rows, 1);
   }
   return b;
 }
@@ -39,10 +43,14 @@ Matrix Expand(const Matrix& b, Broadcast kind, Eigen::Index rows, Eigen::Index c
 // Sums a full-shape gradient back down to the broadcast operand's shape.
 Matrix Reduce(const Matrix& g, Broadcast kind) {
   switch (kind) {
-    case Broadcast::kSame: return g;
-    case Broadcast::kScalar: return Matrix::Constant(1, 1, g.sum());
-    case Broadcast::kColumn: return g.rowwise().sum();
-    case Broadcast::kRow: return g.colwise().sum();
+    case Broadcast::kSame:
+      return g;
+    case Broadcast::kScalar:
+      return Matrix::Constant(1, 1, g.sum());
+    case Broadcast::kColumn:
+      return g.rowwise().sum();
+    case Broadcast::kRow:
+      return g.colwise().sum();
   }
   return g;
 }
@@ -61,7 +69,8 @@ Var Unary(const Var& x, F f, DF df) {
 // --- linear algebra ---
 
 Var MatMul(const Var& a, const Var& b) {
-  SPIRL_CHECK(a.cols() == b.rows(), "MatMul " + ShapeString(a.value()) + " * " + ShapeString(b.value()));
+  SPIRL_CHECK(a.cols() == b.rows(),
+              "MatMul " + ShapeString(a.value()) + " * " + ShapeString(b.value()));
   Matrix y;
   y.noalias() = a.value() * b.value();
   return a.tape()->Record(std::move(y), {a, b}, [a, b](Tape& t, const Var& out) {
@@ -71,7 +80,8 @@ Var MatMul(const Var& a, const Var& b) {
 }
 
 Var Affine(const Var& w, const Var& x, const Var& bias) {
-  SPIRL_CHECK(w.cols() == x.rows(), "Affine weight " + ShapeString(w.value()) + " input " + ShapeString(x.value()));
+  SPIRL_CHECK(w.cols() == x.rows(),
+              "Affine weight " + ShapeString(w.value()) + " input " + ShapeString(x.value()));
   SPIRL_CHECK(bias.rows() == w.rows() && bias.cols() == 1, "Affine bias must be out x 1");
   Matrix y;
   y.noalias() = w.value() * x.value();
@@ -85,7 +95,8 @@ Var Affine(const Var& w, const Var& x, const Var& bias) {
 }
 
 Var Affine(const Var& w, const Var& x) {
-  SPIRL_CHECK(w.cols() == x.rows(), "Affine weight " + ShapeString(w.value()) + " input " + ShapeString(x.value()));
+  SPIRL_CHECK(w.cols() == x.rows(),
+              "Affine weight " + ShapeString(w.value()) + " input " + ShapeString(x.value()));
   Matrix y;
   y.noalias() = w.value() * x.value();
   return w.tape()->Record(std::move(y), {w, x}, [w, x](Tape& t, const Var& out) {
@@ -102,10 +113,18 @@ namespace {
 Matrix AddBroadcast(const Matrix& a, const Matrix& b, Broadcast kind, float sign) {
   Matrix y = a;
   switch (kind) {
-    case Broadcast::kSame: y.noalias() += sign * b; break;
-    case Broadcast::kScalar: y.array() += sign * b(0, 0); break;
-    case Broadcast::kColumn: y.colwise() += sign * b.col(0); break;
-    case Broadcast::kRow: y.rowwise() += sign * b.row(0); break;
+    case Broadcast::kSame:
+      y.noalias() += sign * b;
+      break;
+    case Broadcast::kScalar:
+      y.array() += sign * b(0, 0);
+      break;
+    case Broadcast::kColumn:
+      y.colwise() += sign * b.col(0);
+      break;
+    case Broadcast::kRow:
+      y.rowwise() += sign * b.row(0);
+      break;
   }
   return y;
 }
@@ -113,36 +132,38 @@ Matrix AddBroadcast(const Matrix& a, const Matrix& b, Broadcast kind, float sign
 
 Var Add(const Var& a, const Var& b) {
   const Broadcast kind = BroadcastKind(a.value(), b.value(), "Add");
-  return a.tape()->Record(AddBroadcast(a.value(), b.value(), kind, 1.0f), {a, b}, [a, b, kind](Tape& t, const Var& out) {
-    t.AccumulateGrad(a, out.grad());
-    if (b.requires_grad()) {
-      if (kind == Broadcast::kSame) {
-        t.AccumulateGrad(b, out.grad());
-      } else {
-        t.AccumulateGrad(b, Reduce(out.grad(), kind));
-      }
-    }
-  });
+  return a.tape()->Record(AddBroadcast(a.value(), b.value(), kind, 1.0f), {a, b},
+                          [a, b, kind](Tape& t, const Var& out) {
+                            t.AccumulateGrad(a, out.grad());
+                            if (b.requires_grad()) {
+                              if (kind == Broadcast::kSame) {
+                                t.AccumulateGrad(b, out.grad());
+                              } else {
+                                t.AccumulateGrad(b, Reduce(out.grad(), kind));
+                              }
+                            }
+                          });
 }
 
 Var Sub(const Var& a, const Var& b) {
   const Broadcast kind = BroadcastKind(a.value(), b.value(), "Sub");
-  return a.tape()->Record(AddBroadcast(a.value(), b.value(), kind, -1.0f), {a, b}, [a, b, kind](Tape& t, const Var& out) {
-    t.AccumulateGrad(a, out.grad());
-    if (b.requires_grad()) {
-      if (kind == Broadcast::kSame) {
-        t.AccumulateGrad(b, -out.grad());
-      } else {
-        t.AccumulateGrad(b, -Reduce(out.grad(), kind));
-      }
-    }
-  });
+  return a.tape()->Record(AddBroadcast(a.value(), b.value(), kind, -1.0f), {a, b},
+                          [a, b, kind](Tape& t, const Var& out) {
+                            t.AccumulateGrad(a, out.grad());
+                            if (b.requires_grad()) {
+                              if (kind == Broadcast::kSame) {
+                                t.AccumulateGrad(b, -out.grad());
+                              } else {
+                                t.AccumulateGrad(b, -Reduce(out.grad(), kind));
+                              }
+                            }
+                          });
 }
 
 Var AddMatMul(const Var& base, const Var& w, const Var& x) {
   SPIRL_CHECK(w.cols() == x.rows() && base.rows() == w.rows() && base.cols() == x.cols(),
-              "AddMatMul base " + ShapeString(base.value()) + " + " + ShapeString(w.value()) + " * " +
-                  ShapeString(x.value()));
+              "AddMatMul base " + ShapeString(base.value()) + " + " + ShapeString(w.value()) +
+                  " * " + ShapeString(x.value()));
   Matrix y = base.value();
   y.noalias() += w.value() * x.value();
   return base.tape()->Record(std::move(y), {base, w, x}, [base, w, x](Tape& t, const Var& out) {
@@ -156,24 +177,28 @@ Var Mul(const Var& a, const Var& b) {
   const Broadcast kind = BroadcastKind(a.value(), b.value(), "Mul");
   Matrix bx = Expand(b.value(), kind, a.rows(), a.cols());
   Matrix y = a.value().cwiseProduct(bx);
-  return a.tape()->Record(std::move(y), {a, b}, [a, b, kind, bx = std::move(bx)](Tape& t, const Var& out) {
-    if (a.requires_grad()) t.AccumulateGrad(a, out.grad().cwiseProduct(bx));
-    if (b.requires_grad()) t.AccumulateGrad(b, Reduce(out.grad().cwiseProduct(a.value()), kind));
-  });
+  return a.tape()->Record(std::move(y), {a, b},
+                          [a, b, kind, bx = std::move(bx)](Tape& t, const Var& out) {
+                            if (a.requires_grad()) t.AccumulateGrad(a, out.grad().cwiseProduct(bx));
+                            if (b.requires_grad())
+                              t.AccumulateGrad(b, Reduce(out.grad().cwiseProduct(a.value()), kind));
+                          });
 }
 
 Var Div(const Var& a, const Var& b) {
   const Broadcast kind = BroadcastKind(a.value(), b.value(), "Div");
   Matrix bx = Expand(b.value(), kind, a.rows(), a.cols());
   Matrix y = a.value().cwiseQuotient(bx);
-  return a.tape()->Record(std::move(y), {a, b}, [a, b, kind, bx = std::move(bx)](Tape& t, const Var& out) {
-    if (a.requires_grad()) t.AccumulateGrad(a, out.grad().cwiseQuotient(bx));
-    if (b.requires_grad()) {
-      // d(a/b)/db = -a / b^2 = -y / b
-      Matrix gb = -out.grad().cwiseProduct(out.value()).cwiseQuotient(bx);
-      t.AccumulateGrad(b, Reduce(gb, kind));
-    }
-  });
+  return a.tape()->Record(std::move(y), {a, b},
+                          [a, b, kind, bx = std::move(bx)](Tape& t, const Var& out) {
+                            if (a.requires_grad())
+                              t.AccumulateGrad(a, out.grad().cwiseQuotient(bx));
+                            if (b.requires_grad()) {
+                              // d(a/b)/db = -a / b^2 = -y / b
+                              Matrix gb = -out.grad().cwiseProduct(out.value()).cwiseQuotient(bx);
+                              t.AccumulateGrad(b, Reduce(gb, kind));
+                            }
+                          });
 }
 
 namespace {
@@ -188,12 +213,14 @@ Var MinOrMax(const Var& a, const Var& b, bool take_min) {
     mask = (a.value().array() >= bx.array()).cast<float>().matrix();
   }
   Matrix y = mask.cwiseProduct(a.value()) + (1.0f - mask.array()).matrix().cwiseProduct(bx);
-  return a.tape()->Record(std::move(y), {a, b}, [a, b, kind, mask = std::move(mask)](Tape& t, const Var& out) {
-    if (a.requires_grad()) t.AccumulateGrad(a, out.grad().cwiseProduct(mask));
-    if (b.requires_grad()) {
-      t.AccumulateGrad(b, Reduce(out.grad().cwiseProduct((1.0f - mask.array()).matrix()), kind));
-    }
-  });
+  return a.tape()->Record(
+      std::move(y), {a, b}, [a, b, kind, mask = std::move(mask)](Tape& t, const Var& out) {
+        if (a.requires_grad()) t.AccumulateGrad(a, out.grad().cwiseProduct(mask));
+        if (b.requires_grad()) {
+          t.AccumulateGrad(b,
+                           Reduce(out.grad().cwiseProduct((1.0f - mask.array()).matrix()), kind));
+        }
+      });
 }
 }  // namespace
 
@@ -201,15 +228,13 @@ Var Min(const Var& a, const Var& b) { return MinOrMax(a, b, /*take_min=*/true); 
 Var Max(const Var& a, const Var& b) { return MinOrMax(a, b, /*take_min=*/false); }
 
 Var Scale(const Var& a, float s) {
-  return a.tape()->Record(a.value() * s, {a}, [a, s](Tape& t, const Var& out) {
-    t.AccumulateGrad(a, out.grad() * s);
-  });
+  return a.tape()->Record(a.value() * s, {a},
+                          [a, s](Tape& t, const Var& out) { t.AccumulateGrad(a, out.grad() * s); });
 }
 
 Var AddScalar(const Var& a, float s) {
-  return a.tape()->Record(a.value().array() + s, {a}, [a](Tape& t, const Var& out) {
-    t.AccumulateGrad(a, out.grad());
-  });
+  return a.tape()->Record(a.value().array() + s, {a},
+                          [a](Tape& t, const Var& out) { t.AccumulateGrad(a, out.grad()); });
 }
 
 Var Neg(const Var& a) { return Scale(a, -1.0f); }
@@ -223,24 +248,26 @@ namespace {
 void ReluForward(const float* __restrict x, float* __restrict y, Eigen::Index n) {
   for (Eigen::Index i = 0; i < n; ++i) y[i] = std::max(x[i], 0.0f);
 }
-void ReluBackward(const float* __restrict x, const float* __restrict g, float* __restrict dx, Eigen::Index n) {
+void ReluBackward(const float* __restrict x, const float* __restrict g, float* __restrict dx,
+                  Eigen::Index n) {
   for (Eigen::Index i = 0; i < n; ++i) dx[i] = x[i] > 0.0f ? g[i] : 0.0f;
 }
 void LeakyReluForward(const float* __restrict x, float* __restrict y, Eigen::Index n, float slope) {
   for (Eigen::Index i = 0; i < n; ++i) y[i] = std::max(x[i], 0.0f) + slope * std::min(x[i], 0.0f);
 }
-void LeakyReluBackward(const float* __restrict x, const float* __restrict g, float* __restrict dx, Eigen::Index n,
-                       float slope) {
+void LeakyReluBackward(const float* __restrict x, const float* __restrict g, float* __restrict dx,
+                       Eigen::Index n, float slope) {
   for (Eigen::Index i = 0; i < n; ++i) {
     const float m = x[i] > 0.0f ? 1.0f : slope;
     dx[i] = g[i] * m;
   }
 }
-void ClampForward(const float* __restrict x, float* __restrict y, Eigen::Index n, float lo, float hi) {
+void ClampForward(const float* __restrict x, float* __restrict y, Eigen::Index n, float lo,
+                  float hi) {
   for (Eigen::Index i = 0; i < n; ++i) y[i] = std::min(std::max(x[i], lo), hi);
 }
-void ClampBackward(const float* __restrict x, const float* __restrict g, float* __restrict dx, Eigen::Index n,
-                   float lo, float hi) {
+void ClampBackward(const float* __restrict x, const float* __restrict g, float* __restrict dx,
+                   Eigen::Index n, float lo, float hi) {
   for (Eigen::Index i = 0; i < n; ++i) {
     const float m = (x[i] >= lo && x[i] <= hi) ? 1.0f : 0.0f;
     dx[i] = g[i] * m;
@@ -391,16 +418,18 @@ Var StopGradient(const Var& x) { return x.tape()->Constant(x.value()); }
 // --- reductions ---
 
 Var Sum(const Var& x) {
-  return x.tape()->Record(Matrix::Constant(1, 1, x.value().sum()), {x}, [x](Tape& t, const Var& out) {
-    t.AccumulateGrad(x, Matrix::Constant(x.rows(), x.cols(), out.grad()(0, 0)));
-  });
+  return x.tape()->Record(
+      Matrix::Constant(1, 1, x.value().sum()), {x}, [x](Tape& t, const Var& out) {
+        t.AccumulateGrad(x, Matrix::Constant(x.rows(), x.cols(), out.grad()(0, 0)));
+      });
 }
 
 Var Mean(const Var& x) {
   const float n = static_cast<float>(x.value().size());
-  return x.tape()->Record(Matrix::Constant(1, 1, x.value().sum() / n), {x}, [x, n](Tape& t, const Var& out) {
-    t.AccumulateGrad(x, Matrix::Constant(x.rows(), x.cols(), out.grad()(0, 0) / n));
-  });
+  return x.tape()->Record(
+      Matrix::Constant(1, 1, x.value().sum() / n), {x}, [x, n](Tape& t, const Var& out) {
+        t.AccumulateGrad(x, Matrix::Constant(x.rows(), x.cols(), out.grad()(0, 0) / n));
+      });
 }
 
 Var SumFeatures(const Var& x) {
@@ -410,7 +439,9 @@ Var SumFeatures(const Var& x) {
   });
 }
 
-Var MeanFeatures(const Var& x) { return Scale(SumFeatures(x), 1.0f / static_cast<float>(x.rows())); }
+Var MeanFeatures(const Var& x) {
+  return Scale(SumFeatures(x), 1.0f / static_cast<float>(x.rows()));
+}
 
 Var SumBatch(const Var& x) {
   Matrix y = x.value().rowwise().sum();
@@ -428,9 +459,10 @@ Var LogSumExpFeatures(const Var& x) {
   RowVector s = e.colwise().sum();
   Matrix y = (s.array().log() + max.array()).matrix();
   Matrix softmax = e.array().rowwise() / s.array();
-  return x.tape()->Record(std::move(y), {x}, [x, softmax = std::move(softmax)](Tape& t, const Var& out) {
-    t.AccumulateGrad(x, softmax.cwiseProduct(out.grad().replicate(x.rows(), 1)));
-  });
+  return x.tape()->Record(
+      std::move(y), {x}, [x, softmax = std::move(softmax)](Tape& t, const Var& out) {
+        t.AccumulateGrad(x, softmax.cwiseProduct(out.grad().replicate(x.rows(), 1)));
+      });
 }
 
 // --- losses ---

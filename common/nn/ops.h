@@ -14,9 +14,9 @@
 namespace spirl::nn {
 
 // --- linear algebra ---
-Var MatMul(const Var& a, const Var& b);                     // a * b
-Var Affine(const Var& w, const Var& x, const Var& bias);    // w x + bias (bias: out x 1)
-Var Affine(const Var& w, const Var& x);                     // w x
+Var MatMul(const Var& a, const Var& b);                   // a * b
+Var Affine(const Var& w, const Var& x, const Var& bias);  // w x + bias (bias: out x 1)
+Var Affine(const Var& w, const Var& x);                   // w x
 // base + w x in one node (the recurrent half of an LSTM step).
 Var AddMatMul(const Var& base, const Var& w, const Var& x);
 
@@ -39,23 +39,23 @@ Var Sigmoid(const Var& x);
 Var Exp(const Var& x);
 Var Log(const Var& x);
 Var Square(const Var& x);
-Var Softplus(const Var& x);                     // log(1 + e^x), stable for large |x|
-Var Clamp(const Var& x, float lo, float hi);    // gradient 0 where clamped (as torch.clamp)
+Var Softplus(const Var& x);                   // log(1 + e^x), stable for large |x|
+Var Clamp(const Var& x, float lo, float hi);  // gradient 0 where clamped (as torch.clamp)
 
 // --- structure ---
 Var ConcatRows(const std::vector<Var>& parts);  // stack features; equal column counts
 Var SliceRows(const Var& x, int start, int count);
 Var ConcatCols(const std::vector<Var>& parts);  // stack samples; equal row counts
 Var SliceCols(const Var& x, int start, int count);
-Var StopGradient(const Var& x);                 // same value, no gradient flows back
+Var StopGradient(const Var& x);  // same value, no gradient flows back
 
 // --- reductions ---
-Var Sum(const Var& x);            // 1 x 1
-Var Mean(const Var& x);           // 1 x 1
-Var SumFeatures(const Var& x);    // 1 x cols: per-sample sum over rows
-Var MeanFeatures(const Var& x);   // 1 x cols
-Var SumBatch(const Var& x);       // rows x 1: per-feature sum over samples
-Var MeanBatch(const Var& x);      // rows x 1
+Var Sum(const Var& x);                // 1 x 1
+Var Mean(const Var& x);               // 1 x 1
+Var SumFeatures(const Var& x);        // 1 x cols: per-sample sum over rows
+Var MeanFeatures(const Var& x);       // 1 x cols
+Var SumBatch(const Var& x);           // rows x 1: per-feature sum over samples
+Var MeanBatch(const Var& x);          // rows x 1
 Var LogSumExpFeatures(const Var& x);  // 1 x cols: log sum_i exp(x_i), per sample, stable
 
 // --- losses ---

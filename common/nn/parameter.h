@@ -16,7 +16,8 @@ struct Parameter {
       : name(std::move(name)), value(Matrix::Zero(rows, cols)), grad(Matrix::Zero(rows, cols)) {}
 
   void ZeroGrad() {
-    if (grad.rows() != value.rows() || grad.cols() != value.cols()) grad.resize(value.rows(), value.cols());
+    if (grad.rows() != value.rows() || grad.cols() != value.cols())
+      grad.resize(value.rows(), value.cols());
     grad.setZero();
   }
 

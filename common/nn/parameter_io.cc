@@ -11,8 +11,8 @@ std::vector<io::NamedTensor> ValuesAsNamedTensors(const ParameterList& params) {
   return out;
 }
 
-std::vector<io::NamedTensor> MatricesAsNamedTensors(const std::vector<std::pair<std::string, Matrix*>>& matrices,
-                                                    const std::string& prefix) {
+std::vector<io::NamedTensor> MatricesAsNamedTensors(
+    const std::vector<std::pair<std::string, Matrix*>>& matrices, const std::string& prefix) {
   std::vector<io::NamedTensor> out;
   out.reserve(matrices.size());
   for (const auto& [name, m] : matrices) out.push_back({JoinName(prefix, name), m});

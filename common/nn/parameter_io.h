@@ -14,7 +14,7 @@ namespace spirl::nn {
 std::vector<io::NamedTensor> ValuesAsNamedTensors(const ParameterList& params);
 
 // Named matrices (e.g. optimiser state from Optimizer::State()) under a name prefix.
-std::vector<io::NamedTensor> MatricesAsNamedTensors(const std::vector<std::pair<std::string, Matrix*>>& matrices,
-                                                    const std::string& prefix);
+std::vector<io::NamedTensor> MatricesAsNamedTensors(
+    const std::vector<std::pair<std::string, Matrix*>>& matrices, const std::string& prefix);
 
 }  // namespace spirl::nn

@@ -21,9 +21,7 @@ Rng Rng::Fork(std::string_view component) const {
 
 double Rng::Uniform01() { return static_cast<double>(engine_() >> 11) * 0x1.0p-53; }
 
-float Rng::Uniform(float lo, float hi) {
-  return lo + static_cast<float>(Uniform01()) * (hi - lo);
-}
+float Rng::Uniform(float lo, float hi) { return lo + static_cast<float>(Uniform01()) * (hi - lo); }
 
 double Rng::Normal() {
   if (has_cached_normal_) {

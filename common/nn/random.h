@@ -4,12 +4,11 @@
 // every platform and library version. Not thread-safe: one Rng per thread/component.
 
 #include <cstdint>
+#include <random>
+#include <string>
 #include <string_view>
 
 #include "common/nn/tensor.h"
-
-#include <random>
-#include <string>
 
 namespace spirl::nn {
 
@@ -23,7 +22,9 @@ class Rng {
 
   // An independent child stream for a named component (same parent seed + name -> same stream).
   Rng Fork(std::string_view component) const;
-  Rng Fork(uint64_t stream) const { return Rng(MixSeed(seed_ ^ MixSeed(stream + 0x9e3779b97f4a7c15ULL))); }
+  Rng Fork(uint64_t stream) const {
+    return Rng(MixSeed(seed_ ^ MixSeed(stream + 0x9e3779b97f4a7c15ULL)));
+  }
 
   uint64_t NextU64() { return engine_(); }
   double Uniform01();                 // [0, 1)

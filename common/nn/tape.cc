@@ -64,7 +64,8 @@ Var Tape::Param(Parameter* param, bool track_grad) {
 }
 
 Var Tape::Record(Matrix value, std::initializer_list<Var> inputs, BackwardFn backward) {
-  return RecordNode(std::move(value), std::span<const Var>(inputs.begin(), inputs.size()), std::move(backward));
+  return RecordNode(std::move(value), std::span<const Var>(inputs.begin(), inputs.size()),
+                    std::move(backward));
 }
 
 Var Tape::Record(Matrix value, const std::vector<Var>& inputs, BackwardFn backward) {

@@ -95,8 +95,8 @@ class Tape {
  private:
   struct Node {
     Matrix value;
-    Matrix grad;               // own accumulator (used unless param_grad is set)
-    Matrix* param_grad = nullptr;  // Parameter::grad for parameter leaves
+    Matrix grad;                          // own accumulator (used unless param_grad is set)
+    Matrix* param_grad = nullptr;         // Parameter::grad for parameter leaves
     const Matrix* param_value = nullptr;  // Parameter::value for parameter leaves
     bool requires_grad = false;
     bool has_grad = false;

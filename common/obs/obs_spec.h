@@ -1,7 +1,8 @@
 #pragma once
 // Observation layout: a flat float32 vector made of named parts ("position", "velocity",
-// "walls", ...), shared by environments, dataset headers, the skill model and the learners. Configs pick the parts the prior, the policy and the critic see by name;
-// ObsSelector gathers them into a smaller contiguous vector.
+// "walls", ...), shared by environments, dataset headers, the skill model and the learners. Configs
+// pick the parts the prior, the policy and the critic see by name; ObsSelector gathers them into a
+// smaller contiguous vector.
 
 #include <span>
 #include <string>

@@ -23,16 +23,20 @@ ExitInfo FromWaitStatus(int status) {
 }  // namespace
 
 std::string ExitInfo::ToString() const {
-  if (signal > 0) return std::string("killed by signal ") + std::to_string(signal) + " (" + strsignal(signal) + ")";
+  if (signal > 0)
+    return std::string("killed by signal ") + std::to_string(signal) + " (" + strsignal(signal) +
+           ")";
   return "exit code " + std::to_string(exit_code);
 }
 
-StatusOr<ChildProcess> ChildProcess::Start(std::vector<std::string> argv, const std::string& log_path) {
+StatusOr<ChildProcess> ChildProcess::Start(std::vector<std::string> argv,
+                                           const std::string& log_path) {
   if (argv.empty()) return InvalidArgumentError("no program to start");
   int log_fd = -1;
   if (!log_path.empty()) {
     log_fd = ::open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
-    if (log_fd < 0) return InternalError("cannot open log file " + log_path + ": " + std::strerror(errno));
+    if (log_fd < 0)
+      return InternalError("cannot open log file " + log_path + ": " + std::strerror(errno));
   }
   std::vector<char*> args;
   for (std::string& a : argv) args.push_back(a.data());

@@ -17,8 +17,8 @@ namespace spirl::process {
 
 // How a child ended: exit code, or the signal that killed it.
 struct ExitInfo {
-  int exit_code = -1;   // >= 0 when it exited
-  int signal = 0;       // > 0 when a signal killed it
+  int exit_code = -1;  // >= 0 when it exited
+  int signal = 0;      // > 0 when a signal killed it
   bool ok() const { return exit_code == 0; }
   std::string ToString() const;
 };

@@ -32,13 +32,13 @@ constexpr milliseconds kStopGrace{20000};
 
 // One supervised daemon: how to start it and its current process.
 struct Daemon {
-  std::string name;                    // "replay", "learner", "evaluator", "actor-0", ...
+  std::string name;  // "replay", "learner", "evaluator", "actor-0", ...
   std::function<std::vector<std::string>()> argv;  // rebuilt on every (re)start
   std::string log;
-  std::string endpoint_file;           // empty: the daemon does not listen
+  std::string endpoint_file;  // empty: the daemon does not listen
   std::optional<ChildProcess> process;
   int restarts = 0;
-  bool finished = false;               // exited 0 on its own: not restarted
+  bool finished = false;  // exited 0 on its own: not restarted
 };
 
 std::string Tail(const std::string& path, size_t bytes) {
@@ -60,8 +60,8 @@ StatusOr<proto::Endpoints> Start(Daemon& d) {
     if (endpoints.ok()) return endpoints;
     if (endpoints.status().code() != StatusCode::kUnavailable) return endpoints.status();
     if (auto exit = d.process->Poll()) {
-      return UnavailableError(d.name + " exited (" + exit->ToString() + ") before listening; " + d.log + " ends:\n" +
-                              Tail(d.log, 1500));
+      return UnavailableError(d.name + " exited (" + exit->ToString() + ") before listening; " +
+                              d.log + " ends:\n" + Tail(d.log, 1500));
     }
     if (Clock::now() >= deadline) {
       return UnavailableError(d.name + " did not start listening within " +
@@ -70,14 +70,16 @@ StatusOr<proto::Endpoints> Start(Daemon& d) {
   }
 }
 
-std::optional<std::vector<double>> LastRow(const std::string& path, metrics::MetricsTable* table_out = nullptr) {
+std::optional<std::vector<double>> LastRow(const std::string& path,
+                                           metrics::MetricsTable* table_out = nullptr) {
   auto table = metrics::ReadMetricsCsv(path);
   if (!table.ok() || table->rows.empty()) return std::nullopt;
   if (table_out != nullptr) *table_out = *table;
   return table->rows.back();
 }
 
-double Cell(const metrics::MetricsTable& t, const std::vector<double>& row, const std::string& column) {
+double Cell(const metrics::MetricsTable& t, const std::vector<double>& row,
+            const std::string& column) {
   auto i = t.Find(column);
   return i ? row[*i] : std::nan("");
 }
@@ -113,10 +115,13 @@ Progress ReadProgress(const std::string& run_dir) {
 
 void PrintProgress(std::FILE* out, double wall_s, const Progress& p, int64_t target, int restarts) {
   if (out == nullptr) return;
-  std::fprintf(out, "[%6.0fs] env steps %lld / %lld | updates %lld (%.0f/s) | replay %lld | success %s (best %s) | "
+  std::fprintf(out,
+               "[%6.0fs] env steps %lld / %lld | updates %lld (%.0f/s) | replay %lld | success %s "
+               "(best %s) | "
                "restarts %d\n",
                wall_s, static_cast<long long>(p.env_steps), static_cast<long long>(target),
-               static_cast<long long>(p.updates), std::isfinite(p.updates_per_s) ? p.updates_per_s : 0.0,
+               static_cast<long long>(p.updates),
+               std::isfinite(p.updates_per_s) ? p.updates_per_s : 0.0,
                static_cast<long long>(p.table_size),
                std::isfinite(p.success) ? std::to_string(p.success).substr(0, 4).c_str() : "-",
                std::isfinite(p.best) ? std::to_string(p.best).substr(0, 4).c_str() : "-", restarts);
@@ -126,12 +131,15 @@ void PrintProgress(std::FILE* out, double wall_s, const Progress& p, int64_t tar
 std::string SummaryJson(const ClusterSummary& s) {
   char buf[1024];
   std::snprintf(buf, sizeof(buf),
-                "{\n  \"run_dir\": \"%s\",\n  \"env_steps\": %lld,\n  \"updates\": %lld,\n  \"final_success_rate\": %.4f,\n"
-                "  \"best_success_rate\": %.4f,\n  \"evaluations\": %d,\n  \"wall_s\": %.1f,\n  \"restarts\": %d,\n"
+                "{\n  \"run_dir\": \"%s\",\n  \"env_steps\": %lld,\n  \"updates\": %lld,\n  "
+                "\"final_success_rate\": %.4f,\n"
+                "  \"best_success_rate\": %.4f,\n  \"evaluations\": %d,\n  \"wall_s\": %.1f,\n  "
+                "\"restarts\": %d,\n"
                 "  \"completed\": %s,\n  \"learning_curve\": \"%s\"\n}\n",
-                s.run_dir.c_str(), static_cast<long long>(s.env_steps), static_cast<long long>(s.updates),
-                s.final_success_rate, s.best_success_rate, s.evaluations, s.wall_s, s.restarts,
-                s.completed ? "true" : "false", s.learning_curve.c_str());
+                s.run_dir.c_str(), static_cast<long long>(s.env_steps),
+                static_cast<long long>(s.updates), s.final_success_rate, s.best_success_rate,
+                s.evaluations, s.wall_s, s.restarts, s.completed ? "true" : "false",
+                s.learning_curve.c_str());
   return buf;
 }
 
@@ -141,17 +149,20 @@ Status WriteCurve(const std::string& run_dir, const std::string& path) {
   std::vector<metrics::CurveSeries> series;
   series.push_back({"deterministic", eval->Column("env_steps"), eval->Column("success_rate")});
   if (eval->Find("success_rate_stochastic")) {
-    series.push_back({"stochastic", eval->Column("env_steps"), eval->Column("success_rate_stochastic")});
+    series.push_back(
+        {"stochastic", eval->Column("env_steps"), eval->Column("success_rate_stochastic")});
   }
   return metrics::WriteLearningCurveSvg(path, "spirl run: " + run_dir, "success rate", series);
 }
 
 }  // namespace
 
-StatusOr<ClusterSummary> LocalCluster::Run(const LocalClusterOptions& options, const std::atomic<bool>* stop) {
+StatusOr<ClusterSummary> LocalCluster::Run(const LocalClusterOptions& options,
+                                           const std::atomic<bool>* stop) {
   const auto started = Clock::now();
   auto wall = [&] { return std::chrono::duration<double>(Clock::now() - started).count(); };
-  SPIRL_ASSIGN_OR_RETURN(proto::ServiceConfig config, config::LoadServiceConfig(options.config_path));
+  SPIRL_ASSIGN_OR_RETURN(proto::ServiceConfig config,
+                         config::LoadServiceConfig(options.config_path));
   if (!options.run_dir.empty()) config.mutable_train()->mutable_run()->set_run_dir(options.run_dir);
   if (options.env_steps > 0) config.mutable_train()->set_env_steps(options.env_steps);
   if (options.actors > 0) config.mutable_launch()->set_actors(options.actors);
@@ -159,7 +170,8 @@ StatusOr<ClusterSummary> LocalCluster::Run(const LocalClusterOptions& options, c
   std::error_code ec;
   for (const char* previous : {"/learner_checkpoint.spirlts", "/replay/checkpoint.spirlrb"}) {
     if (!options.resume && fs::exists(run_dir + previous, ec)) {
-      return FailedPreconditionError(run_dir + " holds a previous run (" + std::string(previous + 1) +
+      return FailedPreconditionError(run_dir + " holds a previous run (" +
+                                     std::string(previous + 1) +
                                      "); pass --resume to continue it or choose another --run-dir");
     }
   }
@@ -172,7 +184,8 @@ StatusOr<ClusterSummary> LocalCluster::Run(const LocalClusterOptions& options, c
   const std::string bin = options.spirl_binary;
 
   // Endpoints: first start asks the OS for ports; restarts reuse what was bound.
-  std::string replay_bind = kAnyLoopbackPort, params_bind = kAnyLoopbackPort, snapshot_bind = kAnyLoopbackPort;
+  std::string replay_bind = kAnyLoopbackPort, params_bind = kAnyLoopbackPort,
+              snapshot_bind = kAnyLoopbackPort;
   proto::Endpoints live;
   bool learner_started_once = false;
 
@@ -186,37 +199,62 @@ StatusOr<ClusterSummary> LocalCluster::Run(const LocalClusterOptions& options, c
     daemons.push_back(std::move(d));
     return daemons.back().get();
   };
-  Daemon* replay = add("replay", [&] {
-    return std::vector<std::string>{bin, "replay", config_file, "--bind", replay_bind, "--endpoint-file",
-                                    run_dir + "/endpoints/replay.pbtxt"};
-  }, true);
-  Daemon* learner = add("learner", [&] {
-    std::vector<std::string> argv{bin,           "learner",     config_file,   "--replay",
-                                  live.replay(), "--params-bind", params_bind, "--snapshot-bind",
-                                  snapshot_bind, "--endpoint-file", run_dir + "/endpoints/learner.pbtxt"};
-    // A learner restarted before its first checkpoint starts afresh: --resume would find
-    // nothing to resume and stop the cluster.
-    const bool has_checkpoint = fs::exists(run_dir + "/learner_checkpoint.spirlts");
-    if (options.resume || (learner_started_once && has_checkpoint)) argv.push_back("--resume");
-    return argv;
-  }, true);
+  Daemon* replay = add(
+      "replay",
+      [&] {
+        return std::vector<std::string>{bin,
+                                        "replay",
+                                        config_file,
+                                        "--bind",
+                                        replay_bind,
+                                        "--endpoint-file",
+                                        run_dir + "/endpoints/replay.pbtxt"};
+      },
+      true);
+  Daemon* learner = add(
+      "learner",
+      [&] {
+        std::vector<std::string> argv{bin,
+                                      "learner",
+                                      config_file,
+                                      "--replay",
+                                      live.replay(),
+                                      "--params-bind",
+                                      params_bind,
+                                      "--snapshot-bind",
+                                      snapshot_bind,
+                                      "--endpoint-file",
+                                      run_dir + "/endpoints/learner.pbtxt"};
+        // A learner restarted before its first checkpoint starts afresh: --resume would find
+        // nothing to resume and stop the cluster.
+        const bool has_checkpoint = fs::exists(run_dir + "/learner_checkpoint.spirlts");
+        if (options.resume || (learner_started_once && has_checkpoint)) argv.push_back("--resume");
+        return argv;
+      },
+      true);
   auto client_flags = [&](std::vector<std::string> argv) {
-    for (const std::string& f : {std::string("--replay"), live.replay(), std::string("--params"), live.params(),
-                                 std::string("--snapshot"), live.snapshot()}) {
+    for (const std::string& f : {std::string("--replay"), live.replay(), std::string("--params"),
+                                 live.params(), std::string("--snapshot"), live.snapshot()}) {
       argv.push_back(f);
     }
     return argv;
   };
   std::vector<Daemon*> clients;
   if (!config.launch().no_evaluator()) {
-    clients.push_back(add("evaluator", [&, client_flags] {
-      return client_flags({bin, "actor", config_file, "--eval"});
-    }, false));
+    clients.push_back(add(
+        "evaluator",
+        [&, client_flags] {
+          return client_flags({bin, "actor", config_file, "--eval"});
+        },
+        false));
   }
   for (uint32_t i = 0; i < config.launch().actors(); ++i) {
-    clients.push_back(add("actor-" + std::to_string(i), [&, client_flags, i] {
-      return client_flags({bin, "actor", config_file, "--id", std::to_string(i)});
-    }, false));
+    clients.push_back(add(
+        "actor-" + std::to_string(i),
+        [&, client_flags, i] {
+          return client_flags({bin, "actor", config_file, "--id", std::to_string(i)});
+        },
+        false));
   }
 
   auto stop_all = [&] {
@@ -245,7 +283,8 @@ StatusOr<ClusterSummary> LocalCluster::Run(const LocalClusterOptions& options, c
       learner_started_once = true;
     }
     if (options.progress) {
-      std::fprintf(options.progress, "[%6.0fs] %s started (pid %d)\n", wall(), d.name.c_str(), d.process->pid());
+      std::fprintf(options.progress, "[%6.0fs] %s started (pid %d)\n", wall(), d.name.c_str(),
+                   d.process->pid());
       std::fflush(options.progress);
     }
     return OkStatus();
@@ -279,23 +318,25 @@ StatusOr<ClusterSummary> LocalCluster::Run(const LocalClusterOptions& options, c
         continue;
       }
       if (d.restarts >= static_cast<int>(config.launch().max_restarts())) {
-        failure = InternalError(d.name + " crashed " + std::to_string(d.restarts + 1) + " times (last: " +
-                                exit->ToString() + "); see " + d.log + ":\n" + Tail(d.log, 1500));
+        failure = InternalError(d.name + " crashed " + std::to_string(d.restarts + 1) +
+                                " times (last: " + exit->ToString() + "); see " + d.log + ":\n" +
+                                Tail(d.log, 1500));
         break;
       }
       ++d.restarts;
       ++summary.restarts;
       if (options.progress) {
-        std::fprintf(options.progress, "[%6.0fs] %s ended (%s); restarting (%d of %u)\n", wall(), d.name.c_str(),
-                     exit->ToString().c_str(), d.restarts, config.launch().max_restarts());
+        std::fprintf(options.progress, "[%6.0fs] %s ended (%s); restarting (%d of %u)\n", wall(),
+                     d.name.c_str(), exit->ToString().c_str(), d.restarts,
+                     config.launch().max_restarts());
         std::fflush(options.progress);
       }
       failure = start_or_fail(d);
       if (!failure.ok()) break;
     }
     if (Clock::now() >= next_progress) {
-      PrintProgress(options.progress, wall(), ReadProgress(run_dir), static_cast<int64_t>(config.train().env_steps()),
-                    summary.restarts);
+      PrintProgress(options.progress, wall(), ReadProgress(run_dir),
+                    static_cast<int64_t>(config.train().env_steps()), summary.restarts);
       next_progress = Clock::now() + options.progress_every;
     }
     std::this_thread::sleep_for(milliseconds(100));

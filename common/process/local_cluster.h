@@ -21,12 +21,12 @@
 namespace spirl::process {
 
 struct LocalClusterOptions {
-  std::string config_path;    // the ServiceConfig file every daemon loads
-  std::string spirl_binary;   // path of the `spirl` executable to start
-  std::string run_dir;        // overrides train.run.run_dir when set
-  uint32_t actors = 0;        // overrides launch.actors when > 0
-  uint64_t env_steps = 0;     // overrides train.env_steps when > 0
-  bool resume = false;        // continue a previous run in the same run_dir
+  std::string config_path;   // the ServiceConfig file every daemon loads
+  std::string spirl_binary;  // path of the `spirl` executable to start
+  std::string run_dir;       // overrides train.run.run_dir when set
+  uint32_t actors = 0;       // overrides launch.actors when > 0
+  uint64_t env_steps = 0;    // overrides train.env_steps when > 0
+  bool resume = false;       // continue a previous run in the same run_dir
   std::chrono::milliseconds progress_every{10000};
   std::FILE* progress = stdout;  // nullptr = quiet
 };
@@ -34,22 +34,23 @@ struct LocalClusterOptions {
 // What summary.json holds.
 struct ClusterSummary {
   std::string run_dir;
-  int64_t env_steps = 0;         // learner's env steps after warm-up
+  int64_t env_steps = 0;  // learner's env steps after warm-up
   int64_t updates = 0;
   double final_success_rate = 0;  // last deterministic evaluation
   double best_success_rate = 0;
   int evaluations = 0;
   double wall_s = 0;
   int restarts = 0;
-  bool completed = false;        // reached env_steps (false: stopped early)
-  std::string learning_curve;    // path of the picture
+  bool completed = false;      // reached env_steps (false: stopped early)
+  std::string learning_curve;  // path of the picture
 };
 
 class LocalCluster {
  public:
   // Errors: InvalidArgument for a bad config; Unavailable when a daemon does not come up
   // (the message names it and its log file); Internal when a daemon keeps crashing.
-  static StatusOr<ClusterSummary> Run(const LocalClusterOptions& options, const std::atomic<bool>* stop);
+  static StatusOr<ClusterSummary> Run(const LocalClusterOptions& options,
+                                      const std::atomic<bool>* stop);
 };
 
 }  // namespace spirl::process

@@ -45,7 +45,6 @@ struct BlockStackEnvOptions {
 inline constexpr double kGripperMinZ = kFingerTipDepth + 0.005;
 inline constexpr double kGripperMaxZ = 0.6;
 
-
 // Options from a config; kInvalidArgument naming the field when the result is invalid.
 StatusOr<BlockStackEnvOptions> BlockStackEnvOptionsFromConfig(
     const proto::BlockStackEnvConfig& config);

@@ -38,7 +38,6 @@ struct KitchenEnvOptions {
 // Checks options without building an environment (the checks of KitchenEnv::Create).
 Status ValidateKitchenEnvOptions(const KitchenEnvOptions& options);
 
-
 // Options from a config; kInvalidArgument naming the field when the result is invalid.
 StatusOr<KitchenEnvOptions> KitchenEnvOptionsFromConfig(const proto::KitchenEnvConfig& config);
 

@@ -33,12 +33,12 @@
 #include <random>
 #include <vector>
 
+#include "common/status.h"
 #include "env_spec/block_stack/block_stack_env_config.h"
 #include "env_spec/block_stack/block_stack_mjcf.h"
 #include "envs/block_stack/tower_metrics.h"
 #include "envs/env.h"
 #include "envs/mujoco_handles.h"
-#include "common/status.h"
 
 namespace spirl::envs {
 

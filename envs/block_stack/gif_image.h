@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "envs/block_stack/png_image.h"
 #include "common/status.h"
+#include "envs/block_stack/png_image.h"
 
 namespace spirl::envs {
 

@@ -40,12 +40,12 @@
 #include <random>
 #include <vector>
 
-#include "envs/env.h"
+#include "common/status.h"
 #include "env_spec/kitchen/kitchen_env_config.h"
 #include "env_spec/kitchen/kitchen_mjcf.h"
 #include "env_spec/kitchen/kitchen_subtasks.h"
+#include "envs/env.h"
 #include "envs/mujoco_handles.h"
-#include "common/status.h"
 
 namespace spirl::envs {
 

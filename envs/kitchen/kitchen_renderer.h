@@ -11,10 +11,10 @@
 #include <string>
 #include <vector>
 
+#include "common/status.h"
 #include "envs/block_stack/egl_context.h"
 #include "envs/block_stack/png_image.h"
 #include "envs/mujoco_handles.h"
-#include "common/status.h"
 
 namespace spirl::envs {
 

@@ -18,8 +18,12 @@ namespace spirl::learner {
 template <typename T>
 class OrderedPrefetcher {
  public:
-  OrderedPrefetcher(std::function<T(int64_t)> make, int64_t first_index, int capacity, bool use_thread)
-      : make_(std::move(make)), next_make_(first_index), next_take_(first_index), capacity_(capacity) {
+  OrderedPrefetcher(std::function<T(int64_t)> make, int64_t first_index, int capacity,
+                    bool use_thread)
+      : make_(std::move(make)),
+        next_make_(first_index),
+        next_take_(first_index),
+        capacity_(capacity) {
     if (use_thread) thread_ = std::thread([this] { Loop(); });
   }
   OrderedPrefetcher(const OrderedPrefetcher&) = delete;

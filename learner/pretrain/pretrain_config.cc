@@ -27,13 +27,15 @@ Status ValidatePretrainConfig(proto::PretrainConfig* c, const std::string& domai
   errors.RequireInRange("grad_clip_norm", c->grad_clip_norm(), 0.0f, 1e6f);
   errors.RequireInRange("validation_fraction", c->validation_fraction(), 0.0f, 0.9f);
   if (c->checkpoint_every() % c->log_every() != 0) {
-    errors.Add("checkpoint_every", "must be a multiple of log_every (" + std::to_string(c->log_every()) + ")");
+    errors.Add("checkpoint_every",
+               "must be a multiple of log_every (" + std::to_string(c->log_every()) + ")");
   }
   return errors.ToStatus();
 }
 
 StatusOr<std::string> ResolvePretrainConfig(proto::PretrainConfig* config) {
-  if (config->dataset().empty()) return InvalidArgumentError("dataset: must be set to a `spirl collect` file");
+  if (config->dataset().empty())
+    return InvalidArgumentError("dataset: must be set to a `spirl collect` file");
   std::string domain;
   {
     SPIRL_ASSIGN_OR_RETURN(auto reader, dataset::DatasetReader::Open(config->dataset()));

@@ -9,11 +9,11 @@
 #include "common/config/text_config.h"
 #include "common/io/counters.h"
 #include "common/io/tensor_io.h"
+#include "common/model/skill_model_io.h"
 #include "common/nn/parameter_io.h"
 #include "common/optim/clip_grad_norm.h"
 #include "learner/pretrain/ordered_prefetcher.h"
 #include "learner/pretrain/pretrain_config.h"
-#include "common/model/skill_model_io.h"
 
 namespace spirl::learner {
 namespace {
@@ -23,10 +23,17 @@ constexpr char kConfigFile[] = "config.pbtxt";
 constexpr char kMetricsFile[] = "metrics.csv";
 
 const std::vector<std::string>& MetricColumns() {
-  static const std::vector<std::string> columns = {
-      "step",          "train_reconstruction", "train_kl",        "train_prior_nll", "train_total",
-      "val_reconstruction", "val_kl",          "val_prior_nll",   "val_baseline_reconstruction",
-      "steps_per_s",   "elapsed_s"};
+  static const std::vector<std::string> columns = {"step",
+                                                   "train_reconstruction",
+                                                   "train_kl",
+                                                   "train_prior_nll",
+                                                   "train_total",
+                                                   "val_reconstruction",
+                                                   "val_kl",
+                                                   "val_prior_nll",
+                                                   "val_baseline_reconstruction",
+                                                   "steps_per_s",
+                                                   "elapsed_s"};
   return columns;
 }
 
@@ -66,7 +73,8 @@ Pretrainer::Pretrainer(proto::PretrainConfig config, SkillWindowDataset data)
                                               optim::RAdamOptions{.lr = config_.learning_rate()});
 }
 
-StatusOr<std::unique_ptr<Pretrainer>> Pretrainer::Create(proto::PretrainConfig config, bool resume) {
+StatusOr<std::unique_ptr<Pretrainer>> Pretrainer::Create(proto::PretrainConfig config,
+                                                         bool resume) {
   // The dataset's domain picks the default prior inputs.
   SPIRL_RETURN_IF_ERROR(ResolvePretrainConfig(&config).status());
 
@@ -78,15 +86,20 @@ StatusOr<std::unique_ptr<Pretrainer>> Pretrainer::Create(proto::PretrainConfig c
       .closed_loop = m.decoder() == proto::SkillModelConfig::CLOSED_LOOP,
       .validation_fraction = config.validation_fraction(),
       .split_seed = config.run().seed()};
-  SPIRL_ASSIGN_OR_RETURN(SkillWindowDataset data, SkillWindowDataset::Load(config.dataset(), options));
-  spdlog::info("dataset {}: {} train / {} validation episodes, {} / {} windows; action_dim {}, prior input {}",
-               config.dataset(), data.num_episodes(Split::kTrain), data.num_episodes(Split::kValidation),
-               data.num_windows(Split::kTrain), data.num_windows(Split::kValidation), data.action_dim(),
-               data.prior_dim());
+  SPIRL_ASSIGN_OR_RETURN(SkillWindowDataset data,
+                         SkillWindowDataset::Load(config.dataset(), options));
+  spdlog::info(
+      "dataset {}: {} train / {} validation episodes, {} / {} windows; action_dim {}, prior input "
+      "{}",
+      config.dataset(), data.num_episodes(Split::kTrain), data.num_episodes(Split::kValidation),
+      data.num_windows(Split::kTrain), data.num_windows(Split::kValidation), data.action_dim(),
+      data.prior_dim());
 
   std::error_code ec;
   std::filesystem::create_directories(config.run().run_dir(), ec);
-  if (ec) return InternalError("cannot create run directory " + config.run().run_dir() + ": " + ec.message());
+  if (ec)
+    return InternalError("cannot create run directory " + config.run().run_dir() + ": " +
+                         ec.message());
 
   auto trainer = std::unique_ptr<Pretrainer>(new Pretrainer(config, std::move(data)));
   const std::string config_path = trainer->RunPath(kConfigFile);
@@ -115,16 +128,19 @@ SkillLossMeans Pretrainer::TrainStep(int64_t step, const model::SkillBatch& batc
   optimizer_->ZeroGrad();
   model::SkillLosses losses = model_->Loss(tape, batch, config_.beta(), &noise, /*training=*/true);
   tape.Backward(losses.total);
-  if (config_.grad_clip_norm() > 0) optim::ClipGradNorm(optimizer_->params(), config_.grad_clip_norm());
+  if (config_.grad_clip_norm() > 0)
+    optim::ClipGradNorm(optimizer_->params(), config_.grad_clip_norm());
   optimizer_->Step();
-  return SkillLossMeans{losses.reconstruction.scalar(), losses.kl.scalar(), losses.prior_nll.scalar(),
-                        losses.total.scalar(), ReconstructionOf(batch.actions, data_.mean_action())};
+  return SkillLossMeans{losses.reconstruction.scalar(), losses.kl.scalar(),
+                        losses.prior_nll.scalar(), losses.total.scalar(),
+                        ReconstructionOf(batch.actions, data_.mean_action())};
 }
 
 SkillLossMeans Pretrainer::Validate() {
   SkillLossMeans mean;
   const int n = static_cast<int>(config_.validation_batches());
-  const Split split = data_.num_windows(Split::kValidation) > 0 ? Split::kValidation : Split::kTrain;
+  const Split split =
+      data_.num_windows(Split::kValidation) > 0 ? Split::kValidation : Split::kTrain;
   for (int i = 0; i < n; ++i) {
     nn::Rng rng = root_rng_.Fork("validation").Fork(static_cast<uint64_t>(i));
     model::SkillBatch batch = data_.Sample(split, static_cast<int>(config_.batch_size()), &rng);
@@ -187,10 +203,12 @@ proto::SkillModelSpec Pretrainer::Spec() const {
 StatusOr<SkillLossMeans> Pretrainer::Run(const std::atomic<bool>* stop) {
   const int64_t total = static_cast<int64_t>(config_.steps());
   SPIRL_ASSIGN_OR_RETURN(metrics::MetricsCsv csv,
-                         step_ > 0 ? metrics::MetricsCsv::Resume(RunPath(kMetricsFile), MetricColumns(),
-                                                                 static_cast<double>(step_))
-                                   : metrics::MetricsCsv::Create(RunPath(kMetricsFile), MetricColumns()));
-  OrderedPrefetcher<model::SkillBatch> batches([this](int64_t k) { return MakeBatch(k); }, step_, /*capacity=*/4,
+                         step_ > 0
+                             ? metrics::MetricsCsv::Resume(RunPath(kMetricsFile), MetricColumns(),
+                                                           static_cast<double>(step_))
+                             : metrics::MetricsCsv::Create(RunPath(kMetricsFile), MetricColumns()));
+  OrderedPrefetcher<model::SkillBatch> batches([this](int64_t k) { return MakeBatch(k); }, step_,
+                                               /*capacity=*/4,
                                                /*use_thread=*/!config_.inline_loading());
   using Clock = std::chrono::steady_clock;
   const auto start = Clock::now();
@@ -202,13 +220,15 @@ StatusOr<SkillLossMeans> Pretrainer::Run(const std::atomic<bool>* stop) {
   while (step_ < total) {
     if (stop != nullptr && stop->load()) {
       SPIRL_RETURN_IF_ERROR(SaveCheckpoint());
-      return CancelledError("stopped at step " + std::to_string(step_) + "; checkpoint written, resume with --resume");
+      return CancelledError("stopped at step " + std::to_string(step_) +
+                            "; checkpoint written, resume with --resume");
     }
     model::SkillBatch batch = batches.Next();
     SkillLossMeans l = TrainStep(step_, batch);
     if (!std::isfinite(l.total)) {
-      return InternalError("loss became non-finite at step " + std::to_string(step_) +
-                           " (try grad_clip_norm or a lower learning_rate); last checkpoint is intact");
+      return InternalError(
+          "loss became non-finite at step " + std::to_string(step_) +
+          " (try grad_clip_norm or a lower learning_rate); last checkpoint is intact");
     }
     ++step_;
     window.reconstruction += l.reconstruction;
@@ -228,19 +248,22 @@ StatusOr<SkillLossMeans> Pretrainer::Run(const std::atomic<bool>* stop) {
     const double rate = window_steps / std::max(interval, 1e-9);
     const double overall_rate = (step_ - first_step) / std::max(elapsed, 1e-9);
     const double n = window_steps;
-    SPIRL_RETURN_IF_ERROR(csv.Append({static_cast<double>(step_), window.reconstruction / n, window.kl / n,
-                                      window.prior_nll / n, window.total / n, val.reconstruction, val.kl,
-                                      val.prior_nll, val.baseline_reconstruction, rate, elapsed}));
-    spdlog::info("step {}/{}  rec {:.5f}  kl {:.3f}  prior_nll {:.3f}{}  | {:.1f} steps/s  ETA {}", step_, total,
-                 window.reconstruction / n, window.kl / n, window.prior_nll / n,
-                 validate_now ? fmt::format("  | val rec {:.5f} (mean-action {:.5f}) prior_nll {:.3f}",
-                                            val.reconstruction, val.baseline_reconstruction, val.prior_nll)
-                              : std::string(),
+    SPIRL_RETURN_IF_ERROR(
+        csv.Append({static_cast<double>(step_), window.reconstruction / n, window.kl / n,
+                    window.prior_nll / n, window.total / n, val.reconstruction, val.kl,
+                    val.prior_nll, val.baseline_reconstruction, rate, elapsed}));
+    spdlog::info("step {}/{}  rec {:.5f}  kl {:.3f}  prior_nll {:.3f}{}  | {:.1f} steps/s  ETA {}",
+                 step_, total, window.reconstruction / n, window.kl / n, window.prior_nll / n,
+                 validate_now
+                     ? fmt::format("  | val rec {:.5f} (mean-action {:.5f}) prior_nll {:.3f}",
+                                   val.reconstruction, val.baseline_reconstruction, val.prior_nll)
+                     : std::string(),
                  rate, FormatDuration((total - step_) / std::max(overall_rate, 1e-9)));
     window = SkillLossMeans{};
     window_steps = 0;
     interval_start = now;
-    if (step_ % config_.checkpoint_every() == 0 || step_ == total) SPIRL_RETURN_IF_ERROR(SaveCheckpoint());
+    if (step_ % config_.checkpoint_every() == 0 || step_ == total)
+      SPIRL_RETURN_IF_ERROR(SaveCheckpoint());
   }
   if (std::isnan(last_validation.total)) last_validation = Validate();
   return last_validation;

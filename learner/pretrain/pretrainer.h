@@ -51,7 +51,9 @@ class Pretrainer {
  private:
   Pretrainer(proto::PretrainConfig config, SkillWindowDataset data);
   Status LoadCheckpoint();
-  std::string RunPath(const std::string& file) const { return config_.run().run_dir() + "/" + file; }
+  std::string RunPath(const std::string& file) const {
+    return config_.run().run_dir() + "/" + file;
+  }
   proto::SkillModelSpec Spec() const;
 
   proto::PretrainConfig config_;

@@ -2,8 +2,8 @@
 
 #include <algorithm>
 
-#include "common/obs/obs_spec.h"
 #include "common/dataset/dataset_reader.h"
+#include "common/obs/obs_spec.h"
 
 namespace spirl::learner {
 namespace {
@@ -19,17 +19,20 @@ ObsSpec SpecOf(const dataset::DatasetHeader& header) {
 }
 
 // Copies the selected parts of every step's observation into columns of a matrix.
-nn::Matrix SelectColumns(const dataset::Episode& episode, int obs_dim, const ObsSelector& selector) {
+nn::Matrix SelectColumns(const dataset::Episode& episode, int obs_dim,
+                         const ObsSelector& selector) {
   nn::Matrix out(selector.dim(), episode.length());
   for (int t = 0; t < episode.length(); ++t) {
-    selector.Apply(episode.observation(t, obs_dim), std::span<float>(out.col(t).data(), selector.dim()));
+    selector.Apply(episode.observation(t, obs_dim),
+                   std::span<float>(out.col(t).data(), selector.dim()));
   }
   return out;
 }
 
 }  // namespace
 
-StatusOr<SkillWindowDataset> SkillWindowDataset::Load(const std::string& path, const WindowDatasetOptions& options) {
+StatusOr<SkillWindowDataset> SkillWindowDataset::Load(const std::string& path,
+                                                      const WindowDatasetOptions& options) {
   SPIRL_CHECK(options.horizon > 0, "horizon must be positive");
   SPIRL_ASSIGN_OR_RETURN(auto reader, dataset::DatasetReader::Open(path));
   const dataset::DatasetHeader& header = reader->header();
@@ -38,7 +41,8 @@ StatusOr<SkillWindowDataset> SkillWindowDataset::Load(const std::string& path, c
   int expected_offset = 0;
   for (const dataset::ObsPart& part : header.obs_parts) {
     if (part.offset != expected_offset) {
-      return InvalidArgumentError(path + ": observation part '" + part.name + "' is not contiguous with the previous one");
+      return InvalidArgumentError(path + ": observation part '" + part.name +
+                                  "' is not contiguous with the previous one");
     }
     expected_offset += part.size;
   }
@@ -46,7 +50,8 @@ StatusOr<SkillWindowDataset> SkillWindowDataset::Load(const std::string& path, c
   auto prior_selector = ObsSelector::Create(spec, options.prior_parts);
   if (!prior_selector.ok()) return prior_selector.status().WithContext(path + ": prior_obs_parts");
   auto decoder_selector = ObsSelector::Create(spec, options.decoder_parts);
-  if (!decoder_selector.ok()) return decoder_selector.status().WithContext(path + ": decoder_obs_parts");
+  if (!decoder_selector.ok())
+    return decoder_selector.status().WithContext(path + ": decoder_obs_parts");
 
   SkillWindowDataset data;
   data.horizon_ = options.horizon;
@@ -63,12 +68,15 @@ StatusOr<SkillWindowDataset> SkillWindowDataset::Load(const std::string& path, c
   while (true) {
     SPIRL_ASSIGN_OR_RETURN(bool more, reader->Next(&episode));
     if (!more) break;
-    const bool validation = split_rng.Fork(static_cast<uint64_t>(index++)).Uniform01() < options.validation_fraction;
+    const bool validation =
+        split_rng.Fork(static_cast<uint64_t>(index++)).Uniform01() < options.validation_fraction;
     if (episode.length() < options.horizon) continue;
     EpisodeFeatures f;
-    f.actions = Eigen::Map<const nn::Matrix>(episode.actions.data(), header.action_dim, episode.length());
+    f.actions =
+        Eigen::Map<const nn::Matrix>(episode.actions.data(), header.action_dim, episode.length());
     f.prior_inputs = SelectColumns(episode, header.obs_dim, *prior_selector);
-    if (options.closed_loop) f.decoder_states = SelectColumns(episode, header.obs_dim, *decoder_selector);
+    if (options.closed_loop)
+      f.decoder_states = SelectColumns(episode, header.obs_dim, *decoder_selector);
     SplitWindows& split = validation ? data.validation_ : data.train_;
     const int64_t windows = episode.length() - options.horizon + 1;
     split.episodes.push_back(static_cast<int>(data.episodes_.size()));
@@ -81,13 +89,14 @@ StatusOr<SkillWindowDataset> SkillWindowDataset::Load(const std::string& path, c
     data.episodes_.push_back(std::move(f));
   }
   if (data.episodes_.empty()) {
-    return InvalidArgumentError(path + ": no episode has at least horizon = " + std::to_string(options.horizon) +
-                                " steps");
+    return InvalidArgumentError(
+        path + ": no episode has at least horizon = " + std::to_string(options.horizon) + " steps");
   }
   if (data.train_.total == 0) return InvalidArgumentError(path + ": the training split is empty");
   if (options.validation_fraction > 0 && data.validation_.total == 0) {
-    return InvalidArgumentError(path + ": the validation split is empty (too few episodes for validation_fraction " +
-                                std::to_string(options.validation_fraction) + ")");
+    return InvalidArgumentError(
+        path + ": the validation split is empty (too few episodes for validation_fraction " +
+        std::to_string(options.validation_fraction) + ")");
   }
   data.mean_action_ = action_sum / static_cast<float>(action_count);
   return data;
@@ -98,11 +107,13 @@ model::SkillBatch SkillWindowDataset::Sample(Split split, int batch_size, nn::Rn
   SPIRL_CHECK(w.total > 0, "sampling from an empty split");
   model::SkillBatch batch;
   batch.actions.assign(horizon_, nn::Matrix(action_dim_, batch_size));
-  if (decoder_state_dim_ > 0) batch.decoder_states.assign(horizon_, nn::Matrix(decoder_state_dim_, batch_size));
+  if (decoder_state_dim_ > 0)
+    batch.decoder_states.assign(horizon_, nn::Matrix(decoder_state_dim_, batch_size));
   batch.prior_input.resize(prior_dim_, batch_size);
   for (int b = 0; b < batch_size; ++b) {
     const int64_t window = static_cast<int64_t>(rng->Uniform01() * static_cast<double>(w.total));
-    const size_t slot = std::upper_bound(w.cumulative.begin(), w.cumulative.end(), window) - w.cumulative.begin();
+    const size_t slot =
+        std::upper_bound(w.cumulative.begin(), w.cumulative.end(), window) - w.cumulative.begin();
     const int64_t before = slot == 0 ? 0 : w.cumulative[slot - 1];
     const int start = static_cast<int>(window - before);
     const EpisodeFeatures& e = episodes_[w.episodes[slot]];

@@ -32,7 +32,8 @@ class SkillWindowDataset {
   // Reads `path`. Errors: the reader's (NotFound, DataLoss with byte offset), NotFound for a
   // requested observation part the dataset lacks, InvalidArgument when no episode is at
   // least `horizon` steps long or a split ends up empty.
-  static StatusOr<SkillWindowDataset> Load(const std::string& path, const WindowDatasetOptions& options);
+  static StatusOr<SkillWindowDataset> Load(const std::string& path,
+                                           const WindowDatasetOptions& options);
 
   // B windows drawn uniformly from `split`, laid out as the model expects.
   model::SkillBatch Sample(Split split, int batch_size, nn::Rng* rng) const;
@@ -57,7 +58,9 @@ class SkillWindowDataset {
     std::vector<int64_t> cumulative;  // windows in episodes[0..i]
     int64_t total = 0;
   };
-  const SplitWindows& Windows(Split split) const { return split == Split::kTrain ? train_ : validation_; }
+  const SplitWindows& Windows(Split split) const {
+    return split == Split::kTrain ? train_ : validation_;
+  }
 
   int horizon_ = 0;
   int action_dim_ = 0, prior_dim_ = 0, decoder_state_dim_ = 0;

@@ -8,8 +8,8 @@ namespace {
 
 // A model pretrained on one domain's data cannot drive another domain's task; say so before
 // the observation parts fail to match. Models saved without a domain are not checked.
-Status CheckModelDomain(const std::string& what, const std::string& dir, const std::string& model_domain,
-                        const std::string& task_domain) {
+Status CheckModelDomain(const std::string& what, const std::string& dir,
+                        const std::string& model_domain, const std::string& task_domain) {
   if (model_domain.empty() || model_domain == task_domain) return OkStatus();
   return InvalidArgumentError(what + ": " + dir + " was pretrained on domain \"" + model_domain +
                               "\" data but the task's domain is \"" + task_domain + "\"");
@@ -22,28 +22,32 @@ StatusOr<PretrainedModels> LoadPretrainedModels(const proto::TrainConfig& config
   PretrainedModels models;
   if (config::IsSkillMethod(config.agent().method())) {
     SPIRL_ASSIGN_OR_RETURN(models.skill, model::LoadSkillModel(config.skill_model()));
-    SPIRL_RETURN_IF_ERROR(CheckModelDomain("skill_model", config.skill_model(), models.skill.spec.domain(), domain));
+    SPIRL_RETURN_IF_ERROR(
+        CheckModelDomain("skill_model", config.skill_model(), models.skill.spec.domain(), domain));
   }
   if (config::UsesFlatPrior(config.agent().method())) {
     SPIRL_ASSIGN_OR_RETURN(models.flat_prior, model::LoadFlatPrior(config.flat_prior()));
-    SPIRL_RETURN_IF_ERROR(CheckModelDomain("flat_prior", config.flat_prior(), models.flat_prior.spec.domain(), domain));
+    SPIRL_RETURN_IF_ERROR(CheckModelDomain("flat_prior", config.flat_prior(),
+                                           models.flat_prior.spec.domain(), domain));
   }
   return models;
 }
 
-StatusOr<std::unique_ptr<SacAgent>> CreateSacAgent(const proto::TrainConfig& config, PretrainedModels& models,
+StatusOr<std::unique_ptr<SacAgent>> CreateSacAgent(const proto::TrainConfig& config,
+                                                   PretrainedModels& models,
                                                    const ObsSpec& obs_spec, int env_action_dim) {
-  return SacAgent::Create(config.agent(), obs_spec, env_action_dim, models.skill.model.get(), config.run().seed(),
-                          models.flat_prior.net.get(),
+  return SacAgent::Create(config.agent(), obs_spec, env_action_dim, models.skill.model.get(),
+                          config.run().seed(), models.flat_prior.net.get(),
                           models.flat_prior.net ? &models.flat_prior.spec.model() : nullptr);
 }
 
-proto::EnvSpec MakeEnvSpec(const proto::TrainConfig& config, const PretrainedModels& models, const ObsSpec& obs_spec,
-                           int agent_action_dim) {
+proto::EnvSpec MakeEnvSpec(const proto::TrainConfig& config, const PretrainedModels& models,
+                           const ObsSpec& obs_spec, int agent_action_dim) {
   proto::EnvSpec spec;
   spec.set_obs_dim(static_cast<uint32_t>(obs_spec.dim));
   spec.set_action_dim(static_cast<uint32_t>(agent_action_dim));
-  const bool skills = config::IsSkillMethod(config.agent().method()) && models.skill.model != nullptr;
+  const bool skills =
+      config::IsSkillMethod(config.agent().method()) && models.skill.model != nullptr;
   spec.set_horizon(skills ? models.skill.spec.model().horizon() : 1);
   return spec;
 }

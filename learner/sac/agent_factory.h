@@ -20,8 +20,8 @@ namespace spirl::learner {
 // The pretrained models an agent refers to (the agent keeps raw pointers into them, so they
 // must outlive it).
 struct PretrainedModels {
-  model::LoadedSkillModel skill;       // set for skill methods
-  model::LoadedFlatPrior flat_prior;   // set for FLAT_PRIOR and BC_SAC
+  model::LoadedSkillModel skill;      // set for skill methods
+  model::LoadedFlatPrior flat_prior;  // set for FLAT_PRIOR and BC_SAC
 };
 
 // Loads what `config.agent().method()` needs. `config` must be validated
@@ -31,12 +31,13 @@ struct PretrainedModels {
 StatusOr<PretrainedModels> LoadPretrainedModels(const proto::TrainConfig& config);
 
 // SacAgent::Create for `config` on an environment with `obs_spec` and `env_action_dim`.
-StatusOr<std::unique_ptr<SacAgent>> CreateSacAgent(const proto::TrainConfig& config, PretrainedModels& models,
+StatusOr<std::unique_ptr<SacAgent>> CreateSacAgent(const proto::TrainConfig& config,
+                                                   PretrainedModels& models,
                                                    const ObsSpec& obs_spec, int env_action_dim);
 
 // What the data of a run means on the wire (Hello.env): the full observation size, the
 // agent's action size, and H (the skill horizon; 1 for flat methods).
-proto::EnvSpec MakeEnvSpec(const proto::TrainConfig& config, const PretrainedModels& models, const ObsSpec& obs_spec,
-                           int agent_action_dim);
+proto::EnvSpec MakeEnvSpec(const proto::TrainConfig& config, const PretrainedModels& models,
+                           const ObsSpec& obs_spec, int agent_action_dim);
 
 }  // namespace spirl::learner

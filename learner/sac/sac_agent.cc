@@ -2,11 +2,11 @@
 
 #include <cmath>
 
+#include "common/config/train_config.h"
 #include "common/nn/distributions/sampled_kl.h"
 #include "common/nn/distributions/tanh_gaussian.h"
 #include "common/nn/parameter_io.h"
 #include "common/optim/polyak.h"
-#include "common/config/train_config.h"
 
 namespace spirl::learner {
 namespace {
@@ -51,21 +51,25 @@ void InitialisePolicyFromPrior(model::SkillPriorNet* prior, model::SkillPriorNet
 
 }  // namespace
 
-StatusOr<std::unique_ptr<SacAgent>> SacAgent::Create(const proto::SacAgentConfig& config, const ObsSpec& spec,
-                                                     int env_action_dim, model::SkillModel* skill_model, uint64_t seed,
-                                                     model::SkillPriorNet* flat_prior,
-                                                     const proto::SkillModelConfig* flat_prior_config) {
+StatusOr<std::unique_ptr<SacAgent>> SacAgent::Create(
+    const proto::SacAgentConfig& config, const ObsSpec& spec, int env_action_dim,
+    model::SkillModel* skill_model, uint64_t seed, model::SkillPriorNet* flat_prior,
+    const proto::SkillModelConfig* flat_prior_config) {
   const proto::SacMethod method = config.method();
   const bool skills = config::IsSkillMethod(method);
-  if (skills && skill_model == nullptr) return InvalidArgumentError("skill-space SAC needs a pretrained skill model");
+  if (skills && skill_model == nullptr)
+    return InvalidArgumentError("skill-space SAC needs a pretrained skill model");
   if (config::UsesFlatPrior(method) && (flat_prior == nullptr || flat_prior_config == nullptr)) {
-    return InvalidArgumentError(proto::SacMethod_Name(method) + " needs a flat prior (`spirl pretrain --flat`)");
+    return InvalidArgumentError(proto::SacMethod_Name(method) +
+                                " needs a flat prior (`spirl pretrain --flat`)");
   }
-  const int action_dim = skills ? static_cast<int>(skill_model->config().latent_dim()) : env_action_dim;
+  const int action_dim =
+      skills ? static_cast<int>(skill_model->config().latent_dim()) : env_action_dim;
   auto agent = std::unique_ptr<SacAgent>(new SacAgent(config, action_dim));
   nn::Rng rng = nn::Rng(seed).Fork("agent_init");
 
-  SPIRL_ASSIGN_OR_RETURN(agent->critic_select_, ObsSelector::Create(spec, Names(config.critic_obs_parts())));
+  SPIRL_ASSIGN_OR_RETURN(agent->critic_select_,
+                         ObsSelector::Create(spec, Names(config.critic_obs_parts())));
   agent->critic_dim_ = agent->critic_select_.dim();
   const proto::SkillModelConfig* prior_config = nullptr;
   if (config::HasPriorShapedPolicy(method)) {
@@ -74,14 +78,17 @@ StatusOr<std::unique_ptr<SacAgent>> SacAgent::Create(const proto::SacAgentConfig
     prior_config = skills ? &skill_model->config() : flat_prior_config;
     agent->prior_ = skills ? &skill_model->prior() : flat_prior;
   }
-  SPIRL_ASSIGN_OR_RETURN(agent->policy_, model::PolicyNet::Create(config, spec, action_dim, prior_config, &rng));
+  SPIRL_ASSIGN_OR_RETURN(agent->policy_,
+                         model::PolicyNet::Create(config, spec, action_dim, prior_config, &rng));
   if (agent->prior_ != nullptr) {
     if (agent->policy_->prior_dim() != agent->prior_->input_dim()) {
-      return InvalidArgumentError("environment prior input has " + std::to_string(agent->policy_->prior_dim()) +
-                                  " dims, the pretrained prior expects " + std::to_string(agent->prior_->input_dim()));
+      return InvalidArgumentError(
+          "environment prior input has " + std::to_string(agent->policy_->prior_dim()) +
+          " dims, the pretrained prior expects " + std::to_string(agent->prior_->input_dim()));
     }
     agent->prior_->SetTrainable(false);
-    if (method != proto::SSP_NO_PRIOR) InitialisePolicyFromPrior(agent->prior_, agent->policy_->prior_shaped());
+    if (method != proto::SSP_NO_PRIOR)
+      InitialisePolicyFromPrior(agent->prior_, agent->policy_->prior_shaped());
   }
   // Entropy methods: D = log pi(a|s) = -entropy, so SAC's target entropy -dim(A) is a target
   // D of +dim(A).
@@ -91,8 +98,10 @@ StatusOr<std::unique_ptr<SacAgent>> SacAgent::Create(const proto::SacAgentConfig
                                                              : 1.0f;
   for (int i = 0; i < 2; ++i) {
     const int in = agent->critic_dim_ + action_dim;
-    agent->critics_.push_back(std::make_unique<nn::Mlp>("critic" + std::to_string(i), CriticSpec(in, config), &rng));
-    agent->targets_.push_back(std::make_unique<nn::Mlp>("target" + std::to_string(i), CriticSpec(in, config), &rng));
+    agent->critics_.push_back(
+        std::make_unique<nn::Mlp>("critic" + std::to_string(i), CriticSpec(in, config), &rng));
+    agent->targets_.push_back(
+        std::make_unique<nn::Mlp>("target" + std::to_string(i), CriticSpec(in, config), &rng));
     nn::CopyValues(agent->critics_[i]->Parameters(), agent->targets_[i]->Parameters());
     agent->targets_[i]->SetTrainable(false);
   }
@@ -100,7 +109,8 @@ StatusOr<std::unique_ptr<SacAgent>> SacAgent::Create(const proto::SacAgentConfig
   const optim::AdamOptions adam{.lr = config.learning_rate()};
   agent->policy_optimizer_ = std::make_unique<optim::Adam>(agent->policy_->Parameters(), adam);
   agent->critic_optimizer_ = std::make_unique<optim::Adam>(agent->CriticParameters(), adam);
-  agent->alpha_optimizer_ = std::make_unique<optim::Adam>(nn::ParameterList{&agent->log_alpha_}, adam);
+  agent->alpha_optimizer_ =
+      std::make_unique<optim::Adam>(nn::ParameterList{&agent->log_alpha_}, adam);
   return agent;
 }
 
@@ -116,9 +126,12 @@ nn::ParameterList SacAgent::CriticParameters() {
 
 nn::Matrix SacAgent::PolicyInput(const nn::Matrix& obs) const { return policy_->Input(obs); }
 
-nn::Matrix SacAgent::CriticInput(const nn::Matrix& obs) const { return Select(critic_select_, obs); }
+nn::Matrix SacAgent::CriticInput(const nn::Matrix& obs) const {
+  return Select(critic_select_, obs);
+}
 
-SacAgent::PolicyOutput SacAgent::EvaluatePolicy(nn::Tape& tape, const nn::Matrix& obs, nn::Rng* rng) {
+SacAgent::PolicyOutput SacAgent::EvaluatePolicy(nn::Tape& tape, const nn::Matrix& obs,
+                                                nn::Rng* rng) {
   nn::DiagGaussian pi = policy_->Forward(tape, obs);
   const nn::KlClamp clamp{true, -config_.kl_clamp(), config_.kl_clamp()};
   PolicyOutput out{pi, {}, {}};
@@ -135,8 +148,9 @@ SacAgent::PolicyOutput SacAgent::EvaluatePolicy(nn::Tape& tape, const nn::Matrix
   if (method == proto::SPIRL || method == proto::FLAT_PRIOR) {
     model::PriorDistribution prior =
         prior_->Forward(tape, tape.Constant(policy_->PriorInput(obs)), /*training=*/false);
-    out.divergence = nn::SampledKl(pi, nn::LogProbFn([&prior](const nn::Var& x) { return prior.LogProb(x); }),
-                                   static_cast<int>(config_.kl_samples()), rng, clamp);
+    out.divergence =
+        nn::SampledKl(pi, nn::LogProbFn([&prior](const nn::Var& x) { return prior.LogProb(x); }),
+                      static_cast<int>(config_.kl_samples()), rng, clamp);
   } else {
     nn::DiagGaussian unit = nn::DiagGaussian::StandardNormal(tape, pi.latent_dim(), pi.batch());
     out.divergence = nn::SampledKl(pi, unit, static_cast<int>(config_.kl_samples()), rng, clamp);
@@ -144,7 +158,8 @@ SacAgent::PolicyOutput SacAgent::EvaluatePolicy(nn::Tape& tape, const nn::Matrix
   return out;
 }
 
-nn::Var SacAgent::Q(nn::Tape& tape, nn::Mlp& critic, const nn::Var& critic_in, const nn::Var& action) {
+nn::Var SacAgent::Q(nn::Tape& tape, nn::Mlp& critic, const nn::Var& critic_in,
+                    const nn::Var& action) {
   return critic.Forward(tape, nn::ConcatRows({critic_in, action}), /*training=*/false);
 }
 
@@ -180,7 +195,8 @@ SacMetrics SacAgent::Update(const replay::TransitionBatch& b, nn::Rng* rng) {
     policy_optimizer_->ZeroGrad();
     PolicyOutput out = EvaluatePolicy(tape, b.obs, rng);
     nn::Var critic_in = tape.Constant(CriticInput(b.obs));
-    nn::Var q = nn::Min(Q(tape, *critics_[0], critic_in, out.action), Q(tape, *critics_[1], critic_in, out.action));
+    nn::Var q = nn::Min(Q(tape, *critics_[0], critic_in, out.action),
+                        Q(tape, *critics_[1], critic_in, out.action));
     nn::Var loss = nn::Mean(nn::Sub(nn::Scale(out.divergence, alpha), q));
     tape.Backward(loss);
     for (auto& c : critics_) c->SetTrainable(true);
@@ -204,7 +220,8 @@ SacMetrics SacAgent::Update(const replay::TransitionBatch& b, nn::Rng* rng) {
     nn::Var target = tape.Constant(y);
     nn::Var q0 = Q(tape, *critics_[0], critic_in, action);
     nn::Var q1 = Q(tape, *critics_[1], critic_in, action);
-    nn::Var loss = nn::Add(nn::Scale(nn::MseLoss(q0, target), 0.5f), nn::Scale(nn::MseLoss(q1, target), 0.5f));
+    nn::Var loss =
+        nn::Add(nn::Scale(nn::MseLoss(q0, target), 0.5f), nn::Scale(nn::MseLoss(q1, target), 0.5f));
     tape.Backward(loss);
     critic_optimizer_->Step();
     m.critic_loss = loss.scalar();
@@ -224,9 +241,12 @@ std::vector<io::NamedTensor> SacAgent::CheckpointTensors() {
   for (auto& t : targets_) t->CollectParameters(&state);
   state.push_back(&log_alpha_);
   std::vector<io::NamedTensor> tensors = nn::ValuesAsNamedTensors(state);
-  for (auto& t : nn::MatricesAsNamedTensors(policy_optimizer_->State(), "optimizer/policy")) tensors.push_back(t);
-  for (auto& t : nn::MatricesAsNamedTensors(critic_optimizer_->State(), "optimizer/critic")) tensors.push_back(t);
-  for (auto& t : nn::MatricesAsNamedTensors(alpha_optimizer_->State(), "optimizer/alpha")) tensors.push_back(t);
+  for (auto& t : nn::MatricesAsNamedTensors(policy_optimizer_->State(), "optimizer/policy"))
+    tensors.push_back(t);
+  for (auto& t : nn::MatricesAsNamedTensors(critic_optimizer_->State(), "optimizer/critic"))
+    tensors.push_back(t);
+  for (auto& t : nn::MatricesAsNamedTensors(alpha_optimizer_->State(), "optimizer/alpha"))
+    tensors.push_back(t);
   return tensors;
 }
 

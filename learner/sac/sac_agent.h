@@ -16,12 +16,12 @@
 #include <string>
 #include <vector>
 
-#include "common/obs/obs_spec.h"
 #include "common/io/counters.h"
 #include "common/io/tensor_io.h"
 #include "common/model/policy_net.h"
 #include "common/model/skill_model.h"
 #include "common/nn/mlp.h"
+#include "common/obs/obs_spec.h"
 #include "common/optim/adam.h"
 #include "proto/sac.pb.h"
 #include "replay/table/transition_ring.h"
@@ -39,10 +39,10 @@ class SacAgent {
   // `config` must be resolved (config::ResolveSacAgentConfig). Skill methods need `skill_model`
   // (its prior is the KL target and the policy's initialisation; it is not modified);
   // FLAT_PRIOR and BC_SAC need `flat_prior` (the same roles in action space).
-  static StatusOr<std::unique_ptr<SacAgent>> Create(const proto::SacAgentConfig& config, const ObsSpec& obs_spec,
-                                                    int env_action_dim, model::SkillModel* skill_model, uint64_t seed,
-                                                    model::SkillPriorNet* flat_prior = nullptr,
-                                                    const proto::SkillModelConfig* flat_prior_config = nullptr);
+  static StatusOr<std::unique_ptr<SacAgent>> Create(
+      const proto::SacAgentConfig& config, const ObsSpec& obs_spec, int env_action_dim,
+      model::SkillModel* skill_model, uint64_t seed, model::SkillPriorNet* flat_prior = nullptr,
+      const proto::SkillModelConfig* flat_prior_config = nullptr);
 
   // The action to execute for one full observation: the skill z (skill methods) or the
   // environment action (flat); deterministic = the policy mean, squashed.
@@ -72,7 +72,8 @@ class SacAgent {
   nn::Matrix Divergence(const nn::Matrix& obs, nn::Rng* rng);
 
  private:
-  SacAgent(proto::SacAgentConfig config, int action_dim) : config_(std::move(config)), action_dim_(action_dim) {}
+  SacAgent(proto::SacAgentConfig config, int action_dim)
+      : config_(std::move(config)), action_dim_(action_dim) {}
   struct PolicyOutput {
     nn::DiagGaussian pre_tanh;
     nn::Var divergence;  // 1 x B

@@ -6,13 +6,13 @@
 #include <filesystem>
 #include <map>
 
-#include "env_spec/env_spec.h"
 #include "common/config/service_config.h"
 #include "common/io/counters.h"
 #include "common/io/tensor_io.h"
 #include "common/metrics/metrics_csv.h"
 #include "common/net/endpoint_file.h"
 #include "common/net/socket_security.h"
+#include "env_spec/env_spec.h"
 
 namespace spirl::learner {
 namespace {
@@ -21,8 +21,8 @@ using Clock = std::chrono::steady_clock;
 
 const std::vector<std::string>& Columns() {
   static const std::vector<std::string> columns = {
-      "env_steps",     "updates",         "q",         "critic_loss", "kl",           "alpha",
-      "updates_per_s", "env_steps_per_s", "staleness", "table_size",  "policy_version"};
+      "env_steps",       "updates",   "q",          "critic_loss",   "kl", "alpha", "updates_per_s",
+      "env_steps_per_s", "staleness", "table_size", "policy_version"};
   return columns;
 }
 
@@ -45,8 +45,8 @@ const std::vector<std::string>& LegacyCounterOrder() {
 LearnerDaemon::LearnerDaemon(proto::ServiceConfig config, const LearnerDaemonOptions& options)
     : config_(std::move(config)), options_(options), root_(config_.train().run().seed()) {}
 
-StatusOr<std::unique_ptr<LearnerDaemon>> LearnerDaemon::Create(proto::ServiceConfig config,
-                                                               const LearnerDaemonOptions& options) {
+StatusOr<std::unique_ptr<LearnerDaemon>> LearnerDaemon::Create(
+    proto::ServiceConfig config, const LearnerDaemonOptions& options) {
   SPIRL_RETURN_IF_ERROR(config::ValidateServiceConfig(&config));
   auto d = std::unique_ptr<LearnerDaemon>(new LearnerDaemon(std::move(config), options));
   const proto::TrainConfig& train = d->config_.train();
@@ -55,27 +55,36 @@ StatusOr<std::unique_ptr<LearnerDaemon>> LearnerDaemon::Create(proto::ServiceCon
   // (computed from the config; the learner builds no environment).
   SPIRL_ASSIGN_OR_RETURN(d->models_, LoadPretrainedModels(train));
   SPIRL_ASSIGN_OR_RETURN(envs::EnvSpec task, envs::EnvSpecFor(train));
-  SPIRL_ASSIGN_OR_RETURN(d->agent_, CreateSacAgent(train, d->models_, task.observation, task.action.dim));
+  SPIRL_ASSIGN_OR_RETURN(d->agent_,
+                         CreateSacAgent(train, d->models_, task.observation, task.action.dim));
   d->env_spec_ = MakeEnvSpec(train, d->models_, task.observation, d->agent_->action_dim());
 
   std::error_code ec;
   std::filesystem::create_directories(train.run().run_dir(), ec);
-  if (ec) return InternalError("cannot create run directory " + train.run().run_dir() + ": " + ec.message());
+  if (ec)
+    return InternalError("cannot create run directory " + train.run().run_dir() + ": " +
+                         ec.message());
   if (options.resume) SPIRL_RETURN_IF_ERROR(d->LoadCheckpoint());
 
   const proto::LearnerServiceConfig& l = d->config_.learner();
   const proto::SecurityConfig& security = d->config_.security();
-  SPIRL_RETURN_IF_ERROR(net::CheckBindAllowed(l.params_bind(), security).WithContext("learner.params_bind"));
-  SPIRL_RETURN_IF_ERROR(net::CheckBindAllowed(l.snapshot_bind(), security).WithContext("learner.snapshot_bind"));
+  SPIRL_RETURN_IF_ERROR(
+      net::CheckBindAllowed(l.params_bind(), security).WithContext("learner.params_bind"));
+  SPIRL_RETURN_IF_ERROR(
+      net::CheckBindAllowed(l.snapshot_bind(), security).WithContext("learner.snapshot_bind"));
   net::SocketOptions server_curve, client_curve;
-  SPIRL_RETURN_IF_ERROR(net::ApplyServerSecurity(security, &server_curve).WithContext("security.server_key"));
-  SPIRL_RETURN_IF_ERROR(net::ApplyClientSecurity(security, &client_curve).WithContext("security.client_key"));
+  SPIRL_RETURN_IF_ERROR(
+      net::ApplyServerSecurity(security, &server_curve).WithContext("security.server_key"));
+  SPIRL_RETURN_IF_ERROR(
+      net::ApplyClientSecurity(security, &client_curve).WithContext("security.client_key"));
   SPIRL_ASSIGN_OR_RETURN(d->authenticator_, net::StartAuthenticator(security, options.context));
-  SPIRL_ASSIGN_OR_RETURN(d->publisher_, ParameterPublisher::Bind({.params_bind = l.params_bind(),
-                                                                   .snapshot_bind = l.snapshot_bind(),
-                                                                   .max_message_bytes = d->config_.replay().max_message_bytes(),
-                                                                   .context = options.context,
-                                                                   .curve = server_curve}));
+  SPIRL_ASSIGN_OR_RETURN(
+      d->publisher_,
+      ParameterPublisher::Bind({.params_bind = l.params_bind(),
+                                .snapshot_bind = l.snapshot_bind(),
+                                .max_message_bytes = d->config_.replay().max_message_bytes(),
+                                .context = options.context,
+                                .curve = server_curve}));
   if (options.resume) {
     // A learner that died after its checkpoint may have published up to
     // ceil(checkpoint_every / publish_every) more versions; start above all of them.
@@ -89,17 +98,20 @@ StatusOr<std::unique_ptr<LearnerDaemon>> LearnerDaemon::Create(proto::ServiceCon
     endpoints.set_snapshot(net::ConnectableEndpoint(d->snapshot_endpoint()));
     SPIRL_RETURN_IF_ERROR(net::WriteEndpointFile(options.endpoint_file, endpoints));
   }
-  SPIRL_ASSIGN_OR_RETURN(d->sampler_, ReplaySampler::Connect({.endpoint = l.replay(),
-                                                              .env = d->env_spec_,
-                                                              .config_fingerprint = d->fingerprint_,
-                                                              .batch_size = train.agent().batch_size(),
-                                                              .prefetch = l.prefetch(),
-                                                              .silence = options.replay_silence,
-                                                              .max_message_bytes = d->config_.replay().max_message_bytes(),
-                                                              .context = options.context,
-                                                              .curve = client_curve}));
+  SPIRL_ASSIGN_OR_RETURN(
+      d->sampler_,
+      ReplaySampler::Connect({.endpoint = l.replay(),
+                              .env = d->env_spec_,
+                              .config_fingerprint = d->fingerprint_,
+                              .batch_size = train.agent().batch_size(),
+                              .prefetch = l.prefetch(),
+                              .silence = options.replay_silence,
+                              .max_message_bytes = d->config_.replay().max_message_bytes(),
+                              .context = options.context,
+                              .curve = client_curve}));
   spdlog::info("learner: params on {}, snapshots on {}, replay at {} (fingerprint {}, version {})",
-               d->params_endpoint(), d->snapshot_endpoint(), l.replay(), d->fingerprint_, d->version_);
+               d->params_endpoint(), d->snapshot_endpoint(), l.replay(), d->fingerprint_,
+               d->version_);
   return d;
 }
 
@@ -150,17 +162,20 @@ Status LearnerDaemon::SaveCheckpoint() {
   SPIRL_RETURN_IF_ERROR(io::SaveTensorSet(RunPath(kLearnerCheckpointFile), set));
   checkpointed_at_updates_ = updates_;
   checkpointed_version_ = version_;
-  spdlog::info("learner checkpoint at {} updates ({} env steps, version {})", updates_, env_steps_, version_);
+  spdlog::info("learner checkpoint at {} updates ({} env steps, version {})", updates_, env_steps_,
+               version_);
   return OkStatus();
 }
 
 Status LearnerDaemon::LoadCheckpoint() {
   const std::string path = RunPath(kLearnerCheckpointFile);
-  if (!std::filesystem::exists(path)) return NotFoundError("--resume: no learner checkpoint at " + path);
+  if (!std::filesystem::exists(path))
+    return NotFoundError("--resume: no learner checkpoint at " + path);
   SPIRL_ASSIGN_OR_RETURN(proto::TensorSet set, io::LoadTensorSet(path));
   if (set.model() != kCheckpointModelPrefix + fingerprint_) {
-    return FailedPreconditionError("--resume: " + path + " was written under another config (" + set.model() +
-                                   ", this config is " + kCheckpointModelPrefix + fingerprint_ +
+    return FailedPreconditionError("--resume: " + path + " was written under another config (" +
+                                   set.model() + ", this config is " + kCheckpointModelPrefix +
+                                   fingerprint_ +
                                    "): the environment, agent or replay ratio differ");
   }
   // A checkpoint from before named counters: its counter tensors become named counters.
@@ -183,16 +198,17 @@ Status LearnerDaemon::LoadCheckpoint() {
   }
   has_offset_ = has_offset != 0;
   version_ = static_cast<uint64_t>(version);
-  spdlog::info("learner resumed from {} at {} updates, {} env steps, version {}", path, updates_, env_steps_,
-               version_);
+  spdlog::info("learner resumed from {} at {} updates, {} env steps, version {}", path, updates_,
+               env_steps_, version_);
   return OkStatus();
 }
 
 StatusOr<LearnerRunResult> LearnerDaemon::Run(const std::atomic<bool>* stop) {
-  SPIRL_ASSIGN_OR_RETURN(metrics::MetricsCsv csv,
-                         updates_ > 0 ? metrics::MetricsCsv::Resume(RunPath(kLearnerMetricsFile), Columns(),
-                                                                    static_cast<double>(env_steps_))
-                                      : metrics::MetricsCsv::Create(RunPath(kLearnerMetricsFile), Columns()));
+  SPIRL_ASSIGN_OR_RETURN(
+      metrics::MetricsCsv csv,
+      updates_ > 0 ? metrics::MetricsCsv::Resume(RunPath(kLearnerMetricsFile), Columns(),
+                                                 static_cast<double>(env_steps_))
+                   : metrics::MetricsCsv::Create(RunPath(kLearnerMetricsFile), Columns()));
   const proto::LearnerServiceConfig& l = config_.learner();
   const int64_t budget = static_cast<int64_t>(config_.train().env_steps());
   const uint64_t metrics_every = std::max<uint64_t>(1, options_.metrics_every);
@@ -202,17 +218,21 @@ StatusOr<LearnerRunResult> LearnerDaemon::Run(const std::atomic<bool>* stop) {
   uint64_t table_size = 0;
   auto interval_start = Clock::now();
   auto write_row = [&]() -> Status {
-    const double seconds = std::max(1e-9, std::chrono::duration<double>(Clock::now() - interval_start).count());
+    const double seconds =
+        std::max(1e-9, std::chrono::duration<double>(Clock::now() - interval_start).count());
     const double n = static_cast<double>(std::max<int64_t>(1, window_updates));
-    const double ups = window_updates / seconds, eps = (env_steps_ - interval_start_steps) / seconds;
-    SPIRL_RETURN_IF_ERROR(csv.Append({static_cast<double>(env_steps_), static_cast<double>(updates_), window.q / n,
-                                      window.critic_loss / n, window.divergence / n, agent_->alpha(), ups, eps,
-                                      window_staleness / n, static_cast<double>(table_size),
-                                      static_cast<double>(version_)}));
-    spdlog::info("env steps {}/{}  updates {}  q {:.2f}  critic {:.4f}  kl {:.3f}  alpha {:.4f}  staleness {:.1f}  "
-                 "| {:.0f} updates/s {:.0f} env steps/s  table {}  version {}",
-                 env_steps_, budget, updates_, window.q / n, window.critic_loss / n, window.divergence / n,
-                 agent_->alpha(), window_staleness / n, ups, eps, table_size, version_);
+    const double ups = window_updates / seconds,
+                 eps = (env_steps_ - interval_start_steps) / seconds;
+    SPIRL_RETURN_IF_ERROR(csv.Append(
+        {static_cast<double>(env_steps_), static_cast<double>(updates_), window.q / n,
+         window.critic_loss / n, window.divergence / n, agent_->alpha(), ups, eps,
+         window_staleness / n, static_cast<double>(table_size), static_cast<double>(version_)}));
+    spdlog::info(
+        "env steps {}/{}  updates {}  q {:.2f}  critic {:.4f}  kl {:.3f}  alpha {:.4f}  staleness "
+        "{:.1f}  "
+        "| {:.0f} updates/s {:.0f} env steps/s  table {}  version {}",
+        env_steps_, budget, updates_, window.q / n, window.critic_loss / n, window.divergence / n,
+        agent_->alpha(), window_staleness / n, ups, eps, table_size, version_);
     window = SacMetrics{};
     window_staleness = 0;
     window_updates = 0;
@@ -228,19 +248,23 @@ StatusOr<LearnerRunResult> LearnerDaemon::Run(const std::atomic<bool>* stop) {
     publisher_->ServeRequests();
     // Short slices, so snapshot requests and the stop flag are seen while the replay waits.
     const auto wait_start = Clock::now();
-    StatusOr<SampledBatch> next = sampler_->Next(wait_start + std::chrono::milliseconds(5), version_);
-    if (has_offset_) result.replay_wait_s += std::chrono::duration<double>(Clock::now() - wait_start).count();
+    StatusOr<SampledBatch> next =
+        sampler_->Next(wait_start + std::chrono::milliseconds(5), version_);
+    if (has_offset_)
+      result.replay_wait_s += std::chrono::duration<double>(Clock::now() - wait_start).count();
     if (!next.ok()) {
       switch (next.status().code()) {
-        case StatusCode::kUnavailable: continue;  // nothing yet
+        case StatusCode::kUnavailable:
+          continue;  // nothing yet
         case StatusCode::kInvalidArgument:
           spdlog::warn("learner: {}", next.status().ToString());
           if (++bad_in_a_row >= kBadRepliesInARow) {
-            return DataLossError(std::to_string(bad_in_a_row) + " bad replay replies in a row; last: " +
-                                 next.status().message());
+            return DataLossError(std::to_string(bad_in_a_row) +
+                                 " bad replay replies in a row; last: " + next.status().message());
           }
           continue;
-        default: return next.status();
+        default:
+          return next.status();
       }
     }
     bad_in_a_row = 0;
@@ -253,27 +277,34 @@ StatusOr<LearnerRunResult> LearnerDaemon::Run(const std::atomic<bool>* stop) {
     nn::Rng rng = root_.Fork("update").Fork(static_cast<uint64_t>(updates_));
     SacMetrics m = agent_->Update(b.batch, &rng);
     if (!std::isfinite(m.critic_loss) || !std::isfinite(m.policy_loss)) {
-      return InternalError("SAC update " + std::to_string(updates_) + " produced a non-finite loss");
+      return InternalError("SAC update " + std::to_string(updates_) +
+                           " produced a non-finite loss");
     }
     ++updates_;
-    env_steps_ = std::max(env_steps_, static_cast<int64_t>(b.inserted_env_steps) - env_step_offset_);
+    env_steps_ =
+        std::max(env_steps_, static_cast<int64_t>(b.inserted_env_steps) - env_step_offset_);
     table_size = b.table_size;
     window.q += m.q;
     window.critic_loss += m.critic_loss;
     window.divergence += m.divergence;
     double staleness = 0;
-    for (uint64_t v : b.policy_version) staleness += static_cast<double>(version_) - static_cast<double>(v);
-    window_staleness += b.policy_version.empty() ? 0.0 : staleness / static_cast<double>(b.policy_version.size());
+    for (uint64_t v : b.policy_version)
+      staleness += static_cast<double>(version_) - static_cast<double>(v);
+    window_staleness +=
+        b.policy_version.empty() ? 0.0 : staleness / static_cast<double>(b.policy_version.size());
     ++window_updates;
     if (updates_ % l.publish_every() == 0) SPIRL_RETURN_IF_ERROR(PublishNext());
-    if (static_cast<uint64_t>(updates_) % l.checkpoint_every() == 0) SPIRL_RETURN_IF_ERROR(SaveCheckpoint());
+    if (static_cast<uint64_t>(updates_) % l.checkpoint_every() == 0)
+      SPIRL_RETURN_IF_ERROR(SaveCheckpoint());
     if (static_cast<uint64_t>(updates_) % metrics_every == 0) SPIRL_RETURN_IF_ERROR(write_row());
   }
   result.budget_reached = updates_ > 0 && env_steps_ >= budget;
   if (window_updates > 0) SPIRL_RETURN_IF_ERROR(write_row());
-  if (result.budget_reached && published_at_updates_ != updates_) SPIRL_RETURN_IF_ERROR(PublishNext());
+  if (result.budget_reached && published_at_updates_ != updates_)
+    SPIRL_RETURN_IF_ERROR(PublishNext());
   publisher_->ServeRequests();
-  if (checkpointed_at_updates_ != updates_ || checkpointed_version_ != version_) SPIRL_RETURN_IF_ERROR(SaveCheckpoint());
+  if (checkpointed_at_updates_ != updates_ || checkpointed_version_ != version_)
+    SPIRL_RETURN_IF_ERROR(SaveCheckpoint());
   if (result.budget_reached) SPIRL_RETURN_IF_ERROR(SaveAgent());
   result.env_steps = env_steps_;
   result.updates = updates_;

@@ -40,11 +40,12 @@ inline constexpr char kLearnerMetricsFile[] = "learner_metrics.csv";
 inline constexpr char kAgentFile[] = "agent.spirlts";
 
 struct LearnerDaemonOptions {
-  bool resume = false;                 // restore <run_dir>/learner_checkpoint.spirlts
-  std::string endpoint_file;           // written (proto::Endpoints{params, snapshot}) once bound
-  uint64_t metrics_every = 1000;       // updates between metrics rows
-  std::chrono::milliseconds replay_silence{std::chrono::seconds(5)};  // see ReplaySamplerOptions::silence
-  zmq::context_t* context = nullptr;   // nullptr = net::DefaultContext()
+  bool resume = false;            // restore <run_dir>/learner_checkpoint.spirlts
+  std::string endpoint_file;      // written (proto::Endpoints{params, snapshot}) once bound
+  uint64_t metrics_every = 1000;  // updates between metrics rows
+  std::chrono::milliseconds replay_silence{
+      std::chrono::seconds(5)};       // see ReplaySamplerOptions::silence
+  zmq::context_t* context = nullptr;  // nullptr = net::DefaultContext()
 };
 
 // How a Run ended.
@@ -87,7 +88,9 @@ class LearnerDaemon {
   ParameterPublisher& publisher() { return *publisher_; }
   const std::string& params_endpoint() const { return publisher_->params_endpoint(); }
   const std::string& snapshot_endpoint() const { return publisher_->snapshot_endpoint(); }
-  std::string RunPath(const std::string& file) const { return config_.train().run().run_dir() + "/" + file; }
+  std::string RunPath(const std::string& file) const {
+    return config_.train().run().run_dir() + "/" + file;
+  }
 
  private:
   LearnerDaemon(proto::ServiceConfig config, const LearnerDaemonOptions& options);
@@ -110,10 +113,10 @@ class LearnerDaemon {
   std::unique_ptr<ReplaySampler> sampler_;
   // Counters (checkpointed); every random stream derives from updates_.
   int64_t updates_ = 0;
-  int64_t env_steps_ = 0;             // after warm-up
-  int64_t env_step_offset_ = 0;       // replay inserted_env_steps at the first update
+  int64_t env_steps_ = 0;        // after warm-up
+  int64_t env_step_offset_ = 0;  // replay inserted_env_steps at the first update
   bool has_offset_ = false;
-  uint64_t version_ = 0;              // last published snapshot version
+  uint64_t version_ = 0;  // last published snapshot version
   int64_t published_at_updates_ = -1;
   int64_t checkpointed_at_updates_ = -1;  // the newest checkpoint's updates and version
   uint64_t checkpointed_version_ = 0;

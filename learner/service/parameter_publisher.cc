@@ -21,19 +21,22 @@ net::SocketOptions Options(const ParameterPublisherOptions& o) {
 }  // namespace
 
 ParameterPublisher::ParameterPublisher(const ParameterPublisherOptions& o)
-    : pub_(zmq::socket_type::pub, Options(o), o.context), router_(zmq::socket_type::router, Options(o), o.context) {}
+    : pub_(zmq::socket_type::pub, Options(o), o.context),
+      router_(zmq::socket_type::router, Options(o), o.context) {}
 
-StatusOr<std::unique_ptr<ParameterPublisher>> ParameterPublisher::Bind(const ParameterPublisherOptions& options) {
+StatusOr<std::unique_ptr<ParameterPublisher>> ParameterPublisher::Bind(
+    const ParameterPublisherOptions& options) {
   auto p = std::unique_ptr<ParameterPublisher>(new ParameterPublisher(options));
   SPIRL_ASSIGN_OR_RETURN(p->params_endpoint_, p->pub_.Bind(options.params_bind));
   SPIRL_ASSIGN_OR_RETURN(p->snapshot_endpoint_, p->router_.Bind(options.snapshot_bind));
   return p;
 }
 
-Status ParameterPublisher::Publish(uint64_t version, uint64_t updates, uint64_t env_steps, model::PolicyNet& policy) {
+Status ParameterPublisher::Publish(uint64_t version, uint64_t updates, uint64_t env_steps,
+                                   model::PolicyNet& policy) {
   if (version <= version_) {
-    return FailedPreconditionError("snapshot version " + std::to_string(version) + " is not above the current " +
-                                   std::to_string(version_));
+    return FailedPreconditionError("snapshot version " + std::to_string(version) +
+                                   " is not above the current " + std::to_string(version_));
   }
   proto::Message m;
   proto::ParameterSnapshot* s = m.mutable_snapshot();
@@ -42,7 +45,8 @@ Status ParameterPublisher::Publish(uint64_t version, uint64_t updates, uint64_t 
   s->set_env_steps(env_steps);
   std::string header;
   if (!m.SerializeToString(&header)) return InternalError("cannot serialise a snapshot header");
-  SPIRL_RETURN_IF_ERROR(io::PackTensors(nn::ValuesAsNamedTensors(policy.State()), s->mutable_policy()));
+  SPIRL_RETURN_IF_ERROR(
+      io::PackTensors(nn::ValuesAsNamedTensors(policy.State()), s->mutable_policy()));
   s->mutable_policy()->set_model("sac_policy");
   s->mutable_policy()->set_version(version);
   std::string full;
@@ -52,7 +56,8 @@ Status ParameterPublisher::Publish(uint64_t version, uint64_t updates, uint64_t 
   version_ = version;
   // PUB never blocks: with no subscriber or a full queue the message is dropped (the
   // SnapshotRequest path covers late joiners).
-  if (Status st = pub_.SendBytes(full_); !st.ok()) spdlog::debug("snapshot {} not published: {}", version, st.ToString());
+  if (Status st = pub_.SendBytes(full_); !st.ok())
+    spdlog::debug("snapshot {} not published: {}", version, st.ToString());
   ++stats_.published;
   return OkStatus();
 }
@@ -60,8 +65,9 @@ Status ParameterPublisher::Publish(uint64_t version, uint64_t updates, uint64_t 
 void ParameterPublisher::Answer(const net::Received& r) {
   if (!r.status.ok() || r.message.body_case() != proto::Message::kSnapshotRequest) {
     ++stats_.bad_requests;
-    const std::string reason = !r.status.ok() ? r.status.message()
-                                              : "expected snapshot_request, got " + net::BodyName(r.message);
+    const std::string reason = !r.status.ok()
+                                   ? r.status.message()
+                                   : "expected snapshot_request, got " + net::BodyName(r.message);
     (void)router_.Send(net::MakeError(reason, "malformed"), r.identity);
     return;
   }

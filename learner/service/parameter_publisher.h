@@ -25,20 +25,22 @@ struct ParameterPublisherOptions {
   std::string snapshot_bind;  // ROUTER
   int64_t max_message_bytes = 64 << 20;
   zmq::context_t* context = nullptr;  // nullptr = net::DefaultContext()
-  net::SocketOptions curve;  // CURVE keys (net::ApplyClientSecurity / ApplyServerSecurity); none by default
+  net::SocketOptions
+      curve;  // CURVE keys (net::ApplyClientSecurity / ApplyServerSecurity); none by default
 };
 
 // Counters for logs and tests.
 struct ParameterPublisherStats {
   uint64_t published = 0;
-  uint64_t requests_served = 0;   // snapshot requests answered (with or without tensors)
+  uint64_t requests_served = 0;  // snapshot requests answered (with or without tensors)
   uint64_t bad_requests = 0;
 };
 
 class ParameterPublisher {
  public:
   // Binds both sockets. Errors: those of Socket::Bind (InvalidArgument, Unavailable).
-  static StatusOr<std::unique_ptr<ParameterPublisher>> Bind(const ParameterPublisherOptions& options);
+  static StatusOr<std::unique_ptr<ParameterPublisher>> Bind(
+      const ParameterPublisherOptions& options);
 
   // Makes {version, updates, env_steps, policy.State()} the current snapshot and publishes it.
   // Errors: FailedPrecondition when version is not above the current one; InvalidArgument for

@@ -22,22 +22,25 @@ net::SocketOptions DealerOptions(const ReplaySamplerOptions& o) {
 }
 
 // Copies `n` transition-major rows of `width` floats into a width x n column-major matrix.
-Status DecodeMatrix(const google::protobuf::RepeatedField<float>& values, const char* field, int width, int n,
-                    nn::Matrix* out) {
+Status DecodeMatrix(const google::protobuf::RepeatedField<float>& values, const char* field,
+                    int width, int n, nn::Matrix* out) {
   const int64_t expected = static_cast<int64_t>(width) * n;
   if (values.size() != expected) {
-    return InvalidArgumentError(std::string("sample batch field ") + field + " holds " + std::to_string(values.size()) +
-                                " floats, expected count " + std::to_string(n) + " x " + std::to_string(width) +
-                                " = " + std::to_string(expected));
+    return InvalidArgumentError(std::string("sample batch field ") + field + " holds " +
+                                std::to_string(values.size()) + " floats, expected count " +
+                                std::to_string(n) + " x " + std::to_string(width) + " = " +
+                                std::to_string(expected));
   }
   for (int i = 0; i < values.size(); ++i) {
     if (!std::isfinite(values[i])) {
-      return InvalidArgumentError(std::string("sample batch field ") + field + " has a non-finite value at item " +
+      return InvalidArgumentError(std::string("sample batch field ") + field +
+                                  " has a non-finite value at item " +
                                   std::to_string(i / std::max(1, width)));
     }
   }
   out->resize(width, n);
-  if (expected > 0) std::memcpy(out->data(), values.data(), sizeof(float) * static_cast<size_t>(expected));
+  if (expected > 0)
+    std::memcpy(out->data(), values.data(), sizeof(float) * static_cast<size_t>(expected));
   return OkStatus();
 }
 
@@ -48,9 +51,12 @@ ReplaySampler::ReplaySampler(ReplaySamplerOptions options)
       socket_(zmq::socket_type::dealer, DealerOptions(options_), options_.context),
       silence_(options_.silence) {}
 
-StatusOr<std::unique_ptr<ReplaySampler>> ReplaySampler::Connect(const ReplaySamplerOptions& options) {
-  if (options.batch_size == 0) return InvalidArgumentError("replay sampler: batch_size must be positive");
-  if (options.prefetch == 0) return InvalidArgumentError("replay sampler: prefetch must be positive");
+StatusOr<std::unique_ptr<ReplaySampler>> ReplaySampler::Connect(
+    const ReplaySamplerOptions& options) {
+  if (options.batch_size == 0)
+    return InvalidArgumentError("replay sampler: batch_size must be positive");
+  if (options.prefetch == 0)
+    return InvalidArgumentError("replay sampler: prefetch must be positive");
   if (options.env.obs_dim() == 0 || options.env.action_dim() == 0) {
     return InvalidArgumentError("replay sampler: the EnvSpec needs obs_dim and action_dim");
   }
@@ -63,8 +69,8 @@ void ReplaySampler::SendHello() {
   accepted_ = false;
   hello_pending_ = true;
   hello_sent_at_ = Clock::now();
-  Status s = socket_.Send(
-      net::MakeHello(proto::LEARNER, options_.client_id, options_.env, options_.config_fingerprint));
+  Status s = socket_.Send(net::MakeHello(proto::LEARNER, options_.client_id, options_.env,
+                                         options_.config_fingerprint));
   if (!s.ok()) spdlog::debug("replay sampler: hello not sent ({}); retrying", s.ToString());
 }
 
@@ -83,7 +89,8 @@ void ReplaySampler::FillPipeline() {
     const uint64_t id = next_id_++;
     outstanding_.push_back(id);
     // A failed send is recovered by the silence re-handshake, which re-sends every id.
-    if (Status s = SendRequest(id); !s.ok()) spdlog::debug("replay sampler: request {} not sent ({})", id, s.ToString());
+    if (Status s = SendRequest(id); !s.ok())
+      spdlog::debug("replay sampler: request {} not sent ({})", id, s.ToString());
   }
 }
 
@@ -96,10 +103,11 @@ void ReplaySampler::ReissueOutstanding() {
 Status ReplaySampler::Decode(const proto::SampleBatch& b, SampledBatch* out) const {
   const int n = static_cast<int>(b.count());
   if (b.count() != options_.batch_size) {
-    return InvalidArgumentError("sample batch has count " + std::to_string(b.count()) + ", requested " +
-                                std::to_string(options_.batch_size));
+    return InvalidArgumentError("sample batch has count " + std::to_string(b.count()) +
+                                ", requested " + std::to_string(options_.batch_size));
   }
-  const int obs_dim = static_cast<int>(options_.env.obs_dim()), action_dim = static_cast<int>(options_.env.action_dim());
+  const int obs_dim = static_cast<int>(options_.env.obs_dim()),
+            action_dim = static_cast<int>(options_.env.action_dim());
   replay::TransitionBatch& t = out->batch;
   SPIRL_RETURN_IF_ERROR(DecodeMatrix(b.obs(), "obs", obs_dim, n, &t.obs));
   SPIRL_RETURN_IF_ERROR(DecodeMatrix(b.action(), "action", action_dim, n, &t.action));
@@ -107,7 +115,8 @@ Status ReplaySampler::Decode(const proto::SampleBatch& b, SampledBatch* out) con
   SPIRL_RETURN_IF_ERROR(DecodeMatrix(b.next_obs(), "next_obs", obs_dim, n, &t.next_obs));
   SPIRL_RETURN_IF_ERROR(DecodeMatrix(b.done(), "done", 1, n, &t.done));
   if (b.policy_version_size() != n) {
-    return InvalidArgumentError("sample batch field policy_version holds " + std::to_string(b.policy_version_size()) +
+    return InvalidArgumentError("sample batch field policy_version holds " +
+                                std::to_string(b.policy_version_size()) +
                                 " values, expected count " + std::to_string(n));
   }
   out->policy_version.assign(b.policy_version().begin(), b.policy_version().end());
@@ -128,13 +137,16 @@ Status ReplaySampler::Handle(const net::Received& received, std::optional<Sample
     case proto::Message::kHelloReply: {
       const proto::HelloReply& r = m.hello_reply();
       if (!r.accepted()) {
-        refused_ = FailedPreconditionError("the replay at " + options_.endpoint + " refused the learner: " + r.reason());
+        refused_ = FailedPreconditionError("the replay at " + options_.endpoint +
+                                           " refused the learner: " + r.reason());
         return refused_;
       }
       const bool restarted = !server_instance_.empty() && r.server_instance() != server_instance_;
       const bool redo = hello_pending_;
-      if (restarted) spdlog::warn("replay restarted (instance {} -> {})", server_instance_, r.server_instance());
-      if (silence_hello_ && !restarted) silence_ = std::min(2 * silence_, std::max(options_.silence, options_.max_silence));
+      if (restarted)
+        spdlog::warn("replay restarted (instance {} -> {})", server_instance_, r.server_instance());
+      if (silence_hello_ && !restarted)
+        silence_ = std::min(2 * silence_, std::max(options_.silence, options_.max_silence));
       silence_hello_ = false;
       server_instance_ = r.server_instance();
       hello_pending_ = false;
@@ -169,7 +181,8 @@ Status ReplaySampler::Handle(const net::Received& received, std::optional<Sample
     case proto::Message::kError: {
       const proto::Error& e = m.error();
       const std::string& reason = e.reason();
-      if (reason == "hello first" || e.code() == "no_hello") {  // the server does not know this connection
+      if (reason == "hello first" ||
+          e.code() == "no_hello") {  // the server does not know this connection
         if (!hello_pending_) SendHello();
         return OkStatus();
       }

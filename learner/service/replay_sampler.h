@@ -29,39 +29,40 @@
 namespace spirl::learner {
 
 struct ReplaySamplerOptions {
-  std::string endpoint;              // the replay's ROUTER, e.g. "tcp://127.0.0.1:7460"
-  proto::EnvSpec env;                // what the data means; fixes the batch shapes
-  std::string config_fingerprint;    // config::ConfigFingerprint of the service config
+  std::string endpoint;            // the replay's ROUTER, e.g. "tcp://127.0.0.1:7460"
+  proto::EnvSpec env;              // what the data means; fixes the batch shapes
+  std::string config_fingerprint;  // config::ConfigFingerprint of the service config
   std::string client_id = "learner";
   uint32_t batch_size = 256;
-  uint32_t prefetch = 4;             // SampleRequests kept in flight
+  uint32_t prefetch = 4;  // SampleRequests kept in flight
   // With requests outstanding and nothing heard for this long, re-handshake and re-send.
   std::chrono::milliseconds silence{std::chrono::seconds(5)};
   std::chrono::milliseconds max_silence{std::chrono::seconds(60)};
   std::chrono::milliseconds hello_resend{std::chrono::seconds(2)};  // unanswered Hello resent
   int64_t max_message_bytes = 64 << 20;
   zmq::context_t* context = nullptr;  // nullptr = net::DefaultContext()
-  net::SocketOptions curve;  // CURVE keys (net::ApplyClientSecurity / ApplyServerSecurity); none by default
+  net::SocketOptions
+      curve;  // CURVE keys (net::ApplyClientSecurity / ApplyServerSecurity); none by default
 };
 
 // One decoded SampleBatch.
 struct SampledBatch {
-  replay::TransitionBatch batch;           // obs / next_obs obs_dim x B, action action_dim x B, ...
-  std::vector<uint64_t> policy_version;    // per item: the snapshot version that chose the action
+  replay::TransitionBatch batch;         // obs / next_obs obs_dim x B, action action_dim x B, ...
+  std::vector<uint64_t> policy_version;  // per item: the snapshot version that chose the action
   uint64_t request_id = 0;
   uint64_t table_size = 0;
   uint64_t inserted_transitions = 0;
-  uint64_t inserted_env_steps = 0;         // low-level steps of every transition ever inserted
+  uint64_t inserted_env_steps = 0;  // low-level steps of every transition ever inserted
 };
 
 // Counters for logs and tests.
 struct ReplaySamplerStats {
-  uint64_t handshakes = 0;        // accepted HelloReplies
-  uint64_t requests_sent = 0;     // SampleRequests sent, re-sends included
-  uint64_t batches = 0;           // good batches returned
-  uint64_t bad_replies = 0;       // replies refused by validation
-  uint64_t stale_replies = 0;     // batches for no outstanding request (dropped)
-  uint64_t reissues = 0;          // times outstanding requests were re-sent
+  uint64_t handshakes = 0;     // accepted HelloReplies
+  uint64_t requests_sent = 0;  // SampleRequests sent, re-sends included
+  uint64_t batches = 0;        // good batches returned
+  uint64_t bad_replies = 0;    // replies refused by validation
+  uint64_t stale_replies = 0;  // batches for no outstanding request (dropped)
+  uint64_t reissues = 0;       // times outstanding requests were re-sent
 };
 
 class ReplaySampler {
@@ -74,7 +75,8 @@ class ReplaySampler {
   // requests sent from now on (the replay's staleness statistics). Errors: DeadlineExceeded-
   // like Unavailable("no batch before the deadline") on timeout (call again), FailedPrecondition
   // when the replay refused the handshake (do not retry), InvalidArgument for a bad reply.
-  StatusOr<SampledBatch> Next(std::chrono::steady_clock::time_point deadline, uint64_t policy_version = 0);
+  StatusOr<SampledBatch> Next(std::chrono::steady_clock::time_point deadline,
+                              uint64_t policy_version = 0);
 
   bool handshaken() const { return accepted_; }
   const std::string& server_instance() const { return server_instance_; }

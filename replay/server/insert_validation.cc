@@ -7,16 +7,20 @@
 namespace spirl::replay {
 namespace {
 
-InsertCheck Bad(std::string reason, std::string message) { return {false, std::move(reason), std::move(message)}; }
+InsertCheck Bad(std::string reason, std::string message) {
+  return {false, std::move(reason), std::move(message)};
+}
 
 template <typename Field>
 bool Sized(const Field& field, uint64_t expected) {
   return static_cast<uint64_t>(field.size()) == expected;
 }
 
-std::string ShapeMessage(const char* name, int got, uint32_t count, const char* dim_name, uint64_t dim) {
-  return std::string(name) + " has " + std::to_string(got) + " values, expected count " + std::to_string(count) +
-         " * " + dim_name + " " + std::to_string(dim) + " = " + std::to_string(count * dim);
+std::string ShapeMessage(const char* name, int got, uint32_t count, const char* dim_name,
+                         uint64_t dim) {
+  return std::string(name) + " has " + std::to_string(got) + " values, expected count " +
+         std::to_string(count) + " * " + dim_name + " " + std::to_string(dim) + " = " +
+         std::to_string(count * dim);
 }
 
 // Index of the first non-finite value, or -1. One branch-free, vectorisable pass over the
@@ -45,14 +49,18 @@ InsertCheck ValidateInsertBatch(const proto::InsertBatch& b, const proto::EnvSpe
     return Bad("bad_shape", ShapeMessage("obs", b.obs_size(), n, "obs_dim", spec.obs_dim()));
   }
   if (!Sized(b.next_obs(), uint64_t{n} * spec.obs_dim())) {
-    return Bad("bad_shape", ShapeMessage("next_obs", b.next_obs_size(), n, "obs_dim", spec.obs_dim()));
+    return Bad("bad_shape",
+               ShapeMessage("next_obs", b.next_obs_size(), n, "obs_dim", spec.obs_dim()));
   }
   if (!Sized(b.action(), uint64_t{n} * spec.action_dim())) {
-    return Bad("bad_shape", ShapeMessage("action", b.action_size(), n, "action_dim", spec.action_dim()));
+    return Bad("bad_shape",
+               ShapeMessage("action", b.action_size(), n, "action_dim", spec.action_dim()));
   }
-  if (!Sized(b.reward(), n)) return Bad("bad_shape", ShapeMessage("reward", b.reward_size(), n, "1", 1));
+  if (!Sized(b.reward(), n))
+    return Bad("bad_shape", ShapeMessage("reward", b.reward_size(), n, "1", 1));
   if (!Sized(b.done(), n)) return Bad("bad_shape", ShapeMessage("done", b.done_size(), n, "1", 1));
-  if (!Sized(b.env_steps(), n)) return Bad("bad_shape", ShapeMessage("env_steps", b.env_steps_size(), n, "1", 1));
+  if (!Sized(b.env_steps(), n))
+    return Bad("bad_shape", ShapeMessage("env_steps", b.env_steps_size(), n, "1", 1));
   if (!Sized(b.policy_version(), n)) {
     return Bad("bad_shape", ShapeMessage("policy_version", b.policy_version_size(), n, "1", 1));
   }
@@ -60,8 +68,9 @@ InsertCheck ValidateInsertBatch(const proto::InsertBatch& b, const proto::EnvSpe
     const char* name;
     const google::protobuf::RepeatedField<float>* field;
   };
-  for (const Named& f : {Named{"obs", &b.obs()}, Named{"action", &b.action()}, Named{"reward", &b.reward()},
-                         Named{"next_obs", &b.next_obs()}, Named{"done", &b.done()}}) {
+  for (const Named& f :
+       {Named{"obs", &b.obs()}, Named{"action", &b.action()}, Named{"reward", &b.reward()},
+        Named{"next_obs", &b.next_obs()}, Named{"done", &b.done()}}) {
     const int64_t at = FirstNonFinite(f.field->data(), f.field->size());
     if (at >= 0) {
       return Bad("not_finite", std::string(f.name) + "[" + std::to_string(at) + "] is " +

@@ -12,8 +12,9 @@ namespace spirl::replay {
 
 struct InsertCheck {
   bool ok = true;
-  std::string reason;   // the Stats.rejected key: "bad_shape" or "not_finite"
-  std::string message;  // what was wrong, e.g. "obs has 59 floats, expected count 2 * obs_dim 30 = 60"
+  std::string reason;  // the Stats.rejected key: "bad_shape" or "not_finite"
+  std::string
+      message;  // what was wrong, e.g. "obs has 59 floats, expected count 2 * obs_dim 30 = 60"
 };
 
 InsertCheck ValidateInsertBatch(const proto::InsertBatch& batch, const proto::EnvSpec& spec);

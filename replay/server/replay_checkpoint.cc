@@ -13,7 +13,9 @@ namespace {
 
 constexpr size_t kFileHeaderBytes = 8 + 4 + 4 + 8;
 
-void AppendDouble(std::string* out, double v) { io::AppendUint64LE(out, std::bit_cast<uint64_t>(v)); }
+void AppendDouble(std::string* out, double v) {
+  io::AppendUint64LE(out, std::bit_cast<uint64_t>(v));
+}
 
 void AppendBytes(std::string* out, std::string_view bytes) {
   io::AppendUint32LE(out, static_cast<uint32_t>(bytes.size()));
@@ -118,17 +120,19 @@ StatusOr<ReplayCheckpoint> DecodeReplayCheckpoint(std::string_view bytes) {
   }
   const uint32_t version = io::LoadUint32LE(bytes.data() + 8);
   if (version != 1 && version != kReplayCheckpointVersion) {
-    return DataLossError("replay checkpoint format version " + std::to_string(version) + ", this build reads " +
-                         std::to_string(kReplayCheckpointVersion));
+    return DataLossError("replay checkpoint format version " + std::to_string(version) +
+                         ", this build reads " + std::to_string(kReplayCheckpointVersion));
   }
   const uint32_t crc = io::LoadUint32LE(bytes.data() + 12);
   const uint64_t body_bytes = io::LoadUint64LE(bytes.data() + 16);
   if (body_bytes != bytes.size() - kFileHeaderBytes) {
-    return DataLossError("replay checkpoint is truncated or padded: header says " + std::to_string(body_bytes) +
-                         " body bytes, file has " + std::to_string(bytes.size() - kFileHeaderBytes));
+    return DataLossError("replay checkpoint is truncated or padded: header says " +
+                         std::to_string(body_bytes) + " body bytes, file has " +
+                         std::to_string(bytes.size() - kFileHeaderBytes));
   }
   const std::string_view body = bytes.substr(kFileHeaderBytes);
-  if (io::Crc32c(body) != crc) return DataLossError("replay checkpoint checksum mismatch (corrupt file)");
+  if (io::Crc32c(body) != crc)
+    return DataLossError("replay checkpoint checksum mismatch (corrupt file)");
 
   BodyReader r(body);
   ReplayCheckpoint c;

@@ -32,7 +32,7 @@ struct ReplayCheckpoint {
   uint64_t inserted_transitions = 0;
   uint64_t inserted_env_steps = 0;
   uint64_t duplicates_dropped = 0;
-  double max_priority = 1.0;                      // priority given to new items
+  double max_priority = 1.0;  // priority given to new items
   // The insert log (insert_log.h) segment the next batch went to: every batch of the
   // segments before it is in this checkpoint; the segments from it on are replayed on start.
   uint64_t log_segment = 0;

@@ -1,18 +1,16 @@
 #include "replay/server/replay_server.h"
 
-#include <spdlog/spdlog.h>
-
+#include <google/protobuf/io/coded_stream.h>
 #include <malloc.h>
+#include <spdlog/spdlog.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <limits>
 #include <filesystem>
+#include <limits>
 #include <random>
-
-#include <google/protobuf/io/coded_stream.h>
 
 #include "common/config/service_config.h"
 #include "common/net/protocol.h"
@@ -51,12 +49,13 @@ std::string RandomHex() {
 }
 
 std::string SpecString(const proto::EnvSpec& s) {
-  return "{obs_dim " + std::to_string(s.obs_dim()) + ", action_dim " + std::to_string(s.action_dim()) +
-         ", horizon " + std::to_string(s.horizon()) + "}";
+  return "{obs_dim " + std::to_string(s.obs_dim()) + ", action_dim " +
+         std::to_string(s.action_dim()) + ", horizon " + std::to_string(s.horizon()) + "}";
 }
 
 bool SameSpec(const proto::EnvSpec& a, const proto::EnvSpec& b) {
-  return a.obs_dim() == b.obs_dim() && a.action_dim() == b.action_dim() && a.horizon() == b.horizon();
+  return a.obs_dim() == b.obs_dim() && a.action_dim() == b.action_dim() &&
+         a.horizon() == b.horizon();
 }
 
 std::string RunDir(const proto::ServiceConfig& config, const ReplayServerOptions& options) {
@@ -95,7 +94,9 @@ int64_t SampleReplyBytesPerItem(const proto::EnvSpec& spec) {
   const uint32_t outer = in.ReadTag();
   const int body = static_cast<int>(outer >> 3);
   *insert = body == proto::Message::kInsert;
-  if ((outer & 7) != 2 || (body != proto::Message::kInsert && body != proto::Message::kSampleRequest)) return 0;
+  if ((outer & 7) != 2 ||
+      (body != proto::Message::kInsert && body != proto::Message::kSampleRequest))
+    return 0;
   uint32_t length = 0;
   if (!in.ReadVarint32(&length)) return 0;
   // InsertBatch: client_id = 1, sequence = 2; SampleRequest: request_id = 1.
@@ -126,14 +127,16 @@ int64_t MaxQueuedBytes(const proto::ServiceConfig& config, const ReplayServerOpt
 
 int64_t DefaultMaxQueuedBytes() {
   const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGESIZE);
-  const int64_t memory = pages > 0 && page > 0 ? static_cast<int64_t>(pages) * page : int64_t{4} << 30;
+  const int64_t memory =
+      pages > 0 && page > 0 ? static_cast<int64_t>(pages) * page : int64_t{4} << 30;
   return std::clamp<int64_t>(memory / 16, int64_t{64} << 20, int64_t{2} << 30);
 }
 
 namespace {
 int64_t MaxQueuedBytes(const proto::ServiceConfig& config, const ReplayServerOptions& options) {
   if (options.max_queued_bytes > 0) return options.max_queued_bytes;
-  if (config.replay().max_queued_bytes() > 0) return static_cast<int64_t>(config.replay().max_queued_bytes());
+  if (config.replay().max_queued_bytes() > 0)
+    return static_cast<int64_t>(config.replay().max_queued_bytes());
   return DefaultMaxQueuedBytes();
 }
 }  // namespace
@@ -145,7 +148,8 @@ StatusOr<std::unique_ptr<ReplayServer>> ReplayServer::Create(proto::ServiceConfi
   table_options.name = "replay";
   table_options.capacity = static_cast<int64_t>(config.train().replay_capacity());
   table_options.rate_limiter = RateLimiterOptions::SampleToInsertRatio(
-      r.samples_per_insert(), std::max<int64_t>(1, static_cast<int64_t>(r.min_size_to_sample())), r.error_buffer());
+      r.samples_per_insert(), std::max<int64_t>(1, static_cast<int64_t>(r.min_size_to_sample())),
+      r.error_buffer());
   table_options.seed = options.seed != 0 ? options.seed : std::random_device{}();
   std::unique_ptr<ItemSelector> sampler;
   if (r.sampler() == "prioritized") {
@@ -156,14 +160,18 @@ StatusOr<std::unique_ptr<ReplayServer>> ReplayServer::Create(proto::ServiceConfi
   } else if (r.sampler() == "uniform" || r.sampler().empty()) {
     sampler = std::make_unique<UniformSelector>();
   } else {
-    return InvalidArgumentError("replay.sampler must be uniform or prioritized, got '" + r.sampler() + "'");
+    return InvalidArgumentError("replay.sampler must be uniform or prioritized, got '" +
+                                r.sampler() + "'");
   }
-  SPIRL_ASSIGN_OR_RETURN(std::unique_ptr<Table> table,
-                         Table::Create(table_options, std::move(sampler), std::make_unique<FifoSelector>()));
+  SPIRL_ASSIGN_OR_RETURN(
+      std::unique_ptr<Table> table,
+      Table::Create(table_options, std::move(sampler), std::make_unique<FifoSelector>()));
   if (r.has_env_spec()) {
     const proto::EnvSpec& e = r.env_spec();
-    if (e.obs_dim() == 0 || e.action_dim() == 0 || e.obs_dim() > kMaxSpecDim || e.action_dim() > kMaxSpecDim) {
-      return InvalidArgumentError("replay.env_spec " + SpecString(e) + " needs obs_dim and action_dim in 1.." +
+    if (e.obs_dim() == 0 || e.action_dim() == 0 || e.obs_dim() > kMaxSpecDim ||
+        e.action_dim() > kMaxSpecDim) {
+      return InvalidArgumentError("replay.env_spec " + SpecString(e) +
+                                  " needs obs_dim and action_dim in 1.." +
                                   std::to_string(kMaxSpecDim));
     }
   }
@@ -188,7 +196,9 @@ ReplayServer::ReplayServer(proto::ServiceConfig config, ReplayServerOptions opti
       options_(std::move(options)),
       fingerprint_(config::ConfigFingerprint(config_)),
       instance_(RandomHex()),
-      checkpoint_path_((std::filesystem::path(RunDir(config_, options_)) / "replay" / kReplayCheckpointFile).string()),
+      checkpoint_path_(
+          (std::filesystem::path(RunDir(config_, options_)) / "replay" / kReplayCheckpointFile)
+              .string()),
       replies_endpoint_("inproc://spirl-replay-replies-" + instance_),
       context_(options_.context != nullptr ? options_.context : &net::DefaultContext()),
       pinned_spec_(config_.replay().has_env_spec()),
@@ -199,18 +209,22 @@ ReplayServer::ReplayServer(proto::ServiceConfig config, ReplayServerOptions opti
 
 ReplayServer::~ReplayServer() { (void)Stop(); }
 
-std::string ReplayServer::LogDir() const { return std::filesystem::path(checkpoint_path_).parent_path().string(); }
+std::string ReplayServer::LogDir() const {
+  return std::filesystem::path(checkpoint_path_).parent_path().string();
+}
 
 Status ReplayServer::RestoreCheckpoint() {
-  SPIRL_ASSIGN_OR_RETURN(std::optional<ReplayCheckpoint> checkpoint, ReadReplayCheckpoint(checkpoint_path_));
+  SPIRL_ASSIGN_OR_RETURN(std::optional<ReplayCheckpoint> checkpoint,
+                         ReadReplayCheckpoint(checkpoint_path_));
   const bool had_checkpoint = checkpoint.has_value();
   const int64_t checkpoint_inserts = checkpoint ? checkpoint->table.inserts : -1;
   const int64_t checkpoint_samples = checkpoint ? checkpoint->table.samples : -1;
   ReplayCheckpoint c = checkpoint ? std::move(*checkpoint) : ReplayCheckpoint{};
   const proto::EnvSpec& pinned = config_.replay().env_spec();
   if (pinned_spec_ && c.env && !SameSpec(*c.env, pinned)) {
-    return FailedPreconditionError("checkpoint " + checkpoint_path_ + " holds transitions of env spec " +
-                                   SpecString(*c.env) + " but replay.env_spec pins " + SpecString(pinned) +
+    return FailedPreconditionError("checkpoint " + checkpoint_path_ +
+                                   " holds transitions of env spec " + SpecString(*c.env) +
+                                   " but replay.env_spec pins " + SpecString(pinned) +
                                    "; use another run_dir for another task");
   }
   // The insert log's segments from the checkpoint's on: batches acknowledged after it.
@@ -223,9 +237,10 @@ Status ReplayServer::RestoreCheckpoint() {
     if (batch.sequence <= last) return OkStatus();  // stored already (in the checkpoint)
     for (const auto& t : batch.transitions) {
       if (record_bytes != 0 && t->size() != record_bytes) {
-        return DataLossError("insert log batch " + std::to_string(batch.sequence) + " of '" + batch.client_id +
-                             "' holds a " + std::to_string(t->size()) + "-byte transition, env spec " +
-                             SpecString(*spec) + " needs " + std::to_string(record_bytes));
+        return DataLossError("insert log batch " + std::to_string(batch.sequence) + " of '" +
+                             batch.client_id + "' holds a " + std::to_string(t->size()) +
+                             "-byte transition, env spec " + SpecString(*spec) + " needs " +
+                             std::to_string(record_bytes));
       }
       c.table.items.push_back({c.table.next_key++, t, c.max_priority, 0});
       ++c.table.inserts;
@@ -233,14 +248,16 @@ Status ReplayServer::RestoreCheckpoint() {
     last = batch.sequence;
     c.inserted_transitions += batch.transitions.size();
     c.inserted_env_steps += batch.env_steps;
-    newest_policy_version_.store(std::max(newest_policy_version_.load(), batch.newest_policy_version));
+    newest_policy_version_.store(
+        std::max(newest_policy_version_.load(), batch.newest_policy_version));
     return OkStatus();
   };
   std::optional<InsertLogReplay> replayed;
   if (config_.replay().durable_acks()) {
     SPIRL_ASSIGN_OR_RETURN(replayed, ReplayInsertLog(LogDir(), c.log_segment, visit));
     restored_log_segment_ = replayed->last_segment;
-    if (static_cast<int64_t>(c.table.items.size()) > capacity) {  // FIFO eviction, as the table would have
+    if (static_cast<int64_t>(c.table.items.size()) >
+        capacity) {  // FIFO eviction, as the table would have
       const int64_t evict = static_cast<int64_t>(c.table.items.size()) - capacity;
       c.table.items.erase(c.table.items.begin(), c.table.items.begin() + evict);
       c.table.evictions += evict;
@@ -251,7 +268,8 @@ Status ReplayServer::RestoreCheckpoint() {
     return OkStatus();
   }
   if (Status s = table_->Restore(c.table); !s.ok()) {
-    return s.WithContext("cannot restore replay checkpoint " + checkpoint_path_ + " and its insert log");
+    return s.WithContext("cannot restore replay checkpoint " + checkpoint_path_ +
+                         " and its insert log");
   }
   MutexLock lock(&state_mu_);
   if (!pinned_spec_) env_ = c.env;
@@ -266,10 +284,11 @@ Status ReplayServer::RestoreCheckpoint() {
   // The log's batches are not in the checkpoint file yet: the first periodic one takes them.
   checkpointed_inserts_ = checkpoint_inserts;
   checkpointed_samples_ = checkpoint_samples;
-  spdlog::info("restored {} items, {} clients' sequences, {} transitions inserted from {} and {} insert log "
-               "batches ({} transitions) after it",
-               c.table.items.size(), c.last_sequence.size(), c.inserted_transitions, checkpoint_path_,
-               replayed ? replayed->batches : 0, c.inserted_transitions - before_transitions);
+  spdlog::info(
+      "restored {} items, {} clients' sequences, {} transitions inserted from {} and {} insert log "
+      "batches ({} transitions) after it",
+      c.table.items.size(), c.last_sequence.size(), c.inserted_transitions, checkpoint_path_,
+      replayed ? replayed->batches : 0, c.inserted_transitions - before_transitions);
   return OkStatus();
 }
 
@@ -282,7 +301,8 @@ StatusOr<std::string> ReplayServer::Start() {
   const std::string bind = options_.bind.empty() ? config_.replay().bind() : options_.bind;
   const proto::SecurityConfig& security = config_.security();
   SPIRL_RETURN_IF_ERROR(net::CheckBindAllowed(bind, security).WithContext("replay.bind"));
-  SPIRL_RETURN_IF_ERROR(net::ApplyServerSecurity(security, &router_options).WithContext("security.server_key"));
+  SPIRL_RETURN_IF_ERROR(
+      net::ApplyServerSecurity(security, &router_options).WithContext("security.server_key"));
   SPIRL_ASSIGN_OR_RETURN(authenticator_, net::StartAuthenticator(security, context_));
   router_ = std::make_unique<net::Socket>(zmq::socket_type::router, router_options, context_);
   SPIRL_ASSIGN_OR_RETURN(endpoint_, router_->Bind(bind));
@@ -306,11 +326,11 @@ StatusOr<std::string> ReplayServer::Start() {
     log_ = std::move(log).value();
   }
   // Described before the threads start: they change env_ (unpinned) and the log's segment.
-  const std::string spec_text =
-      pinned_spec_ ? SpecString(config_.replay().env_spec()) + " pinned"
-                   : std::string("set by the first actor or learner");
+  const std::string spec_text = pinned_spec_ ? SpecString(config_.replay().env_spec()) + " pinned"
+                                             : std::string("set by the first actor or learner");
   const std::string acks_text =
-      log_ ? "durable (insert log segment " + std::to_string(log_->segment()) + ")" : std::string("in-memory");
+      log_ ? "durable (insert log segment " + std::to_string(log_->segment()) + ")"
+           : std::string("in-memory");
   started_ = true;
   last_trim_ = Clock::now();
   next_checkpoint_ = Clock::now() + std::chrono::seconds(config_.replay().checkpoint_every_s());
@@ -319,12 +339,12 @@ StatusOr<std::string> ReplayServer::Start() {
   insert_thread_ = std::thread([this] { InsertLoop(); });
   sample_thread_ = std::thread([this] { SampleLoop(); });
   io_thread_ = std::thread([this] { IoLoop(); });
-  spdlog::info("serving on {} (instance {}, fingerprint {}, capacity {}, {} sampler, "
-               "samples_per_insert {}, min_size_to_sample {}, env spec {}, {} acks, byte budget {} MiB)",
-               endpoint_, instance_, fingerprint_, config_.train().replay_capacity(), config_.replay().sampler(),
-               config_.replay().samples_per_insert(), config_.replay().min_size_to_sample(),
-               spec_text, acks_text,
-               max_queued_bytes() >> 20);
+  spdlog::info(
+      "serving on {} (instance {}, fingerprint {}, capacity {}, {} sampler, "
+      "samples_per_insert {}, min_size_to_sample {}, env spec {}, {} acks, byte budget {} MiB)",
+      endpoint_, instance_, fingerprint_, config_.train().replay_capacity(),
+      config_.replay().sampler(), config_.replay().samples_per_insert(),
+      config_.replay().min_size_to_sample(), spec_text, acks_text, max_queued_bytes() >> 20);
   return endpoint_;
 }
 
@@ -386,19 +406,22 @@ proto::Stats ReplayServer::GetStats() const {
   s.set_duplicates_dropped(duplicates_dropped_.load());
   s.set_checkpoints(checkpoints_.load());
   s.set_last_checkpoint_inserts(last_checkpoint_inserts_.load());
-  s.set_queued_bytes(static_cast<uint64_t>(std::max<int64_t>(0, insert_budget_.used() + sample_budget_.used())));
+  s.set_queued_bytes(
+      static_cast<uint64_t>(std::max<int64_t>(0, insert_budget_.used() + sample_budget_.used())));
   s.set_peak_queued_bytes(static_cast<uint64_t>(insert_budget_.peak() + sample_budget_.peak()));
   s.set_max_queued_bytes(static_cast<uint64_t>(max_queued_bytes()));
   const uint64_t syncs = log_syncs_.load();
   s.set_log_syncs(syncs);
-  s.set_mean_log_sync_ms(syncs > 0 ? static_cast<double>(log_sync_micros_.load()) / 1000.0 / static_cast<double>(syncs)
+  s.set_mean_log_sync_ms(syncs > 0 ? static_cast<double>(log_sync_micros_.load()) / 1000.0 /
+                                         static_cast<double>(syncs)
                                    : 0.0);
   s.set_log_replayed_batches(log_replayed_batches_.load());
   MutexLock lock(&state_mu_);
   s.set_inserts_per_s(inserts_per_s_);
   s.set_samples_per_s(samples_per_s_);
   for (const auto& [reason, count] : rejected_) (*s.mutable_rejected())[reason] = count;
-  s.set_mean_staleness(staleness_count_ > 0 ? staleness_sum_ / static_cast<double>(staleness_count_) : 0.0);
+  s.set_mean_staleness(staleness_count_ > 0 ? staleness_sum_ / static_cast<double>(staleness_count_)
+                                            : 0.0);
   s.set_clients(static_cast<uint32_t>(clients_.size()));
   return s;
 }
@@ -417,7 +440,8 @@ void ReplayServer::CountRejected(const std::string& reason, const std::string& m
   }
 }
 
-void ReplayServer::SendReply(net::Socket& push, const std::string& identity, const proto::Message& message) {
+void ReplayServer::SendReply(net::Socket& push, const std::string& identity,
+                             const proto::Message& message) {
   std::string payload;
   if (!message.SerializeToString(&payload)) {
     spdlog::error("cannot serialise a {} reply", net::BodyName(message));
@@ -438,7 +462,8 @@ void ReplayServer::IoLoop() {
   net::Socket* sockets[] = {router_.get(), replies_.get()};
   Clock::time_point last_tick = Clock::now(), last_sweep = last_tick;
   // Idle sessions are looked for a few times per timeout (at most once per 100 ms).
-  const auto sweep_every = std::max<Clock::duration>(options_.session_idle_timeout / 4, std::chrono::milliseconds(100));
+  const auto sweep_every =
+      std::max<Clock::duration>(options_.session_idle_timeout / 4, std::chrono::milliseconds(100));
   uint64_t last_inserted = inserted_transitions_.load(), last_sampled = sampled_transitions_.load();
   while (!stop_io_.load()) {
     const std::vector<bool> ready = net::WaitReadable(sockets, kIoPoll);
@@ -479,16 +504,20 @@ void ReplayServer::ReceiveBurst() {
     if (bytes > kSmallMessageBytes) {
       large_bytes_since_trim_ += static_cast<int64_t>(bytes);
       // Large messages are inserts (or garbage): charged to the inserts' share.
-      std::optional<ByteBudget::Reservation> r = insert_budget_.TryReserve(static_cast<int64_t>(bytes));
+      std::optional<ByteBudget::Reservation> r =
+          insert_budget_.TryReserve(static_cast<int64_t>(bytes));
       if (!r) {
         const std::string identity = raw->identity;
         bool insert = false;
-        const uint64_t id = raw->frames.size() == 1 ? PeekSequenceOrRequestId(raw->frames[0], &insert) : 0;
+        const uint64_t id =
+            raw->frames.size() == 1 ? PeekSequenceOrRequestId(raw->frames[0], &insert) : 0;
         raw.reset();
         RejectToClient(identity, "over_budget",
-                       "a " + std::to_string(bytes) + "-byte message does not fit the replay's byte budget (" +
+                       "a " + std::to_string(bytes) +
+                           "-byte message does not fit the replay's byte budget (" +
                            std::to_string(insert_budget_.used()) + " of the " +
-                           std::to_string(insert_budget_.limit()) + " bytes inserts may hold in use); retry later",
+                           std::to_string(insert_budget_.limit()) +
+                           " bytes inserts may hold in use); retry later",
                        insert ? id : 0, insert ? 0 : id);
         continue;
       }
@@ -539,11 +568,12 @@ void ReplayServer::LogStats(Clock::time_point) {
   const proto::Stats s = GetStats();
   uint64_t rejected = 0;
   for (const auto& [reason, count] : s.rejected()) rejected += count;
-  spdlog::info("size {}/{}, inserted {} ({:.0f}/s), sampled {} ({:.0f}/s), staleness {:.2f}, clients {}, "
-               "sessions {} ({} expired), duplicates {}, rejected {}, checkpoints {}",
-               s.size(), s.capacity(), s.inserted_transitions(), s.inserts_per_s(), s.sampled_transitions(),
-               s.samples_per_s(), s.mean_staleness(), s.clients(), open_sessions_.load(), expired_sessions_.load(),
-               s.duplicates_dropped(), rejected, s.checkpoints());
+  spdlog::info(
+      "size {}/{}, inserted {} ({:.0f}/s), sampled {} ({:.0f}/s), staleness {:.2f}, clients {}, "
+      "sessions {} ({} expired), duplicates {}, rejected {}, checkpoints {}",
+      s.size(), s.capacity(), s.inserted_transitions(), s.inserts_per_s(), s.sampled_transitions(),
+      s.samples_per_s(), s.mean_staleness(), s.clients(), open_sessions_.load(),
+      expired_sessions_.load(), s.duplicates_dropped(), rejected, s.checkpoints());
 }
 
 void ReplayServer::ForwardReplies() {
@@ -552,7 +582,8 @@ void ReplayServer::ForwardReplies() {
     zmq::message_t identity, payload;
     if (!pull.recv(identity, zmq::recv_flags::dontwait)) return;
     if (!pull.recv(payload, zmq::recv_flags::none)) return;
-    Status s = router_->SendBytes(payload.to_string_view(), identity.to_string_view(), /*dont_wait=*/true);
+    Status s =
+        router_->SendBytes(payload.to_string_view(), identity.to_string_view(), /*dont_wait=*/true);
     if (!s.ok()) spdlog::debug("reply to a client dropped: {}", s.ToString());
   }
 }
@@ -562,14 +593,15 @@ void ReplayServer::SendToClient(const std::string& identity, const proto::Messag
   if (!s.ok()) spdlog::debug("{} to a client dropped: {}", net::BodyName(message), s.ToString());
 }
 
-void ReplayServer::RejectToClient(const std::string& identity, const std::string& code, const std::string& message,
-                                  uint64_t sequence, uint64_t request_id) {
+void ReplayServer::RejectToClient(const std::string& identity, const std::string& code,
+                                  const std::string& message, uint64_t sequence,
+                                  uint64_t request_id) {
   CountRejected(code, message);
   SendToClient(identity, net::MakeError(message, code, sequence, request_id));
 }
 
-void ReplayServer::RefuseRequest(const std::string& identity, const proto::Message& message, const std::string& code,
-                                 const std::string& reason) {
+void ReplayServer::RefuseRequest(const std::string& identity, const proto::Message& message,
+                                 const std::string& code, const std::string& reason) {
   const bool insert = message.body_case() == proto::Message::kInsert;
   RejectToClient(identity, code, reason, insert ? message.insert().sequence() : 0,
                  insert ? 0 : message.sample_request().request_id());
@@ -598,7 +630,8 @@ void ReplayServer::HandleMessage(net::Received& received, ByteBudget::Reservatio
     case proto::Message::kSampleRequest:
       break;
     default:
-      RejectToClient(identity, "malformed", "the replay does not accept '" + net::BodyName(message) + "' messages");
+      RejectToClient(identity, "malformed",
+                     "the replay does not accept '" + net::BodyName(message) + "' messages");
       return;
   }
   if (session == sessions_.end()) {
@@ -608,13 +641,15 @@ void ReplayServer::HandleMessage(net::Received& received, ByteBudget::Reservatio
   Session& who = session->second;
   const bool insert = message.body_case() == proto::Message::kInsert;
   if (insert && who.role != proto::ACTOR) {
-    RefuseRequest(identity, message, "wrong_role", "only actors insert; '" + who.client_id + "' said hello as " +
-                                                       net::RoleWord(who.role));
+    RefuseRequest(
+        identity, message, "wrong_role",
+        "only actors insert; '" + who.client_id + "' said hello as " + net::RoleWord(who.role));
     return;
   }
   if (!insert && who.role != proto::LEARNER) {
-    RefuseRequest(identity, message, "wrong_role", "only learners sample; '" + who.client_id + "' said hello as " +
-                                                       net::RoleWord(who.role));
+    RefuseRequest(
+        identity, message, "wrong_role",
+        "only learners sample; '" + who.client_id + "' said hello as " + net::RoleWord(who.role));
     return;
   }
   std::optional<proto::EnvSpec> spec;
@@ -627,7 +662,8 @@ void ReplayServer::HandleMessage(net::Received& received, ByteBudget::Reservatio
     const proto::InsertBatch& batch = message.insert();
     if (!batch.client_id().empty() && batch.client_id() != who.client_id) {
       RefuseRequest(identity, message, "malformed",
-                    "insert names client_id '" + batch.client_id() + "' but the hello said '" + who.client_id + "'");
+                    "insert names client_id '" + batch.client_id() + "' but the hello said '" +
+                        who.client_id + "'");
       return;
     }
     // Checked here, not behind the insert worker, so a refusal is never held up by the rate
@@ -640,7 +676,8 @@ void ReplayServer::HandleMessage(net::Received& received, ByteBudget::Reservatio
       const InsertCheck check = ValidateInsertBatch(batch, *spec);
       if (!check.ok) {
         RefuseRequest(identity, message, check.reason,
-                      "insert " + std::to_string(batch.sequence()) + " from '" + who.client_id + "': " + check.message);
+                      "insert " + std::to_string(batch.sequence()) + " from '" + who.client_id +
+                          "': " + check.message);
         return;
       }
     }
@@ -648,8 +685,8 @@ void ReplayServer::HandleMessage(net::Received& received, ByteBudget::Reservatio
     const uint32_t n = message.sample_request().batch_size();
     if (n == 0 || n > kMaxSampleBatch) {
       RefuseRequest(identity, message, "malformed",
-                    "sample_request batch_size must be 1.." + std::to_string(kMaxSampleBatch) + ", got " +
-                        std::to_string(n));
+                    "sample_request batch_size must be 1.." + std::to_string(kMaxSampleBatch) +
+                        ", got " + std::to_string(n));
       return;
     }
     charge += static_cast<int64_t>(n) * sample_reply_bytes_per_item_;  // the reply it will become
@@ -670,14 +707,16 @@ void ReplayServer::HandleMessage(net::Received& received, ByteBudget::Reservatio
   ByteBudget& budget = insert ? insert_budget_ : sample_budget_;
   if (more > 0 && !budget.TryGrow(&bytes, more)) {
     RefuseRequest(identity, message, "over_budget",
-                  std::string("the replay's byte budget for ") + (insert ? "inserts" : "sample requests") +
-                      " is full (" + std::to_string(budget.used()) + " of " + std::to_string(budget.limit()) +
+                  std::string("the replay's byte budget for ") +
+                      (insert ? "inserts" : "sample requests") + " is full (" +
+                      std::to_string(budget.used()) + " of " + std::to_string(budget.limit()) +
                       " bytes queued or in flight); retry later");
     return;
   }
   Request request{identity, who.client_id, {}, {}, std::move(*slot), {}};
   if (insert) {
-    auto [counter, added] = client_inserts_.try_emplace(who.client_id, std::numeric_limits<int>::max());
+    auto [counter, added] =
+        client_inserts_.try_emplace(who.client_id, std::numeric_limits<int>::max());
     request.client_slot = *counter->second.TryTake();
   }
   request.message = std::move(message);
@@ -687,14 +726,17 @@ void ReplayServer::HandleMessage(net::Received& received, ByteBudget::Reservatio
     if (stop_workers_.load()) {
       // Shutting down: no answer, so clients time out and resend to the next instance
       // instead of taking an error for a verdict on their data.
-      spdlog::debug("shutting down; {} from a client dropped", insert ? "insert" : "sample request");
+      spdlog::debug("shutting down; {} from a client dropped",
+                    insert ? "insert" : "sample request");
     } else {
-      RefuseRequest(identity, request.message, "busy", insert ? "insert queue full" : "sample queue full");
+      RefuseRequest(identity, request.message, "busy",
+                    insert ? "insert queue full" : "sample queue full");
     }
   }
 }
 
-void ReplayServer::HandleHello(const std::string& identity, const std::string& user_id, const proto::Hello& hello) {
+void ReplayServer::HandleHello(const std::string& identity, const std::string& user_id,
+                               const proto::Hello& hello) {
   auto refuse = [&](const std::string& reason) {
     sessions_.erase(identity);
     open_sessions_.store(sessions_.size());
@@ -713,8 +755,8 @@ void ReplayServer::HandleHello(const std::string& identity, const std::string& u
     return;
   }
   if (hello.config_fingerprint() != fingerprint_) {
-    refuse("config fingerprint " + hello.config_fingerprint() + " differs from the replay's " + fingerprint_ +
-           " (another task, agent or replay ratio)");
+    refuse("config fingerprint " + hello.config_fingerprint() + " differs from the replay's " +
+           fingerprint_ + " (another task, agent or replay ratio)");
     return;
   }
   if (hello.client_id().empty()) {
@@ -738,10 +780,12 @@ void ReplayServer::HandleHello(const std::string& identity, const std::string& u
     if (fixes_spec && (env.obs_dim() == 0 || env.action_dim() == 0)) {
       problem = "env spec " + SpecString(env) + " has a zero dimension";
     } else if (env.obs_dim() > kMaxSpecDim || env.action_dim() > kMaxSpecDim) {
-      problem = "env spec " + SpecString(env) + " exceeds " + std::to_string(kMaxSpecDim) + " floats per array";
+      problem = "env spec " + SpecString(env) + " exceeds " + std::to_string(kMaxSpecDim) +
+                " floats per array";
     } else if (env_ && (fixes_spec || has_env) && !SameSpec(*env_, env)) {
       problem = "env spec " + SpecString(env) + " differs from the replay's " + SpecString(*env_) +
-                (pinned_spec_ ? " (pinned by replay.env_spec)" : " (fixed by the first actor or learner)");
+                (pinned_spec_ ? " (pinned by replay.env_spec)"
+                              : " (fixed by the first actor or learner)");
     }
     if (!problem.empty()) {
       lock.Unlock();
@@ -751,7 +795,8 @@ void ReplayServer::HandleHello(const std::string& identity, const std::string& u
     if (!env_ && fixes_spec) {
       env_ = env;
       sample_reply_bytes_per_item_ = SampleReplyBytesPerItem(env);
-      spdlog::warn("env spec {} fixed by '{}' (set replay.env_spec to pin it)", SpecString(env), hello.client_id());
+      spdlog::warn("env spec {} fixed by '{}' (set replay.env_spec to pin it)", SpecString(env),
+                   hello.client_id());
     }
     clients_.insert(hello.client_id());
   }
@@ -763,13 +808,15 @@ void ReplayServer::HandleHello(const std::string& identity, const std::string& u
   // (or before a restart of an actor with the same routing id) can arrive after it, and a
   // client that counts them as acks of its new batches runs up to one window ahead.
   session.inserts = RequestSlots(static_cast<int>(2 * config_.replay().credits()));
-  session.samples = RequestSlots(static_cast<int>(std::max<uint32_t>(1, config_.replay().max_pending_samples())));
+  session.samples =
+      RequestSlots(static_cast<int>(std::max<uint32_t>(1, config_.replay().max_pending_samples())));
   open_sessions_.store(sessions_.size());
   std::erase_if(deferred_hellos_, [&](const DeferredHello& d) { return d.identity == identity; });
   auto pending = client_inserts_.find(hello.client_id());
-  if (hello.role() == proto::ACTOR && pending != client_inserts_.end() && pending->second.used() > 0) {
-    spdlog::debug("hello from '{}' answered once its {} queued batches are stored", hello.client_id(),
-                  pending->second.used());
+  if (hello.role() == proto::ACTOR && pending != client_inserts_.end() &&
+      pending->second.used() > 0) {
+    spdlog::debug("hello from '{}' answered once its {} queued batches are stored",
+                  hello.client_id(), pending->second.used());
     deferred_hellos_.push_back({identity, hello.client_id()});
     return;
   }
@@ -798,9 +845,11 @@ void ReplayServer::AnswerHello(const std::string& identity, const std::string& c
 void ReplayServer::AnswerDeferredHellos() {
   std::erase_if(deferred_hellos_, [&](const DeferredHello& d) {
     auto session = sessions_.find(d.identity);
-    if (session == sessions_.end() || session->second.client_id != d.client_id) return true;  // gone
+    if (session == sessions_.end() || session->second.client_id != d.client_id)
+      return true;  // gone
     auto pending = client_inserts_.find(d.client_id);
-    if (pending != client_inserts_.end() && pending->second.used() > 0) return false;  // still waiting
+    if (pending != client_inserts_.end() && pending->second.used() > 0)
+      return false;  // still waiting
     AnswerHello(d.identity, d.client_id);
     return true;
   });
@@ -818,7 +867,8 @@ void ReplayServer::InsertLoop() {
     if (request) HandleInsert(*request);
     // Hand the stored batches to the committer whenever it is free (its sync then overlaps
     // the next batches' storing), else once the queue runs dry or enough have gathered.
-    if (!held_.empty() && (!request || held_.size() >= kMaxHeldReplies || CommitterIdle())) CommitHeldReplies();
+    if (!held_.empty() && (!request || held_.size() >= kMaxHeldReplies || CommitterIdle()))
+      CommitHeldReplies();
     MaybeCheckpoint(false);
   }
   CommitHeldReplies();  // what was stored before the stop
@@ -833,8 +883,8 @@ void ReplayServer::Hold(Request& request, proto::Message reply) {
 void ReplayServer::RefuseUndurableAck(const Status& log_error, HeldReply* held) {
   if (!held->message.has_insert_ack() || held->message.insert_ack().duplicate()) return;
   // Stored in memory but not durably: no ack (the client keeps the batch).
-  held->message = net::MakeError("the replay's insert log failed: " + log_error.message(), "internal",
-                                 held->message.insert_ack().sequence());
+  held->message = net::MakeError("the replay's insert log failed: " + log_error.message(),
+                                 "internal", held->message.insert_ack().sequence());
 }
 
 Status ReplayServer::LogError() const {
@@ -857,7 +907,9 @@ void ReplayServer::CommitHeldReplies() {
   }
   if (log_error_.ok()) {
     log_error_ = log_->Write();  // the committer's fdatasync makes it durable
-    if (!log_error_.ok()) spdlog::error("the insert log failed; refusing inserts from now on: {}", log_error_.ToString());
+    if (!log_error_.ok())
+      spdlog::error("the insert log failed; refusing inserts from now on: {}",
+                    log_error_.ToString());
   }
   if (!log_error_.ok()) {
     for (HeldReply& held : held_) RefuseUndurableAck(log_error_, &held);
@@ -898,7 +950,8 @@ void ReplayServer::CommitLoop() {
       error = log_->SyncWritten();
       log_syncs_.store(log_->syncs());
       log_sync_micros_.store(log_->sync_micros());
-      if (!error.ok()) spdlog::error("the insert log failed; refusing inserts from now on: {}", error.ToString());
+      if (!error.ok())
+        spdlog::error("the insert log failed; refusing inserts from now on: {}", error.ToString());
     }
     for (HeldReply& held : group) {
       if (!error.ok()) RefuseUndurableAck(error, &held);
@@ -930,8 +983,8 @@ void ReplayServer::HandleInsert(Request& request) {
     if (it != last_sequence_.end()) last = it->second;
   }
   if (const Status failed = LogError(); !failed.ok()) {
-    CountRejected("internal", "insert " + std::to_string(batch.sequence()) + " from '" + request.client_id +
-                                  "': the insert log failed");
+    CountRejected("internal", "insert " + std::to_string(batch.sequence()) + " from '" +
+                                  request.client_id + "': the insert log failed");
     Hold(request, net::MakeError("the replay's insert log failed: " + failed.message(), "internal",
                                  batch.sequence()));
     return;
@@ -949,8 +1002,8 @@ void ReplayServer::HandleInsert(Request& request) {
   }
   if (batch.sequence() != last + 1) {
     const std::string message = "expected sequence " + std::to_string(last + 1);
-    CountRejected("sequence_gap", "insert " + std::to_string(batch.sequence()) + " from '" + request.client_id +
-                                      "': " + message);
+    CountRejected("sequence_gap", "insert " + std::to_string(batch.sequence()) + " from '" +
+                                      request.client_id + "': " + message);
     Hold(request, net::MakeError(message, "sequence_gap", batch.sequence()));
     return;
   }
@@ -970,7 +1023,8 @@ void ReplayServer::HandleInsert(Request& request) {
   pending_keys_.reserve(logged.transitions.size());
   bool waited = false;
   while (true) {
-    const Status s = table_->InsertBatch(logged.transitions, max_priority_, Clock::now() + kWorkerSlice, &pending_keys_);
+    const Status s = table_->InsertBatch(logged.transitions, max_priority_,
+                                         Clock::now() + kWorkerSlice, &pending_keys_);
     if (s.ok()) break;
     if (s.code() == StatusCode::kUnavailable && !stop_workers_.load()) {
       // Blocked on the rate limiter: the replies already held go out first, and
@@ -981,7 +1035,8 @@ void ReplayServer::HandleInsert(Request& request) {
       continue;
     }
     if (s.code() != StatusCode::kCancelled) {
-      spdlog::error("insert {} from '{}' failed: {}", batch.sequence(), request.client_id, s.ToString());
+      spdlog::error("insert {} from '{}' failed: {}", batch.sequence(), request.client_id,
+                    s.ToString());
       Hold(request, net::MakeError(s.message(), "internal", batch.sequence()));
     }
     return;  // not acked; pending_keys_ keeps the stored part out of the checkpoint
@@ -1011,7 +1066,8 @@ void ReplayServer::MaybeCheckpoint(bool force) {
   if (!force && now < next_checkpoint_) return;
   next_checkpoint_ = now + std::chrono::seconds(config_.replay().checkpoint_every_s());
   const TableStats stats = table_->stats();
-  if (!force && stats.inserts == checkpointed_inserts_ && stats.samples == checkpointed_samples_) return;
+  if (!force && stats.inserts == checkpointed_inserts_ && stats.samples == checkpointed_samples_)
+    return;
   CommitHeldReplies();
   WaitCommitterIdle();  // no sync in flight while the segment changes
   ReplayCheckpoint checkpoint = TakeCheckpoint();
@@ -1020,7 +1076,8 @@ void ReplayServer::MaybeCheckpoint(bool force) {
     StatusOr<uint64_t> segment = log_->Rotate();
     if (!segment.ok()) {
       log_error_ = segment.status();
-      spdlog::error("the insert log failed; refusing inserts from now on: {}", log_error_.ToString());
+      spdlog::error("the insert log failed; refusing inserts from now on: {}",
+                    log_error_.ToString());
     } else {
       checkpoint.log_segment = *segment;
     }
@@ -1073,7 +1130,8 @@ Status ReplayServer::WriteCheckpoint(const ReplayCheckpoint& checkpoint) {
   if (checkpoint.log_segment > 0) {
     // The checkpoint on disk holds every batch of the older segments.
     StatusOr<int> deleted = DeleteInsertLogSegmentsBefore(LogDir(), checkpoint.log_segment);
-    if (!deleted.ok()) spdlog::warn("cannot delete old insert log segments: {}", deleted.status().ToString());
+    if (!deleted.ok())
+      spdlog::warn("cannot delete old insert log segments: {}", deleted.status().ToString());
   }
   ++checkpoints_;
   last_checkpoint_inserts_ = checkpoint.inserted_transitions;
@@ -1132,13 +1190,15 @@ void ReplayServer::HandleSample(Request& request) {
     const SampledItem& item = (*items)[static_cast<size_t>(i)];
     if (Status s = DecodeTransitionInto(*item.payload, *spec, i, b); !s.ok()) {
       spdlog::error("item {} is corrupt: {}", item.key, s.ToString());
-      answer(net::MakeError("replay item " + std::to_string(item.key) + " is corrupt: " + s.message(), "internal", 0,
-                            sample.request_id()));
+      answer(
+          net::MakeError("replay item " + std::to_string(item.key) + " is corrupt: " + s.message(),
+                         "internal", 0, sample.request_id()));
       return;
     }
     b->add_key(item.key);
     b->add_probability(item.probability);
-    staleness += static_cast<double>(sample.policy_version()) - static_cast<double>(b->policy_version(i));
+    staleness +=
+        static_cast<double>(sample.policy_version()) - static_cast<double>(b->policy_version(i));
   }
   b->set_table_size(n > 0 ? static_cast<uint64_t>(items->back().table_size) : 0);
   b->set_inserted_transitions(inserted_transitions_.load());

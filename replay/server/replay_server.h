@@ -33,15 +33,14 @@
 #include <string>
 #include <thread>
 #include <vector>
-
 #include <zmq.hpp>
 
+#include "common/net/client_roles.h"
 #include "common/net/socket.h"
 #include "common/net/zap_authenticator.h"
 #include "common/status.h"
 #include "common/sync/mutex.h"
 #include "proto/service.pb.h"
-#include "common/net/client_roles.h"
 #include "replay/server/bounded_queue.h"
 #include "replay/server/byte_budget.h"
 #include "replay/server/insert_log.h"
@@ -51,14 +50,14 @@
 namespace spirl::replay {
 
 struct ReplayServerOptions {
-  std::string run_dir;                 // overrides train.run.run_dir (checkpoint location)
-  std::string bind;                    // overrides replay.bind
-  zmq::context_t* context = nullptr;   // nullptr = net::DefaultContext() (inproc:// peers share it)
-  bool checkpoints = true;             // false: never read or write a checkpoint (benchmarks)
+  std::string run_dir;                // overrides train.run.run_dir (checkpoint location)
+  std::string bind;                   // overrides replay.bind
+  zmq::context_t* context = nullptr;  // nullptr = net::DefaultContext() (inproc:// peers share it)
+  bool checkpoints = true;            // false: never read or write a checkpoint (benchmarks)
   std::chrono::milliseconds stats_interval{10000};  // stats log line and rate window
-  uint64_t seed = 0;                   // the sampler's random stream; 0 = random per start
-  size_t insert_queue_batches = 1024;  // insert batches waiting for the insert worker
-  size_t sample_queue_requests = 1024; // sample requests waiting for the sampler worker
+  uint64_t seed = 0;                    // the sampler's random stream; 0 = random per start
+  size_t insert_queue_batches = 1024;   // insert batches waiting for the insert worker
+  size_t sample_queue_requests = 1024;  // sample requests waiting for the sampler worker
   // A session (a connection's accepted hello) with no message for this long is forgotten;
   // the client's next insert or sample request is answered "hello first" and it redoes the
   // handshake. Keeps the session table bounded when clients reconnect often. 0 = never.
@@ -156,16 +155,17 @@ class ReplayServer {
   void IoLoop();
   void ReceiveBurst();
   void HandleMessage(net::Received& received, ByteBudget::Reservation bytes);
-  void HandleHello(const std::string& identity, const std::string& user_id, const proto::Hello& hello);
+  void HandleHello(const std::string& identity, const std::string& user_id,
+                   const proto::Hello& hello);
   void AnswerHello(const std::string& identity, const std::string& client_id);
   void AnswerDeferredHellos();
-  void RefuseRequest(const std::string& identity, const proto::Message& message, const std::string& code,
-                     const std::string& reason);
+  void RefuseRequest(const std::string& identity, const proto::Message& message,
+                     const std::string& code, const std::string& reason);
   void MaybeTrimMemory(Clock::time_point now);
   void ForwardReplies();
   void SendToClient(const std::string& identity, const proto::Message& message);
-  void RejectToClient(const std::string& identity, const std::string& code, const std::string& message,
-                      uint64_t sequence = 0, uint64_t request_id = 0);
+  void RejectToClient(const std::string& identity, const std::string& code,
+                      const std::string& message, uint64_t sequence = 0, uint64_t request_id = 0);
   void LogStats(Clock::time_point now);
   void ExpireIdleSessions(Clock::time_point now);
 
@@ -195,7 +195,8 @@ class ReplayServer {
 
   // Any thread.
   void CountRejected(const std::string& reason, const std::string& message);
-  static void SendReply(net::Socket& push, const std::string& identity, const proto::Message& message);
+  static void SendReply(net::Socket& push, const std::string& identity,
+                        const proto::Message& message);
 
   const proto::ServiceConfig config_;
   const ReplayServerOptions options_;
@@ -206,8 +207,8 @@ class ReplayServer {
   zmq::context_t* context_;
   std::unique_ptr<Table> table_;
   std::string endpoint_;
-  const bool pinned_spec_;                   // replay.env_spec set
-  net::ClientRoles roles_;                   // CURVE key -> roles (empty without CURVE)
+  const bool pinned_spec_;  // replay.env_spec set
+  net::ClientRoles roles_;  // CURVE key -> roles (empty without CURVE)
   // The byte budget, split so that inserts waiting for samples can never take the room the
   // sample requests that release them need: 3/4 for inserts, 1/4 for sample requests and
   // their replies.
@@ -216,23 +217,24 @@ class ReplayServer {
   int64_t sample_reply_bytes_per_item_ = 0;  // budget charged per sampled item
 
   std::unique_ptr<net::ZapAuthenticator> authenticator_;  // CURVE allow-list (security.server_key)
-  std::unique_ptr<net::Socket> router_;      // I/O thread
-  std::unique_ptr<net::Socket> replies_;     // I/O thread (PULL)
-  std::unique_ptr<net::Socket> insert_push_; // insert worker
-  std::unique_ptr<net::Socket> sample_push_; // sampler worker
+  std::unique_ptr<net::Socket> router_;                   // I/O thread
+  std::unique_ptr<net::Socket> replies_;                  // I/O thread (PULL)
+  std::unique_ptr<net::Socket> insert_push_;              // insert worker
+  std::unique_ptr<net::Socket> sample_push_;              // sampler worker
   std::map<std::string, Session> sessions_;  // I/O thread: routing id -> accepted hello
-  std::map<std::string, RequestSlots> client_inserts_;  // I/O thread: client_id -> inserts in flight
-  std::vector<DeferredHello> deferred_hellos_;          // I/O thread
+  std::map<std::string, RequestSlots>
+      client_inserts_;                          // I/O thread: client_id -> inserts in flight
+  std::vector<DeferredHello> deferred_hellos_;  // I/O thread
 
   BoundedQueue<Request> insert_queue_;
   BoundedQueue<Request> sample_queue_;
   BoundedQueue<ReplayCheckpoint> checkpoint_queue_{1};
 
   // Insert worker only (read by Stop after the join).
-  std::unique_ptr<InsertLog> log_;  // null without durable_acks or checkpoints
-  Status log_error_;                // sticky: the log failed, inserts are refused
+  std::unique_ptr<InsertLog> log_;     // null without durable_acks or checkpoints
+  Status log_error_;                   // sticky: the log failed, inserts are refused
   uint64_t restored_log_segment_ = 0;  // highest segment found at start
-  std::vector<HeldReply> held_;     // replies of batches stored since the last commit
+  std::vector<HeldReply> held_;        // replies of batches stored since the last commit
 
   // The committer thread syncs the insert log for groups of held replies and then sends
   // them, while the insert worker goes on storing the next batches (group commit, pipelined).
@@ -246,7 +248,7 @@ class ReplayServer {
   // A failed sync: inserts are refused from then on.
   Status commit_error_ SPIRL_GUARDED_BY(commit_mu_);
   std::unique_ptr<net::Socket> commit_push_;  // committer thread
-  std::vector<Key> pending_keys_;  // keys of the batch being stored (not yet acked)
+  std::vector<Key> pending_keys_;             // keys of the batch being stored (not yet acked)
   Clock::time_point next_checkpoint_;
   int64_t checkpointed_inserts_ = -1, checkpointed_samples_ = -1;
   double max_priority_ = 1.0;
@@ -265,14 +267,15 @@ class ReplayServer {
 
   std::atomic<uint64_t> inserted_transitions_{0};  // written by the insert worker
   std::atomic<uint64_t> inserted_env_steps_{0};
-  std::atomic<uint64_t> newest_policy_version_{0};  // written by the insert worker (since this start)
+  std::atomic<uint64_t> newest_policy_version_{
+      0};  // written by the insert worker (since this start)
   std::atomic<uint64_t> duplicates_dropped_{0};
-  std::atomic<uint64_t> sampled_transitions_{0};   // written by the sampler worker
-  std::atomic<uint64_t> checkpoints_{0};           // written by whoever writes checkpoints
+  std::atomic<uint64_t> sampled_transitions_{0};  // written by the sampler worker
+  std::atomic<uint64_t> checkpoints_{0};          // written by whoever writes checkpoints
   std::atomic<uint64_t> last_checkpoint_inserts_{0};
-  std::atomic<uint64_t> open_sessions_{0};         // written by the I/O thread
+  std::atomic<uint64_t> open_sessions_{0};  // written by the I/O thread
   std::atomic<uint64_t> expired_sessions_{0};
-  std::atomic<uint64_t> log_syncs_{0};             // written by the insert worker
+  std::atomic<uint64_t> log_syncs_{0};  // written by the insert worker
   std::atomic<uint64_t> log_sync_micros_{0};
   std::atomic<uint64_t> log_replayed_batches_{0};  // at start
   Clock::time_point last_trim_;                    // I/O thread

@@ -3,7 +3,6 @@
 #include <bit>
 #include <cstring>
 
-
 namespace spirl::replay {
 namespace {
 
@@ -36,8 +35,9 @@ void WriteHeader(const Header& h, char* p) {
 
 StatusOr<Header> ReadHeader(std::string_view record) {
   if (record.size() < kTransitionHeaderBytes) {
-    return DataLossError("transition record of " + std::to_string(record.size()) + " bytes is shorter than its " +
-                         std::to_string(kTransitionHeaderBytes) + "-byte header");
+    return DataLossError("transition record of " + std::to_string(record.size()) +
+                         " bytes is shorter than its " + std::to_string(kTransitionHeaderBytes) +
+                         "-byte header");
   }
   Header h;
   const char* p = record.data();
@@ -49,8 +49,9 @@ StatusOr<Header> ReadHeader(std::string_view record) {
   std::memcpy(&h.done, p + 24, 4);
   if (h.obs_dim > (1u << 24) || h.action_dim > (1u << 24) ||
       record.size() != TransitionRecordBytes(h.obs_dim, h.action_dim)) {
-    return DataLossError("transition record of " + std::to_string(record.size()) + " bytes does not match obs_dim " +
-                         std::to_string(h.obs_dim) + ", action_dim " + std::to_string(h.action_dim));
+    return DataLossError("transition record of " + std::to_string(record.size()) +
+                         " bytes does not match obs_dim " + std::to_string(h.obs_dim) +
+                         ", action_dim " + std::to_string(h.action_dim));
   }
   return h;
 }
@@ -72,14 +73,14 @@ std::string EncodeTransition(const Transition& t) {
   return out;
 }
 
-void EncodeTransitionFromBatch(const proto::InsertBatch& batch, int index, const proto::EnvSpec& spec,
-                               std::string* out) {
+void EncodeTransitionFromBatch(const proto::InsertBatch& batch, int index,
+                               const proto::EnvSpec& spec, std::string* out) {
   const uint32_t obs_dim = spec.obs_dim();
   const uint32_t action_dim = spec.action_dim();
   out->resize(TransitionRecordBytes(obs_dim, action_dim));
   const auto i = static_cast<size_t>(index);
-  WriteHeader({obs_dim, action_dim, batch.policy_version(index), batch.env_steps(index), batch.reward(index),
-               batch.done(index)},
+  WriteHeader({obs_dim, action_dim, batch.policy_version(index), batch.env_steps(index),
+               batch.reward(index), batch.done(index)},
               out->data());
   char* p = out->data() + kTransitionHeaderBytes;
   CopyFloatBytes(p, batch.obs().data() + i * obs_dim, 4u * obs_dim);
@@ -112,9 +113,10 @@ Status DecodeTransitionInto(std::string_view record, const proto::EnvSpec& spec,
                             proto::SampleBatch* batch) {
   SPIRL_ASSIGN_OR_RETURN(Header h, ReadHeader(record));
   if (h.obs_dim != spec.obs_dim() || h.action_dim != spec.action_dim()) {
-    return DataLossError("transition record has obs_dim " + std::to_string(h.obs_dim) + ", action_dim " +
-                         std::to_string(h.action_dim) + "; the replay's spec is " + std::to_string(spec.obs_dim()) +
-                         ", " + std::to_string(spec.action_dim()));
+    return DataLossError("transition record has obs_dim " + std::to_string(h.obs_dim) +
+                         ", action_dim " + std::to_string(h.action_dim) +
+                         "; the replay's spec is " + std::to_string(spec.obs_dim()) + ", " +
+                         std::to_string(spec.action_dim()));
   }
   const auto r = static_cast<size_t>(row);
   const char* p = record.data() + kTransitionHeaderBytes;

@@ -40,8 +40,8 @@ std::string EncodeTransition(const Transition& t);
 
 // Encodes transition `index` of `batch`, whose arrays must already have been checked against
 // `spec` (ValidateInsertBatch); replaces *out's contents.
-void EncodeTransitionFromBatch(const proto::InsertBatch& batch, int index, const proto::EnvSpec& spec,
-                               std::string* out);
+void EncodeTransitionFromBatch(const proto::InsertBatch& batch, int index,
+                               const proto::EnvSpec& spec, std::string* out);
 
 // Decodes a record. Errors: DataLoss when the bytes are too short or their length disagrees
 // with the dimensions in the header.

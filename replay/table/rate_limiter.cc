@@ -125,9 +125,8 @@ void RateLimiter::Cancel() {
 }
 
 template <typename Ready>
-Status RateLimiter::Await(MutexLock& lock, Deadline deadline,
-                          std::condition_variable& cv, int64_t* waiting, Ready ready,
-                          const char* verb, int64_t count) {
+Status RateLimiter::Await(MutexLock& lock, Deadline deadline, std::condition_variable& cv,
+                          int64_t* waiting, Ready ready, const char* verb, int64_t count) {
   while (true) {
     if (cancelled_) return CancelledError(WaitMessage("cancelled while waiting to", verb, count));
     if (ready()) return OkStatus();
@@ -148,15 +147,13 @@ Status RateLimiter::Await(MutexLock& lock, Deadline deadline,
   }
 }
 
-Status RateLimiter::AwaitCanInsert(MutexLock& lock, Deadline deadline,
-                                   int64_t num_inserts) {
+Status RateLimiter::AwaitCanInsert(MutexLock& lock, Deadline deadline, int64_t num_inserts) {
   return Await(
       lock, deadline, can_insert_cv_, &waiting_inserts_, [&] { return CanInsert(num_inserts); },
       "insert", num_inserts);
 }
 
-Status RateLimiter::AwaitCanSample(MutexLock& lock, Deadline deadline,
-                                   int64_t num_samples) {
+Status RateLimiter::AwaitCanSample(MutexLock& lock, Deadline deadline, int64_t num_samples) {
   return Await(
       lock, deadline, can_sample_cv_, &waiting_samples_, [&] { return CanSample(num_samples); },
       "sample", num_samples);

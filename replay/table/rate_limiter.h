@@ -70,10 +70,8 @@ class RateLimiter {
   // Block, releasing `lock` (on the table's mutex) while waiting, until Can*(n) holds.
   // Errors: Cancelled once Cancel() was called (also for waiters already blocked);
   // Unavailable when `deadline` passes first (a deadline in the past makes it a try).
-  Status AwaitCanInsert(MutexLock& lock, Deadline deadline,
-                        int64_t num_inserts = 1);
-  Status AwaitCanSample(MutexLock& lock, Deadline deadline,
-                        int64_t num_samples = 1);
+  Status AwaitCanInsert(MutexLock& lock, Deadline deadline, int64_t num_inserts = 1);
+  Status AwaitCanSample(MutexLock& lock, Deadline deadline, int64_t num_samples = 1);
 
   // Sets the counters (restoring a checkpoint); 0 <= deletes <= inserts, samples >= 0 (checked).
   void RestoreCounters(int64_t inserts, int64_t samples, int64_t deletes);
@@ -95,8 +93,8 @@ class RateLimiter {
 
  private:
   template <typename Ready>
-  Status Await(MutexLock& lock, Deadline deadline, std::condition_variable& cv,
-               int64_t* waiting, Ready ready, const char* verb, int64_t count);
+  Status Await(MutexLock& lock, Deadline deadline, std::condition_variable& cv, int64_t* waiting,
+               Ready ready, const char* verb, int64_t count);
 
   RateLimiterOptions options_;
   int64_t inserts_ = 0;

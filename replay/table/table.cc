@@ -51,8 +51,8 @@ StatusOr<Key> Table::Insert(std::string payload, double priority, Deadline deadl
   return InsertLocked(std::move(shared), priority);
 }
 
-Status Table::InsertBatch(std::span<const std::shared_ptr<const std::string>> payloads, double priority,
-                          Deadline deadline, std::vector<Key>* keys) {
+Status Table::InsertBatch(std::span<const std::shared_ptr<const std::string>> payloads,
+                          double priority, Deadline deadline, std::vector<Key>* keys) {
   SPIRL_RETURN_IF_ERROR(Named(ValidatePriority(priority)));
   SPIRL_CHECK(keys->size() <= payloads.size(), "InsertBatch: more keys than payloads");
   MutexLock lock(&mu_);

@@ -76,8 +76,7 @@ class Table {
   // choice when the table is full. Errors: InvalidArgument for a negative, NaN or infinite
   // priority (or one the sampler cannot weigh); Unavailable when the rate limiter still
   // forbids the insert at `deadline`; Cancelled once the table is closed.
-  StatusOr<Key> Insert(std::string payload, double priority, Deadline deadline)
-      SPIRL_EXCLUDES(mu_);
+  StatusOr<Key> Insert(std::string payload, double priority, Deadline deadline) SPIRL_EXCLUDES(mu_);
 
   // Inserts payloads[keys->size()], payloads[keys->size() + 1], ... under one lock, waiting
   // on the rate limiter item by item (releasing the lock only while waiting), and appends

@@ -18,7 +18,8 @@ TransitionRing::TransitionRing(int64_t capacity, int obs_dim, int action_dim)
 
 void TransitionRing::Insert(std::span<const float> obs, std::span<const float> action, float reward,
                             std::span<const float> next_obs, bool done) {
-  SPIRL_CHECK(static_cast<int>(obs.size()) == obs_dim_ && static_cast<int>(next_obs.size()) == obs_dim_ &&
+  SPIRL_CHECK(static_cast<int>(obs.size()) == obs_dim_ &&
+                  static_cast<int>(next_obs.size()) == obs_dim_ &&
                   static_cast<int>(action.size()) == action_dim_,
               "transition has the wrong dimensions");
   const int64_t slot = inserted_ % capacity_;
@@ -33,8 +34,9 @@ void TransitionRing::Insert(std::span<const float> obs, std::span<const float> a
 
 TransitionBatch TransitionRing::Sample(int batch_size, nn::Rng* rng) const {
   SPIRL_CHECK(size_ > 0, "sampling from an empty TransitionRing");
-  TransitionBatch b{nn::Matrix(obs_dim_, batch_size), nn::Matrix(action_dim_, batch_size), nn::Matrix(1, batch_size),
-                    nn::Matrix(obs_dim_, batch_size), nn::Matrix(1, batch_size)};
+  TransitionBatch b{nn::Matrix(obs_dim_, batch_size), nn::Matrix(action_dim_, batch_size),
+                    nn::Matrix(1, batch_size), nn::Matrix(obs_dim_, batch_size),
+                    nn::Matrix(1, batch_size)};
   for (int i = 0; i < batch_size; ++i) {
     const int64_t slot = static_cast<int64_t>(rng->Uniform01() * static_cast<double>(size_));
     b.obs.col(i) = obs_.col(slot);

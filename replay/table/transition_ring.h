@@ -15,11 +15,11 @@ namespace spirl::replay {
 
 // A sampled batch, features x batch.
 struct TransitionBatch {
-  nn::Matrix obs;        // obs_dim x B
-  nn::Matrix action;     // action_dim x B (the executed skill z, or a flat action)
-  nn::Matrix reward;     // 1 x B
-  nn::Matrix next_obs;   // obs_dim x B
-  nn::Matrix done;       // 1 x B; 1 = no bootstrap (terminal or time limit)
+  nn::Matrix obs;       // obs_dim x B
+  nn::Matrix action;    // action_dim x B (the executed skill z, or a flat action)
+  nn::Matrix reward;    // 1 x B
+  nn::Matrix next_obs;  // obs_dim x B
+  nn::Matrix done;      // 1 x B; 1 = no bootstrap (terminal or time limit)
   int size() const { return static_cast<int>(reward.cols()); }
 };
 
@@ -28,8 +28,8 @@ class TransitionRing {
  public:
   TransitionRing(int64_t capacity, int obs_dim, int action_dim);
 
-  void Insert(std::span<const float> obs, std::span<const float> action, float reward, std::span<const float> next_obs,
-              bool done);
+  void Insert(std::span<const float> obs, std::span<const float> action, float reward,
+              std::span<const float> next_obs, bool done);
   // `batch_size` transitions drawn uniformly with replacement; size() > 0 required.
   TransitionBatch Sample(int batch_size, nn::Rng* rng) const;
 

@@ -1,7 +1,7 @@
 // `spirl actor` as a process: exit codes for a refusal and for a clean stop on SIGTERM.
 
-#include <gtest/gtest.h>
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -84,8 +84,8 @@ TEST(ActorCommandTest, ExitsNonZeroWithTheReasonWhenTheReplayRefusesIt) {
   FakeLearner learner;
   replay.Refuse("config fingerprint differs");
   const std::string config = WriteConfig(dir);
-  const pid_t pid = Spawn({config, "--id", "4", "--replay", replay.endpoint(), "--params", learner.params(),
-                           "--snapshot", learner.snapshot()},
+  const pid_t pid = Spawn({config, "--id", "4", "--replay", replay.endpoint(), "--params",
+                           learner.params(), "--snapshot", learner.snapshot()},
                           dir.File("stderr.log"));
   EXPECT_EQ(WaitExit(pid), 1);
   const std::string err = ReadAll(dir.File("stderr.log"));
@@ -99,11 +99,12 @@ TEST(ActorCommandTest, ExitsZeroAfterSigtermWhileWaiting) {
   FakeReplay replay;
   FakeLearner learner;  // never serves a snapshot
   const std::string config = WriteConfig(dir);
-  const pid_t pid = Spawn({config, "--replay", replay.endpoint(), "--params", learner.params(), "--snapshot",
-                           learner.snapshot()},
+  const pid_t pid = Spawn({config, "--replay", replay.endpoint(), "--params", learner.params(),
+                           "--snapshot", learner.snapshot()},
                           dir.File("stderr.log"));
   // The hello is sent after the signal handlers are installed.
-  ASSERT_TRUE(replay.WaitUntil([&] { return replay.hellos_locked() > 0; }, std::chrono::milliseconds(20000)));
+  ASSERT_TRUE(replay.WaitUntil([&] { return replay.hellos_locked() > 0; },
+                               std::chrono::milliseconds(20000)));
   kill(pid, SIGTERM);
   EXPECT_EQ(WaitExit(pid), 0) << ReadAll(dir.File("stderr.log"));
 }

@@ -1,17 +1,13 @@
 // ActorDaemon and Evaluator end to end against the fake replay and learner, with a saved
 // random-initialised skill model and the real demo maze (and a small block-stacking task).
 
-#include "actor/service/actor_daemon.h"
-
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
-#include "envs/env_factory.h"
-#include "env_spec/maze_env_config.h"
-#include "envs/env_factory.h"
+#include "actor/service/actor_daemon.h"
 #include "actor/service/evaluator.h"
 #include "actor/service/policy_snapshot.h"
 #include "common/config/config_errors.h"
@@ -19,14 +15,16 @@
 #include "common/io/temp_dir.h"
 #include "common/model/skill_model_config.h"
 #include "common/model/skill_model_io.h"
+#include "env_spec/maze_env_config.h"
+#include "envs/env_factory.h"
 #include "tests/actor/service_fakes.h"
 
 namespace spirl::actor {
 namespace {
 
-using std::chrono::milliseconds;
 using fakes::FakeLearner;
 using fakes::FakeReplay;
+using std::chrono::milliseconds;
 
 // A run directory with a small random skill model and a service config pointing at the fakes.
 struct RunFixture {
@@ -65,9 +63,12 @@ struct RunFixture {
 };
 
 // The learner's version-1 snapshot: a policy of the run's shape.
-proto::ParameterSnapshot FirstSnapshot(const proto::ServiceConfig& config, uint64_t version, uint64_t updates) {
+proto::ParameterSnapshot FirstSnapshot(const proto::ServiceConfig& config, uint64_t version,
+                                       uint64_t updates) {
   auto env = envs::MakeMazeEnv(config.train().env()).value();
-  model::ActorModels m = model::BuildActorModels(config.train(), env->observation_spec(), env->action_spec().dim).value();
+  model::ActorModels m =
+      model::BuildActorModels(config.train(), env->observation_spec(), env->action_spec().dim)
+          .value();
   proto::ParameterSnapshot s;
   s.set_version(version);
   s.set_updates(updates);
@@ -76,12 +77,14 @@ proto::ParameterSnapshot FirstSnapshot(const proto::ServiceConfig& config, uint6
   return s;
 }
 
-TEST(ActorDaemonTest, StepsUntilMaxEnvStepsAndSendsConsecutiveBatchesLabelledWithTheSnapshotVersion) {
+TEST(ActorDaemonTest,
+     StepsUntilMaxEnvStepsAndSendsConsecutiveBatchesLabelledWithTheSnapshotVersion) {
   FakeReplay replay;
   FakeLearner learner;
   RunFixture setup(replay, learner);
   learner.SetReplies({FirstSnapshot(setup.config, 1, 0)});
-  auto daemon = ActorDaemon::Create({.config = setup.config, .index = 2, .max_env_steps = 400}).value();
+  auto daemon =
+      ActorDaemon::Create({.config = setup.config, .index = 2, .max_env_steps = 400}).value();
   std::atomic<bool> stop{false};
   ASSERT_TRUE(daemon->Run(stop).ok());
   EXPECT_EQ(daemon->client_id(), "actor-2");
@@ -161,7 +164,8 @@ TEST(EvaluatorTest, EvaluatesDueSnapshotsAndWritesMetricsRowsAndASummary) {
   EXPECT_EQ(evaluator->evaluations(), 2u);
   const std::string csv = ReadAll(setup.dir.File("run/metrics.csv"));
   EXPECT_EQ(csv.substr(0, csv.find('\n')),
-            "env_steps,updates,success_rate,return,success_rate_stochastic,return_stochastic,policy_version,wall_s");
+            "env_steps,updates,success_rate,return,success_rate_stochastic,return_stochastic,"
+            "policy_version,wall_s");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 3);
   const std::string summary = ReadAll(setup.dir.File("run/eval_summary.json"));
   EXPECT_NE(summary.find("\"best_success_rate\""), std::string::npos) << summary;
@@ -201,7 +205,8 @@ struct BlockRunFixture {
     c->set_prior_layers(3);
     c->set_decoder(proto::SkillModelConfig::CLOSED_LOOP);
     c->set_closed_loop_layers(2);
-    for (const char* part : {"gripper_position", "gripper_velocity", "gripper_angle", "finger_opening"}) {
+    for (const char* part :
+         {"gripper_position", "gripper_velocity", "gripper_angle", "finger_opening"}) {
       c->add_prior_obs_parts(part);
       c->add_decoder_obs_parts(part);
     }
@@ -236,7 +241,9 @@ struct BlockRunFixture {
 
 proto::ParameterSnapshot BlockSnapshot(const proto::ServiceConfig& config, uint64_t version) {
   auto env = envs::MakeEnv(config.train()).value();
-  model::ActorModels m = model::BuildActorModels(config.train(), env->observation_spec(), env->action_spec().dim).value();
+  model::ActorModels m =
+      model::BuildActorModels(config.train(), env->observation_spec(), env->action_spec().dim)
+          .value();
   proto::ParameterSnapshot s;
   s.set_version(version);
   *s.mutable_policy() = PolicyTensors(m.policy.get()).value();
@@ -275,7 +282,8 @@ TEST(EvaluatorTest, ABlockStackingRunLogsStackedBlocksInTheMetricsAndTheSummary)
   EXPECT_LE((*row)->deterministic.mean_score, 2.0);
   const std::string csv = ReadAll(setup.dir.File("run/metrics.csv"));
   EXPECT_EQ(csv.substr(0, csv.find('\n')),
-            "env_steps,updates,success_rate,return,success_rate_stochastic,return_stochastic,policy_version,wall_s,"
+            "env_steps,updates,success_rate,return,success_rate_stochastic,return_stochastic,"
+            "policy_version,wall_s,"
             "stacked_blocks,stacked_blocks_stochastic");
   const std::string summary = ReadAll(setup.dir.File("run/eval_summary.json"));
   EXPECT_NE(summary.find("\"stacked_blocks\": "), std::string::npos) << summary;

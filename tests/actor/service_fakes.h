@@ -36,9 +36,15 @@ class FakeReplay {
   }
   const std::string& endpoint() const { return endpoint_; }
 
-  void Refuse(std::string reason) { Locked([&] { refuse_ = std::move(reason); }); }
-  void SetCredits(uint32_t credits) { Locked([&] { credits_ = credits; }); }
-  void SetLastSequence(uint64_t last) { Locked([&] { last_ = last; }); }
+  void Refuse(std::string reason) {
+    Locked([&] { refuse_ = std::move(reason); });
+  }
+  void SetCredits(uint32_t credits) {
+    Locked([&] { credits_ = credits; });
+  }
+  void SetLastSequence(uint64_t last) {
+    Locked([&] { last_ = last; });
+  }
   // While withheld, inserts are stored but not acknowledged; releasing acknowledges what
   // was stored (one cumulative ack, sent by the server thread).
   void WithholdAcks(bool withhold) {
@@ -47,7 +53,9 @@ class FakeReplay {
       withhold_ = withhold;
     });
   }
-  void SetSilent(bool silent) { Locked([&] { silent_ = silent; }); }
+  void SetSilent(bool silent) {
+    Locked([&] { silent_ = silent; });
+  }
   // The next `n` inserts are refused for load (Error code `code`, e.g. "over_budget"), as
   // the real replay does when its byte budget or a window is full: not stored.
   void RefuseInsertsForLoad(int n, std::string code) {

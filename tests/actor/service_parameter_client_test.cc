@@ -1,14 +1,13 @@
 // ParameterClient against a fake learner (PUB + snapshot ROUTER over tcp loopback), and
 // loading snapshots into a real PolicyNet.
 
-#include "actor/service/parameter_client.h"
-
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <mutex>
 #include <thread>
 
+#include "actor/service/parameter_client.h"
 #include "actor/service/policy_snapshot.h"
 #include "common/config/config_errors.h"
 #include "common/config/train_config.h"
@@ -55,7 +54,8 @@ proto::ParameterSnapshot SnapshotOf(model::PolicyNet* policy, uint64_t version) 
 }
 
 // Polls until a snapshot arrives or the deadline passes.
-std::optional<proto::ParameterSnapshot> PollUntilAny(ParameterClient& client, milliseconds timeout = kDeadline) {
+std::optional<proto::ParameterSnapshot> PollUntilAny(ParameterClient& client,
+                                                     milliseconds timeout = kDeadline) {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   while (std::chrono::steady_clock::now() < deadline) {
     if (auto s = client.Poll(milliseconds(20))) return s;
@@ -67,7 +67,8 @@ TEST(ParameterClientTest, GetsTheCurrentSnapshotOnConnectWithoutWaitingForAPubli
   auto policy = MakePolicy(1);
   FakeLearner learner;
   learner.SetReplies({SnapshotOf(policy.get(), 1)});
-  auto client = ParameterClient::Create({.params = learner.params(), .snapshot = learner.snapshot()}).value();
+  auto client =
+      ParameterClient::Create({.params = learner.params(), .snapshot = learner.snapshot()}).value();
   std::optional<proto::ParameterSnapshot> s = PollUntilAny(*client);
   ASSERT_TRUE(s.has_value());
   EXPECT_EQ(s->version(), 1u);
@@ -81,7 +82,8 @@ TEST(ParameterClientTest, PublishedNewerVersionsReplaceOlderOnes) {
   auto policy = MakePolicy(1);
   FakeLearner learner;
   learner.SetReplies({SnapshotOf(policy.get(), 1)});
-  auto client = ParameterClient::Create({.params = learner.params(), .snapshot = learner.snapshot()}).value();
+  auto client =
+      ParameterClient::Create({.params = learner.params(), .snapshot = learner.snapshot()}).value();
   ASSERT_EQ(PollUntilAny(*client)->version(), 1u);
   // PUB/SUB drops messages until the subscription has reached the publisher: publish until
   // the client sees the new version.
@@ -102,7 +104,8 @@ TEST(ParameterClientTest, AnOlderSnapshotArrivingAfterANewerOneIsIgnored) {
   // The reply to the request holds version 4 and then (stale) version 2 with tensors.
   proto::ParameterSnapshot stale = SnapshotOf(policy.get(), 2);
   learner.SetReplies({SnapshotOf(policy.get(), 4), stale});
-  auto client = ParameterClient::Create({.params = learner.params(), .snapshot = learner.snapshot()}).value();
+  auto client =
+      ParameterClient::Create({.params = learner.params(), .snapshot = learner.snapshot()}).value();
   std::optional<proto::ParameterSnapshot> s = PollUntilAny(*client);
   ASSERT_TRUE(s.has_value());
   EXPECT_EQ(s->version(), 4u);
@@ -168,7 +171,8 @@ TEST(PolicySnapshotTest, ASnapshotWithAWrongTensorShapeIsRejectedAndTheOldParame
   EXPECT_NE(s.message().find("version 9"), std::string::npos) << s.ToString();
   const nn::ParameterList after = actor_policy->State();
   ASSERT_EQ(after.size(), before.size());
-  for (size_t i = 0; i < before.size(); ++i) EXPECT_EQ(after[i]->value, before[i]) << after[i]->name;
+  for (size_t i = 0; i < before.size(); ++i)
+    EXPECT_EQ(after[i]->value, before[i]) << after[i]->name;
 }
 
 TEST(PolicySnapshotTest, ASnapshotWithoutTensorsIsRejected) {

@@ -2,8 +2,6 @@
 // thread that follows docs/protocol.md's insert rules and can refuse, withhold acks, go
 // silent or "restart" with a lower last_sequence).
 
-#include "actor/service/replay_writer.h"
-
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -14,6 +12,7 @@
 #include <set>
 #include <thread>
 
+#include "actor/service/replay_writer.h"
 #include "common/net/protocol.h"
 #include "tests/actor/service_fakes.h"
 
@@ -55,7 +54,8 @@ proto::InsertBatch Batch(float marker) {
 }
 
 // Pumps the writer until `pred` holds or the deadline passes.
-bool PumpUntil(ReplayWriter& w, const std::function<bool()>& pred, milliseconds timeout = kDeadline) {
+bool PumpUntil(ReplayWriter& w, const std::function<bool()>& pred,
+               milliseconds timeout = kDeadline) {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   while (!pred()) {
     if (std::chrono::steady_clock::now() > deadline) return false;
@@ -177,12 +177,14 @@ TEST(ReplayWriterTest, ResendsAfterAServerRestartWithoutDuplicatesAndCountsWhatW
   ASSERT_TRUE(writer->Enqueue(Batch(10)).ok());
   ASSERT_TRUE(writer->Enqueue(Batch(11)).ok());
   // The next insert is answered "hello first"; the writer redoes the handshake and resends.
-  ASSERT_TRUE(PumpUntil(*writer, [&] { return writer->pending() == 0 && writer->stats().handshakes == 2; }));
+  ASSERT_TRUE(PumpUntil(*writer,
+                        [&] { return writer->pending() == 0 && writer->stats().handshakes == 2; }));
   const auto stored = replay.stored();
   std::vector<float> markers;
   for (const auto& [sequence, marker] : stored) markers.push_back(marker);
   EXPECT_EQ(markers, (std::vector<float>{0, 1, 2, 6, 7, 8, 9, 10, 11}));
-  for (size_t i = 0; i < stored.size(); ++i) EXPECT_EQ(stored[i].first, i + 1);  // consecutive, no gap
+  for (size_t i = 0; i < stored.size(); ++i)
+    EXPECT_EQ(stored[i].first, i + 1);  // consecutive, no gap
   EXPECT_EQ(replay.duplicates(), 0u);
   EXPECT_EQ(writer->stats().lost_batches, 3u);
   EXPECT_EQ(writer->stats().lost_transitions, 3u);
@@ -198,7 +200,8 @@ TEST(ReplayWriterTest, RestartThatKeptEverythingLosesNothing) {
   ASSERT_TRUE(PumpUntil(*writer, [&] { return writer->pending() == 0; }));
   replay.Restart(3);
   ASSERT_TRUE(writer->Enqueue(Batch(3)).ok());
-  ASSERT_TRUE(PumpUntil(*writer, [&] { return writer->pending() == 0 && writer->stats().handshakes == 2; }));
+  ASSERT_TRUE(PumpUntil(*writer,
+                        [&] { return writer->pending() == 0 && writer->stats().handshakes == 2; }));
   EXPECT_EQ(replay.stored().size(), 4u);
   EXPECT_EQ(replay.duplicates(), 0u);
   EXPECT_EQ(writer->stats().lost_batches, 0u);

@@ -2,18 +2,17 @@
 // transitions' layout and done semantics, and equality with a per-environment
 // SkillExecutor loop (the in-process trainer's way) on the same seeds.
 
-#include "actor/service/batched_skill_rollout.h"
-
 #include <gtest/gtest.h>
 
 #include <map>
 
-#include "env_spec/maze_env_config.h"
-#include "envs/env_factory.h"
+#include "actor/service/batched_skill_rollout.h"
 #include "common/config/config_errors.h"
 #include "common/config/train_config.h"
 #include "common/model/skill_executor.h"
 #include "common/model/skill_model_config.h"
+#include "env_spec/maze_env_config.h"
+#include "envs/env_factory.h"
 
 namespace spirl::actor {
 namespace {
@@ -32,7 +31,8 @@ struct Models {
   std::unique_ptr<model::PolicyNet> policy;
 };
 
-Models MakeModels(const ObsSpec& spec, proto::SkillModelConfig::Decoder decoder, bool flat = false) {
+Models MakeModels(const ObsSpec& spec, proto::SkillModelConfig::Decoder decoder,
+                  bool flat = false) {
   Models m;
   config::ConfigErrors errors;
   proto::SacAgentConfig agent;
@@ -51,15 +51,20 @@ Models MakeModels(const ObsSpec& spec, proto::SkillModelConfig::Decoder decoder,
   model::ResolveSkillModelConfig(&c, "maze", errors);
   const int decoder_dim = decoder == proto::SkillModelConfig::CLOSED_LOOP ? spec.dim : 0;
   m.skill = std::make_unique<model::SkillModel>(
-      c, model::SkillModelDims{.action_dim = 2, .prior_input_dim = 18, .decoder_state_dim = decoder_dim}, &rng);
+      c,
+      model::SkillModelDims{
+          .action_dim = 2, .prior_input_dim = 18, .decoder_state_dim = decoder_dim},
+      &rng);
   config::ResolveSacAgentConfig(&agent, errors);
   m.policy = model::PolicyNet::Create(agent, spec, 10, &m.skill->config(), &rng).value();
   return m;
 }
 
-std::unique_ptr<BatchedSkillRollout> MakeRollout(const Models& m, int n, int episode_length, RolloutOptions options) {
+std::unique_ptr<BatchedSkillRollout> MakeRollout(const Models& m, int n, int episode_length,
+                                                 RolloutOptions options) {
   auto envs = BatchedSkillRollout::MakeEnvs(DemoMaze(episode_length), n).value();
-  return BatchedSkillRollout::Create(std::move(envs), m.policy.get(), m.skill.get(), options).value();
+  return BatchedSkillRollout::Create(std::move(envs), m.policy.get(), m.skill.get(), options)
+      .value();
 }
 
 ObsSpec Spec() { return envs::MakeMazeEnv(DemoMaze(10)).value()->observation_spec(); }
@@ -70,7 +75,8 @@ std::span<const float> Row(const std::vector<float>& v, int i, int width) {
 
 void ExpectNear(std::span<const float> a, std::span<const float> b, const std::string& what) {
   ASSERT_EQ(a.size(), b.size()) << what;
-  for (size_t k = 0; k < a.size(); ++k) ASSERT_NEAR(a[k], b[k], kTolerance) << what << " [" << k << "]";
+  for (size_t k = 0; k < a.size(); ++k)
+    ASSERT_NEAR(a[k], b[k], kTolerance) << what << " [" << k << "]";
 }
 
 TEST(BatchedSkillRolloutTest, TransitionsHaveTheInsertLayoutStepsAndDoneAtTheTimeLimit) {
@@ -96,7 +102,8 @@ TEST(BatchedSkillRolloutTest, TransitionsHaveTheInsertLayoutStepsAndDoneAtTheTim
       steps.push_back(block.env_steps[i]);
       done.push_back(block.done[i]);
       EXPECT_EQ(block.policy_version[i], 7u);
-      for (int k = 0; k < 10; ++k) EXPECT_LE(std::abs(block.action[i * 10 + k]), 2.0f);  // skill_scale * tanh
+      for (int k = 0; k < 10; ++k)
+        EXPECT_LE(std::abs(block.action[i * 10 + k]), 2.0f);  // skill_scale * tanh
     }
     EXPECT_EQ(steps, (std::vector<uint32_t>{10, 10, 5, 10, 10, 5}));
     EXPECT_EQ(done, (std::vector<float>{0, 0, 1, 0, 0, 1}));
@@ -130,7 +137,8 @@ void ExpectMatchesPerEnvExecutor(proto::SkillModelConfig::Decoder decoder) {
     auto reference = envs::MakeMazeEnv(DemoMaze(length)).value();
     std::vector<float> obs(spec.dim);
     uint64_t episode = 0;
-    reference->Reset(BatchedSkillRollout::EpisodeSeed(options.seed, options.stream, env, episode), obs);
+    reference->Reset(BatchedSkillRollout::EpisodeSeed(options.seed, options.stream, env, episode),
+                     obs);
     int checked = 0;
     for (int i = 0; i < block.size(); ++i) {
       if (block.env[i] != env) continue;
@@ -153,7 +161,9 @@ void ExpectMatchesPerEnvExecutor(proto::SkillModelConfig::Decoder decoder) {
       EXPECT_NEAR(block.reward[i], reward, 1e-6);
       EXPECT_EQ(block.done[i], done ? 1.0f : 0.0f);
       EXPECT_EQ(block.env_steps[i], steps);
-      if (done) reference->Reset(BatchedSkillRollout::EpisodeSeed(options.seed, options.stream, env, ++episode), obs);
+      if (done)
+        reference->Reset(
+            BatchedSkillRollout::EpisodeSeed(options.seed, options.stream, env, ++episode), obs);
       ++checked;
     }
     EXPECT_EQ(checked, 7) << "env " << env;  // 60 steps = 2 episodes (3 skills each) + one skill

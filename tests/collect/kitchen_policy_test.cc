@@ -18,7 +18,8 @@ struct Rollout {
   int steps = 0;
 };
 
-Rollout RunScript(envs::KitchenEnv& env, KitchenScriptedPolicy& policy, uint64_t seed, int max_steps) {
+Rollout RunScript(envs::KitchenEnv& env, KitchenScriptedPolicy& policy, uint64_t seed,
+                  int max_steps) {
   std::vector<float> obs(env.observation_spec().dim);
   env.Reset(seed, obs);
   std::mt19937_64 rng(seed + 1);
@@ -46,8 +47,8 @@ TEST_P(KitchenPolicySubtaskTest, CompletesTheSubtaskAloneFromTheDefaultScene) {
       policy_options.action_noise = noise;
       KitchenScriptedPolicy policy({subtask}, policy_options);
       const Rollout r = RunScript(*env, policy, seed, 200);
-      SCOPED_TRACE(std::string(envs::kitchen::SubtaskName(subtask)) + " noise " + std::to_string(noise) +
-                   " seed " + std::to_string(seed));
+      SCOPED_TRACE(std::string(envs::kitchen::SubtaskName(subtask)) + " noise " +
+                   std::to_string(noise) + " seed " + std::to_string(seed));
       EXPECT_TRUE(env->AtGoal(subtask));
       EXPECT_EQ(r.reward, 1.0f);
       EXPECT_EQ(policy.counts().attempted[static_cast<int>(subtask)], 1);
@@ -75,8 +76,8 @@ TEST(KitchenPolicyTest, CompletesAllFourInTheTargetOrderForTheOrderedRewards) {
   auto env = envs::KitchenEnv::Create().value();  // the target task
   KitchenPolicyOptions options;
   options.action_noise = 0.0;
-  KitchenScriptedPolicy policy({envs::kitchen::kAllSubtasks.begin(), envs::kitchen::kAllSubtasks.end()},
-                               options);
+  KitchenScriptedPolicy policy(
+      {envs::kitchen::kAllSubtasks.begin(), envs::kitchen::kAllSubtasks.end()}, options);
   const Rollout r = RunScript(*env, policy, 4, 280);
   EXPECT_EQ(r.reward, 4.0f);
   EXPECT_EQ(env->subtasks_completed(), 4);

@@ -7,11 +7,11 @@
 
 #include "collect/layout_episodes.h"
 #include "collect/maze_dataset_meta.h"
-#include "envs/builtin_layouts.h"
-#include "envs/grid_distance.h"
 #include "common/dataset/dataset_reader.h"
 #include "common/dataset/dataset_writer.h"
 #include "common/io/temp_dir.h"
+#include "envs/builtin_layouts.h"
+#include "envs/grid_distance.h"
 
 namespace spirl::collect {
 namespace {

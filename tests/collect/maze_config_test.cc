@@ -1,9 +1,9 @@
 #include <gtest/gtest.h>
 
 #include "collect/collect_config.h"
+#include "common/config/text_config.h"
 #include "env_spec/maze_env_config.h"
 #include "envs/env_factory.h"
-#include "common/config/text_config.h"
 
 namespace spirl::collect {
 namespace {
@@ -62,8 +62,10 @@ TEST(MazeCollectConfigTest, ShippedCollectConfigEqualsTheBuiltInDefaults) {
   auto options = collect::CollectOptionsFromConfig(*config);
   ASSERT_TRUE(options.ok()) << options.status().ToString();
   const MazeCollectOptions defaults;
-  const proto::MazeCollectConfig a = collect::CollectConfigFromOptions(*options, collect::CollectOutput(*config));
-  const proto::MazeCollectConfig b = collect::CollectConfigFromOptions(defaults, "data/maze.spirlds");
+  const proto::MazeCollectConfig a =
+      collect::CollectConfigFromOptions(*options, collect::CollectOutput(*config));
+  const proto::MazeCollectConfig b =
+      collect::CollectConfigFromOptions(defaults, "data/maze.spirlds");
   EXPECT_EQ(a.SerializeAsString(), b.SerializeAsString()) << config::PrintTextConfig(a);
 }
 
@@ -71,7 +73,8 @@ TEST(MazeCollectConfigTest, RejectsInconsistentGoalDistances) {
   proto::MazeCollectConfig config;
   config.set_min_goal_distance(30);
   config.set_max_goal_distance(10);
-  EXPECT_EQ(collect::CollectOptionsFromConfig(config).status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(collect::CollectOptionsFromConfig(config).status().code(),
+            StatusCode::kInvalidArgument);
 }
 
 }  // namespace

@@ -18,7 +18,8 @@ using std::chrono::milliseconds;
 TEST(ChildProcessTest, ReportsTheExitCodeAndWritesOutputToTheLog) {
   auto dir = io::TempDirectory::Create();
   ASSERT_TRUE(dir.ok());
-  auto child = ChildProcess::Start({"/bin/sh", "-c", "echo hello; echo oops >&2; exit 3"}, dir->File("log"));
+  auto child =
+      ChildProcess::Start({"/bin/sh", "-c", "echo hello; echo oops >&2; exit 3"}, dir->File("log"));
   ASSERT_TRUE(child.ok()) << child.status().ToString();
   auto exit = child->Wait(milliseconds(10000));
   ASSERT_TRUE(exit.has_value());
@@ -43,9 +44,11 @@ TEST(ChildProcessTest, StopEscalatesToSigkillForAChildThatIgnoresSigterm) {
   ASSERT_TRUE(dir.ok());
   // The child says it is ready only after installing its SIGTERM trap.
   const std::string ready = dir->File("ready");
-  auto child = ChildProcess::Start({"/bin/sh", "-c", "trap '' TERM; touch " + ready + "; while :; do sleep 0.05; done"}, "");
+  auto child = ChildProcess::Start(
+      {"/bin/sh", "-c", "trap '' TERM; touch " + ready + "; while :; do sleep 0.05; done"}, "");
   ASSERT_TRUE(child.ok());
-  for (int i = 0; i < 1000 && !io::ReadFile(ready).ok(); ++i) ASSERT_FALSE(child->Wait(milliseconds(10)).has_value());
+  for (int i = 0; i < 1000 && !io::ReadFile(ready).ok(); ++i)
+    ASSERT_FALSE(child->Wait(milliseconds(10)).has_value());
   ASSERT_TRUE(io::ReadFile(ready).ok());
   ExitInfo e = child->Stop(milliseconds(200));
   EXPECT_EQ(e.signal, SIGKILL) << e.ToString();

@@ -20,8 +20,8 @@ bool Mentions(const Status& s, const std::string& text) {
   return s.message().find(text) != std::string::npos;
 }
 
-proto::Tensor* AddTensor(proto::TensorSet* set, const std::string& name, int64_t rows,
-                         int64_t cols, const std::vector<float>& data) {
+proto::Tensor* AddTensor(proto::TensorSet* set, const std::string& name, int64_t rows, int64_t cols,
+                         const std::vector<float>& data) {
   proto::Tensor* t = set->add_tensors();
   t->set_name(name);
   t->add_shape(rows);

@@ -41,8 +41,8 @@ TEST(LinearTest, GradientsMatchFiniteDifferencesWithAndWithoutBias) {
     Rng rng(3);
     Linear layer("fc", 4, 3, bias, &rng);
     Matrix x = rng.NormalMatrix(4, 5);
-    auto result = CheckParameterGradients(
-        [&](Tape& t) { return layer.Forward(t, t.Constant(x)); }, layer.Parameters());
+    auto result = CheckParameterGradients([&](Tape& t) { return layer.Forward(t, t.Constant(x)); },
+                                          layer.Parameters());
     EXPECT_TRUE(result.ok) << result.worst;
   }
 }
@@ -96,8 +96,8 @@ TEST(BatchNormTest, GradientsMatchFiniteDifferencesInBothModes) {
     };
     auto input_result = CheckGradients(program, {x});
     EXPECT_TRUE(input_result.ok) << input_result.worst;
-    auto param_result =
-        CheckParameterGradients([&](Tape& t) { return bn.Forward(t, t.Constant(x), training); }, params);
+    auto param_result = CheckParameterGradients(
+        [&](Tape& t) { return bn.Forward(t, t.Constant(x), training); }, params);
     EXPECT_TRUE(param_result.ok) << param_result.worst;
   }
 }
@@ -121,7 +121,8 @@ TEST(LstmCellTest, StepMatchesTheGateEquations) {
   Tape tape;
   Matrix x(2, 1);
   x << 1.0, 2.0;
-  LstmState s{tape.Constant(Matrix::Constant(1, 1, 0.5f)), tape.Constant(Matrix::Constant(1, 1, -1.0f))};
+  LstmState s{tape.Constant(Matrix::Constant(1, 1, 0.5f)),
+              tape.Constant(Matrix::Constant(1, 1, -1.0f))};
   LstmState next = cell.Step(tape, tape.Constant(x), s);
   auto sigmoid = [](double v) { return 1.0 / (1.0 + std::exp(-v)); };
   // Rows of W_ih: i=(0.1,0.5) f=(0.2,0.6) g=(0.3,0.7) o=(0.4,0.8).
@@ -170,21 +171,26 @@ GradientCheckOptions KinkSafe() { return GradientCheckOptions{.step = 1e-3f}; }
 TEST(MlpTest, PriorShapedNetworkHasReferenceLayoutAndCorrectGradients) {
   // The SPiRL prior: Linear+LeakyReLU, then Linear(no bias)+BatchNorm+LeakyReLU, then Linear.
   Rng rng(9);
-  MlpSpec spec{.input = 5, .hidden = {8, 8, 8}, .output = 4, .activation = Activation::kLeakyRelu,
-               .leaky_slope = 0.2f, .batch_norm_from = 1};
+  MlpSpec spec{.input = 5,
+               .hidden = {8, 8, 8},
+               .output = 4,
+               .activation = Activation::kLeakyRelu,
+               .leaky_slope = 0.2f,
+               .batch_norm_from = 1};
   Mlp mlp("prior", spec, &rng);
   ParameterList params = mlp.Parameters();
   std::vector<std::string> names;
   for (auto* p : params) names.push_back(p->name);
   EXPECT_EQ(names, (std::vector<std::string>{"prior/linear0/weight", "prior/linear0/bias",
-                                             "prior/linear1/weight", "prior/norm1/gamma", "prior/norm1/beta",
-                                             "prior/linear2/weight", "prior/norm2/gamma", "prior/norm2/beta",
+                                             "prior/linear1/weight", "prior/norm1/gamma",
+                                             "prior/norm1/beta", "prior/linear2/weight",
+                                             "prior/norm2/gamma", "prior/norm2/beta",
                                              "prior/linear3/weight", "prior/linear3/bias"}));
   EXPECT_EQ(mlp.Buffers().size(), 4u);
   Matrix x = rng.NormalMatrix(5, 7);
   for (bool training : {true, false}) {
-    auto result = CheckParameterGradients([&](Tape& t) { return mlp.Forward(t, t.Constant(x), training); },
-                                          params, KinkSafe());
+    auto result = CheckParameterGradients(
+        [&](Tape& t) { return mlp.Forward(t, t.Constant(x), training); }, params, KinkSafe());
     EXPECT_TRUE(result.ok) << (training ? "training: " : "eval: ") << result.worst;
   }
 }
@@ -193,11 +199,12 @@ TEST(MlpTest, CriticShapedNetworkGradientsMatchFiniteDifferences) {
   Rng rng(10);
   Mlp mlp("critic", MlpSpec{.input = 6, .hidden = {16, 16}, .output = 1}, &rng);
   Matrix x = rng.NormalMatrix(6, 5);
-  auto result = CheckGradients([&](Tape& t, const std::vector<Var>& v) { return mlp.Forward(t, v[0], false); },
-                               {x}, KinkSafe());
+  auto result = CheckGradients(
+      [&](Tape& t, const std::vector<Var>& v) { return mlp.Forward(t, v[0], false); }, {x},
+      KinkSafe());
   EXPECT_TRUE(result.ok) << result.worst;
-  auto param_result = CheckParameterGradients([&](Tape& t) { return mlp.Forward(t, t.Constant(x), false); },
-                                              mlp.Parameters(), KinkSafe());
+  auto param_result = CheckParameterGradients(
+      [&](Tape& t) { return mlp.Forward(t, t.Constant(x), false); }, mlp.Parameters(), KinkSafe());
   EXPECT_TRUE(param_result.ok) << param_result.worst;
 }
 
@@ -213,7 +220,9 @@ TEST(LstmFusedOpsTest, FusedStepGradientsMatchFiniteDifferences) {
   const Matrix h = rng.NormalMatrix(2, 3), c = rng.NormalMatrix(2, 3);
   // Columns 2..4 of a wider input-gate matrix, with a previous state.
   auto with_state = CheckGradients(
-      [](Tape&, const std::vector<Var>& v) { return LstmStepOp(v[0], 2, 3, v[1], LstmState{v[2], v[3], false}); },
+      [](Tape&, const std::vector<Var>& v) {
+        return LstmStepOp(v[0], 2, 3, v[1], LstmState{v[2], v[3], false});
+      },
       {gates, w_hidden, h, c});
   EXPECT_TRUE(with_state.ok) << with_state.worst;
   // From the zero state (no recurrent product, no forget path).
@@ -232,7 +241,8 @@ TEST(LstmCellTest, ZeroStateShortcutMatchesAnExplicitZeroState) {
   Tape tape;
   Var x = tape.Constant(rng.NormalMatrix(3, 2));
   LstmState fast = cell.Step(tape, x, cell.ZeroState(tape, 2));
-  LstmState explicit_zero{tape.Constant(Matrix::Zero(4, 2)), tape.Constant(Matrix::Zero(4, 2)), /*zero=*/false};
+  LstmState explicit_zero{tape.Constant(Matrix::Zero(4, 2)), tape.Constant(Matrix::Zero(4, 2)),
+                          /*zero=*/false};
   LstmState slow = cell.Step(tape, x, explicit_zero);
   EXPECT_TRUE(fast.h.value().isApprox(slow.h.value()));
   EXPECT_TRUE(fast.c.value().isApprox(slow.c.value()));

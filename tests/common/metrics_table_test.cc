@@ -54,7 +54,8 @@ TEST(LearningCurveSvgTest, DrawsOnePolylinePerSeriesWithItsName) {
                                       {"stochastic", {0, 1000, 2000}, {0, std::nan(""), 0.8}}});
   EXPECT_NE(svg.find("<svg"), std::string::npos);
   size_t polylines = 0;
-  for (size_t p = svg.find("<polyline"); p != std::string::npos; p = svg.find("<polyline", p + 1)) ++polylines;
+  for (size_t p = svg.find("<polyline"); p != std::string::npos; p = svg.find("<polyline", p + 1))
+    ++polylines;
   EXPECT_EQ(polylines, 2u);
   EXPECT_NE(svg.find("deterministic"), std::string::npos);
   EXPECT_NE(svg.find("stochastic"), std::string::npos);

@@ -147,7 +147,8 @@ TEST(SocketSecurityTest, BindingBeyondThisMachineNeedsCurveOrInsecure) {
 TEST(ClientRolesTest, RolesFilesBindKeysToRolesAndAKeyWithoutOneMayTakeAny) {
   auto dir = io::TempDirectory::Create("spirl_roles_");
   ASSERT_TRUE(dir.ok());
-  auto actor = GenerateCurveKeyPair(), learner = GenerateCurveKeyPair(), legacy = GenerateCurveKeyPair();
+  auto actor = GenerateCurveKeyPair(), learner = GenerateCurveKeyPair(),
+       legacy = GenerateCurveKeyPair();
   ASSERT_TRUE(actor.ok() && learner.ok() && legacy.ok());
   ASSERT_TRUE(WriteCurveKeyFiles(dir->path(), "actor-0", *actor).ok());
   ASSERT_TRUE(WriteCurveKeyFiles(dir->path(), "learner", *learner).ok());
@@ -159,7 +160,8 @@ TEST(ClientRolesTest, RolesFilesBindKeysToRolesAndAKeyWithoutOneMayTakeAny) {
   EXPECT_TRUE(roles->Check(actor->public_key, proto::ACTOR).ok());
   const Status refused = roles->Check(actor->public_key, proto::LEARNER);
   EXPECT_FALSE(refused.ok());
-  EXPECT_NE(refused.message().find("'actor-0' may take the roles [actor], not learner"), std::string::npos)
+  EXPECT_NE(refused.message().find("'actor-0' may take the roles [actor], not learner"),
+            std::string::npos)
       << refused.ToString();
   EXPECT_TRUE(roles->Check(learner->public_key, proto::OBSERVER).ok());
   EXPECT_FALSE(roles->Check(learner->public_key, proto::ACTOR).ok());

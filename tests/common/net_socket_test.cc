@@ -2,7 +2,6 @@
 // is reported with the sender's identity, SUB conflation keeps only the newest message.
 
 #include <gtest/gtest.h>
-
 #include <pthread.h>
 #include <signal.h>
 

@@ -54,7 +54,8 @@ TEST(OpsGradientTest, BroadcastingArithmeticInEveryLayout) {
     ExpectGradientsMatch([](Tape&, const std::vector<Var>& v) { return Add(v[0], v[1]); }, {a, b});
     ExpectGradientsMatch([](Tape&, const std::vector<Var>& v) { return Sub(v[0], v[1]); }, {a, b});
     ExpectGradientsMatch([](Tape&, const std::vector<Var>& v) { return Mul(v[0], v[1]); }, {a, b});
-    ExpectGradientsMatch([](Tape&, const std::vector<Var>& v) { return Div(v[0], v[1]); }, {a, positive_b});
+    ExpectGradientsMatch([](Tape&, const std::vector<Var>& v) { return Div(v[0], v[1]); },
+                         {a, positive_b});
   }
 }
 
@@ -68,7 +69,8 @@ TEST(OpsGradientTest, MinAndMaxRouteGradientToTheChosenOperand) {
 TEST(OpsGradientTest, ScalarArithmetic) {
   Matrix a = RandomMatrix(2, 3, 30);
   ExpectGradientsMatch([](Tape&, const std::vector<Var>& v) { return Scale(v[0], -1.7f); }, {a});
-  ExpectGradientsMatch([](Tape&, const std::vector<Var>& v) { return AddScalar(v[0], 0.3f) * v[0]; }, {a});
+  ExpectGradientsMatch(
+      [](Tape&, const std::vector<Var>& v) { return AddScalar(v[0], 0.3f) * v[0]; }, {a});
   ExpectGradientsMatch([](Tape&, const std::vector<Var>& v) { return -v[0] * 2.0f; }, {a});
 }
 
@@ -90,21 +92,30 @@ TEST(OpsGradientTest, ElementwiseNonlinearities) {
 TEST(OpsGradientTest, OverlappingAndRepeatedSlicesAccumulate) {
   ExpectGradientsMatch(
       [](Tape&, const std::vector<Var>& v) {
-        return Add(Square(SliceCols(v[0], 0, 3)), Mul(SliceCols(v[0], 1, 3), SliceCols(v[0], 1, 3)));
+        return Add(Square(SliceCols(v[0], 0, 3)),
+                   Mul(SliceCols(v[0], 1, 3), SliceCols(v[0], 1, 3)));
       },
       {RandomMatrix(2, 5, 53)});
   ExpectGradientsMatch(
-      [](Tape&, const std::vector<Var>& v) { return Mul(SliceRows(v[0], 0, 2), SliceRows(v[0], 1, 2)); },
+      [](Tape&, const std::vector<Var>& v) {
+        return Mul(SliceRows(v[0], 0, 2), SliceRows(v[0], 1, 2));
+      },
       {RandomMatrix(4, 3, 54)});
 }
 
 TEST(OpsGradientTest, ConcatAndSlice) {
   Matrix a = RandomMatrix(2, 3, 50), b = RandomMatrix(4, 3, 51), c = RandomMatrix(2, 5, 52);
   ExpectGradientsMatch(
-      [](Tape&, const std::vector<Var>& v) { return Square(ConcatRows({v[0], v[1], v[0]})); }, {a, b});
+      [](Tape&, const std::vector<Var>& v) {
+        return Square(ConcatRows({v[0], v[1], v[0]}));
+      },
+      {a, b});
   ExpectGradientsMatch([](Tape&, const std::vector<Var>& v) { return SliceRows(v[0], 1, 2); }, {b});
-  ExpectGradientsMatch([](Tape&, const std::vector<Var>& v) { return Square(ConcatCols({v[0], v[1]})); },
-                       {a, c});
+  ExpectGradientsMatch(
+      [](Tape&, const std::vector<Var>& v) {
+        return Square(ConcatCols({v[0], v[1]}));
+      },
+      {a, c});
   ExpectGradientsMatch([](Tape&, const std::vector<Var>& v) { return SliceCols(v[0], 2, 3); }, {c});
 }
 
@@ -112,16 +123,22 @@ TEST(OpsGradientTest, Reductions) {
   Matrix x = RandomMatrix(3, 5, 60);
   ExpectGradientsMatch([](Tape&, const std::vector<Var>& v) { return Sum(Square(v[0])); }, {x});
   ExpectGradientsMatch([](Tape&, const std::vector<Var>& v) { return Mean(Square(v[0])); }, {x});
-  ExpectGradientsMatch([](Tape&, const std::vector<Var>& v) { return SumFeatures(Square(v[0])); }, {x});
-  ExpectGradientsMatch([](Tape&, const std::vector<Var>& v) { return MeanFeatures(Square(v[0])); }, {x});
-  ExpectGradientsMatch([](Tape&, const std::vector<Var>& v) { return SumBatch(Square(v[0])); }, {x});
-  ExpectGradientsMatch([](Tape&, const std::vector<Var>& v) { return MeanBatch(Square(v[0])); }, {x});
-  ExpectGradientsMatch([](Tape&, const std::vector<Var>& v) { return LogSumExpFeatures(v[0]); }, {x * 3.0f});
+  ExpectGradientsMatch([](Tape&, const std::vector<Var>& v) { return SumFeatures(Square(v[0])); },
+                       {x});
+  ExpectGradientsMatch([](Tape&, const std::vector<Var>& v) { return MeanFeatures(Square(v[0])); },
+                       {x});
+  ExpectGradientsMatch([](Tape&, const std::vector<Var>& v) { return SumBatch(Square(v[0])); },
+                       {x});
+  ExpectGradientsMatch([](Tape&, const std::vector<Var>& v) { return MeanBatch(Square(v[0])); },
+                       {x});
+  ExpectGradientsMatch([](Tape&, const std::vector<Var>& v) { return LogSumExpFeatures(v[0]); },
+                       {x * 3.0f});
 }
 
 TEST(OpsGradientTest, MseLossAgainstInputAndConstantTarget) {
   Matrix p = RandomMatrix(3, 4, 70), t = RandomMatrix(3, 4, 71);
-  ExpectGradientsMatch([](Tape&, const std::vector<Var>& v) { return MseLoss(v[0], v[1]); }, {p, t});
+  ExpectGradientsMatch([](Tape&, const std::vector<Var>& v) { return MseLoss(v[0], v[1]); },
+                       {p, t});
   ExpectGradientsMatch(
       [t](Tape& tape, const std::vector<Var>& v) { return MseLoss(v[0], tape.Constant(t)); }, {p});
 }

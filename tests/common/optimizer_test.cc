@@ -357,27 +357,26 @@ TEST(OptimGoldenTest, FixedSeedUpdatesGiveThePreRefactorValues) {
 #if !(defined(NDEBUG) && defined(__OPTIMIZE__) && defined(__FMA__)) || defined(__clang__)
   GTEST_SKIP() << "the recorded values are those of the optimised GCC (Release) build";
 #endif
-  ExpectWithinOneUlp(TwelveFixedSeedSteps<Adam>(AdamOptions{.lr = 1e-2}),
-                     {0x1.d34002p-4f, 0x1.032734p+1f, 0x1.78a75cp-1f, 0x1.bb00dap-5f,
-                      -0x1.fbceecp-5f, 0x1.9b8334p-2f, 0x1.bb3d3ap-7f, 0x1.2925ap-1f,
-                      0x1.26b1a6p-2f});
+  ExpectWithinOneUlp(
+      TwelveFixedSeedSteps<Adam>(AdamOptions{.lr = 1e-2}),
+      {0x1.d34002p-4f, 0x1.032734p+1f, 0x1.78a75cp-1f, 0x1.bb00dap-5f, -0x1.fbceecp-5f,
+       0x1.9b8334p-2f, 0x1.bb3d3ap-7f, 0x1.2925ap-1f, 0x1.26b1a6p-2f});
   const AdamOptions decayed{
       .lr = 3e-2, .beta1 = 0.8, .beta2 = 0.99, .eps = 1e-3, .weight_decay = 0.1};
-  ExpectWithinOneUlp(TwelveFixedSeedSteps<Adam>(decayed),
-                     {0x1.e8bc8p-4f, 0x1.dbd64ap+0f, 0x1.45755ap-1f, -0x1.869fa6p-7f,
-                      -0x1.05cc5ep-8f, 0x1.8f731cp-2f, 0x1.d99a8ap-6f, 0x1.3e5da8p-1f,
-                      0x1.71e33cp-2f});
+  ExpectWithinOneUlp(
+      TwelveFixedSeedSteps<Adam>(decayed),
+      {0x1.e8bc8p-4f, 0x1.dbd64ap+0f, 0x1.45755ap-1f, -0x1.869fa6p-7f, -0x1.05cc5ep-8f,
+       0x1.8f731cp-2f, 0x1.d99a8ap-6f, 0x1.3e5da8p-1f, 0x1.71e33cp-2f});
   // beta2 0.98: rho_t > 5 from step 6 on, so both RAdam branches run.
   ExpectWithinOneUlp(TwelveFixedSeedSteps<RAdam>(RAdamOptions{.lr = 1e-2, .beta2 = 0.98}),
-                     {0x1.f91a94p-4f, 0x1.07e9p+1f, 0x1.82d2d2p-1f, 0x1.fd9182p-5f,
-                      -0x1.2ab298p-4f, 0x1.9b5132p-2f, 0x1.beac56p-7f, 0x1.30b10ap-1f,
-                      0x1.50cd94p-2f});
-  const std::vector<float> l2 = {0x1.0ca72p-3f, 0x1.04031ep+1f, 0x1.706f4ep-1f,
+                     {0x1.f91a94p-4f, 0x1.07e9p+1f, 0x1.82d2d2p-1f, 0x1.fd9182p-5f, -0x1.2ab298p-4f,
+                      0x1.9b5132p-2f, 0x1.beac56p-7f, 0x1.30b10ap-1f, 0x1.50cd94p-2f});
+  const std::vector<float> l2 = {0x1.0ca72p-3f,  0x1.04031ep+1f,  0x1.706f4ep-1f,
                                  0x1.0e911ap-5f, -0x1.547548p-5f, 0x1.9e7aeap-2f,
-                                 0x1.8fd6dcp-6f, 0x1.42592ap-1f, 0x1.acd8e8p-2f};
-  const std::vector<float> decoupled = {0x1.0b1108p-3f, 0x1.025cc6p+1f, 0x1.6e50d4p-1f,
+                                 0x1.8fd6dcp-6f, 0x1.42592ap-1f,  0x1.acd8e8p-2f};
+  const std::vector<float> decoupled = {0x1.0b1108p-3f, 0x1.025cc6p+1f,  0x1.6e50d4p-1f,
                                         0x1.0d5968p-5f, -0x1.532b88p-5f, 0x1.9c317p-2f,
-                                        0x1.8d6154p-6f, 0x1.40347p-1f, 0x1.a9de9p-2f};
+                                        0x1.8d6154p-6f, 0x1.40347p-1f,   0x1.a9de9p-2f};
   for (bool decouple : {false, true}) {
     SCOPED_TRACE(decouple ? "decoupled" : "L2");
     const RAdamOptions options{.lr = 2e-2,

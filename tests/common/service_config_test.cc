@@ -1,16 +1,18 @@
 // The service config: documented defaults, errors naming the field, and a fingerprint that
 // changes with what the data means but not with paths or socket settings.
 
+#include "common/config/service_config.h"
+
 #include <gtest/gtest.h>
 
-#include "common/config/service_config.h"
 #include "common/config/text_config.h"
 
 namespace spirl::config {
 namespace {
 
 proto::ServiceConfig Minimal() {
-  auto c = ParseTextConfig<proto::ServiceConfig>(R"(train { skill_model: "runs/pretrain" })", "<test>");
+  auto c =
+      ParseTextConfig<proto::ServiceConfig>(R"(train { skill_model: "runs/pretrain" })", "<test>");
   EXPECT_TRUE(c.ok()) << c.status().ToString();
   return *c;
 }

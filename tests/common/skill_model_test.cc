@@ -14,7 +14,8 @@
 namespace spirl::model {
 namespace {
 
-proto::SkillModelConfig TinyConfig(proto::SkillModelConfig::Decoder decoder, proto::SkillModelConfig::Prior prior) {
+proto::SkillModelConfig TinyConfig(proto::SkillModelConfig::Decoder decoder,
+                                   proto::SkillModelConfig::Prior prior) {
   proto::SkillModelConfig c;
   c.set_horizon(3);
   c.set_latent_dim(2);
@@ -30,12 +31,14 @@ proto::SkillModelConfig TinyConfig(proto::SkillModelConfig::Decoder decoder, pro
   return c;
 }
 
-SkillBatch RandomBatch(const proto::SkillModelConfig& c, const SkillModelDims& dims, int batch, uint64_t seed) {
+SkillBatch RandomBatch(const proto::SkillModelConfig& c, const SkillModelDims& dims, int batch,
+                       uint64_t seed) {
   nn::Rng rng(seed);
   SkillBatch b;
   for (uint32_t t = 0; t < c.horizon(); ++t) {
     b.actions.push_back(rng.UniformMatrix(dims.action_dim, batch, -1.0f, 1.0f));
-    if (dims.decoder_state_dim > 0) b.decoder_states.push_back(rng.NormalMatrix(dims.decoder_state_dim, batch));
+    if (dims.decoder_state_dim > 0)
+      b.decoder_states.push_back(rng.NormalMatrix(dims.decoder_state_dim, batch));
   }
   b.prior_input = rng.NormalMatrix(dims.prior_input_dim, batch);
   return b;
@@ -181,11 +184,13 @@ TEST_P(SkillModelGradientTest, WholeModelGradientsMatchFiniteDifferences) {
   EXPECT_TRUE(prior_result.ok) << prior_result.worst;
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Variants, SkillModelGradientTest,
-    ::testing::Values(Variant{proto::SkillModelConfig::OPEN_LOOP, proto::SkillModelConfig::GAUSSIAN},
-                      Variant{proto::SkillModelConfig::OPEN_LOOP, proto::SkillModelConfig::GMM},
-                      Variant{proto::SkillModelConfig::CLOSED_LOOP, proto::SkillModelConfig::GAUSSIAN}));
+INSTANTIATE_TEST_SUITE_P(Variants, SkillModelGradientTest,
+                         ::testing::Values(Variant{proto::SkillModelConfig::OPEN_LOOP,
+                                                   proto::SkillModelConfig::GAUSSIAN},
+                                           Variant{proto::SkillModelConfig::OPEN_LOOP,
+                                                   proto::SkillModelConfig::GMM},
+                                           Variant{proto::SkillModelConfig::CLOSED_LOOP,
+                                                   proto::SkillModelConfig::GAUSSIAN}));
 
 TEST(SkillModelTest, ParameterNamesArePrefixedByPart) {
   auto c = TinyConfig(proto::SkillModelConfig::OPEN_LOOP, proto::SkillModelConfig::GAUSSIAN);

@@ -6,10 +6,10 @@
 
 #include <vector>
 
-#include "envs/block_stack/block_stack_env.h"
-#include "envs/maze_env.h"
 #include "env_spec/maze_env_config.h"
+#include "envs/block_stack/block_stack_env.h"
 #include "envs/env_factory.h"
+#include "envs/maze_env.h"
 
 namespace spirl::envs {
 namespace {

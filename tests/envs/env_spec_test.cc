@@ -1,12 +1,13 @@
 // EnvSpecFor (env_spec/env_spec.h) computes a task's observation and action specs from the
 // config alone; these tests build the environment for the same configs and check that the
 // two agree part by part, for every domain and the options that change the spec.
+#include "env_spec/env_spec.h"
+
 #include <gtest/gtest.h>
 
 #include <string>
 
 #include "common/config/text_config.h"
-#include "env_spec/env_spec.h"
 #include "envs/env_factory.h"
 #include "proto/sac.pb.h"
 
@@ -65,10 +66,11 @@ TEST(EnvSpecTest, KitchenSpecsMatchTheBuiltEnvironment) {
 TEST(EnvSpecTest, ABadTaskOptionIsNamedAsMakeEnvNamesIt) {
   StatusOr<EnvSpec> spec = EnvSpecFor(Parse(R"(skill_model: "s" block_stack { num_blocks: 99 })"));
   ASSERT_FALSE(spec.ok());
-  EXPECT_NE(spec.status().message().find("num_blocks"), std::string::npos) << spec.status().ToString();
-  EXPECT_EQ(spec.status().ToString(), MakeEnv(Parse(R"(skill_model: "s" block_stack { num_blocks: 99 })"))
-                                          .status()
-                                          .ToString());
+  EXPECT_NE(spec.status().message().find("num_blocks"), std::string::npos)
+      << spec.status().ToString();
+  EXPECT_EQ(
+      spec.status().ToString(),
+      MakeEnv(Parse(R"(skill_model: "s" block_stack { num_blocks: 99 })")).status().ToString());
   StatusOr<EnvSpec> maze = EnvSpecFor(Parse(R"(skill_model: "s" env { goal_radius: -1 })"));
   ASSERT_FALSE(maze.ok());
   EXPECT_NE(maze.status().message().find("goal_radius"), std::string::npos);

@@ -93,16 +93,15 @@ TEST(EpisodeRunnerTest, ASkillAgentIsAskedOncePerHorizonUntilTheTimeLimit) {
     return nn::Vector::Constant(3, 0.25f);
   };
   std::vector<int> observed;
-  const EpisodeResult r =
-      runner.Run(42, policy, [&](int step, std::span<const float> obs) {
-        observed.push_back(step);
-        EXPECT_EQ(obs[0], step == 0 ? 42.0f : static_cast<float>(step));
-      });
+  const EpisodeResult r = runner.Run(42, policy, [&](int step, std::span<const float> obs) {
+    observed.push_back(step);
+    EXPECT_EQ(obs[0], step == 0 ? 42.0f : static_cast<float>(step));
+  });
   EXPECT_EQ(asked_at, (std::vector<float>{42, 4, 8}));  // steps 0, 4, 8 of 10
   EXPECT_EQ(r.decisions, 3);
   EXPECT_EQ(r.length, 10);
-  EXPECT_EQ(r.ret, 55.0);  // 1 + ... + 10
-  EXPECT_TRUE(r.success);  // reported at step 3 only
+  EXPECT_EQ(r.ret, 55.0);   // 1 + ... + 10
+  EXPECT_TRUE(r.success);   // reported at step 3 only
   EXPECT_EQ(r.score, 5.0);  // the env's score after the last step
   EXPECT_EQ(r.seed, 42u);
   EXPECT_EQ(env.seeds, std::vector<uint64_t>{42});
@@ -186,10 +185,9 @@ TEST(EvaluationSeedTest, IsTheTrainersFormulaAndDistinctPerRoundEpisodeAndMode) 
 }
 
 TEST(SummarizeEpisodesTest, AddsEachEpisodesShareInOrder) {
-  const std::vector<EpisodeResult> episodes = {
-      {.success = true, .ret = 1.0, .score = 2.0},
-      {.success = false, .ret = 2.0, .score = 0.0},
-      {.success = true, .ret = 0.5, .score = 1.0}};
+  const std::vector<EpisodeResult> episodes = {{.success = true, .ret = 1.0, .score = 2.0},
+                                               {.success = false, .ret = 2.0, .score = 0.0},
+                                               {.success = true, .ret = 0.5, .score = 1.0}};
   const EpisodeSummary s = SummarizeEpisodes(episodes);
   EXPECT_EQ(s.episodes, 3);
   EXPECT_EQ(s.success_rate, 1.0 / 3 + 1.0 / 3);

@@ -5,10 +5,10 @@
 
 #include <vector>
 
-#include "envs/env_factory.h"
-#include "envs/kitchen/kitchen_env.h"
 #include "common/config/text_config.h"
 #include "common/config/train_config.h"
+#include "envs/env_factory.h"
+#include "envs/kitchen/kitchen_env.h"
 #include "proto/kitchen.pb.h"
 #include "proto/skill_model.pb.h"
 

@@ -2,10 +2,10 @@
 
 #include <gtest/gtest.h>
 
-#include "envs/builtin_layouts.h"
-#include "envs/grid_distance.h"
 #include "common/io/atomic_file.h"
 #include "common/io/temp_dir.h"
+#include "envs/builtin_layouts.h"
+#include "envs/grid_distance.h"
 
 namespace spirl::envs {
 namespace {

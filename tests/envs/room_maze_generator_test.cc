@@ -22,10 +22,12 @@ double InnerWallFraction(const MazeLayout& layout) {
 int LongestOpenRun(const MazeLayout& layout) {
   int best = 0;
   for (int r = 0; r < layout.rows(); ++r) {
-    for (int c = 0, run = 0; c < layout.cols(); ++c) best = std::max(best, run = layout.IsWall(r, c) ? 0 : run + 1);
+    for (int c = 0, run = 0; c < layout.cols(); ++c)
+      best = std::max(best, run = layout.IsWall(r, c) ? 0 : run + 1);
   }
   for (int c = 0; c < layout.cols(); ++c) {
-    for (int r = 0, run = 0; r < layout.rows(); ++r) best = std::max(best, run = layout.IsWall(r, c) ? 0 : run + 1);
+    for (int r = 0, run = 0; r < layout.rows(); ++r)
+      best = std::max(best, run = layout.IsWall(r, c) ? 0 : run + 1);
   }
   return best;
 }
@@ -41,8 +43,10 @@ TEST(RoomMazeGeneratorTest, MakesConnectedWalledLayoutsNearTheWallCoverageForMan
       ASSERT_EQ(layout->rows(), rows);
       ASSERT_EQ(layout->cols(), cols);
       ASSERT_TRUE(IsConnected(*layout)) << layout->ToText();
-      for (int r = 0; r < rows; ++r) ASSERT_TRUE(layout->IsWall(r, 0) && layout->IsWall(r, cols - 1));
-      for (int c = 0; c < cols; ++c) ASSERT_TRUE(layout->IsWall(0, c) && layout->IsWall(rows - 1, c));
+      for (int r = 0; r < rows; ++r)
+        ASSERT_TRUE(layout->IsWall(r, 0) && layout->IsWall(r, cols - 1));
+      for (int c = 0; c < cols; ++c)
+        ASSERT_TRUE(layout->IsWall(0, c) && layout->IsWall(rows - 1, c));
       // Placement stops at 25 % wall; sealed pockets filled in add at most 12 % (else redrawn).
       const double fraction = InnerWallFraction(*layout);
       EXPECT_GE(fraction, 0.25) << "seed " << seed;
@@ -68,7 +72,8 @@ TEST(RoomMazeGeneratorTest, RoomsAreOpenWhereCorridorMazesAreNot) {
   for (uint64_t seed = 0; seed < 10; ++seed) {
     EXPECT_GE(LongestOpenRun(*GenerateRoomMaze(rooms, seed)), 15) << "seed " << seed;
     EXPECT_LT(InnerWallFraction(*GenerateMaze(corridors, seed)), 0.6);
-    EXPECT_GT(InnerWallFraction(*GenerateMaze(corridors, seed)), InnerWallFraction(*GenerateRoomMaze(rooms, seed)));
+    EXPECT_GT(InnerWallFraction(*GenerateMaze(corridors, seed)),
+              InnerWallFraction(*GenerateRoomMaze(rooms, seed)));
   }
 }
 

@@ -1,8 +1,8 @@
 // libFuzzer target over every decode-and-validate path the replay applies to bytes from the
 // network or the disk: protocol messages (insert batches validated against the spec, then
 // stored as transition records and decoded back), transition records, replay checkpoints,
-// insert log records and service configs. The first input byte picks the path. Built with -DSPIRL_FUZZ=ON and
-// clang (libFuzzer + ASan + UBSan); .ci/run runs it for a bounded time over
+// insert log records and service configs. The first input byte picks the path. Built with
+// -DSPIRL_FUZZ=ON and clang (libFuzzer + ASan + UBSan); .ci/run runs it for a bounded time over
 // tests/fuzz/corpus/, which also keeps every crash found as a regression input.
 
 #include <cmath>
@@ -56,7 +56,8 @@ void FuzzMessage(std::string_view bytes) {
     replay::EncodeTransitionFromBatch(m.insert(), static_cast<int>(i), spec, &record);
     auto t = replay::DecodeTransition(record);
     Require(t.ok(), "an encoded record decodes");
-    Require(t->obs.size() == spec.obs_dim() && t->action.size() == spec.action_dim(), "decoded sizes");
+    Require(t->obs.size() == spec.obs_dim() && t->action.size() == spec.action_dim(),
+            "decoded sizes");
     Require(t->obs[0] == m.insert().obs(static_cast<int>(i * spec.obs_dim())), "decoded obs");
     Require(std::isfinite(t->reward), "stored rewards are finite");
   }
@@ -72,13 +73,15 @@ void FuzzCheckpoint(std::string_view bytes) {
   auto c = replay::DecodeReplayCheckpoint(bytes);
   if (!c.ok()) return;
   auto again = replay::DecodeReplayCheckpoint(replay::EncodeReplayCheckpoint(*c));
-  Require(again.ok() && again->table.items.size() == c->table.items.size(), "a checkpoint round-trips");
+  Require(again.ok() && again->table.items.size() == c->table.items.size(),
+          "a checkpoint round-trips");
 }
 
 void FuzzInsertLogRecord(std::string_view bytes) {
   auto b = replay::DecodeLoggedBatch(bytes);
   if (!b.ok()) return;
-  Require(replay::EncodeLoggedBatch(*b) == bytes, "a decoded insert log record re-encodes to the same bytes");
+  Require(replay::EncodeLoggedBatch(*b) == bytes,
+          "a decoded insert log record re-encodes to the same bytes");
 }
 
 void FuzzConfig(std::string_view bytes) {
@@ -96,11 +99,21 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size == 0) return 0;
   const std::string_view rest(reinterpret_cast<const char*>(data) + 1, size - 1);
   switch (data[0] % 5) {
-    case 0: FuzzMessage(rest); break;
-    case 1: FuzzRecord(rest); break;
-    case 2: FuzzCheckpoint(rest); break;
-    case 3: FuzzConfig(rest); break;
-    case 4: FuzzInsertLogRecord(rest); break;
+    case 0:
+      FuzzMessage(rest);
+      break;
+    case 1:
+      FuzzRecord(rest);
+      break;
+    case 2:
+      FuzzCheckpoint(rest);
+      break;
+    case 3:
+      FuzzConfig(rest);
+      break;
+    case 4:
+      FuzzInsertLogRecord(rest);
+      break;
   }
   return 0;
 }

@@ -45,18 +45,23 @@ TEST_F(GarbageTest, ServersSurviveGarbageKeepServingAndCountEveryRejection) {
   c.mutable_replay()->set_max_message_bytes(1 << 20);
   const std::string config = dir_->File("garbage.pbtxt");
   WriteConfig(config, c);
-  RunningDaemon replay = StartDaemon({"replay", config, "--bind", "tcp://127.0.0.1:*"}, dir_->File("replay.log"),
-                                     dir_->File("replay.endpoints"));
+  RunningDaemon replay = StartDaemon({"replay", config, "--bind", "tcp://127.0.0.1:*"},
+                                     dir_->File("replay.log"), dir_->File("replay.endpoints"));
   const std::string r = replay.endpoints.replay();
-  RunningDaemon learner = StartDaemon({"learner", config, "--replay", r, "--params-bind", "tcp://127.0.0.1:*",
-                                       "--snapshot-bind", "tcp://127.0.0.1:*"},
+  RunningDaemon learner = StartDaemon({"learner", config, "--replay", r, "--params-bind",
+                                       "tcp://127.0.0.1:*", "--snapshot-bind", "tcp://127.0.0.1:*"},
                                       dir_->File("learner.log"), dir_->File("learner.endpoints"));
-  RunningDaemon actor = StartDaemon({"actor", config, "--id", "0", "--replay", r, "--params",
-                                     learner.endpoints.params(), "--snapshot", learner.endpoints.snapshot()},
-                                    dir_->File("actor.log"));
+  RunningDaemon actor =
+      StartDaemon({"actor", config, "--id", "0", "--replay", r, "--params",
+                   learner.endpoints.params(), "--snapshot", learner.endpoints.snapshot()},
+                  dir_->File("actor.log"));
   StatsClient stats(r);
-  ASSERT_TRUE(WaitUntil([&] { auto s = stats.Get(); return s && s->inserted_transitions() > 100; },
-                        milliseconds(120000)));
+  ASSERT_TRUE(WaitUntil(
+      [&] {
+        auto s = stats.Get();
+        return s && s->inserted_transitions() > 100;
+      },
+      milliseconds(120000)));
 
   const auto identity = ActorIdentity(c);
   const auto& spec = identity.first;
@@ -71,7 +76,8 @@ TEST_F(GarbageTest, ServersSurviveGarbageKeepServingAndCountEveryRejection) {
   ASSERT_TRUE(bad.Connect(r).ok());
   // Random bytes, a flood of them, extra frames, an empty message.
   int sent = 0;
-  for (int i = 0; i < 2000; ++i) sent += bad.SendBytes(random_bytes(1 + rng() % 300), {}, false).ok();
+  for (int i = 0; i < 2000; ++i)
+    sent += bad.SendBytes(random_bytes(1 + rng() % 300), {}, false).ok();
   bad.raw().send(zmq::str_buffer("a"), zmq::send_flags::sndmore);
   bad.raw().send(zmq::str_buffer("b"), zmq::send_flags::none);
   ASSERT_TRUE(bad.SendBytes("", {}, false).ok());
@@ -81,7 +87,8 @@ TEST_F(GarbageTest, ServersSurviveGarbageKeepServingAndCountEveryRejection) {
   ASSERT_TRUE(bad.Send(old, {}, false).ok());
   proto::EnvSpec other = spec;
   other.set_obs_dim(spec.obs_dim() + 1);
-  ASSERT_TRUE(bad.Send(net::MakeHello(proto::ACTOR, "garbage", other, fingerprint), {}, false).ok());
+  ASSERT_TRUE(
+      bad.Send(net::MakeHello(proto::ACTOR, "garbage", other, fingerprint), {}, false).ok());
   // An accepted hello, then a batch with wrong dimensions and one with a NaN.
   ASSERT_TRUE(bad.Send(net::MakeHello(proto::ACTOR, "garbage", spec, fingerprint), {}, false).ok());
   auto batch = [&](uint32_t count, int obs_floats, float value) {
@@ -98,7 +105,8 @@ TEST_F(GarbageTest, ServersSurviveGarbageKeepServingAndCountEveryRejection) {
     return m;
   };
   ASSERT_TRUE(bad.Send(batch(2, static_cast<int>(2 * spec.obs_dim() - 1), 0.0f), {}, false).ok());
-  ASSERT_TRUE(bad.Send(batch(2, static_cast<int>(2 * spec.obs_dim()), std::nanf("")), {}, false).ok());
+  ASSERT_TRUE(
+      bad.Send(batch(2, static_cast<int>(2 * spec.obs_dim()), std::nanf("")), {}, false).ok());
   // Oversized: ZeroMQ drops it (and the connection) before the application sees it.
   net::Socket big(zmq::socket_type::dealer);
   ASSERT_TRUE(big.Connect(r).ok());
@@ -124,8 +132,12 @@ TEST_F(GarbageTest, ServersSurviveGarbageKeepServingAndCountEveryRejection) {
   // Both servers are up and still serve: the actor's transitions keep arriving, and the
   // learner still answers snapshot requests.
   const uint64_t before = s.inserted_transitions();
-  EXPECT_TRUE(WaitUntil([&] { auto x = stats.Get(); return x && x->inserted_transitions() > before + 100; },
-                        milliseconds(60000)));
+  EXPECT_TRUE(WaitUntil(
+      [&] {
+        auto x = stats.Get();
+        return x && x->inserted_transitions() > before + 100;
+      },
+      milliseconds(60000)));
   EXPECT_FALSE(replay.process->Poll().has_value());
   EXPECT_FALSE(learner.process->Poll().has_value());
   EXPECT_TRUE(CurrentSnapshot(learner.endpoints.snapshot()).has_value());

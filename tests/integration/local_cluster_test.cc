@@ -45,7 +45,8 @@ io::TempDirectory* LocalClusterTest::shared_ = nullptr;
 
 TEST_F(LocalClusterTest, TrainsToTheBudgetAndWritesTheSummaryAndLearningCurve) {
   const std::string config = WriteRunConfig("budget", 4000);
-  auto run = process::ChildProcess::Start({SPIRL_BINARY, "run", config}, shared_->File("budget.out"));
+  auto run =
+      process::ChildProcess::Start({SPIRL_BINARY, "run", config}, shared_->File("budget.out"));
   ASSERT_TRUE(run.ok());
   auto exit = run->Wait(milliseconds(240000));
   ASSERT_TRUE(exit.has_value()) << "spirl run did not finish; see " << shared_->File("budget.out");
@@ -136,7 +137,8 @@ TEST_F(LocalClusterTest, ALearnerKilledBeforeItsFirstCheckpointRestartsAfresh) {
     return n;
   };
   EXPECT_TRUE(WaitUntil([&] { return serving_count() >= 2; }, milliseconds(60000)))
-      << ReadOrEmpty(out) << "\n" << ReadOrEmpty(learner_log);
+      << ReadOrEmpty(out) << "\n"
+      << ReadOrEmpty(learner_log);
   run->Signal(SIGINT);
   auto exit = run->Wait(milliseconds(120000));
   ASSERT_TRUE(exit.has_value());
@@ -146,8 +148,10 @@ TEST_F(LocalClusterTest, ALearnerKilledBeforeItsFirstCheckpointRestartsAfresh) {
 TEST_F(LocalClusterTest, ARunDirectoryWithAPreviousRunIsRefusedWithoutResume) {
   const std::string config = WriteRunConfig("previous", 1000);
   std::filesystem::create_directories(shared_->File("previous"));
-  ASSERT_TRUE(io::WriteFileAtomically(shared_->File("previous") + "/learner_checkpoint.spirlts", "x").ok());
-  auto run = process::ChildProcess::Start({SPIRL_BINARY, "run", config}, shared_->File("previous.out"));
+  ASSERT_TRUE(
+      io::WriteFileAtomically(shared_->File("previous") + "/learner_checkpoint.spirlts", "x").ok());
+  auto run =
+      process::ChildProcess::Start({SPIRL_BINARY, "run", config}, shared_->File("previous.out"));
   ASSERT_TRUE(run.ok());
   auto exit = run->Wait(milliseconds(60000));
   ASSERT_TRUE(exit.has_value());

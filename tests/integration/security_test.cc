@@ -55,18 +55,18 @@ TEST_F(SecurityTest, OnlyAuthorizedClientsGetThrough) {
   const std::string intruder = dir_->File("intruder.pbtxt");
   WriteConfig(intruder, intruder_config);
 
-  RunningDaemon replay = StartDaemon({"replay", config, "--bind", "tcp://127.0.0.1:*"}, dir_->File("replay.log"),
-                                     dir_->File("replay.endpoints"));
+  RunningDaemon replay = StartDaemon({"replay", config, "--bind", "tcp://127.0.0.1:*"},
+                                     dir_->File("replay.log"), dir_->File("replay.endpoints"));
   const std::string r = replay.endpoints.replay();
-  RunningDaemon learner = StartDaemon({"learner", config, "--replay", r, "--params-bind", "tcp://127.0.0.1:*",
-                                       "--snapshot-bind", "tcp://127.0.0.1:*"},
+  RunningDaemon learner = StartDaemon({"learner", config, "--replay", r, "--params-bind",
+                                       "tcp://127.0.0.1:*", "--snapshot-bind", "tcp://127.0.0.1:*"},
                                       dir_->File("learner.log"), dir_->File("learner.endpoints"));
   const proto::Endpoints& l = learner.endpoints;
-  RunningDaemon actor = StartDaemon({"actor", config, "--id", "0", "--replay", r, "--params", l.params(), "--snapshot",
-                                     l.snapshot()},
+  RunningDaemon actor = StartDaemon({"actor", config, "--id", "0", "--replay", r, "--params",
+                                     l.params(), "--snapshot", l.snapshot()},
                                     dir_->File("actor.log"));
-  RunningDaemon bad = StartDaemon({"actor", intruder, "--id", "9", "--replay", r, "--params", l.params(), "--snapshot",
-                                   l.snapshot()},
+  RunningDaemon bad = StartDaemon({"actor", intruder, "--id", "9", "--replay", r, "--params",
+                                   l.params(), "--snapshot", l.snapshot()},
                                   dir_->File("intruder.log"));
 
   // An observer with the authorized key sees the actor's transitions and the learner's updates.
@@ -89,7 +89,8 @@ TEST_F(SecurityTest, OnlyAuthorizedClientsGetThrough) {
       [&] {
         auto s = stats(curve);
         if (s) last = *s;
-        return s && s->inserted_transitions() > 300 && s->sampled_transitions() > 0 && s->newest_policy_version() >= 2;
+        return s && s->inserted_transitions() > 300 && s->sampled_transitions() > 0 &&
+               s->newest_policy_version() >= 2;
       },
       milliseconds(120000)))
       << last.ShortDebugString();
@@ -113,8 +114,8 @@ TEST_F(SecurityTest, BindingBeyondLoopbackWithoutCurveIsRefused) {
   proto::ServiceConfig c = SmallServiceConfig(dir_->File("open"), dir_->File("skills"));
   const std::string config = dir_->File("open.pbtxt");
   WriteConfig(config, c);
-  auto run = process::ChildProcess::Start({SPIRL_BINARY, "replay", config, "--bind", "tcp://0.0.0.0:*"},
-                                          dir_->File("open.log"));
+  auto run = process::ChildProcess::Start(
+      {SPIRL_BINARY, "replay", config, "--bind", "tcp://0.0.0.0:*"}, dir_->File("open.log"));
   ASSERT_TRUE(run.ok());
   auto exit = run->Wait(milliseconds(30000));
   ASSERT_TRUE(exit.has_value());

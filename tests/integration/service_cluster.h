@@ -26,8 +26,8 @@
 
 namespace spirl::integration {
 
-using std::chrono::milliseconds;
 using process::ExitInfo;
+using std::chrono::milliseconds;
 
 // Polls `condition` every 20 ms until it holds or `timeout` passes; returns whether it held.
 inline bool WaitUntil(const std::function<bool()>& condition, milliseconds timeout) {
@@ -47,7 +47,8 @@ inline void MakeSkillModel(const io::TempDirectory& dir) {
   const std::string data = dir.File("maze.spirlds");
   auto writer = dataset::DatasetWriter::Create(data, collect::MazeDatasetHeader(collect));
   ASSERT_TRUE(writer.ok()) << writer.status().ToString();
-  auto summary = collect::CollectMazeEpisodes(collect, [&](const dataset::Episode& e) { return (*writer)->Append(e); });
+  auto summary = collect::CollectMazeEpisodes(
+      collect, [&](const dataset::Episode& e) { return (*writer)->Append(e); });
   ASSERT_TRUE(summary.ok()) << summary.status().ToString();
   ASSERT_TRUE((*writer)->Close().ok());
   proto::PretrainConfig pretrain;
@@ -67,7 +68,8 @@ inline void MakeSkillModel(const io::TempDirectory& dir) {
 }
 
 // A service config small enough for 2 shared cores: fast updates, frequent checkpoints.
-inline proto::ServiceConfig SmallServiceConfig(const std::string& run_dir, const std::string& skill_model) {
+inline proto::ServiceConfig SmallServiceConfig(const std::string& run_dir,
+                                               const std::string& skill_model) {
   proto::ServiceConfig c;
   proto::TrainConfig* t = c.mutable_train();
   t->mutable_run()->set_run_dir(run_dir);
@@ -128,7 +130,8 @@ inline RunningDaemon StartDaemon(std::vector<std::string> args, const std::strin
       return d;
     }
     if (auto exit = d.process->Poll()) {
-      ADD_FAILURE() << args[0] << " exited (" << exit->ToString() << ") before listening; see " << log;
+      ADD_FAILURE() << args[0] << " exited (" << exit->ToString() << ") before listening; see "
+                    << log;
       return d;
     }
   }
@@ -139,7 +142,8 @@ inline RunningDaemon StartDaemon(std::vector<std::string> args, const std::strin
 // Asks the replay for its Stats (no handshake needed).
 class StatsClient {
  public:
-  explicit StatsClient(const std::string& replay) : socket_(zmq::socket_type::dealer), endpoint_(replay) {
+  explicit StatsClient(const std::string& replay)
+      : socket_(zmq::socket_type::dealer), endpoint_(replay) {
     EXPECT_TRUE(socket_.Connect(replay).ok());
   }
   std::optional<proto::Stats> Get(milliseconds timeout = milliseconds(3000)) {
@@ -163,8 +167,8 @@ class StatsClient {
 };
 
 // Asks the learner for its current parameter snapshot (SnapshotRequest{have_version = 0}).
-inline std::optional<proto::ParameterSnapshot> CurrentSnapshot(const std::string& snapshot_endpoint,
-                                                               milliseconds timeout = milliseconds(5000)) {
+inline std::optional<proto::ParameterSnapshot> CurrentSnapshot(
+    const std::string& snapshot_endpoint, milliseconds timeout = milliseconds(5000)) {
   net::Socket socket(zmq::socket_type::dealer);
   if (!socket.Connect(snapshot_endpoint).ok()) return std::nullopt;
   proto::Message request;

@@ -39,23 +39,26 @@ class ServiceTest : public ::testing::Test {
   std::string Log(const std::string& name) const { return run_->File(name + ".log"); }
 
   RunningDaemon StartReplay(const std::string& bind = "tcp://127.0.0.1:*") {
-    return StartDaemon({"replay", config_path_, "--bind", bind}, Log("replay"), run_->File("replay.endpoints"));
+    return StartDaemon({"replay", config_path_, "--bind", bind}, Log("replay"),
+                       run_->File("replay.endpoints"));
   }
-  RunningDaemon StartLearner(const std::string& replay, bool resume = false, const std::string& params = "tcp://127.0.0.1:*",
+  RunningDaemon StartLearner(const std::string& replay, bool resume = false,
+                             const std::string& params = "tcp://127.0.0.1:*",
                              const std::string& snapshot = "tcp://127.0.0.1:*") {
-    std::vector<std::string> args{"learner", config_path_, "--replay", replay, "--params-bind", params,
-                                  "--snapshot-bind", snapshot};
+    std::vector<std::string> args{"learner",       config_path_, "--replay",        replay,
+                                  "--params-bind", params,       "--snapshot-bind", snapshot};
     if (resume) args.push_back("--resume");
     return StartDaemon(args, Log("learner"), run_->File("learner.endpoints"));
   }
   RunningDaemon StartActor(int id, const std::string& replay, const proto::Endpoints& learner) {
-    return StartDaemon({"actor", config_path_, "--id", std::to_string(id), "--replay", replay, "--params",
-                        learner.params(), "--snapshot", learner.snapshot()},
+    return StartDaemon({"actor", config_path_, "--id", std::to_string(id), "--replay", replay,
+                        "--params", learner.params(), "--snapshot", learner.snapshot()},
                        Log("actor-" + std::to_string(id)));
   }
 
   // Waits until the replay's stats satisfy `condition`; returns the last stats seen.
-  proto::Stats WaitForStats(StatsClient& stats, const std::function<bool(const proto::Stats&)>& condition,
+  proto::Stats WaitForStats(StatsClient& stats,
+                            const std::function<bool(const proto::Stats&)>& condition,
                             milliseconds timeout, const std::string& what) {
     proto::Stats last;
     const bool held = WaitUntil(
@@ -65,7 +68,8 @@ class ServiceTest : public ::testing::Test {
           return s && condition(*s);
         },
         timeout);
-    EXPECT_TRUE(held) << "timed out waiting for " << what << "; last stats: " << last.ShortDebugString();
+    EXPECT_TRUE(held) << "timed out waiting for " << what
+                      << "; last stats: " << last.ShortDebugString();
     return last;
   }
 
@@ -76,7 +80,8 @@ class ServiceTest : public ::testing::Test {
     ASSERT_TRUE(loaded->has_value()) << "no replay checkpoint at " << checkpoint;
     std::set<std::string> seen;
     for (const auto& item : (*loaded)->table.items) {
-      EXPECT_TRUE(seen.insert(*item.payload).second) << "duplicated transition under key " << item.key;
+      EXPECT_TRUE(seen.insert(*item.payload).second)
+          << "duplicated transition under key " << item.key;
     }
     if (items != nullptr) *items = static_cast<int64_t>((*loaded)->table.items.size());
   }
@@ -100,7 +105,8 @@ TEST_F(ServiceTest, TransitionsFlowParametersReachTheActorAndUpdatesFollowTheRat
   RunningDaemon actor = StartActor(0, replay.endpoints.replay(), learner.endpoints);
   StatsClient stats(replay.endpoints.replay());
 
-  const double spi = config_.replay().samples_per_insert();  // = batch size: one update per transition
+  const double spi =
+      config_.replay().samples_per_insert();  // = batch size: one update per transition
   const uint64_t warmup = config_.train().warmup_transitions();
   // Past warm-up, with updates running and the actor acting with a policy the learner published.
   proto::Stats s = WaitForStats(
@@ -114,14 +120,16 @@ TEST_F(ServiceTest, TransitionsFlowParametersReachTheActorAndUpdatesFollowTheRat
   // Versions keep increasing.
   const uint64_t version = s.newest_policy_version();
   proto::Stats later = WaitForStats(
-      stats, [&](const proto::Stats& st) { return st.newest_policy_version() > version; }, milliseconds(60000),
-      "a newer policy version");
+      stats, [&](const proto::Stats& st) { return st.newest_policy_version() > version; },
+      milliseconds(60000), "a newer policy version");
   // The rate limiter's rule: samples <= spi * (inserts - min_size) + spi * min_size + error_buffer.
-  const double allowed = spi * static_cast<double>(later.inserted_transitions()) + config_.replay().error_buffer();
+  const double allowed =
+      spi * static_cast<double>(later.inserted_transitions()) + config_.replay().error_buffer();
   EXPECT_LE(static_cast<double>(later.sampled_transitions()), allowed);
   // ... and the learner is not starved: it keeps up to within a few batches of the ratio.
   const double expected = spi * static_cast<double>(later.inserted_transitions() - warmup);
-  EXPECT_GE(static_cast<double>(later.sampled_transitions()), expected - 4 * config_.replay().error_buffer())
+  EXPECT_GE(static_cast<double>(later.sampled_transitions()),
+            expected - 4 * config_.replay().error_buffer())
       << later.ShortDebugString();
   EXPECT_EQ(later.rejected_size(), 0) << later.ShortDebugString();
 
@@ -137,16 +145,16 @@ TEST_F(ServiceTest, KilledActorIsRestartedAndNothingIsDuplicated) {
   RunningDaemon actor = StartActor(0, replay.endpoints.replay(), learner.endpoints);
   StatsClient stats(replay.endpoints.replay());
   proto::Stats before = WaitForStats(
-      stats, [&](const proto::Stats& st) { return st.inserted_transitions() > 400; }, milliseconds(120000),
-      "the actor's first transitions");
+      stats, [&](const proto::Stats& st) { return st.inserted_transitions() > 400; },
+      milliseconds(120000), "the actor's first transitions");
   actor.process->Signal(SIGKILL);
   ASSERT_TRUE(actor.process->Wait(milliseconds(10000)).has_value());
   const uint64_t at_kill = stats.Get()->inserted_transitions();
   // The same actor id comes back and continues its sequence numbers.
   RunningDaemon again = StartActor(0, replay.endpoints.replay(), learner.endpoints);
   proto::Stats after = WaitForStats(
-      stats, [&](const proto::Stats& st) { return st.inserted_transitions() > at_kill + 200; }, milliseconds(120000),
-      "transitions from the restarted actor");
+      stats, [&](const proto::Stats& st) { return st.inserted_transitions() > at_kill + 200; },
+      milliseconds(120000), "transitions from the restarted actor");
   EXPECT_EQ(after.rejected().count("sequence_gap"), 0u) << after.ShortDebugString();
   EXPECT_GE(before.inserted_transitions(), 1u);
 
@@ -175,10 +183,11 @@ TEST_F(ServiceTest, KilledLearnerResumesItsCountersAndVersions) {
   ASSERT_TRUE(before_kill.has_value());
   learner.process->Signal(SIGKILL);
   ASSERT_TRUE(learner.process->Wait(milliseconds(10000)).has_value());
-  const uint64_t version_at_kill = std::max(stats.Get()->newest_policy_version(), before_kill->version());
+  const uint64_t version_at_kill =
+      std::max(stats.Get()->newest_policy_version(), before_kill->version());
 
-  RunningDaemon resumed =
-      StartLearner(replay.endpoints.replay(), /*resume=*/true, learner.endpoints.params(), learner.endpoints.snapshot());
+  RunningDaemon resumed = StartLearner(replay.endpoints.replay(), /*resume=*/true,
+                                       learner.endpoints.params(), learner.endpoints.snapshot());
   ASSERT_FALSE(resumed.endpoints.params().empty());
   // The first snapshot it serves continues the counters from its checkpoint and is newer
   // than anything published before the kill (actors drop versions they have seen).
@@ -190,7 +199,8 @@ TEST_F(ServiceTest, KilledLearnerResumesItsCountersAndVersions) {
   // The actor keeps its sockets: it gets parameters from the resumed learner, whose versions
   // continue past every version published before the kill.
   WaitForStats(
-      stats, [&](const proto::Stats& st) { return st.newest_policy_version() > version_at_kill + 2; },
+      stats,
+      [&](const proto::Stats& st) { return st.newest_policy_version() > version_at_kill + 2; },
       milliseconds(120000), "versions from the resumed learner");
   const proto::Stats after = *stats.Get();
   EXPECT_GT(after.sampled_transitions(), before.sampled_transitions());
@@ -208,7 +218,10 @@ TEST_F(ServiceTest, KilledReplayRestoresItsCheckpointAndActorsResendTheRest) {
   RunningDaemon actor = StartActor(0, endpoint, learner.endpoints);
   StatsClient stats(endpoint);
   proto::Stats before = WaitForStats(
-      stats, [&](const proto::Stats& st) { return st.inserted_transitions() > 600 && st.checkpoints() >= 2; },
+      stats,
+      [&](const proto::Stats& st) {
+        return st.inserted_transitions() > 600 && st.checkpoints() >= 2;
+      },
       milliseconds(120000), "transitions and replay checkpoints");
   replay.process->Signal(SIGKILL);
   ASSERT_TRUE(replay.process->Wait(milliseconds(10000)).has_value());
@@ -222,7 +235,9 @@ TEST_F(ServiceTest, KilledReplayRestoresItsCheckpointAndActorsResendTheRest) {
   // The actor resends what the restored table lacks, then keeps producing.
   proto::Stats after = WaitForStats(
       stats_again,
-      [&](const proto::Stats& st) { return st.inserted_transitions() > before.inserted_transitions() + 100; },
+      [&](const proto::Stats& st) {
+        return st.inserted_transitions() > before.inserted_transitions() + 100;
+      },
       milliseconds(120000), "resent and new transitions");
 
   actor.process->Stop(milliseconds(20000));

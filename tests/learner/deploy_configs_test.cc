@@ -6,10 +6,10 @@
 
 #include <filesystem>
 
-#include "common/config/text_config.h"
-#include "learner/pretrain/pretrain_config.h"
 #include "common/config/service_config.h"
+#include "common/config/text_config.h"
 #include "common/config/train_config.h"
+#include "learner/pretrain/pretrain_config.h"
 #include "proto/block_stack.pb.h"
 #include "proto/kitchen.pb.h"
 #include "proto/maze.pb.h"

@@ -133,8 +133,8 @@ TEST(LearnerDaemonCheckpointTest, ALegacyCheckpointResumesWithTheSameCountersAnd
     const proto::Tensor* stored = FindTensor(*legacy, c.name);
     ASSERT_NE(stored, nullptr) << c.name;
     ASSERT_EQ(stored->data_size(), 2) << c.name;
-    EXPECT_EQ(*c.value, (static_cast<int64_t>(stored->data(0)) << 24) +
-                            static_cast<int64_t>(stored->data(1)))
+    EXPECT_EQ(*c.value,
+              (static_cast<int64_t>(stored->data(0)) << 24) + static_cast<int64_t>(stored->data(1)))
         << c.name;
     EXPECT_EQ(*c.value, 4) << c.name;  // one optimiser step per update
   }

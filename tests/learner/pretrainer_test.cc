@@ -45,7 +45,8 @@ std::string WriteDataset(const io::TempDirectory& dir, int episodes, int length)
   return path;
 }
 
-proto::PretrainConfig SmallConfig(const std::string& dataset, const std::string& run_dir, int steps) {
+proto::PretrainConfig SmallConfig(const std::string& dataset, const std::string& run_dir,
+                                  int steps) {
   proto::PretrainConfig c;
   c.set_dataset(dataset);
   c.mutable_run()->set_run_dir(run_dir);
@@ -83,7 +84,8 @@ TEST(PretrainerTest, LearnsToReconstructBetterThanTheMeanAction) {
   EXPECT_EQ(loaded->spec.prior_input_dim(), 3u);  // walls + velocity: the maze default
   nn::ParameterList original = (*trainer)->model().State(), reloaded = loaded->model->State();
   ASSERT_EQ(original.size(), reloaded.size());
-  for (size_t i = 0; i < original.size(); ++i) EXPECT_EQ(original[i]->value, reloaded[i]->value) << original[i]->name;
+  for (size_t i = 0; i < original.size(); ++i)
+    EXPECT_EQ(original[i]->value, reloaded[i]->value) << original[i]->name;
 }
 
 TEST(PretrainerTest, ResumedRunReproducesAnUninterruptedRunExactly) {
@@ -108,7 +110,8 @@ TEST(PretrainerTest, ResumedRunReproducesAnUninterruptedRunExactly) {
   ASSERT_FALSE(refused.ok());
   EXPECT_NE(refused.status().message().find("config differs"), std::string::npos);
   // ...while the same config with more steps resumes.
-  auto second_half = Pretrainer::Create(SmallConfig(data, dir->File("resumed"), 60), /*resume=*/true);
+  auto second_half =
+      Pretrainer::Create(SmallConfig(data, dir->File("resumed"), 60), /*resume=*/true);
   ASSERT_TRUE(second_half.ok()) << second_half.status().ToString();
   EXPECT_EQ((*second_half)->step(), 40);
   auto resumed_result = (*second_half)->Run();
@@ -143,7 +146,8 @@ TEST(PretrainerTest, RejectsAPriorPartTheDatasetDoesNotHave) {
   c.mutable_model()->add_prior_obs_parts("camera");
   auto trainer = Pretrainer::Create(c, false);
   ASSERT_FALSE(trainer.ok());
-  EXPECT_NE(trainer.status().message().find("camera"), std::string::npos) << trainer.status().ToString();
+  EXPECT_NE(trainer.status().message().find("camera"), std::string::npos)
+      << trainer.status().ToString();
   EXPECT_NE(trainer.status().message().find("prior_obs_parts"), std::string::npos);
 }
 
@@ -154,7 +158,8 @@ TEST(PretrainerTest, RejectsAHorizonLongerThanEveryEpisode) {
   c.mutable_model()->set_horizon(12);
   auto trainer = Pretrainer::Create(c, false);
   ASSERT_FALSE(trainer.ok());
-  EXPECT_NE(trainer.status().message().find("horizon"), std::string::npos) << trainer.status().ToString();
+  EXPECT_NE(trainer.status().message().find("horizon"), std::string::npos)
+      << trainer.status().ToString();
 }
 
 TEST(PretrainerTest, ReportsEveryBadFieldOfTheConfig) {

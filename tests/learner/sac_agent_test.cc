@@ -6,9 +6,9 @@
 #include <gtest/gtest.h>
 
 #include "common/config/config_errors.h"
+#include "common/config/train_config.h"
 #include "common/model/skill_model_config.h"
 #include "learner/pretrain/flat_prior_trainer.h"
-#include "common/config/train_config.h"
 
 namespace spirl::learner {
 namespace {
@@ -28,10 +28,12 @@ struct Fixture {
     config::ConfigErrors errors;
     model::ResolveSkillModelConfig(&c, "maze", errors);
     nn::Rng rng(1);
-    skill = std::make_unique<model::SkillModel>(c, model::SkillModelDims{.action_dim = 2, .prior_input_dim = 6}, &rng);
+    skill = std::make_unique<model::SkillModel>(
+        c, model::SkillModelDims{.action_dim = 2, .prior_input_dim = 6}, &rng);
     // Give the prior non-trivial BatchNorm statistics, as pretraining would.
     nn::Tape tape;
-    for (int i = 0; i < 20; ++i) skill->prior().Forward(tape, tape.Constant(rng.NormalMatrix(6, 32) * 2.0f), true);
+    for (int i = 0; i < 20; ++i)
+      skill->prior().Forward(tape, tape.Constant(rng.NormalMatrix(6, 32) * 2.0f), true);
   }
   std::unique_ptr<SacAgent> Agent(proto::SacMethod method, float alpha = 1.0f, uint64_t seed = 3,
                                   std::optional<float> target = std::nullopt) {
@@ -52,8 +54,9 @@ struct Fixture {
   }
   replay::TransitionBatch Batch(int n, uint64_t seed, float done) const {
     nn::Rng rng(seed);
-    return {rng.NormalMatrix(spec.dim, n), rng.UniformMatrix(2, n, -2, 2), rng.UniformMatrix(1, n, 0, 1),
-            rng.NormalMatrix(spec.dim, n), nn::Matrix::Constant(1, n, done)};
+    return {rng.NormalMatrix(spec.dim, n), rng.UniformMatrix(2, n, -2, 2),
+            rng.UniformMatrix(1, n, 0, 1), rng.NormalMatrix(spec.dim, n),
+            nn::Matrix::Constant(1, n, done)};
   }
 };
 
@@ -66,9 +69,9 @@ TEST(SacAgentTest, SpirlPolicyStartsEqualToThePrior) {
   // Policy input = the prior's inputs (maze default: walls, then velocity) + position.
   const nn::Matrix policy_in = agent->PolicyInput(obs);
   ASSERT_EQ(policy_in.rows(), 6 + 2);
-  EXPECT_TRUE(policy_in.topRows(4).isApprox(obs.bottomRows(4)));     // walls
+  EXPECT_TRUE(policy_in.topRows(4).isApprox(obs.bottomRows(4)));           // walls
   EXPECT_TRUE(policy_in.middleRows(4, 2).isApprox(obs.middleRows(2, 2)));  // velocity
-  EXPECT_TRUE(policy_in.bottomRows(2).isApprox(obs.topRows(2)));     // position
+  EXPECT_TRUE(policy_in.bottomRows(2).isApprox(obs.topRows(2)));           // position
   // The sampled KL(pi || prior) is exactly zero only if log pi = log p at every sample.
   EXPECT_LT(agent->Divergence(obs, &rng).cwiseAbs().maxCoeff(), 1e-5f);
 }
@@ -128,7 +131,8 @@ TEST(SacAgentTest, EveryMethodUpdatesWithFiniteLossesAndActsInRange) {
     if (method == proto::FLAT_SAC) b.action = rng.UniformMatrix(2, 8, -1, 1);
     for (int i = 0; i < 5; ++i) {
       SacMetrics m = agent->Update(b, &rng);
-      EXPECT_TRUE(std::isfinite(m.critic_loss) && std::isfinite(m.policy_loss) && std::isfinite(m.alpha));
+      EXPECT_TRUE(std::isfinite(m.critic_loss) && std::isfinite(m.policy_loss) &&
+                  std::isfinite(m.alpha));
     }
     const float bound = method == proto::FLAT_SAC ? 1.0f : 2.0f;
     nn::Vector a = agent->Act(std::vector<float>(f.spec.dim, 0.3f), &rng, false);
@@ -173,7 +177,8 @@ TEST(SacAgentTest, FlatPriorMethodsNeedAFlatPrior) {
   config::ResolveSacAgentConfig(&c, errors);
   auto agent = SacAgent::Create(c, spec, 2, nullptr, 1);
   ASSERT_FALSE(agent.ok());
-  EXPECT_NE(agent.status().message().find("flat prior"), std::string::npos) << agent.status().ToString();
+  EXPECT_NE(agent.status().message().find("flat prior"), std::string::npos)
+      << agent.status().ToString();
 }
 
 }  // namespace
@@ -198,8 +203,9 @@ TEST(SacAgentTest, FlatSacTemperatureFallsWhileTheEntropyIsAboveMinusTheActionDi
   auto agent = SacAgent::Create(c, spec, 2, nullptr, 1);
   ASSERT_TRUE(agent.ok()) << agent.status().ToString();
   nn::Rng rng(2);
-  replay::TransitionBatch b{rng.NormalMatrix(2, 16), rng.UniformMatrix(2, 16, -1, 1), rng.UniformMatrix(1, 16, 0, 1),
-                            rng.NormalMatrix(2, 16), nn::Matrix::Zero(1, 16)};
+  replay::TransitionBatch b{rng.NormalMatrix(2, 16), rng.UniformMatrix(2, 16, -1, 1),
+                            rng.UniformMatrix(1, 16, 0, 1), rng.NormalMatrix(2, 16),
+                            nn::Matrix::Zero(1, 16)};
   double alpha = 1.0;
   for (int i = 0; i < 20; ++i) {
     SacMetrics m = (*agent)->Update(b, &rng);

@@ -3,7 +3,6 @@
 // JSON line; SIGTERM / SIGINT checkpoint and exit 0, and --resume serves a newer version.
 
 #include <gtest/gtest.h>
-
 #include <signal.h>
 
 #include <filesystem>
@@ -36,20 +35,21 @@ class LearnerCommandTest : public ::testing::Test {
 
   std::string WriteConfig(const std::string& replay, uint64_t env_steps) {
     const std::string path = dir_->File("service.pbtxt");
-    std::ofstream(path) << "train { skill_model: \"" << dir_->File("skills") << "\" run { run_dir: \""
-                        << dir_->File("run") << "\" seed: 1 }\n"
+    std::ofstream(path) << "train { skill_model: \"" << dir_->File("skills")
+                        << "\" run { run_dir: \"" << dir_->File("run") << "\" seed: 1 }\n"
                         << "  env { layout: \"demo\" } env_steps: " << env_steps
                         << " warmup_transitions: 10\n"
                         << "  agent { batch_size: 8 critic_hidden: 16 critic_hidden: 16 } }\n"
-                        << "learner { replay: \"" << replay << "\" publish_every: 2 checkpoint_every: 100 }\n";
+                        << "learner { replay: \"" << replay
+                        << "\" publish_every: 2 checkpoint_every: 100 }\n";
     return path;
   }
 
   StatusOr<process::ChildProcess> Start(const std::string& config, const std::string& endpoint_file,
                                         const std::string& log, bool resume = false) {
-    std::vector<std::string> argv = {SPIRL_BINARY,     "learner",          config,
-                                     "--params-bind",  "tcp://127.0.0.1:*", "--snapshot-bind",
-                                     "tcp://127.0.0.1:*", "--endpoint-file", endpoint_file};
+    std::vector<std::string> argv = {SPIRL_BINARY,        "learner",           config,
+                                     "--params-bind",     "tcp://127.0.0.1:*", "--snapshot-bind",
+                                     "tcp://127.0.0.1:*", "--endpoint-file",   endpoint_file};
     if (resume) argv.push_back("--resume");
     return process::ChildProcess::Start(argv, log);
   }
@@ -89,11 +89,13 @@ TEST_F(LearnerCommandTest, TrainsToTheBudgetAndPrintsItsJsonLine) {
   ASSERT_TRUE(exit.has_value()) << Read(dir_->File("learner.log"));
   EXPECT_TRUE(exit->ok()) << exit->ToString() << "\n" << Read(dir_->File("learner.log"));
   const std::string log = Read(dir_->File("learner.log"));
-  EXPECT_NE(log.find("{\"run_dir\":\"" + dir_->File("run") + "\",\"env_steps\":50,\"updates\":6,\"version\":4,"
+  EXPECT_NE(log.find("{\"run_dir\":\"" + dir_->File("run") +
+                     "\",\"env_steps\":50,\"updates\":6,\"version\":4,"
                      "\"stopped\":false}"),
             std::string::npos)
       << log;
-  auto endpoints = net::WaitForEndpointFile(dir_->File("endpoints.pbtxt"), std::chrono::milliseconds(0));
+  auto endpoints =
+      net::WaitForEndpointFile(dir_->File("endpoints.pbtxt"), std::chrono::milliseconds(0));
   ASSERT_TRUE(endpoints.ok()) << endpoints.status().ToString();
   EXPECT_EQ(endpoints->params().rfind("tcp://127.0.0.1:", 0), 0u) << endpoints->params();
   EXPECT_EQ(endpoints->snapshot().rfind("tcp://127.0.0.1:", 0), 0u) << endpoints->snapshot();
@@ -126,7 +128,8 @@ TEST_F(LearnerCommandTest, SignalsCheckpointAndExitZeroAndResumeServesANewerVers
 }
 
 TEST_F(LearnerCommandTest, AMissingConfigIsAUsageError) {
-  auto child = process::ChildProcess::Start({SPIRL_BINARY, "learner", dir_->File("nope.pbtxt")}, dir_->File("log"));
+  auto child = process::ChildProcess::Start({SPIRL_BINARY, "learner", dir_->File("nope.pbtxt")},
+                                            dir_->File("log"));
   ASSERT_TRUE(child.ok());
   auto exit = child->Wait(kTimeout);
   ASSERT_TRUE(exit.has_value());

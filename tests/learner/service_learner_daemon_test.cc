@@ -3,15 +3,12 @@
 // checkpoints and writes its files; --resume continues counters and version, refuses another
 // config, and continues the same updates as an uninterrupted run given the same batches.
 
-#include "learner/service/learner_daemon.h"
-
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <filesystem>
 #include <fstream>
 
-#include "env_spec/maze_env_config.h"
 #include "common/config/config_errors.h"
 #include "common/config/service_config.h"
 #include "common/io/temp_dir.h"
@@ -19,6 +16,8 @@
 #include "common/model/skill_model_io.h"
 #include "common/net/endpoint_file.h"
 #include "common/net/protocol.h"
+#include "env_spec/maze_env_config.h"
+#include "learner/service/learner_daemon.h"
 #include "replay/server/replay_server.h"
 #include "tests/learner/service_test_support.h"
 
@@ -46,7 +45,8 @@ class LearnerDaemonTest : public ::testing::Test {
   }
   static void TearDownTestSuite() { delete dir_; }
 
-  static proto::ServiceConfig Config(const std::string& run, const std::string& replay, uint64_t env_steps) {
+  static proto::ServiceConfig Config(const std::string& run, const std::string& replay,
+                                     uint64_t env_steps) {
     proto::ServiceConfig s;
     proto::TrainConfig* t = s.mutable_train();
     t->set_skill_model(dir_->File("skills"));
@@ -157,13 +157,15 @@ TEST_F(LearnerDaemonTest, TrainsToTheBudgetPublishingCheckpointingAndWritingItsF
   std::string header;
   std::getline(csv, header);
   EXPECT_EQ(header,
-            "env_steps,updates,q,critic_loss,kl,alpha,updates_per_s,env_steps_per_s,staleness,table_size,policy_version");
+            "env_steps,updates,q,critic_loss,kl,alpha,updates_per_s,env_steps_per_s,staleness,"
+            "table_size,policy_version");
 }
 
 TEST_F(LearnerDaemonTest, ResumeContinuesCountersVersionAndTheUninterruptedUpdates) {
   // Straight: 8 updates on batches 0..7.
   FakeReplay straight_replay({.bind = UniqueInproc("replay")});
-  auto straight = LearnerDaemon::Create(Config("straight", straight_replay.endpoint(), 70), Options());
+  auto straight =
+      LearnerDaemon::Create(Config("straight", straight_replay.endpoint(), 70), Options());
   ASSERT_TRUE(straight.ok()) << straight.status().ToString();
   ASSERT_TRUE((*straight)->Run().ok());
   ASSERT_EQ((*straight)->updates(), 8);
@@ -183,8 +185,10 @@ TEST_F(LearnerDaemonTest, ResumeContinuesCountersVersionAndTheUninterruptedUpdat
   changed.mutable_train()->mutable_agent()->set_tau(0.5f);
   auto refused = LearnerDaemon::Create(changed, Options(/*resume=*/true));
   ASSERT_FALSE(refused.ok());
-  EXPECT_EQ(refused.status().code(), StatusCode::kFailedPrecondition) << refused.status().ToString();
-  auto resumed = LearnerDaemon::Create(Config("resumed", replay.endpoint(), 70), Options(/*resume=*/true));
+  EXPECT_EQ(refused.status().code(), StatusCode::kFailedPrecondition)
+      << refused.status().ToString();
+  auto resumed =
+      LearnerDaemon::Create(Config("resumed", replay.endpoint(), 70), Options(/*resume=*/true));
   ASSERT_TRUE(resumed.ok()) << resumed.status().ToString();
   EXPECT_EQ((*resumed)->updates(), 4);
   EXPECT_EQ((*resumed)->env_steps(), 30);
@@ -202,7 +206,8 @@ TEST_F(LearnerDaemonTest, ResumeContinuesCountersVersionAndTheUninterruptedUpdat
 
 TEST_F(LearnerDaemonTest, ResumeWithoutACheckpointIsNotFound) {
   FakeReplay replay({.bind = UniqueInproc("replay")});
-  auto d = LearnerDaemon::Create(Config("nothing", replay.endpoint(), 70), Options(/*resume=*/true));
+  auto d =
+      LearnerDaemon::Create(Config("nothing", replay.endpoint(), 70), Options(/*resume=*/true));
   ASSERT_FALSE(d.ok());
   EXPECT_EQ(d.status().code(), StatusCode::kNotFound) << d.status().ToString();
 }
@@ -221,7 +226,8 @@ TEST_F(LearnerDaemonTest, ARefusingReplayEndsTheRunWithItsReason) {
 // keeping at most `credits` unacknowledged, until stopped.
 class SyntheticActor {
  public:
-  SyntheticActor(const std::string& replay, const proto::EnvSpec& env, const std::string& fingerprint)
+  SyntheticActor(const std::string& replay, const proto::EnvSpec& env,
+                 const std::string& fingerprint)
       : thread_([this, replay, env, fingerprint] { Run(replay, env, fingerprint); }) {}
   ~SyntheticActor() {
     stop_.store(true);
@@ -244,9 +250,12 @@ class SyntheticActor {
         b->set_client_id("actor-0");
         b->set_sequence(++sent);
         b->set_count(10);
-        for (uint32_t k = 0; k < 10 * env.obs_dim(); ++k) b->add_obs(static_cast<float>(rng.Normal()));
-        for (uint32_t k = 0; k < 10 * env.action_dim(); ++k) b->add_action(rng.Uniform(-1.5f, 1.5f));
-        for (uint32_t k = 0; k < 10 * env.obs_dim(); ++k) b->add_next_obs(static_cast<float>(rng.Normal()));
+        for (uint32_t k = 0; k < 10 * env.obs_dim(); ++k)
+          b->add_obs(static_cast<float>(rng.Normal()));
+        for (uint32_t k = 0; k < 10 * env.action_dim(); ++k)
+          b->add_action(rng.Uniform(-1.5f, 1.5f));
+        for (uint32_t k = 0; k < 10 * env.obs_dim(); ++k)
+          b->add_next_obs(static_cast<float>(rng.Normal()));
         for (int k = 0; k < 10; ++k) {
           b->add_reward(rng.Uniform(0, 1));
           b->add_done(0.0f);
@@ -296,7 +305,8 @@ TEST_F(LearnerDaemonTest, TrainsAgainstTheRealReplayServerFedByAnActor) {
   EXPECT_TRUE(result->budget_reached);
   EXPECT_GE(result->env_steps, 90);
   EXPECT_GT(result->updates, 0);
-  EXPECT_EQ(result->version, static_cast<uint64_t>(1 + (result->updates + 1) / 2));  // publish_every 2, final
+  EXPECT_EQ(result->version,
+            static_cast<uint64_t>(1 + (result->updates + 1) / 2));  // publish_every 2, final
   const proto::Stats stats = (*server)->GetStats();
   EXPECT_EQ(stats.rejected_size(), 0) << stats.ShortDebugString();
   EXPECT_GE(stats.sampled_transitions(), static_cast<uint64_t>(result->updates) * 8);

@@ -2,8 +2,6 @@
 // request (before any update too), the PUB socket carries increasing versions and a
 // conflating subscriber ends on the newest; bad requests are answered and serving goes on.
 
-#include "learner/service/parameter_publisher.h"
-
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -12,6 +10,7 @@
 #include "common/config/train_config.h"
 #include "common/io/tensor_io.h"
 #include "common/nn/parameter_io.h"
+#include "learner/service/parameter_publisher.h"
 #include "tests/learner/service_test_support.h"
 
 namespace spirl::learner {
@@ -39,18 +38,21 @@ std::unique_ptr<model::PolicyNet> SmallPolicy(uint64_t seed) {
 }
 
 std::unique_ptr<ParameterPublisher> Bound() {
-  auto p = ParameterPublisher::Bind({.params_bind = UniqueInproc("pub"), .snapshot_bind = UniqueInproc("snap")});
+  auto p = ParameterPublisher::Bind(
+      {.params_bind = UniqueInproc("pub"), .snapshot_bind = UniqueInproc("snap")});
   EXPECT_TRUE(p.ok()) << p.status().ToString();
   return std::move(p).value();
 }
 
 // Sends `request` and serves until the reply arrives.
-std::optional<proto::Message> Ask(ParameterPublisher& publisher, net::Socket& dealer, const proto::Message& request) {
+std::optional<proto::Message> Ask(ParameterPublisher& publisher, net::Socket& dealer,
+                                  const proto::Message& request) {
   EXPECT_TRUE(dealer.Send(request).ok());
   std::optional<proto::Message> reply;
   WaitUntil([&] {
     publisher.ServeRequests();
-    if (auto r = dealer.Receive(std::chrono::milliseconds(1)); r && r->status.ok()) reply = r->message;
+    if (auto r = dealer.Receive(std::chrono::milliseconds(1)); r && r->status.ok())
+      reply = r->message;
     return reply.has_value();
   });
   return reply;
@@ -74,7 +76,9 @@ TEST(ParameterPublisherTest, ServesVersionOneOnRequestBeforeAnyUpdate) {
   EXPECT_EQ(reply->snapshot().updates(), 0u);
   // The tensors rebuild the same policy in an actor's differently initialised copy.
   auto actor_copy = SmallPolicy(99);
-  ASSERT_TRUE(io::UnpackTensors(reply->snapshot().policy(), nn::ValuesAsNamedTensors(actor_copy->State())).ok());
+  ASSERT_TRUE(
+      io::UnpackTensors(reply->snapshot().policy(), nn::ValuesAsNamedTensors(actor_copy->State()))
+          .ok());
   nn::ParameterList a = policy->State(), b = actor_copy->State();
   ASSERT_EQ(a.size(), b.size());
   for (size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i]->value, b[i]->value) << a[i]->name;
@@ -109,7 +113,8 @@ TEST(ParameterPublisherTest, AConflatingSubscriberSeesIncreasingVersionsAndEndsO
   ASSERT_TRUE(WaitUntil([&] {
     ++version;
     EXPECT_TRUE(publisher->Publish(version, version, 0, *policy).ok());
-    if (auto r = sub.Receive(std::chrono::milliseconds(1)); r && r->status.ok()) last_seen = r->message.snapshot().version();
+    if (auto r = sub.Receive(std::chrono::milliseconds(1)); r && r->status.ok())
+      last_seen = r->message.snapshot().version();
     return last_seen > 0;
   }));
   for (int i = 0; i < 20; ++i) {
@@ -139,7 +144,8 @@ TEST(ParameterPublisherTest, AMalformedRequestIsAnsweredWithAnErrorAndServingGoe
   stats.mutable_stats_request();
   auto error = Ask(*publisher, dealer, stats);
   ASSERT_TRUE(error && error->has_error());
-  EXPECT_NE(error->error().reason().find("expected snapshot_request"), std::string::npos) << error->error().reason();
+  EXPECT_NE(error->error().reason().find("expected snapshot_request"), std::string::npos)
+      << error->error().reason();
   ASSERT_TRUE(dealer.SendBytes("\xff\xff garbage").ok());
   auto snapshot = Ask(*publisher, dealer, SnapshotRequest(0));
   // The garbage got its own error first; skip it.
@@ -147,7 +153,8 @@ TEST(ParameterPublisherTest, AMalformedRequestIsAnsweredWithAnErrorAndServingGoe
     snapshot.reset();
     WaitUntil([&] {
       publisher->ServeRequests();
-      if (auto r = dealer.Receive(std::chrono::milliseconds(1)); r && r->status.ok()) snapshot = r->message;
+      if (auto r = dealer.Receive(std::chrono::milliseconds(1)); r && r->status.ok())
+        snapshot = r->message;
       return snapshot.has_value();
     });
   }

@@ -1,13 +1,12 @@
 // ReplaySampler against a fake replay ROUTER over real sockets: the handshake, prefetching,
 // decoding to features x batch matrices, refusals, bad replies, and recovery from a restart.
 
-#include "learner/service/replay_sampler.h"
-
 #include <gtest/gtest.h>
 
 #include <atomic>
 
 #include "common/net/protocol.h"
+#include "learner/service/replay_sampler.h"
 #include "tests/learner/service_test_support.h"
 
 namespace spirl::learner {
@@ -35,7 +34,8 @@ ReplaySamplerOptions Options(const std::string& endpoint, uint32_t prefetch = 3)
   return o;
 }
 
-StatusOr<SampledBatch> NextWithin(ReplaySampler& s, std::chrono::milliseconds timeout = std::chrono::seconds(10)) {
+StatusOr<SampledBatch> NextWithin(ReplaySampler& s,
+                                  std::chrono::milliseconds timeout = std::chrono::seconds(10)) {
   return s.Next(Clock::now() + timeout, 7);
 }
 
@@ -65,7 +65,8 @@ TEST(ReplaySamplerTest, KeepsPrefetchRequestsInFlightAndReplacesEachAnsweredOne)
     EXPECT_FALSE(r.ok());
     return fake.requests() >= 3;
   }));
-  for (int i = 0; i < 20; ++i) EXPECT_FALSE((*sampler)->Next(Clock::now() + std::chrono::milliseconds(1)).ok());
+  for (int i = 0; i < 20; ++i)
+    EXPECT_FALSE((*sampler)->Next(Clock::now() + std::chrono::milliseconds(1)).ok());
   EXPECT_EQ(fake.requests(), 3);  // never more than prefetch
   EXPECT_EQ((*sampler)->outstanding(), 3u);
   fake.Release(1);
@@ -116,13 +117,15 @@ TEST(ReplaySamplerTest, ARefusedHelloIsAnErrorWithTheReplaysReason) {
   auto r = NextWithin(**sampler);
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.status().code(), StatusCode::kFailedPrecondition);
-  EXPECT_NE(r.status().message().find("config fingerprint differs"), std::string::npos) << r.status().ToString();
+  EXPECT_NE(r.status().message().find("config fingerprint differs"), std::string::npos)
+      << r.status().ToString();
   auto again = (*sampler)->Next(Clock::now());
   EXPECT_EQ(again.status().code(), StatusCode::kFailedPrecondition);  // sticky: do not retry
   EXPECT_EQ(fake.requests(), 0);
 }
 
-void ExpectBadReplyNaming(const std::function<void(proto::SampleBatch*)>& corrupt, const std::string& words) {
+void ExpectBadReplyNaming(const std::function<void(proto::SampleBatch*)>& corrupt,
+                          const std::string& words) {
   SCOPED_TRACE(words);
   FakeReplay fake({.bind = UniqueInproc("bad"), .corrupt = [&](uint64_t i, proto::SampleBatch* b) {
                      if (i == 0) corrupt(b);
@@ -140,11 +143,15 @@ void ExpectBadReplyNaming(const std::function<void(proto::SampleBatch*)>& corrup
 }
 
 TEST(ReplaySamplerTest, AMisShapedOrNonFiniteBatchIsAnErrorNamingTheFieldAndSamplingGoesOn) {
-  ExpectBadReplyNaming([](proto::SampleBatch* b) { b->mutable_obs()->RemoveLast(); }, "field obs holds 19 floats");
+  ExpectBadReplyNaming([](proto::SampleBatch* b) { b->mutable_obs()->RemoveLast(); },
+                       "field obs holds 19 floats");
   ExpectBadReplyNaming([](proto::SampleBatch* b) { b->add_action(0.5f); }, "field action");
-  ExpectBadReplyNaming([](proto::SampleBatch* b) { b->set_reward(2, NAN); }, "field reward has a non-finite value at item 2");
-  ExpectBadReplyNaming([](proto::SampleBatch* b) { b->set_next_obs(0, INFINITY); }, "field next_obs has a non-finite");
-  ExpectBadReplyNaming([](proto::SampleBatch* b) { b->mutable_done()->RemoveLast(); }, "field done");
+  ExpectBadReplyNaming([](proto::SampleBatch* b) { b->set_reward(2, NAN); },
+                       "field reward has a non-finite value at item 2");
+  ExpectBadReplyNaming([](proto::SampleBatch* b) { b->set_next_obs(0, INFINITY); },
+                       "field next_obs has a non-finite");
+  ExpectBadReplyNaming([](proto::SampleBatch* b) { b->mutable_done()->RemoveLast(); },
+                       "field done");
   ExpectBadReplyNaming([](proto::SampleBatch* b) { b->clear_policy_version(); }, "policy_version");
   ExpectBadReplyNaming([](proto::SampleBatch* b) { b->set_count(3); }, "count 3, requested 4");
 }

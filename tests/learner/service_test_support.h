@@ -13,28 +13,27 @@
 #include <atomic>
 #include <chrono>
 #include <deque>
+#include <filesystem>
 #include <functional>
 #include <mutex>
 #include <string>
 #include <thread>
 #include <unordered_set>
 
-#include <filesystem>
-
-#include "env_spec/maze_env_config.h"
 #include "common/config/config_errors.h"
 #include "common/model/skill_model_config.h"
 #include "common/model/skill_model_io.h"
 #include "common/net/socket.h"
 #include "common/nn/random.h"
+#include "env_spec/maze_env_config.h"
 #include "proto/service.pb.h"
 
 namespace spirl::learner::testing {
 
 struct FakeReplayOptions {
-  std::string bind;                // e.g. "inproc://fake-replay-1" or "tcp://127.0.0.1:*"
-  std::string refuse_reason;       // non-empty: refuse every Hello with it
-  bool hold = false;               // answer only released requests
+  std::string bind;           // e.g. "inproc://fake-replay-1" or "tcp://127.0.0.1:*"
+  std::string refuse_reason;  // non-empty: refuse every Hello with it
+  bool hold = false;          // answer only released requests
   uint64_t first_batch = 0;
   uint64_t env_steps_per_batch = 10;
   std::string instance = "fake-1";
@@ -43,7 +42,8 @@ struct FakeReplayOptions {
 };
 
 // The synthetic batch i for an EnvSpec (what the fake sends, before `corrupt`).
-inline proto::SampleBatch SyntheticBatch(uint64_t i, uint32_t count, const proto::EnvSpec& env, uint64_t steps_per_batch) {
+inline proto::SampleBatch SyntheticBatch(uint64_t i, uint32_t count, const proto::EnvSpec& env,
+                                         uint64_t steps_per_batch) {
   proto::SampleBatch b;
   b.set_count(count);
   nn::Rng rng(1000 + i);
@@ -62,13 +62,15 @@ inline proto::SampleBatch SyntheticBatch(uint64_t i, uint32_t count, const proto
 
 class FakeReplay {
  public:
-  explicit FakeReplay(FakeReplayOptions options) : options_(std::move(options)), socket_(zmq::socket_type::router) {
+  explicit FakeReplay(FakeReplayOptions options)
+      : options_(std::move(options)), socket_(zmq::socket_type::router) {
     // A port just released by a closed fake is freed by ZeroMQ's I/O thread a moment later.
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
     auto bound = socket_.Bind(options_.bind);
     while (!bound.ok() && bound.status().code() == StatusCode::kUnavailable &&
            std::chrono::steady_clock::now() < deadline) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));  // retrying a bind, not a timed wait
+      std::this_thread::sleep_for(
+          std::chrono::milliseconds(5));  // retrying a bind, not a timed wait
       bound = socket_.Bind(options_.bind);
     }
     if (bound.ok()) endpoint_ = *bound;
@@ -99,7 +101,8 @@ class FakeReplay {
         auto [identity, request] = pending_.front();
         pending_.pop_front();
         proto::Message m;
-        *m.mutable_sample_batch() = SyntheticBatch(next_batch_, request.batch_size(), env_, options_.env_steps_per_batch);
+        *m.mutable_sample_batch() =
+            SyntheticBatch(next_batch_, request.batch_size(), env_, options_.env_steps_per_batch);
         m.mutable_sample_batch()->set_request_id(request.request_id());
         if (options_.corrupt) options_.corrupt(next_batch_, m.mutable_sample_batch());
         ++next_batch_;
@@ -164,7 +167,8 @@ inline bool WaitUntil(const std::function<bool()>& condition,
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   while (!condition()) {
     if (std::chrono::steady_clock::now() > deadline) return false;
-    std::this_thread::sleep_for(std::chrono::milliseconds(1));  // polling a condition, not a timed wait
+    std::this_thread::sleep_for(
+        std::chrono::milliseconds(1));  // polling a condition, not a timed wait
   }
   return true;
 }
@@ -174,7 +178,8 @@ inline bool WaitUntil(const std::function<bool()>& condition,
 inline Status SaveSmallSkillModel(const std::string& dir) {
   proto::MazeEnvConfig env_config;
   env_config.set_layout("demo");
-  SPIRL_ASSIGN_OR_RETURN(envs::MazeEnvOptions env_options, envs::MazeEnvOptionsFromConfig(env_config));
+  SPIRL_ASSIGN_OR_RETURN(envs::MazeEnvOptions env_options,
+                         envs::MazeEnvOptionsFromConfig(env_config));
   const ObsSpec env_spec = envs::MazeObservationSpec(env_options);
   proto::SkillModelSpec spec;
   proto::SkillModelConfig* c = spec.mutable_model();

@@ -5,8 +5,9 @@
 #include <chrono>
 #include <cmath>
 #include <future>
-#include "common/sync/mutex.h"
 #include <thread>
+
+#include "common/sync/mutex.h"
 
 namespace spirl::replay {
 namespace {

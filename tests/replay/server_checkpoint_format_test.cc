@@ -76,7 +76,8 @@ TEST(ReplayCheckpointFormatTest, EveryFlippedByteOrTruncationIsDataLoss) {
     EXPECT_EQ(DecodeReplayCheckpoint(bad).status().code(), StatusCode::kDataLoss) << "byte " << i;
   }
   for (size_t n : {size_t{0}, size_t{7}, size_t{23}, bytes.size() / 2, bytes.size() - 1}) {
-    EXPECT_EQ(DecodeReplayCheckpoint(bytes.substr(0, n)).status().code(), StatusCode::kDataLoss) << n;
+    EXPECT_EQ(DecodeReplayCheckpoint(bytes.substr(0, n)).status().code(), StatusCode::kDataLoss)
+        << n;
   }
 }
 

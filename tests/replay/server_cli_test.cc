@@ -3,7 +3,6 @@
 // and refuses a corrupt one (exit 1, naming the file).
 
 #include <gtest/gtest.h>
-
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -49,7 +48,8 @@ class ReplayCliTest : public ::testing::Test {
     ASSERT_TRUE(dir.ok());
     dir_ = std::make_unique<io::TempDirectory>(std::move(dir).value());
     config_path_ = dir_->File("service.pbtxt");
-    std::ofstream(config_path_) << "train { skill_model: \"unused\" run { run_dir: \"" << dir_->File("run")
+    std::ofstream(config_path_) << "train { skill_model: \"unused\" run { run_dir: \""
+                                << dir_->File("run")
                                 << "\" } replay_capacity: 100 warmup_transitions: 10 }\n";
     auto config = config::LoadServiceConfig(config_path_);
     ASSERT_TRUE(config.ok()) << config.status().ToString();
@@ -58,7 +58,8 @@ class ReplayCliTest : public ::testing::Test {
 
   // Starts `spirl replay` and waits for its endpoint file.
   pid_t Start(std::string* endpoint) {
-    const std::string endpoint_file = dir_->File("endpoint-" + std::to_string(++starts_) + ".pbtxt");
+    const std::string endpoint_file =
+        dir_->File("endpoint-" + std::to_string(++starts_) + ".pbtxt");
     const pid_t pid = Spawn({SPIRL_BINARY, "replay", config_path_, "--bind", "tcp://127.0.0.1:*",
                              "--endpoint-file", endpoint_file});
     auto endpoints = net::WaitForEndpointFile(endpoint_file, kTimeout);

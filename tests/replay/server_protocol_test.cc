@@ -6,9 +6,9 @@
 
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <cmath>
 #include <limits>
 #include <thread>
 
@@ -36,7 +36,8 @@ proto::EnvSpec Spec() {
 }
 
 // A small table: capacity 1000, samples_per_insert 1, sampling from 10 items, +-2 items slack.
-proto::ServiceConfig TestConfig(const std::string& run_dir, const std::string& sampler = "uniform") {
+proto::ServiceConfig TestConfig(const std::string& run_dir,
+                                const std::string& sampler = "uniform") {
   auto c = config::ParseTextConfig<proto::ServiceConfig>(
       R"(train { skill_model: "unused" replay_capacity: 1000 }
          replay { samples_per_insert: 1 min_size_to_sample: 10 error_buffer: 2 checkpoint_every_s: 3600 })",
@@ -80,7 +81,8 @@ proto::Message SampleRequest(uint64_t id, uint32_t batch_size, uint64_t policy_v
 // One DEALER peer of the server.
 class Client {
  public:
-  Client(zmq::context_t* context, const std::string& endpoint) : socket_(zmq::socket_type::dealer, {}, context) {
+  Client(zmq::context_t* context, const std::string& endpoint)
+      : socket_(zmq::socket_type::dealer, {}, context) {
     EXPECT_TRUE(socket_.Connect(endpoint).ok());
   }
   void Send(const proto::Message& m) { ASSERT_TRUE(socket_.Send(m, {}, /*dont_wait=*/false).ok()); }
@@ -209,7 +211,8 @@ TEST_F(ReplayServerTest, AcceptedHelloCarriesCreditsInstanceAndLastSequence) {
 TEST_F(ReplayServerTest, HellosWithAnotherVersionFingerprintOrSpecAreRefusedAndCounted) {
   StartServer();
   auto client = NewClient();
-  proto::Message hello = net::MakeHello(proto::ACTOR, "actor-0", Spec(), server_->config_fingerprint());
+  proto::Message hello =
+      net::MakeHello(proto::ACTOR, "actor-0", Spec(), server_->config_fingerprint());
   hello.mutable_hello()->set_protocol_version(net::kProtocolVersion + 1);
   client->Send(hello);
   proto::HelloReply r = client->Next().hello_reply();
@@ -245,7 +248,8 @@ TEST_F(ReplayServerTest, InsertsAreAckedCumulativelyAndCounted) {
   EXPECT_EQ(stats.clients(), 1u);
   // A new connection of the same actor resumes after the last stored batch.
   auto again = NewClient();
-  EXPECT_EQ(again->Hello(proto::ACTOR, "actor-0", server_->config_fingerprint()).last_sequence(), 3u);
+  EXPECT_EQ(again->Hello(proto::ACTOR, "actor-0", server_->config_fingerprint()).last_sequence(),
+            3u);
 }
 
 TEST_F(ReplayServerTest, StatsReportTheNewestPolicyVersionInserted) {
@@ -377,7 +381,8 @@ TEST_F(ReplayServerTest, SampledTransitionsAreTheInsertedOnes) {
   StartServer();
   auto actor = Actor();
   auto learner = Learner();
-  for (uint64_t s = 1; s <= 10; ++s) actor->Insert(Batch(s, 1, /*base=*/100.0f * static_cast<float>(s), s));
+  for (uint64_t s = 1; s <= 10; ++s)
+    actor->Insert(Batch(s, 1, /*base=*/100.0f * static_cast<float>(s), s));
   learner->Send(SampleRequest(1, 20, 10));
   const proto::SampleBatch b = learner->Next().sample_batch();
   ASSERT_EQ(b.count(), 20u);
@@ -430,7 +435,8 @@ TEST_F(ReplayServerTest, ARestartRestoresItemsSequencesAndCountersFromTheCheckpo
   StartServer();
   EXPECT_NE(server_->server_instance(), first_instance);
   auto actor = NewClient();
-  const proto::HelloReply hello = actor->Hello(proto::ACTOR, "actor-0", server_->config_fingerprint());
+  const proto::HelloReply hello =
+      actor->Hello(proto::ACTOR, "actor-0", server_->config_fingerprint());
   ASSERT_TRUE(hello.accepted()) << hello.reason();
   EXPECT_EQ(hello.last_sequence(), 3u);
   proto::Stats stats = actor->Stats();
@@ -447,7 +453,9 @@ TEST_F(ReplayServerTest, ARestartRestoresItemsSequencesAndCountersFromTheCheckpo
   // The restored env spec holds: a learner of another task is refused.
   proto::EnvSpec other = Spec();
   other.set_action_dim(9);
-  EXPECT_FALSE(NewClient()->Hello(proto::LEARNER, "learner", server_->config_fingerprint(), other).accepted());
+  EXPECT_FALSE(NewClient()
+                   ->Hello(proto::LEARNER, "learner", server_->config_fingerprint(), other)
+                   .accepted());
   // The rate limiter resumed (4 samples before the restart): 16 inserts allow 4 more.
   auto learner = Learner();
   learner->Send(SampleRequest(2, 4));
@@ -472,7 +480,8 @@ TEST_F(ReplayServerTest, AnInsertCutShortByStopIsLeftOutOfTheCheckpoint) {
 
   StartServer();
   auto actor = NewClient();
-  EXPECT_EQ(actor->Hello(proto::ACTOR, "actor-0", server_->config_fingerprint()).last_sequence(), 1u);
+  EXPECT_EQ(actor->Hello(proto::ACTOR, "actor-0", server_->config_fingerprint()).last_sequence(),
+            1u);
   EXPECT_EQ(actor->Stats().size(), 8u);
   EXPECT_EQ(actor->Stats().inserted_transitions(), 8u);
 }
@@ -512,7 +521,8 @@ TEST_F(ReplayServerTest, ACorruptCheckpointIsRefusedNamingTheFile) {
 
   auto bytes = io::ReadFile(path);
   ASSERT_TRUE(bytes.ok());
-  ASSERT_TRUE(io::WriteFileAtomically(path, bytes->substr(0, bytes->size() - 5)).ok());  // truncated
+  ASSERT_TRUE(
+      io::WriteFileAtomically(path, bytes->substr(0, bytes->size() - 5)).ok());  // truncated
   ReplayServerOptions options;
   options.context = &context_;
   auto server = ReplayServer::Create(config_, options);
@@ -525,13 +535,14 @@ TEST_F(ReplayServerTest, ACorruptCheckpointIsRefusedNamingTheFile) {
   ASSERT_TRUE(io::WriteFileAtomically(path, flipped).ok());
   server = ReplayServer::Create(config_, options);
   ASSERT_FALSE(server.ok());
-  EXPECT_NE(server.status().message().find("checksum"), std::string::npos) << server.status().ToString();
+  EXPECT_NE(server.status().message().find("checksum"), std::string::npos)
+      << server.status().ToString();
 }
 
 TEST_F(ReplayServerTest, StopReturnsPromptlyWithALearnerBlockedOnTheRateLimiter) {
   StartServer();
   auto learner = Learner();
-  learner->Send(SampleRequest(1, 5));  // the table is empty: the sampler blocks
+  learner->Send(SampleRequest(1, 5));           // the table is empty: the sampler blocks
   const proto::Stats stats = learner->Stats();  // the server still answers meanwhile
   EXPECT_EQ(stats.size(), 0u);
   EXPECT_TRUE(server_->Stop().ok());
@@ -559,10 +570,12 @@ TEST_F(ReplayServerTest, AnIdleSessionExpiresAndItsClientMustSayHelloAgain) {
   auto actor = Actor();
   Fill(*actor, 1, 2, 3);
   EXPECT_EQ(server_->open_sessions(), 1u);
-  ASSERT_TRUE(WaitFor([&] { return server_->expired_sessions() >= 1; })) << "the idle session never expired";
+  ASSERT_TRUE(WaitFor([&] { return server_->expired_sessions() >= 1; }))
+      << "the idle session never expired";
   EXPECT_EQ(server_->open_sessions(), 0u);
   EXPECT_EQ(actor->ExpectError(Batch(3, 3)), "hello first");
-  const proto::HelloReply again = actor->Hello(proto::ACTOR, "actor-0", server_->config_fingerprint());
+  const proto::HelloReply again =
+      actor->Hello(proto::ACTOR, "actor-0", server_->config_fingerprint());
   ASSERT_TRUE(again.accepted()) << again.reason();
   EXPECT_EQ(again.last_sequence(), 2u);  // the client's sequences outlive its session
   EXPECT_EQ(actor->Insert(Batch(3, 3)).sequence(), 3u);
@@ -599,7 +612,6 @@ TEST_F(ReplayServerTest, ASessionInUseDoesNotExpire) {
   EXPECT_EQ(idle->ExpectError(Batch(1, 2)), "hello first");
 }
 
-
 // ---------------------------------------------------------------------------------------
 // Durable acks, limits, fairness, the pinned spec and roles (docs/protocol.md).
 
@@ -607,8 +619,9 @@ TEST_F(ReplayServerTest, ASessionInUseDoesNotExpire) {
 // process's writes stay in the page cache; only the process is gone).
 void CopyReplayFiles(const std::string& run_dir, const std::string& to_run_dir) {
   std::filesystem::create_directories(to_run_dir);
-  std::filesystem::copy(std::filesystem::path(run_dir) / "replay", std::filesystem::path(to_run_dir) / "replay",
-                        std::filesystem::copy_options::recursive | std::filesystem::copy_options::overwrite_existing);
+  std::filesystem::copy(
+      std::filesystem::path(run_dir) / "replay", std::filesystem::path(to_run_dir) / "replay",
+      std::filesystem::copy_options::recursive | std::filesystem::copy_options::overwrite_existing);
 }
 
 // samples_per_insert so small that inserts never wait for a learner.
@@ -635,7 +648,8 @@ TEST_F(ReplayServerTest, EveryAcknowledgedBatchSurvivesAKillAtThatMoment) {
   server_.reset();  // (the original's own final checkpoint goes to the original directory)
   StartServer();
   auto again = NewClient();
-  const proto::HelloReply hello = again->Hello(proto::ACTOR, "actor-0", server_->config_fingerprint());
+  const proto::HelloReply hello =
+      again->Hello(proto::ACTOR, "actor-0", server_->config_fingerprint());
   ASSERT_TRUE(hello.accepted()) << hello.reason();
   EXPECT_EQ(hello.last_sequence(), 9u);
   proto::Stats stats = again->Stats();
@@ -671,7 +685,8 @@ TEST_F(ReplayServerTest, WithoutDurableAcksAKillLosesWhatCameAfterTheCheckpoint)
   server_.reset();
   StartServer();
   auto again = NewClient();
-  EXPECT_EQ(again->Hello(proto::ACTOR, "actor-0", server_->config_fingerprint()).last_sequence(), 0u);
+  EXPECT_EQ(again->Hello(proto::ACTOR, "actor-0", server_->config_fingerprint()).last_sequence(),
+            0u);
   EXPECT_EQ(again->Stats().size(), 0u);
 }
 
@@ -687,14 +702,16 @@ TEST_F(ReplayServerTest, ATornLogTailIsCutAndTheAcknowledgedBatchesBeforeItKept)
   ASSERT_EQ(segments.size(), 1u);
   {
     // Half a record: the length and checksum of an append the kill interrupted.
-    std::ofstream out(InsertLogSegmentPath(log_dir, segments.back()), std::ios::binary | std::ios::app);
+    std::ofstream out(InsertLogSegmentPath(log_dir, segments.back()),
+                      std::ios::binary | std::ios::app);
     out.write("\x40\x00\x00\x00\x12\x34", 6);
   }
   config_.mutable_train()->mutable_run()->set_run_dir(killed);
   server_.reset();
   StartServer();
   auto again = NewClient();
-  EXPECT_EQ(again->Hello(proto::ACTOR, "actor-0", server_->config_fingerprint()).last_sequence(), 3u);
+  EXPECT_EQ(again->Hello(proto::ACTOR, "actor-0", server_->config_fingerprint()).last_sequence(),
+            3u);
   EXPECT_EQ(again->Stats().size(), 12u);
 }
 
@@ -721,7 +738,8 @@ TEST_F(ReplayServerTest, APinnedSpecRefusesEveryOtherSpecEvenFromTheFirstClient)
   rogue.set_action_dim(3);
   rogue.set_horizon(1);
   auto client = NewClient();
-  const proto::HelloReply r = client->Hello(proto::ACTOR, "rogue", server_->config_fingerprint(), rogue);
+  const proto::HelloReply r =
+      client->Hello(proto::ACTOR, "rogue", server_->config_fingerprint(), rogue);
   EXPECT_FALSE(r.accepted());
   EXPECT_NE(r.reason().find("obs_dim 5"), std::string::npos) << r.reason();
   EXPECT_NE(r.reason().find("obs_dim 6"), std::string::npos) << r.reason();
@@ -749,8 +767,10 @@ TEST_F(ReplayServerTest, ACheckpointOfAnotherSpecIsRefusedAtStartNamingBoth) {
   auto server = ReplayServer::Create(config_, options);
   ASSERT_FALSE(server.ok());
   EXPECT_EQ(server.status().code(), StatusCode::kFailedPrecondition);
-  EXPECT_NE(server.status().message().find("obs_dim 6"), std::string::npos) << server.status().ToString();
-  EXPECT_NE(server.status().message().find("obs_dim 22"), std::string::npos) << server.status().ToString();
+  EXPECT_NE(server.status().message().find("obs_dim 6"), std::string::npos)
+      << server.status().ToString();
+  EXPECT_NE(server.status().message().find("obs_dim 22"), std::string::npos)
+      << server.status().ToString();
 }
 
 TEST_F(ReplayServerTest, OnlyLearnersSampleAndOnlyActorsInsert) {
@@ -763,7 +783,9 @@ TEST_F(ReplayServerTest, OnlyLearnersSampleAndOnlyActorsInsert) {
   EXPECT_EQ(reply.error().code(), "wrong_role");
   EXPECT_EQ(reply.error().request_id(), 17u);
   auto observer = NewClient();
-  ASSERT_TRUE(observer->Hello(proto::OBSERVER, "probe", server_->config_fingerprint(), proto::EnvSpec()).accepted());
+  ASSERT_TRUE(
+      observer->Hello(proto::OBSERVER, "probe", server_->config_fingerprint(), proto::EnvSpec())
+          .accepted());
   observer->Send(Batch(1, 2));
   reply = observer->Next();
   ASSERT_TRUE(reply.has_error()) << reply.DebugString();
@@ -814,7 +836,8 @@ TEST_F(ReplayServerTest, AnActorsNewHelloWaitsUntilItsQueuedBatchesAreStored) {
   // dropped as duplicates of its predecessor's.
   auto restarted = NewClient();
   restarted->Send(net::MakeHello(proto::ACTOR, "actor-0", Spec(), server_->config_fingerprint()));
-  EXPECT_FALSE(restarted->socket().Receive(milliseconds(300)).has_value()) << "answered before batches 2, 3";
+  EXPECT_FALSE(restarted->socket().Receive(milliseconds(300)).has_value())
+      << "answered before batches 2, 3";
   // Other clients are not held up meanwhile.
   auto other = NewClient();
   EXPECT_TRUE(other->Hello(proto::ACTOR, "actor-1", server_->config_fingerprint()).accepted());
@@ -905,7 +928,8 @@ TEST_F(ReplayServerTest, UnderCurveAKeyTakesOnlyTheRolesItsAllowListEntryGrants)
     return socket;
   };
   auto hello = [&](net::Socket& socket, proto::Role role, const std::string& id) {
-    EXPECT_TRUE(socket.Send(net::MakeHello(role, id, Spec(), (*server)->config_fingerprint())).ok());
+    EXPECT_TRUE(
+        socket.Send(net::MakeHello(role, id, Spec(), (*server)->config_fingerprint())).ok());
     std::optional<net::Received> r = socket.Receive(kReplyTimeout);
     EXPECT_TRUE(r && r->message.has_hello_reply());
     return r ? r->message.hello_reply() : proto::HelloReply();
@@ -913,7 +937,8 @@ TEST_F(ReplayServerTest, UnderCurveAKeyTakesOnlyTheRolesItsAllowListEntryGrants)
   auto as_learner = connect();
   const proto::HelloReply refused = hello(*as_learner, proto::LEARNER, "learner");
   EXPECT_FALSE(refused.accepted());
-  EXPECT_NE(refused.reason().find("may take the roles [actor], not learner"), std::string::npos) << refused.reason();
+  EXPECT_NE(refused.reason().find("may take the roles [actor], not learner"), std::string::npos)
+      << refused.reason();
   auto as_actor = connect();
   EXPECT_TRUE(hello(*as_actor, proto::ACTOR, "actor-0").accepted());
   ASSERT_TRUE((*server)->Stop().ok());

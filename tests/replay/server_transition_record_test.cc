@@ -90,7 +90,8 @@ TEST(TransitionRecordTest, BatchRowsRoundTripIntoASampleBatch) {
 TEST(TransitionRecordTest, TruncatedOrMismatchedRecordsAreDataLoss) {
   const std::string bytes = EncodeTransition({1, 1, 0, 0, {1, 2}, {3}, {4, 5}});
   EXPECT_EQ(DecodeTransition(bytes.substr(0, 10)).status().code(), StatusCode::kDataLoss);
-  EXPECT_EQ(DecodeTransition(bytes.substr(0, bytes.size() - 1)).status().code(), StatusCode::kDataLoss);
+  EXPECT_EQ(DecodeTransition(bytes.substr(0, bytes.size() - 1)).status().code(),
+            StatusCode::kDataLoss);
   proto::SampleBatch out;
   EXPECT_EQ(DecodeTransitionInto(bytes, Spec(3, 1), 0, &out).code(), StatusCode::kDataLoss);
 }

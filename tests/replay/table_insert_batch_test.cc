@@ -13,14 +13,16 @@ std::unique_ptr<Table> MakeTable(int64_t capacity, RateLimiterOptions limiter) {
   TableOptions options;
   options.capacity = capacity;
   options.rate_limiter = limiter;
-  auto table = Table::Create(options, std::make_unique<UniformSelector>(), std::make_unique<FifoSelector>());
+  auto table =
+      Table::Create(options, std::make_unique<UniformSelector>(), std::make_unique<FifoSelector>());
   EXPECT_TRUE(table.ok()) << table.status().ToString();
   return std::move(table).value();
 }
 
 std::vector<std::shared_ptr<const std::string>> Payloads(int n) {
   std::vector<std::shared_ptr<const std::string>> out;
-  for (int i = 0; i < n; ++i) out.push_back(std::make_shared<const std::string>("item-" + std::to_string(i)));
+  for (int i = 0; i < n; ++i)
+    out.push_back(std::make_shared<const std::string>("item-" + std::to_string(i)));
   return out;
 }
 
@@ -56,7 +58,8 @@ TEST(TableInsertBatchTest, CloseCancelsABlockedBatch) {
   auto table = MakeTable(100, RateLimiterOptions::SampleToInsertRatio(1.0, 2, 1.0));
   table->Close();
   std::vector<Key> keys;
-  EXPECT_EQ(table->InsertBatch(Payloads(2), 1.0, kNoDeadline, &keys).code(), StatusCode::kCancelled);
+  EXPECT_EQ(table->InsertBatch(Payloads(2), 1.0, kNoDeadline, &keys).code(),
+            StatusCode::kCancelled);
   EXPECT_TRUE(keys.empty());
 }
 

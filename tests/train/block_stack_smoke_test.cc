@@ -18,8 +18,8 @@
 #include "common/dataset/dataset_writer.h"
 #include "common/io/temp_dir.h"
 #include "learner/pretrain/pretrainer.h"
-#include "train/sac_trainer.h"
 #include "tests/shell_command.h"
+#include "train/sac_trainer.h"
 
 namespace spirl::train {
 namespace {

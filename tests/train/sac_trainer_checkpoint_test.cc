@@ -99,12 +99,19 @@ TEST(SacTrainerCheckpointTest, ALegacyCheckpointResumesWithTheSameCountersAndSta
 
   // The counters, by name, as the old trainer wrote them (its column order).
   std::map<std::string, int64_t> counters = (*trainer)->CounterValues();
-  const std::map<std::string, int64_t> expected = {
-      {"trainer/env_steps", 15},    {"trainer/total_steps", 20},     {"trainer/transitions", 20},
-      {"trainer/updates", 15},      {"trainer/episodes", 2},         {"trainer/next_eval", 30},
-      {"trainer/eval_round", 3},    {"trainer/next_checkpoint", 10}, {"replay/size", 20},
-      {"replay/inserted", 20},      {"trainer/window_updates", 0},   {"trainer/window_episodes", 0},
-      {"trainer/window_successes", 0}};
+  const std::map<std::string, int64_t> expected = {{"trainer/env_steps", 15},
+                                                   {"trainer/total_steps", 20},
+                                                   {"trainer/transitions", 20},
+                                                   {"trainer/updates", 15},
+                                                   {"trainer/episodes", 2},
+                                                   {"trainer/next_eval", 30},
+                                                   {"trainer/eval_round", 3},
+                                                   {"trainer/next_checkpoint", 10},
+                                                   {"replay/size", 20},
+                                                   {"replay/inserted", 20},
+                                                   {"trainer/window_updates", 0},
+                                                   {"trainer/window_episodes", 0},
+                                                   {"trainer/window_successes", 0}};
   for (const auto& [name, value] : expected) {
     ASSERT_TRUE(counters.contains(name)) << name;
     EXPECT_EQ(counters[name], value) << name;
@@ -124,8 +131,8 @@ TEST(SacTrainerCheckpointTest, ALegacyCheckpointResumesWithTheSameCountersAndSta
     const proto::Tensor* stored = FindTensor(*legacy, c.name);
     ASSERT_NE(stored, nullptr) << c.name;
     ASSERT_EQ(stored->data_size(), 2) << c.name;
-    EXPECT_EQ(*c.value, (static_cast<int64_t>(stored->data(0)) << 24) +
-                            static_cast<int64_t>(stored->data(1)))
+    EXPECT_EQ(*c.value,
+              (static_cast<int64_t>(stored->data(0)) << 24) + static_cast<int64_t>(stored->data(1)))
         << c.name;
     EXPECT_EQ(counters[c.name], *c.value) << c.name;
     EXPECT_EQ(*c.value, 15) << c.name;  // one optimiser step per update
@@ -174,8 +181,7 @@ TEST(SacTrainerCheckpointTest, CountersBeyond2To24And2To32SurviveExactly) {
   const int64_t above24 = (int64_t{1} << 24) + 1, above32 = (int64_t{1} << 32) + 7;
   FindCounter(&checkpoint, "trainer/eval_round")->set_value(above32);
   FindCounter(&checkpoint, "trainer/next_checkpoint")->set_value(above24);
-  FindCounter(&checkpoint, "optimizer/critic/critic0/linear0/weight/step")
-      ->set_value(above32 + 1);
+  FindCounter(&checkpoint, "optimizer/critic/critic0/linear0/weight/step")->set_value(above32 + 1);
   const std::string run = RunDirWith(*dir, "large", checkpoint);
   auto resumed = SacTrainer::Create(TinyConfig(run, 15), /*resume=*/true);
   ASSERT_TRUE(resumed.ok()) << resumed.status().ToString();

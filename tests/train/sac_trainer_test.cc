@@ -8,12 +8,12 @@
 
 #include "collect/maze_collector.h"
 #include "collect/maze_dataset_meta.h"
-#include "train/policy_evaluation.h"
 #include "common/dataset/dataset_writer.h"
 #include "common/io/temp_dir.h"
 #include "learner/pretrain/flat_prior_trainer.h"
 #include "learner/pretrain/pretrainer.h"
 #include "tests/shell_command.h"
+#include "train/policy_evaluation.h"
 
 namespace spirl::train {
 namespace {
