@@ -12,11 +12,10 @@ if [ "${1:-}" = "--fix" ]; then
   echo "check-format: formatted ${#files[@]} files"
   exit 0
 fi
-bad=()
-for f in "${files[@]}"; do
-  if ! clang-format --dry-run -Werror "$f" >/dev/null 2>&1; then bad+=("$f"); fi
-done
-if [ "${#bad[@]}" -gt 0 ]; then
+# One clang-format process for every file (a process per file costs minutes); it names each
+# line that would change as FILE:LINE:COL: error: ... [-Wclang-format-violations].
+if ! report=$(clang-format --dry-run -Werror "${files[@]}" 2>&1); then
+  mapfile -t bad < <(printf '%s\n' "$report" | sed -n 's/^\([^:]*\):[0-9]*:[0-9]*: error: .*clang-format-violations.*/\1/p' | sort -u)
   printf 'check-format: not formatted: %s\n' "${bad[@]}"
   echo "check-format: ${#bad[@]} of ${#files[@]} files differ; run scripts/check-format.sh --fix"
   exit 1
