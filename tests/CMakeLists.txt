@@ -1,7 +1,31 @@
-# One test binary per library folder; every *_test.cc in a folder joins its binary.
-# Tests in a folder listed in SPIRL_SERIAL_TEST_FOLDERS
-# run alone (RUN_SERIAL): they time round trips or sample memory under load.
+# One test binary per library folder; every *_test.cc in a folder joins its binary, and its
+# tests get the folder's name as their label. Tests in a folder listed in
+# SPIRL_SERIAL_TEST_FOLDERS run alone (RUN_SERIAL): they time round trips or sample memory
+# under load.
 set(SPIRL_SERIAL_TEST_FOLDERS stress)
+
+# Tests that need their own treatment get the label <folder>-<tag> instead, chosen here by
+# gtest filter ("filter=tag", the first matching entry wins), so .ci/run selects by label:
+#   slow         trains a model end to end: the Release stage only
+#   render       EGL software rendering (Mesa leaks in its driver: no leak checks)
+#   concurrency  runs threads or talks across processes: the TSan stage runs these
+#   timing       bounds that are timings, which sanitiser slowdowns break (not under TSan)
+set(SPIRL_TAGGED_TESTS_train "SacTrainerTest.*=slow")
+set(SPIRL_TAGGED_TESTS_envs "BlockStackRenderTest.*:KitchenRender*=render")
+set(SPIRL_TAGGED_TESTS_actor
+    "KitchenRender*=render"
+    "ReplayWriterTest.SlowAcksFromALiveReplayDoNotCauseAReconnect:ReplayWriterTest.ReconnectsAndResendsWhenTheReplayStopsAnswering=timing"
+    "ReplayWriterTest.*:ParameterClientTest.*:ActorDaemonTest.*:EvaluatorTest.*=concurrency")
+set(SPIRL_TAGGED_TESTS_replay
+    "ReplayServerTest.QueuedBytesStayWithinTheBudgetAndComeBackAfterTheBurst:ReplayServerTest.AnIdleSessionExpiresAndItsClientMustSayHelloAgain=timing"
+    "TableThreadsTest.*:ReplayServerTest.*=concurrency")
+set(SPIRL_TAGGED_TESTS_learner "ReplaySamplerTest.*:ParameterPublisherTest.*:LearnerDaemonTest.*=concurrency")
+# The two integration tests left untagged check a flag and a bind policy, not concurrency,
+# and spend ~18 s each training the test skill model (too slow under TSan).
+set(SPIRL_TAGGED_TESTS_integration
+    "LocalClusterTest.ARunDirectoryWithAPreviousRunIsRefusedWithoutResume:SecurityTest.BindingBeyondLoopbackWithoutCurveIsRefused=untagged"
+    "*=concurrency")
+
 function(spirl_test_binary name folder)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*_test.cc)
   if(NOT sources)
@@ -11,10 +35,34 @@ function(spirl_test_binary name folder)
   target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest_main GTest::gmock)
   target_compile_definitions(${name} PRIVATE SPIRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                              SPIRL_BINARY="$<TARGET_FILE:spirl>")
+  set(serial "")
   if(folder IN_LIST SPIRL_SERIAL_TEST_FOLDERS)
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${folder} RUN_SERIAL TRUE)
+    set(serial RUN_SERIAL TRUE)
+  endif()
+  # Each tagged filter minus the earlier ones, then the rest, so every test is listed once.
+  set(earlier "")
+  foreach(entry IN LISTS SPIRL_TAGGED_TESTS_${folder})
+    string(REGEX MATCH "^(.*)=([a-z]+)$" matched "${entry}")
+    set(filter "${CMAKE_MATCH_1}")
+    set(label "${folder}-${CMAKE_MATCH_2}")
+    if(CMAKE_MATCH_2 STREQUAL "untagged")
+      set(label "${folder}")
+    endif()
+    set(selected "${filter}")
+    if(earlier)
+      set(selected "${filter}-${earlier}")
+      set(earlier "${earlier}:${filter}")
+    else()
+      set(earlier "${filter}")
+    endif()
+    gtest_discover_tests(${name} TEST_FILTER "${selected}" DISCOVERY_TIMEOUT 60 DISCOVERY_MODE PRE_TEST
+                         PROPERTIES LABELS ${label} ${serial})
+  endforeach()
+  if(earlier)
+    gtest_discover_tests(${name} TEST_FILTER "-${earlier}" DISCOVERY_TIMEOUT 60 DISCOVERY_MODE PRE_TEST
+                         PROPERTIES LABELS ${folder} ${serial})
   else()
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${folder})
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 DISCOVERY_MODE PRE_TEST PROPERTIES LABELS ${folder} ${serial})
   endif()
 endfunction()
 
@@ -50,7 +98,7 @@ if(SPIRL_TSAN)
   target_link_libraries(spirl_tsan_race_canary PRIVATE Threads::Threads)
   add_test(NAME TsanSuppressionsKeepRealRacesTest COMMAND spirl_tsan_race_canary)
   set_tests_properties(TsanSuppressionsKeepRealRacesTest PROPERTIES
-    LABELS tsan
+    LABELS tsan-concurrency
     ENVIRONMENT "TSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/tests/tsan.supp exitcode=0 log_path=stderr"
     PASS_REGULAR_EXPRESSION "ThreadSanitizer: data race(.|\n)*ThreadSanitizer: data race")
 endif()
