@@ -1,5 +1,7 @@
-# One test binary per library folder; every *_test.cc in a folder joins its binary, and its
-# tests get the folder's name as their label. Tests in a folder listed in
+# One test binary per library folder; every *_test.cc under a folder joins its binary (tests
+# mirror the sources: tests/actor/service/actor_daemon_test.cc tests actor/service/actor_daemon.cc),
+# and its tests get the folder's name as their label. tests/cli holds the tests that drive the
+# spirl binary's subcommands. Tests in a folder listed in
 # SPIRL_SERIAL_TEST_FOLDERS run alone (RUN_SERIAL): they time round trips or sample memory
 # under load.
 set(SPIRL_SERIAL_TEST_FOLDERS stress)
@@ -12,8 +14,8 @@ set(SPIRL_SERIAL_TEST_FOLDERS stress)
 #   timing       bounds that are timings, which sanitiser slowdowns break (not under TSan)
 set(SPIRL_TAGGED_TESTS_train "SacTrainerTest.*=slow")
 set(SPIRL_TAGGED_TESTS_envs "BlockStackRenderTest.*:KitchenRender*=render")
+set(SPIRL_TAGGED_TESTS_cli "KitchenRenderCommandTest.*=render")
 set(SPIRL_TAGGED_TESTS_actor
-    "KitchenRender*=render"
     "ReplayWriterTest.SlowAcksFromALiveReplayDoNotCauseAReconnect:ReplayWriterTest.ReconnectsAndResendsWhenTheReplayStopsAnswering=timing"
     "ReplayWriterTest.*:ParameterClientTest.*:ActorDaemonTest.*:EvaluatorTest.*=concurrency")
 set(SPIRL_TAGGED_TESTS_replay
@@ -27,7 +29,7 @@ set(SPIRL_TAGGED_TESTS_integration
     "*=concurrency")
 
 function(spirl_test_binary name folder)
-  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*_test.cc)
+  file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*_test.cc)
   if(NOT sources)
     return()
   endif()
@@ -69,12 +71,12 @@ endfunction()
 # Test files whose file-local helpers share names with another test of their binary compile
 # on their own rather than in a unity batch (see SPIRL_UNITY_BUILD).
 set_source_files_properties(
-  envs/env_factory_test.cc collect/kitchen_collector_test.cc actor/kitchen_collect_command_test.cc
-  actor/service_actor_daemon_test.cc actor/service_replay_writer_test.cc replay/table_snapshot_test.cc
-  replay/table_test.cc learner/service_parameter_publisher_test.cc envs/kitchen_env_factory_test.cc
-  envs/env_spec_test.cc replay/table_threads_test.cc learner/service_replay_sampler_test.cc
+  envs/env_factory_test.cc collect/kitchen_collector_test.cc cli/kitchen_collect_command_test.cc
+  actor/service/actor_daemon_test.cc actor/service/replay_writer_test.cc replay/table_snapshot_test.cc
+  replay/table_test.cc learner/service/parameter_publisher_test.cc envs/kitchen_env_factory_test.cc
+  envs/env_spec_test.cc replay/table_threads_test.cc learner/service/replay_sampler_test.cc
   envs/kitchen_env_test.cc envs/kitchen_render_test.cc common/ops_gradient_test.cc
-  learner/service_learner_daemon_test.cc
+  learner/service/learner_daemon_test.cc
   PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 
 spirl_test_binary(spirl_common_tests common spirl_common)
@@ -85,6 +87,7 @@ spirl_test_binary(spirl_actor_tests actor spirl_actor)
 spirl_test_binary(spirl_replay_tests replay spirl_replay)
 spirl_test_binary(spirl_learner_tests learner spirl_learner)
 spirl_test_binary(spirl_train_tests train spirl_train spirl_collect)
+spirl_test_binary(spirl_cli_tests cli spirl_train spirl_collect spirl_actor)
 spirl_test_binary(spirl_integration_tests integration spirl_train spirl_collect spirl_actor)
 # Real replay processes under SIGKILL and hostile load, each test alone on the machine.
 spirl_test_binary(spirl_stress_tests stress spirl_learner)

@@ -11,7 +11,7 @@
 #include "common/io/tensor_io.h"
 #include "common/nn/parameter_io.h"
 #include "learner/service/parameter_publisher.h"
-#include "tests/learner/service_test_support.h"
+#include "tests/learner/service/test_support.h"
 
 namespace spirl::learner {
 namespace {

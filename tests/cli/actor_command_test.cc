@@ -14,7 +14,7 @@
 #include "common/io/temp_dir.h"
 #include "common/model/skill_model_config.h"
 #include "common/model/skill_model_io.h"
-#include "tests/actor/service_fakes.h"
+#include "tests/actor/service/fakes.h"
 
 extern char** environ;
 

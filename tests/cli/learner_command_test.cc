@@ -12,7 +12,7 @@
 #include "common/io/temp_dir.h"
 #include "common/net/endpoint_file.h"
 #include "common/process/child_process.h"
-#include "tests/learner/service_test_support.h"
+#include "tests/learner/service/test_support.h"
 
 namespace spirl::learner {
 namespace {

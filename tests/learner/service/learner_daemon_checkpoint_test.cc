@@ -14,7 +14,7 @@
 #include "common/io/temp_dir.h"
 #include "common/io/tensor_io.h"
 #include "learner/service/learner_daemon.h"
-#include "tests/learner/service_test_support.h"
+#include "tests/learner/service/test_support.h"
 
 namespace spirl::learner {
 namespace {

@@ -14,7 +14,7 @@
 #include "common/model/skill_model.h"
 #include "common/model/skill_model_config.h"
 #include "common/nn/parameter_io.h"
-#include "tests/actor/service_fakes.h"
+#include "tests/actor/service/fakes.h"
 
 namespace spirl::actor {
 namespace {

@@ -17,7 +17,7 @@
 #include "common/model/skill_model_io.h"
 #include "env_spec/maze_env_config.h"
 #include "envs/env_factory.h"
-#include "tests/actor/service_fakes.h"
+#include "tests/actor/service/fakes.h"
 
 namespace spirl::actor {
 namespace {

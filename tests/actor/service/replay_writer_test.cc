@@ -14,7 +14,7 @@
 
 #include "actor/service/replay_writer.h"
 #include "common/net/protocol.h"
-#include "tests/actor/service_fakes.h"
+#include "tests/actor/service/fakes.h"
 
 namespace spirl::actor {
 namespace {

@@ -7,7 +7,7 @@
 
 #include "common/net/protocol.h"
 #include "learner/service/replay_sampler.h"
-#include "tests/learner/service_test_support.h"
+#include "tests/learner/service/test_support.h"
 
 namespace spirl::learner {
 namespace {

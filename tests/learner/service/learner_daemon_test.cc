@@ -19,7 +19,7 @@
 #include "env_spec/maze_env_config.h"
 #include "learner/service/learner_daemon.h"
 #include "replay/server/replay_server.h"
-#include "tests/learner/service_test_support.h"
+#include "tests/learner/service/test_support.h"
 
 namespace spirl::learner {
 namespace {
