@@ -1,11 +1,12 @@
 // The downstream task's domain in TrainConfig (common/config/train_config.h): maze configs
 // resolve exactly as before, block-stacking configs get their own defaults, contradictions
 // are refused, and the service's config fingerprint tells the domains and tasks apart.
+#include "common/config/train_config.h"
+
 #include <gtest/gtest.h>
 
 #include "common/config/service_config.h"
 #include "common/config/text_config.h"
-#include "common/config/train_config.h"
 #include "proto/sac.pb.h"
 #include "proto/service.pb.h"
 

@@ -1,13 +1,14 @@
 // ActorDaemon and Evaluator end to end against the fake replay and learner, with a saved
 // random-initialised skill model and the real demo maze (and a small block-stacking task).
 
+#include "actor/service/actor_daemon.h"
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
-#include "actor/service/actor_daemon.h"
 #include "actor/service/evaluator.h"
 #include "actor/service/policy_snapshot.h"
 #include "common/config/config_errors.h"

@@ -2,11 +2,12 @@
 // transitions' layout and done semantics, and equality with a per-environment
 // SkillExecutor loop (the in-process trainer's way) on the same seeds.
 
+#include "actor/service/batched_skill_rollout.h"
+
 #include <gtest/gtest.h>
 
 #include <map>
 
-#include "actor/service/batched_skill_rollout.h"
 #include "common/config/config_errors.h"
 #include "common/config/train_config.h"
 #include "common/model/skill_executor.h"

@@ -1,13 +1,14 @@
 // ParameterClient against a fake learner (PUB + snapshot ROUTER over tcp loopback), and
 // loading snapshots into a real PolicyNet.
 
+#include "actor/service/parameter_client.h"
+
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <mutex>
 #include <thread>
 
-#include "actor/service/parameter_client.h"
 #include "actor/service/policy_snapshot.h"
 #include "common/config/config_errors.h"
 #include "common/config/train_config.h"

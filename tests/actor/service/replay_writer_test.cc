@@ -2,6 +2,8 @@
 // thread that follows docs/protocol.md's insert rules and can refuse, withhold acks, go
 // silent or "restart" with a lower last_sequence).
 
+#include "actor/service/replay_writer.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -12,7 +14,6 @@
 #include <set>
 #include <thread>
 
-#include "actor/service/replay_writer.h"
 #include "common/net/protocol.h"
 #include "tests/actor/service/fakes.h"
 

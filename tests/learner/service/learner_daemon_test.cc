@@ -3,6 +3,8 @@
 // checkpoints and writes its files; --resume continues counters and version, refuses another
 // config, and continues the same updates as an uninterrupted run given the same batches.
 
+#include "learner/service/learner_daemon.h"
+
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -17,7 +19,6 @@
 #include "common/net/endpoint_file.h"
 #include "common/net/protocol.h"
 #include "env_spec/maze_env_config.h"
-#include "learner/service/learner_daemon.h"
 #include "replay/server/replay_server.h"
 #include "tests/learner/service/test_support.h"
 

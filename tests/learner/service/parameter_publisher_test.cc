@@ -2,6 +2,8 @@
 // request (before any update too), the PUB socket carries increasing versions and a
 // conflating subscriber ends on the newest; bad requests are answered and serving goes on.
 
+#include "learner/service/parameter_publisher.h"
+
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -10,7 +12,6 @@
 #include "common/config/train_config.h"
 #include "common/io/tensor_io.h"
 #include "common/nn/parameter_io.h"
-#include "learner/service/parameter_publisher.h"
 #include "tests/learner/service/test_support.h"
 
 namespace spirl::learner {

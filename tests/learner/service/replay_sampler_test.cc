@@ -1,12 +1,13 @@
 // ReplaySampler against a fake replay ROUTER over real sockets: the handshake, prefetching,
 // decoding to features x batch matrices, refusals, bad replies, and recovery from a restart.
 
+#include "learner/service/replay_sampler.h"
+
 #include <gtest/gtest.h>
 
 #include <atomic>
 
 #include "common/net/protocol.h"
-#include "learner/service/replay_sampler.h"
 #include "tests/learner/service/test_support.h"
 
 namespace spirl::learner {
