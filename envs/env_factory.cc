@@ -97,17 +97,7 @@ StatusOr<std::unique_ptr<MazeEnv>> MakeMazeEnv(const proto::MazeEnvConfig& confi
 StatusOr<std::unique_ptr<EnvBatch>> MakeMazeEnvBatch(const proto::MazeEnvConfig& config,
                                                      int num_envs) {
   if (num_envs < 1) return InvalidArgumentError("a maze env batch needs at least one environment");
-  SPIRL_ASSIGN_OR_RETURN(std::unique_ptr<MazeEnv> first, MakeMazeEnv(config));
-  // The rest share the first one's layout and compiled model.
-  std::shared_ptr<const MazeLayout> layout = first->shared_layout();
-  SharedMjModel model = first->shared_model();
-  const MazeEnvOptions options = first->options();
-  std::vector<std::unique_ptr<Env>> envs;
-  envs.push_back(std::move(first));
-  for (int i = 1; i < num_envs; ++i) {
-    SPIRL_ASSIGN_OR_RETURN(std::unique_ptr<MazeEnv> env, MazeEnv::Create(layout, options, model));
-    envs.push_back(std::move(env));
-  }
+  SPIRL_ASSIGN_OR_RETURN(std::vector<std::unique_ptr<Env>> envs, MakeMazeEnvs(config, num_envs));
   return std::make_unique<EnvBatch>(std::move(envs));
 }
 
