@@ -35,6 +35,9 @@ std::vector<std::string> Columns(const std::string& score_name) {
     columns.push_back(score_name);
     columns.push_back(score_name + "_stochastic");
   }
+  // Health signals of the window's updates (learner::QHealthMonitor).
+  for (const char* c : {"q_min", "q_max", "kl_std", "q_out_of_bounds_updates"})
+    columns.push_back(c);
   return columns;
 }
 
@@ -98,6 +101,11 @@ StatusOr<std::unique_ptr<SacTrainer>> SacTrainer::Create(proto::TrainConfig conf
     t->next_checkpoint_ = static_cast<int64_t>(t->config_.checkpoint_every());
   }
   t->ResetTrainingEnv();
+  if (t->agent_->HasDivergenceCost() && t->agent_->q_bounds().bounded()) {
+    spdlog::info("Q bounds the task's rewards allow: {} (clip_q_target: {}, kl_estimate: {})",
+                 learner::ToString(t->agent_->q_bounds()), t->config_.agent().clip_q_target(),
+                 proto::KlEstimate_Name(t->config_.agent().kl_estimate()));
+  }
   return t;
 }
 
@@ -338,15 +346,21 @@ StatusOr<envs::EpisodeSummary> SacTrainer::Run(const std::atomic<bool>* stop) {
         row.push_back(sto.mean_score);
         spdlog::info("{} {:.2f} (stochastic {:.2f})", score_name_, det.mean_score, sto.mean_score);
       }
+      row.push_back(q_health_.q_min());
+      row.push_back(q_health_.q_max());
+      row.push_back(q_health_.divergence_std());
+      row.push_back(static_cast<double>(q_health_.out_of_bounds_updates()));
       SPIRL_RETURN_IF_ERROR(csv.Append(row));
       spdlog::info(
           "env steps {}/{}  updates {}  success {:.2f} (stochastic {:.2f})  return {:.1f}  q "
-          "{:.2f}  "
-          "critic {:.4f}  kl {:.3f}  alpha {:.4f}  | {:.0f} updates/s {:.0f} env steps/s",
+          "{:.2f} in [{:.2f}, {:.2f}]  critic {:.4f}  kl {:.3f} (sd {:.3f})  alpha {:.4f}  | "
+          "{:.0f} updates/s {:.0f} env steps/s",
           env_steps_, budget, updates_, det.success_rate, sto.success_rate, det.mean_return,
-          window_.q / n, window_.critic_loss / n, window_.divergence / n, agent_->alpha(),
+          window_.q / n, q_health_.q_min(), q_health_.q_max(), window_.critic_loss / n,
+          window_.divergence / n, q_health_.divergence_std(), agent_->alpha(),
           interval_updates / seconds, interval_steps / seconds);
       window_ = learner::SacMetrics{};
+      q_health_.NewWindow();
       window_updates_ = 0;
       window_episodes_ = window_successes_ = 0;
       interval_start = Clock::now();
@@ -377,6 +391,14 @@ StatusOr<envs::EpisodeSummary> SacTrainer::Run(const std::atomic<bool>* stop) {
       if (!std::isfinite(m.critic_loss) || !std::isfinite(m.policy_loss)) {
         return InternalError("SAC update " + std::to_string(updates_) +
                              " produced a non-finite loss");
+      }
+      if (std::optional<std::string> warning = q_health_.Record(*agent_, m, updates_)) {
+        spdlog::warn("{}", *warning);
+      }
+      if (q_health_.exhausted() && config_.stop_on_q_out_of_bounds()) {
+        SPIRL_RETURN_IF_ERROR(SaveCheckpoint());
+        SPIRL_RETURN_IF_ERROR(SaveAgent());
+        return FailedPreconditionError(q_health_.StopMessage() + " (checkpoint and agent written)");
       }
       ++updates_;
       ++interval_updates;

@@ -37,6 +37,7 @@
 #include "envs/episode_runner.h"
 #include "learner/pretrain/flat_prior_trainer.h"
 #include "learner/sac/agent_factory.h"
+#include "learner/sac/q_health_monitor.h"
 #include "learner/sac/sac_agent.h"
 #include "proto/sac.pb.h"
 #include "replay/table/transition_ring.h"
@@ -101,8 +102,9 @@ class SacTrainer {
   // Metrics accumulated since the last evaluation row.
   learner::SacMetrics window_;
   int64_t window_updates_ = 0;
-  int64_t window_episodes_ = 0;   // training episodes that ended in the window
-  int64_t window_successes_ = 0;  // ... and reached the goal radius
+  int64_t window_episodes_ = 0;       // training episodes that ended in the window
+  int64_t window_successes_ = 0;      // ... and reached the goal radius
+  learner::QHealthMonitor q_health_;  // Q's range and bounds over the window (not checkpointed)
 };
 
 }  // namespace spirl::train

@@ -1,5 +1,8 @@
 #include "common/config/train_config.h"
 
+#include <cmath>
+#include <string>
+
 #include "common/config/run_config.h"
 
 namespace spirl::config {
@@ -30,6 +33,7 @@ void ResolveSacAgentConfig(proto::SacAgentConfig* c, ConfigErrors errors) {
   if (c->kl_samples() == 0) c->set_kl_samples(10);
   if (c->kl_clamp() == 0) c->set_kl_clamp(100.0f);
   if (c->skill_scale() == 0) c->set_skill_scale(2.0f);
+  if (c->kl_estimate() == proto::KL_ESTIMATE_DEFAULT) c->set_kl_estimate(proto::KL_SAMPLED);
   if (c->policy_extra_obs_parts().empty() && !c->no_policy_extra_obs() &&
       HasPriorShapedPolicy(c->method())) {
     c->add_policy_extra_obs_parts("position");
@@ -42,6 +46,16 @@ void ResolveSacAgentConfig(proto::SacAgentConfig* c, ConfigErrors errors) {
   errors.RequireInRange<uint32_t>("kl_samples", c->kl_samples(), 1, 1000);
   errors.RequirePositive("kl_clamp", c->kl_clamp());
   errors.RequirePositive("skill_scale", c->skill_scale());
+  if (c->has_alpha_max()) {
+    errors.RequirePositive("alpha_max", c->alpha_max());
+    if (c->alpha_max() < c->initial_alpha())
+      errors.Add("alpha_max",
+                 "is below initial_alpha (" + std::to_string(c->initial_alpha()) + ")");
+  }
+  if (c->has_q_max() && c->has_q_min() && !(c->q_min() < c->q_max()))
+    errors.Add("q_min", "must be below q_max");
+  if (c->has_q_max() && !std::isfinite(c->q_max())) errors.Add("q_max", "must be finite");
+  if (c->has_q_min() && !std::isfinite(c->q_min())) errors.Add("q_min", "must be finite");
   for (uint32_t h : c->critic_hidden())
     errors.RequireInRange<uint32_t>("critic_hidden", h, 1, 8192);
 }

@@ -1,6 +1,7 @@
 #include "learner/sac/agent_factory.h"
 
 #include "common/config/train_config.h"
+#include "env_spec/env_spec.h"
 
 namespace spirl::learner {
 
@@ -13,6 +14,12 @@ Status CheckModelDomain(const std::string& what, const std::string& dir,
   if (model_domain.empty() || model_domain == task_domain) return OkStatus();
   return InvalidArgumentError(what + ": " + dir + " was pretrained on domain \"" + model_domain +
                               "\" data but the task's domain is \"" + task_domain + "\"");
+}
+
+int SkillHorizon(const proto::TrainConfig& config, const PretrainedModels& models) {
+  const bool skills =
+      config::IsSkillMethod(config.agent().method()) && models.skill.model != nullptr;
+  return skills ? static_cast<int>(models.skill.spec.model().horizon()) : 1;
 }
 
 }  // namespace
@@ -36,9 +43,16 @@ StatusOr<PretrainedModels> LoadPretrainedModels(const proto::TrainConfig& config
 StatusOr<std::unique_ptr<SacAgent>> CreateSacAgent(const proto::TrainConfig& config,
                                                    PretrainedModels& models,
                                                    const ObsSpec& obs_spec, int env_action_dim) {
-  return SacAgent::Create(config.agent(), obs_spec, env_action_dim, models.skill.model.get(),
-                          config.run().seed(), models.flat_prior.net.get(),
-                          models.flat_prior.net ? &models.flat_prior.spec.model() : nullptr);
+  SPIRL_ASSIGN_OR_RETURN(
+      std::unique_ptr<SacAgent> agent,
+      SacAgent::Create(config.agent(), obs_spec, env_action_dim, models.skill.model.get(),
+                       config.run().seed(), models.flat_prior.net.get(),
+                       models.flat_prior.net ? &models.flat_prior.spec.model() : nullptr));
+  SPIRL_ASSIGN_OR_RETURN(envs::EnvSpec task, envs::EnvSpecFor(config));
+  const int horizon = SkillHorizon(config, models);
+  agent->SetQBounds(ResolveQBounds(
+      config.agent(), QBoundsFromRewards(task.reward, config.agent().gamma(), horizon)));
+  return agent;
 }
 
 proto::EnvSpec MakeEnvSpec(const proto::TrainConfig& config, const PretrainedModels& models,
@@ -46,9 +60,7 @@ proto::EnvSpec MakeEnvSpec(const proto::TrainConfig& config, const PretrainedMod
   proto::EnvSpec spec;
   spec.set_obs_dim(static_cast<uint32_t>(obs_spec.dim));
   spec.set_action_dim(static_cast<uint32_t>(agent_action_dim));
-  const bool skills =
-      config::IsSkillMethod(config.agent().method()) && models.skill.model != nullptr;
-  spec.set_horizon(skills ? models.skill.spec.model().horizon() : 1);
+  spec.set_horizon(static_cast<uint32_t>(SkillHorizon(config, models)));
   return spec;
 }
 

@@ -30,7 +30,8 @@ struct PretrainedModels {
 // domain's data than the task's (config::TrainDomain).
 StatusOr<PretrainedModels> LoadPretrainedModels(const proto::TrainConfig& config);
 
-// SacAgent::Create for `config` on an environment with `obs_spec` and `env_action_dim`.
+// SacAgent::Create for `config` on an environment with `obs_spec` and `env_action_dim`, with
+// the Q bounds of the task's rewards (agent.q_min / q_max where set).
 StatusOr<std::unique_ptr<SacAgent>> CreateSacAgent(const proto::TrainConfig& config,
                                                    PretrainedModels& models,
                                                    const ObsSpec& obs_spec, int env_action_dim);

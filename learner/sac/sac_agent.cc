@@ -1,5 +1,6 @@
 #include "learner/sac/sac_agent.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "common/config/train_config.h"
@@ -80,6 +81,19 @@ StatusOr<std::unique_ptr<SacAgent>> SacAgent::Create(
   }
   SPIRL_ASSIGN_OR_RETURN(agent->policy_,
                          model::PolicyNet::Create(config, spec, action_dim, prior_config, &rng));
+  if (config.kl_estimate() == proto::KL_ANALYTIC) {
+    if (method == proto::FLAT_SAC || method == proto::BC_SAC) {
+      return InvalidArgumentError(
+          "kl_estimate: KL_ANALYTIC applies to the KL methods (SPIRL, "
+          "SSP_NO_PRIOR, FLAT_PRIOR), not to " +
+          proto::SacMethod_Name(method));
+    }
+    if (method != proto::SSP_NO_PRIOR && prior_config->prior() == proto::SkillModelConfig::GMM) {
+      return InvalidArgumentError(
+          "kl_estimate: KL_ANALYTIC needs a Gaussian prior, but the pretrained prior is a "
+          "Gaussian mixture (GMM), whose KL has no closed form; use KL_SAMPLED");
+    }
+  }
   if (agent->prior_ != nullptr) {
     if (agent->policy_->prior_dim() != agent->prior_->input_dim()) {
       return InvalidArgumentError(
@@ -145,12 +159,20 @@ SacAgent::PolicyOutput SacAgent::EvaluatePolicy(nn::Tape& tape, const nn::Matrix
   }
   nn::Var u = pi.Sample(tape, rng);
   out.action = nn::Scale(nn::Tanh(u), ActionScale());
+  const bool analytic = config_.kl_estimate() == proto::KL_ANALYTIC;
   if (method == proto::SPIRL || method == proto::FLAT_PRIOR) {
     model::PriorDistribution prior =
         prior_->Forward(tape, tape.Constant(policy_->PriorInput(obs)), /*training=*/false);
-    out.divergence =
-        nn::SampledKl(pi, nn::LogProbFn([&prior](const nn::Var& x) { return prior.LogProb(x); }),
-                      static_cast<int>(config_.kl_samples()), rng, clamp);
+    if (analytic) {
+      // Checked at Create: the prior is Gaussian.
+      out.divergence = nn::Clamp(nn::KlDivergence(pi, prior.gaussian()), clamp.lo, clamp.hi);
+    } else {
+      out.divergence =
+          nn::SampledKl(pi, nn::LogProbFn([&prior](const nn::Var& x) { return prior.LogProb(x); }),
+                        static_cast<int>(config_.kl_samples()), rng, clamp);
+    }
+  } else if (analytic) {
+    out.divergence = nn::Clamp(nn::KlToStandardNormal(pi), clamp.lo, clamp.hi);
   } else {
     nn::DiagGaussian unit = nn::DiagGaussian::StandardNormal(tape, pi.latent_dim(), pi.batch());
     out.divergence = nn::SampledKl(pi, unit, static_cast<int>(config_.kl_samples()), rng, clamp);
@@ -182,7 +204,25 @@ nn::Matrix SacAgent::CriticTarget(const replay::TransitionBatch& b, nn::Rng* rng
                          .cwiseMin(Q(tape, *targets_[1], critic_in, next_action).value());
   const float alpha = static_cast<float>(this->alpha());
   nn::Matrix soft_value = min_q - alpha * next.divergence.value();
-  return b.reward + config_.gamma() * (1.0f - b.done.array()).matrix().cwiseProduct(soft_value);
+  nn::Matrix y =
+      b.reward + config_.gamma() * (1.0f - b.done.array()).matrix().cwiseProduct(soft_value);
+  if (config_.clip_q_target() && HasDivergenceCost()) {
+    y = y.array().max(static_cast<float>(SoftQLow())).min(q_bounds_.high).matrix();
+  }
+  return y;
+}
+
+bool SacAgent::HasDivergenceCost() const {
+  return config_.method() != proto::FLAT_SAC && config_.method() != proto::BC_SAC;
+}
+
+double SacAgent::SoftQLow() const {
+  return q_bounds_.low - alpha() * config_.kl_clamp() / (1.0 - config_.gamma());
+}
+
+bool SacAgent::OutOfBounds(const SacMetrics& m) const {
+  if (!HasDivergenceCost() || !q_bounds_.bounded()) return false;
+  return q_bounds_.Excludes(m.q_min, m.q_max, SoftQLow());
 }
 
 SacMetrics SacAgent::Update(const replay::TransitionBatch& b, nn::Rng* rng) {
@@ -208,7 +248,13 @@ SacMetrics SacAgent::Update(const replay::TransitionBatch& b, nn::Rng* rng) {
       alpha_optimizer_->ZeroGrad();
       log_alpha_.grad(0, 0) = alpha * (target_divergence_ - static_cast<float>(m.divergence));
       alpha_optimizer_->Step();
+      if (config_.has_alpha_max()) {
+        float& log_alpha = log_alpha_.value(0, 0);
+        log_alpha = std::min(log_alpha, std::log(config_.alpha_max()));
+      }
     }
+    const nn::Matrix& d = out.divergence.value();
+    m.divergence_std = std::sqrt((d.array() - static_cast<float>(m.divergence)).square().mean());
   }
   // Critics towards the soft target.
   {
@@ -226,7 +272,10 @@ SacMetrics SacAgent::Update(const replay::TransitionBatch& b, nn::Rng* rng) {
     critic_optimizer_->Step();
     m.critic_loss = loss.scalar();
     m.q = q0.value().mean();
+    m.q_min = std::min(q0.value().minCoeff(), q1.value().minCoeff());
+    m.q_max = std::max(q0.value().maxCoeff(), q1.value().maxCoeff());
     m.target_q = y.mean();
+    m.target_q_max = y.maxCoeff();
   }
   for (int i = 0; i < 2; ++i) {
     optim::PolyakUpdate(targets_[i]->Parameters(), critics_[i]->Parameters(), config_.tau());

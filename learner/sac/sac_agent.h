@@ -1,14 +1,15 @@
 #pragma once
 // SacAgent: prior-regularised SAC (SPiRL) and its baselines as one learner.
 //   skill methods: pi(u|s) Gaussian, executed z = c tanh(u); D(s) = KL(pi(.|s) || p(.|s))
-//     estimated from kl_samples reparameterised draws of u, clamped (p = learned prior for
-//     SPIRL, N(0, I) for SSP_NO_PRIOR).
+//     estimated from kl_samples reparameterised draws of u (or in closed form: kl_estimate
+//     KL_ANALYTIC), clamped (p = learned prior for SPIRL, N(0, I) for SSP_NO_PRIOR).
 //   flat methods: pi(u|s) over actions, a = tanh(u). FLAT_SAC and BC_SAC (policy initialised
 //     from the behaviour-cloned p(a|s)): D(s) = log pi(a|s), minus the entropy. FLAT_PRIOR:
 //     D(s) = KL(pi || p(a|s)) in u-space, estimated as for skills.
 // Update (one batch): alpha <- towards target divergence; policy: E[-min Q(s, a~pi) +
 // alpha D(s)]; critics: 0.5 MSE to y = R + gamma (1 - done)(min Qbar(s', a') - alpha D(s'));
-// then Polyak targets. The update does not care where its batch came from.
+// then Polyak targets; with clip_q_target, y is clamped to the Q bounds (SetQBounds); alpha
+// stays at or below alpha_max where set. The update does not care where its batch came from.
 // Not thread-safe.
 
 #include <memory>
@@ -23,14 +24,17 @@
 #include "common/nn/mlp.h"
 #include "common/obs/obs_spec.h"
 #include "common/optim/adam.h"
+#include "learner/sac/q_bounds.h"
 #include "proto/sac.pb.h"
 #include "replay/table/transition_ring.h"
 
 namespace spirl::learner {
 
-// Scalars of one update, for logs and metrics.
+// Scalars of one update, for logs and metrics: means over the batch, and the health
+// signals (Q's range over both critics, the largest target, D's spread over the batch).
 struct SacMetrics {
   double critic_loss = 0, q = 0, target_q = 0, policy_loss = 0, divergence = 0, alpha = 0;
+  double q_min = 0, q_max = 0, target_q_max = 0, divergence_std = 0;
 };
 
 // The learner's networks, optimisers and update rule.
@@ -49,6 +53,20 @@ class SacAgent {
   nn::Vector Act(std::span<const float> obs, nn::Rng* rng, bool deterministic);
   // One gradient update on a batch of full observations.
   SacMetrics Update(const replay::TransitionBatch& batch, nn::Rng* rng);
+
+  // The range of Q the task's rewards allow (learner/sac/q_bounds.h): what clip_q_target
+  // clamps the targets to and OutOfBounds checks. Unbounded until set.
+  void SetQBounds(const QBounds& bounds) { q_bounds_ = bounds; }
+  const QBounds& q_bounds() const { return q_bounds_; }
+  // Whether Q's bounds apply to this method: KL methods only (the entropy methods' soft value
+  // holds an entropy bonus that no reward bound limits).
+  bool HasDivergenceCost() const;
+  // The lowest soft value the bounds allow at the current alpha: low - alpha kl_clamp / (1 -
+  // gamma).
+  double SoftQLow() const;
+  // Did one update's Q range leave the bounds (always false without bounds or for entropy
+  // methods)?
+  bool OutOfBounds(const SacMetrics& m) const;
 
   // Executed-action size (nz for skills, the env's action size for flat SAC).
   int action_dim() const { return action_dim_; }
@@ -88,6 +106,7 @@ class SacAgent {
   proto::SacAgentConfig config_;
   int action_dim_;
   float target_divergence_ = 0;
+  QBounds q_bounds_;
   ObsSelector critic_select_;
   int critic_dim_ = 0;
   std::unique_ptr<model::PolicyNet> policy_;

@@ -13,6 +13,7 @@
 #include "common/net/endpoint_file.h"
 #include "common/net/socket_security.h"
 #include "env_spec/env_spec.h"
+#include "learner/sac/q_health_monitor.h"
 
 namespace spirl::learner {
 namespace {
@@ -21,8 +22,10 @@ using Clock = std::chrono::steady_clock;
 
 const std::vector<std::string>& Columns() {
   static const std::vector<std::string> columns = {
-      "env_steps",       "updates",   "q",          "critic_loss",   "kl", "alpha", "updates_per_s",
-      "env_steps_per_s", "staleness", "table_size", "policy_version"};
+      "env_steps", "updates", "q", "critic_loss", "kl", "alpha", "updates_per_s", "env_steps_per_s",
+      "staleness", "table_size", "policy_version",
+      // Health signals of the window's updates (QHealthMonitor).
+      "q_min", "q_max", "kl_std", "q_out_of_bounds_updates"};
   return columns;
 }
 
@@ -213,6 +216,7 @@ StatusOr<LearnerRunResult> LearnerDaemon::Run(const std::atomic<bool>* stop) {
   const int64_t budget = static_cast<int64_t>(config_.train().env_steps());
   const uint64_t metrics_every = std::max<uint64_t>(1, options_.metrics_every);
   SacMetrics window;
+  QHealthMonitor q_health;
   double window_staleness = 0;
   int64_t window_updates = 0, interval_start_steps = env_steps_;
   uint64_t table_size = 0;
@@ -226,14 +230,18 @@ StatusOr<LearnerRunResult> LearnerDaemon::Run(const std::atomic<bool>* stop) {
     SPIRL_RETURN_IF_ERROR(csv.Append(
         {static_cast<double>(env_steps_), static_cast<double>(updates_), window.q / n,
          window.critic_loss / n, window.divergence / n, agent_->alpha(), ups, eps,
-         window_staleness / n, static_cast<double>(table_size), static_cast<double>(version_)}));
+         window_staleness / n, static_cast<double>(table_size), static_cast<double>(version_),
+         q_health.q_min(), q_health.q_max(), q_health.divergence_std(),
+         static_cast<double>(q_health.out_of_bounds_updates())}));
     spdlog::info(
-        "env steps {}/{}  updates {}  q {:.2f}  critic {:.4f}  kl {:.3f}  alpha {:.4f}  staleness "
-        "{:.1f}  "
-        "| {:.0f} updates/s {:.0f} env steps/s  table {}  version {}",
-        env_steps_, budget, updates_, window.q / n, window.critic_loss / n, window.divergence / n,
-        agent_->alpha(), window_staleness / n, ups, eps, table_size, version_);
+        "env steps {}/{}  updates {}  q {:.2f} in [{:.2f}, {:.2f}]  critic {:.4f}  kl {:.3f} (sd "
+        "{:.3f})  alpha {:.4f}  staleness {:.1f}  | {:.0f} updates/s {:.0f} env steps/s  table {}  "
+        "version {}",
+        env_steps_, budget, updates_, window.q / n, q_health.q_min(), q_health.q_max(),
+        window.critic_loss / n, window.divergence / n, q_health.divergence_std(), agent_->alpha(),
+        window_staleness / n, ups, eps, table_size, version_);
     window = SacMetrics{};
+    q_health.NewWindow();
     window_staleness = 0;
     window_updates = 0;
     interval_start = Clock::now();
@@ -279,6 +287,13 @@ StatusOr<LearnerRunResult> LearnerDaemon::Run(const std::atomic<bool>* stop) {
     if (!std::isfinite(m.critic_loss) || !std::isfinite(m.policy_loss)) {
       return InternalError("SAC update " + std::to_string(updates_) +
                            " produced a non-finite loss");
+    }
+    if (std::optional<std::string> warning = q_health.Record(*agent_, m, updates_)) {
+      spdlog::warn("learner: {}", *warning);
+    }
+    if (q_health.exhausted() && config_.train().stop_on_q_out_of_bounds()) {
+      SPIRL_RETURN_IF_ERROR(SaveCheckpoint());
+      return FailedPreconditionError(q_health.StopMessage() + " (checkpoint written)");
     }
     ++updates_;
     env_steps_ =

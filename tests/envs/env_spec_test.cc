@@ -6,8 +6,10 @@
 #include <gtest/gtest.h>
 
 #include <string>
+#include <vector>
 
 #include "common/config/text_config.h"
+#include "common/nn/random.h"
 #include "envs/env_factory.h"
 #include "proto/sac.pb.h"
 
@@ -61,6 +63,58 @@ TEST(EnvSpecTest, BlockStackingSpecsMatchTheBuiltEnvironment) {
 TEST(EnvSpecTest, KitchenSpecsMatchTheBuiltEnvironment) {
   ExpectSameSpecAsTheEnvironment(R"(skill_model: "s" kitchen { })");
   ExpectSameSpecAsTheEnvironment(R"(skill_model: "s" kitchen { observe_completion: false })");
+}
+
+// Random actions for `steps` steps (episodes restart): every reward, and every episode's sums
+// of positive and of negative rewards, lie inside the spec's bounds.
+void ExpectRewardsInsideTheBounds(const std::string& text, int steps) {
+  SCOPED_TRACE(text);
+  const proto::TrainConfig config = Parse(text);
+  StatusOr<EnvSpec> spec = EnvSpecFor(config);
+  ASSERT_TRUE(spec.ok()) << spec.status().ToString();
+  StatusOr<std::unique_ptr<Env>> env = MakeEnv(config);
+  ASSERT_TRUE(env.ok()) << env.status().ToString();
+  const RewardBounds& r = spec->reward;
+  std::vector<float> obs(static_cast<size_t>(spec->observation.dim));
+  std::vector<float> action(static_cast<size_t>(spec->action.dim));
+  nn::Rng rng(7);
+  (*env)->Reset(1, obs);
+  double gained = 0, lost = 0;
+  for (int i = 0; i < steps; ++i) {
+    for (float& a : action) a = rng.Uniform(-1.0f, 1.0f);
+    const StepResult step = (*env)->Step(action, obs);
+    ASSERT_GE(step.reward, r.step_min);
+    ASSERT_LE(step.reward, r.step_max);
+    (step.reward > 0 ? gained : lost) += step.reward;
+    ASSERT_LE(gained, r.return_max);
+    ASSERT_GE(lost, r.return_min);
+    if (step.done) {
+      (*env)->Reset(static_cast<uint64_t>(i + 2), obs);
+      gained = lost = 0;
+    }
+  }
+}
+
+TEST(EnvSpecTest, RewardBoundsFollowTheTasksOptionsAndHoldInTheEnvironment) {
+  StatusOr<EnvSpec> maze = EnvSpecFor(Parse(R"(skill_model: "s" env { episode_length: 500 })"));
+  ASSERT_TRUE(maze.ok());
+  EXPECT_EQ(maze->reward.step_min, 0.0f);
+  EXPECT_EQ(maze->reward.step_max, 1.0f);
+  EXPECT_EQ(maze->reward.return_max, 500.0f);
+  StatusOr<EnvSpec> kitchen = EnvSpecFor(Parse(
+      R"(skill_model: "s" kitchen { tasks: "microwave" tasks: "kettle" failure_penalty: -3 })"));
+  ASSERT_TRUE(kitchen.ok()) << kitchen.status().ToString();
+  EXPECT_EQ(kitchen->reward.return_max, 2.0f);
+  EXPECT_EQ(kitchen->reward.step_max, 2.0f);
+  EXPECT_EQ(kitchen->reward.return_min, -3.0f);
+  StatusOr<EnvSpec> blocks = EnvSpecFor(Parse(R"(skill_model: "s" block_stack { num_blocks: 3 })"));
+  ASSERT_TRUE(blocks.ok());
+  EXPECT_NEAR(blocks->reward.step_max, 50.0f * 3 * 0.05f + 2.0f * 3, 1e-4);
+  EXPECT_EQ(blocks->reward.step_min, -10.0f);
+  ExpectRewardsInsideTheBounds(R"(skill_model: "s" env { layout: "demo" episode_length: 300 })",
+                               600);
+  ExpectRewardsInsideTheBounds(R"(skill_model: "s" kitchen { })", 300);
+  ExpectRewardsInsideTheBounds(R"(skill_model: "s" block_stack { num_blocks: 3 })", 300);
 }
 
 TEST(EnvSpecTest, ABadTaskOptionIsNamedAsMakeEnvNamesIt) {

@@ -5,10 +5,13 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
+
 #include "common/config/config_errors.h"
 #include "common/config/train_config.h"
 #include "common/model/skill_model_config.h"
 #include "learner/pretrain/flat_prior_trainer.h"
+#include "learner/sac/q_health_monitor.h"
 
 namespace spirl::learner {
 namespace {
@@ -35,8 +38,10 @@ struct Fixture {
     for (int i = 0; i < 20; ++i)
       skill->prior().Forward(tape, tape.Constant(rng.NormalMatrix(6, 32) * 2.0f), true);
   }
-  std::unique_ptr<SacAgent> Agent(proto::SacMethod method, float alpha = 1.0f, uint64_t seed = 3,
-                                  std::optional<float> target = std::nullopt) {
+  std::unique_ptr<SacAgent> Agent(
+      proto::SacMethod method, float alpha = 1.0f, uint64_t seed = 3,
+      std::optional<float> target = std::nullopt,
+      const std::function<void(proto::SacAgentConfig*)>& edit = nullptr) {
     proto::SacAgentConfig c;
     c.set_method(method);
     c.add_critic_hidden(16);
@@ -45,6 +50,7 @@ struct Fixture {
     c.set_batch_size(8);
     c.set_initial_alpha(alpha);
     if (target) c.set_target_divergence(*target);
+    if (edit) edit(&c);
     config::ConfigErrors errors;
     config::ResolveSacAgentConfig(&c, errors);
     EXPECT_TRUE(errors.ok());
@@ -139,6 +145,160 @@ TEST(SacAgentTest, EveryMethodUpdatesWithFiniteLossesAndActsInRange) {
     EXPECT_EQ(a.size(), 2);
     EXPECT_LE(a.cwiseAbs().maxCoeff(), bound);
   }
+}
+
+// Moves every policy weight by N(0, scale^2) noise from `seed`, so that pi differs from the
+// prior (the same way for agents built alike).
+void PerturbPolicy(SacAgent& agent, uint64_t seed, float scale) {
+  nn::Rng rng(seed);
+  for (nn::Parameter* p : agent.PolicyParameters())
+    p->value += scale * rng.NormalMatrix(p->value.rows(), p->value.cols());
+}
+
+void Analytic(proto::SacAgentConfig* c) { c->set_kl_estimate(proto::KL_ANALYTIC); }
+
+TEST(SacAgentTest, AnalyticKlIsTheMeanOfTheSampledEstimate) {
+  Fixture f;
+  const nn::Matrix obs = nn::Rng(20).NormalMatrix(f.spec.dim, 6);
+  for (proto::SacMethod method : {proto::SPIRL, proto::SSP_NO_PRIOR}) {
+    SCOPED_TRACE(proto::SacMethod_Name(method));
+    auto analytic = f.Agent(method, 1.0f, 3, std::nullopt, Analytic);
+    auto sampled = f.Agent(method, 1.0f, 3, std::nullopt,
+                           [](proto::SacAgentConfig* c) { c->set_kl_samples(1000); });
+    PerturbPolicy(*analytic, 21, 0.3f);
+    PerturbPolicy(*sampled, 21, 0.3f);
+    nn::Rng r1(22), r2(23);
+    const nn::Matrix exact = analytic->Divergence(obs, &r1);
+    nn::Matrix mean = nn::Matrix::Zero(1, obs.cols());
+    for (int i = 0; i < 20; ++i) mean += sampled->Divergence(obs, &r2) / 20.0f;  // 20,000 draws
+    EXPECT_GT(exact.minCoeff(), 0.05f);  // pi really differs from the prior
+    EXPECT_TRUE(mean.isApprox(exact, 0.03f)) << mean << "\nvs analytic\n" << exact;
+  }
+}
+
+TEST(SacAgentTest, AnalyticKlIsNoiselessAndNeverNegativeWhereTheSampledOneIsNot) {
+  Fixture f;
+  const nn::Matrix obs = nn::Rng(24).NormalMatrix(f.spec.dim, 200);
+  auto analytic = f.Agent(proto::SPIRL, 1.0f, 3, std::nullopt, Analytic);
+  auto sampled = f.Agent(proto::SPIRL, 1.0f, 3, std::nullopt,
+                         [](proto::SacAgentConfig* c) { c->set_kl_samples(1); });
+  PerturbPolicy(*analytic, 25, 0.05f);
+  PerturbPolicy(*sampled, 25, 0.05f);
+  nn::Rng r1(26), r2(27);
+  const nn::Matrix a1 = analytic->Divergence(obs, &r1), a2 = analytic->Divergence(obs, &r2);
+  EXPECT_EQ(a1, a2);
+  EXPECT_GE(a1.minCoeff(), 0.0f);
+  // The one-sample estimate of the same small KL is negative for many states: in a critic
+  // target, -alpha D then adds value that no reward pays.
+  const nn::Matrix s = sampled->Divergence(obs, &r1);
+  EXPECT_LT(s.minCoeff(), -a1.mean()) << "mean KL " << a1.mean();
+  EXPECT_GT((s.array() < 0).count(), 20);
+}
+
+TEST(SacAgentTest, AnalyticKlNeedsAGaussianPriorAndAKlMethod) {
+  Fixture f;
+  proto::SacAgentConfig c;
+  c.set_method(proto::FLAT_SAC);
+  c.set_kl_estimate(proto::KL_ANALYTIC);
+  config::ConfigErrors errors;
+  config::ResolveSacAgentConfig(&c, errors);
+  auto flat = SacAgent::Create(c, f.spec, 2, nullptr, 1);
+  ASSERT_FALSE(flat.ok());
+  EXPECT_NE(flat.status().message().find("KL_ANALYTIC"), std::string::npos);
+  // A mixture prior.
+  proto::SkillModelConfig m = f.skill->config();
+  m.set_prior(proto::SkillModelConfig::GMM);
+  nn::Rng rng(1);
+  model::SkillModel gmm(m, model::SkillModelDims{.action_dim = 2, .prior_input_dim = 6}, &rng);
+  c.set_method(proto::SPIRL);
+  auto spirl = SacAgent::Create(c, f.spec, 2, &gmm, 1);
+  ASSERT_FALSE(spirl.ok());
+  EXPECT_NE(spirl.status().message().find("Gaussian mixture"), std::string::npos)
+      << spirl.status().ToString();
+}
+
+TEST(SacAgentTest, ClippedCriticTargetsStayInsideTheQBounds) {
+  Fixture f;
+  auto clipped = f.Agent(proto::SPIRL, 1.0f, 3, std::nullopt,
+                         [](proto::SacAgentConfig* c) { c->set_clip_q_target(true); });
+  auto plain = f.Agent(proto::SPIRL);
+  for (SacAgent* a : {clipped.get(), plain.get()}) a->SetQBounds(QBounds{-1.0f, 4.0f});
+  replay::TransitionBatch b = f.Batch(8, 28, 0.0f);
+  b.reward.setConstant(100.0f);
+  nn::Rng r1(29), r2(29);
+  EXPECT_LE(clipped->CriticTarget(b, &r1).maxCoeff(), 4.0f);
+  EXPECT_GT(plain->CriticTarget(b, &r2).minCoeff(), 4.0f);  // the unclipped target is not
+  b.reward.setConstant(-1e6f);
+  const double soft_low = clipped->SoftQLow();  // -1 - alpha kl_clamp / (1 - gamma)
+  EXPECT_NEAR(soft_low, -1.0 - 100.0 / (1.0 - 0.99), 1e-2);
+  EXPECT_GE(clipped->CriticTarget(b, &r1).minCoeff(), soft_low - 1e-3);
+}
+
+TEST(SacAgentTest, AlphaStaysAtOrBelowAlphaMax) {
+  Fixture f;
+  replay::TransitionBatch b = f.Batch(8, 30, 0.0f);
+  // SSP with target 0: D > 0, so alpha rises every update.
+  auto capped = f.Agent(proto::SSP_NO_PRIOR, 1.0f, 3, 0.0f,
+                        [](proto::SacAgentConfig* c) { c->set_alpha_max(1.02f); });
+  auto free = f.Agent(proto::SSP_NO_PRIOR, 1.0f, 3, 0.0f);
+  nn::Rng r1(31), r2(31);
+  for (int i = 0; i < 200; ++i) {
+    capped->Update(b, &r1);
+    free->Update(b, &r2);
+    ASSERT_LE(capped->alpha(), 1.02 * (1 + 1e-6));
+  }
+  EXPECT_GT(free->alpha(), 1.02);
+  EXPECT_NEAR(capped->alpha(), 1.02, 1e-4);
+}
+
+TEST(SacAgentTest, UpdateReportsQsRangeAndOutOfBoundsOnlyWithBounds) {
+  Fixture f;
+  auto agent = f.Agent(proto::SPIRL);
+  replay::TransitionBatch b = f.Batch(8, 32, 0.0f);
+  nn::Rng rng(33);
+  SacMetrics m = agent->Update(b, &rng);
+  EXPECT_LE(m.q_min, m.q);
+  EXPECT_GE(m.q_max, m.q);
+  EXPECT_GE(m.target_q_max, m.target_q);
+  EXPECT_FALSE(agent->OutOfBounds(m));  // no bounds set
+  agent->SetQBounds(QBounds{0.0f, static_cast<float>(m.q_max) - 1.0f});
+  EXPECT_TRUE(agent->OutOfBounds(m));
+  m.q_max = std::nan("");
+  agent->SetQBounds(QBounds{-1e9f, 1e9f});
+  EXPECT_TRUE(agent->OutOfBounds(m));  // a non-finite Q is always out
+}
+
+TEST(QHealthMonitorTest, WarnsOncePerWindowAndIsExhaustedAfterPatienceUpdatesInARow) {
+  Fixture f;
+  auto agent = f.Agent(proto::SPIRL);
+  agent->SetQBounds(QBounds{-1.0f, 4.0f});
+  QHealthMonitor monitor;
+  SacMetrics inside, outside;
+  inside.q_min = -0.5;
+  inside.q_max = 3.0;
+  outside.q_min = 1.0;
+  outside.q_max = 6400.0;
+  EXPECT_FALSE(monitor.Record(*agent, inside, 0).has_value());
+  std::optional<std::string> warning = monitor.Record(*agent, outside, 1);
+  ASSERT_TRUE(warning.has_value());
+  EXPECT_NE(warning->find("6400"), std::string::npos) << *warning;
+  EXPECT_NE(warning->find("[-1, 4]"), std::string::npos) << *warning;
+  for (int64_t i = 2; i < QHealthMonitor::kPatience; ++i) {
+    EXPECT_FALSE(monitor.Record(*agent, outside, i).has_value());  // once per window
+  }
+  EXPECT_FALSE(monitor.exhausted());  // kPatience - 1 in a row so far
+  monitor.Record(*agent, outside, QHealthMonitor::kPatience);
+  EXPECT_TRUE(monitor.exhausted());
+  EXPECT_NE(monitor.StopMessage().find("1000 updates in a row"), std::string::npos)
+      << monitor.StopMessage();
+  EXPECT_EQ(monitor.out_of_bounds_updates(), QHealthMonitor::kPatience);
+  EXPECT_DOUBLE_EQ(monitor.q_min(), -0.5);
+  EXPECT_DOUBLE_EQ(monitor.q_max(), 6400.0);
+  monitor.Record(*agent, inside, 2000);  // one healthy update resets the run
+  EXPECT_FALSE(monitor.exhausted());
+  monitor.NewWindow();
+  EXPECT_TRUE(std::isnan(monitor.q_max()));
+  EXPECT_TRUE(monitor.Record(*agent, outside, 2001).has_value());  // warns again
 }
 
 TEST(SacAgentTest, CriticsFitAFixedTargetOverUpdates) {

@@ -1,0 +1,46 @@
+#include "learner/sac/q_health_monitor.h"
+
+#include <algorithm>
+#include <sstream>
+
+namespace spirl::learner {
+
+std::optional<std::string> QHealthMonitor::Record(const SacAgent& agent, const SacMetrics& m,
+                                                  int64_t update) {
+  ++updates_;
+  q_min_ = std::min(q_min_, m.q_min);
+  q_max_ = std::max(q_max_, m.q_max);
+  divergence_std_sum_ += m.divergence_std;
+  if (!agent.OutOfBounds(m)) {
+    consecutive_ = 0;
+    return std::nullopt;
+  }
+  ++out_of_bounds_;
+  ++consecutive_;
+  std::ostringstream what;
+  what << "update " << update << ": the critics' Q over the batch is [" << m.q_min << ", "
+       << m.q_max << "], outside what the task's rewards allow, " << ToString(agent.q_bounds())
+       << " (lowest soft value at alpha " << agent.alpha() << ": " << agent.SoftQLow() << ")";
+  last_ = what.str();
+  if (warned_) return std::nullopt;
+  warned_ = true;
+  return last_ +
+         ": the critics are diverging (guards: agent { kl_estimate: KL_ANALYTIC clip_q_target: "
+         "true alpha_max: ... }; stop_on_q_out_of_bounds: true stops such a run)";
+}
+
+std::string QHealthMonitor::StopMessage() const {
+  return "stopping: Q stayed outside the bounds the task's rewards allow for " +
+         std::to_string(consecutive_) + " updates in a row (stop_on_q_out_of_bounds); last: " +
+         last_;
+}
+
+void QHealthMonitor::NewWindow() {
+  updates_ = out_of_bounds_ = 0;
+  q_min_ = kInf;
+  q_max_ = -kInf;
+  divergence_std_sum_ = 0;
+  warned_ = false;
+}
+
+}  // namespace spirl::learner
