@@ -31,8 +31,8 @@ std::optional<std::string> QHealthMonitor::Record(const SacAgent& agent, const S
 
 std::string QHealthMonitor::StopMessage() const {
   return "stopping: Q stayed outside the bounds the task's rewards allow for " +
-         std::to_string(consecutive_) + " updates in a row (stop_on_q_out_of_bounds); last: " +
-         last_;
+         std::to_string(consecutive_) +
+         " updates in a row (stop_on_q_out_of_bounds); last: " + last_;
 }
 
 void QHealthMonitor::NewWindow() {

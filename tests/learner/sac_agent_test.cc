@@ -268,6 +268,43 @@ TEST(SacAgentTest, UpdateReportsQsRangeAndOutOfBoundsOnlyWithBounds) {
   EXPECT_TRUE(agent->OutOfBounds(m));  // a non-finite Q is always out
 }
 
+// The amplifier behind kitchen seed 1's blow-up (alpha 0.08 -> 353 while Q went to 6,400):
+// the sampled KL's noise enters the critics' targets multiplied by alpha, so the targets'
+// spread grows with alpha; the analytic KL adds none (what is left is the spread of the
+// sampled next action a', which alpha does not scale). (A whole blow-up was not reproduced
+// at this scale: at a large fixed alpha the toy policy simply returns to the prior.)
+TEST(SacAgentTest, TheSampledKlsNoiseInTheCriticTargetGrowsWithAlphaTheAnalyticKlsDoesNot) {
+  Fixture f;
+  const replay::TransitionBatch b = f.Batch(8, 34, 0.0f);
+  // Spread of y over 200 draws of the target's noise, averaged over the batch.
+  auto spread = [&](proto::KlEstimate estimate, float alpha) {
+    auto agent = f.Agent(proto::SPIRL, alpha, 3, std::nullopt, [&](proto::SacAgentConfig* c) {
+      c->set_kl_estimate(estimate);
+      c->set_kl_samples(1);
+    });
+    PerturbPolicy(*agent, 35, 0.05f);
+    nn::Rng rng(36);
+    nn::Matrix sum = nn::Matrix::Zero(1, 8), sum_sq = nn::Matrix::Zero(1, 8);
+    for (int i = 0; i < 200; ++i) {
+      const nn::Matrix y = agent->CriticTarget(b, &rng);
+      sum += y;
+      sum_sq += y.cwiseProduct(y);
+    }
+    const nn::Matrix mean = sum / 200.0f;
+    return static_cast<double>(
+        (sum_sq / 200.0f - mean.cwiseProduct(mean)).cwiseMax(0.0f).cwiseSqrt().mean());
+  };
+  const double sampled_1 = spread(proto::KL_SAMPLED, 1.0f),
+               sampled_100 = spread(proto::KL_SAMPLED, 100.0f),
+               analytic_1 = spread(proto::KL_ANALYTIC, 1.0f),
+               analytic_100 = spread(proto::KL_ANALYTIC, 100.0f);
+  GTEST_LOG_(INFO) << "target spread, alpha 1 / 100: sampled " << sampled_1 << " / " << sampled_100
+                   << ", analytic " << analytic_1 << " / " << analytic_100;
+  EXPECT_GT(sampled_100, 30.0 * sampled_1);  // ~ alpha x the estimate's spread
+  EXPECT_LT(analytic_100, 2.0 * analytic_1 + 1e-3);
+  EXPECT_LT(analytic_100, 0.1 * sampled_100);
+}
+
 TEST(QHealthMonitorTest, WarnsOncePerWindowAndIsExhaustedAfterPatienceUpdatesInARow) {
   Fixture f;
   auto agent = f.Agent(proto::SPIRL);

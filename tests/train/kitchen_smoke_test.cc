@@ -98,6 +98,31 @@ TEST(KitchenSmokeTest, CollectPretrainTrainThenRenderTheTrainedPolicy) {
   std::getline(csv, header);
   EXPECT_NE(header.find(",subtasks_completed,"), std::string::npos) << header;
   EXPECT_NE(header.find(",subtasks_completed_stochastic"), std::string::npos) << header;
+  EXPECT_NE(header.find(",q_min,q_max,kl_std,q_out_of_bounds_updates"), std::string::npos)
+      << header;
+
+  // A run whose Q leaves the bounds stops with a clear error once stop_on_q_out_of_bounds'
+  // patience is spent (bounds set below a fresh critic's Q ~ 0 stand in for a diverged run).
+  {
+    proto::TrainConfig diverging = c;
+    diverging.mutable_run()->set_run_dir(dir->File("diverging"));
+    diverging.mutable_agent()->set_q_min(-10.0f);
+    diverging.mutable_agent()->set_q_max(-5.0f);
+    diverging.set_stop_on_q_out_of_bounds(true);
+    diverging.set_env_steps(30000);  // 10-step skills: ~3,000 updates, more than the patience
+    diverging.set_eval_every(30000);
+    auto stopped = SacTrainer::Create(diverging);
+    ASSERT_TRUE(stopped.ok()) << stopped.status().ToString();
+    auto run = (*stopped)->Run();
+    ASSERT_FALSE(run.ok());
+    EXPECT_EQ(run.status().code(), StatusCode::kFailedPrecondition) << run.status().ToString();
+    EXPECT_NE(run.status().message().find("1000 updates in a row"), std::string::npos)
+        << run.status().ToString();
+    EXPECT_NE(run.status().message().find("[-10, -5]"), std::string::npos)
+        << run.status().ToString();
+    EXPECT_LT((*stopped)->env_steps(), 20000);  // stopped at the patience, not the budget
+    EXPECT_TRUE(std::filesystem::exists(dir->File("diverging/checkpoint.spirlts")));
+  }
 
   if (!std::filesystem::exists(SPIRL_BINARY)) return;
   // Leak checks are off in the child: Mesa's unloaded GL driver leaks (.ci/run).
