@@ -5,6 +5,7 @@
 #include "common/io/tensor_io.h"
 #include "common/nn/parameter_io.h"
 #include "envs/env_factory.h"
+#include "train/policy_export.h"
 
 namespace spirl::train {
 namespace {
@@ -30,6 +31,7 @@ StatusOr<std::unique_ptr<TrainedPolicy>> TrainedPolicy::Load(const std::string& 
   std::unique_ptr<TrainedPolicy> p(new TrainedPolicy());
   SPIRL_ASSIGN_OR_RETURN(p->config_,
                          config::LoadTextConfig<proto::TrainConfig>(run_dir + "/config.pbtxt"));
+  p->config_ = ResolveRunRelativeModelPaths(run_dir, std::move(p->config_));
   SPIRL_RETURN_IF_ERROR(
       config::ValidateTrainConfig(&p->config_).WithContext(run_dir + "/config.pbtxt"));
   SPIRL_ASSIGN_OR_RETURN(p->env_, envs::MakeEnv(p->config_));

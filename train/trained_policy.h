@@ -1,11 +1,12 @@
 #pragma once
 // A trained policy of a `spirl train` run directory, replayed on the run's own task: what
 // `spirl render-blocks --run` and `spirl render-kitchen --run` draw. Loads
-// <run>/config.pbtxt, builds the task through env_factory and the policy (and, for skill
-// methods, the frozen decoder) as an actor does, then fills the policy's tensors from the
-// agent file (agent.spirlts or a checkpoint, which also hold critics and optimiser state).
-// Episodes are played by envs::EpisodeRunner, as in training and evaluation.
-// Threading: not thread-safe; one owner thread.
+// <run>/config.pbtxt (relative model paths that exist under the run directory are taken
+// from there: exported runs, train/policy_export.h), builds the task through env_factory and
+// the policy (and, for skill methods, the frozen decoder) as an actor does, then fills the policy's
+// tensors from the agent file (agent.spirlts or a checkpoint, which also hold critics and optimiser
+// state). Episodes are played by envs::EpisodeRunner, as in training and evaluation. Threading: not
+// thread-safe; one owner thread.
 
 #include <cstdint>
 #include <functional>

@@ -19,7 +19,9 @@
 #include "common/io/temp_dir.h"
 #include "learner/pretrain/pretrainer.h"
 #include "tests/shell_command.h"
+#include "train/policy_export.h"
 #include "train/sac_trainer.h"
+#include "train/trained_policy.h"
 
 namespace spirl::train {
 namespace {
@@ -100,6 +102,44 @@ TEST(KitchenSmokeTest, CollectPretrainTrainThenRenderTheTrainedPolicy) {
   EXPECT_NE(header.find(",subtasks_completed_stochastic"), std::string::npos) << header;
   EXPECT_NE(header.find(",q_min,q_max,kl_std,q_out_of_bounds_updates"), std::string::npos)
       << header;
+
+  // The exported agent (train/policy_export.h) plays the same episodes as the run itself,
+  // from a directory of its own with the policy's tensors only.
+  {
+    PolicyExportOptions options;
+    options.run_dir = dir->File("train");
+    options.out_dir = dir->File("exported/spirl_s2");
+    auto exported = ExportPolicy(options);
+    ASSERT_TRUE(exported.ok()) << exported.status().ToString();
+    EXPECT_EQ(exported->skill_model, "skill_model");
+    EXPECT_GT(exported->copied_bytes, 0);
+    EXPECT_LT(exported->agent_bytes,
+              static_cast<int64_t>(std::filesystem::file_size(dir->File("train/agent.spirlts"))));
+    auto original = TrainedPolicy::Load(dir->File("train"));
+    auto copy = TrainedPolicy::Load(dir->File("exported/spirl_s2"));
+    ASSERT_TRUE(original.ok() && copy.ok());
+    for (bool stochastic : {false, true}) {
+      const envs::EpisodeResult a = (*original)->Play(3, stochastic),
+                                b = (*copy)->Play(3, stochastic);
+      EXPECT_EQ(a.length, b.length);
+      EXPECT_EQ(a.ret, b.ret);
+      EXPECT_EQ(a.score, b.score);
+    }
+    // A second export sharing the first one's skill model by relative path.
+    options.out_dir = dir->File("exported/spirl_s3");
+    options.skill_model_path = "../spirl_s2/skill_model";
+    auto shared = ExportPolicy(options);
+    ASSERT_TRUE(shared.ok()) << shared.status().ToString();
+    EXPECT_EQ(shared->copied_bytes, 0);
+    // ... which must hold the run's model: a directory without it is refused, by name.
+    options.out_dir = dir->File("exported/spirl_s4");
+    options.skill_model_path = "../nowhere";
+    auto refused = ExportPolicy(options);
+    ASSERT_FALSE(refused.ok());
+    EXPECT_EQ(refused.status().code(), StatusCode::kFailedPrecondition);
+    EXPECT_NE(refused.status().message().find("nowhere"), std::string::npos)
+        << refused.status().ToString();
+  }
 
   // A run whose Q leaves the bounds stops with a clear error once stop_on_q_out_of_bounds'
   // patience is spent (bounds set below a fresh critic's Q ~ 0 stand in for a diverged run).
