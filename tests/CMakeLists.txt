@@ -133,3 +133,17 @@ set_tests_properties(PythonClientTest PROPERTIES LABELS "integration;python" SKI
 # Every library folder includes only from the folders below it (docs/architecture.md).
 add_test(NAME LayoutTest COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/check_layout.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(LayoutTest PROPERTIES LABELS lint)
+
+# A shipped agent (results/, docs/results.md) re-scored for a few episodes: the same episodes
+# must come out as published (scripts/rescore_results.py --check; a third may differ by the
+# machine's float rounding). One per domain that ships results.
+foreach(shipped kitchen/spirl_s0)
+  if(EXISTS ${PROJECT_SOURCE_DIR}/results/${shipped}/published.csv)
+    string(REPLACE "/" "_" shipped_name ${shipped})
+    add_test(NAME PublishedAgentRescoresTest.${shipped_name}
+             COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/rescore_results.py
+                     --check ${PROJECT_SOURCE_DIR}/results/${shipped} --episodes 3
+                     --spirl $<TARGET_FILE:spirl>)
+    set_tests_properties(PublishedAgentRescoresTest.${shipped_name} PROPERTIES LABELS results TIMEOUT 300)
+  endif()
+endforeach()
