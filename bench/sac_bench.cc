@@ -1,6 +1,7 @@
 // SAC benchmarks at the maze sizes:
-//   BM_PriorSacUpdate: one full SPiRL update (policy, alpha, critics, Polyak targets), batch
-//     256; policy/prior 8-layer MLPs of width 128 with BatchNorm, critics 2 x 256.
+//   BM_PriorSacUpdate/BATCH/THREADS: one full SPiRL update (policy, alpha, critics, Polyak
+//     targets), batch 256; policy/prior 8-layer MLPs of width 128 with BatchNorm, critics
+//     2 x 256; on 1 or 2 threads (SacAgent::SetThreads: the critics' halves in parallel).
 //   BM_SkillDecode: decoding one skill into H actions for a batch of 16 environments.
 
 #include <benchmark/benchmark.h>
@@ -42,6 +43,10 @@ void BM_PriorSacUpdate(benchmark::State& state) {
     state.SkipWithError(agent.status().ToString().c_str());
     return;
   }
+  if (Status s = (*agent)->SetThreads(static_cast<int>(state.range(1))); !s.ok()) {
+    state.SkipWithError(s.ToString().c_str());
+    return;
+  }
   replay::TransitionBatch b{rng.NormalMatrix(sizes.spec.dim, batch),
                             rng.UniformMatrix(10, batch, -2, 2), rng.UniformMatrix(1, batch, 0, 1),
                             rng.NormalMatrix(sizes.spec.dim, batch), nn::Matrix::Zero(1, batch)};
@@ -49,7 +54,7 @@ void BM_PriorSacUpdate(benchmark::State& state) {
   state.counters["updates_per_s"] =
       benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_PriorSacUpdate)->Arg(256)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PriorSacUpdate)->Args({256, 1})->Args({256, 2})->Unit(benchmark::kMillisecond);
 
 void BM_SkillDecode(benchmark::State& state) {
   const int envs = static_cast<int>(state.range(0));

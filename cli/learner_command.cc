@@ -52,6 +52,7 @@ struct LearnerFlags {
   std::string config_path, replay, params_bind, snapshot_bind, endpoint_file, run_dir;
   bool resume = false;
   bool insecure = false;
+  uint32_t threads = 0;
 };
 
 int RunLearner(const LearnerFlags& flags) {
@@ -69,6 +70,7 @@ int RunLearner(const LearnerFlags& flags) {
     config.mutable_learner()->set_snapshot_bind(flags.snapshot_bind);
   if (flags.insecure) config.mutable_security()->set_insecure(true);
   if (!flags.run_dir.empty()) config.mutable_train()->mutable_run()->set_run_dir(flags.run_dir);
+  if (flags.threads > 0) config.mutable_train()->mutable_run()->set_threads(flags.threads);
   const std::string& level = config.train().run().log_level();
   if (Status s = logging::InitLogging(level.empty() ? "info" : level, "learner"); !s.ok()) {
     std::fprintf(stderr, "spirl learner: %s\n", s.ToString().c_str());
@@ -121,6 +123,10 @@ SPIRL_REGISTER_COMMAND(
                       "Write the bound endpoints (spirl.proto.Endpoints, text: params, snapshot) "
                       "here once listening");
       app->add_option("--run-dir", flags->run_dir, "Override train.run.run_dir");
+      app->add_option("--threads", flags->threads,
+                      "Override train.run.threads: 1 or 2 threads for the SAC update (2 fits "
+                      "the two critics in parallel; same results; default 1)")
+          ->check(CLI::Range(1, 2));
       app->add_flag("--insecure", flags->insecure,
                     "Allow binding non-loopback addresses without CURVE (security.insecure)");
       app->footer(

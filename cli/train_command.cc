@@ -24,6 +24,7 @@ struct TrainFlags {
   uint64_t env_steps = 0, eval_every = 0;
   uint32_t warmup = 0;
   int64_t seed = -1;
+  uint32_t threads = 0;
   bool resume = false;
 };
 
@@ -57,6 +58,7 @@ int RunTrain(const TrainFlags& flags) {
   if (flags.eval_every > 0) config.set_eval_every(flags.eval_every);
   if (flags.warmup > 0) config.set_warmup_transitions(flags.warmup);
   if (flags.seed >= 0) config.mutable_run()->set_seed(static_cast<uint64_t>(flags.seed));
+  if (flags.threads > 0) config.mutable_run()->set_threads(flags.threads);
   if (!flags.method.empty()) {
     static const std::map<std::string, proto::SacMethod> kMethods = {
         {"spirl", proto::SPIRL},
@@ -133,6 +135,10 @@ SPIRL_REGISTER_COMMAND(
       app->add_option("--warmup", flags->warmup,
                       "Warm-up transitions before updates (default 5000)");
       app->add_option("--seed", flags->seed, "Override run.seed");
+      app->add_option("--threads", flags->threads,
+                      "Override run.threads: 1 or 2 threads for the SAC update (2 fits the two "
+                      "critics in parallel; same results; default 1)")
+          ->check(CLI::Range(1, 2));
       app->add_flag(
           "--resume", flags->resume,
           "Continue from <run_dir>/checkpoint.spirlts (exact with checkpoint_replay: true)");

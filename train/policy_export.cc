@@ -82,8 +82,7 @@ StatusOr<PolicyExportSummary> ExportPolicy(const PolicyExportOptions& o) {
                          model::BuildActorModels(config, spec.observation, spec.action.dim));
 
   // The policy's tensors, as TrainedPolicy reads them.
-  const std::string agent_path =
-      o.agent_file.empty() ? o.run_dir + "/agent.spirlts" : o.agent_file;
+  const std::string agent_path = o.agent_file.empty() ? o.run_dir + "/agent.spirlts" : o.agent_file;
   SPIRL_ASSIGN_OR_RETURN(proto::TensorSet agent, io::LoadTensorSet(agent_path));
   std::set<std::string> names;
   for (const io::NamedTensor& t : nn::ValuesAsNamedTensors(models.policy->State()))

@@ -27,9 +27,9 @@ struct PolicyExportOptions {
 };
 
 struct PolicyExportSummary {
-  int64_t agent_bytes = 0;     // the exported agent.spirlts
-  int64_t copied_bytes = 0;    // pretrained-model files copied
-  std::string skill_model;     // as written in the exported config ("" when none)
+  int64_t agent_bytes = 0;   // the exported agent.spirlts
+  int64_t copied_bytes = 0;  // pretrained-model files copied
+  std::string skill_model;   // as written in the exported config ("" when none)
   std::string flat_prior;
 };
 

@@ -87,9 +87,10 @@ StatusOr<std::unique_ptr<SacTrainer>> SacTrainer::Create(proto::TrainConfig conf
   if (resume) {
     SPIRL_ASSIGN_OR_RETURN(auto stored, config::LoadTextConfig<proto::TrainConfig>(config_path));
     stored.set_env_steps(t->config_.env_steps());
+    stored.mutable_run()->set_threads(t->config_.run().threads());  // does not change results
     if (config::PrintTextConfig(stored) != config::PrintTextConfig(t->config_)) {
       return FailedPreconditionError("--resume: the config differs from the run's " + config_path +
-                                     " (only env_steps may change)");
+                                     " (only env_steps and run.threads may change)");
     }
   }
   SPIRL_RETURN_IF_ERROR(config::SaveTextConfig(config_path, t->config_));
@@ -102,9 +103,10 @@ StatusOr<std::unique_ptr<SacTrainer>> SacTrainer::Create(proto::TrainConfig conf
   }
   t->ResetTrainingEnv();
   if (t->agent_->HasDivergenceCost() && t->agent_->q_bounds().bounded()) {
-    spdlog::info("Q bounds the task's rewards allow: {} (clip_q_target: {}, kl_estimate: {})",
-                 learner::ToString(t->agent_->q_bounds()), t->config_.agent().clip_q_target(),
-                 proto::KlEstimate_Name(t->config_.agent().kl_estimate()));
+    spdlog::info(
+        "Q bounds the task's rewards allow: {} (clip_q_target: {}, kl_estimate: {})",
+        learner::ToString(t->agent_->q_bounds()), t->config_.agent().clip_q_target(),
+        t->config_.agent().kl_estimate() == proto::KL_ANALYTIC ? "KL_ANALYTIC" : "KL_SAMPLED");
   }
   return t;
 }

@@ -33,7 +33,8 @@ void ResolveSacAgentConfig(proto::SacAgentConfig* c, ConfigErrors errors) {
   if (c->kl_samples() == 0) c->set_kl_samples(10);
   if (c->kl_clamp() == 0) c->set_kl_clamp(100.0f);
   if (c->skill_scale() == 0) c->set_skill_scale(2.0f);
-  if (c->kl_estimate() == proto::KL_ESTIMATE_DEFAULT) c->set_kl_estimate(proto::KL_SAMPLED);
+  // kl_estimate stays KL_ESTIMATE_DEFAULT (= KL_SAMPLED) when unset, so that configs from
+  // before the field keep their fingerprint (common/config/service_config.h).
   if (c->policy_extra_obs_parts().empty() && !c->no_policy_extra_obs() &&
       HasPriorShapedPolicy(c->method())) {
     c->add_policy_extra_obs_parts("position");

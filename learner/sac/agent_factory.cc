@@ -1,5 +1,7 @@
 #include "learner/sac/agent_factory.h"
 
+#include <algorithm>
+
 #include "common/config/train_config.h"
 #include "env_spec/env_spec.h"
 
@@ -50,6 +52,8 @@ StatusOr<std::unique_ptr<SacAgent>> CreateSacAgent(const proto::TrainConfig& con
                        models.flat_prior.net ? &models.flat_prior.spec.model() : nullptr));
   SPIRL_ASSIGN_OR_RETURN(envs::EnvSpec task, envs::EnvSpecFor(config));
   const int horizon = SkillHorizon(config, models);
+  SPIRL_RETURN_IF_ERROR(
+      agent->SetThreads(static_cast<int>(std::max<uint32_t>(1, config.run().threads()))));
   agent->SetQBounds(ResolveQBounds(
       config.agent(), QBoundsFromRewards(task.reward, config.agent().gamma(), horizon)));
   return agent;

@@ -128,6 +128,14 @@ StatusOr<std::unique_ptr<SacAgent>> SacAgent::Create(
   return agent;
 }
 
+Status SacAgent::SetThreads(int threads) {
+  if (threads < 1 || threads > 2)
+    return InvalidArgumentError("threads must be 1 or 2, got " + std::to_string(threads));
+  if (threads == 1) side_thread_.reset();
+  if (threads == 2 && side_thread_ == nullptr) side_thread_ = std::make_unique<SideThread>();
+  return OkStatus();
+}
+
 float SacAgent::ActionScale() const { return policy_->action_scale(); }
 
 double SacAgent::alpha() const { return std::exp(static_cast<double>(log_alpha_.value(0, 0))); }
@@ -197,11 +205,17 @@ nn::Matrix SacAgent::Divergence(const nn::Matrix& obs, nn::Rng* rng) {
 nn::Matrix SacAgent::CriticTarget(const replay::TransitionBatch& b, nn::Rng* rng) {
   nn::Tape tape;
   PolicyOutput next = EvaluatePolicy(tape, b.next_obs, rng);
-  nn::Var critic_in = tape.Constant(CriticInput(b.next_obs));
-  nn::Var next_action = nn::StopGradient(next.action);
-  nn::Matrix min_q = Q(tape, *targets_[0], critic_in, next_action)
-                         .value()
-                         .cwiseMin(Q(tape, *targets_[1], critic_in, next_action).value());
+  const nn::Matrix critic_in = CriticInput(b.next_obs);
+  const nn::Matrix& next_action = next.action.value();
+  // The two target critics are independent: one per thread with SetThreads(2).
+  nn::Matrix target_q[2];
+  auto evaluate = [&](int i) {
+    nn::Tape t;
+    target_q[i] = Q(t, *targets_[i], t.Constant(critic_in), t.Constant(next_action)).value();
+  };
+  RunPair(
+      side_thread_.get(), [&] { evaluate(1); }, [&] { evaluate(0); });
+  nn::Matrix min_q = target_q[0].cwiseMin(target_q[1]);
   const float alpha = static_cast<float>(this->alpha());
   nn::Matrix soft_value = min_q - alpha * next.divergence.value();
   nn::Matrix y =
@@ -259,21 +273,27 @@ SacMetrics SacAgent::Update(const replay::TransitionBatch& b, nn::Rng* rng) {
   // Critics towards the soft target.
   {
     const nn::Matrix y = CriticTarget(b, rng);
-    nn::Tape tape;
     critic_optimizer_->ZeroGrad();
-    nn::Var critic_in = tape.Constant(CriticInput(b.obs));
-    nn::Var action = tape.Constant(b.action);
-    nn::Var target = tape.Constant(y);
-    nn::Var q0 = Q(tape, *critics_[0], critic_in, action);
-    nn::Var q1 = Q(tape, *critics_[1], critic_in, action);
-    nn::Var loss =
-        nn::Add(nn::Scale(nn::MseLoss(q0, target), 0.5f), nn::Scale(nn::MseLoss(q1, target), 0.5f));
-    tape.Backward(loss);
+    const nn::Matrix critic_in = CriticInput(b.obs);
+    // loss = 0.5 MSE(Q0, y) + 0.5 MSE(Q1, y): each term reaches only its own critic, so the
+    // two are fitted on their own tapes (one per thread with SetThreads(2)).
+    nn::Matrix q[2];
+    float loss[2] = {0, 0};
+    auto fit = [&](int i) {
+      nn::Tape tape;
+      nn::Var qi = Q(tape, *critics_[i], tape.Constant(critic_in), tape.Constant(b.action));
+      nn::Var li = nn::Scale(nn::MseLoss(qi, tape.Constant(y)), 0.5f);
+      tape.Backward(li);
+      q[i] = qi.value();
+      loss[i] = li.scalar();
+    };
+    RunPair(
+        side_thread_.get(), [&] { fit(1); }, [&] { fit(0); });
     critic_optimizer_->Step();
-    m.critic_loss = loss.scalar();
-    m.q = q0.value().mean();
-    m.q_min = std::min(q0.value().minCoeff(), q1.value().minCoeff());
-    m.q_max = std::max(q0.value().maxCoeff(), q1.value().maxCoeff());
+    m.critic_loss = loss[0] + loss[1];
+    m.q = q[0].mean();
+    m.q_min = std::min(q[0].minCoeff(), q[1].minCoeff());
+    m.q_max = std::max(q[0].maxCoeff(), q[1].maxCoeff());
     m.target_q = y.mean();
     m.target_q_max = y.maxCoeff();
   }

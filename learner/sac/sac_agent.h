@@ -10,7 +10,9 @@
 // alpha D(s)]; critics: 0.5 MSE to y = R + gamma (1 - done)(min Qbar(s', a') - alpha D(s'));
 // then Polyak targets; with clip_q_target, y is clamped to the Q bounds (SetQBounds); alpha
 // stays at or below alpha_max where set. The update does not care where its batch came from.
-// Not thread-safe.
+// With SetThreads(2) the two critics' halves of the update (the target critics' forward
+// passes, the critics' fits) run on two threads: the same numbers, bit for bit.
+// Not thread-safe (the side thread is internal).
 
 #include <memory>
 #include <span>
@@ -24,6 +26,7 @@
 #include "common/nn/mlp.h"
 #include "common/obs/obs_spec.h"
 #include "common/optim/adam.h"
+#include "common/sync/side_thread.h"
 #include "learner/sac/q_bounds.h"
 #include "proto/sac.pb.h"
 #include "replay/table/transition_ring.h"
@@ -67,6 +70,10 @@ class SacAgent {
   // Did one update's Q range leave the bounds (always false without bounds or for entropy
   // methods)?
   bool OutOfBounds(const SacMetrics& m) const;
+
+  // 1 (default) or 2 threads for Update(); errors outside [1, 2]. Results do not depend on it.
+  Status SetThreads(int threads);
+  int threads() const { return side_thread_ != nullptr ? 2 : 1; }
 
   // Executed-action size (nz for skills, the env's action size for flat SAC).
   int action_dim() const { return action_dim_; }
@@ -114,6 +121,7 @@ class SacAgent {
   std::vector<std::unique_ptr<nn::Mlp>> critics_, targets_;
   nn::Parameter log_alpha_{"alpha/log_alpha", 1, 1};
   std::unique_ptr<optim::Adam> policy_optimizer_, critic_optimizer_, alpha_optimizer_;
+  std::unique_ptr<SideThread> side_thread_;  // set by SetThreads(2)
 };
 
 }  // namespace spirl::learner

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <functional>
+#include <iomanip>
 
 #include "common/config/config_errors.h"
 #include "common/config/train_config.h"
@@ -336,6 +337,43 @@ TEST(QHealthMonitorTest, WarnsOncePerWindowAndIsExhaustedAfterPatienceUpdatesInA
   monitor.NewWindow();
   EXPECT_TRUE(std::isnan(monitor.q_max()));
   EXPECT_TRUE(monitor.Record(*agent, outside, 2001).has_value());  // warns again
+}
+
+// Sum of |value| x (index + 1) over every checkpoint tensor: a fingerprint of the whole state.
+double Fingerprint(SacAgent& agent) {
+  double sum = 0;
+  for (const io::NamedTensor& t : agent.CheckpointTensors()) {
+    const nn::Matrix& m = *t.value;
+    for (Eigen::Index i = 0; i < m.size(); ++i)
+      sum += std::abs(static_cast<double>(m.data()[i])) * static_cast<double>(i + 1);
+  }
+  return sum;
+}
+
+TEST(SacAgentTest, TwoThreadsGiveTheSameUpdatesBitForBit) {
+  Fixture f;
+  for (proto::SacMethod method : {proto::SPIRL, proto::FLAT_SAC}) {
+    SCOPED_TRACE(proto::SacMethod_Name(method));
+    auto one = f.Agent(method), two = f.Agent(method);
+    ASSERT_TRUE(two->SetThreads(2).ok());
+    EXPECT_EQ(two->threads(), 2);
+    EXPECT_FALSE(two->SetThreads(3).ok());
+    nn::Rng r1(40), r2(40);
+    for (int i = 0; i < 30; ++i) {
+      replay::TransitionBatch b = f.Batch(8, 200 + static_cast<uint64_t>(i), 0.0f);
+      if (method == proto::FLAT_SAC) b.action = nn::Rng(300 + i).UniformMatrix(2, 8, -1, 1);
+      const SacMetrics a = one->Update(b, &r1), c = two->Update(b, &r2);
+      ASSERT_EQ(a.critic_loss, c.critic_loss) << "update " << i;
+      ASSERT_EQ(a.policy_loss, c.policy_loss) << "update " << i;
+      ASSERT_EQ(a.q_max, c.q_max) << "update " << i;
+    }
+    std::vector<io::NamedTensor> x = one->CheckpointTensors(), y = two->CheckpointTensors();
+    ASSERT_EQ(x.size(), y.size());
+    for (size_t i = 0; i < x.size(); ++i) EXPECT_EQ(*x[i].value, *y[i].value) << x[i].name;
+    GTEST_LOG_(INFO) << proto::SacMethod_Name(method)
+                     << " state fingerprint after 30 updates: " << std::setprecision(17)
+                     << Fingerprint(*one);
+  }
 }
 
 TEST(SacAgentTest, CriticsFitAFixedTargetOverUpdates) {

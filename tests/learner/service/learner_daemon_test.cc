@@ -159,7 +159,7 @@ TEST_F(LearnerDaemonTest, TrainsToTheBudgetPublishingCheckpointingAndWritingItsF
   std::getline(csv, header);
   EXPECT_EQ(header,
             "env_steps,updates,q,critic_loss,kl,alpha,updates_per_s,env_steps_per_s,staleness,"
-            "table_size,policy_version");
+            "table_size,policy_version,q_min,q_max,kl_std,q_out_of_bounds_updates");
 }
 
 TEST_F(LearnerDaemonTest, ResumeContinuesCountersVersionAndTheUninterruptedUpdates) {
