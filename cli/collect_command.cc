@@ -3,10 +3,7 @@
 // pick-and-place), or with --domain kitchen the kitchen one (scripted subtasks) -- shows
 // progress on stderr and prints a JSON summary as its last stdout line.
 
-#include <unistd.h>
-
 #include <cstdio>
-#include <filesystem>
 #include <map>
 #include <memory>
 #include <string>
@@ -17,12 +14,11 @@
 #include "collect/block_stack/block_stack_collect_config.h"
 #include "collect/block_stack/block_stack_collector.h"
 #include "collect/collect_config.h"
+#include "collect/collect_pipeline.h"
 #include "collect/kitchen/kitchen_collect_config.h"
 #include "collect/kitchen/kitchen_collector.h"
 #include "collect/maze_collector.h"
-#include "collect/maze_dataset_meta.h"
 #include "common/config/text_config.h"
-#include "common/dataset/dataset_writer.h"
 
 namespace spirl::cli {
 namespace {
@@ -40,30 +36,15 @@ struct CollectFlags {
   bool print_config = false;
 };
 
-// One progress line; on a terminal it rewrites itself, elsewhere it prints every 10%.
-class ProgressPrinter {
- public:
-  explicit ProgressPrinter(int64_t total) : total_(total), tty_(isatty(STDERR_FILENO) != 0) {}
-  void Update(const collect::MazeCollectSummary& s) {
-    const int percent = static_cast<int>(100 * s.episodes / total_);
-    if (!tty_ && percent / 10 == last_decile_) return;
-    last_decile_ = percent / 10;
-    std::fprintf(
-        stderr,
-        "%scollect: %3d%%  %lld/%lld episodes  %lld steps  %lld layouts  success %.3f  %.1fs%s",
-        tty_ ? "\r" : "", percent, static_cast<long long>(s.episodes),
-        static_cast<long long>(total_), static_cast<long long>(s.steps),
-        static_cast<long long>(s.layouts), s.planner_success_rate(), s.seconds, tty_ ? "" : "\n");
+// The pipeline's JSON summary as the last stdout line, or its error on stderr.
+int PrintSummary(const StatusOr<std::string>& summary) {
+  if (!summary.ok()) {
+    std::fprintf(stderr, "spirl collect: %s\n", summary.status().ToString().c_str());
+    return kExitFailure;
   }
-  void Finish() {
-    if (tty_) std::fprintf(stderr, "\n");
-  }
-
- private:
-  int64_t total_;
-  bool tty_;
-  int last_decile_ = -1;
-};
+  std::printf("%s\n", summary->c_str());
+  return kExitOk;
+}
 
 // Config file (if any), then the flags given on the command line, then validation.
 StatusOr<collect::MazeCollectOptions> ResolveOptions(CollectFlags& flags, std::string* out) {
@@ -94,42 +75,8 @@ int RunCollect(CollectFlags& flags) {
                 config::PrintTextConfig(collect::CollectConfigFromOptions(options, out)).c_str());
     return kExitOk;
   }
-  const std::filesystem::path parent = std::filesystem::path(out).parent_path();
-  std::error_code ignored;
-  if (!parent.empty()) std::filesystem::create_directories(parent, ignored);
-  auto writer = dataset::DatasetWriter::Create(out, collect::MazeDatasetHeader(options));
-  if (!writer.ok()) {
-    std::fprintf(stderr, "spirl collect: %s\n", writer.status().ToString().c_str());
-    return kExitFailure;
-  }
-  ProgressPrinter printer(options.num_episodes);
-  auto summary = collect::CollectMazeEpisodes(
-      options, [&](const dataset::Episode& episode) { return (*writer)->Append(episode); },
-      [&](const collect::MazeCollectSummary& s) {
-        if (flags.progress) printer.Update(s);
-      });
-  if (flags.progress) printer.Finish();
-  if (!summary.ok()) {
-    std::fprintf(stderr, "spirl collect: %s\n", summary.status().ToString().c_str());
-    return kExitFailure;
-  }
-  const uint64_t bytes = (*writer)->bytes_written();
-  if (Status closed = (*writer)->Close(); !closed.ok()) {
-    std::fprintf(stderr, "spirl collect: %s\n", closed.ToString().c_str());
-    return kExitFailure;
-  }
-  const collect::MazeCollectSummary& s = *summary;
-  std::printf(
-      "{\"out\":\"%s\",\"episodes\":%lld,\"steps\":%lld,\"attempts\":%lld,\"reached_goal\":%lld,"
-      "\"planner_success_rate\":%.4f,\"dropped_short\":%lld,\"layouts\":%lld,\"workers\":%d,"
-      "\"bytes\":%llu,"
-      "\"seconds\":%.2f}\n",
-      out.c_str(), static_cast<long long>(s.episodes), static_cast<long long>(s.steps),
-      static_cast<long long>(s.attempts), static_cast<long long>(s.reached_goal),
-      s.planner_success_rate(), static_cast<long long>(s.dropped_short),
-      static_cast<long long>(s.layouts), options.num_workers,
-      static_cast<unsigned long long>(bytes), s.seconds);
-  return kExitOk;
+  collect::CollectPipeline pipeline(out, flags.progress);
+  return PrintSummary(pipeline.RunMaze(options));
 }
 
 // --domain block_stack: its config, then the flags that mean the same in both domains (the
@@ -177,51 +124,8 @@ int RunBlockStackCollect(CollectFlags& flags) {
         config::PrintTextConfig(collect::BlockStackCollectConfigFromOptions(options, out)).c_str());
     return kExitOk;
   }
-  const std::filesystem::path parent = std::filesystem::path(out).parent_path();
-  std::error_code ignored;
-  if (!parent.empty()) std::filesystem::create_directories(parent, ignored);
-  auto writer = dataset::DatasetWriter::Create(out, collect::BlockStackDatasetHeader(options));
-  if (!writer.ok()) {
-    std::fprintf(stderr, "spirl collect: %s\n", writer.status().ToString().c_str());
-    return kExitFailure;
-  }
-  const bool tty = isatty(STDERR_FILENO) != 0;
-  int last_decile = -1;
-  auto summary = collect::CollectBlockStackEpisodes(
-      options, [&](const dataset::Episode& episode) { return (*writer)->Append(episode); },
-      [&](const collect::BlockStackCollectSummary& s) {
-        const int percent = static_cast<int>(100 * s.episodes / options.num_episodes);
-        if (!flags.progress || (!tty && percent / 10 == last_decile)) return;
-        last_decile = percent / 10;
-        std::fprintf(stderr, "%scollect: %3d%%  %lld episodes  %lld steps  towers %.3f  %.1fs%s",
-                     tty ? "\r" : "", percent, static_cast<long long>(s.episodes),
-                     static_cast<long long>(s.steps), s.success_rate(), s.seconds, tty ? "" : "\n");
-      });
-  if (flags.progress && tty) std::fprintf(stderr, "\n");
-  if (!summary.ok()) {
-    std::fprintf(stderr, "spirl collect: %s\n", summary.status().ToString().c_str());
-    return kExitFailure;
-  }
-  const uint64_t bytes = (*writer)->bytes_written();
-  if (Status closed = (*writer)->Close(); !closed.ok()) {
-    std::fprintf(stderr, "spirl collect: %s\n", closed.ToString().c_str());
-    return kExitFailure;
-  }
-  const collect::BlockStackCollectSummary& s = *summary;
-  std::printf(
-      "{\"out\":\"%s\",\"domain\":\"block_stack\",\"episodes\":%lld,\"steps\":%lld,"
-      "\"mean_episode_length\":%.1f,\"complete_plans\":%lld,\"towers_attempted\":%lld,"
-      "\"towers_built\":%lld,\"towers_failed\":%lld,\"tower_success_rate\":%.4f,"
-      "\"placements\":%lld,\"physics_failures\":%lld,\"action_noise\":%g,\"workers\":%d,"
-      "\"bytes\":%llu,\"seconds\":%.2f}\n",
-      out.c_str(), static_cast<long long>(s.episodes), static_cast<long long>(s.steps),
-      s.episodes ? double(s.steps) / s.episodes : 0.0, static_cast<long long>(s.complete_plans),
-      static_cast<long long>(s.towers_attempted), static_cast<long long>(s.towers_built),
-      static_cast<long long>(s.towers_failed), s.success_rate(),
-      static_cast<long long>(s.placements), static_cast<long long>(s.physics_failures),
-      options.policy.action_noise, options.num_workers, static_cast<unsigned long long>(bytes),
-      s.seconds);
-  return kExitOk;
+  collect::CollectPipeline pipeline(out, flags.progress);
+  return PrintSummary(pipeline.RunBlockStack(options));
 }
 
 // --domain kitchen: its config, then the flags that mean the same in every domain (the
@@ -270,60 +174,8 @@ int RunKitchenCollect(CollectFlags& flags) {
         config::PrintTextConfig(collect::KitchenCollectConfigFromOptions(options, out)).c_str());
     return kExitOk;
   }
-  const std::filesystem::path parent = std::filesystem::path(out).parent_path();
-  std::error_code ignored;
-  if (!parent.empty()) std::filesystem::create_directories(parent, ignored);
-  auto writer = dataset::DatasetWriter::Create(out, collect::KitchenDatasetHeader(options));
-  if (!writer.ok()) {
-    std::fprintf(stderr, "spirl collect: %s\n", writer.status().ToString().c_str());
-    return kExitFailure;
-  }
-  const bool tty = isatty(STDERR_FILENO) != 0;
-  int last_decile = -1;
-  auto summary = collect::CollectKitchenEpisodes(
-      options, [&](const dataset::Episode& episode) { return (*writer)->Append(episode); },
-      [&](const collect::KitchenCollectSummary& s) {
-        const int percent = static_cast<int>(100 * s.episodes / options.num_episodes);
-        if (!flags.progress || (!tty && percent / 10 == last_decile)) return;
-        last_decile = percent / 10;
-        std::fprintf(stderr, "%scollect: %3d%%  %lld episodes  %lld steps  subtasks %.3f  %.1fs%s",
-                     tty ? "\r" : "", percent, static_cast<long long>(s.episodes),
-                     static_cast<long long>(s.steps), s.overall_success_rate(), s.seconds,
-                     tty ? "" : "\n");
-      });
-  if (flags.progress && tty) std::fprintf(stderr, "\n");
-  if (!summary.ok()) {
-    std::fprintf(stderr, "spirl collect: %s\n", summary.status().ToString().c_str());
-    return kExitFailure;
-  }
-  const uint64_t bytes = (*writer)->bytes_written();
-  if (Status closed = (*writer)->Close(); !closed.ok()) {
-    std::fprintf(stderr, "spirl collect: %s\n", closed.ToString().c_str());
-    return kExitFailure;
-  }
-  const collect::KitchenCollectSummary& s = *summary;
-  std::string per_subtask;
-  for (envs::kitchen::Subtask t : envs::kitchen::kAllSubtasks) {
-    const int i = static_cast<int>(t);
-    char item[160];
-    std::snprintf(item, sizeof(item),
-                  "%s\"%s\":{\"attempted\":%lld,\"succeeded\":%lld,\"rate\":%.4f}",
-                  per_subtask.empty() ? "" : ",", envs::kitchen::SubtaskName(t),
-                  static_cast<long long>(s.subtasks.attempted[i]),
-                  static_cast<long long>(s.subtasks.succeeded[i]), s.success_rate(t));
-    per_subtask += item;
-  }
-  std::printf(
-      "{\"out\":\"%s\",\"domain\":\"kitchen\",\"episodes\":%lld,\"steps\":%lld,"
-      "\"mean_episode_length\":%.1f,\"complete_plans\":%lld,\"successful_plans\":%lld,"
-      "\"subtask_success_rate\":%.4f,\"subtasks\":{%s},\"physics_failures\":%lld,"
-      "\"action_noise\":%g,\"workers\":%d,\"bytes\":%llu,\"seconds\":%.2f}\n",
-      out.c_str(), static_cast<long long>(s.episodes), static_cast<long long>(s.steps),
-      s.episodes ? double(s.steps) / s.episodes : 0.0, static_cast<long long>(s.complete_plans),
-      static_cast<long long>(s.successful_plans), s.overall_success_rate(), per_subtask.c_str(),
-      static_cast<long long>(s.physics_failures), options.policy.action_noise, options.num_workers,
-      static_cast<unsigned long long>(bytes), s.seconds);
-  return kExitOk;
+  collect::CollectPipeline pipeline(out, flags.progress);
+  return PrintSummary(pipeline.RunKitchen(options));
 }
 
 std::function<int()> SetupCollect(CLI::App* app) {
