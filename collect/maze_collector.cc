@@ -1,49 +1,16 @@
 #include "collect/maze_collector.h"
 
 #include <chrono>
-#include <condition_variable>
-#include <map>
-#include <thread>
+#include <memory>
 
 #include "collect/layout_episodes.h"
-#include "common/sync/mutex.h"
+#include "collect/ordered_work_pool.h"
 
 namespace spirl::collect {
 namespace {
 
 // Layouts a worker may run ahead of the sink (bounds the reorder buffer's memory).
 constexpr int64_t kLookaheadPerWorker = 3;
-
-// Shared state of one collection: workers claim layout indices and deposit results; the
-// caller's thread drains them in index order.
-struct CollectState {
-  Mutex mutex;
-  std::condition_variable changed;
-  int64_t next_claim SPIRL_GUARDED_BY(mutex) = 0;  // next layout index to hand to a worker
-  int64_t next_drain SPIRL_GUARDED_BY(mutex) = 0;  // next layout index the sink needs
-  int64_t window = 0;  // claims may not pass next_drain + window (set before the workers start)
-  bool stop SPIRL_GUARDED_BY(mutex) = false;
-  std::map<int64_t, StatusOr<LayoutEpisodes>> done SPIRL_GUARDED_BY(mutex);
-};
-
-void WorkerLoop(const MazeCollectOptions& options, CollectState& state) {
-  while (true) {
-    int64_t index;
-    {
-      MutexLock lock(&state.mutex);
-      while (!(state.stop || state.next_claim < state.next_drain + state.window))
-        lock.Wait(&state.changed);
-      if (state.stop) return;
-      index = state.next_claim++;
-    }
-    StatusOr<LayoutEpisodes> result = RunLayoutEpisodes(options, index);
-    {
-      MutexLock lock(&state.mutex);
-      state.done.emplace(index, std::move(result));
-    }
-    state.changed.notify_all();
-  }
-}
 
 }  // namespace
 
@@ -73,33 +40,15 @@ StatusOr<MazeCollectSummary> CollectMazeEpisodes(const MazeCollectOptions& optio
                                                  const CollectProgress& progress) {
   SPIRL_RETURN_IF_ERROR(ValidateCollectOptions(options));
   const auto started = std::chrono::steady_clock::now();
-  CollectState state;
-  state.window = kLookaheadPerWorker * options.num_workers;
-  std::vector<std::thread> workers;
-  for (int w = 0; w < options.num_workers; ++w)
-    workers.emplace_back(WorkerLoop, std::cref(options), std::ref(state));
-  auto stop_workers = [&] {
-    {
-      MutexLock lock(&state.mutex);
-      state.stop = true;
-    }
-    state.changed.notify_all();
-    for (std::thread& worker : workers) worker.join();
-  };
-
+  // Layout k's episodes, computed on the workers, reach the sink in layout order.
+  auto pool = std::make_unique<OrderedWorkPool<StatusOr<LayoutEpisodes>>>(
+      options.num_workers, kLookaheadPerWorker * options.num_workers, [&options] {
+        return [&options](int64_t index) { return RunLayoutEpisodes(options, index); };
+      });
   MazeCollectSummary summary;
   Status status;
   while (summary.episodes < options.num_episodes && status.ok()) {
-    StatusOr<LayoutEpisodes> result = InternalError("unset");
-    {
-      MutexLock lock(&state.mutex);
-      while (!(state.done.count(state.next_drain) > 0)) lock.Wait(&state.changed);
-      auto it = state.done.find(state.next_drain);
-      result = std::move(it->second);
-      state.done.erase(it);
-      ++state.next_drain;
-    }
-    state.changed.notify_all();
+    StatusOr<LayoutEpisodes> result = pool->Next();
     if (!result.ok()) {
       status = result.status();
       break;
@@ -120,7 +69,7 @@ StatusOr<MazeCollectSummary> CollectMazeEpisodes(const MazeCollectOptions& optio
         std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     if (progress && status.ok()) progress(summary);
   }
-  stop_workers();
+  pool.reset();  // stops and joins the workers
   if (!status.ok()) return status;
   summary.seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();

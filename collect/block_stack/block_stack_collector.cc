@@ -1,13 +1,11 @@
 #include "collect/block_stack/block_stack_collector.h"
 
 #include <chrono>
-#include <condition_variable>
-#include <map>
+#include <memory>
 #include <sstream>
-#include <thread>
 #include <vector>
 
-#include "common/sync/mutex.h"
+#include "collect/ordered_work_pool.h"
 #include "env_spec/block_stack/block_stack_env_config.h"
 #include "envs/seeding.h"
 
@@ -25,44 +23,12 @@ envs::BlockStackEnvOptions EnvOptions(const BlockStackCollectOptions& options) {
 
 using Chunk = StatusOr<std::vector<BlockStackEpisodeResult>>;
 
-// Shared state of one collection: workers claim chunk indices and deposit results; the
-// caller's thread drains them in index order.
-struct CollectState {
-  Mutex mutex;
-  std::condition_variable changed;
-  int64_t next_claim SPIRL_GUARDED_BY(mutex) = 0;
-  int64_t next_drain SPIRL_GUARDED_BY(mutex) = 0;
-  int64_t window = 0;
-  bool stop SPIRL_GUARDED_BY(mutex) = false;
-  std::map<int64_t, Chunk> done SPIRL_GUARDED_BY(mutex);
-};
-
 Chunk RunChunk(const BlockStackCollectOptions& options, int64_t chunk, envs::BlockStackEnv& env) {
   std::vector<BlockStackEpisodeResult> results;
   results.reserve(kChunkEpisodes);
   for (int64_t k = 0; k < kChunkEpisodes; ++k)
     results.push_back(RunBlockStackEpisode(options, chunk * kChunkEpisodes + k, env));
   return results;
-}
-
-void WorkerLoop(const BlockStackCollectOptions& options, CollectState& state) {
-  auto env = envs::BlockStackEnv::Create(EnvOptions(options));
-  while (true) {
-    int64_t index;
-    {
-      MutexLock lock(&state.mutex);
-      while (!(state.stop || state.next_claim < state.next_drain + state.window))
-        lock.Wait(&state.changed);
-      if (state.stop) return;
-      index = state.next_claim++;
-    }
-    Chunk result = env.ok() ? RunChunk(options, index, **env) : Chunk(env.status());
-    {
-      MutexLock lock(&state.mutex);
-      state.done.emplace(index, std::move(result));
-    }
-    state.changed.notify_all();
-  }
 }
 
 }  // namespace
@@ -147,25 +113,20 @@ StatusOr<BlockStackCollectSummary> CollectBlockStackEpisodes(
   auto elapsed = [&] {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   };
-  CollectState state;
-  state.window = kLookaheadPerWorker * options.num_workers;
-  std::vector<std::thread> workers;
-  for (int w = 0; w < options.num_workers; ++w)
-    workers.emplace_back(WorkerLoop, std::cref(options), std::ref(state));
-
+  // Chunk k's episodes, run on the workers (each with its own environment), reach the
+  // sink in chunk order.
+  auto pool = std::make_unique<OrderedWorkPool<Chunk>>(
+      options.num_workers, kLookaheadPerWorker * options.num_workers, [&options] {
+        auto env = std::make_shared<StatusOr<std::unique_ptr<envs::BlockStackEnv>>>(
+            envs::BlockStackEnv::Create(EnvOptions(options)));
+        return [&options, env](int64_t index) {
+          return env->ok() ? RunChunk(options, index, *env->value()) : Chunk(env->status());
+        };
+      });
   BlockStackCollectSummary summary;
   Status status;
   while (summary.episodes < options.num_episodes && status.ok()) {
-    Chunk chunk = InternalError("unset");
-    {
-      MutexLock lock(&state.mutex);
-      while (!(state.done.count(state.next_drain) > 0)) lock.Wait(&state.changed);
-      auto it = state.done.find(state.next_drain);
-      chunk = std::move(it->second);
-      state.done.erase(it);
-      ++state.next_drain;
-    }
-    state.changed.notify_all();
+    Chunk chunk = pool->Next();
     if (!chunk.ok()) {
       status = chunk.status();
       break;
@@ -189,12 +150,7 @@ StatusOr<BlockStackCollectSummary> CollectBlockStackEpisodes(
     summary.seconds = elapsed();
     if (progress && status.ok()) progress(summary);
   }
-  {
-    MutexLock lock(&state.mutex);
-    state.stop = true;
-  }
-  state.changed.notify_all();
-  for (std::thread& worker : workers) worker.join();
+  pool.reset();  // stops and joins the workers
   if (!status.ok()) return status;
   summary.seconds = elapsed();
   return summary;

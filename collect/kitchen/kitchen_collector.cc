@@ -2,13 +2,11 @@
 
 #include <algorithm>
 #include <chrono>
-#include <condition_variable>
-#include <map>
+#include <memory>
 #include <sstream>
-#include <thread>
 #include <vector>
 
-#include "common/sync/mutex.h"
+#include "collect/ordered_work_pool.h"
 #include "envs/seeding.h"
 
 namespace spirl::collect {
@@ -25,21 +23,6 @@ envs::KitchenEnvOptions EnvOptions(const KitchenCollectOptions& options) {
 
 using Chunk = StatusOr<std::vector<KitchenEpisodeResult>>;
 
-// Shared state of one collection: workers claim chunk indices and deposit results; the
-// caller's thread drains them in index order.
-struct CollectState {
-  Mutex mutex;
-  std::condition_variable changed;
-  int64_t next_claim SPIRL_GUARDED_BY(mutex) = 0;
-  int64_t next_drain SPIRL_GUARDED_BY(mutex) = 0;
-  int64_t window = 0;
-  int64_t limit SPIRL_GUARDED_BY(mutex) =
-      0;  // chunks that may be claimed: enough for the episodes still missing
-  int64_t chunk_episodes = 1;
-  bool stop SPIRL_GUARDED_BY(mutex) = false;
-  std::map<int64_t, Chunk> done SPIRL_GUARDED_BY(mutex);
-};
-
 Chunk RunChunk(const KitchenCollectOptions& options, int64_t chunk, int64_t size,
                envs::KitchenEnv& env) {
   std::vector<KitchenEpisodeResult> results;
@@ -47,28 +30,6 @@ Chunk RunChunk(const KitchenCollectOptions& options, int64_t chunk, int64_t size
   for (int64_t k = 0; k < size; ++k)
     results.push_back(RunKitchenEpisode(options, chunk * size + k, env));
   return results;
-}
-
-void WorkerLoop(const KitchenCollectOptions& options, CollectState& state) {
-  auto env = envs::KitchenEnv::Create(EnvOptions(options));
-  while (true) {
-    int64_t index;
-    {
-      MutexLock lock(&state.mutex);
-      while (!(state.stop || (state.next_claim < state.next_drain + state.window &&
-                              state.next_claim < state.limit)))
-        lock.Wait(&state.changed);
-      if (state.stop) return;
-      index = state.next_claim++;
-    }
-    Chunk result =
-        env.ok() ? RunChunk(options, index, state.chunk_episodes, **env) : Chunk(env.status());
-    {
-      MutexLock lock(&state.mutex);
-      state.done.emplace(index, std::move(result));
-    }
-    state.changed.notify_all();
-  }
 }
 
 }  // namespace
@@ -164,35 +125,29 @@ StatusOr<KitchenCollectSummary> CollectKitchenEpisodes(const KitchenCollectOptio
   auto elapsed = [&] {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   };
-  CollectState state;
-  state.window = kLookaheadPerWorker * options.num_workers;
   // Small collections use small chunks, so that every worker gets some.
-  state.chunk_episodes = std::clamp<int64_t>(
+  const int64_t chunk_episodes = std::clamp<int64_t>(
       options.num_episodes / (kLookaheadPerWorker * options.num_workers), 1, kMaxChunkEpisodes);
   auto chunks_for = [&](int64_t episodes) {
-    return (episodes + state.chunk_episodes - 1) / state.chunk_episodes;
+    return (episodes + chunk_episodes - 1) / chunk_episodes;
   };
-  {
-    MutexLock lock(&state.mutex);  // no worker runs yet; the lock is for the analysis
-    state.limit = chunks_for(options.num_episodes);
-  }
-  std::vector<std::thread> workers;
-  for (int w = 0; w < options.num_workers; ++w)
-    workers.emplace_back(WorkerLoop, std::cref(options), std::ref(state));
-
+  // Chunk k's episodes, run on the workers (each with its own environment), reach the
+  // sink in chunk order; only the chunks needed for the missing episodes are claimed.
+  auto pool = std::make_unique<OrderedWorkPool<Chunk>>(
+      options.num_workers, kLookaheadPerWorker * options.num_workers,
+      [&options, chunk_episodes] {
+        auto env = std::make_shared<StatusOr<std::unique_ptr<envs::KitchenEnv>>>(
+            envs::KitchenEnv::Create(EnvOptions(options)));
+        return [&options, chunk_episodes, env](int64_t index) {
+          return env->ok() ? RunChunk(options, index, chunk_episodes, *env->value())
+                           : Chunk(env->status());
+        };
+      },
+      chunks_for(options.num_episodes));
   KitchenCollectSummary summary;
   Status status;
   while (summary.episodes < options.num_episodes && status.ok()) {
-    Chunk chunk = InternalError("unset");
-    {
-      MutexLock lock(&state.mutex);
-      while (!(state.done.count(state.next_drain) > 0)) lock.Wait(&state.changed);
-      auto it = state.done.find(state.next_drain);
-      chunk = std::move(it->second);
-      state.done.erase(it);
-      ++state.next_drain;
-    }
-    state.changed.notify_all();
+    Chunk chunk = pool->Next();
     if (!chunk.ok()) {
       status = chunk.status();
       break;
@@ -214,22 +169,12 @@ StatusOr<KitchenCollectSummary> CollectKitchenEpisodes(const KitchenCollectOptio
         summary.subtasks.succeeded[i] += r.subtasks.succeeded[i];
       }
     }
-    {
-      // Episodes dropped for physics failures are replaced by further chunks.
-      MutexLock lock(&state.mutex);
-      state.limit = std::max(
-          state.limit, state.next_drain + chunks_for(options.num_episodes - summary.episodes));
-    }
-    state.changed.notify_all();
+    // Episodes dropped for physics failures are replaced by further chunks.
+    pool->RaiseLimit(pool->next_index() + chunks_for(options.num_episodes - summary.episodes));
     summary.seconds = elapsed();
     if (progress && status.ok()) progress(summary);
   }
-  {
-    MutexLock lock(&state.mutex);
-    state.stop = true;
-  }
-  state.changed.notify_all();
-  for (std::thread& worker : workers) worker.join();
+  pool.reset();  // stops and joins the workers
   if (!status.ok()) return status;
   summary.seconds = elapsed();
   return summary;
