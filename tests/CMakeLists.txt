@@ -72,9 +72,9 @@ endfunction()
 # on their own rather than in a unity batch (see SPIRL_UNITY_BUILD).
 set_source_files_properties(
   envs/env_factory_test.cc collect/kitchen_collector_test.cc cli/kitchen_collect_command_test.cc
-  actor/service/actor_daemon_test.cc actor/service/replay_writer_test.cc replay/table_snapshot_test.cc
-  replay/table_test.cc learner/service/parameter_publisher_test.cc envs/kitchen_env_factory_test.cc
-  envs/env_spec_test.cc replay/table_threads_test.cc learner/service/replay_sampler_test.cc
+  actor/service/actor_daemon_test.cc actor/service/replay_writer_test.cc replay/table/table_snapshot_test.cc
+  replay/table/table_test.cc learner/service/parameter_publisher_test.cc envs/kitchen_env_factory_test.cc
+  envs/env_spec_test.cc replay/table/table_threads_test.cc learner/service/replay_sampler_test.cc
   envs/kitchen_env_test.cc envs/kitchen_render_test.cc common/ops_gradient_test.cc
   learner/service/learner_daemon_test.cc
   PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)

@@ -1,13 +1,14 @@
 // Transition records (one replay item's payload) and the InsertBatch checks the replay
 // server runs before storing anything.
 
+#include "replay/server/transition_record.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <limits>
 
 #include "replay/server/insert_validation.h"
-#include "replay/server/transition_record.h"
 
 namespace spirl::replay {
 namespace {

@@ -2,6 +2,8 @@
 // and sequenced inserts, refusal of bad input while good clients keep working, rate-limited
 // and pipelined sampling, stats, and checkpoints across restarts.
 
+#include "replay/server/replay_server.h"
+
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -19,7 +21,6 @@
 #include "common/net/curve_keys.h"
 #include "common/net/protocol.h"
 #include "replay/server/insert_log.h"
-#include "replay/server/replay_server.h"
 
 namespace spirl::replay {
 namespace {

@@ -1,13 +1,14 @@
 // The replay checkpoint file: a round trip keeps items, sequences and counters; a corrupt,
 // truncated or foreign file is refused naming the file; a missing one is a fresh start.
 
+#include "replay/server/replay_checkpoint.h"
+
 #include <gtest/gtest.h>
 
 #include "common/io/atomic_file.h"
 #include "common/io/crc32c.h"
 #include "common/io/little_endian.h"
 #include "common/io/temp_dir.h"
-#include "replay/server/replay_checkpoint.h"
 
 namespace spirl::replay {
 namespace {

@@ -1,12 +1,12 @@
 // ByteBudget and RequestSlots: reservations within the limit, refusals beyond it, bytes and
 // slots returned on release or destruction, growth, and the peak.
 
+#include "replay/server/byte_budget.h"
+
 #include <gtest/gtest.h>
 
 #include <thread>
 #include <vector>
-
-#include "replay/server/byte_budget.h"
 
 namespace spirl::replay {
 namespace {

@@ -2,13 +2,14 @@
 // every batch, a torn newest segment is cut where the tear starts, corruption in an older
 // segment is refused naming the file, and segments before a checkpoint's are deleted.
 
+#include "replay/server/insert_log.h"
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
 
 #include "common/io/temp_dir.h"
-#include "replay/server/insert_log.h"
 
 namespace spirl::replay {
 namespace {
