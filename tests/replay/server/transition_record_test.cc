@@ -1,44 +1,14 @@
-// Transition records (one replay item's payload) and the InsertBatch checks the replay
-// server runs before storing anything.
+// Transition records (one replay item's payload): encode / decode round trips, batch rows
+// into a sample batch, and truncated or mismatched records refused.
 
 #include "replay/server/transition_record.h"
 
 #include <gtest/gtest.h>
 
-#include <cmath>
-#include <limits>
-
-#include "replay/server/insert_validation.h"
+#include "tests/replay/server/insert_batches.h"
 
 namespace spirl::replay {
 namespace {
-
-proto::EnvSpec Spec(uint32_t obs, uint32_t act) {
-  proto::EnvSpec s;
-  s.set_obs_dim(obs);
-  s.set_action_dim(act);
-  s.set_horizon(10);
-  return s;
-}
-
-proto::InsertBatch Batch(const proto::EnvSpec& spec, uint32_t count) {
-  proto::InsertBatch b;
-  b.set_client_id("actor-0");
-  b.set_sequence(1);
-  b.set_count(count);
-  for (uint32_t i = 0; i < count; ++i) {
-    for (uint32_t j = 0; j < spec.obs_dim(); ++j) {
-      b.add_obs(static_cast<float>(100 * i + j));
-      b.add_next_obs(static_cast<float>(100 * i + j) + 0.5f);
-    }
-    for (uint32_t j = 0; j < spec.action_dim(); ++j) b.add_action(-static_cast<float>(10 * i + j));
-    b.add_reward(static_cast<float>(i) * 2.0f);
-    b.add_done(i % 2 == 1 ? 1.0f : 0.0f);
-    b.add_env_steps(10 + i);
-    b.add_policy_version(7 + i);
-  }
-  return b;
-}
 
 TEST(TransitionRecordTest, EncodeThenDecodeGivesTheSameTransition) {
   Transition t;
@@ -63,8 +33,8 @@ TEST(TransitionRecordTest, EncodeThenDecodeGivesTheSameTransition) {
 }
 
 TEST(TransitionRecordTest, BatchRowsRoundTripIntoASampleBatch) {
-  const proto::EnvSpec spec = Spec(4, 3);
-  const proto::InsertBatch batch = Batch(spec, 3);
+  const proto::EnvSpec spec = TestSpec(4, 3);
+  const proto::InsertBatch batch = TestBatch(spec, 3);
   proto::SampleBatch out;
   out.mutable_obs()->Resize(2 * 4, 0);
   out.mutable_next_obs()->Resize(2 * 4, 0);
@@ -94,53 +64,7 @@ TEST(TransitionRecordTest, TruncatedOrMismatchedRecordsAreDataLoss) {
   EXPECT_EQ(DecodeTransition(bytes.substr(0, bytes.size() - 1)).status().code(),
             StatusCode::kDataLoss);
   proto::SampleBatch out;
-  EXPECT_EQ(DecodeTransitionInto(bytes, Spec(3, 1), 0, &out).code(), StatusCode::kDataLoss);
-}
-
-TEST(InsertValidationTest, AWellFormedBatchPasses) {
-  const proto::EnvSpec spec = Spec(30, 10);
-  const InsertCheck check = ValidateInsertBatch(Batch(spec, 5), spec);
-  EXPECT_TRUE(check.ok) << check.message;
-}
-
-TEST(InsertValidationTest, ArraysDisagreeingWithCountAndSpecAreBadShape) {
-  const proto::EnvSpec spec = Spec(4, 2);
-  proto::InsertBatch b = Batch(spec, 2);
-  b.mutable_obs()->RemoveLast();
-  InsertCheck check = ValidateInsertBatch(b, spec);
-  EXPECT_FALSE(check.ok);
-  EXPECT_EQ(check.reason, "bad_shape");
-  EXPECT_NE(check.message.find("obs has 7"), std::string::npos) << check.message;
-
-  b = Batch(spec, 2);
-  b.add_policy_version(1);
-  check = ValidateInsertBatch(b, spec);
-  EXPECT_EQ(check.reason, "bad_shape");
-  EXPECT_NE(check.message.find("policy_version"), std::string::npos) << check.message;
-
-  b = Batch(spec, 2);
-  b.set_count(0);
-  EXPECT_EQ(ValidateInsertBatch(b, spec).reason, "bad_shape");
-  EXPECT_EQ(ValidateInsertBatch(Batch(spec, 2), Spec(5, 2)).reason, "bad_shape");
-}
-
-TEST(InsertValidationTest, NanOrInfinityAnywhereIsNotFinite) {
-  const proto::EnvSpec spec = Spec(4, 2);
-  proto::InsertBatch b = Batch(spec, 3);
-  b.set_next_obs(9, std::numeric_limits<float>::quiet_NaN());
-  InsertCheck check = ValidateInsertBatch(b, spec);
-  EXPECT_EQ(check.reason, "not_finite");
-  EXPECT_NE(check.message.find("next_obs[9]"), std::string::npos) << check.message;
-
-  b = Batch(spec, 3);
-  b.set_reward(2, std::numeric_limits<float>::infinity());
-  check = ValidateInsertBatch(b, spec);
-  EXPECT_EQ(check.reason, "not_finite");
-  EXPECT_NE(check.message.find("reward[2]"), std::string::npos) << check.message;
-
-  b = Batch(spec, 3);
-  b.set_action(0, -std::numeric_limits<float>::infinity());
-  EXPECT_EQ(ValidateInsertBatch(b, spec).reason, "not_finite");
+  EXPECT_EQ(DecodeTransitionInto(bytes, TestSpec(3, 1), 0, &out).code(), StatusCode::kDataLoss);
 }
 
 }  // namespace
