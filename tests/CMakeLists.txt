@@ -12,7 +12,22 @@ set(SPIRL_SERIAL_TEST_FOLDERS stress)
 #   render       EGL software rendering (Mesa leaks in its driver: no leak checks)
 #   concurrency  runs threads or talks across processes: the TSan stage runs these
 #   timing       bounds that are timings, which sanitiser slowdowns break (not under TSan)
-set(SPIRL_TAGGED_TESTS_train "SacTrainerTest.*=slow")
+# An entry "filter=tag+name" also gives its tests the properties listed in
+# SPIRL_TEST_PROPERTIES_<name> (set_tests_properties pairs, e.g. a ctest fixture).
+#
+# SacTrainerTest's dataset and pretrained models (~9 s) are made once per ctest run, not once
+# per test process: SacTrainerModelsTest, the setup test of the fixture sac_trainer_models,
+# writes them under the build tree, where the SacTrainerTest tests read them (run directly,
+# without the variable, the suite makes its own).
+set(SPIRL_SAC_TRAINER_MODELS_ENV
+    "SPIRL_SAC_TRAINER_MODELS=${CMAKE_CURRENT_BINARY_DIR}/fixtures/sac_trainer_models")
+set(SPIRL_TEST_PROPERTIES_sac_trainer_models_setup
+    FIXTURES_SETUP sac_trainer_models ENVIRONMENT "${SPIRL_SAC_TRAINER_MODELS_ENV}")
+set(SPIRL_TEST_PROPERTIES_sac_trainer_models
+    FIXTURES_REQUIRED sac_trainer_models ENVIRONMENT "${SPIRL_SAC_TRAINER_MODELS_ENV}")
+set(SPIRL_TAGGED_TESTS_train
+    "SacTrainerModelsTest.*=slow+sac_trainer_models_setup"
+    "SacTrainerTest.*=slow+sac_trainer_models")
 set(SPIRL_TAGGED_TESTS_envs "BlockStackRenderTest.*:KitchenRender*=render")
 set(SPIRL_TAGGED_TESTS_cli "KitchenRenderCommandTest.*=render")
 set(SPIRL_TAGGED_TESTS_actor
@@ -44,11 +59,21 @@ function(spirl_test_binary name folder)
   # Each tagged filter minus the earlier ones, then the rest, so every test is listed once.
   set(earlier "")
   foreach(entry IN LISTS SPIRL_TAGGED_TESTS_${folder})
-    string(REGEX MATCH "^(.*)=([a-z]+)$" matched "${entry}")
+    string(REGEX MATCH "^(.*)=([a-z]+)(\\+([a-z_]+))?$" matched "${entry}")
+    if(NOT matched)
+      message(FATAL_ERROR "SPIRL_TAGGED_TESTS_${folder}: \"${entry}\" is not filter=tag[+name]")
+    endif()
     set(filter "${CMAKE_MATCH_1}")
     set(label "${folder}-${CMAKE_MATCH_2}")
     if(CMAKE_MATCH_2 STREQUAL "untagged")
       set(label "${folder}")
+    endif()
+    set(properties "")
+    if(CMAKE_MATCH_4)
+      set(properties ${SPIRL_TEST_PROPERTIES_${CMAKE_MATCH_4}})
+      if(NOT properties)
+        message(FATAL_ERROR "SPIRL_TAGGED_TESTS_${folder}: SPIRL_TEST_PROPERTIES_${CMAKE_MATCH_4} is empty")
+      endif()
     endif()
     set(selected "${filter}")
     if(earlier)
@@ -58,7 +83,7 @@ function(spirl_test_binary name folder)
       set(earlier "${filter}")
     endif()
     gtest_discover_tests(${name} TEST_FILTER "${selected}" DISCOVERY_TIMEOUT 60 DISCOVERY_MODE PRE_TEST
-                         PROPERTIES LABELS ${label} ${serial})
+                         PROPERTIES LABELS ${label} ${serial} ${properties})
   endforeach()
   if(earlier)
     gtest_discover_tests(${name} TEST_FILTER "-${earlier}" DISCOVERY_TIMEOUT 60 DISCOVERY_MODE PRE_TEST

@@ -1,10 +1,19 @@
 // `spirl train` end to end at toy scale: collect a small maze dataset, pretrain a small skill
 // model, then run SPiRL on the demo maze for a short fixed-seed budget. The trained policy's
 // return (steps spent at the goal) must clearly beat the untrained, prior-initialised one.
+// ctest runs every test in its own process, so the dataset and models the tests share are
+// made once per ctest run by SacTrainerModelsTest, the setup test of the ctest fixture
+// sac_trainer_models (tests/CMakeLists.txt), into $SPIRL_SAC_TRAINER_MODELS; run directly
+// (the variable unset), SacTrainerTest makes them itself.
 
 #include "train/sac_trainer.h"
 
 #include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
 
 #include "collect/maze_collector.h"
 #include "collect/maze_dataset_meta.h"
@@ -18,57 +27,95 @@
 namespace spirl::train {
 namespace {
 
-// A small skill model trained on 200 scripted maze episodes; shared by the tests below.
+// The environment variable naming the shared models' directory (set by ctest).
+constexpr char kModelsVariable[] = "SPIRL_SAC_TRAINER_MODELS";
+// The flat prior's validation NLL before and after training; written last, so a directory
+// holding it is complete.
+constexpr char kFlatNllFile[] = "flat_nll.txt";
+
+// Collects 200 scripted maze episodes into `dir`/maze.spirlds, pretrains a small skill model
+// into `dir`/skills and the flat prior of the flat-prior and BC + SAC baselines into
+// `dir`/flat, then writes kFlatNllFile. Fails the current test on error.
+void MakeSharedModels(const std::string& dir) {
+  collect::MazeCollectOptions collect;
+  collect.num_episodes = 200;
+  collect.seed = 5;
+  const std::string data = dir + "/maze.spirlds";
+  auto writer = dataset::DatasetWriter::Create(data, collect::MazeDatasetHeader(collect));
+  ASSERT_TRUE(writer.ok());
+  auto summary = collect::CollectMazeEpisodes(
+      collect, [&](const dataset::Episode& e) { return (*writer)->Append(e); });
+  ASSERT_TRUE(summary.ok()) << summary.status().ToString();
+  ASSERT_TRUE((*writer)->Close().ok());
+  proto::PretrainConfig pretrain;
+  pretrain.set_dataset(data);
+  pretrain.mutable_run()->set_run_dir(dir + "/skills");
+  pretrain.mutable_run()->set_log_level("warn");
+  pretrain.mutable_model()->set_hidden(64);
+  pretrain.mutable_model()->set_prior_layers(3);
+  pretrain.set_steps(3000);
+  pretrain.set_batch_size(64);
+  pretrain.set_log_every(500);
+  pretrain.set_validation_every(3000);
+  pretrain.set_checkpoint_every(3000);
+  auto trainer = learner::Pretrainer::Create(pretrain, false);
+  ASSERT_TRUE(trainer.ok()) << trainer.status().ToString();
+  ASSERT_TRUE((*trainer)->Run().ok());
+  // The flat p(a|s) of the flat-prior and BC + SAC baselines.
+  pretrain.set_flat(true);
+  pretrain.mutable_run()->set_run_dir(dir + "/flat");
+  pretrain.set_steps(1000);
+  pretrain.set_validation_every(1000);
+  pretrain.set_checkpoint_every(1000);
+  auto flat = learner::FlatPriorTrainer::Create(pretrain);
+  ASSERT_TRUE(flat.ok()) << flat.status().ToString();
+  const double untrained = (*flat)->ValidationNll();
+  auto trained = (*flat)->Run();
+  ASSERT_TRUE(trained.ok()) << trained.status().ToString();
+  char nll[64];
+  std::snprintf(nll, sizeof(nll), "%.17g %.17g\n", untrained, *trained);
+  std::ofstream(dir + "/" + kFlatNllFile) << nll;
+}
+
+// The setup test of the ctest fixture sac_trainer_models: makes the shared models once per
+// ctest run, replacing what an earlier run left. Run directly, it has nothing to do.
+TEST(SacTrainerModelsTest, AreMadeOnceForTheWholeSuite) {
+  const char* dir = std::getenv(kModelsVariable);
+  if (dir == nullptr) GTEST_SKIP() << kModelsVariable << " is unset: SacTrainerTest makes its own";
+  std::error_code ignored;
+  std::filesystem::remove_all(dir, ignored);
+  ASSERT_TRUE(std::filesystem::create_directories(dir)) << dir;
+  MakeSharedModels(dir);
+  EXPECT_TRUE(std::filesystem::exists(std::string(dir) + "/" + kFlatNllFile));
+}
+
+// A small skill model and flat prior trained on 200 scripted maze episodes, shared by the
+// tests below (read from $SPIRL_SAC_TRAINER_MODELS when complete there, else made here);
+// each test process writes its runs in its own scratch directory.
 class SacTrainerTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     auto dir = io::TempDirectory::Create("spirl_sac_");
     ASSERT_TRUE(dir.ok());
     dir_ = new io::TempDirectory(std::move(dir).value());
-    collect::MazeCollectOptions collect;
-    collect.num_episodes = 200;
-    collect.seed = 5;
-    const std::string data = dir_->File("maze.spirlds");
-    auto writer = dataset::DatasetWriter::Create(data, collect::MazeDatasetHeader(collect));
-    ASSERT_TRUE(writer.ok());
-    auto summary = collect::CollectMazeEpisodes(
-        collect, [&](const dataset::Episode& e) { return (*writer)->Append(e); });
-    ASSERT_TRUE(summary.ok()) << summary.status().ToString();
-    ASSERT_TRUE((*writer)->Close().ok());
-    proto::PretrainConfig pretrain;
-    pretrain.set_dataset(data);
-    pretrain.mutable_run()->set_run_dir(dir_->File("skills"));
-    pretrain.mutable_run()->set_log_level("warn");
-    pretrain.mutable_model()->set_hidden(64);
-    pretrain.mutable_model()->set_prior_layers(3);
-    pretrain.set_steps(3000);
-    pretrain.set_batch_size(64);
-    pretrain.set_log_every(500);
-    pretrain.set_validation_every(3000);
-    pretrain.set_checkpoint_every(3000);
-    auto trainer = learner::Pretrainer::Create(pretrain, false);
-    ASSERT_TRUE(trainer.ok()) << trainer.status().ToString();
-    ASSERT_TRUE((*trainer)->Run().ok());
-    // The flat p(a|s) of the flat-prior and BC + SAC baselines.
-    pretrain.set_flat(true);
-    pretrain.mutable_run()->set_run_dir(dir_->File("flat"));
-    pretrain.set_steps(1000);
-    pretrain.set_validation_every(1000);
-    pretrain.set_checkpoint_every(1000);
-    auto flat = learner::FlatPriorTrainer::Create(pretrain);
-    ASSERT_TRUE(flat.ok()) << flat.status().ToString();
-    const double untrained = (*flat)->ValidationNll();
-    auto trained = (*flat)->Run();
-    ASSERT_TRUE(trained.ok()) << trained.status().ToString();
-    flat_nll_before_ = untrained;
-    flat_nll_after_ = *trained;
+    const char* shared = std::getenv(kModelsVariable);
+    if (shared != nullptr && std::filesystem::exists(std::string(shared) + "/" + kFlatNllFile)) {
+      models_ = shared;
+    } else {
+      models_ = dir_->File("models");
+      ASSERT_TRUE(std::filesystem::create_directories(models_));
+      MakeSharedModels(models_);
+      if (HasFatalFailure()) return;
+    }
+    std::ifstream nll(models_ + "/" + kFlatNllFile);
+    ASSERT_TRUE(nll >> flat_nll_before_ >> flat_nll_after_) << models_;
   }
   static void TearDownTestSuite() { delete dir_; }
 
   static proto::TrainConfig SmallTrainConfig(const std::string& run, proto::SacMethod method) {
     proto::TrainConfig c;
-    c.set_skill_model(dir_->File("skills"));
-    c.set_flat_prior(dir_->File("flat"));
+    c.set_skill_model(models_ + "/skills");
+    c.set_flat_prior(models_ + "/flat");
     c.mutable_run()->set_run_dir(dir_->File(run));
     c.mutable_run()->set_seed(1);
     c.mutable_run()->set_log_level("warn");
@@ -86,10 +133,12 @@ class SacTrainerTest : public ::testing::Test {
     return c;
   }
 
-  static io::TempDirectory* dir_;
+  static io::TempDirectory* dir_;  // this process's runs (and models, when made here)
+  static std::string models_;      // the shared models' directory
   static double flat_nll_before_, flat_nll_after_;
 };
 io::TempDirectory* SacTrainerTest::dir_ = nullptr;
+std::string SacTrainerTest::models_;
 double SacTrainerTest::flat_nll_before_ = 0;
 double SacTrainerTest::flat_nll_after_ = 0;
 
@@ -97,7 +146,7 @@ TEST_F(SacTrainerTest, FlatPriorLearnsTheDatasetActions) {
   // Behaviour cloning of the scripted controller: the validation NLL of u = atanh(a) drops.
   EXPECT_LT(flat_nll_after_, flat_nll_before_ - 1.0)
       << flat_nll_before_ << " -> " << flat_nll_after_;
-  auto loaded = model::LoadFlatPrior(dir_->File("flat"));
+  auto loaded = model::LoadFlatPrior(models_ + "/flat");
   ASSERT_TRUE(loaded.ok()) << loaded.status().ToString();
   EXPECT_EQ(loaded->spec.model().latent_dim(), 2u);
 }
@@ -269,7 +318,7 @@ TEST_F(SacTrainerTest, EvaluatingTheSavedAgentReproducesTheTrainersEvaluation) {
   EXPECT_NE(out.find("--episodes"), std::string::npos) << out;
   out.clear();
   EXPECT_EQ(testing_support::RunShellCommand(
-                std::string(SPIRL_BINARY) + " evaluate " + dir_->File("skills") + " 2>&1", &out),
+                std::string(SPIRL_BINARY) + " evaluate " + models_ + "/skills 2>&1", &out),
             2);
   EXPECT_NE(out.find("config.pbtxt"), std::string::npos) << out;
 }
