@@ -90,10 +90,10 @@ int RenderPolicyEpisode(const RenderFlags& flags, const envs::BlockStackRenderOp
   for (int t = 0; !flags.gif.empty() && t <= episode.length; t += flags.gif_stride)
     animation->push_back(picture(t));
   std::fprintf(stderr,
-               "render-blocks: %s policy episode of %d steps, return %.1f, at most %d blocks "
-               "stacked\n",
+               "render-blocks: %s policy episode of %d steps, return %.1f, %.2f blocks stacked at "
+               "the end (at most %.2f)\n",
                flags.stochastic ? "stochastic" : "deterministic", episode.length, episode.ret,
-               blocks->max_stacked_blocks());
+               blocks->stacked_blocks(), blocks->max_stacked_blocks());
   return kExitOk;
 }
 

@@ -15,12 +15,12 @@ StatusOr<EnvSpec> EnvSpecFor(const proto::TrainConfig& config) {
   if (domain == config::kBlockStackDomain) {
     StatusOr<BlockStackEnvOptions> options = BlockStackEnvOptionsFromConfig(config.block_stack());
     if (!options.ok()) return options.status().WithContext("block_stack");
-    // envs/block_stack/block_stack_env.cc ComputeReward: 50 x the tower's height in metres
-    // (at most every block stacked) + 2 per block above another (1 per lifted one).
+    // envs/block_stack/block_stack_env.cc ComputeReward: level_reward x the counted tower's
+    // height in block sizes (below 1.0625 x num_blocks: resting blocks are at most 1.0625
+    // sizes apart) + 2 per block above another (1 per lifted one).
     const float n = static_cast<float>(options->num_blocks);
     const float low = std::min(0.0f, static_cast<float>(options->failure_penalty));
-    const float high =
-        50.0f * n * static_cast<float>(BlockStackModelOptions{}.block_size) + 2.0f * n;
+    const float high = static_cast<float>(options->level_reward) * 1.0625f * n + 2.0f * n;
     const float steps = static_cast<float>(options->episode_length);
     return EnvSpec{BlockStackObservationSpec(*options), BlockStackActionSpec(),
                    RewardBounds{low, high, low * steps, high * steps}};

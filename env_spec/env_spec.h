@@ -22,8 +22,8 @@ struct EnvSpec {
 // The spec of `config`'s task: exactly MakeEnv(config)'s observation_spec() and action_spec().
 // Rewards: maze 0 or 1 per step (at most episode_length per episode); kitchen 1 per subtask
 // of `tasks` (at most one episode's worth, failure_penalty on a physics failure, which ends
-// the episode); block stacking: 50 x the tower's height (m) plus up to 2 per block each
-// step, or failure_penalty.
+// the episode); block stacking: level_reward x the tower's height in block sizes plus up
+// to 2 per block each step, or failure_penalty.
 // Errors as MakeEnv's for the domain and the task options (the maze's layout is not resolved:
 // it does not change the spec).
 StatusOr<EnvSpec> EnvSpecFor(const proto::TrainConfig& config);

@@ -37,6 +37,10 @@ Status ValidateBlockStackEnvOptions(const BlockStackEnvOptions& o) {
     return InvalidArgumentError("block_stack nearby_blocks must be in [0, 64]");
   if (!std::isfinite(o.failure_penalty))
     return InvalidArgumentError("block_stack failure_penalty must be finite");
+  if (o.grasp_steps < 1 || o.grasp_steps > 1000)
+    return InvalidArgumentError("block_stack grasp_steps must be in [1, 1000]");
+  if (!(std::isfinite(o.level_reward) && o.level_reward >= 0))
+    return InvalidArgumentError("block_stack level_reward must be finite and >= 0");
   return OkStatus();
 }
 
@@ -59,6 +63,8 @@ StatusOr<BlockStackEnvOptions> BlockStackEnvOptionsFromConfig(const proto::Block
   if (c.success_stacked_blocks() > 0)
     o.success_stacked_blocks = static_cast<int>(c.success_stacked_blocks());
   if (c.has_nearby_blocks()) o.nearby_blocks = static_cast<int>(c.nearby_blocks());
+  if (c.grasp_steps() > 0) o.grasp_steps = static_cast<int>(c.grasp_steps());
+  if (c.level_reward() != 0.0) o.level_reward = c.level_reward();
   SPIRL_RETURN_IF_ERROR(ValidateBlockStackEnvOptions(o));
   return o;
 }
@@ -82,6 +88,8 @@ proto::BlockStackEnvConfig BlockStackEnvConfigFromOptions(const BlockStackEnvOpt
   c.set_failure_penalty(o.failure_penalty);
   c.set_success_stacked_blocks(static_cast<uint32_t>(o.success_stacked_blocks));
   c.set_nearby_blocks(static_cast<uint32_t>(o.nearby_blocks));
+  c.set_grasp_steps(static_cast<uint32_t>(o.grasp_steps));
+  c.set_level_reward(o.level_reward);
   return c;
 }
 

@@ -31,7 +31,11 @@ struct BlockStackEnvOptions {
   double gripper_start_y = 0.0;
   double gripper_start_z = 0.3;
   bool random_gripper_start = false;  // y uniform in the placement range instead
+  // Only blocks that were grasped (held between both fingers while lifted for grasp_steps
+  // consecutive steps) earn the lift terms and count in the tower's height (the reference).
   bool require_grasp = true;
+  int grasp_steps = 5;
+  double level_reward = 4.0;  // per block size of the counted tower's height, each step
   bool sticky_lift_flags = true;
   double failure_penalty = -10.0;
   int success_stacked_blocks = 3;  // StepInfo::success once this many are stacked

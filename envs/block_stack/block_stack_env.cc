@@ -86,6 +86,7 @@ BlockStackEnv::BlockStackEnv(const BlockStackEnvOptions& options, SharedMjModel 
   obs_spec_ = BlockStackObservationSpec(options_);
   action_spec_ = BlockStackActionSpec();
   grasped_.assign(options_.num_blocks, false);
+  grasp_run_.assign(options_.num_blocks, 0);
   lift_flag_.assign(options_.num_blocks, false);
   above_flag_.assign(options_.num_blocks, false);
 }
@@ -130,10 +131,11 @@ void BlockStackEnv::Reset(uint64_t seed, std::span<float> obs) {
   data_->qfrc_applied[dof_z_] = gripper_weight_;
   mj_forward(model_.get(), data_.get());
   std::fill(grasped_.begin(), grasped_.end(), false);
+  std::fill(grasp_run_.begin(), grasp_run_.end(), 0);
   std::fill(lift_flag_.begin(), lift_flag_.end(), false);
   std::fill(above_flag_.begin(), above_flag_.end(), false);
   step_ = 0;
-  stacked_ = max_stacked_ = tower_state().stacked_blocks;
+  stacked_ = max_stacked_ = CountedStackedBlocks(tower_state());
   success_ = done_ = physics_failed_ = left_workspace_ = false;
   WriteObservation(obs);
 }
@@ -145,7 +147,7 @@ void BlockStackEnv::PlaceBlock(int i, double y, double z, double angle) {
   data_->qpos[block_qpos_[i] + 2] = angle;
   for (int k = 0; k < 3; ++k) data_->qvel[block_dof_[i] + k] = 0.0;
   mj_forward(model_.get(), data_.get());
-  stacked_ = tower_state().stacked_blocks;
+  stacked_ = CountedStackedBlocks(tower_state());
   max_stacked_ = std::max(max_stacked_, stacked_);
 }
 
@@ -182,9 +184,12 @@ StepResult BlockStackEnv::Step(std::span<const float> action, std::span<float> o
     result.reward = static_cast<float>(options_.failure_penalty);
     done_ = true;
   } else {
-    for (int i = 0; i < options_.num_blocks; ++i) grasped_[i] = grasped_[i] || Grasping(i);
     const TowerState tower = tower_state();
-    stacked_ = tower.stacked_blocks;
+    for (int i = 0; i < options_.num_blocks; ++i) {
+      grasp_run_[i] = Grasping(i) && tower.lifted[i] ? grasp_run_[i] + 1 : 0;
+      grasped_[i] = grasped_[i] || grasp_run_[i] >= options_.grasp_steps;
+    }
+    stacked_ = CountedStackedBlocks(tower);
     max_stacked_ = std::max(max_stacked_, stacked_);
     result.reward = ComputeReward(tower);
     left_workspace_ = !BlocksInWorkspace();
@@ -200,8 +205,13 @@ StepResult BlockStackEnv::Step(std::span<const float> action, std::span<float> o
   return result;
 }
 
+double BlockStackEnv::CountedStackedBlocks(const TowerState& tower) const {
+  if (!options_.require_grasp) return tower.tower_height / tolerances_.block_size;
+  return CountedTowerHeight(tower, grasped_) / tolerances_.block_size;
+}
+
 float BlockStackEnv::ComputeReward(const TowerState& tower) {
-  double reward = 50.0 * tower.tower_height;
+  double reward = options_.level_reward * CountedStackedBlocks(tower);
   for (int i = 0; i < options_.num_blocks; ++i) {
     const bool eligible = !options_.require_grasp || grasped_[i];
     bool lifted = eligible && tower.lifted[i];

@@ -19,12 +19,16 @@
 //                                     learned on 5-block data can run on the 11-block task
 //                                     (the reference's prior sees a local image for the same
 //                                     reason).
-// Reward per step (the reference's HighStackBlockStackEnv): 50 x tower height (m, bottom of
-// the highest block of a tower standing on the table) + for every block: 2 if it is lifted
-// above another block, else 1 if it is lifted. With require_grasp only blocks that have
-// been held between both fingers earn the lift terms; with sticky_lift_flags a block keeps
-// its lift term once earned (the reference's code), otherwise the terms are of the current
-// step. Metric: stacked blocks = blocks in the highest tower above its first one.
+// Reward per step (the reference's HighStackBlockStackEnv): level_reward (4) x the counted
+// tower's height in block sizes (the bottom of its highest block) + for every block: 2 if it
+// is lifted above another block, else 1 if it is lifted. With require_grasp (default) only
+// grasped blocks (held between both fingers while lifted for grasp_steps = 5 consecutive
+// steps, then for the rest of the episode) count in the height and earn the lift terms, so
+// a pushed heap earns nothing; with sticky_lift_flags a block keeps its lift term once
+// earned (the reference's code), otherwise the terms are of the current step.
+// Metric (the episode score): stacked blocks = the counted tower's height in block sizes at
+// the END of the episode (the reference's final_height); a base block with N grasped blocks
+// placed on it scores N. Success: the score reached success_stacked_blocks at some step.
 // Episodes end after episode_length steps (truncated), when a block leaves the workspace, or
 // on a physics failure (NaN / MuJoCo instability warning), which adds failure_penalty.
 
@@ -56,8 +60,8 @@ class BlockStackEnv : public Env {
   const ActionSpec& action_spec() const override { return action_spec_; }
   void Reset(uint64_t seed, std::span<float> obs) override;
   StepResult Step(std::span<const float> action, std::span<float> obs) override;
-  // max_stacked_blocks().
-  std::optional<double> episode_score() const override { return max_stacked_blocks(); }
+  // stacked_blocks() after the last step.
+  std::optional<double> episode_score() const override { return stacked_blocks(); }
 
   // Hand-placed scenes (tests, demos): after Reset, put block i / the gripper somewhere at
   // rest, then call WriteObservation for the matching observation. Velocities are zeroed.
@@ -80,8 +84,11 @@ class BlockStackEnv : public Env {
   // Tower facts of the current scene (tolerances from the block size).
   TowerState tower_state() const;
   const TowerTolerances& tolerances() const { return tolerances_; }
-  int stacked_blocks() const { return stacked_; }          // after the last step
-  int max_stacked_blocks() const { return max_stacked_; }  // over the episode so far
+  // The counted tower's height in block sizes after the last step, and its maximum over the
+  // episode so far.
+  double stacked_blocks() const { return stacked_; }
+  double max_stacked_blocks() const { return max_stacked_; }
+  bool grasped(int i) const { return grasped_[i]; }  // block i was grasped this episode
   bool physics_failed() const { return physics_failed_; }
   bool block_left_workspace() const { return left_workspace_; }
   int step_count() const { return step_; }
@@ -96,6 +103,8 @@ class BlockStackEnv : public Env {
   bool PhysicsHealthy() const;
   bool BlocksInWorkspace() const;
   float ComputeReward(const TowerState& tower);
+  // The tower's height in block sizes, counting only grasped blocks under require_grasp.
+  double CountedStackedBlocks(const TowerState& tower) const;
   void WriteNearbyBlocks(float* out) const;  // 2 * nearby_blocks floats
 
   BlockStackEnvOptions options_;
@@ -112,7 +121,8 @@ class BlockStackEnv : public Env {
   double gripper_weight_ = 0.0;  // N, cancelled through qfrc_applied on the z slide
   std::vector<bool> grasped_, lift_flag_, above_flag_;
   int step_ = 0;
-  int stacked_ = 0, max_stacked_ = 0;
+  std::vector<int> grasp_run_;  // consecutive steps held between both fingers while lifted
+  double stacked_ = 0, max_stacked_ = 0;
   bool success_ = false, done_ = false, physics_failed_ = false, left_workspace_ = false;
   std::mt19937_64 rng_;
 };

@@ -8,8 +8,17 @@ namespace spirl::envs {
 double LiftHeight(const BlockCentre& b, const TowerTolerances& t) { return b.z - t.block_size / 2; }
 
 bool RestsOn(const BlockCentre& top, const BlockCentre& bottom, const TowerTolerances& t) {
+  const double dz = top.z - bottom.z;
   return std::abs(top.y - bottom.y) < t.rest_overlap * t.block_size &&
-         std::abs(top.z - bottom.z - t.block_size) < t.rest_gap * t.block_size;
+         dz > t.rest_dz_min * t.block_size && dz < t.rest_dz_max * t.block_size;
+}
+
+double CountedTowerHeight(const TowerState& state, const std::vector<bool>& counted) {
+  double height = 0.0;
+  for (size_t i = 0; i < state.supported.size() && i < counted.size(); ++i) {
+    if (state.supported[i] && counted[i]) height = std::max(height, state.lift_height[i]);
+  }
+  return height;
 }
 
 TowerState ComputeTowerState(std::span<const BlockCentre> blocks, const TowerTolerances& t) {
@@ -18,13 +27,15 @@ TowerState ComputeTowerState(std::span<const BlockCentre> blocks, const TowerTol
   s.lifted.assign(n, false);
   s.above.assign(n, false);
   s.supported.assign(n, false);
+  s.lift_height.assign(n, 0.0);
   for (int i = 0; i < n; ++i) {
+    s.lift_height[i] = std::max(0.0, LiftHeight(blocks[i], t));
     s.lifted[i] = LiftHeight(blocks[i], t) > t.lifted * t.block_size;
     s.supported[i] = !s.lifted[i];
     if (!s.lifted[i]) continue;
     for (int j = 0; j < n && !s.above[i]; ++j) {
-      s.above[i] = j != i && std::abs(blocks[i].y - blocks[j].y) < t.rest_overlap * t.block_size &&
-                   blocks[i].z - blocks[j].z > (1.0 - t.rest_gap) * t.block_size;
+      s.above[i] = j != i && std::abs(blocks[i].y - blocks[j].y) < t.above_overlap * t.block_size &&
+                   blocks[i].z - blocks[j].z > t.above_dz_min * t.block_size;
     }
   }
   // Support spreads upwards from the table: a block resting on a supported one is supported.
@@ -43,9 +54,8 @@ TowerState ComputeTowerState(std::span<const BlockCentre> blocks, const TowerTol
     if (!changed) break;
   }
   for (int i = 0; i < n; ++i) {
-    if (s.supported[i]) s.tower_height = std::max(s.tower_height, LiftHeight(blocks[i], t));
+    if (s.supported[i]) s.tower_height = std::max(s.tower_height, s.lift_height[i]);
   }
-  s.tower_height = std::max(0.0, s.tower_height);
   s.stacked_blocks = static_cast<int>(std::lround(s.tower_height / t.block_size));
   return s;
 }

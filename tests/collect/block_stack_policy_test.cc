@@ -37,7 +37,13 @@ TEST(PickPlacePolicyTest, BuildsATowerOfThreeInATestSceneAndItKeepsStanding) {
     policy.Act(*env, rng, action);  // finished: holds still with open fingers
     env->Step(action, obs);
   }
-  EXPECT_EQ(env->stacked_blocks(), 2);
+  // Both placed blocks were grasped, so the tower counts: a base with two placed blocks
+  // scores 2 (the grasp-gated height in block sizes, at the end).
+  EXPECT_TRUE(env->grasped(0));
+  EXPECT_TRUE(env->grasped(4));
+  EXPECT_FALSE(env->grasped(2));  // the base was never picked up
+  EXPECT_NEAR(env->stacked_blocks(), 2.0, 0.05);
+  EXPECT_EQ(env->episode_score(), env->stacked_blocks());
   EXPECT_NEAR(env->block(4).y, env->block(2).y, 0.02);
   EXPECT_NEAR(env->block(4).z, 0.125, 0.005);
 }

@@ -99,7 +99,9 @@ void BuildTowerOfThree(BlockStackEnv& env) {
   env.PlaceBlock(1, 0.0, 0.125);
 }
 
-TEST(BlockStackEnvTest, ATowerOfThreeIsTenCentimetresHighAndEarnsFiftyTimesItsHeight) {
+TEST(BlockStackEnvTest, ATowerOfBlocksThatWereNeverGraspedEarnsNothingAndScoresZero) {
+  // A heap pushed (here: put) into place is no stacking: with require_grasp (default) only
+  // blocks held between both fingers while lifted count, in the reward and in the score.
   auto env = MakeEnv();
   std::vector<float> obs(env->observation_spec().dim);
   env->Reset(0, obs);
@@ -107,12 +109,25 @@ TEST(BlockStackEnvTest, ATowerOfThreeIsTenCentimetresHighAndEarnsFiftyTimesItsHe
   for (int t = 0; t < 50; ++t) {
     const StepResult r = env->Step(kHold, obs);
     ASSERT_FALSE(r.done);
-    // require_grasp (default): no block was held, so only the height term counts.
-    EXPECT_NEAR(r.reward, 50.0 * 0.10, 0.1) << "step " << t;
+    EXPECT_NEAR(r.reward, 0.0, 1e-6) << "step " << t;
   }
-  EXPECT_EQ(env->stacked_blocks(), 2);
+  EXPECT_EQ(env->stacked_blocks(), 0.0);
+  EXPECT_EQ(env->episode_score(), 0.0);
+  EXPECT_EQ(env->tower_state().stacked_blocks, 2);  // it does stand
   EXPECT_NEAR(env->tower_state().tower_height, 0.10, 0.002);
   EXPECT_NEAR(obs[10 + 3 * 1], 0.125f, 0.002f);  // the top block stays on the tower
+}
+
+TEST(BlockStackEnvTest, ATowerOfThreeEarnsFourPerLevelWithoutTheGraspRule) {
+  BlockStackEnvOptions options;
+  options.require_grasp = false;
+  auto env = MakeEnv(options);
+  std::vector<float> obs(env->observation_spec().dim);
+  env->Reset(0, obs);
+  BuildTowerOfThree(*env);
+  for (int t = 0; t < 50; ++t) env->Step(kHold, obs);
+  EXPECT_NEAR(env->stacked_blocks(), 2.0, 0.04);  // two blocks above the base
+  EXPECT_NEAR(env->max_stacked_blocks(), 2.0, 0.04);
 }
 
 TEST(BlockStackEnvTest, WithoutTheGraspRuleEachBlockAboveAnotherAddsTwo) {
@@ -123,7 +138,7 @@ TEST(BlockStackEnvTest, WithoutTheGraspRuleEachBlockAboveAnotherAddsTwo) {
   env->Reset(0, obs);
   BuildTowerOfThree(*env);
   const StepResult r = env->Step(kHold, obs);
-  EXPECT_NEAR(r.reward, 50.0 * 0.10 + 2 * 2.0, 0.1);
+  EXPECT_NEAR(r.reward, 4.0 * 2 + 2 * 2.0, 0.2);
   // A block on the table alone earns nothing, and a lone lifted block (in the air, no
   // block under it) earns the lift term but is no tower.
   env->Reset(0, obs);

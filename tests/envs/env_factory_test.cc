@@ -136,8 +136,10 @@ TEST(EnvFactoryTest, TheEpisodeScoreIsStackedBlocksForBlockStackingAndAbsentForT
   blocks.PlaceBlock(1, 0.0, 0.125);
   const std::vector<float> hold = {0.0f, 0.0f, -1.0f};
   for (int t = 0; t < 10; ++t) env->Step(hold, obs);
-  EXPECT_EQ(env->episode_score(), 2.0);
-  EXPECT_EQ(env->episode_score(), blocks.max_stacked_blocks());
+  // Put there, not grasped: it does not count (the score is the grasp-gated height).
+  EXPECT_EQ(env->episode_score(), 0.0);
+  EXPECT_EQ(blocks.tower_state().stacked_blocks, 2);  // though it stands
+  EXPECT_EQ(env->episode_score(), blocks.stacked_blocks());
 
   auto maze = MakeEnv(MazeTask()).value();
   EXPECT_FALSE(maze->episode_score().has_value());

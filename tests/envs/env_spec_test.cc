@@ -109,7 +109,7 @@ TEST(EnvSpecTest, RewardBoundsFollowTheTasksOptionsAndHoldInTheEnvironment) {
   EXPECT_EQ(kitchen->reward.return_min, -3.0f);
   StatusOr<EnvSpec> blocks = EnvSpecFor(Parse(R"(skill_model: "s" block_stack { num_blocks: 3 })"));
   ASSERT_TRUE(blocks.ok());
-  EXPECT_NEAR(blocks->reward.step_max, 50.0f * 3 * 0.05f + 2.0f * 3, 1e-4);
+  EXPECT_NEAR(blocks->reward.step_max, 4.0f * 1.0625f * 3 + 2.0f * 3, 1e-4);
   EXPECT_EQ(blocks->reward.step_min, -10.0f);
   ExpectRewardsInsideTheBounds(R"(skill_model: "s" env { layout: "demo" episode_length: 300 })",
                                600);
