@@ -6,9 +6,14 @@
 
 namespace spirl::learner {
 
+double QBounds::margin() const {
+  const double width = static_cast<double>(high) - static_cast<double>(low);
+  return std::isfinite(width) ? 0.5 * width : 0.0;
+}
+
 bool QBounds::Excludes(double q_min, double q_max, double soft_low) const {
   if (!std::isfinite(q_min) || !std::isfinite(q_max)) return true;
-  return q_max > high || q_min < soft_low;
+  return q_max > high + margin() || q_min < soft_low - margin();
 }
 
 QBounds QBoundsFromRewards(const envs::RewardBounds& rewards, float gamma, int horizon) {

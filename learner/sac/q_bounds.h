@@ -20,9 +20,13 @@ struct QBounds {
   float high = kInf;
 
   bool bounded() const { return low > -kInf || high < kInf; }
-  // Does [q_min, q_max] leave [soft low, high], where the soft low also allows the divergence
-  // cost: low - alpha kl_clamp / (1 - gamma)? Non-finite values are always out.
+  // Does [q_min, q_max] leave [soft low, high] by more than margin(), where the soft low also
+  // allows the divergence cost: low - alpha kl_clamp / (1 - gamma)? Non-finite values are
+  // always out. (Clipped targets bound what the critics fit, not their outputs: a healthy
+  // kitchen critic reached 5.8 against a bound of 4; a diverged one 6,400.)
   bool Excludes(double q_min, double q_max, double soft_low) const;
+  // Half the bounds' width (0 when one is infinite): how far outside counts as diverging.
+  double margin() const;
 };
 
 // From the per-step and per-episode bounds of a task's rewards, for transitions that hold

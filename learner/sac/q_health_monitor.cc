@@ -19,8 +19,9 @@ std::optional<std::string> QHealthMonitor::Record(const SacAgent& agent, const S
   ++consecutive_;
   std::ostringstream what;
   what << "update " << update << ": the critics' Q over the batch is [" << m.q_min << ", "
-       << m.q_max << "], outside what the task's rewards allow, " << ToString(agent.q_bounds())
-       << " (lowest soft value at alpha " << agent.alpha() << ": " << agent.SoftQLow() << ")";
+       << m.q_max << "], beyond what the task's rewards allow, " << ToString(agent.q_bounds())
+       << ", by more than " << agent.q_bounds().margin() << " (lowest soft value at alpha "
+       << agent.alpha() << ": " << agent.SoftQLow() << ")";
   last_ = what.str();
   if (warned_) return std::nullopt;
   warned_ = true;

@@ -36,11 +36,14 @@ TEST(QBoundsTest, ExplicitBoundsInTheConfigWin) {
   EXPECT_EQ(ToString(b), "[-1, 2.5]");
 }
 
-TEST(QBoundsTest, NonFiniteQIsAlwaysOutOfBounds) {
-  const QBounds b{-1.0f, 4.0f};
+TEST(QBoundsTest, OutOfBoundsMeansBeyondHalfTheWidthAndNonFiniteIsAlwaysOut) {
+  const QBounds b{-1.0f, 4.0f};  // margin 2.5
+  EXPECT_DOUBLE_EQ(b.margin(), 2.5);
   EXPECT_FALSE(b.Excludes(-0.5, 3.9, -2.0));
-  EXPECT_TRUE(b.Excludes(-0.5, 4.1, -2.0));
-  EXPECT_TRUE(b.Excludes(-2.5, 3.9, -2.0));
+  EXPECT_FALSE(b.Excludes(-0.5, 5.8, -2.0));  // a healthy critic's overshoot
+  EXPECT_TRUE(b.Excludes(-0.5, 6.6, -2.0));
+  EXPECT_TRUE(b.Excludes(-4.6, 3.9, -2.0));
+  EXPECT_FALSE(b.Excludes(-4.4, 3.9, -2.0));
   EXPECT_TRUE(b.Excludes(std::nan(""), 1.0, -2.0));
   EXPECT_TRUE(b.Excludes(0.0, INFINITY, -2.0));
 }

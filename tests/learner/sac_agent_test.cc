@@ -261,9 +261,9 @@ TEST(SacAgentTest, UpdateReportsQsRangeAndOutOfBoundsOnlyWithBounds) {
   EXPECT_LE(m.q_min, m.q);
   EXPECT_GE(m.q_max, m.q);
   EXPECT_GE(m.target_q_max, m.target_q);
-  EXPECT_FALSE(agent->OutOfBounds(m));  // no bounds set
-  agent->SetQBounds(QBounds{0.0f, static_cast<float>(m.q_max) - 1.0f});
-  EXPECT_TRUE(agent->OutOfBounds(m));
+  EXPECT_FALSE(agent->OutOfBounds(m));        // no bounds set
+  agent->SetQBounds(QBounds{-0.01f, 0.01f});  // margin 0.01: Q of a fresh critic leaves it
+  EXPECT_TRUE(agent->OutOfBounds(m)) << m.q_min << " " << m.q_max;
   m.q_max = std::nan("");
   agent->SetQBounds(QBounds{-1e9f, 1e9f});
   EXPECT_TRUE(agent->OutOfBounds(m));  // a non-finite Q is always out
