@@ -26,6 +26,8 @@ StatusOr<MazeCollectOptions> CollectOptionsFromConfig(const proto::MazeCollectCo
   if (c.has_kd()) o.controller.kd = c.kd();
   if (c.num_wall_rays() > 0) o.env.num_wall_rays = static_cast<int>(c.num_wall_rays());
   if (c.wall_ray_range() != 0.0) o.env.wall_ray_range = c.wall_ray_range();
+  if (c.local_map_radius() > 16) return InvalidArgumentError("local_map_radius must be at most 16");
+  o.env.local_map_radius = static_cast<int>(c.local_map_radius());
   if (!(o.maze.loop_probability >= 0.0 && o.maze.loop_probability <= 1.0)) {
     return InvalidArgumentError("loop_probability must be in [0, 1]");
   }
@@ -61,6 +63,7 @@ proto::MazeCollectConfig CollectConfigFromOptions(const MazeCollectOptions& o,
   c.set_kd(o.controller.kd);
   c.set_num_wall_rays(static_cast<uint32_t>(o.env.num_wall_rays));
   c.set_wall_ray_range(o.env.wall_ray_range);
+  c.set_local_map_radius(static_cast<uint32_t>(o.env.local_map_radius));
   return c;
 }
 

@@ -41,7 +41,10 @@ dataset::DatasetHeader MazeDatasetHeader(const MazeCollectOptions& options) {
        << " waypoint_radius=" << options.controller.waypoint_radius
        << " action_noise=" << options.controller.action_noise
        << " wall_rays=" << options.env.num_wall_rays
-       << " wall_ray_range=" << options.env.wall_ray_range << " layout_id=generator_seed";
+       << " wall_ray_range=" << options.env.wall_ray_range;
+  if (options.env.local_map_radius > 0)
+    line << " local_map_radius=" << options.env.local_map_radius;
+  line << " layout_id=generator_seed";
   header.generator = line.str();
   return header;
 }

@@ -1,5 +1,6 @@
 #include "env_spec/maze_env_config.h"
 
+#include <algorithm>
 #include <string>
 
 namespace spirl::envs {
@@ -10,6 +11,9 @@ StatusOr<MazeEnvOptions> MazeEnvOptionsFromConfig(const proto::MazeEnvConfig& c)
   if (c.goal_radius() != 0.0) o.goal_radius = c.goal_radius();
   if (c.num_wall_rays() > 0) o.num_wall_rays = static_cast<int>(c.num_wall_rays());
   if (c.wall_ray_range() != 0.0) o.wall_ray_range = c.wall_ray_range();
+  o.local_map_radius = static_cast<int>(std::min<uint32_t>(c.local_map_radius(), 1000));
+  if (o.local_map_radius > 16)
+    return InvalidArgumentError("maze local_map_radius must be at most 16 (a 33 x 33 grid)");
   switch (c.physics()) {
     case proto::MAZE_WALL_PHYSICS_DEFAULT:
     case proto::MAZE_WALL_PHYSICS_LOCAL:
@@ -41,6 +45,10 @@ ObsSpec MazeObservationSpec(const MazeEnvOptions& options) {
   spec.Add("velocity", 2);
   spec.Add("walls", options.num_wall_rays);
   spec.Add("goal", 2);
+  if (options.local_map_radius > 0) {
+    const int side = 2 * options.local_map_radius + 1;
+    spec.Add("local_map", side * side);
+  }
   return spec;
 }
 

@@ -17,6 +17,8 @@ struct MazeEnvOptions {
   double goal_radius = 1.0;  // paper-era SPiRL; later versions use 2.0
   int num_wall_rays = 16;
   double wall_ray_range = 3.0;  // cells; rays report min(distance, range) / range
+  // "local_map": the (2r + 1)^2 cells around the agent's, 1 = wall; 0 = no such part.
+  int local_map_radius = 0;
   WallPhysics physics = WallPhysics::kLocal;
   // Reset noise as in D4RL: position +- uniform, velocity ~ N(0, sigma^2).
   double reset_position_noise = 0.1;
@@ -29,7 +31,8 @@ struct MazeEnvOptions {
 // Options with defaults filled in for zero/unset fields; kInvalidArgument naming the field.
 StatusOr<MazeEnvOptions> MazeEnvOptionsFromConfig(const proto::MazeEnvConfig& config);
 
-// "position" (2), "velocity" (2), "walls" (num_wall_rays), "goal" (2).
+// "position" (2), "velocity" (2), "walls" (num_wall_rays), "goal" (2), then "local_map"
+// ((2 local_map_radius + 1)^2) when local_map_radius > 0.
 ObsSpec MazeObservationSpec(const MazeEnvOptions& options);
 
 // 2-D force on the point mass, in [-1, 1].

@@ -84,6 +84,7 @@ MazeEnv::MazeEnv(std::shared_ptr<const MazeLayout> layout, const MazeEnvOptions&
   obs_spec_ = MazeObservationSpec(options_);
   walls_offset_ = obs_spec_.Find("walls")->offset;
   goal_offset_ = obs_spec_.Find("goal")->offset;
+  if (const ObsPart* map = obs_spec_.Find("local_map")) local_map_offset_ = map->offset;
   action_spec_ = MazeActionSpec();
   if (layout_->start()) start_ = *layout_->start();
   if (layout_->goal()) goal_ = *layout_->goal();
@@ -176,6 +177,14 @@ void MazeEnv::WriteObservation(std::span<float> obs) const {
   rays_.Cast(*layout_, x(), y(), out + walls_offset_);
   out[goal_offset_] = static_cast<float>(goal_.col + 0.5);
   out[goal_offset_ + 1] = static_cast<float>(goal_.row + 0.5);
+  if (local_map_offset_ >= 0) {
+    const int r = options_.local_map_radius;
+    const int row = static_cast<int>(std::floor(y())), col = static_cast<int>(std::floor(x()));
+    float* map = out + local_map_offset_;
+    for (int dr = -r; dr <= r; ++dr) {
+      for (int dc = -r; dc <= r; ++dc) *map++ = layout_->IsWall(row + dr, col + dc) ? 1.0f : 0.0f;
+    }
+  }
 }
 
 double MazeEnv::GoalDistance() const {

@@ -75,6 +75,7 @@ class MazeEnv : public Env {
   ActionSpec action_spec_;
   int qpos_x_ = 0, qpos_y_ = 1, qvel_x_ = 0, qvel_y_ = 1;
   int walls_offset_ = 0, goal_offset_ = 0;
+  int local_map_offset_ = -1;  // -1: no "local_map" part
   GridCell start_, goal_;
   int step_ = 0;
   bool success_ = false;

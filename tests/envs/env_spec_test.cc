@@ -48,6 +48,7 @@ TEST(EnvSpecTest, MazeSpecsMatchTheBuiltEnvironment) {
   ExpectSameSpecAsTheEnvironment(R"(skill_model: "s" env { layout: "demo" num_wall_rays: 8 })");
   ExpectSameSpecAsTheEnvironment(
       R"(skill_model: "s" env { layout: "target40" physics: MAZE_WALL_PHYSICS_FULL })");
+  ExpectSameSpecAsTheEnvironment(R"(skill_model: "s" env { layout: "demo" local_map_radius: 4 })");
 }
 
 TEST(EnvSpecTest, BlockStackingSpecsMatchTheBuiltEnvironment) {

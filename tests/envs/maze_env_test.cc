@@ -54,6 +54,33 @@ TEST(MazeEnvTest, ObservationHasNamedPositionVelocityWallsAndGoalParts) {
   EXPECT_FLOAT_EQ(obs[spec.Find("goal")->offset + 1], 1.5f);
 }
 
+TEST(MazeEnvTest, TheLocalMapIsTheOccupancyOfTheCellsAroundTheAgentsCell) {
+  MazeEnvOptions options;
+  options.local_map_radius = 1;
+  options.reset_position_noise = 0.0;
+  auto env = MakeEnv(Layout("#####\n#S..#\n#.#.#\n#..G#\n#####\n"), options);
+  const ObsSpec& spec = env->observation_spec();
+  EXPECT_EQ(spec.ToString(), "position:2,velocity:2,walls:16,goal:2,local_map:9");
+  std::vector<float> obs(spec.dim);
+  env->Reset(1, obs);  // at the start cell (row 1, col 1)
+  const int at = spec.Find("local_map")->offset;
+  // Rows 0..2 (y), then columns 0..2 (x): walls above and to the left, the pillar at (2, 2).
+  const std::vector<float> expected = {1, 1, 1, 1, 0, 0, 1, 0, 1};
+  EXPECT_EQ(std::vector<float>(obs.begin() + at, obs.begin() + at + 9), expected);
+  // Outside the layout counts as wall; the view moves with the agent.
+  options.local_map_radius = 2;
+  auto wide = MakeEnv(Layout("#####\n#S..#\n#.#.#\n#..G#\n#####\n"), options);
+  std::vector<float> wide_obs(wide->observation_spec().dim);
+  wide->Reset(1, wide_obs);
+  const int w = wide->observation_spec().Find("local_map")->offset;
+  for (int c = 0; c < 5; ++c) EXPECT_EQ(wide_obs[w + c], 1.0f) << c;  // row -1: outside
+  EXPECT_EQ(wide_obs[w + 2 * 5 + 2], 0.0f);                           // the agent's own cell
+  EXPECT_EQ(wide_obs[w + 4 * 5 + 4], 0.0f);                           // (3, 3): the goal cell
+  // Without the option the observation is as before.
+  auto plain = MakeEnv(Layout("#####\n#S..#\n#.#.#\n#..G#\n#####\n"));
+  EXPECT_EQ(plain->observation_spec().Find("local_map"), nullptr);
+}
+
 TEST(MazeEnvTest, SameSeedGivesTheSameTrajectory) {
   auto layout = std::make_shared<const MazeLayout>(*BuiltinLayout("demo"));
   auto a = MakeEnv(layout);
