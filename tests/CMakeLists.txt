@@ -36,7 +36,9 @@ set(SPIRL_TAGGED_TESTS_actor
 set(SPIRL_TAGGED_TESTS_replay
     "ReplayServerTest.QueuedBytesStayWithinTheBudgetAndComeBackAfterTheBurst:ReplayServerTest.AnIdleSessionExpiresAndItsClientMustSayHelloAgain=timing"
     "TableThreadsTest.*:ReplayServerTest.*=concurrency")
-set(SPIRL_TAGGED_TESTS_learner "ReplaySamplerTest.*:ParameterPublisherTest.*:LearnerDaemonTest.*=concurrency")
+set(SPIRL_TAGGED_TESTS_learner
+    "ReplaySamplerTest.*:ParameterPublisherTest.*:LearnerDaemonTest.*:SacAgentTest.TwoThreadsGiveTheSameUpdatesBitForBit=concurrency")
+set(SPIRL_TAGGED_TESTS_common "SideThreadTest.*=concurrency")
 # The two integration tests left untagged check a flag and a bind policy, not concurrency,
 # and spend ~18 s each training the test skill model (too slow under TSan).
 set(SPIRL_TAGGED_TESTS_integration
