@@ -1,5 +1,7 @@
 // `spirl dataset info FILE [--json]`: prints a dataset file's header and statistics (one
-// streaming pass; see common/dataset/dataset_stats.h). Errors go to stderr, exit kExitFailure.
+// streaming pass; see common/dataset/dataset_stats.h), and for block stacking the towers'
+// heights at each episode's start and end (envs/block_stack/tower_histogram.h). Errors go to
+// stderr, exit kExitFailure.
 
 #include <cstdio>
 #include <memory>
@@ -8,6 +10,7 @@
 #include "cli/command_registry.h"
 #include "common/dataset/dataset_stats.h"
 #include "common/dataset/dataset_stats_format.h"
+#include "envs/block_stack/tower_histogram.h"
 
 namespace spirl::cli {
 namespace {
@@ -23,8 +26,24 @@ int RunInfo(const InfoOptions& options) {
     std::fprintf(stderr, "spirl dataset info: %s\n", stats.status().ToString().c_str());
     return kExitFailure;
   }
-  const std::string text = options.json ? dataset::FormatDatasetStatsJson(*stats, options.path)
-                                        : dataset::FormatDatasetStatsText(*stats, options.path);
+  std::string text = options.json ? dataset::FormatDatasetStatsJson(*stats, options.path)
+                                  : dataset::FormatDatasetStatsText(*stats, options.path);
+  if (stats->header.domain == "block_stack") {
+    // How tall the towers stand in each episode's first and last observation.
+    StatusOr<envs::TowerHistogram> towers = envs::ScanTowerHeights(options.path);
+    if (!towers.ok()) {
+      std::fprintf(stderr, "spirl dataset info: %s\n", towers.status().ToString().c_str());
+      return kExitFailure;
+    }
+    if (options.json && !text.empty() && text.back() == '}') {
+      text.pop_back();
+      text += ",\"tower_heights\":" + envs::FormatTowerHistogramJson(*towers) + "}";
+    } else if (!options.json) {
+      text +=
+          "tower heights (stacked blocks, episodes): " + envs::FormatTowerHistogramText(*towers) +
+          "\n";
+    }
+  }
   std::fputs(text.c_str(), stdout);
   if (options.json) std::fputc('\n', stdout);
   return std::fflush(stdout) == 0 ? kExitOk : kExitFailure;

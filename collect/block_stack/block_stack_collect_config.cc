@@ -1,5 +1,7 @@
 #include "collect/block_stack/block_stack_collect_config.h"
 
+#include <algorithm>
+
 namespace spirl::collect {
 
 StatusOr<BlockStackCollectOptions> BlockStackCollectOptionsFromConfig(
@@ -18,6 +20,10 @@ StatusOr<BlockStackCollectOptions> BlockStackCollectOptionsFromConfig(
   if (c.placement_half_width() != 0.0) o.env.placement_half_width = c.placement_half_width();
   if (c.min_block_gap() != 0.0) o.env.min_block_gap = c.min_block_gap();
   if (c.has_nearby_blocks()) o.env.nearby_blocks = static_cast<int>(c.nearby_blocks());
+  o.placements = static_cast<int>(std::min<uint32_t>(c.placements(), 64));
+  o.prestacked_min = static_cast<int>(std::min<uint32_t>(c.prestacked_min(), 64));
+  if (c.has_prestacked_max())
+    o.prestacked_max = static_cast<int>(std::min<uint32_t>(c.prestacked_max(), 64));
   SPIRL_RETURN_IF_ERROR(ValidateBlockStackCollectOptions(o));
   return o;
 }
@@ -43,6 +49,9 @@ proto::BlockStackCollectConfig BlockStackCollectConfigFromOptions(const BlockSta
   c.set_placement_half_width(o.env.placement_half_width);
   c.set_min_block_gap(o.env.min_block_gap);
   c.set_nearby_blocks(static_cast<uint32_t>(o.env.nearby_blocks));
+  c.set_placements(static_cast<uint32_t>(o.placements));
+  c.set_prestacked_min(static_cast<uint32_t>(o.prestacked_min));
+  c.set_prestacked_max(static_cast<uint32_t>(o.prestacked_max));
   return c;
 }
 

@@ -21,6 +21,26 @@ envs::BlockStackEnvOptions EnvOptions(const BlockStackCollectOptions& options) {
   return env;
 }
 
+// The reference's scene: a random base with prestacked_min..max random blocks put onto it
+// (centred, resting), and a plan that places `placements` more random blocks on top.
+TowerPlan ContinuedTowerPlan(const BlockStackCollectOptions& options, envs::BlockStackEnv& env,
+                             std::mt19937_64& rng) {
+  const int n = env.num_blocks();
+  std::vector<int> order(n);
+  for (int i = 0; i < n; ++i) order[i] = i;
+  for (int i = n - 1; i > 0; --i) std::swap(order[i], order[envs::UniformIndex(rng, i + 1)]);
+  const int prestacked =
+      options.prestacked_min +
+      envs::UniformIndex(rng, options.prestacked_max - options.prestacked_min + 1);
+  TowerPlan plan;
+  plan.blocks.assign(order.begin(), order.begin() + 1 + prestacked + options.placements);
+  plan.first = 1 + prestacked;
+  const double size = env.tolerances().block_size;
+  const envs::BlockCentre base = env.block(plan.blocks[0]);
+  for (int k = 1; k <= prestacked; ++k) env.PlaceBlock(plan.blocks[k], base.y, base.z + k * size);
+  return plan;
+}
+
 using Chunk = StatusOr<std::vector<BlockStackEpisodeResult>>;
 
 Chunk RunChunk(const BlockStackCollectOptions& options, int64_t chunk, envs::BlockStackEnv& env) {
@@ -42,6 +62,15 @@ Status ValidateBlockStackCollectOptions(const BlockStackCollectOptions& o) {
     return InvalidArgumentError("collect: need 2 <= min_tower_height <= max_tower_height");
   if (o.env.num_blocks < 2)
     return InvalidArgumentError("collect: num_blocks must be at least 2 (one tower)");
+  if (o.placements < 0 || o.prestacked_min < 0 || o.prestacked_max < o.prestacked_min)
+    return InvalidArgumentError(
+        "collect: need placements >= 0 and 0 <= prestacked_min <= prestacked_max");
+  if (o.placements > 0 && 1 + o.prestacked_max + o.placements > o.env.num_blocks) {
+    return InvalidArgumentError(
+        "collect: a continued tower needs 1 + prestacked_max + placements = " +
+        std::to_string(1 + o.prestacked_max + o.placements) + " blocks, the scene has " +
+        std::to_string(o.env.num_blocks));
+  }
   if (!(o.policy.action_noise >= 0.0 && o.policy.action_noise <= 1.0))
     return InvalidArgumentError("collect: action_noise must be in [0, 1]");
   return envs::ValidateBlockStackEnvOptions(EnvOptions(o));
@@ -54,9 +83,15 @@ BlockStackEpisodeResult RunBlockStackEpisode(const BlockStackCollectOptions& opt
   std::vector<float> obs(obs_dim);
   env.Reset(scene_seed, obs);
   std::mt19937_64 rng(envs::DeriveSeed(scene_seed, 1));
-  PickPlacePolicy policy(PickPlacePolicy::RandomPlan(env.num_blocks(), options.min_tower_height,
-                                                     options.max_tower_height, rng),
-                         options.policy);
+  std::vector<TowerPlan> plan;
+  if (options.placements > 0) {
+    plan.push_back(ContinuedTowerPlan(options, env, rng));
+    env.WriteObservation(obs);  // the pre-stacked scene
+  } else {
+    plan = PickPlacePolicy::RandomPlan(env.num_blocks(), options.min_tower_height,
+                                       options.max_tower_height, rng);
+  }
+  PickPlacePolicy policy(std::move(plan), options.policy);
   BlockStackEpisodeResult out;
   dataset::Episode& episode = out.episode;
   episode.layout_id = scene_seed;
@@ -98,6 +133,11 @@ dataset::DatasetHeader BlockStackDatasetHeader(const BlockStackCollectOptions& o
   line << "spirl collect block_stack num_blocks=" << e.num_blocks << " seed=" << options.seed
        << " episodes=" << options.num_episodes << " max_steps=" << options.max_steps
        << " tower_height=" << options.min_tower_height << ".." << options.max_tower_height
+       << (options.placements > 0
+               ? " continued_tower prestacked=" + std::to_string(options.prestacked_min) + ".." +
+                     std::to_string(options.prestacked_max) +
+                     " placements=" + std::to_string(options.placements)
+               : std::string())
        << " action_noise=" << options.policy.action_noise << " frame_skip=" << e.frame_skip
        << " action_scale=" << e.action_scale << " placement_half_width=" << e.placement_half_width
        << " min_block_gap=" << e.min_block_gap << " layout_id=scene_seed";

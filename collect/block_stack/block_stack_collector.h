@@ -24,6 +24,13 @@ struct BlockStackCollectOptions {
   int max_steps = 300;  // an episode ends when its plan is done, or after this many steps
   int min_tower_height = 2;
   int max_tower_height = 4;
+  // placements > 0: the reference's data instead: one tower per episode, continued. A random
+  // base block gets prestacked_min..prestacked_max random blocks put onto it at the start
+  // (exactly centred), then the policy places `placements` more, so towers end
+  // 1 + prestacked + placements tall. 0: random towers of min..max_tower_height from the table.
+  int placements = 0;
+  int prestacked_min = 0;
+  int prestacked_max = 2;
   PickPlaceOptions policy;
   envs::BlockStackEnvOptions env = DefaultEnv();  // episode_length is set from max_steps
 

@@ -25,9 +25,15 @@ constexpr double kHeldTolerance = 0.02;       // m the carried block may slip be
 PickPlacePolicy::PickPlacePolicy(std::vector<TowerPlan> plan, const PickPlaceOptions& options)
     : plan_(std::move(plan)), options_(options) {
   plan_.erase(std::remove_if(plan_.begin(), plan_.end(),
-                             [](const TowerPlan& t) { return t.blocks.size() < 2; }),
+                             [](const TowerPlan& t) {
+                               return t.first < 1 ||
+                                      static_cast<size_t>(t.first) >= t.blocks.size();
+                             }),
               plan_.end());
-  if (!plan_.empty()) attempted_ = 1;
+  if (!plan_.empty()) {
+    attempted_ = 1;
+    level_ = plan_[0].first;
+  }
 }
 
 std::vector<TowerPlan> PickPlacePolicy::RandomPlan(int num_blocks, int min_height, int max_height,
@@ -83,7 +89,7 @@ void PickPlacePolicy::FinishPlacement(const envs::BlockStackEnv& env, bool ok) {
     ++failed_;
   }
   ++tower_;
-  level_ = 1;
+  level_ = finished() ? 1 : plan_[tower_].first;
   if (!finished()) ++attempted_;
   Enter(Phase::kRise);
 }

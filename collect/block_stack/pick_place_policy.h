@@ -13,9 +13,11 @@
 
 namespace spirl::collect {
 
-// One tower of the plan: blocks[0] stays where it is, blocks[k] goes onto blocks[k - 1].
+// One tower of the plan: blocks[0] stays where it is, blocks[k] goes onto blocks[k - 1],
+// from k = first on (blocks[1 .. first - 1] already stand on the tower: a continued tower).
 struct TowerPlan {
   std::vector<int> blocks;
+  int first = 1;
 };
 
 // Settings of the scripted policy.

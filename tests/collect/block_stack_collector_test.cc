@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -82,6 +84,53 @@ TEST(BlockStackCollectorTest, DatasetRoundTripsWithTheHeaderAndEveryEpisode) {
   EXPECT_EQ(k, written.size());
 }
 
+TEST(BlockStackCollectorTest, ContinuedTowersStartPrestackedAndEndTwoPlacementsTaller) {
+  // The reference's data: one tower per episode, 0..2 blocks already on the base, 2 placed.
+  BlockStackCollectOptions options = Small(12, 1);
+  options.placements = 2;
+  ASSERT_TRUE(ValidateBlockStackCollectOptions(options).ok());
+  auto env = envs::BlockStackEnv::Create([&] {
+               envs::BlockStackEnvOptions e = options.env;
+               e.episode_length = options.max_steps;
+               return e;
+             }())
+                 .value();
+  const int blocks_at = env->observation_spec().Find("blocks")->offset;
+  std::vector<int> start_heights, end_scores;
+  int built = 0;
+  for (int64_t i = 0; i < options.num_episodes; ++i) {
+    const BlockStackEpisodeResult r = RunBlockStackEpisode(options, i, *env);
+    // The first observation shows the pre-stacked tower.
+    std::vector<envs::BlockCentre> first;
+    for (int b = 0; b < env->num_blocks(); ++b) {
+      first.push_back({r.episode.observations[blocks_at + 3 * b + 1],
+                       r.episode.observations[blocks_at + 3 * b + 2]});
+    }
+    const int prestacked = envs::ComputeTowerState(first, env->tolerances()).stacked_blocks;
+    start_heights.push_back(prestacked);
+    EXPECT_GE(prestacked, 0);
+    EXPECT_LE(prestacked, 2);
+    if (r.towers_built == 1) {
+      ++built;
+      // Both placed blocks were grasped: the counted height is the whole tower's.
+      EXPECT_NEAR(env->stacked_blocks(), prestacked + 2, 0.1) << "episode " << i;
+    }
+    end_scores.push_back(static_cast<int>(std::lround(env->stacked_blocks())));
+  }
+  EXPECT_GE(built, 9) << "of 12";
+  // Every prefix length occurs, so towers end 3, 4 and 5 tall.
+  for (int k = 0; k <= 2; ++k)
+    EXPECT_NE(std::count(start_heights.begin(), start_heights.end(), k), 0) << k;
+  EXPECT_NE(std::count(end_scores.begin(), end_scores.end(), 4), 0);
+  // A scene too small for the tower is refused, naming the counts.
+  options.env.num_blocks = 4;
+  const Status too_small = ValidateBlockStackCollectOptions(options);
+  EXPECT_FALSE(too_small.ok());
+  EXPECT_NE(too_small.message().find("needs 1 + prestacked_max + placements = 5"),
+            std::string::npos)
+      << too_small.ToString();
+}
+
 TEST(BlockStackCollectorTest, OutputDoesNotDependOnTheNumberOfWorkers) {
   const std::vector<dataset::Episode> one = Collect(Small(18, 1));
   const std::vector<dataset::Episode> two = Collect(Small(18, 2));
@@ -126,6 +175,13 @@ TEST(BlockStackCollectorTest, CollectCommandWritesTheDatasetAndReportsTheTowerSu
   EXPECT_NE(out.find("\"episodes\":4,"), std::string::npos) << out;
   EXPECT_NE(out.find("\"tower_success_rate\":"), std::string::npos) << out;
   EXPECT_TRUE(std::filesystem::exists(data));
+  // `spirl dataset info` reports the towers' heights; the default config's towers are
+  // continued, so none ends lower than its two placements.
+  std::string info;
+  ASSERT_EQ(RunShellCommand(std::string(SPIRL_BINARY) + " dataset info " + data + " --json", &info),
+            0);
+  EXPECT_NE(info.find("\"tower_heights\":{\"start\":{"), std::string::npos) << info;
+  EXPECT_EQ(info.find("\"end\":{\"0\""), std::string::npos) << info;
   std::string refused;
   EXPECT_EQ(RunShellCommand(std::string(SPIRL_BINARY) +
                                 " collect --domain block_stack --rows 9 -n 1 -o " + data + " 2>&1",
