@@ -11,7 +11,8 @@ namespace {
 
 int StackedIn(std::span<const float> obs, int offset, int num_blocks) {
   std::vector<BlockCentre> blocks(static_cast<size_t>(num_blocks));
-  for (int b = 0; b < num_blocks; ++b) blocks[b] = {obs[offset + 3 * b + 1], obs[offset + 3 * b + 2]};
+  for (int b = 0; b < num_blocks; ++b)
+    blocks[b] = {obs[offset + 3 * b + 1], obs[offset + 3 * b + 2]};
   return ComputeTowerState(blocks, TowerTolerances{}).stacked_blocks;
 }
 
@@ -56,7 +57,8 @@ StatusOr<TowerHistogram> ScanTowerHeights(const std::string& path) {
     if (!more) break;
     if (episode.length() == 0) continue;
     ++h.start[StackedIn(episode.observation(0, header.obs_dim), offset, num_blocks)];
-    ++h.end[StackedIn(episode.observation(episode.length() - 1, header.obs_dim), offset, num_blocks)];
+    ++h.end[StackedIn(episode.observation(episode.length() - 1, header.obs_dim), offset,
+                      num_blocks)];
   }
   return h;
 }

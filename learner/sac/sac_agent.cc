@@ -193,6 +193,37 @@ nn::Var SacAgent::Q(nn::Tape& tape, nn::Mlp& critic, const nn::Var& critic_in,
   return critic.Forward(tape, nn::ConcatRows({critic_in, action}), /*training=*/false);
 }
 
+nn::Var SacAgent::MinQ(nn::Tape& tape, nn::Tape (&critic_tapes)[2], const nn::Matrix& critic_in,
+                       const nn::Var& action) {
+  nn::Var action_in[2], q[2];
+  auto forward = [&](int i) {
+    nn::Tape& t = critic_tapes[i];
+    action_in[i] = t.Input(action.value());
+    q[i] = Q(t, *critics_[i], t.Constant(critic_in), action_in[i]);
+  };
+  RunPair(
+      side_thread_.get(), [&] { forward(1); }, [&] { forward(0); });
+  // As nn::Min: mask = 1 where Q0 is taken (ties go to Q0).
+  const nn::Matrix& q0 = q[0].value();
+  const nn::Matrix& q1 = q[1].value();
+  nn::Matrix mask = (q0.array() <= q1.array()).cast<float>().matrix();
+  nn::Matrix y = mask.cwiseProduct(q0) + (1.0f - mask.array()).matrix().cwiseProduct(q1);
+  return tape.Record(std::move(y), {action},
+                     [this, &critic_tapes, action, action_in, q, mask = std::move(mask)](
+                         nn::Tape& t, const nn::Var& out) {
+                       const nn::Matrix seed0 = out.grad().cwiseProduct(mask);
+                       const nn::Matrix seed1 =
+                           out.grad().cwiseProduct((1.0f - mask.array()).matrix());
+                       RunPair(
+                           side_thread_.get(), [&] { critic_tapes[1].Backward(q[1], seed1); },
+                           [&] { critic_tapes[0].Backward(q[0], seed0); });
+                       // One tape would have added critic 1's part first, then critic 0's.
+                       nn::Matrix grad = action_in[1].grad();
+                       grad += action_in[0].grad();
+                       t.AccumulateGrad(action, std::move(grad));
+                     });
+}
+
 nn::Vector SacAgent::Act(std::span<const float> obs, nn::Rng* rng, bool deterministic) {
   return policy_->Act(obs, rng, deterministic);
 }
@@ -245,12 +276,10 @@ SacMetrics SacAgent::Update(const replay::TransitionBatch& b, nn::Rng* rng) {
   // Policy (and alpha) on the current critics, which are held fixed for this step.
   {
     for (auto& c : critics_) c->SetTrainable(false);
-    nn::Tape tape;
+    nn::Tape tape, critic_tapes[2];
     policy_optimizer_->ZeroGrad();
     PolicyOutput out = EvaluatePolicy(tape, b.obs, rng);
-    nn::Var critic_in = tape.Constant(CriticInput(b.obs));
-    nn::Var q = nn::Min(Q(tape, *critics_[0], critic_in, out.action),
-                        Q(tape, *critics_[1], critic_in, out.action));
+    nn::Var q = MinQ(tape, critic_tapes, CriticInput(b.obs), out.action);
     nn::Var loss = nn::Mean(nn::Sub(nn::Scale(out.divergence, alpha), q));
     tape.Backward(loss);
     for (auto& c : critics_) c->SetTrainable(true);

@@ -107,6 +107,11 @@ class SacAgent {
   // Samples u ~ pi(s) (reparameterised) and computes D(s) on `tape`.
   PolicyOutput EvaluatePolicy(nn::Tape& tape, const nn::Matrix& obs, nn::Rng* rng);
   nn::Var Q(nn::Tape& tape, nn::Mlp& critic, const nn::Var& critic_in, const nn::Var& action);
+  // min(Q0, Q1)(s, a) as one node on `tape`, the critics' own passes on `critic_tapes` (one
+  // per thread with SetThreads(2)); the same values and action gradient as nn::Min of the
+  // two on `tape`. The critic tapes must outlive tape.Backward.
+  nn::Var MinQ(nn::Tape& tape, nn::Tape (&critic_tapes)[2], const nn::Matrix& critic_in,
+               const nn::Var& action);
   // Executed action = scale * tanh(u): the skill scale, or 1 for environment actions.
   float ActionScale() const;
 
