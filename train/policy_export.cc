@@ -3,14 +3,12 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
-#include <set>
 #include <vector>
 
 #include "common/config/text_config.h"
 #include "common/config/train_config.h"
 #include "common/io/tensor_io.h"
 #include "common/model/actor_models.h"
-#include "common/nn/parameter_io.h"
 #include "env_spec/env_spec.h"
 #include "train/trained_policy.h"
 
@@ -84,19 +82,13 @@ StatusOr<PolicyExportSummary> ExportPolicy(const PolicyExportOptions& o) {
   // The policy's tensors, as TrainedPolicy reads them.
   const std::string agent_path = o.agent_file.empty() ? o.run_dir + "/agent.spirlts" : o.agent_file;
   SPIRL_ASSIGN_OR_RETURN(proto::TensorSet agent, io::LoadTensorSet(agent_path));
-  std::set<std::string> names;
-  for (const io::NamedTensor& t : nn::ValuesAsNamedTensors(models.policy->State()))
-    names.insert(t.name);
-  proto::TensorSet policy_only;
-  policy_only.set_format_version(agent.format_version());
+  proto::TensorSet policy_only = PolicyTensorsOf(agent, *models.policy);
   policy_only.set_model("sac_policy");
   policy_only.set_version(agent.version());
-  for (const proto::Tensor& t : agent.tensors()) {
-    if (names.count(t.name()) > 0) *policy_only.add_tensors() = t;
-  }
-  if (static_cast<size_t>(policy_only.tensors_size()) != names.size()) {
-    return DataLossError(agent_path + " lacks some of the policy's " +
-                         std::to_string(names.size()) + " tensors");
+  const size_t expected = models.policy->State().size();
+  if (static_cast<size_t>(policy_only.tensors_size()) != expected) {
+    return DataLossError(agent_path + " lacks some of the policy's " + std::to_string(expected) +
+                         " tensors");
   }
 
   std::error_code ec;

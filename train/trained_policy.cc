@@ -8,12 +8,9 @@
 #include "train/policy_export.h"
 
 namespace spirl::train {
-namespace {
 
-// The policy's tensors out of an agent file, by the policy's own names.
-Status LoadPolicyTensors(const std::string& path, model::PolicyNet* policy) {
-  SPIRL_ASSIGN_OR_RETURN(proto::TensorSet agent, io::LoadTensorSet(path));
-  const std::vector<io::NamedTensor> expected = nn::ValuesAsNamedTensors(policy->State());
+proto::TensorSet PolicyTensorsOf(const proto::TensorSet& agent, model::PolicyNet& policy) {
+  const std::vector<io::NamedTensor> expected = nn::ValuesAsNamedTensors(policy.State());
   proto::TensorSet only_policy;
   only_policy.set_format_version(agent.format_version());
   for (const proto::Tensor& t : agent.tensors()) {
@@ -21,7 +18,17 @@ Status LoadPolicyTensors(const std::string& path, model::PolicyNet* policy) {
       if (e.name == t.name()) *only_policy.add_tensors() = t;
     }
   }
-  return io::UnpackTensors(only_policy, expected).WithContext(path);
+  return only_policy;
+}
+
+namespace {
+
+// The policy's tensors out of an agent file, by the policy's own names.
+Status LoadPolicyTensors(const std::string& path, model::PolicyNet* policy) {
+  SPIRL_ASSIGN_OR_RETURN(proto::TensorSet agent, io::LoadTensorSet(path));
+  return io::UnpackTensors(PolicyTensorsOf(agent, *policy),
+                           nn::ValuesAsNamedTensors(policy->State()))
+      .WithContext(path);
 }
 
 }  // namespace

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "common/io/tensor_io.h"
 #include "common/model/actor_models.h"
 #include "common/model/skill_executor.h"
 #include "common/status.h"
@@ -23,6 +24,10 @@
 #include "proto/sac.pb.h"
 
 namespace spirl::train {
+
+// The tensors of `agent` (an agent file or checkpoint) that are `policy`'s, by its names, in
+// the file's order: what TrainedPolicy loads and `spirl export` keeps.
+proto::TensorSet PolicyTensorsOf(const proto::TensorSet& agent, model::PolicyNet& policy);
 
 // The run's task, models and policy, ready to act.
 class TrainedPolicy {
