@@ -31,7 +31,8 @@ import subprocess
 import sys
 import tempfile
 
-MODES = ("deterministic", "stochastic")
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from summarize_evaluations import MODES, score_key, table  # noqa: E402
 
 
 def evaluate(spirl, run_dir, episodes, mode="both", csv_path=None):
@@ -43,14 +44,6 @@ def evaluate(spirl, run_dir, episodes, mode="both", csv_path=None):
         sys.exit(f"rescore_results: {' '.join(cmd)} failed ({proc.returncode}):\n{proc.stderr}")
     lines = [l for l in proc.stdout.splitlines() if l.strip()]
     return json.loads(lines[-1])
-
-
-def score_key(result):
-    for mode in MODES:
-        for key in result.get(mode, {}):
-            if key.endswith("_counts"):
-                return key[: -len("_counts")]
-    return "success_rate"
 
 
 def read_rows(path, mode):
@@ -134,19 +127,7 @@ def main():
         key = score_key(first)
         print(f"\n{domain}: {key} over {args.episodes} episodes per mode and seed (spirl evaluate "
               f"--seed 0): mean over seeds (each seed's mean)\n")
-        print("| method | seeds | deterministic | stochastic | episodes at each score (both modes, all seeds) |")
-        print("|---|---|---|---|---|")
-        for method, results in methods.items():
-            cells, counts = [], {}
-            for mode in MODES:
-                values = [r[mode][key] for r in results]
-                cells.append(f"{sum(values) / len(values):.2f} (" +
-                             ", ".join(f"{v:.2f}" for v in values) + ")")
-                for r in results:
-                    for score, n in r[mode].get(key + "_counts", {}).items():
-                        counts[int(score)] = counts.get(int(score), 0) + n
-            histogram = ", ".join(f"{s}: {counts[s]}" for s in sorted(counts)) or "-"
-            print(f"| {method} | {len(results)} | {cells[0]} | {cells[1]} | {histogram} |")
+        print("\n".join(table(methods, key)))
     if failed:
         print("\nrescore_results: a mean differs from published.json by more than 2 standard errors")
         return 1

@@ -37,6 +37,28 @@ def score_key(result):
     return "success_rate"
 
 
+def table(groups, key):
+    """The markdown table's lines for {method: [evaluate JSON, one per seed]}."""
+    lines = ["| method | seeds | deterministic | stochastic | episodes at each score (both modes, all seeds) |",
+             "|---|---|---|---|---|"]
+    for name, results in groups.items():
+        cells = []
+        counts = {}
+        for mode in MODES:
+            values = [r[mode][key] for r in results if mode in r]
+            if not values:
+                cells.append("-")
+                continue
+            per_seed = ", ".join(f"{v:.2f}" for v in values)
+            cells.append(f"{sum(values) / len(values):.2f} ({per_seed})")
+            for r in results:
+                for score, n in r.get(mode, {}).get(key + "_counts", {}).items():
+                    counts[int(score)] = counts.get(int(score), 0) + n
+        histogram = ", ".join(f"{s}: {counts[s]}" for s in sorted(counts)) or "-"
+        lines.append(f"| {name} | {len(results)} | {cells[0]} | {cells[1]} | {histogram} |")
+    return lines
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("files", nargs="+")
@@ -52,23 +74,7 @@ def main():
     key = score_key(first)
     episodes = first.get("episodes", "?")
     print(f"{key} over {episodes} episodes per mode and seed: mean over seeds (each seed's mean)\n")
-    print("| method | seeds | deterministic | stochastic | episodes at each score (both modes, all seeds) |")
-    print("|---|---|---|---|---|")
-    for name, results in groups.items():
-        cells = []
-        counts = {}
-        for mode in MODES:
-            values = [r[mode][key] for r in results if mode in r]
-            if not values:
-                cells.append("-")
-                continue
-            per_seed = ", ".join(f"{v:.2f}" for v in values)
-            cells.append(f"{sum(values) / len(values):.2f} ({per_seed})")
-            for r in results:
-                for score, n in r.get(mode, {}).get(key + "_counts", {}).items():
-                    counts[int(score)] = counts.get(int(score), 0) + n
-        histogram = ", ".join(f"{s}: {counts[s]}" for s in sorted(counts)) or "-"
-        print(f"| {name} | {len(results)} | {cells[0]} | {cells[1]} | {histogram} |")
+    print("\n".join(table(groups, key)))
 
 
 if __name__ == "__main__":
