@@ -14,6 +14,9 @@ bool UsesFlatPrior(proto::SacMethod method) {
   return method == proto::FLAT_PRIOR || method == proto::BC_SAC;
 }
 bool HasPriorShapedPolicy(proto::SacMethod method) { return method != proto::FLAT_SAC; }
+bool IsEntropyMethod(proto::SacMethod method) {
+  return method == proto::FLAT_SAC || method == proto::BC_SAC;
+}
 
 void ResolveSacAgentConfig(proto::SacAgentConfig* c, ConfigErrors errors) {
   if (c->method() == proto::SAC_METHOD_DEFAULT) c->set_method(proto::SPIRL);

@@ -31,6 +31,7 @@ StatusOr<std::string> TrainDomain(const proto::TrainConfig& config);
 
 bool IsSkillMethod(proto::SacMethod method);         // acts in skill space (needs a skill model)
 bool UsesFlatPrior(proto::SacMethod method);         // needs a flat-mode pretrained p(a|s)
+bool IsEntropyMethod(proto::SacMethod method);       // D = log pi (FLAT_SAC, BC_SAC), not a KL
 bool HasPriorShapedPolicy(proto::SacMethod method);  // policy = prior architecture (BatchNorm MLP)
 
 }  // namespace spirl::config

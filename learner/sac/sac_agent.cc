@@ -82,7 +82,7 @@ StatusOr<std::unique_ptr<SacAgent>> SacAgent::Create(
   SPIRL_ASSIGN_OR_RETURN(agent->policy_,
                          model::PolicyNet::Create(config, spec, action_dim, prior_config, &rng));
   if (config.kl_estimate() == proto::KL_ANALYTIC) {
-    if (method == proto::FLAT_SAC || method == proto::BC_SAC) {
+    if (config::IsEntropyMethod(method)) {
       return InvalidArgumentError(
           "kl_estimate: KL_ANALYTIC applies to the KL methods (SPIRL, "
           "SSP_NO_PRIOR, FLAT_PRIOR), not to " +
@@ -106,7 +106,7 @@ StatusOr<std::unique_ptr<SacAgent>> SacAgent::Create(
   }
   // Entropy methods: D = log pi(a|s) = -entropy, so SAC's target entropy -dim(A) is a target
   // D of +dim(A).
-  const bool entropy = method == proto::FLAT_SAC || method == proto::BC_SAC;
+  const bool entropy = config::IsEntropyMethod(method);
   agent->target_divergence_ = config.has_target_divergence() ? config.target_divergence()
                               : entropy                      ? static_cast<float>(action_dim)
                                                              : 1.0f;
@@ -158,7 +158,7 @@ SacAgent::PolicyOutput SacAgent::EvaluatePolicy(nn::Tape& tape, const nn::Matrix
   const nn::KlClamp clamp{true, -config_.kl_clamp(), config_.kl_clamp()};
   PolicyOutput out{pi, {}, {}};
   const proto::SacMethod method = config_.method();
-  if (method == proto::FLAT_SAC || method == proto::BC_SAC) {
+  if (config::IsEntropyMethod(method)) {
     nn::TanhGaussian squashed{pi, 1.0f};
     nn::TanhSample sample = squashed.Sample(tape, rng);
     out.action = sample.z;
@@ -257,9 +257,7 @@ nn::Matrix SacAgent::CriticTarget(const replay::TransitionBatch& b, nn::Rng* rng
   return y;
 }
 
-bool SacAgent::HasDivergenceCost() const {
-  return config_.method() != proto::FLAT_SAC && config_.method() != proto::BC_SAC;
-}
+bool SacAgent::HasDivergenceCost() const { return !config::IsEntropyMethod(config_.method()); }
 
 double SacAgent::SoftQLow() const {
   return q_bounds_.low - alpha() * config_.kl_clamp() / (1.0 - config_.gamma());
