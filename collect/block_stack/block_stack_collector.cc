@@ -25,10 +25,7 @@ envs::BlockStackEnvOptions EnvOptions(const BlockStackCollectOptions& options) {
 // (centred, resting), and a plan that places `placements` more random blocks on top.
 TowerPlan ContinuedTowerPlan(const BlockStackCollectOptions& options, envs::BlockStackEnv& env,
                              std::mt19937_64& rng) {
-  const int n = env.num_blocks();
-  std::vector<int> order(n);
-  for (int i = 0; i < n; ++i) order[i] = i;
-  for (int i = n - 1; i > 0; --i) std::swap(order[i], order[envs::UniformIndex(rng, i + 1)]);
+  const std::vector<int> order = PickPlacePolicy::ShuffledBlocks(env.num_blocks(), rng);
   const int prestacked =
       options.prestacked_min +
       envs::UniformIndex(rng, options.prestacked_max - options.prestacked_min + 1);

@@ -36,12 +36,17 @@ PickPlacePolicy::PickPlacePolicy(std::vector<TowerPlan> plan, const PickPlaceOpt
   }
 }
 
-std::vector<TowerPlan> PickPlacePolicy::RandomPlan(int num_blocks, int min_height, int max_height,
-                                                   std::mt19937_64& rng) {
+std::vector<int> PickPlacePolicy::ShuffledBlocks(int num_blocks, std::mt19937_64& rng) {
   std::vector<int> order(num_blocks);
   for (int i = 0; i < num_blocks; ++i) order[i] = i;
   for (int i = num_blocks - 1; i > 0; --i)
     std::swap(order[i], order[envs::UniformIndex(rng, i + 1)]);
+  return order;
+}
+
+std::vector<TowerPlan> PickPlacePolicy::RandomPlan(int num_blocks, int min_height, int max_height,
+                                                   std::mt19937_64& rng) {
+  const std::vector<int> order = ShuffledBlocks(num_blocks, rng);
   std::vector<TowerPlan> plan;
   size_t next = 0;
   while (order.size() - next >= 2) {

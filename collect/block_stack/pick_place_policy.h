@@ -47,6 +47,8 @@ class PickPlacePolicy {
   // leftover block is no tower).
   static std::vector<TowerPlan> RandomPlan(int num_blocks, int min_height, int max_height,
                                            std::mt19937_64& rng);
+  // 0 .. num_blocks - 1 in a uniformly random order (Fisher-Yates, as RandomPlan draws it).
+  static std::vector<int> ShuffledBlocks(int num_blocks, std::mt19937_64& rng);
 
   // The next action (3 floats) for the environment's current state; noise from `rng`.
   void Act(const envs::BlockStackEnv& env, std::mt19937_64& rng, float* action);
