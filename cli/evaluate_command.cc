@@ -4,6 +4,7 @@
 // training point cannot settle (actor/service/policy_evaluation.h).
 
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <memory>
 #include <sstream>
@@ -24,6 +25,7 @@ struct EvaluateFlags {
   std::string mode = "both";
   int episodes = 50;
   uint64_t seed = 0;
+  bool prior = false;
 };
 
 int Fail(int code, const std::string& message) {
@@ -40,7 +42,16 @@ int RunEvaluate(const EvaluateFlags& flags) {
   }
   if (Status s = logging::InitLogging("warn", "evaluate"); !s.ok())
     return Fail(kExitUsage, s.ToString());
-  auto policy = train::TrainedPolicy::Load(flags.run, flags.agent);
+  if (flags.prior && !flags.agent.empty())
+    return Fail(kExitUsage, "--prior acts with the run's prior; it reads no --agent file");
+  std::error_code ec;
+  if (!flags.prior && !std::filesystem::is_directory(flags.run, ec)) {
+    return Fail(kExitUsage, flags.run +
+                                " is not a run directory (a TrainConfig file is taken only with "
+                                "--prior)");
+  }
+  auto policy = flags.prior ? train::TrainedPolicy::LoadPrior(flags.run)
+                            : train::TrainedPolicy::Load(flags.run, flags.agent);
   if (!policy.ok()) {
     return Fail(policy.status().code() == StatusCode::kInvalidArgument ? kExitUsage : kExitFailure,
                 policy.status().ToString());
@@ -57,8 +68,8 @@ int RunEvaluate(const EvaluateFlags& flags) {
 
   const std::string& score = *score_name;
   std::ostringstream json;
-  json << "{\"run_dir\":\"" << flags.run << "\",\"episodes\":" << flags.episodes
-       << ",\"seed\":" << flags.seed;
+  json << "{\"run_dir\":\"" << flags.run << "\",\"policy\":\"" << (flags.prior ? "prior" : "agent")
+       << "\",\"episodes\":" << flags.episodes << ",\"seed\":" << flags.seed;
   for (const train::ModeEvaluation& m : *modes) {
     const std::string name = ModeName(m.stochastic);
     std::fprintf(stderr, "evaluate: %-13s %d episodes: success %.3f +- %.3f, return %.2f +- %.2f",
@@ -111,9 +122,10 @@ SPIRL_REGISTER_COMMAND(
     [](CLI::App* app) {
       auto flags = std::make_shared<EvaluateFlags>();
       app->add_option("run", flags->run,
-                      "`spirl train` run directory (its config.pbtxt and agent.spirlts)")
+                      "`spirl train` run directory (its config.pbtxt and agent.spirlts); with "
+                      "--prior also a TrainConfig file")
           ->required()
-          ->check(CLI::ExistingDirectory);
+          ->check(CLI::ExistingPath);
       app->add_option("--episodes", flags->episodes, "Episodes per mode (default 50)");
       app->add_option("--seed", flags->seed,
                       "Seed of the episode set; the same seed gives the same episodes "
@@ -123,6 +135,10 @@ SPIRL_REGISTER_COMMAND(
           ->check(CLI::IsMember({"deterministic", "stochastic", "both"}));
       app->add_option("--agent", flags->agent,
                       "Agent file instead of <run>/agent.spirlts (e.g. <run>/checkpoint.spirlts)");
+      app->add_flag("--prior", flags->prior,
+                    "Act with the run's frozen prior instead of its agent (the skill prior "
+                    "p(z|s), N(0,I) for ssp, the flat prior p(a|s)): the policy before any "
+                    "update; deterministic = the prior's mode");
       app->add_option("--csv", flags->csv,
                       "Also write one row per episode (mode, episode, seed, success, "
                       "return, length[, score]) to this file");

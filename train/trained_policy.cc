@@ -1,5 +1,7 @@
 #include "train/trained_policy.h"
 
+#include <filesystem>
+
 #include "common/config/text_config.h"
 #include "common/config/train_config.h"
 #include "common/io/tensor_io.h"
@@ -33,20 +35,16 @@ Status LoadPolicyTensors(const std::string& path, model::PolicyNet* policy) {
 
 }  // namespace
 
-StatusOr<std::unique_ptr<TrainedPolicy>> TrainedPolicy::Load(const std::string& run_dir,
-                                                             const std::string& agent_path) {
+StatusOr<std::unique_ptr<TrainedPolicy>> TrainedPolicy::LoadTask(const std::string& config_path,
+                                                                 const std::string& run_dir) {
   std::unique_ptr<TrainedPolicy> p(new TrainedPolicy());
-  SPIRL_ASSIGN_OR_RETURN(p->config_,
-                         config::LoadTextConfig<proto::TrainConfig>(run_dir + "/config.pbtxt"));
-  p->config_ = ResolveRunRelativeModelPaths(run_dir, std::move(p->config_));
-  SPIRL_RETURN_IF_ERROR(
-      config::ValidateTrainConfig(&p->config_).WithContext(run_dir + "/config.pbtxt"));
+  SPIRL_ASSIGN_OR_RETURN(p->config_, config::LoadTextConfig<proto::TrainConfig>(config_path));
+  if (!run_dir.empty()) p->config_ = ResolveRunRelativeModelPaths(run_dir, std::move(p->config_));
+  SPIRL_RETURN_IF_ERROR(config::ValidateTrainConfig(&p->config_).WithContext(config_path));
   SPIRL_ASSIGN_OR_RETURN(p->env_, envs::MakeEnv(p->config_));
   const ObsSpec& spec = p->env_->observation_spec();
   SPIRL_ASSIGN_OR_RETURN(p->models_,
                          model::BuildActorModels(p->config_, spec, p->env_->action_spec().dim));
-  SPIRL_RETURN_IF_ERROR(LoadPolicyTensors(
-      agent_path.empty() ? run_dir + "/agent.spirlts" : agent_path, p->models_.policy.get()));
   if (p->models_.skill.model != nullptr) {
     SPIRL_ASSIGN_OR_RETURN(model::SkillExecutor executor,
                            model::SkillExecutor::Create(p->models_.skill.model.get(), spec));
@@ -56,11 +54,62 @@ StatusOr<std::unique_ptr<TrainedPolicy>> TrainedPolicy::Load(const std::string& 
   return p;
 }
 
+StatusOr<std::unique_ptr<TrainedPolicy>> TrainedPolicy::Load(const std::string& run_dir,
+                                                             const std::string& agent_path) {
+  SPIRL_ASSIGN_OR_RETURN(std::unique_ptr<TrainedPolicy> p,
+                         LoadTask(run_dir + "/config.pbtxt", run_dir));
+  SPIRL_RETURN_IF_ERROR(LoadPolicyTensors(
+      agent_path.empty() ? run_dir + "/agent.spirlts" : agent_path, p->models_.policy.get()));
+  return p;
+}
+
+StatusOr<std::unique_ptr<TrainedPolicy>> TrainedPolicy::LoadPrior(const std::string& run) {
+  std::error_code ec;
+  const bool is_dir = std::filesystem::is_directory(run, ec);
+  SPIRL_ASSIGN_OR_RETURN(std::unique_ptr<TrainedPolicy> p,
+                         LoadTask(is_dir ? run + "/config.pbtxt" : run, is_dir ? run : ""));
+  const proto::SacMethod method = p->config_.agent().method();
+  if (method == proto::FLAT_SAC) {
+    return InvalidArgumentError(
+        "the prior alone: method FLAT_SAC has no prior (the other methods have one: the skill "
+        "prior, N(0, I) for SSP_NO_PRIOR, the flat prior for FLAT_PRIOR and BC_SAC)");
+  }
+  p->act_with_prior_ = true;
+  if (p->models_.skill.model != nullptr && method != proto::SSP_NO_PRIOR) {
+    p->prior_ = &p->models_.skill.model->prior();
+  } else if (p->models_.flat_prior.net != nullptr) {
+    p->prior_ = p->models_.flat_prior.net.get();
+  }
+  return p;
+}
+
+nn::Vector TrainedPolicy::ActWithPrior(std::span<const float> obs, nn::Rng* rng,
+                                       bool deterministic) {
+  const model::PolicyNet& policy = *models_.policy;
+  const nn::Matrix o =
+      Eigen::Map<const nn::Matrix>(obs.data(), static_cast<Eigen::Index>(obs.size()), 1);
+  nn::Matrix u;
+  if (prior_ == nullptr) {
+    u = deterministic ? nn::Matrix::Zero(policy.action_dim(), 1)
+                      : rng->NormalMatrix(policy.action_dim(), 1);
+  } else {
+    nn::Tape tape;
+    model::PriorDistribution d =
+        prior_->Forward(tape, tape.Constant(policy.PriorInput(o)), /*training=*/false);
+    u = deterministic ? d.Mode() : d.Sample(tape, rng).value();
+  }
+  return (u.array().tanh() * policy.action_scale()).matrix().col(0);
+}
+
 envs::EpisodeResult TrainedPolicy::Play(uint64_t seed, bool stochastic,
                                         const envs::EpisodeObserver& observer) {
   nn::Rng rng(seed);
   return runner_->Run(
-      seed, [&](std::span<const float> obs) { return models_.policy->Act(obs, &rng, !stochastic); },
+      seed,
+      [&](std::span<const float> obs) {
+        return act_with_prior_ ? ActWithPrior(obs, &rng, !stochastic)
+                               : models_.policy->Act(obs, &rng, !stochastic);
+      },
       observer);
 }
 

@@ -5,8 +5,9 @@
 // from there: exported runs, train/policy_export.h), builds the task through env_factory and
 // the policy (and, for skill methods, the frozen decoder) as an actor does, then fills the policy's
 // tensors from the agent file (agent.spirlts or a checkpoint, which also hold critics and optimiser
-// state). Episodes are played by envs::EpisodeRunner, as in training and evaluation. Threading: not
-// thread-safe; one owner thread.
+// state). LoadPrior instead acts with the run's frozen prior alone: the diagnostic of a prior
+// before any RL (`spirl evaluate --prior`). Episodes are played by envs::EpisodeRunner, as in
+// training and evaluation. Threading: not thread-safe; one owner thread.
 
 #include <cstdint>
 #include <functional>
@@ -37,6 +38,14 @@ class TrainedPolicy {
   // it lacks one of the policy's tensors or has another shape. Errors name the path.
   static StatusOr<std::unique_ptr<TrainedPolicy>> Load(const std::string& run_dir,
                                                        const std::string& agent_path = "");
+  // The run's task acted on by its prior instead of an agent: u = the prior's mode
+  // (deterministic: a Gaussian's mean, a mixture's heaviest component's mean) or a sample of it,
+  // executed as the policy would be, scale * tanh(u). The prior is the skill prior p(z | s)
+  // (SPIRL), N(0, I) (SSP_NO_PRIOR: random skills) or the flat prior p(a | s) (FLAT_PRIOR,
+  // BC_SAC). For a Gaussian prior this is the prior-initialised policy before any update.
+  // `run` is a run directory or a TrainConfig file (model paths as `spirl train` reads them);
+  // no agent file is read. kInvalidArgument for FLAT_SAC, which has no prior.
+  static StatusOr<std::unique_ptr<TrainedPolicy>> LoadPrior(const std::string& run);
 
   const proto::TrainConfig& config() const { return config_; }
   envs::Env& env() { return *env_; }
@@ -49,12 +58,19 @@ class TrainedPolicy {
 
  private:
   TrainedPolicy() = default;
+  // Config, task, models and episode runner of `config_path` (model paths relative to the run
+  // directory `run_dir` where they exist there; "" = as written).
+  static StatusOr<std::unique_ptr<TrainedPolicy>> LoadTask(const std::string& config_path,
+                                                           const std::string& run_dir);
+  nn::Vector ActWithPrior(std::span<const float> obs, nn::Rng* rng, bool deterministic);
 
   proto::TrainConfig config_;
   std::unique_ptr<envs::Env> env_;
   model::ActorModels models_;
   std::optional<model::SkillExecutor> executor_;
   std::optional<envs::EpisodeRunner> runner_;  // on env_ with executor_
+  bool act_with_prior_ = false;
+  model::SkillPriorNet* prior_ = nullptr;  // LoadPrior; nullptr = N(0, I)
 };
 
 }  // namespace spirl::train

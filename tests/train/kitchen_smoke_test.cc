@@ -10,14 +10,19 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <span>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "collect/kitchen/kitchen_collector.h"
+#include "common/config/train_config.h"
 #include "common/dataset/dataset_writer.h"
 #include "common/io/temp_dir.h"
+#include "common/io/tensor_io.h"
+#include "env_spec/env_spec.h"
 #include "learner/pretrain/pretrainer.h"
+#include "learner/sac/agent_factory.h"
 #include "tests/shell_command.h"
 #include "train/policy_export.h"
 #include "train/sac_trainer.h"
@@ -138,6 +143,61 @@ TEST(KitchenSmokeTest, CollectPretrainTrainThenRenderTheTrainedPolicy) {
     ASSERT_FALSE(refused.ok());
     EXPECT_EQ(refused.status().code(), StatusCode::kFailedPrecondition);
     EXPECT_NE(refused.status().message().find("nowhere"), std::string::npos)
+        << refused.status().ToString();
+  }
+
+  // The prior alone (`spirl evaluate --prior`) plays exactly as the prior-initialised policy of
+  // an agent that has had no update: here an untrained agent of the same config, saved as an
+  // agent file.
+  {
+    proto::TrainConfig resolved = c;
+    ASSERT_TRUE(config::ValidateTrainConfig(&resolved).ok());
+    auto models = learner::LoadPretrainedModels(resolved);
+    ASSERT_TRUE(models.ok()) << models.status().ToString();
+    auto spec = envs::EnvSpecFor(resolved);
+    ASSERT_TRUE(spec.ok()) << spec.status().ToString();
+    auto untrained =
+        learner::CreateSacAgent(resolved, *models, spec->observation, spec->action.dim);
+    ASSERT_TRUE(untrained.ok()) << untrained.status().ToString();
+    proto::TensorSet set;
+    Status packed = io::PackTensors((*untrained)->CheckpointTensors(), &set);
+    ASSERT_TRUE(packed.ok()) << packed.ToString();
+    ASSERT_TRUE(io::SaveTensorSet(dir->File("untrained.spirlts"), set).ok());
+    auto initial = TrainedPolicy::Load(dir->File("train"), dir->File("untrained.spirlts"));
+    auto trained = TrainedPolicy::Load(dir->File("train"));
+    auto prior = TrainedPolicy::LoadPrior(dir->File("train"));
+    ASSERT_TRUE(initial.ok() && trained.ok()) << initial.status().ToString();
+    ASSERT_TRUE(prior.ok()) << prior.status().ToString();
+    int differs_from_trained = 0;
+    for (uint64_t seed : {3, 4}) {
+      for (bool stochastic : {false, true}) {
+        std::vector<float> initial_obs, prior_obs, trained_obs;
+        auto record = [](std::vector<float>* out) {
+          return [out](int, std::span<const float> obs) {
+            out->insert(out->end(), obs.begin(), obs.end());
+          };
+        };
+        const envs::EpisodeResult a = (*initial)->Play(seed, stochastic, record(&initial_obs));
+        const envs::EpisodeResult b = (*prior)->Play(seed, stochastic, record(&prior_obs));
+        (*trained)->Play(seed, stochastic, record(&trained_obs));
+        EXPECT_EQ(a.length, b.length);
+        EXPECT_EQ(a.ret, b.ret);
+        EXPECT_EQ(initial_obs, prior_obs) << "seed " << seed << " stochastic " << stochastic;
+        differs_from_trained += trained_obs != prior_obs;
+      }
+    }
+    EXPECT_GT(differs_from_trained, 0) << "the check cannot tell the prior from a trained agent";
+    // A TrainConfig file works too; flat SAC has no prior.
+    auto from_file = TrainedPolicy::LoadPrior(dir->File("train/config.pbtxt"));
+    ASSERT_TRUE(from_file.ok()) << from_file.status().ToString();
+    EXPECT_EQ((*from_file)->Play(3, false).ret, (*prior)->Play(3, false).ret);
+    proto::TrainConfig flat_sac = c;
+    flat_sac.mutable_agent()->set_method(proto::FLAT_SAC);
+    flat_sac.mutable_run()->set_run_dir(dir->File("flat_sac"));
+    std::ofstream(dir->File("flat_sac.pbtxt")) << flat_sac.DebugString();
+    auto refused = TrainedPolicy::LoadPrior(dir->File("flat_sac.pbtxt"));
+    ASSERT_FALSE(refused.ok());
+    EXPECT_NE(refused.status().message().find("FLAT_SAC has no prior"), std::string::npos)
         << refused.status().ToString();
   }
 

@@ -321,6 +321,31 @@ TEST_F(SacTrainerTest, EvaluatingTheSavedAgentReproducesTheTrainersEvaluation) {
                 std::string(SPIRL_BINARY) + " evaluate " + models_ + "/skills 2>&1", &out),
             2);
   EXPECT_NE(out.find("config.pbtxt"), std::string::npos) << out;
+  // --prior: the run's prior alone, from the run directory or its config file; not with --agent,
+  // and a config file is not a run directory without it.
+  out.clear();
+  ASSERT_EQ(testing_support::RunShellCommand(std::string(SPIRL_BINARY) + " evaluate " +
+                                                 dir_->File("evaluated_SPIRL") +
+                                                 "/config.pbtxt --prior --episodes 2 2>/dev/null",
+                                             &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("\"policy\":\"prior\""), std::string::npos) << out;
+  EXPECT_NE(out.find("\"stochastic\":{\"success_rate\":"), std::string::npos) << out;
+  out.clear();
+  EXPECT_EQ(testing_support::RunShellCommand(std::string(SPIRL_BINARY) + " evaluate " +
+                                                 dir_->File("evaluated_SPIRL") +
+                                                 " --prior --agent x.spirlts 2>&1",
+                                             &out),
+            2);
+  EXPECT_NE(out.find("--agent"), std::string::npos) << out;
+  out.clear();
+  EXPECT_EQ(
+      testing_support::RunShellCommand(std::string(SPIRL_BINARY) + " evaluate " +
+                                           dir_->File("evaluated_SPIRL") + "/config.pbtxt 2>&1",
+                                       &out),
+      2);
+  EXPECT_NE(out.find("not a run directory"), std::string::npos) << out;
 }
 
 TEST(SacTrainerConfigTest, MissingSkillModelIsReported) {
