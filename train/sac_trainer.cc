@@ -115,11 +115,13 @@ void SacTrainer::ResetTrainingEnv() {
   runner_->Reset(nn::MixSeed(config_.run().seed() * 7919ULL + static_cast<uint64_t>(episodes_)));
 }
 
-std::pair<int, bool> SacTrainer::CollectTransition() {
+std::pair<int, bool> SacTrainer::CollectTransition(bool with_prior) {
   nn::Rng rng = root_.Fork("act").Fork(static_cast<uint64_t>(transitions_));
   const std::vector<float> start(runner_->obs().begin(), runner_->obs().end());
-  const envs::Decision d = runner_->Step(
-      [&](std::span<const float> obs) { return agent_->Act(obs, &rng, /*deterministic=*/false); });
+  const envs::Decision d = runner_->Step([&](std::span<const float> obs) {
+    return with_prior ? agent_->ActWithPrior(obs, &rng)
+                      : agent_->Act(obs, &rng, /*deterministic=*/false);
+  });
   // Reaching the time limit ends the episode without bootstrapping (the reference's choice).
   replay_->Insert(start, std::span<const float>(d.action.data(), d.action.size()),
                   static_cast<float>(d.reward), runner_->obs(), d.done);
@@ -305,16 +307,29 @@ StatusOr<envs::EpisodeSummary> SacTrainer::Run(const std::atomic<bool>* stop) {
           : metrics::MetricsCsv::Create(RunPath("metrics.csv"), Columns(score_name_)));
   using Clock = std::chrono::steady_clock;
   // Warm-up from the (prior-initialised) policy; its steps are not counted. A resume
-  // without the replay refills it the same way.
+  // without the replay refills it the same way. A fresh run with a mixture prior, which the
+  // policy cannot copy, warms up with the prior itself and then fits the policy to its mode.
   const int64_t warmup_target = static_cast<int64_t>(
       std::min<uint64_t>(config_.warmup_transitions(), config_.replay_capacity()));
+  const bool fresh_mixture = updates_ == 0 && agent_->HasMixturePrior();
   int64_t warmup_done = 0;
   while (replay_->size() < warmup_target) {
-    total_steps_ += CollectTransition().first;
+    total_steps_ += CollectTransition(fresh_mixture).first;
     ++warmup_done;
   }
-  if (warmup_done > 0)
-    spdlog::info("warm-up: {} transitions, {} episodes so far", warmup_done, episodes_);
+  if (warmup_done > 0) {
+    spdlog::info("warm-up: {} transitions, {} episodes so far{}", warmup_done, episodes_,
+                 fresh_mixture ? " (acting with the mixture prior)" : "");
+  }
+  if (fresh_mixture && agent_->MixturePriorFitSteps() > 0) {
+    nn::Rng fit_rng = root_.Fork("mixture_prior_fit");
+    const double loss =
+        agent_->FitPolicyToPriorMode(replay_->obs_storage().leftCols(replay_->size()), &fit_rng);
+    spdlog::info(
+        "policy fitted to the mixture prior's heaviest component: {} steps on {} warm-up "
+        "states, final squared error {:.4f}",
+        agent_->MixturePriorFitSteps(), replay_->size(), loss);
+  }
 
   const int64_t budget = static_cast<int64_t>(config_.env_steps());
   auto interval_start = Clock::now();

@@ -67,9 +67,10 @@ class SacTrainer {
  private:
   explicit SacTrainer(proto::TrainConfig config)
       : config_(std::move(config)), root_(config_.run().seed()) {}
-  // Plays one high-level transition in the training env and stores it; returns its steps
-  // and whether the episode ended.
-  std::pair<int, bool> CollectTransition();
+  // Plays one high-level transition in the training env (acting with the policy, or with the
+  // prior's samples when `with_prior`) and stores it; returns its steps and whether the
+  // episode ended.
+  std::pair<int, bool> CollectTransition(bool with_prior = false);
   void ResetTrainingEnv();
   std::string RunPath(const std::string& f) const { return config_.run().run_dir() + "/" + f; }
   Status SaveAgent();

@@ -48,6 +48,10 @@ void ResolveSacAgentConfig(proto::SacAgentConfig* c, ConfigErrors errors) {
   errors.RequireInRange<uint32_t>("batch_size", c->batch_size(), 1, 1 << 16);
   errors.RequirePositive("initial_alpha", c->initial_alpha());
   errors.RequireInRange<uint32_t>("kl_samples", c->kl_samples(), 1, 1000);
+  if (c->has_mixture_prior_fit_steps()) {
+    errors.RequireInRange<uint32_t>("mixture_prior_fit_steps", c->mixture_prior_fit_steps(), 0,
+                                    1000000);
+  }
   errors.RequirePositive("kl_clamp", c->kl_clamp());
   errors.RequirePositive("skill_scale", c->skill_scale());
   if (c->has_alpha_max()) {

@@ -28,6 +28,8 @@ class SkillPriorNet : public nn::Module {
 
   int input_dim() const { return mlp_.spec().input; }
   int latent_dim() const { return latent_dim_; }
+  // A Gaussian-mixture head (config prior GMM) rather than one Gaussian.
+  bool is_mixture() const { return config_.prior() == proto::SkillModelConfig::GMM; }
 
  private:
   static nn::MlpSpec Spec(const proto::SkillModelConfig& config, int input_dim);

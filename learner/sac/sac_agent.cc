@@ -331,6 +331,59 @@ SacMetrics SacAgent::Update(const replay::TransitionBatch& b, nn::Rng* rng) {
   return m;
 }
 
+bool SacAgent::HasMixturePrior() const {
+  return prior_ != nullptr && config_.method() != proto::SSP_NO_PRIOR && prior_->is_mixture();
+}
+
+nn::Vector SacAgent::ActWithPrior(std::span<const float> obs, nn::Rng* rng) {
+  SPIRL_CHECK(prior_ != nullptr, "ActWithPrior needs a prior");
+  const nn::Matrix o =
+      Eigen::Map<const nn::Matrix>(obs.data(), static_cast<Eigen::Index>(obs.size()), 1);
+  nn::Tape tape;
+  model::PriorDistribution d =
+      prior_->Forward(tape, tape.Constant(policy_->PriorInput(o)), /*training=*/false);
+  return (d.Sample(tape, rng).value().array().tanh() * ActionScale()).matrix().col(0);
+}
+
+int SacAgent::MixturePriorFitSteps() const {
+  if (!HasMixturePrior()) return 0;
+  return config_.has_mixture_prior_fit_steps() ? static_cast<int>(config_.mixture_prior_fit_steps())
+                                               : 2000;
+}
+
+double SacAgent::FitPolicyToPriorMode(const nn::Matrix& obs, nn::Rng* rng) {
+  const int steps = MixturePriorFitSteps();
+  if (steps == 0 || obs.cols() == 0) return 0.0;
+  optim::Adam adam(policy_->Parameters(), optim::AdamOptions{.lr = 1e-3f});
+  const int batch = static_cast<int>(std::min<Eigen::Index>(config_.batch_size(), obs.cols()));
+  double loss_value = 0.0;
+  for (int step = 0; step < steps; ++step) {
+    nn::Matrix b(obs.rows(), batch);
+    for (int i = 0; i < batch; ++i)
+      b.col(i) = obs.col(rng->UniformInt(0, static_cast<int>(obs.cols()) - 1));
+    nn::Tape tape;
+    model::PriorDistribution d =
+        prior_->Forward(tape, tape.Constant(policy_->PriorInput(b)), /*training=*/false);
+    const nn::GaussianMixture& mixture = d.mixture();
+    nn::Matrix mean(mixture.latent_dim(), batch), log_std(mixture.latent_dim(), batch);
+    const nn::Matrix& logits = mixture.logits.value();
+    for (int col = 0; col < batch; ++col) {
+      Eigen::Index best = 0;
+      logits.col(col).maxCoeff(&best);
+      mean.col(col) = mixture.components[best].mean.value().col(col);
+      log_std.col(col) = mixture.components[best].log_std.value().col(col);
+    }
+    adam.ZeroGrad();
+    nn::DiagGaussian pi = policy_->Forward(tape, b);
+    nn::Var loss = nn::Add(nn::MseLoss(pi.mean, tape.Constant(mean)),
+                           nn::MseLoss(pi.log_std, tape.Constant(log_std)));
+    tape.Backward(loss);
+    adam.Step();
+    loss_value = loss.scalar();
+  }
+  return loss_value;
+}
+
 std::vector<io::NamedTensor> SacAgent::CheckpointTensors() {
   nn::ParameterList state = policy_->State();
   for (auto& c : critics_) c->CollectParameters(&state);

@@ -57,6 +57,21 @@ class SacAgent {
   // One gradient update on a batch of full observations.
   SacMetrics Update(const replay::TransitionBatch& batch, nn::Rng* rng);
 
+  // A Gaussian-mixture prior (SPIRL or FLAT_PRIOR with a GMM prior) is not copied into the
+  // Gaussian policy: the warm-up acts with ActWithPrior instead, and FitPolicyToPriorMode runs
+  // once before the first update.
+  bool HasMixturePrior() const;
+  // scale * tanh(u), u sampled from the prior for one full observation; requires a prior.
+  nn::Vector ActWithPrior(std::span<const float> obs, nn::Rng* rng);
+  // Steps of FitPolicyToPriorMode: agent.mixture_prior_fit_steps, default 2000 with a mixture
+  // prior, 0 without one.
+  int MixturePriorFitSteps() const;
+  // Fits the policy's mean and log std to the prior's heaviest component (its mode, as
+  // `spirl evaluate --prior` acts) on batches of batch_size random columns of `obs` (full
+  // observations), MixturePriorFitSteps() Adam steps at lr 1e-3 with their own moments.
+  // Returns the mean squared error of the last batch (mean and log std together).
+  double FitPolicyToPriorMode(const nn::Matrix& obs, nn::Rng* rng);
+
   // The range of Q the task's rewards allow (learner/sac/q_bounds.h): what clip_q_target
   // clamps the targets to and OutOfBounds checks. Unbounded until set.
   void SetQBounds(const QBounds& bounds) { q_bounds_ = bounds; }

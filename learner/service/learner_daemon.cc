@@ -61,6 +61,13 @@ StatusOr<std::unique_ptr<LearnerDaemon>> LearnerDaemon::Create(
   SPIRL_ASSIGN_OR_RETURN(d->agent_,
                          CreateSacAgent(train, d->models_, task.observation, task.action.dim));
   d->env_spec_ = MakeEnvSpec(train, d->models_, task.observation, d->agent_->action_dim());
+  if (d->agent_->HasMixturePrior()) {
+    // The actors warm up with the policy, which cannot copy a mixture's head.
+    return InvalidArgumentError(
+        "the pretrained prior is a Gaussian mixture (GMM): the distributed service does not "
+        "support it yet (the warm-up from the prior and the policy's fit to its mode are in "
+        "`spirl train` only); use `spirl train` or a Gaussian prior");
+  }
 
   std::error_code ec;
   std::filesystem::create_directories(train.run().run_dir(), ec);

@@ -7,6 +7,8 @@
 
 #include <functional>
 #include <iomanip>
+#include <optional>
+#include <span>
 
 #include "common/config/config_errors.h"
 #include "common/config/train_config.h"
@@ -216,6 +218,63 @@ TEST(SacAgentTest, AnalyticKlNeedsAGaussianPriorAndAKlMethod) {
   ASSERT_FALSE(spirl.ok());
   EXPECT_NE(spirl.status().message().find("Gaussian mixture"), std::string::npos)
       << spirl.status().ToString();
+}
+
+TEST(SacAgentTest, WithAMixturePriorThePolicyIsFittedToItsHeaviestComponent) {
+  Fixture f;
+  proto::SkillModelConfig m = f.skill->config();
+  m.set_prior(proto::SkillModelConfig::GMM);
+  m.set_gmm_components(3);
+  nn::Rng init(1);
+  model::SkillModel gmm(m, model::SkillModelDims{.action_dim = 2, .prior_input_dim = 6}, &init);
+  nn::Tape stats;
+  for (int i = 0; i < 20; ++i)
+    gmm.prior().Forward(stats, stats.Constant(init.NormalMatrix(6, 32) * 2.0f), true);
+  auto make = [&](std::optional<uint32_t> steps) {
+    proto::SacAgentConfig c;
+    c.set_method(proto::SPIRL);
+    c.add_critic_hidden(16);
+    c.set_batch_size(32);
+    if (steps) c.set_mixture_prior_fit_steps(*steps);
+    config::ConfigErrors errors;
+    config::ResolveSacAgentConfig(&c, errors);
+    EXPECT_TRUE(errors.ok());
+    auto agent = SacAgent::Create(c, f.spec, 2, &gmm, 3);
+    EXPECT_TRUE(agent.ok()) << agent.status().ToString();
+    return std::move(agent).value();
+  };
+  auto fitted = make(std::nullopt), unfitted = make(0u);
+  ASSERT_TRUE(fitted->HasMixturePrior());
+  EXPECT_EQ(fitted->MixturePriorFitSteps(), 2000);
+  EXPECT_EQ(unfitted->MixturePriorFitSteps(), 0);
+  EXPECT_FALSE(f.Agent(proto::SPIRL)->HasMixturePrior());  // a Gaussian prior is copied
+  EXPECT_EQ(f.Agent(proto::SPIRL)->MixturePriorFitSteps(), 0);
+
+  nn::Rng rng(5);
+  const nn::Matrix states = rng.NormalMatrix(f.spec.dim, 256);
+  const nn::Matrix held_out = rng.NormalMatrix(f.spec.dim, 64);
+  // The prior's mode on held-out states, as `spirl evaluate --prior` acts (deterministic).
+  nn::Tape tape;
+  const nn::Matrix mode =
+      gmm.prior().Forward(tape, tape.Constant(fitted->policy().PriorInput(held_out)), false).Mode();
+  auto error_to_mode = [&](SacAgent& a) {
+    nn::Tape t;
+    return (a.policy().Forward(t, held_out).mean.value() - mode).squaredNorm() / mode.size();
+  };
+  const double before = error_to_mode(*fitted);
+  const double loss = fitted->FitPolicyToPriorMode(states, &rng);
+  const double after = error_to_mode(*fitted);
+  EXPECT_EQ(unfitted->FitPolicyToPriorMode(states, &rng), 0.0);
+  EXPECT_NEAR(error_to_mode(*unfitted), before, 1e-9);  // 0 steps: untouched
+  EXPECT_LT(loss, 0.1)
+      << "training error of the fit (the heaviest component switches between states)";
+  EXPECT_LT(after, 0.25 * before) << "before " << before << " after " << after;
+  // The warm-up's actions are the prior's samples, squashed like the policy's: inside +-2.
+  nn::Rng act(6);
+  const nn::Vector a =
+      fitted->ActWithPrior(std::span<const float>(held_out.col(0).data(), held_out.rows()), &act);
+  ASSERT_EQ(a.size(), 2);
+  EXPECT_LE(a.cwiseAbs().maxCoeff(), 2.0f);
 }
 
 TEST(SacAgentTest, ClippedCriticTargetsStayInsideTheQBounds) {
