@@ -20,6 +20,8 @@ StatusOr<BlockStackCollectOptions> BlockStackCollectOptionsFromConfig(
   if (c.placement_half_width() != 0.0) o.env.placement_half_width = c.placement_half_width();
   if (c.min_block_gap() != 0.0) o.env.min_block_gap = c.min_block_gap();
   if (c.has_nearby_blocks()) o.env.nearby_blocks = static_cast<int>(c.nearby_blocks());
+  o.env.local_view_cells = static_cast<int>(c.local_view_cells());
+  if (c.local_view_cell() != 0.0) o.env.local_view_cell = c.local_view_cell();
   o.placements = static_cast<int>(std::min<uint32_t>(c.placements(), 64));
   o.prestacked_min = static_cast<int>(std::min<uint32_t>(c.prestacked_min(), 64));
   if (c.has_prestacked_max())
@@ -49,6 +51,8 @@ proto::BlockStackCollectConfig BlockStackCollectConfigFromOptions(const BlockSta
   c.set_placement_half_width(o.env.placement_half_width);
   c.set_min_block_gap(o.env.min_block_gap);
   c.set_nearby_blocks(static_cast<uint32_t>(o.env.nearby_blocks));
+  c.set_local_view_cells(static_cast<uint32_t>(o.env.local_view_cells));
+  c.set_local_view_cell(o.env.local_view_cell);
   c.set_placements(static_cast<uint32_t>(o.placements));
   c.set_prestacked_min(static_cast<uint32_t>(o.prestacked_min));
   c.set_prestacked_max(static_cast<uint32_t>(o.prestacked_max));

@@ -35,6 +35,10 @@ Status ValidateBlockStackEnvOptions(const BlockStackEnvOptions& o) {
     return InvalidArgumentError("block_stack gripper_start_y must lie between the walls");
   if (o.nearby_blocks < 0 || o.nearby_blocks > 64)
     return InvalidArgumentError("block_stack nearby_blocks must be in [0, 64]");
+  if (o.local_view_cells < 0 || o.local_view_cells > 64)
+    return InvalidArgumentError("block_stack local_view_cells must be in [0, 64]");
+  if (!(o.local_view_cell >= 0.005 && o.local_view_cell <= 0.2))
+    return InvalidArgumentError("block_stack local_view_cell must be in [0.005, 0.2] m");
   if (!std::isfinite(o.failure_penalty))
     return InvalidArgumentError("block_stack failure_penalty must be finite");
   if (o.grasp_steps < 1 || o.grasp_steps > 1000)
@@ -63,6 +67,8 @@ StatusOr<BlockStackEnvOptions> BlockStackEnvOptionsFromConfig(const proto::Block
   if (c.success_stacked_blocks() > 0)
     o.success_stacked_blocks = static_cast<int>(c.success_stacked_blocks());
   if (c.has_nearby_blocks()) o.nearby_blocks = static_cast<int>(c.nearby_blocks());
+  o.local_view_cells = static_cast<int>(c.local_view_cells());
+  if (c.local_view_cell() != 0.0) o.local_view_cell = c.local_view_cell();
   if (c.grasp_steps() > 0) o.grasp_steps = static_cast<int>(c.grasp_steps());
   if (c.level_reward() != 0.0) o.level_reward = c.level_reward();
   SPIRL_RETURN_IF_ERROR(ValidateBlockStackEnvOptions(o));
@@ -88,6 +94,8 @@ proto::BlockStackEnvConfig BlockStackEnvConfigFromOptions(const BlockStackEnvOpt
   c.set_failure_penalty(o.failure_penalty);
   c.set_success_stacked_blocks(static_cast<uint32_t>(o.success_stacked_blocks));
   c.set_nearby_blocks(static_cast<uint32_t>(o.nearby_blocks));
+  c.set_local_view_cells(static_cast<uint32_t>(o.local_view_cells));
+  c.set_local_view_cell(o.local_view_cell);
   c.set_grasp_steps(static_cast<uint32_t>(o.grasp_steps));
   c.set_level_reward(o.level_reward);
   return c;
@@ -102,6 +110,8 @@ ObsSpec BlockStackObservationSpec(const BlockStackEnvOptions& options) {
   spec.Add("blocks", 3 * options.num_blocks);
   const int nearby = std::min(options.nearby_blocks, options.num_blocks);
   if (nearby > 0) spec.Add("nearby_blocks", 2 * nearby);
+  if (options.local_view_cells > 0)
+    spec.Add("local_view", options.local_view_cells * options.local_view_cells);
   return spec;
 }
 

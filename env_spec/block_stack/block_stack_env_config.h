@@ -42,6 +42,10 @@ struct BlockStackEnvOptions {
   double wall_y = 0.8;
   // K of the "nearby_blocks" view; 0 = no view; more than num_blocks means num_blocks.
   int nearby_blocks = 4;
+  // The rasterised "local_view": a local_view_cells x local_view_cells occupancy window of
+  // local_view_cell metre cells centred on the gripper base; 0 = no such part.
+  int local_view_cells = 0;
+  double local_view_cell = 0.04;
 };
 
 // Limits of the base position (servo targets are clipped to them): the fingertips stay

@@ -300,7 +300,32 @@ void BlockStackEnv::WriteObservation(std::span<float> obs) const {
     out[9 + 3 * i] = static_cast<float>(b.y);
     out[10 + 3 * i] = static_cast<float>(b.z);
   }
+  const int nearby = std::min(options_.nearby_blocks, options_.num_blocks);
   WriteNearbyBlocks(out + 8 + 3 * options_.num_blocks);
+  WriteLocalView(out + 8 + 3 * options_.num_blocks + 2 * nearby);
+}
+
+void BlockStackEnv::WriteLocalView(float* out) const {
+  const int n = options_.local_view_cells;
+  if (n == 0) return;
+  const double cell = options_.local_view_cell, half = tolerances_.block_size / 2;
+  const double y0 = gripper_y() - 0.5 * n * cell, z0 = gripper_z() - 0.5 * n * cell;
+  auto overlap = [](double lo, double hi, double a, double b) {
+    return std::max(0.0, std::min(hi, b) - std::max(lo, a));
+  };
+  const std::vector<BlockCentre> b = blocks();
+  for (int r = 0; r < n; ++r) {
+    const double zl = z0 + r * cell, zh = zl + cell;
+    for (int c = 0; c < n; ++c) {
+      const double yl = y0 + c * cell, yh = yl + cell;
+      double covered = overlap(zl, zh, -1e9, 0.0) * cell;  // the table
+      for (const BlockCentre& k : b) {
+        covered +=
+            overlap(yl, yh, k.y - half, k.y + half) * overlap(zl, zh, k.z - half, k.z + half);
+      }
+      out[r * n + c] = static_cast<float>(std::min(1.0, covered / (cell * cell)));
+    }
+  }
 }
 
 void BlockStackEnv::WriteNearbyBlocks(float* out) const {

@@ -19,6 +19,11 @@
 //                                     learned on 5-block data can run on the 11-block task
 //                                     (the reference's prior sees a local image for the same
 //                                     reason).
+//   [.., +C*C)    "local_view"        (C = local_view_cells; absent when 0) a C x C occupancy
+//                                     window of local_view_cell metre cells centred on the
+//                                     gripper base: each cell's covered fraction (blocks as
+//                                     axis-aligned squares, plus the table below z = 0),
+//                                     row-major from the lowest row, y increasing in a row.
 // Reward per step (the reference's HighStackBlockStackEnv): level_reward (4) x the counted
 // tower's height in block sizes (the bottom of its highest block) + for every block: 2 if it
 // is lifted above another block, else 1 if it is lifted. With require_grasp (default) only
@@ -106,6 +111,7 @@ class BlockStackEnv : public Env {
   // The tower's height in block sizes, counting only grasped blocks under require_grasp.
   double CountedStackedBlocks(const TowerState& tower) const;
   void WriteNearbyBlocks(float* out) const;  // 2 * nearby_blocks floats
+  void WriteLocalView(float* out) const;     // local_view_cells^2 floats
 
   BlockStackEnvOptions options_;
   SharedMjModel model_;

@@ -92,6 +92,68 @@ TEST(BlockStackEnvTest, TheLocalViewReadsTheSameForAnyNumberOfBlocksAndCanBeTurn
   EXPECT_FALSE(BlockStackEnv::Create(negative).ok());
 }
 
+TEST(BlockStackEnvTest, TheRasterisedLocalViewShowsTheBlocksAndTheTableAroundTheGripper) {
+  BlockStackEnvOptions o;
+  o.local_view_cells = 8;
+  o.local_view_cell = 0.05;  // a 0.4 m window: cells [-0.2, -0.15), ..., [0.15, 0.2) around it
+  auto env = MakeEnv(o);
+  const ObsSpec& spec = env->observation_spec();
+  const ObsPart* part = spec.Find("local_view");
+  ASSERT_NE(part, nullptr);
+  ASSERT_EQ(part->size, 64);
+  EXPECT_EQ(part->offset, 41 + 8);  // after "nearby_blocks"
+  std::vector<float> obs(spec.dim);
+  env->Reset(0, obs);
+  // Gripper at (0, 0.3): the window spans z in [0.1, 0.5], above the blocks: empty.
+  auto cell = [&](int row, int col) { return obs[part->offset + row * 8 + col]; };
+  for (int j = 0; j < 64; ++j) EXPECT_EQ(obs[part->offset + j], 0.0f) << j;
+  // Lower the gripper to (0.0125, 0.1): z in [-0.1, 0.3]; rows 0-1 are under the table.
+  // Block 5 (y [-0.025, 0.025], z [0, 0.05]) covers row 2 (z [0, 0.05]) in columns 3
+  // (y [-0.0375, 0.0125)) and 4 ([0.0125, 0.0625)): 0.0375 and 0.0125 of their 0.05 width.
+  env->PlaceGripper(0.0125, 0.1, 0.094);
+  env->WriteObservation(obs);
+  for (int col = 0; col < 8; ++col) {
+    EXPECT_FLOAT_EQ(cell(0, col), 1.0f) << "table, column " << col;
+    EXPECT_FLOAT_EQ(cell(1, col), 1.0f) << "table, column " << col;
+    EXPECT_EQ(cell(3, col), 0.0f) << "above the blocks, column " << col;
+  }
+  EXPECT_NEAR(cell(2, 3), 0.0375f / 0.05f, 1e-5);
+  EXPECT_NEAR(cell(2, 4), 0.0125f / 0.05f, 1e-5);
+  EXPECT_EQ(cell(2, 2), 0.0f);                     // y [-0.0875, -0.0375): between blocks 4 and 5
+  EXPECT_NEAR(cell(2, 1), 0.0425f / 0.05f, 1e-5);  // block 4 (y [-0.145, -0.095])
+  EXPECT_NEAR(cell(2, 0), 0.0075f / 0.05f, 1e-5);
+  // A block held at the gripper shows at the window's centre, whatever the number of blocks:
+  // the same view in a 5-block scene with that block placed alike.
+  env->PlaceBlock(0, 0.0125, 0.2);
+  env->WriteObservation(obs);
+  // It spans y [-0.0125, 0.0375], z [0.175, 0.225]: a quarter of each of four cells.
+  for (int row : {5, 6}) {
+    for (int col : {3, 4}) EXPECT_NEAR(cell(row, col), 0.25f, 1e-5) << row << ", " << col;
+  }
+  EXPECT_EQ(cell(4, 3) + cell(7, 3) + cell(5, 2) + cell(5, 5), 0.0f);
+  BlockStackEnvOptions five = o;
+  five.num_blocks = 5;
+  auto small = MakeEnv(five);
+  std::vector<float> small_obs(small->observation_spec().dim);
+  small->Reset(0, small_obs);
+  small->PlaceGripper(0.0125, 0.1, 0.094);
+  small->PlaceBlock(0, 0.0125, 0.2);
+  for (int i = 1; i < 5; ++i) small->PlaceBlock(i, (i - 7) * 0.12, 0.025);  // far left
+  env->PlaceBlock(0, 0.0125, 0.2);
+  for (int i = 1; i < 11; ++i)
+    env->PlaceBlock(i, i < 5 ? (i - 7) * 0.12 : 0.26 + (i - 5) * 0.08, 0.025);
+  small->WriteObservation(small_obs);
+  env->WriteObservation(obs);
+  const ObsPart* small_part = small->observation_spec().Find("local_view");
+  ASSERT_NE(small_part, nullptr);
+  for (int j = 0; j < 64; ++j) {
+    EXPECT_FLOAT_EQ(small_obs[small_part->offset + j], obs[part->offset + j]) << j;
+  }
+  BlockStackEnvOptions bad = o;
+  bad.local_view_cells = 65;
+  EXPECT_FALSE(BlockStackEnv::Create(bad).ok());
+}
+
 // Stacks blocks 0 and 1 onto block 5 (at y = 0 in the row): a tower of three.
 void BuildTowerOfThree(BlockStackEnv& env) {
   env.PlaceGripper(0.5, 0.5, 0.094);
