@@ -54,7 +54,7 @@ TEST(DeployConfigsTest, EveryExampleConfigParsesAndValidates) {
       EXPECT_TRUE(c.ok()) << c.status().ToString();
     } else if (domain == "maze" && name == "maze_collect.pbtxt") {
       EXPECT_TRUE(config::LoadTextConfig<proto::MazeCollectConfig>(path).ok());
-    } else if (domain == "block_stack" && name == "block_stack_collect.pbtxt") {
+    } else if (domain == "block_stack" && name.starts_with("block_stack_collect")) {
       auto c = config::LoadTextConfig<proto::BlockStackCollectConfig>(path);
       EXPECT_TRUE(c.ok()) << c.status().ToString();
     } else if (domain == "kitchen" && name == "kitchen_collect.pbtxt") {
@@ -66,7 +66,7 @@ TEST(DeployConfigsTest, EveryExampleConfigParsesAndValidates) {
       EXPECT_TRUE(config::LoadTextConfig<proto::BlockStackEnvConfig>(path).ok());
     } else {
       ADD_FAILURE() << "no schema known for " << name
-                    << " (name it pretrain_*, train_*, service_*, *_env or <domain>_collect)";
+                    << " (name it pretrain_*, train_*, service_*, *_env or <domain>_collect[_*])";
     }
     ++checked;
   }
