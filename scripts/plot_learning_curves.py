@@ -29,7 +29,7 @@ def method_of(run_dir):
     return m.group(1) if m else "SPIRL"
 
 
-def read_curve(run_dir, metric):
+def read_curve(run_dir, metric, x_column="env_steps"):
     with open(os.path.join(run_dir, "metrics.csv")) as f:
         rows = list(csv.DictReader(f))
     if rows and metric not in rows[0]:
@@ -38,7 +38,7 @@ def read_curve(run_dir, metric):
     for r in rows:
         if r.get(metric, "") == "":
             continue
-        xs.append(float(r["env_steps"]))
+        xs.append(float(r[x_column]))
         ys.append(float(r[metric]))
     return xs, ys
 
@@ -57,11 +57,15 @@ def main():
     p.add_argument("--symlog-steps", type=float, default=0,
                    help="logarithmic step axis above this many env steps (linear below, so step 0 "
                         "shows), for methods run to very different budgets")
+    p.add_argument("--x", choices=("env_steps", "updates"), default="env_steps",
+                   help="the horizontal axis: environment steps (default) or gradient updates, to "
+                        "compare flat and skill-space methods at equal updates (--max-steps and "
+                        "--every then count updates)")
     a = p.parse_args()
     labels = dict(item.split("=", 1) for item in a.label)
     groups = {}
     for run in a.runs:
-        xs, ys = read_curve(run, a.metric)
+        xs, ys = read_curve(run, a.metric, a.x)
         if a.max_steps > 0:
             xs, ys = [x for x in xs if x <= a.max_steps], [y for x, y in zip(xs, ys) if x <= a.max_steps]
         if a.every > 0 and xs:
@@ -90,7 +94,8 @@ def main():
                             color=line.get_color())
     if a.symlog_steps > 0:
         ax.set_xscale("symlog", linthresh=a.symlog_steps)
-    ax.set_xlabel("environment steps (after warm-up)" + (", log scale" if a.symlog_steps > 0 else ""))
+    x_name = "environment steps (after warm-up)" if a.x == "env_steps" else "gradient updates"
+    ax.set_xlabel(x_name + (", log scale" if a.symlog_steps > 0 else ""))
     ax.set_ylabel(a.metric.replace("_", " "))
     if a.title:
         ax.set_title(a.title)
