@@ -94,6 +94,36 @@ TEST_F(BlockStackSmokeTest, PretrainingRefusesAPriorPartTheDatasetLacksNamingIt)
       << "should list the dataset's parts: " << message;
 }
 
+// `spirl skill-replay` restarts dataset episodes from their first state: the recorded actions
+// rebuild the data's towers; a closed-loop model is refused, by name.
+TEST_F(BlockStackSmokeTest, SkillReplayRebuildsTheDatasTowersFromTheirFirstState) {
+  proto::PretrainConfig c = SmallPretrain("open_loop_skills");
+  c.mutable_model()->set_decoder(proto::SkillModelConfig::OPEN_LOOP);
+  auto pretrainer = learner::Pretrainer::Create(c, false);
+  ASSERT_TRUE(pretrainer.ok()) << pretrainer.status().ToString();
+  ASSERT_TRUE((*pretrainer)->Run().ok());
+  std::string out;
+  ASSERT_EQ(RunShellCommand(std::string(SPIRL_BINARY) + " skill-replay " + Data() + " " +
+                                dir_->File("open_loop_skills") + " --episodes 4 2>/dev/null",
+                            &out),
+            0)
+      << out;
+  const size_t at = out.find("\"recorded\":{\"stacked_blocks\":");
+  ASSERT_NE(at, std::string::npos) << out;
+  const double recorded = std::stod(out.substr(at + 29));
+  EXPECT_GE(recorded, 1.0) << "the recorded actions should rebuild the data's towers: " << out;
+  EXPECT_NE(out.find("\"posterior\":{\"stacked_blocks\":"), std::string::npos) << out;
+  EXPECT_NE(out.find("\"prior_mode\":{\"stacked_blocks\":"), std::string::npos) << out;
+  out.clear();
+  auto closed = learner::Pretrainer::Create(SmallPretrain("closed_loop_skills"), false);
+  ASSERT_TRUE(closed.ok() && (*closed)->Run().ok());
+  EXPECT_EQ(RunShellCommand(std::string(SPIRL_BINARY) + " skill-replay " + Data() + " " +
+                                dir_->File("closed_loop_skills") + " 2>&1",
+                            &out),
+            2);
+  EXPECT_NE(out.find("open-loop"), std::string::npos) << out;
+}
+
 TEST_F(BlockStackSmokeTest, ClosedLoopPretrainingThenSacTrainerLogsStackedBlocks) {
   {
     auto pretrainer = learner::Pretrainer::Create(SmallPretrain("skills"), false);

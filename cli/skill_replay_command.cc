@@ -1,0 +1,194 @@
+// `spirl skill-replay DATASET SKILL_MODEL`: how much of the block-stacking data the skill
+// space itself can reproduce, with no prior and no RL. Each dataset episode is restarted from
+// its first recorded state (gripper and block positions) and played three ways: its recorded
+// actions (what the data did, up to the restart's small differences), its H-step chunks
+// encoded to the posterior mean and decoded (the skills' reconstruction, run in closed
+// physics), and the prior's mode every H steps (what `spirl evaluate --prior` acts with).
+// Prints each way's stacked blocks at the end of the episode as mean +- standard error, then
+// one JSON line.
+
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "cli/command_registry.h"
+#include "common/dataset/dataset_reader.h"
+#include "common/logging/logging.h"
+#include "common/model/skill_executor.h"
+#include "common/model/skill_model_io.h"
+#include "envs/block_stack/block_stack_env.h"
+
+namespace spirl::cli {
+namespace {
+
+struct SkillReplayFlags {
+  std::string dataset;
+  std::string skill_model;
+  int episodes = 20;
+};
+
+int Fail(int code, const std::string& message) {
+  std::fprintf(stderr, "spirl skill-replay: %s\n", message.c_str());
+  return code;
+}
+
+struct Tally {
+  std::vector<double> scores;
+  double Mean() const {
+    double s = 0;
+    for (double v : scores) s += v;
+    return scores.empty() ? 0.0 : s / static_cast<double>(scores.size());
+  }
+  double Stderr() const {
+    if (scores.size() < 2) return 0.0;
+    const double m = Mean();
+    double ss = 0;
+    for (double v : scores) ss += (v - m) * (v - m);
+    return std::sqrt(ss / static_cast<double>(scores.size() - 1) /
+                     static_cast<double>(scores.size()));
+  }
+};
+
+int RunSkillReplay(const SkillReplayFlags& flags) {
+  if (flags.episodes < 1) return Fail(kExitUsage, "--episodes must be >= 1");
+  if (Status s = logging::InitLogging("warn", "skill-replay"); !s.ok())
+    return Fail(kExitUsage, s.ToString());
+  auto reader = dataset::DatasetReader::Open(flags.dataset);
+  if (!reader.ok()) return Fail(kExitFailure, reader.status().ToString());
+  const dataset::DatasetHeader& header = (*reader)->header();
+  if (header.domain != "block_stack") {
+    return Fail(kExitUsage, flags.dataset + " is a '" + header.domain +
+                                "' dataset; skill-replay restarts block-stacking episodes only");
+  }
+  auto loaded = model::LoadSkillModel(flags.skill_model);
+  if (!loaded.ok()) return Fail(kExitFailure, loaded.status().ToString());
+  model::SkillModel& skills = *loaded->model;
+  if (skills.decoder().closed_loop())
+    return Fail(kExitUsage, "skill-replay encodes action chunks alone: open-loop skill models only");
+
+  // The data's environment, from the observation layout the dataset records.
+  envs::BlockStackEnvOptions options;
+  options.placement = envs::BlockPlacement::kRandom;
+  int blocks_offset = -1;
+  for (const dataset::ObsPart& part : header.obs_parts) {
+    if (part.name == "blocks") {
+      options.num_blocks = part.size / 3;
+      blocks_offset = part.offset;
+    }
+    if (part.name == "nearby_blocks") options.nearby_blocks = part.size / 2;
+    if (part.name == "local_view")
+      options.local_view_cells = static_cast<int>(std::lround(std::sqrt(part.size)));
+  }
+  if (blocks_offset < 0) return Fail(kExitUsage, flags.dataset + " has no \"blocks\" part");
+  if (header.obs_parts.size() < 4 || header.obs_parts[0].name != "gripper_position")
+    return Fail(kExitUsage, flags.dataset + " does not have the block-stacking layout");
+  const int horizon = static_cast<int>(skills.config().horizon());
+
+  Tally recorded, posterior, prior;
+  dataset::Episode episode;
+  for (int e = 0; e < flags.episodes; ++e) {
+    auto more = (*reader)->Next(&episode);
+    if (!more.ok()) return Fail(kExitFailure, more.status().ToString());
+    if (!*more) break;
+    const int T = episode.length();
+    options.episode_length = T + horizon;
+    auto env = envs::BlockStackEnv::Create(options);
+    if (!env.ok()) return Fail(kExitFailure, env.status().ToString());
+    std::vector<float> obs((*env)->observation_spec().dim);
+    if (static_cast<int>(obs.size()) != header.obs_dim) {
+      return Fail(kExitUsage, "the dataset's observation has " + std::to_string(header.obs_dim) +
+                                  " floats, its environment " + std::to_string(obs.size()));
+    }
+    auto executor = model::SkillExecutor::Create(&skills, (*env)->observation_spec());
+    if (!executor.ok()) return Fail(kExitUsage, executor.status().ToString());
+    const std::span<const float> first = episode.observation(0, header.obs_dim);
+    auto restart = [&] {
+      (*env)->Reset(episode.seed, obs);
+      (*env)->PlaceGripper(first[1], first[2], first[7]);
+      for (int i = 0; i < options.num_blocks; ++i)
+        (*env)->PlaceBlock(i, first[blocks_offset + 3 * i + 1], first[blocks_offset + 3 * i + 2]);
+      (*env)->WriteObservation(obs);
+    };
+    auto score = [&] { return (*env)->episode_score().value_or(0.0); };
+    // 1. The recorded actions.
+    restart();
+    for (int t = 0; t < T; ++t) {
+      if ((*env)->Step(episode.action(t, header.action_dim), obs).done) break;
+    }
+    recorded.scores.push_back(score());
+    // 2. Each H-step chunk through the encoder (posterior mean) and the decoder.
+    restart();
+    bool done = false;
+    for (int start = 0; start + horizon <= T && !done; start += horizon) {
+      nn::Tape tape;
+      std::vector<nn::Var> steps;
+      for (int t = 0; t < horizon; ++t) {
+        const std::span<const float> a = episode.action(start + t, header.action_dim);
+        steps.push_back(tape.Constant(
+            Eigen::Map<const nn::Matrix>(a.data(), static_cast<Eigen::Index>(a.size()), 1)));
+      }
+      const nn::Vector z = skills.encoder().Forward(tape, steps).mean.value().col(0);
+      executor->Begin(z);
+      for (int t = 0; t < horizon && !done; ++t) {
+        const nn::Vector action = executor->Action(t, obs);
+        done = (*env)->Step(std::span<const float>(action.data(), action.size()), obs).done;
+      }
+    }
+    posterior.scores.push_back(score());
+    // 3. The prior's mode every H steps, for the same number of skills.
+    restart();
+    done = false;
+    nn::Rng rng(episode.seed);
+    for (int start = 0; start + horizon <= T && !done; start += horizon) {
+      executor->Begin(executor->SamplePrior(obs, &rng, /*deterministic=*/true));
+      for (int t = 0; t < horizon && !done; ++t) {
+        const nn::Vector action = executor->Action(t, obs);
+        done = (*env)->Step(std::span<const float>(action.data(), action.size()), obs).done;
+      }
+    }
+    prior.scores.push_back(score());
+  }
+  std::ostringstream json;
+  json << "{\"dataset\":\"" << flags.dataset << "\",\"skill_model\":\"" << flags.skill_model
+       << "\",\"episodes\":" << recorded.scores.size();
+  for (const auto& [name, tally] : {std::pair<const char*, const Tally*>{"recorded", &recorded},
+                                    {"posterior", &posterior},
+                                    {"prior_mode", &prior}}) {
+    std::fprintf(stderr, "skill-replay: %-10s stacked blocks %.3f +- %.3f over %zu episodes\n",
+                 name, tally->Mean(), tally->Stderr(), tally->scores.size());
+    json << ",\"" << name << "\":{\"stacked_blocks\":" << tally->Mean()
+         << ",\"stacked_blocks_stderr\":" << tally->Stderr() << "}";
+  }
+  json << "}";
+  std::printf("%s\n", json.str().c_str());
+  return kExitOk;
+}
+
+}  // namespace
+
+SPIRL_REGISTER_COMMAND(
+    skill_replay, "skill-replay",
+    "Restart block-stacking dataset episodes and replay them: recorded actions, their encoded "
+    "skills, the prior",
+    22, [](CLI::App* app) {
+      auto flags = std::make_shared<SkillReplayFlags>();
+      app->add_option("dataset", flags->dataset, "A block_stack dataset (`spirl collect`)")
+          ->required()
+          ->check(CLI::ExistingFile);
+      app->add_option("skill_model", flags->skill_model,
+                      "A `spirl pretrain` run directory of an open-loop skill model")
+          ->required()
+          ->check(CLI::ExistingDirectory);
+      app->add_option("--episodes", flags->episodes, "Episodes from the start of the file (20)");
+      app->footer(
+          "Each episode restarts from its first recorded state (gripper and block positions;\n"
+          "angles and velocities zero) and is played with its recorded actions, with each\n"
+          "H-step chunk encoded (posterior mean) and decoded, and with the prior's mode.\n"
+          "Prints the stacked blocks at the end of each way, then one JSON line.");
+      return [flags] { return RunSkillReplay(*flags); };
+    });
+
+}  // namespace spirl::cli
