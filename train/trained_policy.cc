@@ -83,31 +83,13 @@ StatusOr<std::unique_ptr<TrainedPolicy>> TrainedPolicy::LoadPrior(const std::str
   return p;
 }
 
-nn::Vector TrainedPolicy::ActWithPrior(std::span<const float> obs, nn::Rng* rng,
-                                       bool deterministic) {
-  const model::PolicyNet& policy = *models_.policy;
-  const nn::Matrix o =
-      Eigen::Map<const nn::Matrix>(obs.data(), static_cast<Eigen::Index>(obs.size()), 1);
-  nn::Matrix u;
-  if (prior_ == nullptr) {
-    u = deterministic ? nn::Matrix::Zero(policy.action_dim(), 1)
-                      : rng->NormalMatrix(policy.action_dim(), 1);
-  } else {
-    nn::Tape tape;
-    model::PriorDistribution d =
-        prior_->Forward(tape, tape.Constant(policy.PriorInput(o)), /*training=*/false);
-    u = deterministic ? d.Mode() : d.Sample(tape, rng).value();
-  }
-  return (u.array().tanh() * policy.action_scale()).matrix().col(0);
-}
-
 envs::EpisodeResult TrainedPolicy::Play(uint64_t seed, bool stochastic,
                                         const envs::EpisodeObserver& observer) {
   nn::Rng rng(seed);
   return runner_->Run(
       seed,
       [&](std::span<const float> obs) {
-        return act_with_prior_ ? ActWithPrior(obs, &rng, !stochastic)
+        return act_with_prior_ ? models_.policy->ActWithPrior(prior_, obs, &rng, !stochastic)
                                : models_.policy->Act(obs, &rng, !stochastic);
       },
       observer);

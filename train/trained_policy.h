@@ -62,7 +62,6 @@ class TrainedPolicy {
   // directory `run_dir` where they exist there; "" = as written).
   static StatusOr<std::unique_ptr<TrainedPolicy>> LoadTask(const std::string& config_path,
                                                            const std::string& run_dir);
-  nn::Vector ActWithPrior(std::span<const float> obs, nn::Rng* rng, bool deterministic);
 
   proto::TrainConfig config_;
   std::unique_ptr<envs::Env> env_;

@@ -108,4 +108,20 @@ nn::Vector PolicyNet::Act(std::span<const float> obs, nn::Rng* rng, bool determi
   return Act(o, rng, deterministic).col(0);
 }
 
+nn::Vector PolicyNet::ActWithPrior(SkillPriorNet* prior, std::span<const float> obs, nn::Rng* rng,
+                                   bool deterministic) const {
+  const nn::Matrix o =
+      Eigen::Map<const nn::Matrix>(obs.data(), static_cast<Eigen::Index>(obs.size()), 1);
+  nn::Matrix u;
+  if (prior == nullptr) {
+    u = deterministic ? nn::Matrix::Zero(action_dim_, 1) : rng->NormalMatrix(action_dim_, 1);
+  } else {
+    nn::Tape tape;
+    model::PriorDistribution d =
+        prior->Forward(tape, tape.Constant(PriorInput(o)), /*training=*/false);
+    u = deterministic ? d.Mode() : d.Sample(tape, rng).value();
+  }
+  return (u.array().tanh() * action_scale_).matrix().col(0);
+}
+
 }  // namespace spirl::model

@@ -41,6 +41,11 @@ class PolicyNet {
   // mean when `deterministic`.
   nn::Matrix Act(const nn::Matrix& obs, nn::Rng* rng, bool deterministic);
   nn::Vector Act(std::span<const float> obs, nn::Rng* rng, bool deterministic);
+  // The executed action of one full observation with `prior` in the policy's place: scale *
+  // tanh(u), u sampled from prior(PriorInput(obs)) or its mode when `deterministic`; a null
+  // prior is N(0, I) (mode 0). What the prior-initialised policy does before any update.
+  nn::Vector ActWithPrior(SkillPriorNet* prior, std::span<const float> obs, nn::Rng* rng,
+                          bool deterministic) const;
 
   int action_dim() const { return action_dim_; }
   float action_scale() const { return action_scale_; }

@@ -10,14 +10,16 @@ nn::Var PriorDistribution::Sample(nn::Tape& tape, nn::Rng* rng) const {
   return gaussian_ ? gaussian_->Sample(tape, rng) : mixture_->Sample(tape, rng);
 }
 
-nn::Matrix PriorDistribution::Mode() const {
-  if (gaussian_) return gaussian_->mean.value();
+PriorDistribution::Component PriorDistribution::ModeComponent() const {
+  if (gaussian_) return {gaussian_->mean.value(), gaussian_->log_std.value()};
   const nn::Matrix& logits = mixture_->logits.value();
-  nn::Matrix mode(mixture_->latent_dim(), mixture_->batch());
+  Component mode{nn::Matrix(mixture_->latent_dim(), mixture_->batch()),
+                 nn::Matrix(mixture_->latent_dim(), mixture_->batch())};
   for (int col = 0; col < mixture_->batch(); ++col) {
     Eigen::Index best = 0;
     logits.col(col).maxCoeff(&best);
-    mode.col(col) = mixture_->components[best].mean.value().col(col);
+    mode.mean.col(col) = mixture_->components[best].mean.value().col(col);
+    mode.log_std.col(col) = mixture_->components[best].log_std.value().col(col);
   }
   return mode;
 }

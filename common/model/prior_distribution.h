@@ -26,7 +26,13 @@ class PriorDistribution {
   nn::Var Sample(nn::Tape& tape, nn::Rng* rng) const;
   // The most likely single point per column: the mean (Gaussian) or the heaviest
   // component's mean (mixture).
-  nn::Matrix Mode() const;
+  nn::Matrix Mode() const { return ModeComponent().mean; }
+  // The Gaussian that Mode() is the mean of, per column: the prior itself, or the heaviest
+  // component of the mixture (latent x batch each).
+  struct Component {
+    nn::Matrix mean, log_std;
+  };
+  Component ModeComponent() const;
 
  private:
   std::optional<nn::DiagGaussian> gaussian_;

@@ -337,12 +337,7 @@ bool SacAgent::HasMixturePrior() const {
 
 nn::Vector SacAgent::ActWithPrior(std::span<const float> obs, nn::Rng* rng) {
   SPIRL_CHECK(prior_ != nullptr, "ActWithPrior needs a prior");
-  const nn::Matrix o =
-      Eigen::Map<const nn::Matrix>(obs.data(), static_cast<Eigen::Index>(obs.size()), 1);
-  nn::Tape tape;
-  model::PriorDistribution d =
-      prior_->Forward(tape, tape.Constant(policy_->PriorInput(o)), /*training=*/false);
-  return (d.Sample(tape, rng).value().array().tanh() * ActionScale()).matrix().col(0);
+  return policy_->ActWithPrior(prior_, obs, rng, /*deterministic=*/false);
 }
 
 int SacAgent::MixturePriorFitSteps() const {
@@ -362,21 +357,13 @@ double SacAgent::FitPolicyToPriorMode(const nn::Matrix& obs, nn::Rng* rng) {
     for (int i = 0; i < batch; ++i)
       b.col(i) = obs.col(rng->UniformInt(0, static_cast<int>(obs.cols()) - 1));
     nn::Tape tape;
-    model::PriorDistribution d =
-        prior_->Forward(tape, tape.Constant(policy_->PriorInput(b)), /*training=*/false);
-    const nn::GaussianMixture& mixture = d.mixture();
-    nn::Matrix mean(mixture.latent_dim(), batch), log_std(mixture.latent_dim(), batch);
-    const nn::Matrix& logits = mixture.logits.value();
-    for (int col = 0; col < batch; ++col) {
-      Eigen::Index best = 0;
-      logits.col(col).maxCoeff(&best);
-      mean.col(col) = mixture.components[best].mean.value().col(col);
-      log_std.col(col) = mixture.components[best].log_std.value().col(col);
-    }
+    const model::PriorDistribution::Component mode =
+        prior_->Forward(tape, tape.Constant(policy_->PriorInput(b)), /*training=*/false)
+            .ModeComponent();
     adam.ZeroGrad();
     nn::DiagGaussian pi = policy_->Forward(tape, b);
-    nn::Var loss = nn::Add(nn::MseLoss(pi.mean, tape.Constant(mean)),
-                           nn::MseLoss(pi.log_std, tape.Constant(log_std)));
+    nn::Var loss = nn::Add(nn::MseLoss(pi.mean, tape.Constant(mode.mean)),
+                           nn::MseLoss(pi.log_std, tape.Constant(mode.log_std)));
     tape.Backward(loss);
     adam.Step();
     loss_value = loss.scalar();
