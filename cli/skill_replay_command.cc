@@ -3,15 +3,18 @@
 // its first recorded state (gripper and block positions) and played three ways: its recorded
 // actions (what the data did, up to the restart's small differences), its H-step chunks
 // encoded to the posterior mean and decoded (the skills' reconstruction, run in closed
-// physics), and the prior's mode every H steps (what `spirl evaluate --prior` acts with).
+// physics), and the prior's mode z every H steps (unsquashed, the latent the decoder was
+// trained on; `spirl evaluate --prior` executes skill_scale * tanh of it, as the policy does).
 // Prints each way's stacked blocks at the end of the episode as mean +- standard error, then
 // one JSON line.
 
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <span>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "cli/command_registry.h"
@@ -20,6 +23,7 @@
 #include "common/model/skill_executor.h"
 #include "common/model/skill_model_io.h"
 #include "envs/block_stack/block_stack_env.h"
+#include "train/policy_evaluation.h"
 
 namespace spirl::cli {
 namespace {
@@ -34,23 +38,6 @@ int Fail(int code, const std::string& message) {
   std::fprintf(stderr, "spirl skill-replay: %s\n", message.c_str());
   return code;
 }
-
-struct Tally {
-  std::vector<double> scores;
-  double Mean() const {
-    double s = 0;
-    for (double v : scores) s += v;
-    return scores.empty() ? 0.0 : s / static_cast<double>(scores.size());
-  }
-  double Stderr() const {
-    if (scores.size() < 2) return 0.0;
-    const double m = Mean();
-    double ss = 0;
-    for (double v : scores) ss += (v - m) * (v - m);
-    return std::sqrt(ss / static_cast<double>(scores.size() - 1) /
-                     static_cast<double>(scores.size()));
-  }
-};
 
 int RunSkillReplay(const SkillReplayFlags& flags) {
   if (flags.episodes < 1) return Fail(kExitUsage, "--episodes must be >= 1");
@@ -67,7 +54,8 @@ int RunSkillReplay(const SkillReplayFlags& flags) {
   if (!loaded.ok()) return Fail(kExitFailure, loaded.status().ToString());
   model::SkillModel& skills = *loaded->model;
   if (skills.decoder().closed_loop())
-    return Fail(kExitUsage, "skill-replay encodes action chunks alone: open-loop skill models only");
+    return Fail(kExitUsage,
+                "skill-replay encodes action chunks alone: open-loop skill models only");
 
   // The data's environment, from the observation layout the dataset records.
   envs::BlockStackEnvOptions options;
@@ -87,23 +75,25 @@ int RunSkillReplay(const SkillReplayFlags& flags) {
     return Fail(kExitUsage, flags.dataset + " does not have the block-stacking layout");
   const int horizon = static_cast<int>(skills.config().horizon());
 
-  Tally recorded, posterior, prior;
+  // Long enough that no replay is cut short: each plays at most the episode's own length.
+  options.episode_length = 1 << 20;
+  auto env = envs::BlockStackEnv::Create(options);
+  if (!env.ok()) return Fail(kExitFailure, env.status().ToString());
+  std::vector<float> obs((*env)->observation_spec().dim);
+  if (static_cast<int>(obs.size()) != header.obs_dim) {
+    return Fail(kExitUsage, "the dataset's observation has " + std::to_string(header.obs_dim) +
+                                " floats, its environment " + std::to_string(obs.size()));
+  }
+  auto executor = model::SkillExecutor::Create(&skills, (*env)->observation_spec());
+  if (!executor.ok()) return Fail(kExitUsage, executor.status().ToString());
+
+  train::ModeEvaluation recorded, posterior, prior;
   dataset::Episode episode;
   for (int e = 0; e < flags.episodes; ++e) {
     auto more = (*reader)->Next(&episode);
     if (!more.ok()) return Fail(kExitFailure, more.status().ToString());
     if (!*more) break;
     const int T = episode.length();
-    options.episode_length = T + horizon;
-    auto env = envs::BlockStackEnv::Create(options);
-    if (!env.ok()) return Fail(kExitFailure, env.status().ToString());
-    std::vector<float> obs((*env)->observation_spec().dim);
-    if (static_cast<int>(obs.size()) != header.obs_dim) {
-      return Fail(kExitUsage, "the dataset's observation has " + std::to_string(header.obs_dim) +
-                                  " floats, its environment " + std::to_string(obs.size()));
-    }
-    auto executor = model::SkillExecutor::Create(&skills, (*env)->observation_spec());
-    if (!executor.ok()) return Fail(kExitUsage, executor.status().ToString());
     const std::span<const float> first = episode.observation(0, header.obs_dim);
     auto restart = [&] {
       (*env)->Reset(episode.seed, obs);
@@ -112,17 +102,28 @@ int RunSkillReplay(const SkillReplayFlags& flags) {
         (*env)->PlaceBlock(i, first[blocks_offset + 3 * i + 1], first[blocks_offset + 3 * i + 2]);
       (*env)->WriteObservation(obs);
     };
-    auto score = [&] { return (*env)->episode_score().value_or(0.0); };
+    auto record = [&](train::ModeEvaluation* way) {
+      way->episodes.push_back({.score = (*env)->episode_score().value_or(0.0)});
+    };
+    // Plays one skill z for H steps; true when the episode ended.
+    auto play_skill = [&](const nn::Vector& z) {
+      executor->Begin(z);
+      for (int t = 0; t < horizon; ++t) {
+        const nn::Vector action = executor->Action(t, obs);
+        if ((*env)->Step(std::span<const float>(action.data(), action.size()), obs).done)
+          return true;
+      }
+      return false;
+    };
     // 1. The recorded actions.
     restart();
     for (int t = 0; t < T; ++t) {
       if ((*env)->Step(episode.action(t, header.action_dim), obs).done) break;
     }
-    recorded.scores.push_back(score());
+    record(&recorded);
     // 2. Each H-step chunk through the encoder (posterior mean) and the decoder.
     restart();
-    bool done = false;
-    for (int start = 0; start + horizon <= T && !done; start += horizon) {
+    for (int start = 0; start + horizon <= T; start += horizon) {
       nn::Tape tape;
       std::vector<nn::Var> steps;
       for (int t = 0; t < horizon; ++t) {
@@ -130,37 +131,29 @@ int RunSkillReplay(const SkillReplayFlags& flags) {
         steps.push_back(tape.Constant(
             Eigen::Map<const nn::Matrix>(a.data(), static_cast<Eigen::Index>(a.size()), 1)));
       }
-      const nn::Vector z = skills.encoder().Forward(tape, steps).mean.value().col(0);
-      executor->Begin(z);
-      for (int t = 0; t < horizon && !done; ++t) {
-        const nn::Vector action = executor->Action(t, obs);
-        done = (*env)->Step(std::span<const float>(action.data(), action.size()), obs).done;
-      }
+      if (play_skill(skills.encoder().Forward(tape, steps).mean.value().col(0))) break;
     }
-    posterior.scores.push_back(score());
-    // 3. The prior's mode every H steps, for the same number of skills.
+    record(&posterior);
+    // 3. The prior's mode z every H steps (unsquashed, as the decoder was trained on), for the
+    // same number of skills.
     restart();
-    done = false;
     nn::Rng rng(episode.seed);
-    for (int start = 0; start + horizon <= T && !done; start += horizon) {
-      executor->Begin(executor->SamplePrior(obs, &rng, /*deterministic=*/true));
-      for (int t = 0; t < horizon && !done; ++t) {
-        const nn::Vector action = executor->Action(t, obs);
-        done = (*env)->Step(std::span<const float>(action.data(), action.size()), obs).done;
-      }
+    for (int start = 0; start + horizon <= T; start += horizon) {
+      if (play_skill(executor->SamplePrior(obs, &rng, /*deterministic=*/true))) break;
     }
-    prior.scores.push_back(score());
+    record(&prior);
   }
   std::ostringstream json;
   json << "{\"dataset\":\"" << flags.dataset << "\",\"skill_model\":\"" << flags.skill_model
-       << "\",\"episodes\":" << recorded.scores.size();
-  for (const auto& [name, tally] : {std::pair<const char*, const Tally*>{"recorded", &recorded},
-                                    {"posterior", &posterior},
-                                    {"prior_mode", &prior}}) {
+       << "\",\"episodes\":" << recorded.episodes.size();
+  for (auto& [name, way] : {std::pair<const char*, train::ModeEvaluation*>{"recorded", &recorded},
+                            {"posterior", &posterior},
+                            {"prior_mode", &prior}}) {
+    train::Summarize(way, /*has_score=*/true);
     std::fprintf(stderr, "skill-replay: %-10s stacked blocks %.3f +- %.3f over %zu episodes\n",
-                 name, tally->Mean(), tally->Stderr(), tally->scores.size());
-    json << ",\"" << name << "\":{\"stacked_blocks\":" << tally->Mean()
-         << ",\"stacked_blocks_stderr\":" << tally->Stderr() << "}";
+                 name, way->mean_score, way->score_stderr, way->episodes.size());
+    json << ",\"" << name << "\":{\"stacked_blocks\":" << way->mean_score
+         << ",\"stacked_blocks_stderr\":" << way->score_stderr << "}";
   }
   json << "}";
   std::printf("%s\n", json.str().c_str());
@@ -186,7 +179,8 @@ SPIRL_REGISTER_COMMAND(
       app->footer(
           "Each episode restarts from its first recorded state (gripper and block positions;\n"
           "angles and velocities zero) and is played with its recorded actions, with each\n"
-          "H-step chunk encoded (posterior mean) and decoded, and with the prior's mode.\n"
+          "H-step chunk encoded (posterior mean) and decoded, and with the prior's mode z\n"
+          "(unsquashed; `spirl evaluate --prior` executes skill_scale * tanh of it).\n"
           "Prints the stacked blocks at the end of each way, then one JSON line.");
       return [flags] { return RunSkillReplay(*flags); };
     });

@@ -300,9 +300,8 @@ void BlockStackEnv::WriteObservation(std::span<float> obs) const {
     out[9 + 3 * i] = static_cast<float>(b.y);
     out[10 + 3 * i] = static_cast<float>(b.z);
   }
-  const int nearby = std::min(options_.nearby_blocks, options_.num_blocks);
   WriteNearbyBlocks(out + 8 + 3 * options_.num_blocks);
-  WriteLocalView(out + 8 + 3 * options_.num_blocks + 2 * nearby);
+  WriteLocalView(out + 8 + 3 * options_.num_blocks + 2 * options_.nearby_blocks);
 }
 
 void BlockStackEnv::WriteLocalView(float* out) const {
