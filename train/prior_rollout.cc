@@ -5,8 +5,38 @@
 
 #include "common/model/skill_executor.h"
 #include "envs/episode_runner.h"
+#include "envs/grid_distance.h"
 
 namespace spirl::train {
+namespace {
+
+// Episode e's start and goal for RolloutGoal::kAtDistance: a uniform free start and, among
+// the free cells whose path distance is the closest to `distance`, a uniform one.
+std::pair<envs::GridCell, envs::GridCell> StartAndGoalAtDistance(
+    const envs::MazeLayout& layout, const std::vector<envs::GridCell>& free, int distance,
+    nn::Rng* rng) {
+  auto index = [&](size_t n) {
+    return static_cast<size_t>(rng->UniformInt(0, static_cast<int>(n) - 1));
+  };
+  const envs::GridCell start = free[index(free.size())];
+  const envs::GridDistances distances(layout, start);
+  std::vector<envs::GridCell> best;
+  int best_gap = -1;
+  for (const envs::GridCell& cell : free) {
+    const int d = distances.At(cell);
+    if (d <= 0) continue;  // the start itself, or unreachable
+    const int gap = std::abs(d - distance);
+    if (best_gap < 0 || gap < best_gap) {
+      best_gap = gap;
+      best.clear();
+    }
+    if (gap == best_gap) best.push_back(cell);
+  }
+  if (best.empty()) return {start, start};  // a one-cell component: the ball starts there
+  return {start, best[index(best.size())]};
+}
+
+}  // namespace
 
 const char* RolloutPolicyName(RolloutPolicy policy) {
   switch (policy) {
@@ -25,10 +55,22 @@ StatusOr<std::vector<RolloutStats>> RunPriorRollouts(model::SkillModel* model,
                                                      const envs::MazeEnvOptions& env_options,
                                                      const PriorRolloutOptions& options,
                                                      std::vector<envs::MazePanel>* panels) {
+  if (options.goal == RolloutGoal::kLayout && (!layout.start() || !layout.goal()))
+    return InvalidArgumentError("prior rollouts to the layout's goal: layout '" + layout.name() +
+                                "' has no start 'S' and goal 'G'");
+  if (options.goal == RolloutGoal::kAtDistance && options.goal_distance < 1)
+    return InvalidArgumentError("prior rollouts: the goal distance must be at least 1 cell");
   envs::MazeEnvOptions env_opts = env_options;
-  env_opts.random_start_goal = true;
+  env_opts.random_start_goal = options.goal == RolloutGoal::kNone;
   env_opts.episode_length = options.steps;
-  auto shared_layout = std::make_shared<const envs::MazeLayout>(layout);
+  const std::vector<envs::GridCell> free = layout.FreeCells();
+  auto layout_with_goal = std::make_shared<envs::MazeLayout>(layout);
+  if (options.goal == RolloutGoal::kAtDistance && free.size() >= 2) {
+    // Placeholders for Create; every episode sets its own start and goal.
+    layout_with_goal->set_start(free[0]);
+    layout_with_goal->set_goal(free[1]);
+  }
+  std::shared_ptr<const envs::MazeLayout> shared_layout = layout_with_goal;
   SPIRL_ASSIGN_OR_RETURN(auto env, envs::MazeEnv::Create(shared_layout, env_opts));
   SPIRL_ASSIGN_OR_RETURN(model::SkillExecutor executor,
                          model::SkillExecutor::Create(model, env->observation_spec()));
@@ -43,12 +85,19 @@ StatusOr<std::vector<RolloutStats>> RunPriorRollouts(model::SkillModel* model,
     RolloutStats stats;
     stats.policy = policy;
     envs::MazePanel panel{layout, {}, ""};
+    int reached = 0;
     for (int e = 0; e < options.episodes; ++e) {
+      if (options.goal == RolloutGoal::kAtDistance) {
+        nn::Rng pair_rng = root.Fork("start_goal").Fork(static_cast<uint64_t>(e));
+        const auto [start, goal] =
+            StartAndGoalAtDistance(layout, free, options.goal_distance, &pair_rng);
+        env->SetStartGoal(start, goal);
+      }
       // The same start states for every policy: episode e uses reset seed (seed, e).
       nn::Rng rng = root.Fork(RolloutPolicyName(policy)).Fork(static_cast<uint64_t>(e));
       envs::MazeTrajectory trajectory;
       double x0 = 0, y0 = 0, px = 0, py = 0, path = 0;
-      int hits = 0;
+      int hits = 0, arrival = -1;
       bool touching = false;
       std::set<std::pair<int, int>> cells;
       // Random actions are a flat policy (one every step); the others pick skills.
@@ -77,6 +126,10 @@ StatusOr<std::vector<RolloutStats>> RunPriorRollouts(model::SkillModel* model,
         if (contact && !touching) ++hits;
         touching = contact;
         cells.insert({static_cast<int>(std::floor(y)), static_cast<int>(std::floor(x))});
+        if (options.goal != RolloutGoal::kNone && arrival < 0 &&
+            std::hypot(x - (env->goal_cell().col + 0.5), y - (env->goal_cell().row + 0.5)) <=
+                env->options().goal_radius)
+          arrival = step;
         trajectory.xy.push_back(static_cast<float>(x));
         trajectory.xy.push_back(static_cast<float>(y));
       };
@@ -86,14 +139,31 @@ StatusOr<std::vector<RolloutStats>> RunPriorRollouts(model::SkillModel* model,
       stats.displacement += std::hypot(px - x0, py - y0) / options.episodes;
       stats.wall_hits_per_100 += 100.0 * hits / options.steps / options.episodes;
       stats.cells_visited += static_cast<double>(cells.size()) / options.episodes;
+      if (options.goal != RolloutGoal::kNone) {
+        const envs::GridDistances distances(layout, env->start_cell());
+        stats.goal_path_cells +=
+            static_cast<double>(distances.At(env->goal_cell())) / options.episodes;
+        if (arrival >= 0) {
+          ++reached;
+          stats.steps_to_goal += arrival;
+        }
+      }
       panel.trajectories.push_back(std::move(trajectory));
     }
     stats.episodes = options.episodes;
     stats.coverage = stats.cells_visited / free_cells;
+    stats.goal_reached = static_cast<double>(reached) / options.episodes;
+    if (reached > 0) stats.steps_to_goal /= reached;
     char title[160];
-    std::snprintf(title, sizeof(title), "%s: travel %.0f, reach %.1f, %.0f cells",
-                  RolloutPolicyName(policy), stats.path_length, stats.displacement,
-                  stats.cells_visited);
+    if (options.goal == RolloutGoal::kNone) {
+      std::snprintf(title, sizeof(title), "%s: travel %.0f, reach %.1f, %.0f cells",
+                    RolloutPolicyName(policy), stats.path_length, stats.displacement,
+                    stats.cells_visited);
+    } else {
+      std::snprintf(title, sizeof(title), "%s: goal %d/%d, travel %.0f, %.0f cells",
+                    RolloutPolicyName(policy), reached, options.episodes, stats.path_length,
+                    stats.cells_visited);
+    }
     panel.title = title;
     if (panels != nullptr) panels->push_back(std::move(panel));
     all.push_back(stats);

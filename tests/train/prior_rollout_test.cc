@@ -1,0 +1,114 @@
+#include "train/prior_rollout.h"
+
+#include <gtest/gtest.h>
+
+#include "common/config/config_errors.h"
+#include "common/model/skill_model_config.h"
+
+namespace spirl::train {
+namespace {
+
+// An untrained maze skill model: prior over "walls" (16 rays) + "velocity", open-loop decoder.
+std::unique_ptr<model::SkillModel> UntrainedMazeModel() {
+  proto::SkillModelConfig c;
+  c.set_horizon(5);
+  c.set_latent_dim(2);
+  c.set_hidden(8);
+  c.set_decoder(proto::SkillModelConfig::OPEN_LOOP);
+  c.set_prior(proto::SkillModelConfig::GAUSSIAN);
+  c.set_prior_layers(2);
+  config::ConfigErrors errors;
+  model::ResolveSkillModelConfig(&c, "maze", errors);
+  EXPECT_TRUE(errors.ok()) << errors.ToStatus().ToString();
+  nn::Rng rng(7);
+  return std::make_unique<model::SkillModel>(
+      c, model::SkillModelDims{.action_dim = 2, .prior_input_dim = 18}, &rng);
+}
+
+envs::MazeLayout Layout(const char* text) {
+  auto layout = envs::MazeLayout::Parse(text, "test");
+  EXPECT_TRUE(layout.ok()) << layout.status().ToString();
+  return *layout;
+}
+
+// A 5 x 5 open field: from every free cell some cell lies exactly 3 cells of path away.
+constexpr char kOpenField[] =
+    "#######\n"
+    "#.....#\n"
+    "#.....#\n"
+    "#.....#\n"
+    "#.....#\n"
+    "#.....#\n"
+    "#######\n";
+
+TEST(PriorRolloutTest, GoalsAtADistanceAreThatManyCellsOfPathFromTheStart) {
+  auto model = UntrainedMazeModel();
+  PriorRolloutOptions options;
+  options.episodes = 12;
+  options.steps = 20;
+  options.goal = RolloutGoal::kAtDistance;
+  for (int distance : {1, 3}) {
+    options.goal_distance = distance;
+    auto stats = RunPriorRollouts(model.get(), Layout(kOpenField), {}, options, nullptr);
+    ASSERT_TRUE(stats.ok()) << stats.status().ToString();
+    ASSERT_EQ(stats->size(), 3u);
+    for (const RolloutStats& s : *stats) {
+      EXPECT_DOUBLE_EQ(s.goal_path_cells, distance) << RolloutPolicyName(s.policy);
+      EXPECT_EQ(s.episodes, 12);
+    }
+  }
+  // Farther than any path: the farthest cell is taken (8 cells corner to corner at most).
+  options.goal_distance = 50;
+  auto far = RunPriorRollouts(model.get(), Layout(kOpenField), {}, options, nullptr);
+  ASSERT_TRUE(far.ok());
+  EXPECT_GE((*far)[0].goal_path_cells, 4.0);
+  EXPECT_LE((*far)[0].goal_path_cells, 8.0);
+}
+
+TEST(PriorRolloutTest, CountsAGoalAsReachedOnlyWithinTheGoalRadius) {
+  auto model = UntrainedMazeModel();
+  // The layout's S and G are 4 cells apart in a straight corridor.
+  const envs::MazeLayout corridor = Layout(
+      "#######\n"
+      "#S...G#\n"
+      "#######\n");
+  PriorRolloutOptions options;
+  options.episodes = 6;
+  options.steps = 5;  // a ball at rest moves ~0.03 cells in 5 steps at full force
+  options.goal = RolloutGoal::kLayout;
+  envs::MazeEnvOptions env;
+  env.goal_radius = 0.5;
+  auto none = RunPriorRollouts(model.get(), corridor, env, options, nullptr);
+  ASSERT_TRUE(none.ok()) << none.status().ToString();
+  for (const RolloutStats& s : *none) {
+    EXPECT_EQ(s.goal_reached, 0.0) << RolloutPolicyName(s.policy);
+    EXPECT_DOUBLE_EQ(s.goal_path_cells, 4.0);
+  }
+  // A radius that covers the whole corridor: reached at the first step, by every policy.
+  env.goal_radius = 5.0;
+  auto all = RunPriorRollouts(model.get(), corridor, env, options, nullptr);
+  ASSERT_TRUE(all.ok());
+  for (const RolloutStats& s : *all) {
+    EXPECT_EQ(s.goal_reached, 1.0) << RolloutPolicyName(s.policy);
+    EXPECT_EQ(s.steps_to_goal, 1.0);
+  }
+}
+
+TEST(PriorRolloutTest, RejectsALayoutWithoutGoalAndAZeroDistance) {
+  auto model = UntrainedMazeModel();
+  PriorRolloutOptions options;
+  options.episodes = 1;
+  options.steps = 1;
+  options.goal = RolloutGoal::kLayout;
+  auto no_goal = RunPriorRollouts(model.get(), Layout(kOpenField), {}, options, nullptr);
+  ASSERT_FALSE(no_goal.ok());
+  EXPECT_NE(no_goal.status().message().find("has no start 'S' and goal 'G'"), std::string::npos);
+  options.goal = RolloutGoal::kAtDistance;
+  options.goal_distance = 0;
+  auto zero = RunPriorRollouts(model.get(), Layout(kOpenField), {}, options, nullptr);
+  ASSERT_FALSE(zero.ok());
+  EXPECT_NE(zero.status().message().find("at least 1 cell"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace spirl::train
