@@ -25,13 +25,15 @@ constexpr const char* kDemo =
     "#.#....G#\n"
     "#########\n";
 
+// `goal_fraction` > 0: a seeded start and a goal that fraction of the inner side of path
+// away; 0: start and goal at the ends of the longest shortest path.
 StatusOr<MazeLayout> Generated(int rows, int cols, uint64_t seed, const std::string& name,
-                               MazeStyle style = MazeStyle::kCorridors) {
+                               MazeStyle style = MazeStyle::kCorridors, double goal_fraction = 0) {
   MazeGeneratorOptions options;
   options.rows = rows;
   options.cols = cols;
   options.style = style;
-  if (style == MazeStyle::kRooms) options.start_goal_distance_fraction = kRoomsGoalDistanceFraction;
+  options.start_goal_distance_fraction = goal_fraction;
   SPIRL_ASSIGN_OR_RETURN(MazeLayout layout, GenerateMaze(options, seed));
   layout.set_name(name);
   return layout;
@@ -47,7 +49,9 @@ StatusOr<MazeLayout> BuiltinLayout(const std::string& name) {
   if (name == "umaze") return MazeLayout::Parse(kUMaze, "umaze");
   if (name == "demo") return MazeLayout::Parse(kDemo, "demo");
   if (name == "random20") return Generated(20, 20, 1, "random20");
-  if (name == "target40") return Generated(42, 42, kTargetMazeSeed, "target40", MazeStyle::kRooms);
+  if (name == "target40")
+    return Generated(42, 42, kTargetMazeSeed, "target40", MazeStyle::kRooms,
+                     kRoomsGoalDistanceFraction);
   if (name == "corridors40") return Generated(40, 40, kTargetMazeSeed, "corridors40");
   std::string names;
   for (const std::string& known : BuiltinLayoutNames())
@@ -59,7 +63,7 @@ StatusOr<MazeLayout> ResolveLayout(const std::string& spec) {
   for (const std::string& known : BuiltinLayoutNames()) {
     if (spec == known) return BuiltinLayout(spec);
   }
-  for (const char* prefix : {"random", "rooms"}) {
+  for (const char* prefix : {"random", "rooms", "corridors"}) {
     const std::string head = std::string(prefix) + ":";
     if (spec.rfind(head, 0) != 0) continue;
     int rows = 0, cols = 0;
@@ -69,8 +73,10 @@ StatusOr<MazeLayout> ResolveLayout(const std::string& spec) {
       return InvalidArgumentError("layout '" + spec + "': expected " + head +
                                   "ROWSxCOLS:SEED, e.g. " + head + "20x20:7");
     }
+    if (head == "random:") return Generated(rows, cols, seed, spec);
     return Generated(rows, cols, seed, spec,
-                     head == "rooms:" ? MazeStyle::kRooms : MazeStyle::kCorridors);
+                     head == "rooms:" ? MazeStyle::kRooms : MazeStyle::kCorridors,
+                     kRoomsGoalDistanceFraction);
   }
   return MazeLayout::Load(spec);
 }

@@ -29,9 +29,11 @@ std::vector<std::string> BuiltinLayoutNames();
 // kNotFound (listing the names) for an unknown name.
 StatusOr<MazeLayout> BuiltinLayout(const std::string& name);
 
-// A built-in name, "random:ROWSxCOLS:SEED" (corridors, start and goal far apart),
-// "rooms:ROWSxCOLS:SEED" (rooms, start and goal kRoomsGoalDistanceFraction of the inner side
-// apart; sizes include the outer wall), or the path of a layout file. Errors name the argument.
+// A built-in name, "random:ROWSxCOLS:SEED" (corridors, start and goal at the ends of the
+// longest shortest path), "rooms:ROWSxCOLS:SEED" (rooms) or "corridors:ROWSxCOLS:SEED"
+// (corridors with loops) with a seeded start and a goal kRoomsGoalDistanceFraction of the
+// inner side of path away (sizes include the outer wall), or the path of a layout file.
+// Errors name the argument.
 StatusOr<MazeLayout> ResolveLayout(const std::string& spec);
 
 }  // namespace spirl::envs

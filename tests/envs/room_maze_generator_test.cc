@@ -130,5 +130,22 @@ TEST(RoomMazeGeneratorTest, TheTargetTaskIsARoomsLayoutAndTheResolverParsesRooms
   EXPECT_TRUE(BuiltinLayout("corridors40").ok());
 }
 
+TEST(RoomMazeGeneratorTest, CorridorSpecsPutTheGoalTheInnerSideOfPathAwayRandomSpecsAtTheEnds) {
+  for (uint64_t seed : {201, 202, 203}) {
+    const std::string tail = "41x41:" + std::to_string(seed);
+    auto corridors = ResolveLayout("corridors:" + tail);
+    auto random = ResolveLayout("random:" + tail);
+    ASSERT_TRUE(corridors.ok() && random.ok());
+    EXPECT_EQ(corridors->ToText().size(), random->ToText().size());
+    const GridDistances from_start(*corridors, *corridors->start());
+    EXPECT_NEAR(from_start.At(*corridors->goal()), 39, 1) << seed;
+    // The same walls; "random:" keeps the ends of the longest shortest path (far longer).
+    for (int r = 0; r < corridors->rows(); ++r)
+      for (int c = 0; c < corridors->cols(); ++c)
+        ASSERT_EQ(corridors->IsWall(r, c), random->IsWall(r, c)) << seed << " " << r << " " << c;
+    EXPECT_GT(GridDistances(*random, *random->start()).At(*random->goal()), 60) << seed;
+  }
+}
+
 }  // namespace
 }  // namespace spirl::envs
