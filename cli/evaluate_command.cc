@@ -1,7 +1,8 @@
 // `spirl evaluate RUN_DIR`: a trained policy (a `spirl train` run directory's config.pbtxt
-// and agent.spirlts) measured over many fixed-seed episodes on the run's own task, with
-// standard errors: the check behind comparisons that the handful of evaluation episodes per
-// training point cannot settle (actor/service/policy_evaluation.h).
+// and agent.spirlts, or a `spirl run` directory's service_config.pbtxt and agent) measured over
+// many fixed-seed episodes on the run's own task, with standard errors: the check behind
+// comparisons that the handful of evaluation episodes per training point cannot settle
+// (actor/service/policy_evaluation.h).
 
 #include <cstdio>
 #include <filesystem>
@@ -46,9 +47,10 @@ int RunEvaluate(const EvaluateFlags& flags) {
     return Fail(kExitUsage, "--prior acts with the run's prior; it reads no --agent file");
   std::error_code ec;
   if (!flags.prior && !std::filesystem::is_directory(flags.run, ec)) {
-    return Fail(kExitUsage, flags.run +
-                                " is not a run directory (a TrainConfig file is taken only with "
-                                "--prior)");
+    return Fail(kExitUsage,
+                flags.run +
+                    " is not a run directory (a TrainConfig or ServiceConfig file is taken only "
+                    "with --prior)");
   }
   auto policy = flags.prior ? train::TrainedPolicy::LoadPrior(flags.run)
                             : train::TrainedPolicy::Load(flags.run, flags.agent);
@@ -122,8 +124,9 @@ SPIRL_REGISTER_COMMAND(
     [](CLI::App* app) {
       auto flags = std::make_shared<EvaluateFlags>();
       app->add_option("run", flags->run,
-                      "`spirl train` run directory (its config.pbtxt and agent.spirlts); with "
-                      "--prior also a TrainConfig file")
+                      "`spirl train` run directory (its config.pbtxt and agent.spirlts) or "
+                      "`spirl run` directory (service_config.pbtxt); with --prior also a "
+                      "TrainConfig or ServiceConfig file")
           ->required()
           ->check(CLI::ExistingPath);
       app->add_option("--episodes", flags->episodes, "Episodes per mode (default 50)");

@@ -41,10 +41,12 @@ int RunCluster(const process::LocalClusterOptions& flags) {
                : kExitFailure;
   }
   std::printf(
-      "{\"run_dir\":\"%s\",\"env_steps\":%lld,\"updates\":%lld,\"final_success_rate\":%.3f,"
+      "{\"run_dir\":\"%s\",\"env_steps\":%lld,\"updates\":%lld,\"initial_success_rate\":%.3f,"
+      "\"initial_updates\":%lld,\"final_success_rate\":%.3f,"
       "\"best_success_rate\":%.3f,\"wall_s\":%.0f,\"completed\":%s,\"learning_curve\":\"%s\"}\n",
       summary->run_dir.c_str(), static_cast<long long>(summary->env_steps),
-      static_cast<long long>(summary->updates), summary->final_success_rate,
+      static_cast<long long>(summary->updates), summary->initial_success_rate,
+      static_cast<long long>(summary->initial_updates), summary->final_success_rate,
       summary->best_success_rate, summary->wall_s, summary->completed ? "true" : "false",
       summary->learning_curve.c_str());
   return kExitOk;

@@ -7,6 +7,7 @@
 #include "common/io/tensor_io.h"
 #include "common/nn/parameter_io.h"
 #include "envs/env_factory.h"
+#include "proto/service.pb.h"
 #include "train/policy_export.h"
 
 namespace spirl::train {
@@ -25,6 +26,25 @@ proto::TensorSet PolicyTensorsOf(const proto::TensorSet& agent, model::PolicyNet
 
 namespace {
 
+// The TrainConfig in a file: a TrainConfig, or the train section of a ServiceConfig.
+StatusOr<proto::TrainConfig> LoadTrainConfigOf(const std::string& path) {
+  auto train = config::LoadTextConfig<proto::TrainConfig>(path);
+  if (train.ok()) return train;
+  auto service = config::LoadTextConfig<proto::ServiceConfig>(path);
+  if (service.ok() && service->has_train()) return service->train();
+  return train.status();  // the TrainConfig parser's error names the offending line
+}
+
+// A run directory's config: config.pbtxt (`spirl train`) or service_config.pbtxt (`spirl run`).
+std::string RunConfigPath(const std::string& run_dir) {
+  std::error_code ec;
+  const std::string service = run_dir + "/service_config.pbtxt";
+  if (!std::filesystem::exists(run_dir + "/config.pbtxt", ec) &&
+      std::filesystem::exists(service, ec))
+    return service;
+  return run_dir + "/config.pbtxt";
+}
+
 // The policy's tensors out of an agent file, by the policy's own names.
 Status LoadPolicyTensors(const std::string& path, model::PolicyNet* policy) {
   SPIRL_ASSIGN_OR_RETURN(proto::TensorSet agent, io::LoadTensorSet(path));
@@ -38,7 +58,7 @@ Status LoadPolicyTensors(const std::string& path, model::PolicyNet* policy) {
 StatusOr<std::unique_ptr<TrainedPolicy>> TrainedPolicy::LoadTask(const std::string& config_path,
                                                                  const std::string& run_dir) {
   std::unique_ptr<TrainedPolicy> p(new TrainedPolicy());
-  SPIRL_ASSIGN_OR_RETURN(p->config_, config::LoadTextConfig<proto::TrainConfig>(config_path));
+  SPIRL_ASSIGN_OR_RETURN(p->config_, LoadTrainConfigOf(config_path));
   if (!run_dir.empty()) p->config_ = ResolveRunRelativeModelPaths(run_dir, std::move(p->config_));
   SPIRL_RETURN_IF_ERROR(config::ValidateTrainConfig(&p->config_).WithContext(config_path));
   SPIRL_ASSIGN_OR_RETURN(p->env_, envs::MakeEnv(p->config_));
@@ -57,7 +77,7 @@ StatusOr<std::unique_ptr<TrainedPolicy>> TrainedPolicy::LoadTask(const std::stri
 StatusOr<std::unique_ptr<TrainedPolicy>> TrainedPolicy::Load(const std::string& run_dir,
                                                              const std::string& agent_path) {
   SPIRL_ASSIGN_OR_RETURN(std::unique_ptr<TrainedPolicy> p,
-                         LoadTask(run_dir + "/config.pbtxt", run_dir));
+                         LoadTask(RunConfigPath(run_dir), run_dir));
   SPIRL_RETURN_IF_ERROR(LoadPolicyTensors(
       agent_path.empty() ? run_dir + "/agent.spirlts" : agent_path, p->models_.policy.get()));
   return p;
@@ -67,7 +87,7 @@ StatusOr<std::unique_ptr<TrainedPolicy>> TrainedPolicy::LoadPrior(const std::str
   std::error_code ec;
   const bool is_dir = std::filesystem::is_directory(run, ec);
   SPIRL_ASSIGN_OR_RETURN(std::unique_ptr<TrainedPolicy> p,
-                         LoadTask(is_dir ? run + "/config.pbtxt" : run, is_dir ? run : ""));
+                         LoadTask(is_dir ? RunConfigPath(run) : run, is_dir ? run : ""));
   const proto::SacMethod method = p->config_.agent().method();
   if (method == proto::FLAT_SAC) {
     return InvalidArgumentError(

@@ -33,7 +33,9 @@ proto::TensorSet PolicyTensorsOf(const proto::TensorSet& agent, model::PolicyNet
 // The run's task, models and policy, ready to act.
 class TrainedPolicy {
  public:
-  // kInvalidArgument: no or a bad config.pbtxt in `run_dir`; kNotFound / kDataLoss: the
+  // `run_dir` is a `spirl train` run (its config.pbtxt) or a `spirl run` service run (the
+  // train section of its service_config.pbtxt; the learner's agent.spirlts).
+  // kInvalidArgument: no or a bad config in `run_dir`; kNotFound / kDataLoss: the
   // agent file (default <run_dir>/agent.spirlts) is missing or corrupt; kInvalidArgument:
   // it lacks one of the policy's tensors or has another shape. Errors name the path.
   static StatusOr<std::unique_ptr<TrainedPolicy>> Load(const std::string& run_dir,
@@ -43,7 +45,8 @@ class TrainedPolicy {
   // executed as the policy would be, scale * tanh(u). The prior is the skill prior p(z | s)
   // (SPIRL), N(0, I) (SSP_NO_PRIOR: random skills) or the flat prior p(a | s) (FLAT_PRIOR,
   // BC_SAC). For a Gaussian prior this is the prior-initialised policy before any update.
-  // `run` is a run directory or a TrainConfig file (model paths as `spirl train` reads them);
+  // `run` is a run directory or a TrainConfig or ServiceConfig file (model paths as
+  // `spirl train` reads them);
   // no agent file is read. kInvalidArgument for FLAT_SAC, which has no prior.
   static StatusOr<std::unique_ptr<TrainedPolicy>> LoadPrior(const std::string& run);
 
@@ -58,8 +61,9 @@ class TrainedPolicy {
 
  private:
   TrainedPolicy() = default;
-  // Config, task, models and episode runner of `config_path` (model paths relative to the run
-  // directory `run_dir` where they exist there; "" = as written).
+  // Config, task, models and episode runner of `config_path`, a TrainConfig or a
+  // ServiceConfig (its train section), model paths relative to the run directory `run_dir`
+  // where they exist there ("" = as written).
   static StatusOr<std::unique_ptr<TrainedPolicy>> LoadTask(const std::string& config_path,
                                                            const std::string& run_dir);
 

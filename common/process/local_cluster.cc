@@ -87,7 +87,8 @@ double Cell(const metrics::MetricsTable& t, const std::vector<double>& row,
 struct Progress {
   int64_t env_steps = 0, updates = 0, table_size = 0;
   double updates_per_s = 0;
-  double success = std::nan(""), best = std::nan("");
+  double success = std::nan(""), best = std::nan(""), first = std::nan("");
+  int64_t first_updates = 0;
   int evaluations = 0;
 };
 
@@ -106,6 +107,10 @@ Progress ReadProgress(const std::string& run_dir) {
     std::vector<double> success = eval->Column("success_rate");
     p.evaluations = static_cast<int>(success.size());
     p.success = success.back();
+    p.first = success.front();
+    const std::vector<double> updates = eval->Column("updates");
+    if (!updates.empty() && std::isfinite(updates.front()))
+      p.first_updates = static_cast<int64_t>(updates.front());
     for (double s : success) {
       if (std::isfinite(s)) p.best = std::isfinite(p.best) ? std::max(p.best, s) : s;
     }
@@ -132,14 +137,16 @@ std::string SummaryJson(const ClusterSummary& s) {
   char buf[1024];
   std::snprintf(buf, sizeof(buf),
                 "{\n  \"run_dir\": \"%s\",\n  \"env_steps\": %lld,\n  \"updates\": %lld,\n  "
+                "\"initial_success_rate\": %.4f,\n  \"initial_updates\": %lld,\n  "
                 "\"final_success_rate\": %.4f,\n"
                 "  \"best_success_rate\": %.4f,\n  \"evaluations\": %d,\n  \"wall_s\": %.1f,\n  "
                 "\"restarts\": %d,\n"
                 "  \"completed\": %s,\n  \"learning_curve\": \"%s\"\n}\n",
                 s.run_dir.c_str(), static_cast<long long>(s.env_steps),
-                static_cast<long long>(s.updates), s.final_success_rate, s.best_success_rate,
-                s.evaluations, s.wall_s, s.restarts, s.completed ? "true" : "false",
-                s.learning_curve.c_str());
+                static_cast<long long>(s.updates), s.initial_success_rate,
+                static_cast<long long>(s.initial_updates), s.final_success_rate,
+                s.best_success_rate, s.evaluations, s.wall_s, s.restarts,
+                s.completed ? "true" : "false", s.learning_curve.c_str());
   return buf;
 }
 
@@ -349,6 +356,8 @@ StatusOr<ClusterSummary> LocalCluster::Run(const LocalClusterOptions& options,
   summary.updates = final_progress.updates;
   summary.evaluations = final_progress.evaluations;
   summary.final_success_rate = std::isfinite(final_progress.success) ? final_progress.success : 0.0;
+  summary.initial_success_rate = std::isfinite(final_progress.first) ? final_progress.first : 0.0;
+  summary.initial_updates = final_progress.first_updates;
   summary.best_success_rate = std::isfinite(final_progress.best) ? final_progress.best : 0.0;
   summary.wall_s = wall();
   if (summary.evaluations > 0) {

@@ -36,7 +36,9 @@ struct ClusterSummary {
   std::string run_dir;
   int64_t env_steps = 0;  // learner's env steps after warm-up
   int64_t updates = 0;
-  double final_success_rate = 0;  // last deterministic evaluation
+  double initial_success_rate = 0;  // first deterministic evaluation (the untrained policy's)
+  int64_t initial_updates = 0;      // the updates of the snapshot it evaluated
+  double final_success_rate = 0;    // last deterministic evaluation
   double best_success_rate = 0;
   int evaluations = 0;
   double wall_s = 0;

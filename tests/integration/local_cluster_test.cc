@@ -9,6 +9,7 @@
 #include <regex>
 
 #include "common/io/atomic_file.h"
+#include "common/metrics/metrics_table.h"
 #include "tests/integration/service_cluster.h"
 
 namespace spirl::integration {
@@ -60,11 +61,41 @@ TEST_F(LocalClusterTest, TrainsToTheBudgetAndWritesTheSummaryAndLearningCurve) {
   EXPECT_GE(std::stoll(steps[1]), 4000);
   EXPECT_TRUE(std::filesystem::exists(dir + "/learning_curve.svg"));
   EXPECT_TRUE(std::filesystem::exists(dir + "/metrics.csv"));
+  // The summary's initial figures are the evaluator's first row (the untrained snapshot's).
+  auto evaluations = metrics::ReadMetricsCsv(dir + "/metrics.csv");
+  ASSERT_TRUE(evaluations.ok() && !evaluations->rows.empty());
+  std::smatch initial;
+  ASSERT_TRUE(std::regex_search(*summary, initial,
+                                std::regex("\"initial_success_rate\": ([0-9.]+),\\s*"
+                                           "\"initial_updates\": ([0-9]+)")))
+      << *summary;
+  EXPECT_NEAR(std::stod(initial[1]), evaluations->Column("success_rate").front(), 1e-4);
+  EXPECT_EQ(std::stoll(initial[2]), static_cast<long long>(evaluations->Column("updates").front()));
   EXPECT_TRUE(std::filesystem::exists(dir + "/learner_metrics.csv"));
   EXPECT_TRUE(std::filesystem::exists(dir + "/agent.spirlts"));
   for (const char* log : {"replay", "learner", "evaluator", "actor-0"}) {
     EXPECT_TRUE(std::filesystem::exists(dir + "/logs/" + log + ".log")) << log;
   }
+  // `spirl evaluate` scores the service run's agent on the task of its service_config.pbtxt.
+  const std::string scored = shared_->File("budget_evaluate.out");
+  auto evaluate = process::ChildProcess::Start(
+      {SPIRL_BINARY, "evaluate", dir, "--episodes", "2", "--mode", "deterministic"}, scored);
+  ASSERT_TRUE(evaluate.ok());
+  auto evaluated = evaluate->Wait(milliseconds(120000));
+  ASSERT_TRUE(evaluated.has_value() && evaluated->ok()) << *io::ReadFile(scored);
+  const std::string out = *io::ReadFile(scored);
+  EXPECT_NE(out.find("\"policy\":\"agent\",\"episodes\":2"), std::string::npos) << out;
+  EXPECT_NE(out.find("\"deterministic\":{\"success_rate\":"), std::string::npos) << out;
+  // And the service config file itself, acted on by its prior (the step-0 check).
+  const std::string prior_out = shared_->File("budget_prior.out");
+  auto prior = process::ChildProcess::Start(
+      {SPIRL_BINARY, "evaluate", config, "--prior", "--episodes", "1", "--mode", "deterministic"},
+      prior_out);
+  ASSERT_TRUE(prior.ok());
+  auto prior_done = prior->Wait(milliseconds(120000));
+  ASSERT_TRUE(prior_done.has_value() && prior_done->ok()) << *io::ReadFile(prior_out);
+  EXPECT_NE(io::ReadFile(prior_out)->find("\"policy\":\"prior\""), std::string::npos)
+      << *io::ReadFile(prior_out);
 }
 
 TEST_F(LocalClusterTest, AnActorKilledWithSigkillIsRestarted) {
