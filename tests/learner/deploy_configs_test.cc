@@ -52,7 +52,7 @@ TEST(DeployConfigsTest, EveryExampleConfigParsesAndValidates) {
     } else if (name.starts_with("service_")) {
       auto c = config::LoadServiceConfig(path);
       EXPECT_TRUE(c.ok()) << c.status().ToString();
-    } else if (domain == "maze" && name == "maze_collect.pbtxt") {
+    } else if (domain == "maze" && name.starts_with("maze_collect")) {
       EXPECT_TRUE(config::LoadTextConfig<proto::MazeCollectConfig>(path).ok());
     } else if (domain == "block_stack" && name.starts_with("block_stack_collect")) {
       auto c = config::LoadTextConfig<proto::BlockStackCollectConfig>(path);
