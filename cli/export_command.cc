@@ -43,8 +43,10 @@ SPIRL_REGISTER_COMMAND(
     "Write a trained agent as a small self-contained directory that `spirl evaluate` scores", 32,
     [](CLI::App* app) {
       auto options = std::make_shared<train::PolicyExportOptions>();
-      app->add_option("run", options->run_dir,
-                      "`spirl train` run directory (its config.pbtxt and agent.spirlts)")
+      app->add_option(
+             "run", options->run_dir,
+             "`spirl train` run directory (its config.pbtxt and agent.spirlts) or `spirl run` "
+             "directory (its service_config.pbtxt)")
           ->required()
           ->check(CLI::ExistingDirectory);
       app->add_option("out", options->out_dir,

@@ -10,6 +10,7 @@
 #include "common/io/tensor_io.h"
 #include "common/model/actor_models.h"
 #include "env_spec/env_spec.h"
+#include "train/run_task_config.h"
 #include "train/trained_policy.h"
 
 namespace spirl::train {
@@ -70,9 +71,8 @@ proto::TrainConfig ResolveRunRelativeModelPaths(const std::string& run_dir,
 }
 
 StatusOr<PolicyExportSummary> ExportPolicy(const PolicyExportOptions& o) {
-  const std::string config_path = o.run_dir + "/config.pbtxt";
-  SPIRL_ASSIGN_OR_RETURN(proto::TrainConfig stored,
-                         config::LoadTextConfig<proto::TrainConfig>(config_path));
+  const std::string config_path = RunConfigPath(o.run_dir);
+  SPIRL_ASSIGN_OR_RETURN(proto::TrainConfig stored, LoadTrainConfigOf(config_path));
   proto::TrainConfig config = ResolveRunRelativeModelPaths(o.run_dir, stored);
   SPIRL_RETURN_IF_ERROR(config::ValidateTrainConfig(&config).WithContext(config_path));
   SPIRL_ASSIGN_OR_RETURN(envs::EnvSpec spec, envs::EnvSpecFor(config));

@@ -7,8 +7,8 @@
 #include "common/io/tensor_io.h"
 #include "common/nn/parameter_io.h"
 #include "envs/env_factory.h"
-#include "proto/service.pb.h"
 #include "train/policy_export.h"
+#include "train/run_task_config.h"
 
 namespace spirl::train {
 
@@ -25,25 +25,6 @@ proto::TensorSet PolicyTensorsOf(const proto::TensorSet& agent, model::PolicyNet
 }
 
 namespace {
-
-// The TrainConfig in a file: a TrainConfig, or the train section of a ServiceConfig.
-StatusOr<proto::TrainConfig> LoadTrainConfigOf(const std::string& path) {
-  auto train = config::LoadTextConfig<proto::TrainConfig>(path);
-  if (train.ok()) return train;
-  auto service = config::LoadTextConfig<proto::ServiceConfig>(path);
-  if (service.ok() && service->has_train()) return service->train();
-  return train.status();  // the TrainConfig parser's error names the offending line
-}
-
-// A run directory's config: config.pbtxt (`spirl train`) or service_config.pbtxt (`spirl run`).
-std::string RunConfigPath(const std::string& run_dir) {
-  std::error_code ec;
-  const std::string service = run_dir + "/service_config.pbtxt";
-  if (!std::filesystem::exists(run_dir + "/config.pbtxt", ec) &&
-      std::filesystem::exists(service, ec))
-    return service;
-  return run_dir + "/config.pbtxt";
-}
 
 // The policy's tensors out of an agent file, by the policy's own names.
 Status LoadPolicyTensors(const std::string& path, model::PolicyNet* policy) {

@@ -86,6 +86,22 @@ TEST_F(LocalClusterTest, TrainsToTheBudgetAndWritesTheSummaryAndLearningCurve) {
   const std::string out = *io::ReadFile(scored);
   EXPECT_NE(out.find("\"policy\":\"agent\",\"episodes\":2"), std::string::npos) << out;
   EXPECT_NE(out.find("\"deterministic\":{\"success_rate\":"), std::string::npos) << out;
+  // `spirl export` makes it a self-contained directory that scores the same episodes.
+  const std::string exported = shared_->File("budget_exported");
+  const std::string export_out = shared_->File("budget_export.out");
+  auto exporting =
+      process::ChildProcess::Start({SPIRL_BINARY, "export", dir, exported}, export_out);
+  ASSERT_TRUE(exporting.ok());
+  auto export_done = exporting->Wait(milliseconds(120000));
+  ASSERT_TRUE(export_done.has_value() && export_done->ok()) << *io::ReadFile(export_out);
+  const std::string rescored = shared_->File("budget_rescored.out");
+  auto rescore = process::ChildProcess::Start(
+      {SPIRL_BINARY, "evaluate", exported, "--episodes", "2", "--mode", "deterministic"}, rescored);
+  ASSERT_TRUE(rescore.ok());
+  auto rescore_done = rescore->Wait(milliseconds(120000));
+  ASSERT_TRUE(rescore_done.has_value() && rescore_done->ok()) << *io::ReadFile(rescored);
+  auto json_of = [](const std::string& text) { return text.substr(text.find("\"episodes\"")); };
+  EXPECT_EQ(json_of(*io::ReadFile(rescored)), json_of(out));
   // And the service config file itself, acted on by its prior (the step-0 check).
   const std::string prior_out = shared_->File("budget_prior.out");
   auto prior = process::ChildProcess::Start(

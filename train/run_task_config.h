@@ -1,0 +1,20 @@
+#pragma once
+// Where a finished run keeps its task: a `spirl train` run directory's config.pbtxt (a
+// TrainConfig) or a `spirl run` directory's service_config.pbtxt (a ServiceConfig, whose train
+// section is the task). What `spirl evaluate` and `spirl export` read.
+
+#include <string>
+
+#include "common/status.h"
+#include "proto/sac.pb.h"
+
+namespace spirl::train {
+
+// <run_dir>/config.pbtxt, or <run_dir>/service_config.pbtxt when only that one exists.
+std::string RunConfigPath(const std::string& run_dir);
+
+// The TrainConfig in a file: a TrainConfig, or the train section of a ServiceConfig. On a file
+// that is neither, the TrainConfig parser's error (it names the offending line).
+StatusOr<proto::TrainConfig> LoadTrainConfigOf(const std::string& path);
+
+}  // namespace spirl::train
