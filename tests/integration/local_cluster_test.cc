@@ -40,6 +40,23 @@ class LocalClusterTest : public ::testing::Test {
     return path;
   }
 
+  // `spirl ARGS` run to completion (2 minutes at most): what it printed (stdout and stderr),
+  // or a test failure naming the command and its output.
+  static std::string RunSpirl(std::vector<std::string> args, const std::string& name) {
+    const std::string log = shared_->File(name + ".out");
+    args.insert(args.begin(), SPIRL_BINARY);
+    auto child = process::ChildProcess::Start(args, log);
+    if (!child.ok()) {
+      ADD_FAILURE() << child.status().ToString();
+      return "";
+    }
+    auto exit = child->Wait(milliseconds(120000));
+    auto printed = io::ReadFile(log);
+    const std::string text = printed.ok() ? *printed : "";
+    if (!exit.has_value() || !exit->ok()) ADD_FAILURE() << "spirl " << args[1] << ":\n" << text;
+    return text;
+  }
+
   static io::TempDirectory* shared_;
 };
 io::TempDirectory* LocalClusterTest::shared_ = nullptr;
@@ -77,41 +94,24 @@ TEST_F(LocalClusterTest, TrainsToTheBudgetAndWritesTheSummaryAndLearningCurve) {
     EXPECT_TRUE(std::filesystem::exists(dir + "/logs/" + log + ".log")) << log;
   }
   // `spirl evaluate` scores the service run's agent on the task of its service_config.pbtxt.
-  const std::string scored = shared_->File("budget_evaluate.out");
-  auto evaluate = process::ChildProcess::Start(
-      {SPIRL_BINARY, "evaluate", dir, "--episodes", "2", "--mode", "deterministic"}, scored);
-  ASSERT_TRUE(evaluate.ok());
-  auto evaluated = evaluate->Wait(milliseconds(120000));
-  ASSERT_TRUE(evaluated.has_value() && evaluated->ok()) << *io::ReadFile(scored);
-  const std::string out = *io::ReadFile(scored);
+  const std::string out =
+      RunSpirl({"evaluate", dir, "--episodes", "2", "--mode", "deterministic"}, "evaluate");
   EXPECT_NE(out.find("\"policy\":\"agent\",\"episodes\":2"), std::string::npos) << out;
   EXPECT_NE(out.find("\"deterministic\":{\"success_rate\":"), std::string::npos) << out;
   // `spirl export` makes it a self-contained directory that scores the same episodes.
   const std::string exported = shared_->File("budget_exported");
-  const std::string export_out = shared_->File("budget_export.out");
-  auto exporting =
-      process::ChildProcess::Start({SPIRL_BINARY, "export", dir, exported}, export_out);
-  ASSERT_TRUE(exporting.ok());
-  auto export_done = exporting->Wait(milliseconds(120000));
-  ASSERT_TRUE(export_done.has_value() && export_done->ok()) << *io::ReadFile(export_out);
-  const std::string rescored = shared_->File("budget_rescored.out");
-  auto rescore = process::ChildProcess::Start(
-      {SPIRL_BINARY, "evaluate", exported, "--episodes", "2", "--mode", "deterministic"}, rescored);
-  ASSERT_TRUE(rescore.ok());
-  auto rescore_done = rescore->Wait(milliseconds(120000));
-  ASSERT_TRUE(rescore_done.has_value() && rescore_done->ok()) << *io::ReadFile(rescored);
-  auto json_of = [](const std::string& text) { return text.substr(text.find("\"episodes\"")); };
-  EXPECT_EQ(json_of(*io::ReadFile(rescored)), json_of(out));
+  RunSpirl({"export", dir, exported}, "export");
+  const std::string rescored =
+      RunSpirl({"evaluate", exported, "--episodes", "2", "--mode", "deterministic"}, "rescore");
+  auto json_of = [](const std::string& text) {
+    const size_t at = text.find("\"episodes\"");
+    return at == std::string::npos ? text : text.substr(at);
+  };
+  EXPECT_EQ(json_of(rescored), json_of(out));
   // And the service config file itself, acted on by its prior (the step-0 check).
-  const std::string prior_out = shared_->File("budget_prior.out");
-  auto prior = process::ChildProcess::Start(
-      {SPIRL_BINARY, "evaluate", config, "--prior", "--episodes", "1", "--mode", "deterministic"},
-      prior_out);
-  ASSERT_TRUE(prior.ok());
-  auto prior_done = prior->Wait(milliseconds(120000));
-  ASSERT_TRUE(prior_done.has_value() && prior_done->ok()) << *io::ReadFile(prior_out);
-  EXPECT_NE(io::ReadFile(prior_out)->find("\"policy\":\"prior\""), std::string::npos)
-      << *io::ReadFile(prior_out);
+  const std::string prior = RunSpirl(
+      {"evaluate", config, "--prior", "--episodes", "1", "--mode", "deterministic"}, "prior");
+  EXPECT_NE(prior.find("\"policy\":\"prior\""), std::string::npos) << prior;
 }
 
 TEST_F(LocalClusterTest, AnActorKilledWithSigkillIsRestarted) {

@@ -25,6 +25,14 @@ std::unique_ptr<model::SkillModel> UntrainedMazeModel() {
       c, model::SkillModelDims{.action_dim = 2, .prior_input_dim = 18}, &rng);
 }
 
+PriorRolloutOptions Options(RolloutGoal goal, int episodes, int steps) {
+  PriorRolloutOptions options;
+  options.goal = goal;
+  options.episodes = episodes;
+  options.steps = steps;
+  return options;
+}
+
 envs::MazeLayout Layout(const char* text) {
   auto layout = envs::MazeLayout::Parse(text, "test");
   EXPECT_TRUE(layout.ok()) << layout.status().ToString();
@@ -43,10 +51,7 @@ constexpr char kOpenField[] =
 
 TEST(PriorRolloutTest, GoalsAtADistanceAreThatManyCellsOfPathFromTheStart) {
   auto model = UntrainedMazeModel();
-  PriorRolloutOptions options;
-  options.episodes = 12;
-  options.steps = 20;
-  options.goal = RolloutGoal::kAtDistance;
+  PriorRolloutOptions options = Options(RolloutGoal::kAtDistance, 12, 20);
   for (int distance : {1, 3}) {
     options.goal_distance = distance;
     auto stats = RunPriorRollouts(model.get(), Layout(kOpenField), {}, options, nullptr);
@@ -72,10 +77,8 @@ TEST(PriorRolloutTest, CountsAGoalAsReachedOnlyWithinTheGoalRadius) {
       "#######\n"
       "#S...G#\n"
       "#######\n");
-  PriorRolloutOptions options;
-  options.episodes = 6;
-  options.steps = 5;  // a ball at rest moves ~0.03 cells in 5 steps at full force
-  options.goal = RolloutGoal::kLayout;
+  // 5 steps: a ball at rest moves ~0.03 cells in 5 steps at full force.
+  const PriorRolloutOptions options = Options(RolloutGoal::kLayout, 6, 5);
   envs::MazeEnvOptions env;
   env.goal_radius = 0.5;
   auto none = RunPriorRollouts(model.get(), corridor, env, options, nullptr);
@@ -96,10 +99,7 @@ TEST(PriorRolloutTest, CountsAGoalAsReachedOnlyWithinTheGoalRadius) {
 
 TEST(PriorRolloutTest, RejectsALayoutWithoutGoalAndAZeroDistance) {
   auto model = UntrainedMazeModel();
-  PriorRolloutOptions options;
-  options.episodes = 1;
-  options.steps = 1;
-  options.goal = RolloutGoal::kLayout;
+  PriorRolloutOptions options = Options(RolloutGoal::kLayout, 1, 1);
   auto no_goal = RunPriorRollouts(model.get(), Layout(kOpenField), {}, options, nullptr);
   ASSERT_FALSE(no_goal.ok());
   EXPECT_NE(no_goal.status().message().find("has no start 'S' and goal 'G'"), std::string::npos);
