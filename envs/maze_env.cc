@@ -135,7 +135,7 @@ StepResult MazeEnv::Step(std::span<const float> action, std::span<float> obs) {
   mj_step(model_.get(), data_.get());
   ++step_;
   StepResult result;
-  result.info.at_goal = GoalDistance() <= options_.goal_radius;
+  result.info.at_goal = AtGoal();
   success_ = success_ || result.info.at_goal;
   result.reward = result.info.at_goal ? 1.0f : 0.0f;
   result.done = step_ >= options_.episode_length;

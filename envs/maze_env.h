@@ -51,6 +51,8 @@ class MazeEnv : public Env {
   double vx() const { return data_->qvel[qvel_x_]; }
   double vy() const { return data_->qvel[qvel_y_]; }
   int step_count() const { return step_; }
+  // The ball is within goal_radius of the goal centre (what rewards a step).
+  bool AtGoal() const { return GoalDistance() <= options_.goal_radius; }
   bool done() const { return step_ >= options_.episode_length; }
   const mjModel* model() const { return model_.get(); }
   // The compiled model, to share with further environments on the same layout.

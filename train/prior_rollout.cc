@@ -10,11 +10,17 @@
 namespace spirl::train {
 namespace {
 
-// Episode e's start and goal for RolloutGoal::kAtDistance: a uniform free start and, among
-// the free cells whose path distance is the closest to `distance`, a uniform one.
-std::pair<envs::GridCell, envs::GridCell> StartAndGoalAtDistance(
-    const envs::MazeLayout& layout, const std::vector<envs::GridCell>& free, int distance,
-    nn::Rng* rng) {
+// One episode's start, goal and their distance in cells of path.
+struct EpisodeGoal {
+  envs::GridCell start, goal;
+  int path_cells = 0;
+};
+
+// For RolloutGoal::kAtDistance: a uniform free start and, among the free cells whose path
+// distance is the closest to `distance`, a uniform one.
+EpisodeGoal StartAndGoalAtDistance(const envs::MazeLayout& layout,
+                                   const std::vector<envs::GridCell>& free, int distance,
+                                   nn::Rng* rng) {
   auto index = [&](size_t n) {
     return static_cast<size_t>(rng->UniformInt(0, static_cast<int>(n) - 1));
   };
@@ -32,8 +38,9 @@ std::pair<envs::GridCell, envs::GridCell> StartAndGoalAtDistance(
     }
     if (gap == best_gap) best.push_back(cell);
   }
-  if (best.empty()) return {start, start};  // a one-cell component: the ball starts there
-  return {start, best[index(best.size())]};
+  if (best.empty()) return {start, start, 0};  // a one-cell component: the ball starts there
+  const envs::GridCell goal = best[index(best.size())];
+  return {start, goal, distances.At(goal)};
 }
 
 }  // namespace
@@ -71,6 +78,18 @@ StatusOr<std::vector<RolloutStats>> RunPriorRollouts(model::SkillModel* model,
     layout_with_goal->set_goal(free[1]);
   }
   std::shared_ptr<const envs::MazeLayout> shared_layout = layout_with_goal;
+  // Every policy plays the same episodes: their goals are drawn once.
+  nn::Rng root(options.seed);
+  std::vector<EpisodeGoal> goals;
+  if (options.goal == RolloutGoal::kAtDistance) {
+    for (int e = 0; e < options.episodes; ++e) {
+      nn::Rng pair_rng = root.Fork("start_goal").Fork(static_cast<uint64_t>(e));
+      goals.push_back(StartAndGoalAtDistance(layout, free, options.goal_distance, &pair_rng));
+    }
+  } else if (options.goal == RolloutGoal::kLayout) {
+    const int cells = envs::GridDistances(layout, *layout.start()).At(*layout.goal());
+    goals.assign(options.episodes, EpisodeGoal{*layout.start(), *layout.goal(), cells});
+  }
   SPIRL_ASSIGN_OR_RETURN(auto env, envs::MazeEnv::Create(shared_layout, env_opts));
   SPIRL_ASSIGN_OR_RETURN(model::SkillExecutor executor,
                          model::SkillExecutor::Create(model, env->observation_spec()));
@@ -79,7 +98,6 @@ StatusOr<std::vector<RolloutStats>> RunPriorRollouts(model::SkillModel* model,
   envs::EpisodeRunner skills(env.get(), &executor), flat(env.get(), nullptr);
 
   std::vector<RolloutStats> all;
-  nn::Rng root(options.seed);
   for (RolloutPolicy policy :
        {RolloutPolicy::kPrior, RolloutPolicy::kRandomSkill, RolloutPolicy::kRandomAction}) {
     RolloutStats stats;
@@ -87,12 +105,8 @@ StatusOr<std::vector<RolloutStats>> RunPriorRollouts(model::SkillModel* model,
     envs::MazePanel panel{layout, {}, ""};
     int reached = 0;
     for (int e = 0; e < options.episodes; ++e) {
-      if (options.goal == RolloutGoal::kAtDistance) {
-        nn::Rng pair_rng = root.Fork("start_goal").Fork(static_cast<uint64_t>(e));
-        const auto [start, goal] =
-            StartAndGoalAtDistance(layout, free, options.goal_distance, &pair_rng);
-        env->SetStartGoal(start, goal);
-      }
+      if (options.goal == RolloutGoal::kAtDistance)
+        env->SetStartGoal(goals[e].start, goals[e].goal);
       // The same start states for every policy: episode e uses reset seed (seed, e).
       nn::Rng rng = root.Fork(RolloutPolicyName(policy)).Fork(static_cast<uint64_t>(e));
       envs::MazeTrajectory trajectory;
@@ -126,10 +140,7 @@ StatusOr<std::vector<RolloutStats>> RunPriorRollouts(model::SkillModel* model,
         if (contact && !touching) ++hits;
         touching = contact;
         cells.insert({static_cast<int>(std::floor(y)), static_cast<int>(std::floor(x))});
-        if (options.goal != RolloutGoal::kNone && arrival < 0 &&
-            std::hypot(x - (env->goal_cell().col + 0.5), y - (env->goal_cell().row + 0.5)) <=
-                env->options().goal_radius)
-          arrival = step;
+        if (options.goal != RolloutGoal::kNone && arrival < 0 && env->AtGoal()) arrival = step;
         trajectory.xy.push_back(static_cast<float>(x));
         trajectory.xy.push_back(static_cast<float>(y));
       };
@@ -140,9 +151,7 @@ StatusOr<std::vector<RolloutStats>> RunPriorRollouts(model::SkillModel* model,
       stats.wall_hits_per_100 += 100.0 * hits / options.steps / options.episodes;
       stats.cells_visited += static_cast<double>(cells.size()) / options.episodes;
       if (options.goal != RolloutGoal::kNone) {
-        const envs::GridDistances distances(layout, env->start_cell());
-        stats.goal_path_cells +=
-            static_cast<double>(distances.At(env->goal_cell())) / options.episodes;
+        stats.goal_path_cells += static_cast<double>(goals[e].path_cells) / options.episodes;
         if (arrival >= 0) {
           ++reached;
           stats.steps_to_goal += arrival;
