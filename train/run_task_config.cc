@@ -3,6 +3,7 @@
 #include <filesystem>
 
 #include "common/config/text_config.h"
+#include "common/io/atomic_file.h"
 #include "proto/service.pb.h"
 
 namespace spirl::train {
@@ -17,11 +18,15 @@ std::string RunConfigPath(const std::string& run_dir) {
 }
 
 StatusOr<proto::TrainConfig> LoadTrainConfigOf(const std::string& path) {
-  auto train = config::LoadTextConfig<proto::TrainConfig>(path);
+  SPIRL_ASSIGN_OR_RETURN(std::string text, io::ReadFile(path));
+  auto train = config::ParseTextConfig<proto::TrainConfig>(text, path);
   if (train.ok()) return train;
-  auto service = config::LoadTextConfig<proto::ServiceConfig>(path);
+  auto service = config::ParseTextConfig<proto::ServiceConfig>(text, path);
   if (service.ok() && service->has_train()) return service->train();
-  return train.status();
+  // Neither: both parsers' errors, each naming its line.
+  return InvalidArgumentError(
+      train.status().message() + "; read as a ServiceConfig: " +
+      (service.ok() ? path + " has no train section" : std::string(service.status().message())));
 }
 
 }  // namespace spirl::train

@@ -14,7 +14,7 @@ namespace spirl::train {
 std::string RunConfigPath(const std::string& run_dir);
 
 // The TrainConfig in a file: a TrainConfig, or the train section of a ServiceConfig. On a file
-// that is neither, the TrainConfig parser's error (it names the offending line).
+// that is neither, kInvalidArgument with both parsers' errors (each names its line).
 StatusOr<proto::TrainConfig> LoadTrainConfigOf(const std::string& path);
 
 }  // namespace spirl::train
