@@ -52,6 +52,12 @@ void ResolveSacAgentConfig(proto::SacAgentConfig* c, ConfigErrors errors) {
     errors.RequireInRange<uint32_t>("mixture_prior_fit_steps", c->mixture_prior_fit_steps(), 0,
                                     1000000);
   }
+  if (c->has_prior_cache_entries()) {
+    const uint32_t n = c->prior_cache_entries();
+    if ((n & (n - 1)) != 0 || n > (1u << 24))
+      errors.Add("prior_cache_entries",
+                 "must be 0 or a power of two up to 16777216, got " + std::to_string(n));
+  }
   errors.RequirePositive("kl_clamp", c->kl_clamp());
   errors.RequirePositive("skill_scale", c->skill_scale());
   if (c->has_alpha_max()) {

@@ -24,7 +24,14 @@ SkillPriorNet::SkillPriorNet(const std::string& name, const proto::SkillModelCon
       mlp_(name, Spec(config, input_dim), rng) {}
 
 PriorDistribution SkillPriorNet::Forward(nn::Tape& tape, const nn::Var& s, bool training) {
-  nn::Var out = mlp_.Forward(tape, s, training);
+  return Distribution(Output(tape, s, training));
+}
+
+nn::Var SkillPriorNet::Output(nn::Tape& tape, const nn::Var& s, bool training) {
+  return mlp_.Forward(tape, s, training);
+}
+
+PriorDistribution SkillPriorNet::Distribution(const nn::Var& out) const {
   const nn::LogStdBounds bounds{config_.log_std_min(), config_.log_std_max()};
   if (config_.prior() == proto::SkillModelConfig::GMM) {
     return PriorDistribution(nn::GaussianMixture::FromNetworkOutput(

@@ -22,12 +22,18 @@ class SkillPriorNet : public nn::Module {
   // s: input_dim x batch. training selects BatchNorm's mode (batch statistics + running
   // update) versus frozen running statistics.
   PriorDistribution Forward(nn::Tape& tape, const nn::Var& s, bool training);
+  // The network's raw output (output_dim x batch) and the distribution it parameterises:
+  // Forward(s) == Distribution(Output(s)). A frozen prior's outputs can be computed once and
+  // kept (model::PriorOutputCache).
+  nn::Var Output(nn::Tape& tape, const nn::Var& s, bool training);
+  PriorDistribution Distribution(const nn::Var& output) const;
 
   void CollectParameters(nn::ParameterList* out) override { mlp_.CollectParameters(out); }
   void CollectBuffers(nn::ParameterList* out) override { mlp_.CollectBuffers(out); }
 
   int input_dim() const { return mlp_.spec().input; }
   int latent_dim() const { return latent_dim_; }
+  int output_dim() const { return mlp_.spec().output; }
   // A Gaussian-mixture head (config prior GMM) rather than one Gaussian.
   bool is_mixture() const { return config_.prior() == proto::SkillModelConfig::GMM; }
 

@@ -12,6 +12,8 @@
 namespace spirl::learner {
 namespace {
 
+constexpr int kDefaultPriorCacheEntries = 1 << 18;
+
 std::vector<std::string> Names(const google::protobuf::RepeatedPtrField<std::string>& names) {
   return {names.begin(), names.end()};
 }
@@ -101,6 +103,12 @@ StatusOr<std::unique_ptr<SacAgent>> SacAgent::Create(
           " dims, the pretrained prior expects " + std::to_string(agent->prior_->input_dim()));
     }
     agent->prior_->SetTrainable(false);
+    if (method == proto::SPIRL || method == proto::FLAT_PRIOR) {
+      const int entries = config.has_prior_cache_entries()
+                              ? static_cast<int>(config.prior_cache_entries())
+                              : kDefaultPriorCacheEntries;
+      agent->prior_cache_ = std::make_unique<model::PriorOutputCache>(agent->prior_, entries);
+    }
     if (method != proto::SSP_NO_PRIOR)
       InitialisePolicyFromPrior(agent->prior_, agent->policy_->prior_shaped());
   }
@@ -169,8 +177,9 @@ SacAgent::PolicyOutput SacAgent::EvaluatePolicy(nn::Tape& tape, const nn::Matrix
   out.action = nn::Scale(nn::Tanh(u), ActionScale());
   const bool analytic = config_.kl_estimate() == proto::KL_ANALYTIC;
   if (method == proto::SPIRL || method == proto::FLAT_PRIOR) {
+    // The prior is frozen: its outputs come from the cache (the same bits as computing them).
     model::PriorDistribution prior =
-        prior_->Forward(tape, tape.Constant(policy_->PriorInput(obs)), /*training=*/false);
+        prior_->Distribution(tape.Constant(prior_cache_->Outputs(policy_->PriorInput(obs))));
     if (analytic) {
       // Checked at Create: the prior is Gaussian.
       out.divergence = nn::Clamp(nn::KlDivergence(pi, prior.gaussian()), clamp.lo, clamp.hi);

@@ -22,6 +22,7 @@
 #include "common/io/counters.h"
 #include "common/io/tensor_io.h"
 #include "common/model/policy_net.h"
+#include "common/model/prior_output_cache.h"
 #include "common/model/skill_model.h"
 #include "common/nn/mlp.h"
 #include "common/obs/obs_spec.h"
@@ -110,6 +111,8 @@ class SacAgent {
   nn::Matrix CriticTarget(const replay::TransitionBatch& batch, nn::Rng* rng);
   // D(s) per column for the given full observations (no gradient).
   nn::Matrix Divergence(const nn::Matrix& obs, nn::Rng* rng);
+  // The prior-output cache of the KL target (null for methods without a prior KL).
+  const model::PriorOutputCache* prior_cache() const { return prior_cache_.get(); }
 
  private:
   SacAgent(proto::SacAgentConfig config, int action_dim)
@@ -138,6 +141,7 @@ class SacAgent {
   int critic_dim_ = 0;
   std::unique_ptr<model::PolicyNet> policy_;
   model::SkillPriorNet* prior_ = nullptr;  // frozen KL target / initialisation, owned by the caller
+  std::unique_ptr<model::PriorOutputCache> prior_cache_;  // prior_'s outputs, for the KL
   std::vector<std::unique_ptr<nn::Mlp>> critics_, targets_;
   nn::Parameter log_alpha_{"alpha/log_alpha", 1, 1};
   std::unique_ptr<optim::Adam> policy_optimizer_, critic_optimizer_, alpha_optimizer_;

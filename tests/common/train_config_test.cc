@@ -102,3 +102,28 @@ TEST(TrainDomainTest, TheFingerprintTellsTheDomainsAndTheBlockTasksApart) {
 
 }  // namespace
 }  // namespace spirl::config
+
+namespace spirl::config {
+namespace {
+
+TEST(SacAgentConfigTest, PriorCacheEntriesArePowersOfTwoOrZeroAndStayUnsetWhenUnset) {
+  for (const char* ok : {"0", "1", "4096", "16777216"}) {
+    proto::TrainConfig c =
+        Parse(std::string(R"(skill_model: "s" agent { prior_cache_entries: )") + ok + " }");
+    EXPECT_TRUE(ValidateTrainConfig(&c).ok()) << ok;
+  }
+  for (const char* bad : {"3", "1000", "33554432"}) {
+    proto::TrainConfig c =
+        Parse(std::string(R"(skill_model: "s" agent { prior_cache_entries: )") + bad + " }");
+    const Status s = ValidateTrainConfig(&c);
+    EXPECT_FALSE(s.ok()) << bad;
+    EXPECT_NE(s.message().find("prior_cache_entries"), std::string::npos) << s.message();
+  }
+  // Unset stays unset (the agent uses its default), so older configs keep their fingerprint.
+  proto::TrainConfig c = Parse(R"(skill_model: "s")");
+  ASSERT_TRUE(ValidateTrainConfig(&c).ok());
+  EXPECT_FALSE(c.agent().has_prior_cache_entries());
+}
+
+}  // namespace
+}  // namespace spirl::config

@@ -435,6 +435,52 @@ TEST(SacAgentTest, TwoThreadsGiveTheSameUpdatesBitForBit) {
   }
 }
 
+// The frozen prior's outputs come from PriorOutputCache; the cache's size (here none, or 4
+// slots that states keep taking from each other, or the default) must not change a bit.
+TEST(SacAgentTest, ThePriorCacheChangesNoNumber) {
+  Fixture f;
+  for (proto::KlEstimate kl : {proto::KL_SAMPLED, proto::KL_ANALYTIC}) {
+    SCOPED_TRACE(proto::KlEstimate_Name(kl));
+    std::vector<std::unique_ptr<SacAgent>> agents;
+    for (int entries : {0, 4, -1}) {
+      agents.push_back(f.Agent(proto::SPIRL, 1.0f, 3, std::nullopt, [&](proto::SacAgentConfig* c) {
+        c->set_kl_estimate(kl);
+        if (entries >= 0) c->set_prior_cache_entries(static_cast<uint32_t>(entries));
+      }));
+    }
+    ASSERT_NE(agents[0]->prior_cache(), nullptr);
+    EXPECT_EQ(agents[2]->prior_cache()->entries(), 1 << 18);
+    // Batches drawn from a pool of 12 states, so that states repeat within and across batches.
+    const replay::TransitionBatch pool = f.Batch(12, 90, 0.0f);
+    std::vector<nn::Rng> rngs(agents.size(), nn::Rng(41));
+    nn::Rng pick(42);
+    for (int i = 0; i < 20; ++i) {
+      replay::TransitionBatch b = f.Batch(8, 400 + static_cast<uint64_t>(i), 0.0f);
+      for (int j = 0; j < 8; ++j) {
+        b.obs.col(j) = pool.obs.col(pick.UniformInt(0, 11));
+        b.next_obs.col(j) = pool.obs.col(pick.UniformInt(0, 11));
+      }
+      SacMetrics m[3];
+      for (size_t a = 0; a < agents.size(); ++a) m[a] = agents[a]->Update(b, &rngs[a]);
+      for (size_t a = 1; a < agents.size(); ++a) {
+        ASSERT_EQ(m[a].critic_loss, m[0].critic_loss) << "update " << i << " agent " << a;
+        ASSERT_EQ(m[a].policy_loss, m[0].policy_loss) << "update " << i << " agent " << a;
+        ASSERT_EQ(m[a].divergence, m[0].divergence) << "update " << i << " agent " << a;
+      }
+    }
+    EXPECT_EQ(agents[0]->prior_cache()->hits(), 0u);
+    EXPECT_GT(agents[1]->prior_cache()->hits(), 0u);
+    // 12 distinct states: after the first batches every lookup of the default cache hits.
+    EXPECT_GT(agents[2]->prior_cache()->hits(), 10 * agents[2]->prior_cache()->misses());
+    std::vector<io::NamedTensor> x = agents[0]->CheckpointTensors(),
+                                 y = agents[2]->CheckpointTensors();
+    for (size_t i = 0; i < x.size(); ++i) EXPECT_EQ(*x[i].value, *y[i].value) << x[i].name;
+  }
+  // Methods without a prior KL keep no cache.
+  EXPECT_EQ(f.Agent(proto::SSP_NO_PRIOR)->prior_cache(), nullptr);
+  EXPECT_EQ(f.Agent(proto::FLAT_SAC)->prior_cache(), nullptr);
+}
+
 TEST(SacAgentTest, CriticsFitAFixedTargetOverUpdates) {
   Fixture f;
   auto agent = f.Agent(proto::SPIRL);
