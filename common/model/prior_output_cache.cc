@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <cstring>
 
-#include "common/status.h"
 #include "common/nn/tape.h"
+#include "common/status.h"
 
 namespace spirl::model {
 
@@ -41,10 +41,12 @@ void PriorOutputCache::Compute(const nn::Matrix& input, const std::vector<int>& 
   for (size_t first = 0; first < columns.size(); first += kChunkColumns) {
     const size_t n = std::min(columns.size() - first, static_cast<size_t>(kChunkColumns));
     nn::Matrix chunk = nn::Matrix::Zero(input_dim_, kChunkColumns);
-    for (size_t j = 0; j < n; ++j) chunk.col(static_cast<Eigen::Index>(j)) = input.col(columns[first + j]);
+    for (size_t j = 0; j < n; ++j)
+      chunk.col(static_cast<Eigen::Index>(j)) = input.col(columns[first + j]);
     nn::Tape tape;
     const nn::Matrix& y = prior_->Output(tape, tape.Constant(std::move(chunk)), false).value();
-    for (size_t j = 0; j < n; ++j) out->col(columns[first + j]) = y.col(static_cast<Eigen::Index>(j));
+    for (size_t j = 0; j < n; ++j)
+      out->col(columns[first + j]) = y.col(static_cast<Eigen::Index>(j));
   }
 }
 

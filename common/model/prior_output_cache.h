@@ -44,7 +44,7 @@ class PriorOutputCache {
   SkillPriorNet* prior_;
   int entries_;
   int input_dim_, output_dim_;
-  size_t ways_;  // kWays, or 1 when entries is 1
+  size_t ways_;                             // kWays, or 1 when entries is 1
   std::unique_ptr<float[]> keys_, values_;  // entries x input_dim, entries x output_dim
   std::vector<uint8_t> filled_;
   std::vector<uint8_t> older_;  // per set: the way filled longer ago

@@ -1,8 +1,11 @@
 #include "common/nn/random.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <sstream>
+
+#include "common/nn/box_muller.h"
 
 namespace spirl::nn {
 
@@ -48,7 +51,37 @@ int Rng::UniformInt(int lo, int hi) {
 
 Matrix Rng::NormalMatrix(int rows, int cols) {
   Matrix m(rows, cols);
-  for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = static_cast<float>(Normal());
+  float* out = m.data();
+  const Eigen::Index n = m.size();
+  Eigen::Index i = 0;
+  if (n > 0 && has_cached_normal_) {
+    out[i++] = static_cast<float>(cached_normal_);
+    has_cached_normal_ = false;
+  }
+  // The uniforms in the order Normal() draws them, transformed a block at a time: the same
+  // numbers as n calls of Normal(), much faster.
+  constexpr size_t kBlock = 64;
+  double u1[kBlock], u2[kBlock], c[kBlock], s[kBlock];
+  while (i < n) {
+    const size_t pairs = std::min(kBlock, static_cast<size_t>((n - i + 1) / 2));
+    for (size_t k = 0; k < pairs; ++k) {
+      u1[k] = Uniform01();
+      while (u1[k] <= 0.0) u1[k] = Uniform01();
+      u2[k] = Uniform01();
+    }
+    BoxMuller(u1, u2, c, s, pairs);
+    for (size_t k = 0; k < pairs; ++k) {
+      out[i++] = static_cast<float>(c[k]);
+      if (i < n) {
+        out[i++] = static_cast<float>(s[k]);
+      } else {
+        // Kept as a double for Normal(): computed as Normal() computes it, to the last bit.
+        cached_normal_ =
+            std::sqrt(-2.0 * std::log(u1[k])) * std::sin(2.0 * std::numbers::pi * u2[k]);
+        has_cached_normal_ = true;
+      }
+    }
+  }
   return m;
 }
 
