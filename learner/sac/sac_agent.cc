@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include "common/config/train_config.h"
 #include "common/nn/distributions/sampled_kl.h"
@@ -244,7 +245,10 @@ nn::Matrix SacAgent::Divergence(const nn::Matrix& obs, nn::Rng* rng) {
 
 nn::Matrix SacAgent::CriticTarget(const replay::TransitionBatch& b, nn::Rng* rng) {
   nn::Tape tape;
-  PolicyOutput next = EvaluatePolicy(tape, b.next_obs, rng);
+  return CriticTargetFrom(b, EvaluatePolicy(tape, b.next_obs, rng));
+}
+
+nn::Matrix SacAgent::CriticTargetFrom(const replay::TransitionBatch& b, const PolicyOutput& next) {
   const nn::Matrix critic_in = CriticInput(b.next_obs);
   const nn::Matrix& next_action = next.action.value();
   // The two target critics are independent: one per thread with SetThreads(2).
@@ -308,19 +312,33 @@ SacMetrics SacAgent::Update(const replay::TransitionBatch& b, nn::Rng* rng) {
   }
   // Critics towards the soft target.
   {
-    const nn::Matrix y = CriticTarget(b, rng);
     critic_optimizer_->ZeroGrad();
     const nn::Matrix critic_in = CriticInput(b.obs);
     // loss = 0.5 MSE(Q0, y) + 0.5 MSE(Q1, y): each term reaches only its own critic, so the
-    // two are fitted on their own tapes (one per thread with SetThreads(2)).
+    // two are fitted on their own tapes. Their forward passes need no target: with
+    // SetThreads(2) they run beside the policy's pass on s' that the target needs.
+    nn::Tape fit_tapes[2], next_tape;
+    nn::Var q_var[2];
+    auto fit_forward = [&](int i) {
+      nn::Tape& t = fit_tapes[i];
+      q_var[i] = Q(t, *critics_[i], t.Constant(critic_in), t.Constant(b.action));
+    };
+    std::optional<PolicyOutput> next;
+    RunPair(
+        side_thread_.get(),
+        [&] {
+          fit_forward(1);
+          fit_forward(0);
+        },
+        [&] { next = EvaluatePolicy(next_tape, b.next_obs, rng); });
+    const nn::Matrix y = CriticTargetFrom(b, *next);
     nn::Matrix q[2];
     float loss[2] = {0, 0};
     auto fit = [&](int i) {
-      nn::Tape tape;
-      nn::Var qi = Q(tape, *critics_[i], tape.Constant(critic_in), tape.Constant(b.action));
-      nn::Var li = nn::Scale(nn::MseLoss(qi, tape.Constant(y)), 0.5f);
-      tape.Backward(li);
-      q[i] = qi.value();
+      nn::Tape& t = fit_tapes[i];
+      nn::Var li = nn::Scale(nn::MseLoss(q_var[i], t.Constant(y)), 0.5f);
+      t.Backward(li);
+      q[i] = q_var[i].value();
       loss[i] = li.scalar();
     };
     RunPair(

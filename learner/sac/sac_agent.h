@@ -124,6 +124,8 @@ class SacAgent {
   };
   // Samples u ~ pi(s) (reparameterised) and computes D(s) on `tape`.
   PolicyOutput EvaluatePolicy(nn::Tape& tape, const nn::Matrix& obs, nn::Rng* rng);
+  // The critics' target for `b` given the policy's output on b.next_obs.
+  nn::Matrix CriticTargetFrom(const replay::TransitionBatch& b, const PolicyOutput& next);
   nn::Var Q(nn::Tape& tape, nn::Mlp& critic, const nn::Var& critic_in, const nn::Var& action);
   // min(Q0, Q1)(s, a) as one node on `tape`, the critics' own passes on `critic_tapes` (one
   // per thread with SetThreads(2)); the same values and action gradient as nn::Min of the
