@@ -12,6 +12,10 @@
 #   PYTHON        interpreter with torch (default: the first of python3, /usr/bin/python3 that
 #                 imports torch; Debian's python3-torch is for /usr/bin/python3)
 #
+# Ours is BM_PriorSacUpdate: a replay stream with the learner's prior-output cache (hit rate
+# ~0.93; BM_PriorSacUpdateNoCache is the same without it), while PyTorch's reference evaluates
+# the frozen prior on every batch, as a PyTorch learner without such a cache does.
+#
 # spirl_bench takes no thread count (Eigen is built without OpenMP and both benchmarks run
 # one thread), so ours runs single-threaded at every thread count; it is rerun next to each
 # PyTorch run so that each ratio compares measurements taken minutes apart. Rates are from
