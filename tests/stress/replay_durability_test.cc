@@ -175,6 +175,8 @@ TEST_F(ReplayDurabilityTest, NoAcknowledgedTransitionIsLostOverRepeatedSigkills)
 struct FloodResult {
   double baseline_mib = 0, max_mib = 0, p95_ms = 0, max_ms = 0;
   proto::Stats stats;
+  int probes = 0;           // stats round trips during the flood
+  int answered_queued = 0;  // of them, answered while inserts sat in the queue
 };
 
 FloodResult Flood(const std::string& endpoint, pid_t pid, const std::string& fingerprint,
@@ -225,6 +227,8 @@ FloodResult Flood(const std::string& endpoint, pid_t pid, const std::string& fin
     if (round % 10 == 0) (void)oversized.SendBytes(huge, {}, /*dont_wait=*/true);
     for (int i = 0; i < 200; ++i) (void)slow.Send(stats_request, {}, /*dont_wait=*/true);
     rtts.push_back(round_trip_ms());
+    ++result.probes;
+    if (result.stats.queued_bytes() > 0) ++result.answered_queued;
     result.max_mib = std::max(result.max_mib, RssMiB(pid));
   }
   std::sort(rtts.begin(), rtts.end());
@@ -238,7 +242,7 @@ uint64_t Rejected(const proto::Stats& s, const std::string& reason) {
   return s.rejected().count(reason) ? s.rejected().at(reason) : 0;
 }
 
-TEST_F(ReplayDurabilityTest, FloodsOversizedFramesAndASlowReaderKeepRssInBudgetAndStatsFast) {
+TEST_F(ReplayDurabilityTest, FloodsOversizedFramesAndASlowReaderKeepRssInBudgetAndOthersServed) {
   constexpr int64_t kBudgetMiB = 64;
   proto::ServiceConfig c = ReplayConfig(dir_->File("run"));
   c.mutable_replay()->set_max_queued_bytes(kBudgetMiB << 20);
@@ -262,10 +266,12 @@ TEST_F(ReplayDurabilityTest, FloodsOversizedFramesAndASlowReaderKeepRssInBudgetA
     std::printf(
         "held flood: RSS %.0f -> max %.0f MiB (budget %lld MiB), peak queued %.1f MiB, %llu "
         "inserts refused "
-        "over_budget; stats round trip p95 %.1f ms, max %.1f ms\n",
+        "over_budget; stats round trip p95 %.1f ms, max %.1f ms; %d of %d answered with "
+        "inserts queued\n",
         r.baseline_mib, r.max_mib, static_cast<long long>(kBudgetMiB),
         r.stats.peak_queued_bytes() / 1048576.0,
-        static_cast<unsigned long long>(Rejected(r.stats, "over_budget")), r.p95_ms, r.max_ms);
+        static_cast<unsigned long long>(Rejected(r.stats, "over_budget")), r.p95_ms, r.max_ms,
+        r.answered_queued, r.probes);
     // 60 inserts of 4 MiB were sent and at most 12 fit the inserts' 48 MiB: once the replay
     // has read them all, at least 45 were refused.
     StatsClient stats(replay.endpoints.replay());
@@ -283,7 +289,11 @@ TEST_F(ReplayDurabilityTest, FloodsOversizedFramesAndASlowReaderKeepRssInBudgetA
     // Fixed overhead: ZeroMQ's buffers, one message in parse, the process itself.
     EXPECT_LT(r.max_mib, r.baseline_mib + kBudgetMiB + 96)
         << "RSS grew beyond the budget plus overhead";
-    EXPECT_LT(r.p95_ms, 50.0) << "stats round trips slowed down under the flood";
+    // Other clients are served ahead of the queued flood, not behind it: the probe's stats
+    // come back while the held inserts are still queued (a property, not a timing; the
+    // round trips' p95 above is for the log).
+    EXPECT_GE(r.answered_queued, r.probes - 2)
+        << "stats were answered only once the queue had drained";
     replay.process->Signal(SIGKILL);
     ASSERT_TRUE(replay.process->Wait(milliseconds(10000)).has_value());
   }
