@@ -183,6 +183,11 @@ SPIRL_REGISTER_COMMAND(
           ->check(CLI::Range(1, 1000000));
       app->add_option("--seed", flags->options.seed, "Seed of starts and skill samples")
           ->capture_default_str();
+      app->add_option("--persistence", flags->options.persistence_candidates,
+                      "Also roll out the prior with momentum (a diagnostic, not SPiRL): of this "
+                      "many prior samples per skill, the one nearest the previous skill (0: off)")
+          ->capture_default_str()
+          ->check(CLI::Range(0, 1024));
       app->add_option("--out", flags->out, "SVG picture (default RUN_DIR/prior_rollouts.svg)");
       return [flags] { return RunPriorRollout(*flags); };
     });

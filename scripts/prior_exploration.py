@@ -8,6 +8,7 @@ layouts, with travel and cells visited. The layouts are generator specs the data
 used (their seeds are not the collectors' derived seeds).
 
   scripts/prior_exploration.py runs/maze/pretrain_a runs/maze/pretrain_b [--distances 20 40 60]
+      [--persistence K]   # also the prior with momentum (prior-rollout --persistence)
 """
 import argparse
 import json
@@ -27,6 +28,8 @@ def main():
     ap.add_argument("--steps", type=int, default=2000)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--spirl", default="build/spirl")
+    ap.add_argument("--persistence", type=int, default=0,
+                    help="also roll out the prior with momentum: K samples per skill (0: off)")
     ap.add_argument("--json", help="also write every row here")
     args = ap.parse_args()
     rows = []
@@ -35,13 +38,16 @@ def main():
         for d in args.distances:
             cmd = [args.spirl, "prior-rollout", prior, "--goal-distance", str(d), "--episodes",
                    str(args.episodes), "--steps", str(args.steps), "--seed", str(args.seed),
-                   "--out", "/dev/null"]
+                   "--out", "/dev/null", "--persistence", str(args.persistence)]
             for layout in args.layouts:
                 cmd += ["--layout", layout]
             out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
             result = json.loads(out.strip().splitlines()[-1])
             per_layout = result["layouts"]
-            for policy in ["prior", "random_z", "random_actions"]:
+            policies = ["prior", "random_z", "random_actions"]
+            if args.persistence > 0:
+                policies.append("prior_persistent")
+            for policy in policies:
                 vals = [per_layout[l][policy] for l in args.layouts]
                 row = {"prior": prior, "distance": d, "policy": policy,
                        "goal_reached": sum(v["goal_reached"] for v in vals) / len(vals),

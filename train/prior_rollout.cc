@@ -1,6 +1,7 @@
 #include "train/prior_rollout.h"
 
 #include <cmath>
+#include <optional>
 #include <set>
 
 #include "common/model/skill_executor.h"
@@ -53,8 +54,26 @@ const char* RolloutPolicyName(RolloutPolicy policy) {
       return "random_z";
     case RolloutPolicy::kRandomAction:
       return "random_actions";
+    case RolloutPolicy::kPersistentPrior:
+      return "prior_persistent";
   }
   return "?";
+}
+
+nn::Vector PersistentPriorSample(const model::SkillExecutor& executor, std::span<const float> obs,
+                                 const nn::Vector* previous, int candidates, nn::Rng* rng) {
+  nn::Vector best = executor.SamplePrior(obs, rng, /*deterministic=*/false);
+  if (previous == nullptr) return best;
+  double best_distance = (best - *previous).squaredNorm();
+  for (int i = 1; i < candidates; ++i) {
+    nn::Vector z = executor.SamplePrior(obs, rng, /*deterministic=*/false);
+    const double d = (z - *previous).squaredNorm();
+    if (d < best_distance) {
+      best_distance = d;
+      best = std::move(z);
+    }
+  }
+  return best;
 }
 
 StatusOr<std::vector<RolloutStats>> RunPriorRollouts(model::SkillModel* model,
@@ -98,8 +117,10 @@ StatusOr<std::vector<RolloutStats>> RunPriorRollouts(model::SkillModel* model,
   envs::EpisodeRunner skills(env.get(), &executor), flat(env.get(), nullptr);
 
   std::vector<RolloutStats> all;
-  for (RolloutPolicy policy :
-       {RolloutPolicy::kPrior, RolloutPolicy::kRandomSkill, RolloutPolicy::kRandomAction}) {
+  std::vector<RolloutPolicy> policies = {RolloutPolicy::kPrior, RolloutPolicy::kRandomSkill,
+                                         RolloutPolicy::kRandomAction};
+  if (options.persistence_candidates > 0) policies.push_back(RolloutPolicy::kPersistentPrior);
+  for (RolloutPolicy policy : policies) {
     RolloutStats stats;
     stats.policy = policy;
     envs::MazePanel panel{layout, {}, ""};
@@ -114,12 +135,18 @@ StatusOr<std::vector<RolloutStats>> RunPriorRollouts(model::SkillModel* model,
       int hits = 0, arrival = -1;
       bool touching = false;
       std::set<std::pair<int, int>> cells;
+      std::optional<nn::Vector> previous_z;
       // Random actions are a flat policy (one every step); the others pick skills.
       const envs::EpisodePolicy pick = [&](std::span<const float> obs) -> nn::Vector {
         if (policy == RolloutPolicy::kRandomAction) {
           nn::Vector action(action_dim);
           for (int i = 0; i < action_dim; ++i) action(i) = rng.Uniform(-1.0f, 1.0f);
           return action;
+        }
+        if (policy == RolloutPolicy::kPersistentPrior) {
+          previous_z = PersistentPriorSample(executor, obs, previous_z ? &*previous_z : nullptr,
+                                             options.persistence_candidates, &rng);
+          return *previous_z;
         }
         return policy == RolloutPolicy::kPrior
                    ? executor.SamplePrior(obs, &rng, /*deterministic=*/false)

@@ -7,16 +7,22 @@
 // path away), it also counts how often each policy's own episodes reach the goal: the
 // chance that exploration with that policy ever sees the task's reward (issue #19).
 
+#include <span>
 #include <string>
 #include <vector>
 
+#include "common/model/skill_executor.h"
 #include "common/model/skill_model.h"
 #include "envs/maze_env.h"
 #include "envs/maze_svg.h"
 
 namespace spirl::train {
 
-enum class RolloutPolicy { kPrior, kRandomSkill, kRandomAction };
+// kPersistentPrior (only with PriorRolloutOptions::persistence_candidates > 0): the same prior
+// with momentum, a diagnostic of what directed sampling of it would explore (not a SPiRL
+// policy): of `persistence_candidates` prior samples at each skill, the one nearest the
+// previous skill.
+enum class RolloutPolicy { kPrior, kRandomSkill, kRandomAction, kPersistentPrior };
 const char* RolloutPolicyName(RolloutPolicy policy);
 
 // Where episodes start and what counts as reaching a goal.
@@ -34,7 +40,14 @@ struct PriorRolloutOptions {
   // kAtDistance: the goal is a free cell whose shortest-path distance from the start is the
   // closest to this (a random one among equals); RolloutStats says the distances it got.
   int goal_distance = 40;
+  // > 0: also roll out kPersistentPrior with this many candidates per skill.
+  int persistence_candidates = 0;
 };
+
+// kPersistentPrior's choice: without a previous skill, one prior sample (the same draw as
+// SamplePrior); otherwise the nearest to `previous` (Euclidean, in z) of `candidates` samples.
+nn::Vector PersistentPriorSample(const model::SkillExecutor& executor, std::span<const float> obs,
+                                 const nn::Vector* previous, int candidates, nn::Rng* rng);
 
 // Per-policy means over episodes.
 struct RolloutStats {

@@ -112,3 +112,47 @@ TEST(PriorRolloutTest, RejectsALayoutWithoutGoalAndAZeroDistance) {
 
 }  // namespace
 }  // namespace spirl::train
+
+namespace spirl::train {
+namespace {
+
+TEST(PriorRolloutTest, ThePersistentPriorKeepsTheSampleNearestThePreviousSkill) {
+  auto model = UntrainedMazeModel();
+  auto executor = model::SkillExecutor::Create(model.get(), envs::MazeObservationSpec({}));
+  ASSERT_TRUE(executor.ok()) << executor.status().ToString();
+  nn::Rng obs_rng(3);
+  const nn::Matrix obs_m = obs_rng.NormalMatrix(envs::MazeObservationSpec({}).dim, 1);
+  const std::span<const float> obs(obs_m.data(), obs_m.size());
+  // Without a previous skill: one plain prior sample, the same draw.
+  nn::Rng a(5), b(5);
+  EXPECT_EQ(PersistentPriorSample(*executor, obs, nullptr, 8, &a),
+            executor->SamplePrior(obs, &b, /*deterministic=*/false));
+  // With one: of the candidates, the nearest to it.
+  double plain = 0, persistent = 0;
+  for (int i = 0; i < 200; ++i) {
+    nn::Rng r(1000 + i), q(100 + i), p(100 + i);
+    const nn::Vector previous = executor->SamplePrior(obs, &r, false);
+    const nn::Vector first = executor->SamplePrior(obs, &q, false);  // p's first candidate
+    const nn::Vector chosen = PersistentPriorSample(*executor, obs, &previous, 16, &p);
+    EXPECT_LE((chosen - previous).squaredNorm(), (first - previous).squaredNorm()) << i;
+    plain += (first - previous).norm();
+    persistent += (chosen - previous).norm();
+  }
+  EXPECT_LT(persistent, 0.6 * plain);
+  // In a rollout it is a fourth policy, only when asked for.
+  PriorRolloutOptions options = Options(RolloutGoal::kNone, 2, 30);
+  auto three = RunPriorRollouts(model.get(), Layout(kOpenField), {}, options, nullptr);
+  ASSERT_TRUE(three.ok());
+  EXPECT_EQ(three->size(), 3u);
+  options.persistence_candidates = 4;
+  auto four = RunPriorRollouts(model.get(), Layout(kOpenField), {}, options, nullptr);
+  ASSERT_TRUE(four.ok());
+  ASSERT_EQ(four->size(), 4u);
+  EXPECT_EQ((*four)[3].policy, RolloutPolicy::kPersistentPrior);
+  EXPECT_STREQ(RolloutPolicyName((*four)[3].policy), "prior_persistent");
+  EXPECT_EQ((*four)[3].episodes, 2);
+  EXPECT_GT((*four)[3].path_length, 0.0);
+}
+
+}  // namespace
+}  // namespace spirl::train
