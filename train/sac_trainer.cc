@@ -371,11 +371,12 @@ StatusOr<envs::EpisodeSummary> SacTrainer::Run(const std::atomic<bool>* stop) {
       spdlog::info(
           "env steps {}/{}  updates {}  success {:.2f} (stochastic {:.2f})  return {:.1f}  q "
           "{:.2f} in [{:.2f}, {:.2f}]  critic {:.4f}  kl {:.3f} (sd {:.3f})  alpha {:.4f}  | "
-          "{:.0f} updates/s {:.0f} env steps/s",
+          "{:.0f} updates/s {:.0f} env steps/s{}",
           env_steps_, budget, updates_, det.success_rate, sto.success_rate, det.mean_return,
           window_.q / n, q_health_.q_min(), q_health_.q_max(), window_.critic_loss / n,
           window_.divergence / n, q_health_.divergence_std(), agent_->alpha(),
-          interval_updates / seconds, interval_steps / seconds);
+          interval_updates / seconds, interval_steps / seconds,
+          learner::PriorCacheLogSuffix(*agent_));
       window_ = learner::SacMetrics{};
       q_health_.NewWindow();
       window_updates_ = 0;

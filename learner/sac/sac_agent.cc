@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <optional>
 
 #include "common/config/train_config.h"
@@ -423,6 +424,16 @@ std::vector<io::NamedCounter> SacAgent::CheckpointCounters() {
     }
   }
   return counters;
+}
+
+std::string PriorCacheLogSuffix(const SacAgent& agent) {
+  const model::PriorOutputCache* cache = agent.prior_cache();
+  if (cache == nullptr || cache->hits() + cache->misses() == 0) return "";
+  const double rate =
+      static_cast<double>(cache->hits()) / static_cast<double>(cache->hits() + cache->misses());
+  char text[48];
+  std::snprintf(text, sizeof(text), "  prior cache %.0f%% hits", 100.0 * rate);
+  return text;
 }
 
 }  // namespace spirl::learner

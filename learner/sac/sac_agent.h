@@ -150,4 +150,7 @@ class SacAgent {
   std::unique_ptr<SideThread> side_thread_;  // set by SetThreads(2)
 };
 
+// For progress lines: "  prior cache 93% hits" (over the run so far), or "" without a cache.
+std::string PriorCacheLogSuffix(const SacAgent& agent);
+
 }  // namespace spirl::learner

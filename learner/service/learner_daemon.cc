@@ -243,10 +243,10 @@ StatusOr<LearnerRunResult> LearnerDaemon::Run(const std::atomic<bool>* stop) {
     spdlog::info(
         "env steps {}/{}  updates {}  q {:.2f} in [{:.2f}, {:.2f}]  critic {:.4f}  kl {:.3f} (sd "
         "{:.3f})  alpha {:.4f}  staleness {:.1f}  | {:.0f} updates/s {:.0f} env steps/s  table {}  "
-        "version {}",
+        "version {}{}",
         env_steps_, budget, updates_, window.q / n, q_health.q_min(), q_health.q_max(),
         window.critic_loss / n, window.divergence / n, q_health.divergence_std(), agent_->alpha(),
-        window_staleness / n, ups, eps, table_size, version_);
+        window_staleness / n, ups, eps, table_size, version_, PriorCacheLogSuffix(*agent_));
     window = SacMetrics{};
     q_health.NewWindow();
     window_staleness = 0;

@@ -476,6 +476,13 @@ TEST(SacAgentTest, ThePriorCacheChangesNoNumber) {
                                  y = agents[2]->CheckpointTensors();
     for (size_t i = 0; i < x.size(); ++i) EXPECT_EQ(*x[i].value, *y[i].value) << x[i].name;
   }
+  // Progress lines say the hit rate; a fresh agent (no lookups yet) and SSP say nothing.
+  auto fresh = f.Agent(proto::SPIRL);
+  EXPECT_EQ(PriorCacheLogSuffix(*fresh), "");
+  nn::Rng rng(43);
+  fresh->Update(f.Batch(8, 44, 0.0f), &rng);
+  EXPECT_EQ(PriorCacheLogSuffix(*fresh), "  prior cache 0% hits");  // 16 new states
+  EXPECT_EQ(PriorCacheLogSuffix(*f.Agent(proto::SSP_NO_PRIOR)), "");
   // Methods without a prior KL keep no cache.
   EXPECT_EQ(f.Agent(proto::SSP_NO_PRIOR)->prior_cache(), nullptr);
   EXPECT_EQ(f.Agent(proto::FLAT_SAC)->prior_cache(), nullptr);
