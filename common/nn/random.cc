@@ -1,8 +1,6 @@
 #include "common/nn/random.h"
 
 #include <algorithm>
-#include <cmath>
-#include <numbers>
 #include <sstream>
 
 #include "common/nn/box_muller.h"
@@ -34,11 +32,10 @@ double Rng::Normal() {
   double u1 = Uniform01();
   while (u1 <= 0.0) u1 = Uniform01();
   const double u2 = Uniform01();
-  const double r = std::sqrt(-2.0 * std::log(u1));
-  const double theta = 2.0 * std::numbers::pi * u2;
-  cached_normal_ = r * std::sin(theta);
+  double c;
+  BoxMuller(&u1, &u2, &c, &cached_normal_, 1);  // one pair: the scalar libm path
   has_cached_normal_ = true;
-  return r * std::cos(theta);
+  return c;
 }
 
 int Rng::UniformInt(int lo, int hi) {
@@ -75,9 +72,10 @@ Matrix Rng::NormalMatrix(int rows, int cols) {
       if (i < n) {
         out[i++] = static_cast<float>(s[k]);
       } else {
-        // Kept as a double for Normal(): computed as Normal() computes it, to the last bit.
-        cached_normal_ =
-            std::sqrt(-2.0 * std::log(u1[k])) * std::sin(2.0 * std::numbers::pi * u2[k]);
+        // Kept as a double for Normal(): the scalar path, as Normal() computes it, to the
+        // last bit.
+        double unused;
+        BoxMuller(&u1[k], &u2[k], &unused, &cached_normal_, 1);
         has_cached_normal_ = true;
       }
     }
