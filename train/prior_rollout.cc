@@ -62,18 +62,11 @@ const char* RolloutPolicyName(RolloutPolicy policy) {
 
 nn::Vector PersistentPriorSample(const model::SkillExecutor& executor, std::span<const float> obs,
                                  const nn::Vector* previous, int candidates, nn::Rng* rng) {
-  nn::Vector best = executor.SamplePrior(obs, rng, /*deterministic=*/false);
-  if (previous == nullptr) return best;
-  double best_distance = (best - *previous).squaredNorm();
-  for (int i = 1; i < candidates; ++i) {
-    nn::Vector z = executor.SamplePrior(obs, rng, /*deterministic=*/false);
-    const double d = (z - *previous).squaredNorm();
-    if (d < best_distance) {
-      best_distance = d;
-      best = std::move(z);
-    }
-  }
-  return best;
+  if (previous == nullptr) return executor.SamplePrior(obs, rng, /*deterministic=*/false);
+  const nn::Matrix z = executor.SamplePriorColumns(obs, candidates, rng);
+  Eigen::Index nearest = 0;
+  (z.colwise() - *previous).colwise().squaredNorm().minCoeff(&nearest);
+  return z.col(nearest);
 }
 
 StatusOr<std::vector<RolloutStats>> RunPriorRollouts(model::SkillModel* model,

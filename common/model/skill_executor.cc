@@ -45,6 +45,16 @@ nn::Vector SkillExecutor::SamplePrior(std::span<const float> obs, nn::Rng* rng,
   return p.Sample(tape, rng).value().col(0);
 }
 
+nn::Matrix SkillExecutor::SamplePriorColumns(std::span<const float> obs, int count,
+                                             nn::Rng* rng) const {
+  nn::Tape tape;
+  PriorDistribution p =
+      model_->prior().Forward(tape, tape.Constant(PriorInput(obs)), /*training=*/false);
+  nn::Matrix z(latent_dim(), count);
+  for (int i = 0; i < count; ++i) z.col(i) = p.Sample(tape, rng).value().col(0);
+  return z;
+}
+
 void SkillExecutor::Begin(const nn::Vector& z) {
   z_ = z;
   open_loop_actions_.clear();

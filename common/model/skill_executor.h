@@ -24,6 +24,9 @@ class SkillExecutor {
   nn::Vector PriorInput(std::span<const float> obs) const;
   // z ~ p(z | s) (stochastic) or its mode, for one observation.
   nn::Vector SamplePrior(std::span<const float> obs, nn::Rng* rng, bool deterministic) const;
+  // `count` samples z ~ p(z | s) for one observation (nz x count), one prior pass: the same
+  // draws as `count` stochastic SamplePrior calls on `rng`.
+  nn::Matrix SamplePriorColumns(std::span<const float> obs, int count, nn::Rng* rng) const;
   // Starts executing skill z (nz floats).
   void Begin(const nn::Vector& z);
   // The action for step t of the current skill (t < H); `obs` is the current observation

@@ -127,6 +127,11 @@ TEST(PriorRolloutTest, ThePersistentPriorKeepsTheSampleNearestThePreviousSkill) 
   nn::Rng a(5), b(5);
   EXPECT_EQ(PersistentPriorSample(*executor, obs, nullptr, 8, &a),
             executor->SamplePrior(obs, &b, /*deterministic=*/false));
+  // The candidates: one prior pass, the draws of as many SamplePrior calls.
+  nn::Rng c(6), d(6);
+  const nn::Matrix columns = executor->SamplePriorColumns(obs, 5, &c);
+  for (int i = 0; i < 5; ++i)
+    EXPECT_EQ(nn::Vector(columns.col(i)), executor->SamplePrior(obs, &d, false)) << i;
   // With one: of the candidates, the nearest to it.
   double plain = 0, persistent = 0;
   for (int i = 0; i < 200; ++i) {
