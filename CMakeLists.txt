@@ -12,7 +12,9 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 # Binaries land in the build root: build/spirl, build/spirl_bench, build/spirl_*_tests.
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
-option(SPIRL_NATIVE "Tune for the build machine (-march=native) instead of portable x86-64-v3" OFF)
+set(SPIRL_ARCH "auto" CACHE STRING
+    "-march for every target: auto (x86-64-v4 where the build machine has AVX-512, else x86-64-v3), or a -march value: x86-64-v3, x86-64-v4, native")
+option(SPIRL_NATIVE "Shorthand for -DSPIRL_ARCH=native" OFF)
 option(SPIRL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(SPIRL_TSAN "Build with ThreadSanitizer (cannot be combined with SPIRL_SANITIZE or SPIRL_FUZZ)" OFF)
 option(SPIRL_FUZZ "Build the libFuzzer targets (clang; implies ASan + UBSan)" OFF)
@@ -30,11 +32,33 @@ if(SPIRL_UNITY_BUILD)
   set(CMAKE_UNITY_BUILD_BATCH_SIZE 8)
 endif()
 
+# The instruction set. A source build targets the machine it is built on by default: the
+# AVX-512 level (x86-64-v4) where the build machine has it (the learner is ~1.3x faster,
+# docs/benchmarks.md), else the portable AVX2 level (x86-64-v3). The container image pins
+# x86-64-v3. A binary started on a CPU that lacks what it was built for stops with an error
+# naming the missing extensions (cli/cpu_guard.cc), instead of dying of SIGILL.
 if(SPIRL_NATIVE)
-  add_compile_options(-march=native)
+  set(SPIRL_MARCH native)
+elseif(SPIRL_ARCH STREQUAL "auto")
+  set(SPIRL_MARCH x86-64-v3)
+  if(EXISTS /proc/cpuinfo)
+    file(STRINGS /proc/cpuinfo spirl_cpu_flags REGEX "^flags" LIMIT_COUNT 1)
+    set(spirl_has_v4 TRUE)
+    foreach(feature avx512f avx512bw avx512cd avx512dq avx512vl)
+      if(NOT spirl_cpu_flags MATCHES " ${feature}( |$)")
+        set(spirl_has_v4 FALSE)
+      endif()
+    endforeach()
+    if(spirl_has_v4)
+      set(SPIRL_MARCH x86-64-v4)
+    endif()
+  endif()
 else()
-  add_compile_options(-march=x86-64-v3)
+  set(SPIRL_MARCH ${SPIRL_ARCH})
 endif()
+message(STATUS "spirl: -march=${SPIRL_MARCH} (SPIRL_ARCH=${SPIRL_ARCH}, SPIRL_NATIVE=${SPIRL_NATIVE})")
+add_compile_options(-march=${SPIRL_MARCH})
+set(SPIRL_MARCH_RESOLVED ${SPIRL_MARCH} CACHE INTERNAL "The -march in use (read by bench/compare_with_pytorch.sh)")
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O3 -g -DNDEBUG")
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)

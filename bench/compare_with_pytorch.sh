@@ -80,13 +80,13 @@ MODEL=$(lscpu 2>/dev/null | sed -n 's/^Model name:[[:space:]]*//p' | head -1)
 AVX512=false
 grep -qw avx512f /proc/cpuinfo 2>/dev/null && AVX512=true
 CACHE="$(dirname "$SPIRL_BENCH")/CMakeCache.txt"
-NATIVE=$(sed -n 's/^SPIRL_NATIVE:BOOL=//p' "$CACHE" 2>/dev/null || true)
+MARCH=$(sed -n 's/^SPIRL_MARCH_RESOLVED:INTERNAL=//p' "$CACHE" 2>/dev/null || true)
 BUILD_TYPE=$(sed -n 's/^CMAKE_BUILD_TYPE:STRING=//p' "$CACHE" 2>/dev/null || true)
 
-python3 - "$WORK" "$MODEL" "$AVX512" "${NATIVE:-unknown}" "${BUILD_TYPE:-unknown}" "${THREADS[@]}" <<'EOF'
+python3 - "$WORK" "$MODEL" "$AVX512" "${MARCH:-unknown}" "${BUILD_TYPE:-unknown}" "${THREADS[@]}" <<'EOF'
 import json, os, sys
 
-work, model, avx512, native, build_type = sys.argv[1:6]
+work, model, avx512, march, build_type = sys.argv[1:6]
 threads = sys.argv[6:]
 SCALE = {"ns": 1e-9, "us": 1e-6, "ms": 1e-3, "s": 1.0}
 
@@ -110,8 +110,7 @@ result = {
     "machine": {"cpu": model, "avx512f": avx512 == "true", "cpus": os.cpu_count(),
                 "load_average": [round(x, 2) for x in os.getloadavg()],
                 "omp_wait_policy": os.environ.get("OMP_WAIT_POLICY", "unset")},
-    "ours_build": {"build_type": build_type, "spirl_native": native,
-                   "march": {"ON": "native", "OFF": "x86-64-v3"}.get(native, "unknown")},
+    "ours_build": {"build_type": build_type, "march": march},
     "ratio_is": "our rate / PyTorch rate (wall clock); > 1: ours faster",
     "ours_threads_note": "ours: the SAC update on min(threads, 2) threads (SacAgent::SetThreads), pretraining on 1",
     "threads": {},

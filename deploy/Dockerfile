@@ -44,7 +44,8 @@ COPY learner learner
 COPY train train
 COPY actor actor
 COPY cli cli
-RUN cmake -S . -B /build -DCMAKE_BUILD_TYPE=Release -DSPIRL_BUILD_TESTS=OFF -DSPIRL_BUILD_BENCH=OFF \
+# The image runs wherever it is pulled: portable x86-64-v3 (AVX2), not the build machine's ISA.
+RUN cmake -S . -B /build -DCMAKE_BUILD_TYPE=Release -DSPIRL_ARCH=x86-64-v3 -DSPIRL_BUILD_TESTS=OFF -DSPIRL_BUILD_BENCH=OFF \
  && cmake --build /build -j "$(nproc)" --target spirl
 
 # The default image: spirl built from source above.

@@ -63,7 +63,10 @@ def check(args):
     if len(before) < args.episodes:
         sys.exit(f"rescore_results: {published} has only {len(before)} deterministic episodes")
     key = score_key(result)
-    column = key if key in now[0] else "return"
+    # The published score per episode: the maze's success_rate is the `success` column (its
+    # return, the steps spent at the goal over a fixed 2,000, shifts with the float rounding
+    # of another instruction set while the episode's outcome does not).
+    column = key if key in now[0] else "success" if key == "success_rate" and "success" in now[0] else "return"
     # The score and the episode's length (which depends on the whole trajectory) must match.
     differ = [i for i, (a, b) in enumerate(zip(now, before))
               if abs(float(a[column]) - float(b[column])) > 1e-6 or a["length"] != b["length"]
