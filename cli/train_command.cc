@@ -63,13 +63,16 @@ int RunTrain(const TrainFlags& flags) {
     static const std::map<std::string, proto::SacMethod> kMethods = {
         {"spirl", proto::SPIRL},
         {"ssp", proto::SSP_NO_PRIOR},
+        {"ssp-entropy", proto::SSP_ENTROPY},
         {"sac", proto::FLAT_SAC},
         {"flat-prior", proto::FLAT_PRIOR},
         {"bc-sac", proto::BC_SAC}};
     auto it = kMethods.find(flags.method);
     if (it == kMethods.end()) {
       std::fprintf(
-          stderr, "spirl train: --method must be spirl, ssp, sac, flat-prior or bc-sac, got '%s'\n",
+          stderr,
+          "spirl train: --method must be spirl, ssp, ssp-entropy, sac, flat-prior or bc-sac, got "
+          "'%s'\n",
           flags.method.c_str());
       return kExitUsage;
     }
@@ -125,9 +128,10 @@ SPIRL_REGISTER_COMMAND(
           "--flat-prior", flags->flat_prior,
           "`spirl pretrain --flat` run dir for flat-prior / bc-sac (default runs/flat_prior)");
       app->add_option("--method", flags->method,
-                      "spirl (default), ssp (skill space, N(0,I) prior), sac (flat, entropy), "
-                      "flat-prior (flat, KL to "
-                      "p(a|s)) or bc-sac (flat, entropy, BC-initialised policy)");
+                      "spirl (default), ssp (skill space, KL to N(0,I)), ssp-entropy (skill "
+                      "space, entropy bonus: the reference's no-prior baseline), sac (flat, "
+                      "entropy), flat-prior (flat, KL to p(a|s)) or bc-sac (flat, entropy, "
+                      "BC-initialised policy)");
       app->add_option("--env-steps", flags->env_steps,
                       "Environment steps after warm-up (default 300000)");
       app->add_option("--eval-every", flags->eval_every,

@@ -73,10 +73,11 @@ StatusOr<std::unique_ptr<TrainedPolicy>> TrainedPolicy::LoadPrior(const std::str
   if (method == proto::FLAT_SAC) {
     return InvalidArgumentError(
         "the prior alone: method FLAT_SAC has no prior (the other methods have one: the skill "
-        "prior, N(0, I) for SSP_NO_PRIOR, the flat prior for FLAT_PRIOR and BC_SAC)");
+        "prior, N(0, I) for SSP_NO_PRIOR and SSP_ENTROPY, the flat prior for FLAT_PRIOR and "
+        "BC_SAC)");
   }
   p->act_with_prior_ = true;
-  if (p->models_.skill.model != nullptr && method != proto::SSP_NO_PRIOR) {
+  if (p->models_.skill.model != nullptr && !config::IsSkillMethodWithoutPrior(method)) {
     p->prior_ = &p->models_.skill.model->prior();
   } else if (p->models_.flat_prior.net != nullptr) {
     p->prior_ = p->models_.flat_prior.net.get();

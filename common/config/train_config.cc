@@ -8,14 +8,17 @@
 namespace spirl::config {
 
 bool IsSkillMethod(proto::SacMethod method) {
-  return method == proto::SPIRL || method == proto::SSP_NO_PRIOR;
+  return method == proto::SPIRL || method == proto::SSP_NO_PRIOR || method == proto::SSP_ENTROPY;
+}
+bool IsSkillMethodWithoutPrior(proto::SacMethod method) {
+  return method == proto::SSP_NO_PRIOR || method == proto::SSP_ENTROPY;
 }
 bool UsesFlatPrior(proto::SacMethod method) {
   return method == proto::FLAT_PRIOR || method == proto::BC_SAC;
 }
 bool HasPriorShapedPolicy(proto::SacMethod method) { return method != proto::FLAT_SAC; }
 bool IsEntropyMethod(proto::SacMethod method) {
-  return method == proto::FLAT_SAC || method == proto::BC_SAC;
+  return method == proto::FLAT_SAC || method == proto::BC_SAC || method == proto::SSP_ENTROPY;
 }
 
 void ResolveSacAgentConfig(proto::SacAgentConfig* c, ConfigErrors errors) {

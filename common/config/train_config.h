@@ -29,9 +29,11 @@ inline constexpr char kKitchenDomain[] = "kitchen";
 // validation first; does not modify the config.
 StatusOr<std::string> TrainDomain(const proto::TrainConfig& config);
 
-bool IsSkillMethod(proto::SacMethod method);         // acts in skill space (needs a skill model)
-bool UsesFlatPrior(proto::SacMethod method);         // needs a flat-mode pretrained p(a|s)
-bool IsEntropyMethod(proto::SacMethod method);       // D = log pi (FLAT_SAC, BC_SAC), not a KL
+bool IsSkillMethod(proto::SacMethod method);  // acts in skill space (needs a skill model)
+bool UsesFlatPrior(proto::SacMethod method);  // needs a flat-mode pretrained p(a|s)
+bool IsSkillMethodWithoutPrior(proto::SacMethod method);  // SSP_NO_PRIOR, SSP_ENTROPY
+bool IsEntropyMethod(
+    proto::SacMethod method);  // D = log pi (FLAT_SAC, BC_SAC, SSP_ENTROPY), not a KL
 bool HasPriorShapedPolicy(proto::SacMethod method);  // policy = prior architecture (BatchNorm MLP)
 
 }  // namespace spirl::config

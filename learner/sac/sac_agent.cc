@@ -111,14 +111,20 @@ StatusOr<std::unique_ptr<SacAgent>> SacAgent::Create(
                               : kDefaultPriorCacheEntries;
       agent->prior_cache_ = std::make_unique<model::PriorOutputCache>(agent->prior_, entries);
     }
-    if (method != proto::SSP_NO_PRIOR)
+    if (!config::IsSkillMethodWithoutPrior(method))
       InitialisePolicyFromPrior(agent->prior_, agent->policy_->prior_shaped());
   }
   // Entropy methods: D = log pi(a|s) = -entropy, so SAC's target entropy -dim(A) is a target
-  // D of +dim(A).
+  // D of +dim(A). In skill space the reference's log-density of z = s tanh(u) counts log s once,
+  // not once per dimension (clvrai/spirl rl/components/policy.py, _tanh_squash_output), so its
+  // target entropy -dim(z) is our exact D = dim(z) - (dim(z) - 1) log s.
   const bool entropy = config::IsEntropyMethod(method);
+  const float entropy_target =
+      skills ? static_cast<float>(action_dim) -
+                   static_cast<float>(action_dim - 1) * std::log(agent->policy_->action_scale())
+             : static_cast<float>(action_dim);
   agent->target_divergence_ = config.has_target_divergence() ? config.target_divergence()
-                              : entropy                      ? static_cast<float>(action_dim)
+                              : entropy                      ? entropy_target
                                                              : 1.0f;
   for (int i = 0; i < 2; ++i) {
     const int in = agent->critic_dim_ + action_dim;
@@ -169,7 +175,8 @@ SacAgent::PolicyOutput SacAgent::EvaluatePolicy(nn::Tape& tape, const nn::Matrix
   PolicyOutput out{pi, {}, {}};
   const proto::SacMethod method = config_.method();
   if (config::IsEntropyMethod(method)) {
-    nn::TanhGaussian squashed{pi, 1.0f};
+    // Flat methods act in [-1, 1] (ActionScale() is 1); SSP_ENTROPY's skills are 2 tanh(u).
+    nn::TanhGaussian squashed{pi, ActionScale()};
     nn::TanhSample sample = squashed.Sample(tape, rng);
     out.action = sample.z;
     out.divergence = squashed.LogProbFromPreTanh(sample.u);
@@ -360,7 +367,8 @@ SacMetrics SacAgent::Update(const replay::TransitionBatch& b, nn::Rng* rng) {
 }
 
 bool SacAgent::HasMixturePrior() const {
-  return prior_ != nullptr && config_.method() != proto::SSP_NO_PRIOR && prior_->is_mixture();
+  return prior_ != nullptr && !config::IsSkillMethodWithoutPrior(config_.method()) &&
+         prior_->is_mixture();
 }
 
 nn::Vector SacAgent::ActWithPrior(std::span<const float> obs, nn::Rng* rng) {

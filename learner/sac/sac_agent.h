@@ -2,7 +2,8 @@
 // SacAgent: prior-regularised SAC (SPiRL) and its baselines as one learner.
 //   skill methods: pi(u|s) Gaussian, executed z = c tanh(u); D(s) = KL(pi(.|s) || p(.|s))
 //     estimated from kl_samples reparameterised draws of u (or in closed form: kl_estimate
-//     KL_ANALYTIC), clamped (p = learned prior for SPIRL, N(0, I) for SSP_NO_PRIOR).
+//     KL_ANALYTIC), clamped (p = learned prior for SPIRL, N(0, I) for SSP_NO_PRIOR);
+//     SSP_ENTROPY: D(s) = log pi(z|s), the density of z, as SAC's entropy bonus.
 //   flat methods: pi(u|s) over actions, a = tanh(u). FLAT_SAC and BC_SAC (policy initialised
 //     from the behaviour-cloned p(a|s)): D(s) = log pi(a|s), minus the entropy. FLAT_PRIOR:
 //     D(s) = KL(pi || p(a|s)) in u-space, estimated as for skills.
@@ -93,6 +94,9 @@ class SacAgent {
 
   // Executed-action size (nz for skills, the env's action size for flat SAC).
   int action_dim() const { return action_dim_; }
+  // The divergence the temperature is tuned towards (config's target_divergence, or the
+  // method's default).
+  float target_divergence() const { return target_divergence_; }
   double alpha() const;
   const proto::SacAgentConfig& config() const { return config_; }
   // Everything an exact resume needs: networks, targets, alpha, optimiser moments, with

@@ -93,6 +93,40 @@ TEST(SacAgentTest, WithoutThePriorTheDivergenceIsPositive) {
   EXPECT_GT(d.mean(), 0.0f);  // a fresh policy is not exactly N(0, I)
 }
 
+TEST(SacAgentTest, SspEntropyDivergenceIsTheLogDensityOfTheSquashedSkill) {
+  Fixture f;
+  // Same seed and noise: the same policy and the same u; only z = s tanh(u) is scaled, so
+  // log pi(z) moves by exactly -dim(z) log(s2 / s1).
+  auto wide = f.Agent(proto::SSP_ENTROPY, 1.0f, 3, std::nullopt,
+                      [](proto::SacAgentConfig* c) { c->set_skill_scale(2.0f); });
+  auto narrow = f.Agent(proto::SSP_ENTROPY, 1.0f, 3, std::nullopt,
+                        [](proto::SacAgentConfig* c) { c->set_skill_scale(0.5f); });
+  const nn::Matrix obs = nn::Rng(6).NormalMatrix(f.spec.dim, 40);
+  nn::Rng r1(7), r2(7);
+  const nn::Matrix d_wide = wide->Divergence(obs, &r1), d_narrow = narrow->Divergence(obs, &r2);
+  const nn::Matrix expected = d_narrow.array() - 2.0f * std::log(2.0f / 0.5f);
+  EXPECT_TRUE(d_wide.isApprox(expected, 1e-5f)) << d_wide << "\nvs\n" << expected;
+  // A log-density, not a KL: no clamp at zero, and it varies from state to state.
+  EXPECT_GT(d_wide.maxCoeff() - d_wide.minCoeff(), 0.1f);
+}
+
+TEST(SacAgentTest, SspEntropyTargetsTheReferencesEntropyAndStartsFromAFreshPolicy) {
+  Fixture f;
+  // The reference's target entropy -dim(z) with its one log(s) term: D* = dim - (dim - 1) log s
+  // (latent_dim 2, skill_scale 2).
+  EXPECT_FLOAT_EQ(f.Agent(proto::SSP_ENTROPY)->target_divergence(), 2.0f - std::log(2.0f));
+  EXPECT_FLOAT_EQ(f.Agent(proto::SSP_ENTROPY, 1.0f, 3, 0.5f)->target_divergence(), 0.5f);
+  EXPECT_FLOAT_EQ(f.Agent(proto::FLAT_SAC)->target_divergence(), 2.0f);
+  // Not initialised from the prior (as SSP_NO_PRIOR): its policy's KL to the prior is not 0.
+  auto spirl = f.Agent(proto::SPIRL);
+  auto ssp = f.Agent(proto::SSP_ENTROPY);
+  nn::ParameterList a = spirl->PolicyParameters(), b = ssp->PolicyParameters();
+  ASSERT_EQ(a.size(), b.size());
+  bool differs = false;
+  for (size_t i = 0; i < a.size(); ++i) differs = differs || a[i]->value != b[i]->value;
+  EXPECT_TRUE(differs);
+}
+
 TEST(SacAgentTest, DoneTransitionsDoNotBootstrap) {
   Fixture f;
   auto agent = f.Agent(proto::SPIRL);
@@ -132,7 +166,8 @@ TEST(SacAgentTest, TemperatureMovesTowardsTheTargetDivergence) {
 
 TEST(SacAgentTest, EveryMethodUpdatesWithFiniteLossesAndActsInRange) {
   Fixture f;
-  for (proto::SacMethod method : {proto::SPIRL, proto::SSP_NO_PRIOR, proto::FLAT_SAC}) {
+  for (proto::SacMethod method :
+       {proto::SPIRL, proto::SSP_NO_PRIOR, proto::SSP_ENTROPY, proto::FLAT_SAC}) {
     SCOPED_TRACE(proto::SacMethod_Name(method));
     auto agent = f.Agent(method);
     nn::Rng rng(13);

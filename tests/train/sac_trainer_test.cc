@@ -165,8 +165,8 @@ TEST_F(SacTrainerTest, ShortSpirlRunOnTheDemoMazeBeatsTheUntrainedPolicy) {
 }
 
 TEST_F(SacTrainerTest, BaselineConfigsRun) {
-  for (proto::SacMethod method :
-       {proto::SSP_NO_PRIOR, proto::FLAT_SAC, proto::FLAT_PRIOR, proto::BC_SAC}) {
+  for (proto::SacMethod method : {proto::SSP_NO_PRIOR, proto::SSP_ENTROPY, proto::FLAT_SAC,
+                                  proto::FLAT_PRIOR, proto::BC_SAC}) {
     proto::TrainConfig c = SmallTrainConfig(proto::SacMethod_Name(method), method);
     c.set_env_steps(2000);
     c.set_eval_every(2000);
