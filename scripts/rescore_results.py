@@ -117,7 +117,16 @@ def main():
                 published = json.loads(f.read().splitlines()[-1])
             for mode in MODES:
                 a, b = result[mode][key], published[mode][key]
-                err = max(published[mode].get(key + "_stderr", 0.0), 1e-9)
+                # The maze's success_rate has its error as success_stderr. A rate's error is
+                # floored at a binomial's with p in [1/n, 1 - 1/n]: an all-success table has
+                # a standard error of 0, and one flipped episode is not infinitely many of it.
+                err = published[mode].get(key + "_stderr",
+                                          published[mode].get(key.replace("_rate", "") + "_stderr", 0.0))
+                if key.endswith("_rate"):
+                    n = max(int(published.get("episodes", args.episodes)), 1)
+                    p = min(max(b, 1.0 / n), 1.0 - 1.0 / n)
+                    err = max(err, (p * (1.0 - p) / n) ** 0.5)
+                err = max(err, 1e-9)
                 sigmas = abs(a - b) / err
                 notes.append(f"{mode[:3]} {a - b:+.2f} ({sigmas:.1f} se)")
                 failed = failed or (abs(a - b) > 1e-9 and sigmas > 2.0)
