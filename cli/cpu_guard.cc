@@ -21,17 +21,17 @@ void Append(char* buffer, size_t size, const char* text) {
   if (used + 1 < size) std::strncat(buffer, text, size - used - 1);
 }
 
-bool PretendMissing(const char* name) {
-  const char* pretend = std::getenv("SPIRL_CPU_GUARD_PRETEND_MISSING");
+bool Named(const char* pretend, const char* name) {
   return pretend != nullptr && std::strcmp(pretend, name) == 0;
 }
 
 __attribute__((constructor(101))) void CheckCpuSupportsBuild() {
   __builtin_cpu_init();
+  const char* pretend = std::getenv("SPIRL_CPU_GUARD_PRETEND_MISSING");
   char missing[512] = "";
 #define SPIRL_CHECK_FEATURE(bit, name, macro)                    \
   if (((kBuildCpuFeatures >> (bit)) & 1u) != 0 &&                \
-      (!__builtin_cpu_supports(name) || PretendMissing(name))) { \
+      (!__builtin_cpu_supports(name) || Named(pretend, name))) { \
     Append(missing, sizeof(missing), " ");                       \
     Append(missing, sizeof(missing), name);                      \
   }

@@ -32,8 +32,7 @@ StatusOr<std::string> TrainDomain(const proto::TrainConfig& config);
 bool IsSkillMethod(proto::SacMethod method);  // acts in skill space (needs a skill model)
 bool UsesFlatPrior(proto::SacMethod method);  // needs a flat-mode pretrained p(a|s)
 bool IsSkillMethodWithoutPrior(proto::SacMethod method);  // SSP_NO_PRIOR, SSP_ENTROPY
-bool IsEntropyMethod(
-    proto::SacMethod method);  // D = log pi (FLAT_SAC, BC_SAC, SSP_ENTROPY), not a KL
+bool IsEntropyMethod(proto::SacMethod method);  // D = log pi, not a KL: SAC, BC_SAC, SSP_ENTROPY
 bool HasPriorShapedPolicy(proto::SacMethod method);  // policy = prior architecture (BatchNorm MLP)
 
 }  // namespace spirl::config
