@@ -68,15 +68,19 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
   add_compile_options(-Wthread-safety -Werror=thread-safety)
 endif()
 
+# Sanitised builds carry line tables only (clang -gline-tables-only, GCC -g1; the last -g
+# flag wins over the Debug type's -g): enough for the sanitizers' symbolised stack traces, and
+# ~28 % less compile time than full debug info on the largest unity sources (docs/benchmarks.md).
+set(SPIRL_SANITIZER_DEBUG_INFO $<IF:$<CXX_COMPILER_ID:Clang>,-gline-tables-only,-g1>)
 if(SPIRL_FUZZ)
-  add_compile_options(-O1 -g -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
-                      -fno-sanitize-recover=undefined)
+  add_compile_options(-O1 ${SPIRL_SANITIZER_DEBUG_INFO} -fsanitize=fuzzer-no-link,address,undefined
+                      -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
 if(SPIRL_SANITIZE)
   # -O1 keeps sanitised numerical tests fast enough; Debug builds keep Eigen's own asserts.
-  add_compile_options(-O1 -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_compile_options(-O1 ${SPIRL_SANITIZER_DEBUG_INFO} -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -86,7 +90,7 @@ if(SPIRL_TSAN)
   endif()
   # -O1 keeps the sanitised concurrency tests fast enough; libzmq is not instrumented, so
   # tests/tsan.supp names its frames (ctest runs pass it in TSAN_OPTIONS, see .ci/run).
-  add_compile_options(-O1 -g -fsanitize=thread -fno-omit-frame-pointer)
+  add_compile_options(-O1 ${SPIRL_SANITIZER_DEBUG_INFO} -fsanitize=thread -fno-omit-frame-pointer)
   add_link_options(-fsanitize=thread)
 endif()
 
