@@ -16,9 +16,10 @@
 # ~0.93; BM_PriorSacUpdateNoCache is the same without it), while PyTorch's reference evaluates
 # the frozen prior on every batch, as a PyTorch learner without such a cache does.
 #
-# spirl_bench takes no thread count (Eigen is built without OpenMP and both benchmarks run
-# one thread), so ours runs single-threaded at every thread count; it is rerun next to each
-# PyTorch run so that each ratio compares measurements taken minutes apart. Rates are from
+# Eigen is built without OpenMP: our second thread is the benchmarks' own (the two critics'
+# halves of the update, the prior's part of the pretraining step), so ours runs on
+# min(T, 2) threads. Ours is rerun next to each PyTorch run so that each ratio compares
+# measurements taken minutes apart. Rates are from
 # wall-clock time on both sides (Google Benchmark's real_time; its updates_per_s counter is
 # per CPU second). Ratios mean something only on a quiet machine, measured in one run.
 # Without torch the PyTorch side is skipped: "pytorch": null, exit status 0.
@@ -28,11 +29,11 @@ cd "$(dirname "$0")/.."
 THREADS=("$@")
 [[ ${#THREADS[@]} -gt 0 ]] || THREADS=(1 2)
 SPIRL_BENCH=${SPIRL_BENCH:-build/spirl_bench}
-# Anchored, per thread count: BM_PriorSacUpdate/256/T (ours has 1 or 2 threads; more count as 2);
-# BM_SkillPretrainStep is single-threaded.
+# Anchored, per thread count: BM_PriorSacUpdate/256/T and BM_SkillPretrainStep/128/T (ours
+# have 1 or 2 threads; more count as 2).
 filter_for() {
   local ours=$(( $1 > 2 ? 2 : $1 ))
-  echo "^BM_PriorSacUpdate/256/${ours}\$|^BM_SkillPretrainStep/128\$"
+  echo "^BM_PriorSacUpdate/256/${ours}\$|^BM_SkillPretrainStep/128/${ours}\$"
 }
 read -r -a BENCH_EXTRA <<<"${BENCH_ARGS:-}"
 read -r -a TORCH_EXTRA <<<"${PYTORCH_ARGS:-}"
@@ -94,7 +95,7 @@ SCALE = {"ns": 1e-9, "us": 1e-6, "ms": 1e-3, "s": 1.0}
 def ours(path, threads):
     with open(path) as f:
         report = json.load(f)
-    out = {"sac_update_threads": min(int(threads), 2), "pretrain_step_threads": 1}
+    out = {"sac_update_threads": min(int(threads), 2), "pretrain_step_threads": min(int(threads), 2)}
     for b in report["benchmarks"]:
         if b.get("run_type", "iteration") != "iteration":
             continue
@@ -112,7 +113,7 @@ result = {
                 "omp_wait_policy": os.environ.get("OMP_WAIT_POLICY", "unset")},
     "ours_build": {"build_type": build_type, "march": march},
     "ratio_is": "our rate / PyTorch rate (wall clock); > 1: ours faster",
-    "ours_threads_note": "ours: the SAC update on min(threads, 2) threads (SacAgent::SetThreads), pretraining on 1",
+    "ours_threads_note": "ours: the SAC update and the pretraining step on min(threads, 2) threads (SacAgent::SetThreads, SkillModel::LossAndBackward)",
     "threads": {},
 }
 for t in threads:

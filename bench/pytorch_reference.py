@@ -14,7 +14,7 @@
                  Order (learner/sac/sac_agent.cc): policy step on min(Q0, Q1) with the critics
                  frozen, alpha step, soft target from the target critics (policy + prior on s',
                  no gradient), critic step on 0.5 MSE + 0.5 MSE, Polyak.
-  pretrain_step  BM_SkillPretrainStep/128: one skill-pretraining step (SkillModel::Loss,
+  pretrain_step  BM_SkillPretrainStep/128/T: one skill-pretraining step (SkillModel::Loss,
                  backward, RAdam lr 1e-3), batch 128, H = 10, nz 10, width 128, action 2,
                  prior input 18, beta 1e-2. Encoder: Linear(2, 128) -> LSTM(128) -> last h ->
                  Linear(128, 32) -> Linear(32, 20). Open-loop decoder: per step

@@ -24,6 +24,7 @@ struct PretrainFlags {
   std::string dataset, run_dir;
   uint64_t steps = 0;
   int64_t seed = -1;
+  uint32_t threads = 0;
 };
 
 int RunPretrain(const PretrainFlags& flags) {
@@ -40,6 +41,7 @@ int RunPretrain(const PretrainFlags& flags) {
   if (!flags.run_dir.empty()) config.mutable_run()->set_run_dir(flags.run_dir);
   if (flags.steps > 0) config.set_steps(flags.steps);
   if (flags.seed >= 0) config.mutable_run()->set_seed(static_cast<uint64_t>(flags.seed));
+  if (flags.threads > 0) config.mutable_run()->set_threads(flags.threads);
   if (config.dataset().empty()) config.set_dataset("data/maze.spirlds");
   if (flags.flat) config.set_flat(true);
   if (config.run().run_dir().empty())
@@ -113,6 +115,11 @@ SPIRL_REGISTER_COMMAND(
       app->add_option("--run-dir", flags->run_dir, "Override run.run_dir (default runs/pretrain)");
       app->add_option("--steps", flags->steps, "Override the number of optimisation steps");
       app->add_option("--seed", flags->seed, "Override run.seed");
+      app->add_option("--threads", flags->threads,
+                      "Override run.threads: 1 or 2 (2 runs the skill prior's part of each step "
+                      "beside the encoder's and decoder's; same results; default 1; flat mode "
+                      "uses one)")
+          ->check(CLI::Range(1, 2));
       app->footer(
           "Writes <run_dir>/config.pbtxt, metrics.csv, checkpoint.spirlts and "
           "skill_model.{spirlts,pbtxt}.\n"

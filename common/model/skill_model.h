@@ -15,6 +15,7 @@
 #include "common/model/skill_decoder.h"
 #include "common/model/skill_encoder.h"
 #include "common/model/skill_prior_net.h"
+#include "common/sync/side_thread.h"
 
 namespace spirl::model {
 
@@ -41,6 +42,11 @@ struct SkillLosses {
   nn::Var prior_nll;
 };
 
+// The loss terms' values of one training step.
+struct SkillLossValues {
+  float total = 0, reconstruction = 0, kl = 0, prior_nll = 0;
+};
+
 // Encoder + decoder + prior, with names "encoder/...", "decoder/...", "prior/...".
 class SkillModel : public nn::Module {
  public:
@@ -49,6 +55,13 @@ class SkillModel : public nn::Module {
   // training: BatchNorm in batch-statistics mode; noise draws the posterior samples.
   SkillLosses Loss(nn::Tape& tape, const SkillBatch& batch, float beta, nn::Rng* noise,
                    bool training);
+  // One training step's loss values, and its gradients added to the parameters' grads:
+  // bit for bit what Loss(training = true) and Backward(total) give. The prior's part (its
+  // forward pass on the detached posterior sample, and its backward pass) runs on a tape of
+  // its own, on `side` beside the encoder's and decoder's when given, else after them; the
+  // two parts share no parameter and no gradient.
+  SkillLossValues LossAndBackward(const SkillBatch& batch, float beta, nn::Rng* noise,
+                                  SideThread* side);
 
   void CollectParameters(nn::ParameterList* out) override;
   void CollectBuffers(nn::ParameterList* out) override;
@@ -60,6 +73,17 @@ class SkillModel : public nn::Module {
   SkillPriorNet& prior() { return prior_; }
 
  private:
+  // The batch's actions (and closed-loop states) as constants on `tape`, and the encoder's
+  // inputs built from them.
+  std::vector<nn::Var> ActionsAndEncoderInputs(nn::Tape& tape, const SkillBatch& batch,
+                                               std::vector<nn::Var>* actions,
+                                               std::vector<nn::Var>* states) const;
+  static nn::Var ReconstructionLoss(const std::vector<nn::Var>& decoded,
+                                    const std::vector<nn::Var>& actions);
+  nn::Var KlLoss(const nn::DiagGaussian& posterior) const;
+  nn::Var PriorNll(nn::Tape& tape, const SkillBatch& batch, const nn::Var& z_detached,
+                   bool training);
+
   proto::SkillModelConfig config_;
   SkillModelDims dims_;
   SkillEncoder encoder_;

@@ -71,6 +71,7 @@ Pretrainer::Pretrainer(proto::PretrainConfig config, SkillWindowDataset data)
       &init_rng);
   optimizer_ = std::make_unique<optim::RAdam>(model_->Parameters(),
                                               optim::RAdamOptions{.lr = config_.learning_rate()});
+  if (config_.run().threads() == 2) side_thread_ = std::make_unique<SideThread>();
 }
 
 StatusOr<std::unique_ptr<Pretrainer>> Pretrainer::Create(proto::PretrainConfig config,
@@ -105,11 +106,12 @@ StatusOr<std::unique_ptr<Pretrainer>> Pretrainer::Create(proto::PretrainConfig c
   const std::string config_path = trainer->RunPath(kConfigFile);
   if (resume) {
     SPIRL_ASSIGN_OR_RETURN(auto stored, config::LoadTextConfig<proto::PretrainConfig>(config_path));
-    // Only the step budget may change on resume (to train longer).
+    // Only the step budget (to train longer) and the thread count (same results) may change.
     stored.set_steps(config.steps());
+    stored.mutable_run()->set_threads(config.run().threads());
     if (config::PrintTextConfig(stored) != config::PrintTextConfig(config)) {
       return FailedPreconditionError("--resume: the config differs from the run's " + config_path +
-                                     " (only `steps` may change)");
+                                     " (only `steps` and `run.threads` may change)");
     }
     SPIRL_RETURN_IF_ERROR(trainer->LoadCheckpoint());
   }
@@ -123,16 +125,14 @@ model::SkillBatch Pretrainer::MakeBatch(int64_t step) const {
 }
 
 SkillLossMeans Pretrainer::TrainStep(int64_t step, const model::SkillBatch& batch) {
-  nn::Tape tape;
   nn::Rng noise = root_rng_.Fork("noise").Fork(static_cast<uint64_t>(step));
   optimizer_->ZeroGrad();
-  model::SkillLosses losses = model_->Loss(tape, batch, config_.beta(), &noise, /*training=*/true);
-  tape.Backward(losses.total);
+  const model::SkillLossValues losses =
+      model_->LossAndBackward(batch, config_.beta(), &noise, side_thread_.get());
   if (config_.grad_clip_norm() > 0)
     optim::ClipGradNorm(optimizer_->params(), config_.grad_clip_norm());
   optimizer_->Step();
-  return SkillLossMeans{losses.reconstruction.scalar(), losses.kl.scalar(),
-                        losses.prior_nll.scalar(), losses.total.scalar(),
+  return SkillLossMeans{losses.reconstruction, losses.kl, losses.prior_nll, losses.total,
                         ReconstructionOf(batch.actions, data_.mean_action())};
 }
 

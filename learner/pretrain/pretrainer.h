@@ -3,6 +3,8 @@
 // dataset with RAdam, validates on held-out episodes, logs progress and a metrics CSV, and
 // writes checkpoints atomically. Batch k and its posterior noise depend only on (seed, k),
 // so a resumed run reproduces an uninterrupted one exactly, with or without prefetching.
+// run.threads: 2 runs the prior's part of each step beside the encoder's and decoder's
+// (SkillModel::LossAndBackward), with the same results bit for bit.
 //
 // Run directory: config.pbtxt (resolved config), metrics.csv, checkpoint.spirlts (model +
 // optimiser + step), and skill_model.{spirlts,pbtxt} (the trained model for downstream RL).
@@ -60,6 +62,7 @@ class Pretrainer {
   SkillWindowDataset data_;
   std::unique_ptr<model::SkillModel> model_;
   std::unique_ptr<optim::RAdam> optimizer_;
+  std::unique_ptr<SideThread> side_thread_;  // run.threads == 2: the prior's part of each step
   nn::Rng root_rng_;
   int64_t step_ = 0;
 };

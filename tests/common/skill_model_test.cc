@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
 
 #include "common/config/config_errors.h"
 #include "common/model/skill_model_config.h"
@@ -182,6 +183,49 @@ TEST_P(SkillModelGradientTest, WholeModelGradientsMatchFiniteDifferences) {
   };
   auto prior_result = nn::CheckParameterGradients(prior_term, model.prior().Parameters(), options);
   EXPECT_TRUE(prior_result.ok) << prior_result.worst;
+}
+
+// LossAndBackward (the training step's path, the prior's part on a tape of its own) gives what
+// Loss + Backward(total) give, bit for bit, on one thread and with the prior's part on a
+// side thread: the loss values, every parameter's gradient and the BatchNorm statistics.
+TEST_P(SkillModelGradientTest, LossAndBackwardMatchesLossThenBackwardBitForBit) {
+  auto c = TinyConfig(GetParam().decoder, GetParam().prior);
+  const bool closed = GetParam().decoder == proto::SkillModelConfig::CLOSED_LOOP;
+  SkillModelDims dims{.action_dim = 2, .prior_input_dim = 3, .decoder_state_dim = closed ? 3 : 0};
+  SkillBatch batch = RandomBatch(c, dims, 7, 11);
+  auto make_model = [&] {
+    nn::Rng rng(12);
+    auto model = std::make_unique<SkillModel>(c, dims, &rng);
+    nn::ZeroGrads(model->Parameters());
+    return model;
+  };
+  auto reference = make_model();
+  nn::Tape tape;
+  nn::Rng reference_noise(13);
+  SkillLosses expected = reference->Loss(tape, batch, 0.1f, &reference_noise, /*training=*/true);
+  tape.Backward(expected.total);
+
+  SideThread side;
+  for (SideThread* thread : {static_cast<SideThread*>(nullptr), &side}) {
+    SCOPED_TRACE(thread == nullptr ? "one thread" : "side thread");
+    auto model = make_model();
+    nn::Rng noise(13);
+    const SkillLossValues got = model->LossAndBackward(batch, 0.1f, &noise, thread);
+    EXPECT_EQ(got.total, expected.total.scalar());
+    EXPECT_EQ(got.reconstruction, expected.reconstruction.scalar());
+    EXPECT_EQ(got.kl, expected.kl.scalar());
+    EXPECT_EQ(got.prior_nll, expected.prior_nll.scalar());
+    nn::ParameterList want = reference->Parameters(), have = model->Parameters();
+    ASSERT_EQ(want.size(), have.size());
+    for (size_t i = 0; i < want.size(); ++i) {
+      ASSERT_GT(want[i]->grad.squaredNorm(), 0.0f) << want[i]->name;  // every part is trained
+      EXPECT_EQ(want[i]->grad, have[i]->grad) << want[i]->name;
+    }
+    nn::ParameterList want_buffers = reference->Buffers(), have_buffers = model->Buffers();
+    ASSERT_EQ(want_buffers.size(), have_buffers.size());
+    for (size_t i = 0; i < want_buffers.size(); ++i)
+      EXPECT_EQ(want_buffers[i]->value, have_buffers[i]->value) << want_buffers[i]->name;
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Variants, SkillModelGradientTest,

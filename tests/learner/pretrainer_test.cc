@@ -123,6 +123,36 @@ TEST(PretrainerTest, ResumedRunReproducesAnUninterruptedRunExactly) {
   for (size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i]->value, b[i]->value) << a[i]->name;
 }
 
+// run.threads: 2 runs the prior's part of each step on a second thread; the run is the same
+// bit for bit, and a run may resume with another thread count.
+TEST(PretrainerTest, TwoThreadsGiveTheSameRunBitForBitAndMayResumeWithOne) {
+  auto dir = io::TempDirectory::Create("spirl_pretrain_");
+  ASSERT_TRUE(dir.ok());
+  const std::string data = WriteDataset(*dir, 20, 30);
+  auto one = Pretrainer::Create(SmallConfig(data, dir->File("one"), 40), false);
+  ASSERT_TRUE(one.ok());
+  auto one_result = (*one)->Run();
+  ASSERT_TRUE(one_result.ok());
+
+  proto::PretrainConfig two_threads = SmallConfig(data, dir->File("two"), 20);
+  two_threads.mutable_run()->set_threads(2);
+  {
+    auto two = Pretrainer::Create(two_threads, false);
+    ASSERT_TRUE(two.ok()) << two.status().ToString();
+    ASSERT_TRUE((*two)->Run().ok());
+  }
+  auto resumed = Pretrainer::Create(SmallConfig(data, dir->File("two"), 40), /*resume=*/true);
+  ASSERT_TRUE(resumed.ok()) << resumed.status().ToString();
+  auto resumed_result = (*resumed)->Run();
+  ASSERT_TRUE(resumed_result.ok());
+
+  EXPECT_EQ(resumed_result->total, one_result->total);
+  EXPECT_EQ(resumed_result->prior_nll, one_result->prior_nll);
+  nn::ParameterList a = (*one)->model().State(), b = (*resumed)->model().State();
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i]->value, b[i]->value) << a[i]->name;
+}
+
 TEST(PretrainerTest, PrefetchingDoesNotChangeResults) {
   auto dir = io::TempDirectory::Create("spirl_pretrain_");
   ASSERT_TRUE(dir.ok());
