@@ -1,10 +1,13 @@
 // `spirl train [CONFIG]`: phase 2 of SPiRL in one process (sampler + replay + learner), the
 // research loop and the oracle for the distributed service (learner/sac/sac_trainer.h).
 
+#include <spdlog/spdlog.h>
+
 #include <csignal>
 #include <cstdio>
 #include <map>
 #include <string>
+#include <vector>
 
 #include "cli/command_registry.h"
 #include "common/config/text_config.h"
@@ -59,6 +62,7 @@ int RunTrain(const TrainFlags& flags) {
   if (flags.warmup > 0) config.set_warmup_transitions(flags.warmup);
   if (flags.seed >= 0) config.mutable_run()->set_seed(static_cast<uint64_t>(flags.seed));
   if (flags.threads > 0) config.mutable_run()->set_threads(flags.threads);
+  std::vector<std::string> method_notes;  // settings --method cleared, logged below
   if (!flags.method.empty()) {
     static const std::map<std::string, proto::SacMethod> kMethods = {
         {"spirl", proto::SPIRL},
@@ -76,7 +80,7 @@ int RunTrain(const TrainFlags& flags) {
           flags.method.c_str());
       return kExitUsage;
     }
-    config.mutable_agent()->set_method(it->second);
+    method_notes = config::SwitchMethod(&config, it->second);
   }
   if (Status s = logging::InitLogging(
           config.run().log_level().empty() ? "info" : config.run().log_level(), "train");
@@ -84,6 +88,7 @@ int RunTrain(const TrainFlags& flags) {
     std::fprintf(stderr, "spirl train: %s\n", s.ToString().c_str());
     return kExitUsage;
   }
+  for (const std::string& note : method_notes) spdlog::info("--method {}: {}", flags.method, note);
   auto trainer = train::SacTrainer::Create(config, flags.resume);
   if (!trainer.ok()) {
     std::fprintf(stderr, "spirl train: %s\n", trainer.status().ToString().c_str());
@@ -131,7 +136,8 @@ SPIRL_REGISTER_COMMAND(
                       "spirl (default), ssp (skill space, KL to N(0,I)), ssp-entropy (skill "
                       "space, entropy bonus: the reference's no-prior baseline), sac (flat, "
                       "entropy), flat-prior (flat, KL to p(a|s)) or bc-sac (flat, entropy, "
-                      "BC-initialised policy)");
+                      "BC-initialised policy). Switching between a KL and an entropy method "
+                      "clears the config's target_divergence (and kl_estimate), logged");
       app->add_option("--env-steps", flags->env_steps,
                       "Environment steps after warm-up (default 300000)");
       app->add_option("--eval-every", flags->eval_every,

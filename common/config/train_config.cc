@@ -1,6 +1,7 @@
 #include "common/config/train_config.h"
 
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "common/config/run_config.h"
@@ -19,6 +20,30 @@ bool UsesFlatPrior(proto::SacMethod method) {
 bool HasPriorShapedPolicy(proto::SacMethod method) { return method != proto::FLAT_SAC; }
 bool IsEntropyMethod(proto::SacMethod method) {
   return method == proto::FLAT_SAC || method == proto::BC_SAC || method == proto::SSP_ENTROPY;
+}
+
+std::vector<std::string> SwitchMethod(proto::TrainConfig* config, proto::SacMethod method) {
+  proto::SacAgentConfig* agent = config->mutable_agent();
+  const proto::SacMethod before =
+      agent->method() == proto::SAC_METHOD_DEFAULT ? proto::SPIRL : agent->method();
+  agent->set_method(method);
+  std::vector<std::string> cleared;
+  if (IsEntropyMethod(before) == IsEntropyMethod(method)) return cleared;
+  const std::string from = proto::SacMethod_Name(before), to = proto::SacMethod_Name(method);
+  if (agent->has_target_divergence()) {
+    char value[32];
+    std::snprintf(value, sizeof(value), "%g", agent->target_divergence());
+    cleared.push_back("agent.target_divergence " + std::string(value) + " was " + from +
+                      "'s target (" + (IsEntropyMethod(before) ? "of log pi" : "a KL") + "); " +
+                      to + " uses its own default");
+    agent->clear_target_divergence();
+  }
+  if (IsEntropyMethod(method) && agent->kl_estimate() != proto::KL_ESTIMATE_DEFAULT) {
+    cleared.push_back("agent.kl_estimate " + proto::KlEstimate_Name(agent->kl_estimate()) +
+                      " applies to the KL methods only; cleared for " + to);
+    agent->clear_kl_estimate();
+  }
+  return cleared;
 }
 
 void ResolveSacAgentConfig(proto::SacAgentConfig* c, ConfigErrors errors) {

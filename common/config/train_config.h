@@ -2,6 +2,7 @@
 // Defaults and validation of the downstream-RL configs (proto/sac.proto).
 
 #include <string>
+#include <vector>
 
 #include "common/config/config_errors.h"
 #include "common/status.h"
@@ -34,5 +35,12 @@ bool UsesFlatPrior(proto::SacMethod method);  // needs a flat-mode pretrained p(
 bool IsSkillMethodWithoutPrior(proto::SacMethod method);  // SSP_NO_PRIOR, SSP_ENTROPY
 bool IsEntropyMethod(proto::SacMethod method);  // D = log pi, not a KL: SAC, BC_SAC, SSP_ENTROPY
 bool HasPriorShapedPolicy(proto::SacMethod method);  // policy = prior architecture (BatchNorm MLP)
+
+// Sets agent.method to `method` (a command line's --method over a config file's method).
+// When the switch crosses between the KL methods and the entropy methods, the settings that
+// belong to the old family are cleared, since they mean something else (or nothing) in the
+// new one: target_divergence (a KL target vs a target of log pi) and, for an entropy method,
+// kl_estimate. Returns one line per cleared setting, for the log.
+std::vector<std::string> SwitchMethod(proto::TrainConfig* config, proto::SacMethod method);
 
 }  // namespace spirl::config

@@ -125,5 +125,41 @@ TEST(SacAgentConfigTest, PriorCacheEntriesArePowersOfTwoOrZeroAndStayUnsetWhenUn
   EXPECT_FALSE(c.agent().has_prior_cache_entries());
 }
 
+// --method over a config's method: crossing between the KL and the entropy methods clears
+// the settings of the old family (they would be misread or refused), staying within one
+// keeps them, and the cleared ones are reported.
+TEST(SwitchMethodTest, CrossingBetweenKlAndEntropyMethodsClearsTheOldFamilysSettings) {
+  const char* kKitchenLike = R"(skill_model: "s"
+      agent { method: SPIRL target_divergence: 5 kl_estimate: KL_ANALYTIC clip_q_target: true })";
+  proto::TrainConfig to_ssp = Parse(kKitchenLike);
+  EXPECT_TRUE(SwitchMethod(&to_ssp, proto::SSP_NO_PRIOR).empty());
+  EXPECT_EQ(to_ssp.agent().method(), proto::SSP_NO_PRIOR);
+  EXPECT_FLOAT_EQ(to_ssp.agent().target_divergence(), 5.0f);
+  EXPECT_EQ(to_ssp.agent().kl_estimate(), proto::KL_ANALYTIC);
+
+  proto::TrainConfig to_entropy = Parse(kKitchenLike);
+  std::vector<std::string> notes = SwitchMethod(&to_entropy, proto::SSP_ENTROPY);
+  ASSERT_EQ(notes.size(), 2u);
+  EXPECT_NE(notes[0].find("agent.target_divergence 5"), std::string::npos) << notes[0];
+  EXPECT_NE(notes[1].find("KL_ANALYTIC"), std::string::npos) << notes[1];
+  EXPECT_EQ(to_entropy.agent().method(), proto::SSP_ENTROPY);
+  EXPECT_FALSE(to_entropy.agent().has_target_divergence());
+  EXPECT_EQ(to_entropy.agent().kl_estimate(), proto::KL_ESTIMATE_DEFAULT);
+  EXPECT_TRUE(to_entropy.agent().clip_q_target());  // not a family setting
+  // Before the switch this config was refused (kl_estimate with an entropy method); now it
+  // validates, with the entropy method's own target.
+  EXPECT_TRUE(ValidateTrainConfig(&to_entropy).ok());
+
+  // From an entropy config (no method set = SPIRL is not one) to a KL method.
+  proto::TrainConfig sac =
+      Parse(R"(skill_model: "s" agent { method: FLAT_SAC target_divergence: 4 })");
+  notes = SwitchMethod(&sac, proto::FLAT_PRIOR);
+  ASSERT_EQ(notes.size(), 1u);
+  EXPECT_FALSE(sac.agent().has_target_divergence());
+  proto::TrainConfig unset = Parse(R"(skill_model: "s" agent { target_divergence: 1 })");
+  EXPECT_TRUE(SwitchMethod(&unset, proto::SSP_NO_PRIOR).empty());  // default SPIRL: KL to KL
+  EXPECT_FLOAT_EQ(unset.agent().target_divergence(), 1.0f);
+}
+
 }  // namespace
 }  // namespace spirl::config
