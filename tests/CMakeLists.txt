@@ -37,9 +37,9 @@ set(SPIRL_TAGGED_TESTS_replay
     "ReplayServerTest.QueuedBytesStayWithinTheBudgetAndComeBackAfterTheBurst:ReplayServerTest.AnIdleSessionExpiresAndItsClientMustSayHelloAgain=timing"
     "TableThreadsTest.*:ReplayServerTest.*=concurrency")
 set(SPIRL_TAGGED_TESTS_learner
-    "ReplaySamplerTest.*:ParameterPublisherTest.*:LearnerDaemonTest.*:SacAgentTest.TwoThreadsGiveTheSameUpdatesBitForBit=concurrency")
-# (SideThread runs under TSan through SacAgentTest.TwoThreadsGiveTheSameUpdatesBitForBit: CI's
-# TSan stage builds the learner's tests, not common's.)
+    "ReplaySamplerTest.*:ParameterPublisherTest.*:LearnerDaemonTest.*:SacAgentTest.TwoThreadsGiveTheSameUpdatesBitForBit:PretrainerTest.TwoThreadsGiveTheSameRunBitForBitAndMayResumeWithOne=concurrency")
+# (SideThread runs under TSan through the learner's two-thread tests, the SAC update's and
+# pretraining's: CI's TSan stage builds the learner's tests, not common's.)
 # The two integration tests left untagged check a flag and a bind policy, not concurrency,
 # and spend ~18 s each training the test skill model (too slow under TSan).
 set(SPIRL_TAGGED_TESTS_integration
