@@ -1,6 +1,7 @@
 #include "common/nn/tape.h"
 
 #include "common/malloc_tuning.h"
+#include "common/nn/gemm_blocking.h"
 #include "common/status.h"
 
 namespace spirl::nn {
@@ -21,9 +22,14 @@ const Matrix& Tape::GradOf(int index) const {
 }
 
 Tape::Tape() {
-  // Every numerical workload records on a tape, so this is where the allocator tuning
-  // that Eigen's GEMM needs is guaranteed to have happened.
+  // Every numerical workload records on a tape, so this is where the allocator tuning and
+  // the fixed product blocking that Eigen's GEMM needs are guaranteed to have happened.
   TuneMallocForNumerics();
+  static const bool kBlockingFixed = [] {
+    FixGemmBlocking();
+    return true;
+  }();
+  (void)kBlockingFixed;
 }
 
 Tape::Node& Tape::NewNode() {

@@ -1,0 +1,27 @@
+#pragma once
+// Machine-independent matrix-product rounding. Eigen sizes the blocks of its matrix products
+// from the L1/L2/L3 cache sizes that CPUID reports when the process starts, and the depth
+// block (kc, from the L1 size) decides where each dot product's running sum is cut and added
+// to the result. So one binary rounds differently on machines whose caches differ: a 48 KiB
+// L1 instead of a 32 KiB one changes the pretrained skill prior (docs/architecture.md,
+// "Reproducibility"). FixGemmBlocking gives Eigen fixed sizes instead, so that a run's numbers
+// depend on the build (its instruction set) and the inputs, not on the machine.
+
+#include <cstddef>
+
+namespace spirl::nn {
+
+// The cache sizes every spirl process gives Eigen, in bytes: the L1 and L2 of the 2-core AMD
+// EPYC machines this project measures on (also Intel's before Ice Lake); Eigen reads the L3
+// only as "present" on one thread.
+inline constexpr std::ptrdiff_t kGemmL1Bytes = 32 << 10;
+inline constexpr std::ptrdiff_t kGemmL2Bytes = 1 << 20;
+inline constexpr std::ptrdiff_t kGemmL3Bytes = 32 << 20;
+
+// Sets Eigen's cache sizes to the constants above. Applied before main() in every binary that
+// links spirl_common, and again (a no-op) by every Tape, so no caller can forget it; calling
+// it again after Eigen::setCpuCacheSizes restores the fixed sizes. Not to be called while
+// another thread runs a product.
+void FixGemmBlocking();
+
+}  // namespace spirl::nn

@@ -1,0 +1,47 @@
+// The fixed matrix-product blocking: why it is needed (Eigen's rounding follows the L1 size it
+// is told) and that every process runs with the fixed sizes.
+
+#include "common/nn/gemm_blocking.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Core>
+
+#include "common/nn/random.h"
+#include "common/nn/tensor.h"
+
+namespace spirl::nn {
+namespace {
+
+// A product deep enough (700) that Eigen cuts its sums into depth blocks at the vector widths
+// this project builds for (SSE, AVX2, AVX-512), at different places for a 32 and a 48 KiB L1.
+Matrix DeepProduct() {
+  Rng rng(7);
+  Matrix a(64, 700), b(700, 64);
+  for (int i = 0; i < a.size(); ++i) a.data()[i] = static_cast<float>(rng.Normal());
+  for (int i = 0; i < b.size(); ++i) b.data()[i] = static_cast<float>(rng.Normal());
+  Matrix c = a * b;
+  return c;
+}
+
+TEST(GemmBlockingTest, EveryProcessStartsWithTheFixedCacheSizes) {
+  EXPECT_EQ(Eigen::l1CacheSize(), kGemmL1Bytes);
+  EXPECT_EQ(Eigen::l2CacheSize(), kGemmL2Bytes);
+  EXPECT_EQ(Eigen::l3CacheSize(), kGemmL3Bytes);
+}
+
+TEST(GemmBlockingTest, TheL1SizeEigenIsToldChangesTheRoundingAndTheFixRestoresIt) {
+  const Matrix fixed = DeepProduct();
+  Eigen::setCpuCacheSizes(48 << 10, kGemmL2Bytes, kGemmL3Bytes);  // e.g. an Intel Ice Lake core
+  const Matrix other_machine = DeepProduct();
+  FixGemmBlocking();
+  const Matrix restored = DeepProduct();
+  EXPECT_EQ(Eigen::l1CacheSize(), kGemmL1Bytes);
+  // The same sums, cut into blocks at other depths: equal to float tolerance, not bit for bit.
+  EXPECT_TRUE(other_machine.isApprox(fixed, 1e-5f));
+  EXPECT_GT((other_machine.array() != fixed.array()).count(), 0);
+  EXPECT_EQ((restored.array() != fixed.array()).count(), 0);
+}
+
+}  // namespace
+}  // namespace spirl::nn
