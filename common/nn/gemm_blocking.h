@@ -8,6 +8,8 @@
 // depend on the build (its instruction set) and the inputs, not on the machine.
 
 #include <cstddef>
+#include <optional>
+#include <string>
 
 namespace spirl::nn {
 
@@ -18,10 +20,18 @@ inline constexpr std::ptrdiff_t kGemmL1Bytes = 32 << 10;
 inline constexpr std::ptrdiff_t kGemmL2Bytes = 1 << 20;
 inline constexpr std::ptrdiff_t kGemmL3Bytes = 32 << 20;
 
-// Sets Eigen's cache sizes to the constants above. Applied before main() in every binary that
-// links spirl_common, and again (a no-op) by every Tape, so no caller can forget it; calling
-// it again after Eigen::setCpuCacheSizes restores the fixed sizes. Not to be called while
-// another thread runs a product.
+// The environment variable that overrides the L1 size, to reproduce a run made before the
+// sizes were fixed on a machine with another L1 (e.g. 49152 for a 48 KiB one).
+inline constexpr char kGemmL1Variable[] = "SPIRL_GEMM_L1_BYTES";
+
+// The L1 size for the variable's value: kGemmL1Bytes when unset (null); the value when it is
+// a whole number of bytes in [4096, 16 MiB]; otherwise nullopt, with *error naming it.
+std::optional<std::ptrdiff_t> GemmL1BytesFor(const char* value, std::string* error);
+
+// Sets Eigen's cache sizes: the L1 from SPIRL_GEMM_L1_BYTES (aborts naming a bad value), the
+// rest the constants above. Applied before main() in every binary that links spirl_common,
+// and again (a no-op) by every Tape, so no caller can forget it; calling it after
+// Eigen::setCpuCacheSizes restores the fixed sizes. Not while another thread runs a product.
 void FixGemmBlocking();
 
 }  // namespace spirl::nn

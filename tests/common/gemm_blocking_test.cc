@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Core>
+#include <string>
 
 #include "common/nn/random.h"
 #include "common/nn/tensor.h"
@@ -41,6 +42,18 @@ TEST(GemmBlockingTest, TheL1SizeEigenIsToldChangesTheRoundingAndTheFixRestoresIt
   EXPECT_TRUE(other_machine.isApprox(fixed, 1e-5f));
   EXPECT_GT((other_machine.array() != fixed.array()).count(), 0);
   EXPECT_EQ((restored.array() != fixed.array()).count(), 0);
+}
+
+TEST(GemmBlockingTest, TheL1OverrideTakesWholeByteCountsAndNamesABadValue) {
+  std::string error;
+  EXPECT_EQ(GemmL1BytesFor(nullptr, &error), kGemmL1Bytes);
+  EXPECT_EQ(GemmL1BytesFor("49152", &error), 49152);
+  for (const char* bad : {"", "48k", "-1", "1024", "99999999999", "4096 "}) {
+    error.clear();
+    EXPECT_FALSE(GemmL1BytesFor(bad, &error).has_value()) << bad;
+    EXPECT_NE(error.find(kGemmL1Variable), std::string::npos) << error;
+    EXPECT_NE(error.find(std::string("\"") + bad + "\""), std::string::npos) << error;
+  }
 }
 
 }  // namespace
