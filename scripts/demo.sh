@@ -6,7 +6,7 @@
 #   3. spirl prior-rollout  a picture of the prior's skills in an unseen maze
 #   4. spirl evaluate --prior  the task's success before any update (the prior alone, 50
 #                      episodes with its mode: the prior-initialised policy)
-#   5. spirl run       the distributed service on the demo task (rooms:22x22:8): replay,
+#   5. spirl run       the distributed service on the demo task (rooms:22x22:7): replay,
 #                      learner, evaluator and 2 actors as separate processes
 #   6. spirl evaluate  the trained agent, 50 episodes; prints step-0 and final success and the
 #                      learning-curve picture's path.
@@ -24,7 +24,7 @@ if [ -f "$RUN/skill_model.spirlts" ] && [ $# -eq 0 ]; then
   echo "reusing the skill model in $RUN (delete it to pretrain again)"
 else
   build/spirl pretrain --dataset "$DATA" --run-dir "$RUN" "$@"
-  build/spirl prior-rollout "$RUN" --layout rooms:22x22:8 --layout-goal --episodes 20 --steps 2000 \
+  build/spirl prior-rollout "$RUN" --layout rooms:22x22:7 --layout-goal --episodes 20 --steps 2000 \
     --out "$RUN/prior_rollouts.svg"
 fi
 CONFIG=deploy/configs/service_demo_spirl.pbtxt
