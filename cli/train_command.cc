@@ -29,6 +29,7 @@ struct TrainFlags {
   int64_t seed = -1;
   uint32_t threads = 0;
   bool resume = false;
+  bool keep_agents = false;
 };
 
 int RunTrain(const TrainFlags& flags) {
@@ -62,6 +63,7 @@ int RunTrain(const TrainFlags& flags) {
   if (flags.warmup > 0) config.set_warmup_transitions(flags.warmup);
   if (flags.seed >= 0) config.mutable_run()->set_seed(static_cast<uint64_t>(flags.seed));
   if (flags.threads > 0) config.mutable_run()->set_threads(flags.threads);
+  if (flags.keep_agents) config.set_keep_eval_agents(true);
   std::vector<std::string> method_notes;  // settings --method cleared, logged below
   if (!flags.method.empty()) {
     static const std::map<std::string, proto::SacMethod> kMethods = {
@@ -149,6 +151,10 @@ SPIRL_REGISTER_COMMAND(
                       "Override run.threads: 1 or 2 threads for the SAC update (2 fits the two "
                       "critics in parallel; same results; default 1)")
           ->check(CLI::Range(1, 2));
+      app->add_flag("--keep-agents", flags->keep_agents,
+                    "Also keep the agent of every evaluation, as "
+                    "<run_dir>/agents/agent_<env steps>.spirlts (keep_eval_agents; for "
+                    "`spirl evaluate RUN --agent FILE`)");
       app->add_flag(
           "--resume", flags->resume,
           "Continue from <run_dir>/checkpoint.spirlts (exact with checkpoint_replay: true)");

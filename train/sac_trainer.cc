@@ -88,10 +88,16 @@ StatusOr<std::unique_ptr<SacTrainer>> SacTrainer::Create(proto::TrainConfig conf
     SPIRL_ASSIGN_OR_RETURN(auto stored, config::LoadTextConfig<proto::TrainConfig>(config_path));
     stored.set_env_steps(t->config_.env_steps());
     stored.mutable_run()->set_threads(t->config_.run().threads());  // does not change results
+    stored.set_keep_eval_agents(t->config_.keep_eval_agents());     // nor does this
     if (config::PrintTextConfig(stored) != config::PrintTextConfig(t->config_)) {
-      return FailedPreconditionError("--resume: the config differs from the run's " + config_path +
-                                     " (only env_steps and run.threads may change)");
+      return FailedPreconditionError(
+          "--resume: the config differs from the run's " + config_path +
+          " (only env_steps, run.threads and keep_eval_agents may change)");
     }
+  }
+  if (t->config_.keep_eval_agents()) {
+    std::filesystem::create_directories(t->RunPath("agents"), ec);
+    if (ec) return InternalError("cannot create " + t->RunPath("agents") + ": " + ec.message());
   }
   SPIRL_RETURN_IF_ERROR(config::SaveTextConfig(config_path, t->config_));
   t->runner_.emplace(t->env_.get(), t->executor_.get());
@@ -147,13 +153,13 @@ envs::EpisodeSummary SacTrainer::Evaluate(bool deterministic, uint64_t round) {
   return envs::SummarizeEpisodes(episodes);
 }
 
-Status SacTrainer::SaveAgent() {
+Status SacTrainer::SaveAgent(const std::string& path) {
   proto::TensorSet set;
   SPIRL_RETURN_IF_ERROR(io::PackTensors(agent_->CheckpointTensors(), &set));
   SPIRL_RETURN_IF_ERROR(io::PackCounters(agent_->CheckpointCounters(), &set));
   set.set_model("sac_agent");
   set.set_version(static_cast<uint64_t>(updates_));
-  return io::SaveTensorSet(RunPath("agent.spirlts"), set);
+  return io::SaveTensorSet(path, set);
 }
 
 std::vector<io::NamedCounter> SacTrainer::CheckpointCounters(int64_t* replay_size,
@@ -340,6 +346,10 @@ StatusOr<envs::EpisodeSummary> SacTrainer::Run(const std::atomic<bool>* stop) {
       const uint64_t round = static_cast<uint64_t>(eval_round_);
       envs::EpisodeSummary det = Evaluate(true, round), sto = Evaluate(false, round);
       ++eval_round_;
+      if (config_.keep_eval_agents()) {
+        SPIRL_RETURN_IF_ERROR(
+            SaveAgent(RunPath("agents/agent_" + std::to_string(env_steps_) + ".spirlts")));
+      }
       const double seconds =
           std::max(1e-9, std::chrono::duration<double>(Clock::now() - interval_start).count());
       const double n = std::max<int64_t>(1, window_updates_);

@@ -73,7 +73,8 @@ class SacTrainer {
   std::pair<int, bool> CollectTransition(bool with_prior = false);
   void ResetTrainingEnv();
   std::string RunPath(const std::string& f) const { return config_.run().run_dir() + "/" + f; }
-  Status SaveAgent();
+  Status SaveAgent(const std::string& path);
+  Status SaveAgent() { return SaveAgent(RunPath("agent.spirlts")); }
   Status SaveCheckpoint();
   Status LoadCheckpoint();
   // The checkpoint's counters by name, pointing at this trainer's members and the agent's

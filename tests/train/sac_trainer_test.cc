@@ -10,10 +10,15 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "collect/maze_collector.h"
 #include "collect/maze_dataset_meta.h"
@@ -346,6 +351,49 @@ TEST_F(SacTrainerTest, EvaluatingTheSavedAgentReproducesTheTrainersEvaluation) {
                                        &out),
       2);
   EXPECT_NE(out.find("not a run directory"), std::string::npos) << out;
+}
+
+TEST_F(SacTrainerTest, KeptEvaluationAgentsAreTheAgentsOfTheirEvaluations) {
+  // keep_eval_agents: one agent file per evaluation (one per metrics.csv row), named by its env
+  // steps; the last is the final agent.spirlts byte for byte, the first the untrained policy.
+  proto::TrainConfig c = SmallTrainConfig("kept_agents", proto::SPIRL);
+  c.set_env_steps(3000);
+  c.set_eval_every(1000);
+  c.set_eval_episodes(1);
+  c.set_warmup_transitions(200);
+  c.set_keep_eval_agents(true);
+  auto trainer = SacTrainer::Create(c);
+  ASSERT_TRUE(trainer.ok()) << trainer.status().ToString();
+  ASSERT_TRUE((*trainer)->Run().ok());
+  const std::string run = dir_->File("kept_agents");
+  std::vector<std::pair<int64_t, std::string>> kept;  // (env steps, path)
+  for (const auto& entry : std::filesystem::directory_iterator(run + "/agents")) {
+    const std::string name = entry.path().filename().string();
+    ASSERT_EQ(name.rfind("agent_", 0), 0u) << name;
+    kept.emplace_back(std::stoll(name.substr(6)), entry.path().string());
+  }
+  std::sort(kept.begin(), kept.end());
+  std::ifstream metrics(run + "/metrics.csv");
+  int rows = -1;  // the header
+  for (std::string line; std::getline(metrics, line);) ++rows;
+  ASSERT_GE(kept.size(), 3u);
+  EXPECT_EQ(static_cast<int>(kept.size()), rows);
+  EXPECT_EQ(kept.front().first, 0);
+  EXPECT_EQ(kept.back().first, (*trainer)->env_steps());
+  auto bytes = [](const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  EXPECT_EQ(bytes(kept.back().second), bytes(run + "/agent.spirlts"));
+  EXPECT_NE(bytes(kept.front().second), bytes(run + "/agent.spirlts"));
+  std::string out;
+  EXPECT_EQ(testing_support::RunShellCommand(std::string(SPIRL_BINARY) + " evaluate " + run +
+                                                 " --agent " + kept.front().second +
+                                                 " --episodes 1 2>/dev/null",
+                                             &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("\"deterministic\":{\"success_rate\":"), std::string::npos) << out;
 }
 
 TEST(SacTrainerConfigTest, MissingSkillModelIsReported) {
