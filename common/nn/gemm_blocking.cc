@@ -23,19 +23,24 @@ std::optional<std::ptrdiff_t> GemmL1BytesFor(const char* value, std::string* err
   return std::nullopt;
 }
 
-void FixGemmBlocking() {
+void ApplyFixedGemmBlocking() {
   std::string error;
   const std::optional<std::ptrdiff_t> l1 = GemmL1BytesFor(std::getenv(kGemmL1Variable), &error);
   SPIRL_CHECK(l1.has_value(), error);
   Eigen::setCpuCacheSizes(*l1, kGemmL2Bytes, kGemmL3Bytes);
 }
 
+bool FixGemmBlocking() {
+  static const bool applied = [] {
+    ApplyFixedGemmBlocking();
+    return true;
+  }();
+  return applied;
+}
+
 namespace {
 // Before main(), single-threaded: every product of the process sees the fixed sizes.
-[[maybe_unused]] const bool kFixedAtStartup = [] {
-  FixGemmBlocking();
-  return true;
-}();
+[[maybe_unused]] const bool kFixedAtStartup = FixGemmBlocking();
 }  // namespace
 
 }  // namespace spirl::nn

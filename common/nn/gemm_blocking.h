@@ -29,9 +29,13 @@ inline constexpr char kGemmL1Variable[] = "SPIRL_GEMM_L1_BYTES";
 std::optional<std::ptrdiff_t> GemmL1BytesFor(const char* value, std::string* error);
 
 // Sets Eigen's cache sizes: the L1 from SPIRL_GEMM_L1_BYTES (aborts naming a bad value), the
-// rest the constants above. Applied before main() in every binary that links spirl_common,
-// and again (a no-op) by every Tape, so no caller can forget it; calling it after
-// Eigen::setCpuCacheSizes restores the fixed sizes. Not while another thread runs a product.
-void FixGemmBlocking();
+// rest the constants above; after Eigen::setCpuCacheSizes it restores the fixed sizes. Not
+// while another thread runs a product.
+void ApplyFixedGemmBlocking();
+
+// ApplyFixedGemmBlocking once per process; later calls do nothing (no write, so any thread
+// may call it). Applied before main() in every binary that links spirl_common, and called by
+// every Tape so that no numerical binary can leave this file out. Returns true.
+bool FixGemmBlocking();
 
 }  // namespace spirl::nn

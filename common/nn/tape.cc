@@ -25,11 +25,7 @@ Tape::Tape() {
   // Every numerical workload records on a tape, so this is where the allocator tuning and
   // the fixed product blocking that Eigen's GEMM needs are guaranteed to have happened.
   TuneMallocForNumerics();
-  static const bool kBlockingFixed = [] {
-    FixGemmBlocking();
-    return true;
-  }();
-  (void)kBlockingFixed;
+  FixGemmBlocking();
 }
 
 Tape::Node& Tape::NewNode() {

@@ -18,11 +18,8 @@ namespace {
 // this project builds for (SSE, AVX2, AVX-512), at different places for a 32 and a 48 KiB L1.
 Matrix DeepProduct() {
   Rng rng(7);
-  Matrix a(64, 700), b(700, 64);
-  for (int i = 0; i < a.size(); ++i) a.data()[i] = static_cast<float>(rng.Normal());
-  for (int i = 0; i < b.size(); ++i) b.data()[i] = static_cast<float>(rng.Normal());
-  Matrix c = a * b;
-  return c;
+  const Matrix a = rng.NormalMatrix(64, 700), b = rng.NormalMatrix(700, 64);
+  return a * b;
 }
 
 TEST(GemmBlockingTest, EveryProcessStartsWithTheFixedCacheSizes) {
@@ -35,7 +32,7 @@ TEST(GemmBlockingTest, TheL1SizeEigenIsToldChangesTheRoundingAndTheFixRestoresIt
   const Matrix fixed = DeepProduct();
   Eigen::setCpuCacheSizes(48 << 10, kGemmL2Bytes, kGemmL3Bytes);  // e.g. an Intel Ice Lake core
   const Matrix other_machine = DeepProduct();
-  FixGemmBlocking();
+  ApplyFixedGemmBlocking();
   const Matrix restored = DeepProduct();
   EXPECT_EQ(Eigen::l1CacheSize(), kGemmL1Bytes);
   // The same sums, cut into blocks at other depths: equal to float tolerance, not bit for bit.
