@@ -251,6 +251,18 @@ nn::Matrix SacAgent::Divergence(const nn::Matrix& obs, nn::Rng* rng) {
   return EvaluatePolicy(tape, obs, rng).divergence.value();
 }
 
+nn::Matrix SacAgent::CriticValues(const nn::Matrix& obs, const nn::Matrix& action) {
+  SPIRL_CHECK(action.rows() == action_dim_ && action.cols() == obs.cols(),
+              "CriticValues: action must be action_dim x (observations)");
+  const nn::Matrix critic_in = CriticInput(obs);
+  nn::Matrix q(2, obs.cols());
+  for (int i = 0; i < 2; ++i) {
+    nn::Tape t;
+    q.row(i) = Q(t, *critics_[i], t.Constant(critic_in), t.Constant(action)).value();
+  }
+  return q;
+}
+
 nn::Matrix SacAgent::CriticTarget(const replay::TransitionBatch& b, nn::Rng* rng) {
   nn::Tape tape;
   return CriticTargetFrom(b, EvaluatePolicy(tape, b.next_obs, rng));

@@ -115,6 +115,9 @@ class SacAgent {
   nn::Matrix CriticTarget(const replay::TransitionBatch& batch, nn::Rng* rng);
   // D(s) per column for the given full observations (no gradient).
   nn::Matrix Divergence(const nn::Matrix& obs, nn::Rng* rng);
+  // Both critics' Q(s, a) for full observations and executed actions (action_dim x B), no
+  // gradient: 2 x B, row i = critic i.
+  nn::Matrix CriticValues(const nn::Matrix& obs, const nn::Matrix& action);
   // The prior-output cache of the KL target (null for methods without a prior KL).
   const model::PriorOutputCache* prior_cache() const { return prior_cache_.get(); }
 

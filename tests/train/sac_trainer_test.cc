@@ -24,10 +24,14 @@
 #include "collect/maze_dataset_meta.h"
 #include "common/dataset/dataset_writer.h"
 #include "common/io/temp_dir.h"
+#include "common/io/tensor_io.h"
+#include "envs/env_factory.h"
 #include "learner/pretrain/flat_prior_trainer.h"
 #include "learner/pretrain/pretrainer.h"
 #include "tests/shell_command.h"
 #include "train/policy_evaluation.h"
+#include "train/trained_policy.h"
+#include "train/value_trace.h"
 
 namespace spirl::train {
 namespace {
@@ -394,6 +398,76 @@ TEST_F(SacTrainerTest, KeptEvaluationAgentsAreTheAgentsOfTheirEvaluations) {
             0)
       << out;
   EXPECT_NE(out.find("\"deterministic\":{\"success_rate\":"), std::string::npos) << out;
+}
+
+TEST_F(SacTrainerTest, ValueTraceReadsTheRunsOwnCritics) {
+  // `spirl value-trace`: the agent file's critics, evaluated at the actions its policy takes,
+  // give the Q the trainer's in-memory agent gives; the returns follow the trace's rewards.
+  proto::TrainConfig c = SmallTrainConfig("value_trace", proto::SPIRL);
+  c.set_env_steps(2000);
+  c.set_eval_every(2000);
+  c.set_eval_episodes(1);
+  c.set_warmup_transitions(200);
+  auto trainer = SacTrainer::Create(c);
+  ASSERT_TRUE(trainer.ok()) << trainer.status().ToString();
+  ASSERT_TRUE((*trainer)->Run().ok());
+  const std::string run = dir_->File("value_trace");
+  ValueTraceOptions options;
+  options.episodes = 2;
+  auto trace = TraceValues(run, "", options);
+  ASSERT_TRUE(trace.ok()) << trace.status().ToString();
+  ASSERT_GT(trace->size(), 2u);
+
+  // The first decision of episode 0, recomputed with the trainer's agent.
+  learner::SacAgent& agent = (*trainer)->agent();
+  auto env = envs::MakeEnv(c);
+  ASSERT_TRUE(env.ok());
+  const uint64_t seed = EvaluationEpisodeSeed(0, 0, /*stochastic=*/false);
+  std::vector<float> obs((*env)->observation_spec().dim);
+  (*env)->Reset(seed, obs);
+  nn::Rng rng(seed);
+  const nn::Vector z = agent.Act(obs, &rng, /*deterministic=*/true);
+  const nn::Matrix q = agent.CriticValues(
+      Eigen::Map<const nn::Matrix>(obs.data(), static_cast<Eigen::Index>(obs.size()), 1),
+      Eigen::Map<const nn::Matrix>(z.data(), z.size(), 1));
+  const TracedDecision& first = trace->front();
+  EXPECT_EQ(first.episode, 0);
+  EXPECT_EQ(first.step, 0);
+  EXPECT_NEAR(first.q0, q(0, 0), 1e-4 * (1 + std::abs(q(0, 0))));
+  EXPECT_NEAR(first.q1, q(1, 0), 1e-4 * (1 + std::abs(q(1, 0))));
+  EXPECT_NE(first.q0, first.q1);         // two critics, not one read twice
+  ASSERT_EQ(first.position.size(), 2u);  // the maze's position part
+
+  // Within each episode: steps advance by H, only the last decision is done, and the soft
+  // return is r + gamma (G' - alpha D') back from the end.
+  const double gamma = agent.config().gamma(), alpha = agent.alpha();
+  int episodes_seen = 0;
+  for (size_t k = 0; k < trace->size(); ++k) {
+    const TracedDecision& d = (*trace)[k];
+    const bool last = k + 1 == trace->size() || (*trace)[k + 1].episode != d.episode;
+    EXPECT_EQ(d.done, last) << k;
+    if (last) {
+      ++episodes_seen;
+      EXPECT_DOUBLE_EQ(d.soft_return, d.reward) << k;
+      continue;
+    }
+    const TracedDecision& next = (*trace)[k + 1];
+    EXPECT_EQ(next.step, d.step + 10) << k;
+    EXPECT_NEAR(d.soft_return, d.reward + gamma * (next.soft_return - alpha * next.divergence),
+                1e-6 * (1 + std::abs(d.soft_return)))
+        << k;
+  }
+  EXPECT_EQ(episodes_seen, 2);
+
+  // A file with the policy alone (what `spirl export` keeps) has no critics to trace.
+  auto saved = io::LoadTensorSet(run + "/agent.spirlts");
+  ASSERT_TRUE(saved.ok());
+  const std::string policy_only = dir_->File("policy_only.spirlts");
+  ASSERT_TRUE(io::SaveTensorSet(policy_only, PolicyTensorsOf(*saved, agent.policy())).ok());
+  auto refused = TraceValues(run, policy_only, options);
+  EXPECT_EQ(refused.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(refused.status().ToString().find("critics"), std::string::npos)
+      << refused.status().ToString();
 }
 
 TEST(SacTrainerConfigTest, MissingSkillModelIsReported) {
