@@ -30,8 +30,8 @@ int FailValueTrace(int code, const std::string& message) {
 
 int RunValueTrace(const ValueTraceFlags& flags) {
   if (flags.episodes < 1 || flags.episodes > 10000) {
-    return FailValueTrace(kExitUsage,
-                "--episodes must be in [1, 10000], got " + std::to_string(flags.episodes));
+    return FailValueTrace(
+        kExitUsage, "--episodes must be in [1, 10000], got " + std::to_string(flags.episodes));
   }
   if (Status s = logging::InitLogging("warn", "value-trace"); !s.ok())
     return FailValueTrace(kExitUsage, s.ToString());
@@ -41,8 +41,9 @@ int RunValueTrace(const ValueTraceFlags& flags) {
   options.stochastic = flags.mode == "stochastic";
   auto trace = train::TraceValues(flags.run, flags.agent, options);
   if (!trace.ok()) {
-    return FailValueTrace(trace.status().code() == StatusCode::kInvalidArgument ? kExitUsage : kExitFailure,
-                trace.status().ToString());
+    return FailValueTrace(
+        trace.status().code() == StatusCode::kInvalidArgument ? kExitUsage : kExitFailure,
+        trace.status().ToString());
   }
   if (Status s = train::WriteValueTraceCsv(flags.out, *trace); !s.ok())
     return FailValueTrace(kExitFailure, s.ToString());

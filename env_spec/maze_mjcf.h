@@ -23,6 +23,9 @@ enum class WallPhysics {
 
 inline constexpr int kLocalWallSlots = 9;
 
+// The ball's radius (the sphere geom's size).
+inline constexpr double kMazeBallRadius = 0.1;
+
 // Names the environment looks up in the compiled model.
 inline constexpr const char* kBallJointX = "ball_x";
 inline constexpr const char* kBallJointY = "ball_y";

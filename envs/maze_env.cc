@@ -132,7 +132,9 @@ StepResult MazeEnv::Step(std::span<const float> action, std::span<float> obs) {
     data_->ctrl[i] = std::isfinite(a) ? std::clamp(a, -1.0f, 1.0f) : 0.0f;
   }
   PlaceLocalWalls(/*force=*/false);
+  const double x0 = x(), y0 = y();
   mj_step(model_.get(), data_.get());
+  UndoWallBreach(x0, y0);
   ++step_;
   StepResult result;
   result.info.at_goal = AtGoal();
@@ -144,6 +146,26 @@ StepResult MazeEnv::Step(std::span<const float> action, std::span<float> obs) {
   result.info.step = step_;
   WriteObservation(obs);
   return result;
+}
+
+void MazeEnv::UndoWallBreach(double x0, double y0) {
+  auto cell_of = [](double v) { return static_cast<int>(std::floor(v)); };
+  if (!layout_->IsWall(cell_of(y()), cell_of(x()))) return;
+  ++wall_breaches_;
+  const int row0 = cell_of(y0), col0 = cell_of(x0);
+  double& qx = data_->qpos[qpos_x_];
+  double& qy = data_->qpos[qpos_y_];
+  // x first, along the starting row; then y, in the column that leaves. Moves are under one
+  // cell per step (terminal speed), so a crossed face is one of the starting cell's.
+  if (layout_->IsWall(row0, cell_of(qx))) {
+    qx = cell_of(qx) > col0 ? col0 + 1 - kMazeBallRadius : col0 + kMazeBallRadius;
+    data_->qvel[qvel_x_] = 0.0;
+  }
+  if (layout_->IsWall(cell_of(qy), cell_of(qx))) {
+    qy = cell_of(qy) > row0 ? row0 + 1 - kMazeBallRadius : row0 + kMazeBallRadius;
+    data_->qvel[qvel_y_] = 0.0;
+  }
+  mj_forward(model_.get(), data_.get());
 }
 
 void MazeEnv::PlaceLocalWalls(bool force) {

@@ -4,6 +4,14 @@
 // "goal" (goal centre x, y). Reward 1 for every step that ends within goal_radius of the
 // goal centre; episodes last episode_length steps with no early termination; `success`
 // is sticky once the goal radius has been reached.
+// Walls hold: MuJoCo resolves a contact along the box face nearest the ball's centre, so a
+// ball that slides fast along one wall into another (> ~0.2 cells per step) can end a step
+// with its centre inside the second wall and be pushed sideways instead of stopped, then fly
+// on through it (a trained policy used this to leave rooms:42x42:306). After every physics
+// step a centre that entered a wall cell is put back against the face it crossed, with its
+// velocity through that face zeroed (an inelastic stop, what contact gives at lower speed).
+// Real contact never lets the centre in (that needs a penetration of a whole radius), so
+// this changes nothing else; wall_breaches() counts the steps it acted on.
 
 #include <cstdint>
 #include <memory>
@@ -51,6 +59,8 @@ class MazeEnv : public Env {
   double vx() const { return data_->qvel[qvel_x_]; }
   double vy() const { return data_->qvel[qvel_y_]; }
   int step_count() const { return step_; }
+  // Steps (since construction) whose physics put the ball's centre inside a wall cell, undone.
+  int64_t wall_breaches() const { return wall_breaches_; }
   // The ball is within goal_radius of the goal centre (what rewards a step).
   bool AtGoal() const { return GoalDistance() <= options_.goal_radius; }
   bool done() const { return step_ >= options_.episode_length; }
@@ -65,6 +75,9 @@ class MazeEnv : public Env {
           SharedMjModel model);
 
   void PlaceLocalWalls(bool force);
+  // Puts a centre that the last physics step moved from (x0, y0), in a free cell, into a wall
+  // cell back against the crossed face, zeroing the velocity through it (see the top).
+  void UndoWallBreach(double x0, double y0);
   void WriteObservation(std::span<float> obs) const;
   double GoalDistance() const;
 
@@ -81,6 +94,7 @@ class MazeEnv : public Env {
   GridCell start_, goal_;
   int step_ = 0;
   bool success_ = false;
+  int64_t wall_breaches_ = 0;
   GridCell wall_cell_{-1000000, -1000000};  // ball cell the mocap walls were placed for
   std::mt19937_64 rng_;
 };

@@ -32,8 +32,9 @@ Status LoadAgentTensors(const std::string& path, learner::SacAgent* agent) {
     if (wanted) *only_agent.add_tensors() = t;
   }
   return io::UnpackTensors(only_agent, expected)
-      .WithContext(path + " (a value trace needs the critics: an agent file or checkpoint of "
-                          "`spirl train`, not an exported policy)");
+      .WithContext(path +
+                   " (a value trace needs the critics: an agent file or checkpoint of "
+                   "`spirl train`, not an exported policy)");
 }
 
 }  // namespace
@@ -64,8 +65,8 @@ StatusOr<std::vector<TracedDecision>> TraceValues(const std::string& run_dir,
   SPIRL_ASSIGN_OR_RETURN(learner::PretrainedModels models, learner::LoadPretrainedModels(config));
   SPIRL_ASSIGN_OR_RETURN(std::unique_ptr<learner::SacAgent> agent,
                          learner::CreateSacAgent(config, models, spec, env->action_spec().dim));
-  SPIRL_RETURN_IF_ERROR(LoadAgentTensors(
-      agent_path.empty() ? run_dir + "/agent.spirlts" : agent_path, agent.get()));
+  SPIRL_RETURN_IF_ERROR(
+      LoadAgentTensors(agent_path.empty() ? run_dir + "/agent.spirlts" : agent_path, agent.get()));
   std::unique_ptr<model::SkillExecutor> executor;
   if (models.skill.model != nullptr && config::IsSkillMethod(config.agent().method())) {
     SPIRL_ASSIGN_OR_RETURN(model::SkillExecutor e,
@@ -90,9 +91,8 @@ StatusOr<std::vector<TracedDecision>> TraceValues(const std::string& run_dir,
         d.position.assign(obs.begin() + position->offset,
                           obs.begin() + position->offset + position->size);
       }
-      const envs::Decision step = runner.Step([&](std::span<const float> o) {
-        return agent->Act(o, &act_rng, !options.stochastic);
-      });
+      const envs::Decision step = runner.Step(
+          [&](std::span<const float> o) { return agent->Act(o, &act_rng, !options.stochastic); });
       const nn::Matrix s = Eigen::Map<const nn::Matrix>(obs.data(), spec.dim, 1);
       const nn::Matrix a = Eigen::Map<const nn::Matrix>(step.action.data(), step.action.size(), 1);
       const nn::Matrix q = agent->CriticValues(s, a);
@@ -123,9 +123,9 @@ Status WriteValueTraceCsv(const std::string& path, std::span<const TracedDecisio
   for (const TracedDecision& d : trace) {
     out << d.episode << ',' << d.step;
     for (float p : d.position) out << ',' << number(p);
-    out << ',' << number(d.q0) << ',' << number(d.q1) << ',' << number(std::min(d.q0, d.q1))
-        << ',' << number(d.divergence) << ',' << number(d.reward) << ',' << (d.done ? 1 : 0)
-        << ',' << number(d.discounted_return) << ',' << number(d.soft_return) << '\n';
+    out << ',' << number(d.q0) << ',' << number(d.q1) << ',' << number(std::min(d.q0, d.q1)) << ','
+        << number(d.divergence) << ',' << number(d.reward) << ',' << (d.done ? 1 : 0) << ','
+        << number(d.discounted_return) << ',' << number(d.soft_return) << '\n';
   }
   out.close();
   if (!out) return InternalError("error writing " + path);

@@ -101,6 +101,7 @@ TEST(MazeEnvTest, LocalWallPhysicsMatchesTheFullWallModel) {
   EXPECT_EQ(full->model()->ngeom, 1 + (layout->rows() * layout->cols() - layout->CountFree()));
   const std::vector<float> a = Rollout(*local, 5, 1000, 17);
   const std::vector<float> b = Rollout(*full, 5, 1000, 17);
+  EXPECT_EQ(local->wall_breaches() + full->wall_breaches(), 0);  // contact alone held them
   ASSERT_EQ(a.size(), b.size());
   double max_diff = 0.0;
   for (size_t i = 0; i < a.size(); ++i)
@@ -141,6 +142,46 @@ TEST(MazeEnvTest, BallDoesNotTunnelThroughTheEndOfALongCorridorAtFullThrottle) {
   }
   EXPECT_GT(fastest, 30.0);
   EXPECT_NEAR(env->x(), 38.9, 0.01);  // resting against the wall: face at 39, radius 0.1
+}
+
+TEST(MazeEnvTest, BallDoesNotLeaveTheMazeThroughACornerWhileSlidingAlongAWall) {
+  // A trained policy found this: full throttle up a long corridor while pressed against its
+  // side wall, into the end wall (it left rooms:42x42:306 so, issue #19). MuJoCo resolves the
+  // centre's entry into the end wall along the nearer side face and lets the ball fly on;
+  // the environment must stop it. For both wall models, corridor widths and sides, the
+  // centre stays in the free cells at every step, and the ball rests against the end wall.
+  int64_t breaches = 0;
+  for (const WallPhysics physics : {WallPhysics::kLocal, WallPhysics::kFull}) {
+    for (const int width : {1, 3}) {
+      for (const float side : {-1.0f, 1.0f}) {
+        std::string text = "#" + std::string(width, '#') + "#\n";
+        for (int r = 0; r < 38; ++r) text += "#" + std::string(width, '.') + "#\n";
+        text += "#" + std::string(width, '#') + "#\n";
+        text[width + 4] = 'S';                          // first free cell of row 1
+        text[text.size() - 2 * (width + 3) + 1] = 'G';  // first free cell of the last free row
+        auto layout = Layout(text.c_str());
+        MazeEnvOptions options;
+        options.physics = physics;
+        auto env = MakeEnv(layout, options);
+        std::vector<float> obs(env->observation_spec().dim);
+        env->Reset(0, obs);
+        for (int t = 0; t < 300; ++t) {
+          // Row r of the text spans y in [r, r + 1): +1 drives the ball to the rows parsed last.
+          const float action[2] = {side, 1.0f};
+          env->Step(action, obs);
+          const GridCell cell{static_cast<int>(std::floor(env->y())),
+                              static_cast<int>(std::floor(env->x()))};
+          ASSERT_FALSE(layout->IsWall(cell)) << "width " << width << " side " << side << " step "
+                                             << t << ": ball at " << env->x() << ", " << env->y();
+          ASSERT_EQ(obs[0], static_cast<float>(env->x()));
+          ASSERT_EQ(obs[1], static_cast<float>(env->y()));
+        }
+        EXPECT_NEAR(env->y(), 39.0 - kMazeBallRadius, 0.01) << "width " << width;
+        breaches += env->wall_breaches();
+      }
+    }
+  }
+  EXPECT_GT(breaches, 0);  // the case arises (and is undone), or this test shows nothing
 }
 
 TEST(MazeEnvTest, RewardsEveryStepWithinTheGoalRadiusWithoutEarlyTermination) {
