@@ -17,6 +17,7 @@ namespace {
 struct ValueTraceFlags {
   std::string run;
   std::string agent;
+  std::string critic_agent;
   std::string out;
   std::string mode = "deterministic";
   int episodes = 5;
@@ -39,6 +40,7 @@ int RunValueTrace(const ValueTraceFlags& flags) {
   options.episodes = flags.episodes;
   options.seed = flags.seed;
   options.stochastic = flags.mode == "stochastic";
+  options.critic_agent_path = flags.critic_agent;
   auto trace = train::TraceValues(flags.run, flags.agent, options);
   if (!trace.ok()) {
     return FailValueTrace(
@@ -84,6 +86,9 @@ SPIRL_REGISTER_COMMAND(
       app->add_option("--agent", flags->agent,
                       "Agent file with the critics instead of <run>/agent.spirlts (e.g. "
                       "<run>/agents/agent_850000.spirlts of --keep-agents, or the checkpoint)");
+      app->add_option("--critic-agent", flags->critic_agent,
+                      "Judge with this agent file's critics (and alpha) instead of the acting "
+                      "agent's: e.g. an earlier agent's critics along a later agent's path");
       app->add_option("--episodes", flags->episodes, "Episodes to play (default 5)");
       app->add_option("--seed", flags->seed,
                       "Seed of the episode set, as `spirl evaluate --seed` (default 0)");

@@ -67,6 +67,14 @@ StatusOr<std::vector<TracedDecision>> TraceValues(const std::string& run_dir,
                          learner::CreateSacAgent(config, models, spec, env->action_spec().dim));
   SPIRL_RETURN_IF_ERROR(
       LoadAgentTensors(agent_path.empty() ? run_dir + "/agent.spirlts" : agent_path, agent.get()));
+  learner::SacAgent* judge = agent.get();
+  std::unique_ptr<learner::SacAgent> critic_agent;
+  if (!options.critic_agent_path.empty()) {
+    SPIRL_ASSIGN_OR_RETURN(critic_agent,
+                           learner::CreateSacAgent(config, models, spec, env->action_spec().dim));
+    SPIRL_RETURN_IF_ERROR(LoadAgentTensors(options.critic_agent_path, critic_agent.get()));
+    judge = critic_agent.get();
+  }
   std::unique_ptr<model::SkillExecutor> executor;
   if (models.skill.model != nullptr && config::IsSkillMethod(config.agent().method())) {
     SPIRL_ASSIGN_OR_RETURN(model::SkillExecutor e,
@@ -75,7 +83,7 @@ StatusOr<std::vector<TracedDecision>> TraceValues(const std::string& run_dir,
   }
   envs::EpisodeRunner runner(env.get(), executor.get());
   const ObsPart* position = spec.Find("position");
-  const double gamma = config.agent().gamma(), alpha = agent->alpha();
+  const double gamma = config.agent().gamma(), alpha = judge->alpha();
   std::vector<TracedDecision> trace;
   for (int e = 0; e < options.episodes; ++e) {
     const uint64_t seed = EvaluationEpisodeSeed(options.seed, e, options.stochastic);
@@ -95,10 +103,10 @@ StatusOr<std::vector<TracedDecision>> TraceValues(const std::string& run_dir,
           [&](std::span<const float> o) { return agent->Act(o, &act_rng, !options.stochastic); });
       const nn::Matrix s = Eigen::Map<const nn::Matrix>(obs.data(), spec.dim, 1);
       const nn::Matrix a = Eigen::Map<const nn::Matrix>(step.action.data(), step.action.size(), 1);
-      const nn::Matrix q = agent->CriticValues(s, a);
+      const nn::Matrix q = judge->CriticValues(s, a);
       d.q0 = q(0, 0);
       d.q1 = q(1, 0);
-      d.divergence = agent->Divergence(s, &divergence_rng)(0, 0);
+      d.divergence = judge->Divergence(s, &divergence_rng)(0, 0);
       d.reward = step.reward;
       d.done = step.done;
       trace.push_back(std::move(d));

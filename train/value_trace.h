@@ -37,6 +37,10 @@ struct ValueTraceOptions {
   int episodes = 5;
   uint64_t seed = 0;        // episode e's seed: EvaluationEpisodeSeed(seed, e, stochastic)
   bool stochastic = false;  // the policy's samples instead of its mean
+  // Another agent file of the same run whose critics (and alpha, for D and G) judge the
+  // episodes instead of the acting agent's own: e.g. an earlier agent's critics along a later
+  // agent's path, to see whether they already believed it. "" = the acting agent's.
+  std::string critic_agent_path;
 };
 
 // Fills discounted_return and soft_return of one episode's decisions, in order, from their

@@ -408,6 +408,7 @@ TEST_F(SacTrainerTest, ValueTraceReadsTheRunsOwnCritics) {
   c.set_eval_every(2000);
   c.set_eval_episodes(1);
   c.set_warmup_transitions(200);
+  c.set_keep_eval_agents(true);
   auto trainer = SacTrainer::Create(c);
   ASSERT_TRUE(trainer.ok()) << trainer.status().ToString();
   ASSERT_TRUE((*trainer)->Run().ok());
@@ -458,6 +459,16 @@ TEST_F(SacTrainerTest, ValueTraceReadsTheRunsOwnCritics) {
         << k;
   }
   EXPECT_EQ(episodes_seen, 2);
+
+  // Judged by the untrained agent's critics: the same path (the acting policy is the same),
+  // other values.
+  options.critic_agent_path = run + "/agents/agent_0.spirlts";
+  auto judged = TraceValues(run, "", options);
+  ASSERT_TRUE(judged.ok()) << judged.status().ToString();
+  ASSERT_EQ(judged->size(), trace->size());
+  EXPECT_EQ(judged->back().position, trace->back().position);
+  EXPECT_NE(judged->front().q0, first.q0);
+  options.critic_agent_path.clear();
 
   // A file with the policy alone (what `spirl export` keeps) has no critics to trace.
   auto saved = io::LoadTensorSet(run + "/agent.spirlts");

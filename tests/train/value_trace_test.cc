@@ -45,8 +45,7 @@ TEST(ValueTraceTest, ACutOffTraceEndsLikeATerminalOne) {
 TEST(ValueTraceTest, TraceOfNoEpisodesIsRefused) {
   ValueTraceOptions options;
   options.episodes = 0;
-  EXPECT_EQ(TraceValues("/nonexistent", "", options).status().code(),
-            StatusCode::kInvalidArgument);
+  EXPECT_EQ(TraceValues("/nonexistent", "", options).status().code(), StatusCode::kInvalidArgument);
 }
 
 }  // namespace
