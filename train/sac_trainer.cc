@@ -413,8 +413,12 @@ StatusOr<envs::EpisodeSummary> SacTrainer::Run(const std::atomic<bool>* stop) {
     interval_steps += steps;
     for (uint32_t u = 0; u < config_.updates_per_transition(); ++u) {
       nn::Rng rng = root_.Fork("update").Fork(static_cast<uint64_t>(updates_));
+      const int batch_size = static_cast<int>(config_.agent().batch_size());
       replay::TransitionBatch batch =
-          replay_->Sample(static_cast<int>(config_.agent().batch_size()), &rng);
+          config_.n_step_targets() > 1
+              ? replay_->SampleNStep(batch_size, static_cast<int>(config_.n_step_targets()),
+                                     config_.agent().gamma(), &rng)
+              : replay_->Sample(batch_size, &rng);
       learner::SacMetrics m = agent_->Update(batch, &rng);
       if (!std::isfinite(m.critic_loss) || !std::isfinite(m.policy_loss)) {
         return InternalError("SAC update " + std::to_string(updates_) +

@@ -41,6 +41,11 @@ Status ValidateServiceConfig(proto::ServiceConfig* c) {
   ConfigErrors errors;
   if (Status s = ValidateTrainConfig(c->mutable_train()); !s.ok()) errors.Add("train", s.message());
   const proto::TrainConfig& t = c->train();
+  if (t.n_step_targets() > 1) {
+    errors.Add("train.n_step_targets",
+               "n-step targets need one env's transitions in order: `spirl train` only (the "
+               "service's replay interleaves many actors)");
+  }
 
   proto::ReplayServiceConfig* r = c->mutable_replay();
   DefaultString(r->mutable_bind(), kDefaultReplayEndpoint);

@@ -172,6 +172,7 @@ Status ValidateTrainConfig(proto::TrainConfig* c) {
   if (c->checkpoint_every() == 0) c->set_checkpoint_every(50000);
   errors.RequireInRange<uint64_t>("replay_capacity", c->replay_capacity(), 1, 100000000);
   errors.RequireInRange<uint32_t>("updates_per_transition", c->updates_per_transition(), 1, 1000);
+  errors.RequireInRange<uint32_t>("n_step_targets", c->n_step_targets(), 0, 100);
   return errors.ToStatus();
 }
 

@@ -282,8 +282,9 @@ nn::Matrix SacAgent::CriticTargetFrom(const replay::TransitionBatch& b, const Po
   nn::Matrix min_q = target_q[0].cwiseMin(target_q[1]);
   const float alpha = static_cast<float>(this->alpha());
   nn::Matrix soft_value = min_q - alpha * next.divergence.value();
-  nn::Matrix y =
-      b.reward + config_.gamma() * (1.0f - b.done.array()).matrix().cwiseProduct(soft_value);
+  const nn::Matrix bootstrap = (1.0f - b.done.array()).matrix().cwiseProduct(soft_value);
+  nn::Matrix y = b.discount.size() == 0 ? nn::Matrix(b.reward + config_.gamma() * bootstrap)
+                                        : nn::Matrix(b.reward + b.discount.cwiseProduct(bootstrap));
   if (config_.clip_q_target() && HasDivergenceCost()) {
     y = y.array().max(static_cast<float>(SoftQLow())).min(q_bounds_.high).matrix();
   }

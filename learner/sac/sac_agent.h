@@ -8,7 +8,8 @@
 //     from the behaviour-cloned p(a|s)): D(s) = log pi(a|s), minus the entropy. FLAT_PRIOR:
 //     D(s) = KL(pi || p(a|s)) in u-space, estimated as for skills.
 // Update (one batch): alpha <- towards target divergence; policy: E[-min Q(s, a~pi) +
-// alpha D(s)]; critics: 0.5 MSE to y = R + gamma (1 - done)(min Qbar(s', a') - alpha D(s'));
+// alpha D(s)]; critics: 0.5 MSE to y = R + gamma (1 - done)(min Qbar(s', a') - alpha D(s'))
+// (gamma^k instead of gamma where the batch carries a k-step discount: n-step targets);
 // then Polyak targets; with clip_q_target, y is clamped to the Q bounds (SetQBounds); alpha
 // stays at or below alpha_max where set. The update does not care where its batch came from.
 // With SetThreads(2) the two critics' halves of the update (the target critics' forward

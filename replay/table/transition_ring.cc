@@ -32,18 +32,53 @@ void TransitionRing::Insert(std::span<const float> obs, std::span<const float> a
   size_ = std::min(size_ + 1, capacity_);
 }
 
-TransitionBatch TransitionRing::Sample(int batch_size, nn::Rng* rng) const {
+std::vector<int64_t> TransitionRing::DrawSlots(int batch_size, nn::Rng* rng) const {
   SPIRL_CHECK(size_ > 0, "sampling from an empty TransitionRing");
+  std::vector<int64_t> slots(static_cast<size_t>(batch_size));
+  for (int64_t& slot : slots) {
+    slot = static_cast<int64_t>(rng->Uniform01() * static_cast<double>(size_));
+  }
+  return slots;
+}
+
+TransitionBatch TransitionRing::Gather(std::span<const int64_t> slots) const {
+  const int batch_size = static_cast<int>(slots.size());
   TransitionBatch b{nn::Matrix(obs_dim_, batch_size), nn::Matrix(action_dim_, batch_size),
                     nn::Matrix(1, batch_size), nn::Matrix(obs_dim_, batch_size),
                     nn::Matrix(1, batch_size)};
   for (int i = 0; i < batch_size; ++i) {
-    const int64_t slot = static_cast<int64_t>(rng->Uniform01() * static_cast<double>(size_));
+    const int64_t slot = slots[static_cast<size_t>(i)];
     b.obs.col(i) = obs_.col(slot);
     b.action.col(i) = action_.col(slot);
     b.reward(0, i) = reward_(0, slot);
     b.next_obs.col(i) = next_obs_.col(slot);
     b.done(0, i) = done_(0, slot);
+  }
+  return b;
+}
+
+TransitionBatch TransitionRing::Sample(int batch_size, nn::Rng* rng) const {
+  return Gather(DrawSlots(batch_size, rng));
+}
+
+TransitionBatch TransitionRing::SampleNStep(int batch_size, int n, float gamma,
+                                            nn::Rng* rng) const {
+  SPIRL_CHECK(n >= 1, "SampleNStep needs n >= 1");
+  const std::vector<int64_t> slots = DrawSlots(batch_size, rng);
+  TransitionBatch b = Gather(slots);
+  b.discount.resize(1, batch_size);
+  const int64_t newest = (inserted_ - 1) % capacity_;
+  for (int i = 0; i < batch_size; ++i) {
+    int64_t slot = slots[static_cast<size_t>(i)];
+    float discount = gamma;
+    for (int k = 1; k < n && b.done(0, i) == 0.0f && slot != newest; ++k) {
+      slot = (slot + 1) % capacity_;
+      b.reward(0, i) += discount * reward_(0, slot);
+      b.next_obs.col(i) = next_obs_.col(slot);
+      b.done(0, i) = done_(0, slot);
+      discount *= gamma;
+    }
+    b.discount(0, i) = discount;
   }
   return b;
 }

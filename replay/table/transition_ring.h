@@ -20,6 +20,9 @@ struct TransitionBatch {
   nn::Matrix reward;    // 1 x B
   nn::Matrix next_obs;  // obs_dim x B
   nn::Matrix done;      // 1 x B; 1 = no bootstrap (terminal or time limit)
+  // 1 x B: the bootstrap's discount, gamma^k for a k-step target (SampleNStep); empty = the
+  // agent's gamma (one step).
+  nn::Matrix discount;
   int size() const { return static_cast<int>(reward.cols()); }
 };
 
@@ -32,6 +35,12 @@ class TransitionRing {
               std::span<const float> next_obs, bool done);
   // `batch_size` transitions drawn uniformly with replacement; size() > 0 required.
   TransitionBatch Sample(int batch_size, nn::Rng* rng) const;
+  // n-step targets: the slots drawn as Sample draws them, each transition then extended by
+  // up to n - 1 of those inserted right after it, stopping after the first done and at the
+  // newest: reward = sum_j gamma^j r_j, next_obs and done of the last one taken, discount =
+  // gamma^k for the k taken. Meant for one sequential writer (`spirl train`: one env, whose
+  // transitions follow each other); n = 1 gives Sample's batch with discount = gamma.
+  TransitionBatch SampleNStep(int batch_size, int n, float gamma, nn::Rng* rng) const;
 
   int64_t size() const { return size_; }
   int64_t capacity() const { return capacity_; }
@@ -48,6 +57,10 @@ class TransitionRing {
   void RestoreCounters(int64_t size, int64_t inserted);
 
  private:
+  // batch_size slots drawn uniformly with replacement (size() > 0 required).
+  std::vector<int64_t> DrawSlots(int batch_size, nn::Rng* rng) const;
+  TransitionBatch Gather(std::span<const int64_t> slots) const;
+
   int64_t capacity_;
   int obs_dim_, action_dim_;
   nn::Matrix obs_, action_, reward_, next_obs_, done_;  // one column per slot

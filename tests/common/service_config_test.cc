@@ -59,6 +59,16 @@ TEST(ServiceConfigTest, TrainSectionErrorsArePrefixed) {
   EXPECT_NE(s.message().find("skill_model"), std::string::npos) << s.ToString();
 }
 
+TEST(ServiceConfigTest, NStepTargetsAreRefusedByTheService) {
+  proto::ServiceConfig c = Minimal();
+  c.mutable_train()->set_n_step_targets(1);
+  EXPECT_TRUE(ValidateServiceConfig(&c).ok());
+  c.mutable_train()->set_n_step_targets(3);
+  const Status s = ValidateServiceConfig(&c);
+  EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(s.ToString().find("n_step_targets"), std::string::npos) << s.ToString();
+}
+
 TEST(ServiceConfigTest, FingerprintIgnoresPathsAndSocketsButNotTheTask) {
   proto::ServiceConfig a = Minimal();
   ASSERT_TRUE(ValidateServiceConfig(&a).ok());

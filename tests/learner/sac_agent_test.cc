@@ -150,6 +150,25 @@ TEST(SacAgentTest, CriticTargetSubtractsAlphaTimesTheNextStateDivergence) {
   EXPECT_GT(d.cwiseAbs().maxCoeff(), 0.0f);  // the KL term is really there
 }
 
+TEST(SacAgentTest, AnNStepDiscountReplacesGammaInTheBootstrap) {
+  // y = R + discount (1 - done)(min Qbar - alpha D): discount = gamma is the one-step target,
+  // and any other discount scales the same bootstrap term.
+  Fixture f;
+  auto agent = f.Agent(proto::SPIRL);
+  replay::TransitionBatch b = f.Batch(6, 12, /*done=*/0.0f);
+  nn::Rng r1(13), r2(13), r3(13);
+  const nn::Matrix one_step = agent->CriticTarget(b, &r1);
+  b.discount = nn::Matrix::Constant(1, b.size(), 0.99f);
+  EXPECT_EQ(agent->CriticTarget(b, &r2), one_step);
+  b.discount(0, 2) = 0.99f * 0.99f * 0.99f;
+  const nn::Matrix three_step = agent->CriticTarget(b, &r3);
+  const nn::Matrix bootstrap = (one_step - b.reward) / 0.99f;
+  EXPECT_NEAR(three_step(0, 2), b.reward(0, 2) + b.discount(0, 2) * bootstrap(0, 2),
+              1e-4f * (1 + std::abs(three_step(0, 2))));
+  EXPECT_NE(three_step(0, 2), one_step(0, 2));
+  EXPECT_EQ(three_step(0, 1), one_step(0, 1));
+}
+
 TEST(SacAgentTest, TemperatureMovesTowardsTheTargetDivergence) {
   Fixture f;
   replay::TransitionBatch b = f.Batch(8, 11, 0.0f);
