@@ -32,6 +32,19 @@ TEST(TrainDomainTest, AMazeConfigResolvesAsBeforeBlockStackingExisted) {
   EXPECT_EQ(empty.env().layout(), "demo");
 }
 
+TEST(TrainDomainTest, NStepTargetsStayUnsetByDefaultAndAreBounded) {
+  // Unset (0) means one step and is not written back, so configs of earlier runs resume.
+  proto::TrainConfig c = Parse(R"(skill_model: "s")");
+  ASSERT_TRUE(ValidateTrainConfig(&c).ok());
+  EXPECT_EQ(c.n_step_targets(), 0u);
+  proto::TrainConfig five = Parse(R"(skill_model: "s" n_step_targets: 5)");
+  EXPECT_TRUE(ValidateTrainConfig(&five).ok());
+  proto::TrainConfig too_many = Parse(R"(skill_model: "s" n_step_targets: 1000)");
+  const Status s = ValidateTrainConfig(&too_many);
+  EXPECT_FALSE(s.ok());
+  EXPECT_NE(s.ToString().find("n_step_targets"), std::string::npos) << s.ToString();
+}
+
 TEST(TrainDomainTest, ABlockStackConfigGetsTheBlocksAsPolicyExtrasAndNoMazeDefaults) {
   proto::TrainConfig c = Parse(R"(skill_model: "s" block_stack { num_blocks: 11 })");
   Status s = ValidateTrainConfig(&c);
