@@ -50,13 +50,12 @@ TEST(TransitionRingTest, NStepBatchesSumTheFollowingRewardsUpToADoneOrTheNewest)
   struct Expected {
     float reward, next_obs, done, discount;
   };
-  const std::vector<Expected> three_step = {
-      {1 + g * 2 + g * g * 4, 3, 1, g * g * g},  // 0, 1, 2
-      {2 + g * 4, 3, 1, g * g},                  // 1, 2: stops after the done
-      {4, 3, 1, g},                              // 2 alone
-      {8 + g * 16 + g * g * 32, 6, 0, g * g * g},
-      {16 + g * 32, 6, 0, g * g},  // stops at the newest
-      {32, 6, 0, g}};
+  const std::vector<Expected> three_step = {{1 + g * 2 + g * g * 4, 3, 1, g * g * g},  // 0, 1, 2
+                                            {2 + g * 4, 3, 1, g * g},  // 1, 2: stops after the done
+                                            {4, 3, 1, g},              // 2 alone
+                                            {8 + g * 16 + g * g * 32, 6, 0, g * g * g},
+                                            {16 + g * 32, 6, 0, g * g},  // stops at the newest
+                                            {32, 6, 0, g}};
   nn::Rng rng(7);
   const TransitionBatch b = ring.SampleNStep(300, 3, g, &rng);
   std::vector<bool> seen(6, false);
