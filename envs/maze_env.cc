@@ -17,6 +17,9 @@ double Gaussian(std::mt19937_64& rng) {
   return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
 }
 
+// The row (of y) or column (of x) of the grid cell holding a coordinate.
+int CellOf(double coordinate) { return static_cast<int>(std::floor(coordinate)); }
+
 Status ValidateOptions(const MazeEnvOptions& o) {
   if (o.episode_length <= 0) return InvalidArgumentError("maze episode_length must be positive");
   if (!(o.goal_radius > 0.0)) return InvalidArgumentError("maze goal_radius must be positive");
@@ -149,20 +152,19 @@ StepResult MazeEnv::Step(std::span<const float> action, std::span<float> obs) {
 }
 
 void MazeEnv::UndoWallBreach(double x0, double y0) {
-  auto cell_of = [](double v) { return static_cast<int>(std::floor(v)); };
-  if (!layout_->IsWall(cell_of(y()), cell_of(x()))) return;
+  if (!layout_->IsWall(CellOf(y()), CellOf(x()))) return;
   ++wall_breaches_;
-  const int row0 = cell_of(y0), col0 = cell_of(x0);
+  const int row0 = CellOf(y0), col0 = CellOf(x0);
   double& qx = data_->qpos[qpos_x_];
   double& qy = data_->qpos[qpos_y_];
   // x first, along the starting row; then y, in the column that leaves. Moves are under one
   // cell per step (terminal speed), so a crossed face is one of the starting cell's.
-  if (layout_->IsWall(row0, cell_of(qx))) {
-    qx = cell_of(qx) > col0 ? col0 + 1 - kMazeBallRadius : col0 + kMazeBallRadius;
+  if (layout_->IsWall(row0, CellOf(qx))) {
+    qx = CellOf(qx) > col0 ? col0 + 1 - kMazeBallRadius : col0 + kMazeBallRadius;
     data_->qvel[qvel_x_] = 0.0;
   }
-  if (layout_->IsWall(cell_of(qy), cell_of(qx))) {
-    qy = cell_of(qy) > row0 ? row0 + 1 - kMazeBallRadius : row0 + kMazeBallRadius;
+  if (layout_->IsWall(CellOf(qy), CellOf(qx))) {
+    qy = CellOf(qy) > row0 ? row0 + 1 - kMazeBallRadius : row0 + kMazeBallRadius;
     data_->qvel[qvel_y_] = 0.0;
   }
   mj_forward(model_.get(), data_.get());
@@ -170,7 +172,7 @@ void MazeEnv::UndoWallBreach(double x0, double y0) {
 
 void MazeEnv::PlaceLocalWalls(bool force) {
   if (options_.physics != WallPhysics::kLocal) return;
-  const GridCell cell{static_cast<int>(std::floor(y())), static_cast<int>(std::floor(x()))};
+  const GridCell cell{CellOf(y()), CellOf(x())};
   if (!force && cell == wall_cell_) return;
   wall_cell_ = cell;
   int slot = 0;
@@ -201,7 +203,7 @@ void MazeEnv::WriteObservation(std::span<float> obs) const {
   out[goal_offset_ + 1] = static_cast<float>(goal_.row + 0.5);
   if (local_map_offset_ >= 0) {
     const int r = options_.local_map_radius;
-    const int row = static_cast<int>(std::floor(y())), col = static_cast<int>(std::floor(x()));
+    const int row = CellOf(y()), col = CellOf(x());
     float* map = out + local_map_offset_;
     for (int dr = -r; dr <= r; ++dr) {
       for (int dc = -r; dc <= r; ++dc) *map++ = layout_->IsWall(row + dr, col + dc) ? 1.0f : 0.0f;

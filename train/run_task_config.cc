@@ -3,8 +3,10 @@
 #include <filesystem>
 
 #include "common/config/text_config.h"
+#include "common/config/train_config.h"
 #include "common/io/atomic_file.h"
 #include "proto/service.pb.h"
+#include "train/policy_export.h"
 
 namespace spirl::train {
 
@@ -27,6 +29,14 @@ StatusOr<proto::TrainConfig> LoadTrainConfigOf(const std::string& path) {
   return InvalidArgumentError(
       train.status().message() + "; read as a ServiceConfig: " +
       (service.ok() ? path + " has no train section" : std::string(service.status().message())));
+}
+
+StatusOr<proto::TrainConfig> LoadValidatedTrainConfig(const std::string& config_path,
+                                                      const std::string& run_dir) {
+  SPIRL_ASSIGN_OR_RETURN(proto::TrainConfig config, LoadTrainConfigOf(config_path));
+  if (!run_dir.empty()) config = ResolveRunRelativeModelPaths(run_dir, std::move(config));
+  SPIRL_RETURN_IF_ERROR(config::ValidateTrainConfig(&config).WithContext(config_path));
+  return config;
 }
 
 }  // namespace spirl::train

@@ -17,4 +17,11 @@ std::string RunConfigPath(const std::string& run_dir);
 // that is neither, kInvalidArgument with both parsers' errors (each names its line).
 StatusOr<proto::TrainConfig> LoadTrainConfigOf(const std::string& path);
 
+// LoadTrainConfigOf(config_path), its relative model paths resolved against `run_dir` where
+// they exist there (ResolveRunRelativeModelPaths; "" = as written), validated
+// (config::ValidateTrainConfig, errors prefixed with config_path): a finished run's task, as
+// `spirl evaluate` and `spirl value-trace` rebuild it.
+StatusOr<proto::TrainConfig> LoadValidatedTrainConfig(const std::string& config_path,
+                                                      const std::string& run_dir);
+
 }  // namespace spirl::train

@@ -13,15 +13,7 @@
 namespace spirl::train {
 
 proto::TensorSet PolicyTensorsOf(const proto::TensorSet& agent, model::PolicyNet& policy) {
-  const std::vector<io::NamedTensor> expected = nn::ValuesAsNamedTensors(policy.State());
-  proto::TensorSet only_policy;
-  only_policy.set_format_version(agent.format_version());
-  for (const proto::Tensor& t : agent.tensors()) {
-    for (const io::NamedTensor& e : expected) {
-      if (e.name == t.name()) *only_policy.add_tensors() = t;
-    }
-  }
-  return only_policy;
+  return io::TensorsNamedIn(agent, nn::ValuesAsNamedTensors(policy.State()));
 }
 
 namespace {
@@ -39,9 +31,7 @@ Status LoadPolicyTensors(const std::string& path, model::PolicyNet* policy) {
 StatusOr<std::unique_ptr<TrainedPolicy>> TrainedPolicy::LoadTask(const std::string& config_path,
                                                                  const std::string& run_dir) {
   std::unique_ptr<TrainedPolicy> p(new TrainedPolicy());
-  SPIRL_ASSIGN_OR_RETURN(p->config_, LoadTrainConfigOf(config_path));
-  if (!run_dir.empty()) p->config_ = ResolveRunRelativeModelPaths(run_dir, std::move(p->config_));
-  SPIRL_RETURN_IF_ERROR(config::ValidateTrainConfig(&p->config_).WithContext(config_path));
+  SPIRL_ASSIGN_OR_RETURN(p->config_, LoadValidatedTrainConfig(config_path, run_dir));
   SPIRL_ASSIGN_OR_RETURN(p->env_, envs::MakeEnv(p->config_));
   const ObsSpec& spec = p->env_->observation_spec();
   SPIRL_ASSIGN_OR_RETURN(p->models_,

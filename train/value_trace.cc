@@ -13,7 +13,6 @@
 #include "envs/episode_runner.h"
 #include "learner/sac/agent_factory.h"
 #include "train/policy_evaluation.h"
-#include "train/policy_export.h"
 #include "train/run_task_config.h"
 
 namespace spirl::train {
@@ -23,15 +22,8 @@ namespace {
 // the replay's), unpacked into it.
 Status LoadAgentTensors(const std::string& path, learner::SacAgent* agent) {
   SPIRL_ASSIGN_OR_RETURN(proto::TensorSet file, io::LoadTensorSet(path));
-  std::vector<io::NamedTensor> expected = agent->CheckpointTensors();
-  proto::TensorSet only_agent;
-  only_agent.set_format_version(file.format_version());
-  for (const proto::Tensor& t : file.tensors()) {
-    const bool wanted = std::any_of(expected.begin(), expected.end(),
-                                    [&](const io::NamedTensor& e) { return e.name == t.name(); });
-    if (wanted) *only_agent.add_tensors() = t;
-  }
-  return io::UnpackTensors(only_agent, expected)
+  const std::vector<io::NamedTensor> expected = agent->CheckpointTensors();
+  return io::UnpackTensors(io::TensorsNamedIn(file, expected), expected)
       .WithContext(path +
                    " (a value trace needs the critics: an agent file or checkpoint of "
                    "`spirl train`, not an exported policy)");
@@ -56,10 +48,8 @@ StatusOr<std::vector<TracedDecision>> TraceValues(const std::string& run_dir,
                                                   const std::string& agent_path,
                                                   const ValueTraceOptions& options) {
   if (options.episodes < 1) return InvalidArgumentError("value trace: episodes must be >= 1");
-  const std::string config_path = RunConfigPath(run_dir);
-  SPIRL_ASSIGN_OR_RETURN(proto::TrainConfig config, LoadTrainConfigOf(config_path));
-  config = ResolveRunRelativeModelPaths(run_dir, std::move(config));
-  SPIRL_RETURN_IF_ERROR(config::ValidateTrainConfig(&config).WithContext(config_path));
+  SPIRL_ASSIGN_OR_RETURN(proto::TrainConfig config,
+                         LoadValidatedTrainConfig(RunConfigPath(run_dir), run_dir));
   SPIRL_ASSIGN_OR_RETURN(std::unique_ptr<envs::Env> env, envs::MakeEnv(config));
   const ObsSpec& spec = env->observation_spec();
   SPIRL_ASSIGN_OR_RETURN(learner::PretrainedModels models, learner::LoadPretrainedModels(config));

@@ -81,6 +81,21 @@ Status PackTensors(const std::vector<NamedTensor>& tensors, proto::TensorSet* se
   return OkStatus();
 }
 
+proto::TensorSet TensorsNamedIn(const proto::TensorSet& set,
+                                const std::vector<NamedTensor>& expected) {
+  proto::TensorSet subset;
+  subset.set_format_version(set.format_version());
+  for (const proto::Tensor& t : set.tensors()) {
+    for (const NamedTensor& e : expected) {
+      if (e.name == t.name()) {
+        *subset.add_tensors() = t;
+        break;
+      }
+    }
+  }
+  return subset;
+}
+
 Status UnpackTensors(const proto::TensorSet& set, const std::vector<NamedTensor>& expected) {
   if (set.format_version() != kTensorSetFormatVersion) {
     return InvalidArgumentError("tensor set: unsupported format_version " +

@@ -34,6 +34,12 @@ struct NamedTensor {
 // for an empty or duplicate name, a null value, or a NaN/Inf value (naming the tensor).
 Status PackTensors(const std::vector<NamedTensor>& tensors, proto::TensorSet* set);
 
+// The tensors of `set` whose names `expected` lists, in the set's order, with its format
+// version: what to UnpackTensors from a file that also holds others (a checkpoint's trainer
+// state, an agent file's critics when only the policy is wanted).
+proto::TensorSet TensorsNamedIn(const proto::TensorSet& set,
+                                const std::vector<NamedTensor>& expected);
+
 // Copies the tensors of `set` into the expected matrices, all or nothing: nothing is written
 // unless every check passes. InvalidArgument (naming the tensor) when the format version is
 // not kTensorSetFormatVersion, an expected name is missing or present more than once, a
