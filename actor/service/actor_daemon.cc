@@ -28,6 +28,12 @@ StatusOr<std::unique_ptr<ActorDaemon>> ActorDaemon::Create(ActorDaemonOptions op
                              RolloutOptions{.seed = config.train().run().seed(),
                                             .stream = static_cast<uint64_t>(d->options_.index)}));
   d->block_ = TransitionBlock(d->rollout_->obs_dim(), d->rollout_->action_dim());
+  if (config.train().n_step_targets() > 1) {
+    d->one_step_ = d->block_;
+    d->n_step_.emplace(static_cast<int>(config.train().n_step_targets()),
+                       config.train().agent().gamma(), d->rollout_->num_envs(),
+                       d->rollout_->obs_dim(), d->rollout_->action_dim());
+  }
   net::SocketOptions curve;
   SPIRL_RETURN_IF_ERROR(
       net::ApplyClientSecurity(config.security(), &curve).WithContext("security.client_key"));
@@ -116,7 +122,12 @@ Status ActorDaemon::Run(const std::atomic<bool>& stop) {
     if (step_calls % static_cast<uint64_t>(rollout_->horizon()) == 0)
       PollParameters(std::chrono::milliseconds(0));
     if (writer_->CanEnqueue()) {
-      rollout_->Step(stats_.policy_version, &block_);
+      if (n_step_) {
+        rollout_->Step(stats_.policy_version, &one_step_);
+        n_step_->Add(&one_step_, &block_);
+      } else {
+        rollout_->Step(stats_.policy_version, &block_);
+      }
       ++step_calls;
       interval_steps += rollout_->num_envs();
       SPIRL_RETURN_IF_ERROR(SendFullBatches(/*include_partial=*/false));
@@ -142,7 +153,9 @@ Status ActorDaemon::Run(const std::atomic<bool>& stop) {
     stats_.transitions = rollout_->transitions();
     stats_.episodes = rollout_->episodes();
   }
-  // 4. Hand over what is left (transitions of unfinished skills are dropped).
+  // 4. Hand over what is left (transitions of unfinished skills are dropped; n-step
+  // transitions still waiting for their later skills go with the skills they have).
+  if (n_step_) n_step_->Flush(&block_);
   SPIRL_RETURN_IF_ERROR(SendFullBatches(/*include_partial=*/true));
   Status flushed = writer_->Flush(std::chrono::milliseconds(2000));
   if (flushed.code() == StatusCode::kFailedPrecondition || flushed.code() == StatusCode::kInternal)

@@ -13,9 +13,11 @@
 #include <chrono>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "actor/service/batched_skill_rollout.h"
+#include "actor/service/n_step_assembler.h"
 #include "actor/service/parameter_client.h"
 #include "actor/service/replay_writer.h"
 #include "common/model/actor_models.h"
@@ -67,7 +69,10 @@ class ActorDaemon {
   std::unique_ptr<BatchedSkillRollout> rollout_;
   std::unique_ptr<ReplayWriter> writer_;
   std::unique_ptr<ParameterClient> params_;
-  TransitionBlock block_;
+  TransitionBlock block_;  // transitions ready to send
+  // train.n_step_targets > 1: the rollout's one-step transitions, assembled into block_.
+  std::optional<NStepAssembler> n_step_;
+  TransitionBlock one_step_;
   ActorDaemonStats stats_;
 };
 

@@ -20,6 +20,7 @@ void TransitionBlock::Clear() {
   reward.clear();
   next_obs.clear();
   done.clear();
+  discount.clear();
   env_steps.clear();
   policy_version.clear();
   env.clear();
@@ -27,11 +28,15 @@ void TransitionBlock::Clear() {
 
 void TransitionBlock::Append(std::span<const float> start, std::span<const float> executed,
                              float sum_reward, std::span<const float> next, bool is_done,
-                             uint32_t steps, uint64_t version, int env_index) {
+                             uint32_t steps, uint64_t version, int env_index,
+                             float bootstrap_discount) {
   SPIRL_CHECK(static_cast<int>(start.size()) == obs_dim &&
                   static_cast<int>(next.size()) == obs_dim &&
                   static_cast<int>(executed.size()) == action_dim,
               "TransitionBlock::Append: wrong observation or action size");
+  SPIRL_CHECK((bootstrap_discount > 0.0f) == (discount.size() == reward.size()) || reward.empty(),
+              "TransitionBlock::Append: one-step and k-step transitions in one block");
+  if (bootstrap_discount > 0.0f) discount.push_back(bootstrap_discount);
   obs.insert(obs.end(), start.begin(), start.end());
   action.insert(action.end(), executed.begin(), executed.end());
   reward.push_back(sum_reward);
@@ -52,6 +57,7 @@ proto::InsertBatch TransitionBlock::TakeBatch(int n) {
   MoveFront(&reward, count, batch.mutable_reward());
   MoveFront(&next_obs, count * obs_dim, batch.mutable_next_obs());
   MoveFront(&done, count, batch.mutable_done());
+  if (!discount.empty()) MoveFront(&discount, count, batch.mutable_discount());
   MoveFront(&env_steps, count, batch.mutable_env_steps());
   MoveFront(&policy_version, count, batch.mutable_policy_version());
   env.erase(env.begin(), env.begin() + n);

@@ -336,7 +336,9 @@ def snapshot_tensors(snapshot):
 
 class Sample:
     """A SampleBatch with its arrays shaped: obs/next_obs (count, obs_dim), action
-    (count, action_dim), reward/done/key/probability/policy_version (count,). numpy arrays
+    (count, action_dim), reward/done/key/probability/policy_version (count,), discount
+    (count,) or empty: empty when every item is one-step (bootstrap with the config's gamma),
+    else each item's bootstrap discount (gamma^k of a k-step transition; use it). numpy arrays
     when numpy is importable, else lists. `message` is the spirl.proto.SampleBatch."""
 
     def __init__(self, message, env_spec):
@@ -348,6 +350,7 @@ class Sample:
         self.action = _rows(message.action, env_spec.action_dim)
         self.reward = _vector(message.reward)
         self.done = _vector(message.done)
+        self.discount = _vector(message.discount)
         self.key = _vector(message.key, "uint64")
         self.probability = _vector(message.probability, "float64")
         self.policy_version = _vector(message.policy_version, "uint64")
@@ -504,12 +507,14 @@ class ReplayClient:
     # -- inserts (ACTOR) ----------------------------------------------------------------
 
     def insert(self, obs, action, reward, next_obs, done, env_steps=None, policy_version=None,
-               sequence=None, timeout_s=None):
+               sequence=None, timeout_s=None, discount=None):
         """Builds an InsertBatch from arrays and sends it (see insert_batch).
 
         obs, next_obs: count x obs_dim, action: count x action_dim (numpy arrays, lists of rows
         or flat, transition-major); reward, done: count. env_steps defaults to the spec's
-        horizon per transition, policy_version to 0. count is len(reward).
+        horizon per transition, policy_version to 0. count is len(reward). discount: None for
+        one-step transitions, else count values in (0, 1], gamma^k for a k-step transition
+        (reward = sum_j gamma^j R_j over its k skills; docs/protocol.md, "n-step transitions").
         """
         pb = load_bindings()
         reward = _as_list(reward)
@@ -524,6 +529,8 @@ class ReplayClient:
         b.env_steps.extend(_as_list(env_steps, int) if env_steps is not None
                            else [max(1, self.env_spec.horizon)] * count)
         b.policy_version.extend(_as_list(policy_version, int) if policy_version is not None else [0] * count)
+        if discount is not None:
+            b.discount.extend(_as_list(discount))
         return self.insert_batch(b, sequence=sequence, timeout_s=timeout_s)
 
     def insert_batch(self, batch, sequence=None, timeout_s=None):

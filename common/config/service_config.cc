@@ -41,11 +41,6 @@ Status ValidateServiceConfig(proto::ServiceConfig* c) {
   ConfigErrors errors;
   if (Status s = ValidateTrainConfig(c->mutable_train()); !s.ok()) errors.Add("train", s.message());
   const proto::TrainConfig& t = c->train();
-  if (t.n_step_targets() > 1) {
-    errors.Add("train.n_step_targets",
-               "n-step targets need one env's transitions in order: `spirl train` only (the "
-               "service's replay interleaves many actors)");
-  }
 
   proto::ReplayServiceConfig* r = c->mutable_replay();
   DefaultString(r->mutable_bind(), kDefaultReplayEndpoint);
@@ -145,6 +140,10 @@ std::string ConfigFingerprint(const proto::ServiceConfig& config) {
     meaning.mutable_train()->set_domain(config.train().domain());
   *meaning.mutable_train()->mutable_agent() = config.train().agent();
   meaning.mutable_train()->set_updates_per_transition(config.train().updates_per_transition());
+  // The targets the actors assemble (set only past one step: 0 and 1 both mean one step, and
+  // a one-step config's fingerprint is what it was before n-step targets existed).
+  if (config.train().n_step_targets() > 1)
+    meaning.mutable_train()->set_n_step_targets(config.train().n_step_targets());
   meaning.mutable_replay()->set_samples_per_insert(config.replay().samples_per_insert());
   char hex[17];
   std::snprintf(hex, sizeof(hex), "%016llx",

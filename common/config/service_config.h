@@ -21,8 +21,8 @@ Status ValidateServiceConfig(proto::ServiceConfig* config);
 StatusOr<proto::ServiceConfig> LoadServiceConfig(const std::string& path);
 
 // 16 hex digits identifying what the data means and how it is learned: the environment,
-// the agent and the replay ratio. Paths, run length, evaluation and socket settings do not
-// enter, so daemons on different machines with different paths agree.
+// the agent, the replay ratio and n-step targets. Paths, run length, evaluation and socket settings
+// do not enter, so daemons on different machines with different paths agree.
 std::string ConfigFingerprint(const proto::ServiceConfig& config);
 
 }  // namespace spirl::config

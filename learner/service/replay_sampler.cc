@@ -114,6 +114,19 @@ Status ReplaySampler::Decode(const proto::SampleBatch& b, SampledBatch* out) con
   SPIRL_RETURN_IF_ERROR(DecodeMatrix(b.reward(), "reward", 1, n, &t.reward));
   SPIRL_RETURN_IF_ERROR(DecodeMatrix(b.next_obs(), "next_obs", obs_dim, n, &t.next_obs));
   SPIRL_RETURN_IF_ERROR(DecodeMatrix(b.done(), "done", 1, n, &t.done));
+  // n-step transitions carry their bootstrap discounts; one-step batches none (gamma).
+  if (b.discount_size() == 0) {
+    t.discount.resize(0, 0);
+  } else {
+    SPIRL_RETURN_IF_ERROR(DecodeMatrix(b.discount(), "discount", 1, n, &t.discount));
+    for (int i = 0; i < n; ++i) {
+      if (!(t.discount(0, i) > 0.0f && t.discount(0, i) <= 1.0f)) {
+        return InvalidArgumentError("sample batch field discount has " +
+                                    std::to_string(t.discount(0, i)) + " at item " +
+                                    std::to_string(i) + ", not in (0, 1]");
+      }
+    }
+  }
   if (b.policy_version_size() != n) {
     return InvalidArgumentError("sample batch field policy_version holds " +
                                 std::to_string(b.policy_version_size()) +

@@ -64,17 +64,29 @@ InsertCheck ValidateInsertBatch(const proto::InsertBatch& b, const proto::EnvSpe
   if (!Sized(b.policy_version(), n)) {
     return Bad("bad_shape", ShapeMessage("policy_version", b.policy_version_size(), n, "1", 1));
   }
+  if (b.discount_size() != 0 && !Sized(b.discount(), n)) {
+    return Bad("bad_shape", "discount has " + std::to_string(b.discount_size()) +
+                                " values, expected none (one-step transitions) or count " +
+                                std::to_string(n));
+  }
   struct Named {
     const char* name;
     const google::protobuf::RepeatedField<float>* field;
   };
-  for (const Named& f :
-       {Named{"obs", &b.obs()}, Named{"action", &b.action()}, Named{"reward", &b.reward()},
-        Named{"next_obs", &b.next_obs()}, Named{"done", &b.done()}}) {
+  for (const Named& f : {Named{"obs", &b.obs()}, Named{"action", &b.action()},
+                         Named{"reward", &b.reward()}, Named{"next_obs", &b.next_obs()},
+                         Named{"done", &b.done()}, Named{"discount", &b.discount()}}) {
     const int64_t at = FirstNonFinite(f.field->data(), f.field->size());
     if (at >= 0) {
       return Bad("not_finite", std::string(f.name) + "[" + std::to_string(at) + "] is " +
                                    std::to_string(f.field->Get(static_cast<int>(at))));
+    }
+  }
+  for (int i = 0; i < b.discount_size(); ++i) {
+    const float d = b.discount(i);
+    if (!(d > 0.0f && d <= 1.0f)) {
+      return Bad("bad_value",
+                 "discount[" + std::to_string(i) + "] is " + std::to_string(d) + ", not in (0, 1]");
     }
   }
   return {};

@@ -236,11 +236,12 @@ Status ReplayServer::RestoreCheckpoint() {
     uint64_t& last = c.last_sequence[batch.client_id];
     if (batch.sequence <= last) return OkStatus();  // stored already (in the checkpoint)
     for (const auto& t : batch.transitions) {
-      if (record_bytes != 0 && t->size() != record_bytes) {
+      if (record_bytes != 0 &&
+          !IsTransitionRecordSize(t->size(), spec->obs_dim(), spec->action_dim())) {
         return DataLossError("insert log batch " + std::to_string(batch.sequence) + " of '" +
                              batch.client_id + "' holds a " + std::to_string(t->size()) +
                              "-byte transition, env spec " + SpecString(*spec) + " needs " +
-                             std::to_string(record_bytes));
+                             std::to_string(record_bytes) + " (or 4 more, with a discount)");
       }
       c.table.items.push_back({c.table.next_key++, t, c.max_priority, 0});
       ++c.table.inserts;
@@ -1186,19 +1187,29 @@ void ReplayServer::HandleSample(Request& request) {
   b->mutable_probability()->Reserve(n);
   b->mutable_policy_version()->Reserve(n);
   double staleness = 0.0;
+  // Items' discounts (0: one-step); sent only when one has a discount, with gamma for the rest.
+  std::vector<float> discounts(static_cast<size_t>(n), 0.0f);
+  bool any_discount = false;
   for (int i = 0; i < n; ++i) {
     const SampledItem& item = (*items)[static_cast<size_t>(i)];
-    if (Status s = DecodeTransitionInto(*item.payload, *spec, i, b); !s.ok()) {
+    float& discount = discounts[static_cast<size_t>(i)];
+    if (Status s = DecodeTransitionInto(*item.payload, *spec, i, b, &discount); !s.ok()) {
       spdlog::error("item {} is corrupt: {}", item.key, s.ToString());
       answer(
           net::MakeError("replay item " + std::to_string(item.key) + " is corrupt: " + s.message(),
                          "internal", 0, sample.request_id()));
       return;
     }
+    any_discount |= discount != 0.0f;
     b->add_key(item.key);
     b->add_probability(item.probability);
     staleness +=
         static_cast<double>(sample.policy_version()) - static_cast<double>(b->policy_version(i));
+  }
+  if (any_discount) {
+    const float gamma = config_.train().agent().gamma();
+    b->mutable_discount()->Reserve(n);
+    for (float d : discounts) b->add_discount(d != 0.0f ? d : gamma);
   }
   b->set_table_size(n > 0 ? static_cast<uint64_t>(items->back().table_size) : 0);
   b->set_inserted_transitions(inserted_transitions_.load());

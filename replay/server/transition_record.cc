@@ -22,6 +22,7 @@ struct Header {
   uint32_t env_steps = 0;
   float reward = 0.0f;
   float done = 0.0f;
+  float discount = 0.0f;  // not in the header: the record's trailing float, if it has one
 };
 
 void WriteHeader(const Header& h, char* p) {
@@ -48,10 +49,18 @@ StatusOr<Header> ReadHeader(std::string_view record) {
   std::memcpy(&h.reward, p + 20, 4);
   std::memcpy(&h.done, p + 24, 4);
   if (h.obs_dim > (1u << 24) || h.action_dim > (1u << 24) ||
-      record.size() != TransitionRecordBytes(h.obs_dim, h.action_dim)) {
+      !IsTransitionRecordSize(record.size(), h.obs_dim, h.action_dim)) {
     return DataLossError("transition record of " + std::to_string(record.size()) +
                          " bytes does not match obs_dim " + std::to_string(h.obs_dim) +
                          ", action_dim " + std::to_string(h.action_dim));
+  }
+  const size_t one_step = TransitionRecordBytes(h.obs_dim, h.action_dim);
+  if (record.size() > one_step) {
+    std::memcpy(&h.discount, record.data() + one_step, 4);
+    if (!(h.discount > 0.0f && h.discount <= 1.0f)) {
+      return DataLossError("transition record's discount " + std::to_string(h.discount) +
+                           " is not in (0, 1]");
+    }
   }
   return h;
 }
@@ -60,9 +69,12 @@ StatusOr<Header> ReadHeader(std::string_view record) {
 
 std::string EncodeTransition(const Transition& t) {
   SPIRL_CHECK(t.obs.size() == t.next_obs.size(), "obs and next_obs differ in length");
+  SPIRL_CHECK(t.discount == 0.0f || (t.discount > 0.0f && t.discount <= 1.0f),
+              "a transition's discount must be 0 (none) or in (0, 1]");
   const auto obs_dim = static_cast<uint32_t>(t.obs.size());
   const auto action_dim = static_cast<uint32_t>(t.action.size());
-  std::string out(TransitionRecordBytes(obs_dim, action_dim), '\0');
+  const size_t one_step = TransitionRecordBytes(obs_dim, action_dim);
+  std::string out(one_step + (t.discount != 0.0f ? 4 : 0), '\0');
   WriteHeader({obs_dim, action_dim, t.policy_version, t.env_steps, t.reward, t.done}, out.data());
   char* p = out.data() + kTransitionHeaderBytes;
   CopyFloatBytes(p, t.obs.data(), 4 * t.obs.size());
@@ -70,6 +82,7 @@ std::string EncodeTransition(const Transition& t) {
   CopyFloatBytes(p, t.action.data(), 4 * t.action.size());
   p += 4 * t.action.size();
   CopyFloatBytes(p, t.next_obs.data(), 4 * t.next_obs.size());
+  if (t.discount != 0.0f) std::memcpy(out.data() + one_step, &t.discount, 4);
   return out;
 }
 
@@ -77,7 +90,9 @@ void EncodeTransitionFromBatch(const proto::InsertBatch& batch, int index,
                                const proto::EnvSpec& spec, std::string* out) {
   const uint32_t obs_dim = spec.obs_dim();
   const uint32_t action_dim = spec.action_dim();
-  out->resize(TransitionRecordBytes(obs_dim, action_dim));
+  const size_t one_step = TransitionRecordBytes(obs_dim, action_dim);
+  const bool has_discount = batch.discount_size() > 0;
+  out->resize(one_step + (has_discount ? 4 : 0));
   const auto i = static_cast<size_t>(index);
   WriteHeader({obs_dim, action_dim, batch.policy_version(index), batch.env_steps(index),
                batch.reward(index), batch.done(index)},
@@ -88,6 +103,10 @@ void EncodeTransitionFromBatch(const proto::InsertBatch& batch, int index,
   CopyFloatBytes(p, batch.action().data() + i * action_dim, 4u * action_dim);
   p += 4u * action_dim;
   CopyFloatBytes(p, batch.next_obs().data() + i * obs_dim, 4u * obs_dim);
+  if (has_discount) {
+    const float discount = batch.discount(index);
+    std::memcpy(out->data() + one_step, &discount, 4);
+  }
 }
 
 StatusOr<Transition> DecodeTransition(std::string_view record) {
@@ -106,11 +125,12 @@ StatusOr<Transition> DecodeTransition(std::string_view record) {
   CopyFloatBytes(t.action.data(), p, 4u * h.action_dim);
   p += 4u * h.action_dim;
   CopyFloatBytes(t.next_obs.data(), p, 4u * h.obs_dim);
+  t.discount = h.discount;
   return t;
 }
 
 Status DecodeTransitionInto(std::string_view record, const proto::EnvSpec& spec, int row,
-                            proto::SampleBatch* batch) {
+                            proto::SampleBatch* batch, float* discount) {
   SPIRL_ASSIGN_OR_RETURN(Header h, ReadHeader(record));
   if (h.obs_dim != spec.obs_dim() || h.action_dim != spec.action_dim()) {
     return DataLossError("transition record has obs_dim " + std::to_string(h.obs_dim) +
@@ -128,6 +148,7 @@ Status DecodeTransitionInto(std::string_view record, const proto::EnvSpec& spec,
   batch->mutable_reward()->Set(row, h.reward);
   batch->mutable_done()->Set(row, h.done);
   batch->add_policy_version(h.policy_version);
+  *discount = h.discount;
   return OkStatus();
 }
 

@@ -1,8 +1,11 @@
 #pragma once
 // Transition records: the compact binary payload one replay table item holds, one high-level
-// transition (policy_version, env_steps, reward, done, obs, action, next_obs). Layout, all
-// little-endian: [u32 obs_dim][u32 action_dim][u64 policy_version][u32 env_steps]
-// [f32 reward][f32 done][f32 obs[obs_dim]][f32 action[action_dim]][f32 next_obs[obs_dim]].
+// transition (policy_version, env_steps, reward, done, obs, action, next_obs, and the
+// bootstrap discount of a k-step transition). Layout, all little-endian: [u32 obs_dim]
+// [u32 action_dim][u64 policy_version][u32 env_steps][f32 reward][f32 done][f32 obs[obs_dim]]
+// [f32 action[action_dim]][f32 next_obs[obs_dim]], then [f32 discount] only for a transition
+// inserted with one (InsertBatch.discount): a one-step record is the format's first version
+// byte for byte, so older checkpoints and insert logs load unchanged.
 // Encoding reads straight from an InsertBatch and decoding writes straight into a
 // SampleBatch, so no per-field allocation happens on either path.
 // Threading: free functions on caller-owned data; safe from any thread.
@@ -28,11 +31,18 @@ struct Transition {
   std::vector<float> obs;
   std::vector<float> action;
   std::vector<float> next_obs;  // same length as obs
+  float discount = 0.0f;        // gamma^k of a k-step transition; 0 = none (one-step)
 };
 
-// Bytes of a record with these dimensions.
+// Bytes of a one-step record with these dimensions (a record with a discount has 4 more).
 inline size_t TransitionRecordBytes(uint32_t obs_dim, uint32_t action_dim) {
   return kTransitionHeaderBytes + 4u * (2u * static_cast<size_t>(obs_dim) + action_dim);
+}
+
+// Whether `bytes` is the length of a record of these dimensions, with or without a discount.
+inline bool IsTransitionRecordSize(size_t bytes, uint32_t obs_dim, uint32_t action_dim) {
+  const size_t one_step = TransitionRecordBytes(obs_dim, action_dim);
+  return bytes == one_step || bytes == one_step + 4;
 }
 
 // Encodes `t` (obs and next_obs must have equal length; checked).
@@ -49,9 +59,9 @@ StatusOr<Transition> DecodeTransition(std::string_view record);
 
 // Writes the record into row `row` of `batch`, whose obs/action/reward/next_obs/done arrays
 // must already be sized for at least row + 1 transitions of `spec`; appends its policy
-// version. Errors: DataLoss as DecodeTransition, and when the record's dimensions are not
-// `spec`'s.
+// version and sets *discount to the record's discount (0 when it has none). Errors: DataLoss
+// as DecodeTransition, and when the record's dimensions are not `spec`'s.
 Status DecodeTransitionInto(std::string_view record, const proto::EnvSpec& spec, int row,
-                            proto::SampleBatch* batch);
+                            proto::SampleBatch* batch, float* discount);
 
 }  // namespace spirl::replay

@@ -371,6 +371,8 @@ def test(spirl, source, tmp, daemons):
         obs=[r["obs"] for r in extra], action=[r["action"] for r in extra], reward=[float("nan"), 0.0],
         next_obs=[r["next_obs"] for r in extra], done=[r["done"] for r in extra]),
         code="not_finite", reason="reward", sequence=4)
+    expect_error(sc, "insert with a discount of 0", lambda: insert(actor, extra, discount=[0.9, 0.0]),
+                 code="bad_value", reason=r"discount\[1\]", sequence=4)
     gap = expect_error(sc, "insert after a gap", lambda: insert(actor, extra, sequence=6),
                        code="sequence_gap", reason="expected sequence 4", sequence=6)
     check(gap is None or gap.expected_sequence == 4, f"expected_sequence {gap and gap.expected_sequence}")
@@ -429,6 +431,7 @@ def test(spirl, source, tmp, daemons):
             for field, value in got.items():
                 check(value == r[field], f"sampled transition {rows.index(r)}: {field} {value}, inserted {r[field]}")
             check(abs(float(sample.probability[i]) - 1 / 12) < 1e-9, f"probability {sample.probability[i]}")
+        check(len(sample.discount) == 0, f"one-step items only, yet {len(sample.discount)} discounts")
 
     sample = learner_client.sample(8, request_id=7, policy_version=20, timeout_s=DEADLINE_S)
     print(f"sampled {sample}", flush=True)

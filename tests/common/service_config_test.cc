@@ -59,12 +59,18 @@ TEST(ServiceConfigTest, TrainSectionErrorsArePrefixed) {
   EXPECT_NE(s.message().find("skill_model"), std::string::npos) << s.ToString();
 }
 
-TEST(ServiceConfigTest, NStepTargetsAreRefusedByTheService) {
-  proto::ServiceConfig c = Minimal();
-  c.mutable_train()->set_n_step_targets(1);
-  EXPECT_TRUE(ValidateServiceConfig(&c).ok());
-  c.mutable_train()->set_n_step_targets(3);
-  const Status s = ValidateServiceConfig(&c);
+TEST(ServiceConfigTest, NStepTargetsAreAcceptedBoundedAndPartOfTheFingerprint) {
+  proto::ServiceConfig one = Minimal();
+  one.mutable_train()->set_n_step_targets(1);
+  ASSERT_TRUE(ValidateServiceConfig(&one).ok());
+  proto::ServiceConfig three = Minimal();
+  three.mutable_train()->set_n_step_targets(3);
+  ASSERT_TRUE(ValidateServiceConfig(&three).ok());
+  // Actors assemble the targets the learner trains on: daemons that disagree must not meet.
+  EXPECT_NE(ConfigFingerprint(one), ConfigFingerprint(three));
+  proto::ServiceConfig too_many = Minimal();
+  too_many.mutable_train()->set_n_step_targets(1000);
+  const Status s = ValidateServiceConfig(&too_many);
   EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
   EXPECT_NE(s.ToString().find("n_step_targets"), std::string::npos) << s.ToString();
 }

@@ -60,6 +60,9 @@ void FuzzMessage(std::string_view bytes) {
             "decoded sizes");
     Require(t->obs[0] == m.insert().obs(static_cast<int>(i * spec.obs_dim())), "decoded obs");
     Require(std::isfinite(t->reward), "stored rewards are finite");
+    Require(t->discount ==
+                (m.insert().discount_size() > 0 ? m.insert().discount(static_cast<int>(i)) : 0.0f),
+            "decoded discount");
   }
 }
 

@@ -112,6 +112,39 @@ TEST(ActorDaemonTest,
   EXPECT_EQ(hello.config_fingerprint(), config::ConfigFingerprint(setup.config));
 }
 
+TEST(ActorDaemonTest, WithNStepTargetsEverySkillIsSentOnceAsAKStepTransitionWithItsDiscount) {
+  FakeReplay replay;
+  FakeLearner learner;
+  RunFixture setup(replay, learner);
+  setup.config.mutable_train()->set_n_step_targets(2);
+  setup.config.mutable_train()->mutable_env()->set_episode_length(50);  // 5 skills an episode
+  ASSERT_TRUE(config::ValidateServiceConfig(&setup.config).ok());
+  const float gamma = setup.config.train().agent().gamma();
+  learner.SetReplies({FirstSnapshot(setup.config, 1, 0)});
+  auto daemon =
+      ActorDaemon::Create({.config = setup.config, .index = 0, .max_env_steps = 600}).value();
+  std::atomic<bool> stop{false};
+  ASSERT_TRUE(daemon->Run(stop).ok());
+  uint64_t transitions = 0;
+  int two_step = 0, ended_inside = 0, ended_alone = 0;
+  for (const proto::InsertBatch& b : replay.batches()) {
+    ASSERT_EQ(b.discount_size(), static_cast<int>(b.count()));
+    for (uint32_t i = 0; i < b.count(); ++i) {
+      const float d = b.discount(static_cast<int>(i));
+      const bool done = b.done(static_cast<int>(i)) != 0.0f;
+      ASSERT_TRUE(d == gamma || d == gamma * gamma) << d;
+      if (d == gamma * gamma && !done) ++two_step;
+      if (d == gamma * gamma && done) ++ended_inside;  // the episode's last two skills
+      if (d == gamma && done) ++ended_alone;           // its last skill
+    }
+    transitions += b.count();
+  }
+  EXPECT_EQ(transitions, static_cast<uint64_t>(daemon->stats().transitions));  // each once
+  EXPECT_GT(two_step, 0);
+  EXPECT_GT(ended_inside, 0);
+  EXPECT_GE(ended_alone, ended_inside);  // an ended episode of >= 2 skills has one of each
+}
+
 TEST(ActorDaemonTest, RefusalByTheReplayEndsRunWithTheReason) {
   FakeReplay replay;
   FakeLearner learner;

@@ -155,6 +155,37 @@ TEST(ReplaySamplerTest, AMisShapedOrNonFiniteBatchIsAnErrorNamingTheFieldAndSamp
                        "field done");
   ExpectBadReplyNaming([](proto::SampleBatch* b) { b->clear_policy_version(); }, "policy_version");
   ExpectBadReplyNaming([](proto::SampleBatch* b) { b->set_count(3); }, "count 3, requested 4");
+  ExpectBadReplyNaming(
+      [](proto::SampleBatch* b) {
+        for (int j = 0; j < 3; ++j) b->add_discount(0.9f);
+      },
+      "field discount holds 3 floats");
+  ExpectBadReplyNaming(
+      [](proto::SampleBatch* b) {
+        for (float d : {0.9f, 0.0f, 0.9f, 0.9f}) b->add_discount(d);
+      },
+      "discount has 0.000000 at item 1");
+}
+
+TEST(ReplaySamplerTest, NStepDiscountsReachTheBatchAndAOneStepBatchHasNone) {
+  FakeReplay fake(
+      {.bind = UniqueInproc("discount"), .corrupt = [](uint64_t i, proto::SampleBatch* b) {
+         if (i == 0) {
+           for (float d : {0.9f, 0.81f, 0.729f, 1.0f}) b->add_discount(d);
+         }
+       }});
+  auto sampler = ReplaySampler::Connect(Options(fake.endpoint()));
+  ASSERT_TRUE(sampler.ok());
+  auto first = NextWithin(**sampler);
+  ASSERT_TRUE(first.ok()) << first.status().ToString();
+  ASSERT_EQ(first->batch.discount.rows(), 1);
+  ASSERT_EQ(first->batch.discount.cols(), 4);
+  EXPECT_EQ(first->batch.discount(0, 0), 0.9f);
+  EXPECT_EQ(first->batch.discount(0, 2), 0.729f);
+  EXPECT_EQ(first->batch.discount(0, 3), 1.0f);
+  auto second = NextWithin(**sampler);
+  ASSERT_TRUE(second.ok()) << second.status().ToString();
+  EXPECT_EQ(second->batch.discount.size(), 0);  // the agent bootstraps with its gamma
 }
 
 TEST(ReplaySamplerTest, RedoesTheHandshakeAndResendsOutstandingRequestsAfterAReplayRestart) {

@@ -58,5 +58,29 @@ TEST(InsertValidationTest, NanOrInfinityAnywhereIsNotFinite) {
   EXPECT_EQ(ValidateInsertBatch(b, spec).reason, "not_finite");
 }
 
+TEST(InsertValidationTest, DiscountsAreNoneOrOnePerTransitionEachInZeroToOne) {
+  const proto::EnvSpec spec = TestSpec(4, 2);
+  proto::InsertBatch b = TestBatch(spec, 3);
+  EXPECT_TRUE(ValidateInsertBatch(b, spec).ok);  // none: one-step transitions
+  for (float d : {0.99f, 0.5f, 1.0f}) b.add_discount(d);
+  EXPECT_TRUE(ValidateInsertBatch(b, spec).ok) << ValidateInsertBatch(b, spec).message;
+
+  b.mutable_discount()->RemoveLast();
+  InsertCheck check = ValidateInsertBatch(b, spec);
+  EXPECT_EQ(check.reason, "bad_shape");
+  EXPECT_NE(check.message.find("discount has 2"), std::string::npos) << check.message;
+
+  for (float bad : {0.0f, -0.1f, 1.01f}) {
+    b = TestBatch(spec, 3);
+    for (float d : {0.9f, bad, 0.9f}) b.add_discount(d);
+    check = ValidateInsertBatch(b, spec);
+    EXPECT_EQ(check.reason, "bad_value") << bad;
+    EXPECT_NE(check.message.find("discount[1]"), std::string::npos) << check.message;
+  }
+  b = TestBatch(spec, 3);
+  for (float d : {0.9f, 0.9f, std::numeric_limits<float>::quiet_NaN()}) b.add_discount(d);
+  EXPECT_EQ(ValidateInsertBatch(b, spec).reason, "not_finite");
+}
+
 }  // namespace
 }  // namespace spirl::replay

@@ -313,14 +313,22 @@ TEST_F(ReplayServerTest, BadInputIsRejectedByReasonWhileAGoodClientKeepsWorking)
   proto::Message inf = Batch(1, 3);
   inf.mutable_insert()->set_next_obs(0, std::numeric_limits<float>::infinity());
   bad->ExpectError(inf);
+  proto::Message short_discount = Batch(1, 3);
+  short_discount.mutable_insert()->add_discount(0.9f);  // 1 of 3
+  EXPECT_NE(bad->ExpectError(short_discount).find("discount has 1"), std::string::npos);
+  proto::Message zero_discount = Batch(1, 2);
+  zero_discount.mutable_insert()->add_discount(0.9f);
+  zero_discount.mutable_insert()->add_discount(0.0f);
+  EXPECT_NE(bad->ExpectError(zero_discount).find("discount[1]"), std::string::npos);
   auto stranger = NewClient();
   EXPECT_EQ(stranger->ExpectError(Batch(1, 1)), "hello first");
 
   Fill(*good, 2, 3, 2);
   const proto::Stats stats = good->Stats();
   EXPECT_EQ(stats.rejected().at("malformed"), 3u);
-  EXPECT_EQ(stats.rejected().at("bad_shape"), 2u);
+  EXPECT_EQ(stats.rejected().at("bad_shape"), 3u);
   EXPECT_EQ(stats.rejected().at("not_finite"), 2u);
+  EXPECT_EQ(stats.rejected().at("bad_value"), 1u);
   EXPECT_EQ(stats.rejected().at("no_hello"), 1u);
   EXPECT_EQ(stats.size(), 6u);  // nothing of the bad client's was stored
   EXPECT_EQ(bad->Hello(proto::ACTOR, "actor-1", server_->config_fingerprint()).last_sequence(), 0u);
@@ -395,6 +403,7 @@ TEST_F(ReplayServerTest, SampledTransitionsAreTheInsertedOnes) {
     EXPECT_EQ(b.reward(i), 1.0f);
     EXPECT_EQ(b.key(i), version);  // one item per batch: key s
   }
+  EXPECT_EQ(b.discount_size(), 0);  // one-step items only: no discounts on the wire
 }
 
 TEST_F(ReplayServerTest, APrioritizedSamplerServesNewItemsAtEqualPriority) {
@@ -670,6 +679,43 @@ TEST_F(ReplayServerTest, EveryAcknowledgedBatchSurvivesAKillAtThatMoment) {
     EXPECT_TRUE(v == 0.0f || v == 1.0f || v == 2.0f || v == 3.0f) << v;
     EXPECT_EQ(b.next_obs(i * 6), v + 0.5f);
   }
+}
+
+// n-step transitions: the discount goes into the record, survives the insert log (a kill
+// right after the acks) and comes back with each item; one-step items get gamma beside them.
+TEST_F(ReplayServerTest, NStepDiscountsSurviveAKillAndComeBackWithGammaForOneStepItems) {
+  LetInsertsRun(&config_);
+  config_.mutable_train()->mutable_agent()->set_gamma(0.9f);
+  StartServer();
+  auto actor = Actor();
+  ASSERT_FALSE(actor->Insert(Batch(1, 5, /*base=*/100.0f, /*version=*/1)).duplicate());
+  proto::Message k_step = Batch(2, 5, /*base=*/200.0f, /*version=*/2);
+  for (int i = 0; i < 5; ++i) k_step.mutable_insert()->add_discount(0.25f + 0.125f * i);
+  ASSERT_FALSE(actor->Insert(k_step).duplicate());
+  const std::string killed = dir_->File("killed_run");
+  CopyReplayFiles(dir_->path(), killed);  // no checkpoint yet: both batches are in the log
+
+  config_.mutable_train()->mutable_run()->set_run_dir(killed);
+  server_.reset();
+  StartServer();
+  EXPECT_EQ(server_->GetStats().size(), 10u);
+  auto learner = Learner();
+  learner->Send(SampleRequest(1, 40));
+  const proto::SampleBatch b = learner->Next().sample_batch();
+  ASSERT_EQ(b.count(), 40u);
+  ASSERT_EQ(b.discount_size(), 40);
+  int k_step_items = 0;
+  for (int i = 0; i < 40; ++i) {
+    const float row = b.obs(6 * i) - 100.0f * static_cast<float>(b.policy_version(i));
+    if (b.policy_version(i) == 2) {
+      ++k_step_items;
+      EXPECT_EQ(b.discount(i), 0.25f + 0.125f * row) << "item " << i;
+    } else {
+      EXPECT_EQ(b.discount(i), 0.9f) << "item " << i;
+    }
+  }
+  EXPECT_GT(k_step_items, 0);
+  EXPECT_LT(k_step_items, 40);
 }
 
 TEST_F(ReplayServerTest, WithoutDurableAcksAKillLosesWhatCameAfterTheCheckpoint) {
