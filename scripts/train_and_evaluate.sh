@@ -11,6 +11,8 @@
 #          --layout rooms:42x42:304 --skill-model results/maze_task_skill_model --seed 0
 #
 # SPIRL: the binary (default build/spirl; copy it aside first if you will rebuild meanwhile).
+# Two queues may list the same run (e.g. one per core, in opposite orders): a run another
+# queue is working on (RUN.lock held) is skipped, not run twice.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [[ $# -lt 1 ]]; then
@@ -25,6 +27,15 @@ if [[ -f $RUN/evaluate_50.json ]]; then
   exit 0
 fi
 mkdir -p "$(dirname "$RUN")"
+exec 9> "$RUN.lock"
+if ! flock -n 9; then
+  echo "train_and_evaluate: $RUN is being run by another queue; skipped"
+  exit 0
+fi
+if [[ -f $RUN/evaluate_50.json ]]; then  # finished while this one waited for the lock
+  echo "train_and_evaluate: $RUN is done: $(tail -n 1 "$RUN/evaluate_50.json")"
+  exit 0
+fi
 # RUN/trained marks a `spirl train` that exited 0 (a stopped one also writes agent.spirlts,
 # but exits non-zero: then this script stops, and its next start resumes the run).
 if [[ ! -f $RUN/trained ]]; then
