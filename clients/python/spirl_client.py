@@ -254,7 +254,8 @@ def config_fingerprint(service_config):
 
     Accepts a spirl.proto.ServiceConfig or its text format. Applies the defaults that
     ValidateServiceConfig gives the fields the fingerprint covers (the task, the agent,
-    train.updates_per_transition and replay.samples_per_insert), keeps only those fields,
+    train.updates_per_transition, train.n_step_targets past one step and
+    replay.samples_per_insert), keeps only those fields,
     and returns FNV-1a 64 of the deterministic serialisation as 16 lower-case hex digits.
     Keep in step with common/config/{service,train}_config.cc; the python client test checks
     it against the fingerprint a real replay logs.
@@ -314,6 +315,8 @@ def config_fingerprint(service_config):
         meaning.train.domain = t.domain
     meaning.train.agent.CopyFrom(agent)
     meaning.train.updates_per_transition = t.updates_per_transition
+    if t.n_step_targets > 1:  # 0 and 1 both mean one step
+        meaning.train.n_step_targets = t.n_step_targets
     meaning.replay.samples_per_insert = c.replay.samples_per_insert
     h = 1469598103934665603
     for byte in meaning.SerializeToString(deterministic=True):

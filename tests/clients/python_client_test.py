@@ -159,10 +159,12 @@ def make_skill_model(spirl, tmp):
 
 
 def service_config_text(tmp, skills):
-    """tests/integration/service_cluster.h's SmallServiceConfig, sampling from 8 items on."""
+    """tests/integration/service_cluster.h's SmallServiceConfig, sampling from 8 items on, with
+    3-step targets (so the fingerprint check covers n_step_targets)."""
     return f"""train {{
   run {{ run_dir: "{os.path.join(tmp, 'run')}" seed: 1 log_level: "info" }}
   skill_model: "{skills}"
+  n_step_targets: 3
   env {{ layout: "demo" episode_length: 400 }}
   agent {{ batch_size: 32 critic_hidden: 32 critic_hidden: 32 }}
   warmup_transitions: 8
@@ -291,6 +293,12 @@ def test(spirl, source, tmp, daemons):
     print(f"replay at {endpoint}, fingerprint {fingerprint} (python: {python_fingerprint})", flush=True)
     check(python_fingerprint == fingerprint,
           f"config_fingerprint() {python_fingerprint} differs from the replay's {fingerprint}")
+    one_step = text_format.Parse(config_text, sc.load_bindings().ServiceConfig())
+    one_step.train.n_step_targets = 1
+    one_step_fingerprint = sc.config_fingerprint(one_step)
+    check(one_step_fingerprint != fingerprint, "one-step and 3-step configs share a fingerprint")
+    one_step.train.n_step_targets = 0
+    check(sc.config_fingerprint(one_step) == one_step_fingerprint, "n_step_targets 0 and 1 differ")
 
     # The learner: it says hello to the replay (fixing the env spec there) and serves snapshots.
     learner_file = os.path.join(tmp, "learner.endpoints")
