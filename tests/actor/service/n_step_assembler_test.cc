@@ -89,7 +89,8 @@ TEST(NStepAssemblerTest, TransitionsAreSampleNStepsTargetsOfEachEnvironmentsStre
     replay::TransitionRing ring(100, kObs, kAct);
     for (const auto& [id, done] : streams[static_cast<size_t>(env)]) {
       const float f = static_cast<float>(id);
-      const std::vector<float> obs{f, static_cast<float>(env)}, next{f + 0.5f, static_cast<float>(env)};
+      const std::vector<float> obs{f, static_cast<float>(env)},
+          next{f + 0.5f, static_cast<float>(env)};
       const std::vector<float> action{-f};
       ring.Insert(obs, action, 1.0f + f / 8.0f, next, done);
     }
