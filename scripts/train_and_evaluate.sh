@@ -32,7 +32,7 @@ if ! flock -n 9; then
   echo "train_and_evaluate: $RUN is being run by another queue; skipped"
   exit 0
 fi
-if [[ -f $RUN/evaluate_50.json ]]; then  # finished while this one waited for the lock
+if [[ -f $RUN/evaluate_50.json ]]; then  # finished by the other queue since the check
   echo "train_and_evaluate: $RUN is done: $(tail -n 1 "$RUN/evaluate_50.json")"
   exit 0
 fi

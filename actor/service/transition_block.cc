@@ -34,7 +34,7 @@ void TransitionBlock::Append(std::span<const float> start, std::span<const float
                   static_cast<int>(next.size()) == obs_dim &&
                   static_cast<int>(executed.size()) == action_dim,
               "TransitionBlock::Append: wrong observation or action size");
-  SPIRL_CHECK((bootstrap_discount > 0.0f) == (discount.size() == reward.size()) || reward.empty(),
+  SPIRL_CHECK(reward.empty() || (bootstrap_discount > 0.0f) == !discount.empty(),
               "TransitionBlock::Append: one-step and k-step transitions in one block");
   if (bootstrap_discount > 0.0f) discount.push_back(bootstrap_discount);
   obs.insert(obs.end(), start.begin(), start.end());

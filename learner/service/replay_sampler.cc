@@ -8,6 +8,7 @@
 
 #include "common/net/protocol.h"
 #include "common/net/socket_security.h"
+#include "replay/server/transition_record.h"
 
 namespace spirl::learner {
 namespace {
@@ -120,7 +121,7 @@ Status ReplaySampler::Decode(const proto::SampleBatch& b, SampledBatch* out) con
   } else {
     SPIRL_RETURN_IF_ERROR(DecodeMatrix(b.discount(), "discount", 1, n, &t.discount));
     for (int i = 0; i < n; ++i) {
-      if (!(t.discount(0, i) > 0.0f && t.discount(0, i) <= 1.0f)) {
+      if (!replay::IsBootstrapDiscount(t.discount(0, i))) {
         return InvalidArgumentError("sample batch field discount has " +
                                     std::to_string(t.discount(0, i)) + " at item " +
                                     std::to_string(i) + ", not in (0, 1]");

@@ -4,6 +4,8 @@
 #include <cstdint>
 #include <cstring>
 
+#include "replay/server/transition_record.h"
+
 namespace spirl::replay {
 namespace {
 
@@ -84,7 +86,7 @@ InsertCheck ValidateInsertBatch(const proto::InsertBatch& b, const proto::EnvSpe
   }
   for (int i = 0; i < b.discount_size(); ++i) {
     const float d = b.discount(i);
-    if (!(d > 0.0f && d <= 1.0f)) {
+    if (!IsBootstrapDiscount(d)) {
       return Bad("bad_value",
                  "discount[" + std::to_string(i) + "] is " + std::to_string(d) + ", not in (0, 1]");
     }

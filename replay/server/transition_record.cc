@@ -57,7 +57,7 @@ StatusOr<Header> ReadHeader(std::string_view record) {
   const size_t one_step = TransitionRecordBytes(h.obs_dim, h.action_dim);
   if (record.size() > one_step) {
     std::memcpy(&h.discount, record.data() + one_step, 4);
-    if (!(h.discount > 0.0f && h.discount <= 1.0f)) {
+    if (!IsBootstrapDiscount(h.discount)) {
       return DataLossError("transition record's discount " + std::to_string(h.discount) +
                            " is not in (0, 1]");
     }
@@ -69,7 +69,7 @@ StatusOr<Header> ReadHeader(std::string_view record) {
 
 std::string EncodeTransition(const Transition& t) {
   SPIRL_CHECK(t.obs.size() == t.next_obs.size(), "obs and next_obs differ in length");
-  SPIRL_CHECK(t.discount == 0.0f || (t.discount > 0.0f && t.discount <= 1.0f),
+  SPIRL_CHECK(t.discount == 0.0f || IsBootstrapDiscount(t.discount),
               "a transition's discount must be 0 (none) or in (0, 1]");
   const auto obs_dim = static_cast<uint32_t>(t.obs.size());
   const auto action_dim = static_cast<uint32_t>(t.action.size());

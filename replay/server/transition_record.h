@@ -39,6 +39,10 @@ inline size_t TransitionRecordBytes(uint32_t obs_dim, uint32_t action_dim) {
   return kTransitionHeaderBytes + 4u * (2u * static_cast<size_t>(obs_dim) + action_dim);
 }
 
+// Whether `d` can be a k-step transition's bootstrap discount gamma^k: in (0, 1] (NaN is not).
+// The one rule for InsertBatch.discount, stored records and SampleBatch.discount.
+inline bool IsBootstrapDiscount(float d) { return d > 0.0f && d <= 1.0f; }
+
 // Whether `bytes` is the length of a record of these dimensions, with or without a discount.
 inline bool IsTransitionRecordSize(size_t bytes, uint32_t obs_dim, uint32_t action_dim) {
   const size_t one_step = TransitionRecordBytes(obs_dim, action_dim);
