@@ -346,9 +346,11 @@ def main():
         "omp_wait_policy": os.environ.get("OMP_WAIT_POLICY", "unset"),
         "torch": torch.__version__, "blas": blas_info(),
     }
+    if "openblas" not in result["blas"].lower() and "mkl" not in result["blas"].lower():
+        # On stderr in both modes: a ratio against the reference BLAS is ~10x off.
+        print(f"warning: PyTorch runs on {result['blas']}, not OpenBLAS/MKL (the reference "
+              "BLAS?): apt-get install libopenblas0", file=sys.stderr)
     if not args.json:
-        if "openblas" not in result["blas"].lower() and "mkl" not in result["blas"].lower():
-            print("warning: not OpenBLAS/MKL (reference BLAS?): apt-get install libopenblas0")
         print(f"torch {torch.__version__}, BLAS {result['blas']}, {result['threads']} thread(s)")
         print(f"prior-SAC update, batch {SAC_BATCH}: {sac_wall:8.1f} updates/s "
               f"({1e3 / sac_wall:.2f} ms), {sac.params} trainable params "
