@@ -43,6 +43,13 @@ std::vector<std::string> SwitchMethod(proto::TrainConfig* config, proto::SacMeth
                       " applies to the KL methods only; cleared for " + to);
     agent->clear_kl_estimate();
   }
+  if (IsEntropyMethod(method) && agent->clip_q_target()) {
+    cleared.push_back(
+        "agent.clip_q_target applies to the KL methods only (an entropy bonus "
+        "leaves the soft Q without a lower bound); cleared for " +
+        to);
+    agent->clear_clip_q_target();
+  }
   return cleared;
 }
 

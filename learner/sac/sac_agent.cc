@@ -85,6 +85,15 @@ StatusOr<std::unique_ptr<SacAgent>> SacAgent::Create(
   }
   SPIRL_ASSIGN_OR_RETURN(agent->policy_,
                          model::PolicyNet::Create(config, spec, action_dim, prior_config, &rng));
+  if (config.clip_q_target() && config::IsEntropyMethod(method)) {
+    // CriticTargetFrom clips only where the soft Q has bounds: with an entropy bonus,
+    // -alpha log pi is unbounded below (a sharp policy), so no range follows from the rewards.
+    return InvalidArgumentError(
+        "clip_q_target applies to the KL methods (SPIRL, SSP_NO_PRIOR, FLAT_PRIOR), not to " +
+        proto::SacMethod_Name(method) +
+        ": an entropy bonus leaves the soft Q without a lower bound, so its targets would not be "
+        "clipped; remove the field");
+  }
   if (config.kl_estimate() == proto::KL_ANALYTIC) {
     if (config::IsEntropyMethod(method)) {
       return InvalidArgumentError(

@@ -152,15 +152,17 @@ TEST(SwitchMethodTest, CrossingBetweenKlAndEntropyMethodsClearsTheOldFamilysSett
 
   proto::TrainConfig to_entropy = Parse(kKitchenLike);
   std::vector<std::string> notes = SwitchMethod(&to_entropy, proto::SSP_ENTROPY);
-  ASSERT_EQ(notes.size(), 2u);
+  ASSERT_EQ(notes.size(), 3u);
   EXPECT_NE(notes[0].find("agent.target_divergence 5"), std::string::npos) << notes[0];
   EXPECT_NE(notes[1].find("KL_ANALYTIC"), std::string::npos) << notes[1];
+  EXPECT_NE(notes[2].find("agent.clip_q_target"), std::string::npos) << notes[2];
   EXPECT_EQ(to_entropy.agent().method(), proto::SSP_ENTROPY);
   EXPECT_FALSE(to_entropy.agent().has_target_divergence());
   EXPECT_EQ(to_entropy.agent().kl_estimate(), proto::KL_ESTIMATE_DEFAULT);
-  EXPECT_TRUE(to_entropy.agent().clip_q_target());  // not a family setting
-  // Before the switch this config was refused (kl_estimate with an entropy method); now it
-  // validates, with the entropy method's own target.
+  // An entropy method's targets are never clipped (SacAgent refuses the field for them).
+  EXPECT_FALSE(to_entropy.agent().clip_q_target());
+  // Before the switch this config was refused (kl_estimate and clip_q_target with an entropy
+  // method); now it validates, with the entropy method's own target.
   EXPECT_TRUE(ValidateTrainConfig(&to_entropy).ok());
 
   // From an entropy config (no method set = SPIRL is not one) to a KL method.

@@ -331,6 +331,28 @@ TEST(SacAgentTest, WithAMixturePriorThePolicyIsFittedToItsHeaviestComponent) {
   EXPECT_LE(a.cwiseAbs().maxCoeff(), 2.0f);
 }
 
+// An entropy method's soft Q has no lower bound, so its targets are never clipped: asking for
+// it is refused by name rather than ignored.
+TEST(SacAgentTest, ClipQTargetIsRefusedForTheEntropyMethods) {
+  Fixture f;
+  for (proto::SacMethod method : {proto::FLAT_SAC, proto::SSP_ENTROPY}) {
+    proto::SacAgentConfig c;
+    c.set_method(method);
+    c.set_clip_q_target(true);
+    config::ConfigErrors errors;
+    config::ResolveSacAgentConfig(&c, errors);
+    model::SkillModel* skill = method == proto::FLAT_SAC ? nullptr : f.skill.get();
+    auto agent = SacAgent::Create(c, f.spec, 2, skill, 1);
+    ASSERT_FALSE(agent.ok()) << proto::SacMethod_Name(method);
+    EXPECT_NE(agent.status().message().find("clip_q_target"), std::string::npos)
+        << agent.status().ToString();
+    EXPECT_NE(agent.status().message().find(proto::SacMethod_Name(method)), std::string::npos)
+        << agent.status().ToString();
+    c.set_clip_q_target(false);
+    EXPECT_TRUE(SacAgent::Create(c, f.spec, 2, skill, 1).ok()) << proto::SacMethod_Name(method);
+  }
+}
+
 TEST(SacAgentTest, ClippedCriticTargetsStayInsideTheQBounds) {
   Fixture f;
   auto clipped = f.Agent(proto::SPIRL, 1.0f, 3, std::nullopt,
