@@ -306,9 +306,19 @@ double SacAgent::SoftQLow() const {
   return q_bounds_.low - alpha() * config_.kl_clamp() / (1.0 - config_.gamma());
 }
 
+double SacAgent::SoftQHigh() const {
+  if (HasDivergenceCost()) return q_bounds_.high;
+  const double alpha_max =
+      std::max({alpha_peak_, alpha(), static_cast<double>(config_.initial_alpha())});
+  const double max_entropy = action_dim_ * std::log(2.0 * static_cast<double>(ActionScale()));
+  return q_bounds_.high + alpha_max * std::max(0.0, max_entropy) / (1.0 - config_.gamma());
+}
+
 bool SacAgent::OutOfBounds(const SacMetrics& m) const {
-  if (!HasDivergenceCost() || !q_bounds_.bounded()) return false;
-  return q_bounds_.Excludes(m.q_min, m.q_max, SoftQLow());
+  if (!q_bounds_.bounded()) return false;
+  if (HasDivergenceCost()) return q_bounds_.Excludes(m.q_min, m.q_max, SoftQLow());
+  if (!std::isfinite(m.q_min) || !std::isfinite(m.q_max)) return true;
+  return m.q_max > SoftQHigh() + q_bounds_.margin();
 }
 
 SacMetrics SacAgent::Update(const replay::TransitionBatch& b, nn::Rng* rng) {
@@ -337,6 +347,7 @@ SacMetrics SacAgent::Update(const replay::TransitionBatch& b, nn::Rng* rng) {
         log_alpha = std::min(log_alpha, std::log(config_.alpha_max()));
       }
     }
+    alpha_peak_ = std::max(alpha_peak_, this->alpha());
     const nn::Matrix& d = out.divergence.value();
     m.divergence_std = std::sqrt((d.array() - static_cast<float>(m.divergence)).square().mean());
   }

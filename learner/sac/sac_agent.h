@@ -79,14 +79,18 @@ class SacAgent {
   // clamps the targets to and OutOfBounds checks. Unbounded until set.
   void SetQBounds(const QBounds& bounds) { q_bounds_ = bounds; }
   const QBounds& q_bounds() const { return q_bounds_; }
-  // Whether Q's bounds apply to this method: KL methods only (the entropy methods' soft value
-  // holds an entropy bonus that no reward bound limits).
+  // Whether the method pays a divergence cost (the KL methods), so that the bounds clip its
+  // targets; the entropy methods' soft value holds an entropy bonus, unbounded below.
   bool HasDivergenceCost() const;
   // The lowest soft value the bounds allow at the current alpha: low - alpha kl_clamp / (1 -
   // gamma).
   double SoftQLow() const;
-  // Did one update's Q range leave the bounds (always false without bounds or for entropy
-  // methods)?
+  // The highest soft value the bounds allow: high for the KL methods; for the entropy methods
+  // high + alpha x the action box's largest entropy (dim log(2 scale), the uniform policy's) /
+  // (1 - gamma), at the largest alpha of the run so far (at least the initial one).
+  double SoftQHigh() const;
+  // Did one update's Q range leave the bounds by more than their margin (always false without
+  // bounds)? Entropy methods are checked above only: their soft Q has no lower bound.
   bool OutOfBounds(const SacMetrics& m) const;
 
   // 1 (default) or 2 threads for Update(); errors outside [1, 2]. Results do not depend on it.
@@ -147,6 +151,7 @@ class SacAgent {
   int action_dim_;
   float target_divergence_ = 0;
   QBounds q_bounds_;
+  double alpha_peak_ = 0;  // the largest alpha after any update (SoftQHigh; not checkpointed)
   ObsSelector critic_select_;
   int critic_dim_ = 0;
   std::unique_ptr<model::PolicyNet> policy_;

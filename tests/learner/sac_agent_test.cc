@@ -404,6 +404,43 @@ TEST(SacAgentTest, UpdateReportsQsRangeAndOutOfBoundsOnlyWithBounds) {
   EXPECT_TRUE(agent->OutOfBounds(m));  // a non-finite Q is always out
 }
 
+// An entropy method's soft Q has no lower bound, but no policy's entropy bonus pays more than
+// the uniform policy's: OutOfBounds checks its Q against that ceiling, from above only.
+TEST(SacAgentTest, EntropyMethodsAreOutOfBoundsOnlyAboveTheirSoftCeiling) {
+  Fixture f;
+  const double horizon = 1.0 / (1.0 - static_cast<double>(0.99f));  // 1 / (1 - gamma)
+  auto sac = f.Agent(proto::FLAT_SAC, 0.5f);
+  sac->SetQBounds(QBounds{-1.0f, 4.0f});  // margin 2.5
+  // 2 actions in [-1, 1]: the largest entropy is 2 log 2; alpha 0.5 (the initial one).
+  const double ceiling = 4.0 + 0.5 * 2.0 * std::log(2.0) * horizon;
+  EXPECT_NEAR(sac->SoftQHigh(), ceiling, 1e-3 * ceiling);
+  SacMetrics m;
+  m.q_min = -1e6;  // far below the rewards' low: an entropy bonus allows it
+  m.q_max = ceiling + 2.5 - 0.1;
+  EXPECT_FALSE(sac->OutOfBounds(m));
+  m.q_max = ceiling + 2.5 + 0.1;
+  EXPECT_TRUE(sac->OutOfBounds(m));
+  m.q_max = std::nan("");
+  EXPECT_TRUE(sac->OutOfBounds(m));
+  // Skills 2 tanh(u) in [-2, 2]^nz: nz log 4.
+  auto ssp = f.Agent(proto::SSP_ENTROPY, 0.5f);
+  ssp->SetQBounds(QBounds{-1.0f, 4.0f});
+  const double ssp_ceiling = 4.0 + 0.5 * ssp->action_dim() * std::log(4.0) * horizon;
+  EXPECT_NEAR(ssp->SoftQHigh(), ssp_ceiling, 1e-3 * ssp_ceiling);
+  // A KL method keeps the rewards' high (its divergence cost only lowers the soft value).
+  auto spirl = f.Agent(proto::SPIRL);
+  spirl->SetQBounds(QBounds{-1.0f, 4.0f});
+  EXPECT_DOUBLE_EQ(spirl->SoftQHigh(), 4.0);
+  // The ceiling follows the largest alpha of the run, not only the current one.
+  auto rising = f.Agent(proto::FLAT_SAC, 0.5f, 3, /*target=*/-100.0f);  // alpha rises
+  rising->SetQBounds(QBounds{-1.0f, 4.0f});
+  nn::Rng rng(41);
+  for (int i = 0; i < 20; ++i) rising->Update(f.Batch(8, 42 + i, 0.0f), &rng);
+  ASSERT_GT(rising->alpha(), 0.5);
+  EXPECT_NEAR(rising->SoftQHigh(), 4.0 + rising->alpha() * 2.0 * std::log(2.0) * horizon,
+              1e-3 * rising->SoftQHigh());
+}
+
 // The amplifier behind kitchen seed 1's blow-up (alpha 0.08 -> 353 while Q went to 6,400):
 // the sampled KL's noise enters the critics' targets multiplied by alpha, so the targets'
 // spread grows with alpha; the analytic KL adds none (what is left is the spread of the
