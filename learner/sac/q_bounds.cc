@@ -11,9 +11,9 @@ double QBounds::margin() const {
   return std::isfinite(width) ? 0.5 * width : 0.0;
 }
 
-bool QBounds::Excludes(double q_min, double q_max, double soft_low) const {
+bool QBounds::Excludes(double q_min, double q_max, double soft_low, double soft_high) const {
   if (!std::isfinite(q_min) || !std::isfinite(q_max)) return true;
-  return q_max > high + margin() || q_min < soft_low - margin();
+  return q_max > soft_high + margin() || q_min < soft_low - margin();
 }
 
 QBounds QBoundsFromRewards(const envs::RewardBounds& rewards, float gamma, int horizon) {

@@ -20,11 +20,12 @@ struct QBounds {
   float high = kInf;
 
   bool bounded() const { return low > -kInf || high < kInf; }
-  // Does [q_min, q_max] leave [soft low, high] by more than margin(), where the soft low also
-  // allows the divergence cost: low - alpha kl_clamp / (1 - gamma)? Non-finite values are
-  // always out. (Clipped targets bound what the critics fit, not their outputs: a healthy
-  // kitchen critic reached 5.8 against a bound of 4; a diverged one 6,400.)
-  bool Excludes(double q_min, double q_max, double soft_low) const;
+  // Does [q_min, q_max] leave [soft_low, soft_high] by more than margin()? The soft range is
+  // the method's: [low - alpha kl_clamp / (1 - gamma), high] with a divergence cost, [-inf,
+  // high + the largest entropy bonus] with an entropy bonus (SacAgent::SoftQLow / SoftQHigh).
+  // Non-finite values are always out. (Clipped targets bound what the critics fit, not their
+  // outputs: a healthy kitchen critic reached 5.8 against a bound of 4; a diverged one 6,400.)
+  bool Excludes(double q_min, double q_max, double soft_low, double soft_high) const;
   // Half the bounds' width (0 when one is infinite): how far outside counts as diverging.
   double margin() const;
 };

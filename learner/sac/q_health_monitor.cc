@@ -21,7 +21,8 @@ std::optional<std::string> QHealthMonitor::Record(const SacAgent& agent, const S
   what << "update " << update << ": the critics' Q over the batch is [" << m.q_min << ", "
        << m.q_max << "], beyond what the task's rewards allow, " << ToString(agent.q_bounds())
        << ", by more than " << agent.q_bounds().margin();
-  if (agent.HasDivergenceCost()) {
+  const bool kl_method = agent.HasDivergenceCost();
+  if (kl_method) {
     what << " (lowest soft value at alpha " << agent.alpha() << ": " << agent.SoftQLow() << ")";
   } else {
     what << " (highest soft value with the entropy bonus: " << agent.SoftQHigh() << ")";
@@ -29,14 +30,11 @@ std::optional<std::string> QHealthMonitor::Record(const SacAgent& agent, const S
   last_ = what.str();
   if (warned_) return std::nullopt;
   warned_ = true;
-  if (!agent.HasDivergenceCost()) {
-    return last_ +
-           ": the critics overestimate (no policy's entropy bonus pays this much; "
-           "stop_on_q_out_of_bounds: true stops such a run)";
-  }
   return last_ +
-         ": the critics are diverging (guards: agent { kl_estimate: KL_ANALYTIC clip_q_target: "
-         "true alpha_max: ... }; stop_on_q_out_of_bounds: true stops such a run)";
+         (kl_method ? ": the critics are diverging (guards: agent { kl_estimate: KL_ANALYTIC "
+                      "clip_q_target: true alpha_max: ... }; "
+                    : ": the critics overestimate (no policy's entropy bonus pays this much; ") +
+         "stop_on_q_out_of_bounds: true stops such a run)";
 }
 
 std::string QHealthMonitor::StopMessage() const {

@@ -316,9 +316,9 @@ double SacAgent::SoftQHigh() const {
 
 bool SacAgent::OutOfBounds(const SacMetrics& m) const {
   if (!q_bounds_.bounded()) return false;
-  if (HasDivergenceCost()) return q_bounds_.Excludes(m.q_min, m.q_max, SoftQLow());
-  if (!std::isfinite(m.q_min) || !std::isfinite(m.q_max)) return true;
-  return m.q_max > SoftQHigh() + q_bounds_.margin();
+  // An entropy bonus leaves the soft Q without a lower bound.
+  const double soft_low = HasDivergenceCost() ? SoftQLow() : -QBounds::kInf;
+  return q_bounds_.Excludes(m.q_min, m.q_max, soft_low, SoftQHigh());
 }
 
 SacMetrics SacAgent::Update(const replay::TransitionBatch& b, nn::Rng* rng) {

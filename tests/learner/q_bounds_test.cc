@@ -39,13 +39,13 @@ TEST(QBoundsTest, ExplicitBoundsInTheConfigWin) {
 TEST(QBoundsTest, OutOfBoundsMeansBeyondHalfTheWidthAndNonFiniteIsAlwaysOut) {
   const QBounds b{-1.0f, 4.0f};  // margin 2.5
   EXPECT_DOUBLE_EQ(b.margin(), 2.5);
-  EXPECT_FALSE(b.Excludes(-0.5, 3.9, -2.0));
-  EXPECT_FALSE(b.Excludes(-0.5, 5.8, -2.0));  // a healthy critic's overshoot
-  EXPECT_TRUE(b.Excludes(-0.5, 6.6, -2.0));
-  EXPECT_TRUE(b.Excludes(-4.6, 3.9, -2.0));
-  EXPECT_FALSE(b.Excludes(-4.4, 3.9, -2.0));
-  EXPECT_TRUE(b.Excludes(std::nan(""), 1.0, -2.0));
-  EXPECT_TRUE(b.Excludes(0.0, INFINITY, -2.0));
+  EXPECT_FALSE(b.Excludes(-0.5, 3.9, -2.0, 4.0));
+  EXPECT_FALSE(b.Excludes(-0.5, 5.8, -2.0, 4.0));  // a healthy critic's overshoot
+  EXPECT_TRUE(b.Excludes(-0.5, 6.6, -2.0, 4.0));
+  EXPECT_TRUE(b.Excludes(-4.6, 3.9, -2.0, 4.0));
+  EXPECT_FALSE(b.Excludes(-4.4, 3.9, -2.0, 4.0));
+  EXPECT_TRUE(b.Excludes(std::nan(""), 1.0, -2.0, 4.0));
+  EXPECT_TRUE(b.Excludes(0.0, INFINITY, -2.0, 4.0));
 }
 
 }  // namespace

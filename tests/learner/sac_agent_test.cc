@@ -431,7 +431,7 @@ TEST(SacAgentTest, EntropyMethodsAreOutOfBoundsOnlyAboveTheirSoftCeiling) {
   auto spirl = f.Agent(proto::SPIRL);
   spirl->SetQBounds(QBounds{-1.0f, 4.0f});
   EXPECT_DOUBLE_EQ(spirl->SoftQHigh(), 4.0);
-  // The ceiling follows the largest alpha of the run, not only the current one.
+  // The ceiling rises with alpha above its initial value.
   auto rising = f.Agent(proto::FLAT_SAC, 0.5f, 3, /*target=*/-100.0f);  // alpha rises
   rising->SetQBounds(QBounds{-1.0f, 4.0f});
   nn::Rng rng(41);
