@@ -8,6 +8,7 @@
 // Prints each way's stacked blocks at the end of the episode as mean +- standard error, then
 // one JSON line.
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -32,6 +33,30 @@ struct SkillReplayFlags {
   std::string dataset;
   std::string skill_model;
   int episodes = 20;
+  std::string chunks_csv;  // per-chunk choice errors, when set
+};
+
+// Mean and standard error of per-chunk errors.
+class ChunkErrors {
+ public:
+  void Add(double e) {
+    last_ = e;
+    sum_ += e;
+    sum_sq_ += e * e;
+    ++count_;
+  }
+  size_t count() const { return count_; }
+  double last() const { return last_; }
+  double mean() const { return count_ ? sum_ / count_ : 0.0; }
+  double stderr_of_mean() const {
+    if (count_ < 2) return 0.0;
+    const double var = (sum_sq_ - sum_ * sum_ / count_) / (count_ - 1);
+    return std::sqrt(std::max(var, 0.0) / count_);
+  }
+
+ private:
+  double sum_ = 0.0, sum_sq_ = 0.0, last_ = 0.0;
+  size_t count_ = 0;
 };
 
 int Fail(int code, const std::string& message) {
@@ -60,18 +85,21 @@ int RunSkillReplay(const SkillReplayFlags& flags) {
   // The data's environment, from the observation layout the dataset records.
   envs::BlockStackEnvOptions options;
   options.placement = envs::BlockPlacement::kRandom;
-  int blocks_offset = -1;
+  int blocks_offset = -1, gripper_offset = -1, velocity_offset = -1, finger_offset = -1;
   for (const dataset::ObsPart& part : header.obs_parts) {
     if (part.name == "blocks") {
       options.num_blocks = part.size / 3;
       blocks_offset = part.offset;
     }
     if (part.name == "nearby_blocks") options.nearby_blocks = part.size / 2;
+    if (part.name == "gripper_position") gripper_offset = part.offset;
+    if (part.name == "gripper_velocity") velocity_offset = part.offset;
+    if (part.name == "finger_opening") finger_offset = part.offset;
     if (part.name == "local_view")
       options.local_view_cells = static_cast<int>(std::lround(std::sqrt(part.size)));
   }
   if (blocks_offset < 0) return Fail(kExitUsage, flags.dataset + " has no \"blocks\" part");
-  if (header.obs_parts.size() < 4 || header.obs_parts[0].name != "gripper_position")
+  if (gripper_offset < 0 || velocity_offset < 0 || finger_offset < 0)
     return Fail(kExitUsage, flags.dataset + " does not have the block-stacking layout");
   const int horizon = static_cast<int>(skills.config().horizon());
 
@@ -88,6 +116,22 @@ int RunSkillReplay(const SkillReplayFlags& flags) {
   if (!executor.ok()) return Fail(kExitUsage, executor.status().ToString());
 
   train::ModeEvaluation recorded, posterior, prior;
+  // The choice of skill on the data's own states, offline (no physics): per H-step chunk, the
+  // squared error of the decoded actions against the recorded ones for the posterior mean,
+  // the prior's mode, and the prior's component whose mean decodes closest (the mode itself for
+  // a Gaussian prior): whether the prior holds the data's skill at all, and whether its
+  // weights pick it.
+  ChunkErrors posterior_error, prior_mode_error, best_component_error;
+  std::unique_ptr<FILE, int (*)(FILE*)> chunks_file(nullptr, &std::fclose);
+  FILE* chunks_csv = nullptr;
+  if (!flags.chunks_csv.empty()) {
+    chunks_file.reset(std::fopen(flags.chunks_csv.c_str(), "w"));
+    if (!chunks_file) return Fail(kExitFailure, "cannot write " + flags.chunks_csv);
+    chunks_csv = chunks_file.get();
+    std::fprintf(chunks_csv,
+                 "episode,start,gripper_y,gripper_z,gripper_speed,finger_opening,"
+                 "posterior_mse,prior_mode_mse,prior_best_component_mse,mode_weight\n");
+  }
   dataset::Episode episode;
   for (int e = 0; e < flags.episodes; ++e) {
     auto more = (*reader)->Next(&episode);
@@ -97,7 +141,8 @@ int RunSkillReplay(const SkillReplayFlags& flags) {
     const std::span<const float> first = episode.observation(0, header.obs_dim);
     auto restart = [&] {
       (*env)->Reset(episode.seed, obs);
-      (*env)->PlaceGripper(first[1], first[2], first[7]);
+      (*env)->PlaceGripper(first[gripper_offset + 1], first[gripper_offset + 2],
+                           first[finger_offset]);
       for (int i = 0; i < options.num_blocks; ++i)
         (*env)->PlaceBlock(i, first[blocks_offset + 3 * i + 1], first[blocks_offset + 3 * i + 2]);
       (*env)->WriteObservation(obs);
@@ -115,6 +160,49 @@ int RunSkillReplay(const SkillReplayFlags& flags) {
       }
       return false;
     };
+    for (int start = 0; start + horizon <= T; start += horizon) {
+      nn::Tape tape;
+      std::vector<nn::Var> steps;
+      for (int t = 0; t < horizon; ++t) {
+        const std::span<const float> a = episode.action(start + t, header.action_dim);
+        steps.push_back(tape.Constant(
+            Eigen::Map<const nn::Matrix>(a.data(), static_cast<Eigen::Index>(a.size()), 1)));
+      }
+      auto error_of = [&](const nn::Vector& z) {
+        double sum = 0.0;
+        const std::vector<nn::Var> decoded = skills.decoder().Decode(tape, tape.Constant(z), {});
+        for (int t = 0; t < horizon; ++t)
+          sum += (decoded[t].value() - steps[t].value()).squaredNorm();
+        return sum / (horizon * header.action_dim);
+      };
+      posterior_error.Add(error_of(skills.encoder().Forward(tape, steps).mean.value().col(0)));
+      const model::PriorDistribution p = skills.prior().Forward(
+          tape, tape.Constant(executor->PriorInput(episode.observation(start, header.obs_dim))),
+          /*training=*/false);
+      prior_mode_error.Add(error_of(p.Mode().col(0)));
+      double best = error_of(p.Mode().col(0));
+      if (!p.is_gaussian()) {
+        for (const nn::DiagGaussian& component : p.mixture().components)
+          best = std::min(best, error_of(component.mean.value().col(0)));
+      }
+      best_component_error.Add(best);
+      if (chunks_csv != nullptr) {
+        const std::span<const float> s = episode.observation(start, header.obs_dim);
+        double mode_weight = 1.0;  // softmax of the heaviest logit: 1 / sum_k exp(l_k - l_max)
+        if (!p.is_gaussian()) {
+          const nn::Matrix& logits = p.mixture().logits.value();
+          double heaviest = logits(0, 0), sum = 0.0;
+          for (Eigen::Index k = 1; k < logits.rows(); ++k)
+            heaviest = std::max(heaviest, static_cast<double>(logits(k, 0)));
+          for (Eigen::Index k = 0; k < logits.rows(); ++k) sum += std::exp(logits(k, 0) - heaviest);
+          mode_weight = 1.0 / sum;
+        }
+        std::fprintf(chunks_csv, "%d,%d,%.4f,%.4f,%.4f,%.4f,%.5f,%.5f,%.5f,%.4f\n", e, start,
+                     s[gripper_offset + 1], s[gripper_offset + 2],
+                     std::hypot(s[velocity_offset + 1], s[velocity_offset + 2]), s[finger_offset],
+                     posterior_error.last(), prior_mode_error.last(), best, mode_weight);
+      }
+    }
     // 1. The recorded actions.
     restart();
     for (int t = 0; t < T; ++t) {
@@ -155,7 +243,18 @@ int RunSkillReplay(const SkillReplayFlags& flags) {
     json << ",\"" << name << "\":{\"stacked_blocks\":" << way->mean_score
          << ",\"stacked_blocks_stderr\":" << way->score_stderr << "}";
   }
-  json << "}";
+  json << ",\"chunk_action_mse\":{\"chunks\":" << posterior_error.count();
+  for (auto& [name, errors] :
+       {std::pair<const char*, const ChunkErrors*>{"posterior", &posterior_error},
+        {"prior_mode", &prior_mode_error},
+        {"prior_best_component", &best_component_error}}) {
+    std::fprintf(stderr,
+                 "skill-replay: %-20s action MSE per chunk %.4f +- %.4f over %zu chunks "
+                 "(data's states, no physics)\n",
+                 name, errors->mean(), errors->stderr_of_mean(), errors->count());
+    json << ",\"" << name << "\":" << errors->mean();
+  }
+  json << "}}";
   std::printf("%s\n", json.str().c_str());
   return kExitOk;
 }
@@ -176,12 +275,20 @@ SPIRL_REGISTER_COMMAND(
           ->required()
           ->check(CLI::ExistingDirectory);
       app->add_option("--episodes", flags->episodes, "Episodes from the start of the file (20)");
+      app->add_option("--chunks-csv", flags->chunks_csv,
+                      "Also write each H-step chunk's choice errors (the data's state, the "
+                      "decoded actions' squared error for the posterior, the prior's mode and "
+                      "its best component, the mode's weight) to this CSV");
       app->footer(
           "Each episode restarts from its first recorded state (gripper and block positions;\n"
           "angles and velocities zero) and is played with its recorded actions, with each\n"
           "H-step chunk encoded (posterior mean) and decoded, and with the prior's mode z\n"
           "(unsquashed; `spirl evaluate --prior` executes skill_scale * tanh of it).\n"
-          "Prints the stacked blocks at the end of each way, then one JSON line.");
+          "Prints the stacked blocks at the end of each way, then, offline on the data's own\n"
+          "states, each chunk's decoded-action squared error for the posterior mean, the\n"
+          "prior's mode and the prior's best component (a mixture's component whose mean\n"
+          "decodes closest: does the prior hold the data's skill, do its weights pick it),\n"
+          "then one JSON line.");
       return [flags] { return RunSkillReplay(*flags); };
     });
 

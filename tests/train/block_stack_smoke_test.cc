@@ -99,12 +99,15 @@ TEST_F(BlockStackSmokeTest, PretrainingRefusesAPriorPartTheDatasetLacksNamingIt)
 TEST_F(BlockStackSmokeTest, SkillReplayRebuildsTheDatasTowersFromTheirFirstState) {
   proto::PretrainConfig c = SmallPretrain("open_loop_skills");
   c.mutable_model()->set_decoder(proto::SkillModelConfig::OPEN_LOOP);
+  c.mutable_model()->set_prior(proto::SkillModelConfig::GMM);  // the per-component errors too
+  c.mutable_model()->set_gmm_components(3);
   auto pretrainer = learner::Pretrainer::Create(c, false);
   ASSERT_TRUE(pretrainer.ok()) << pretrainer.status().ToString();
   ASSERT_TRUE((*pretrainer)->Run().ok());
   std::string out;
   ASSERT_EQ(RunShellCommand(std::string(SPIRL_BINARY) + " skill-replay " + Data() + " " +
-                                dir_->File("open_loop_skills") + " --episodes 4 2>/dev/null",
+                                dir_->File("open_loop_skills") + " --episodes 4 --chunks-csv " +
+                                dir_->File("chunks.csv") + " 2>/dev/null",
                             &out),
             0)
       << out;
@@ -114,6 +117,41 @@ TEST_F(BlockStackSmokeTest, SkillReplayRebuildsTheDatasTowersFromTheirFirstState
   EXPECT_GE(recorded, 1.0) << "the recorded actions should rebuild the data's towers: " << out;
   EXPECT_NE(out.find("\"posterior\":{\"stacked_blocks\":"), std::string::npos) << out;
   EXPECT_NE(out.find("\"prior_mode\":{\"stacked_blocks\":"), std::string::npos) << out;
+  // The offline choice errors: the best component is at most the mode's error (the mode is one
+  // of the candidates), and the posterior, which sees the actions, decodes closer than the
+  // prior's mode.
+  const size_t chunks_at = out.find("\"chunk_action_mse\":{");
+  ASSERT_NE(chunks_at, std::string::npos) << out;
+  const std::string chunks = out.substr(chunks_at);
+  auto value_after = [&](const std::string& key) {
+    const size_t k = chunks.find(key);
+    EXPECT_NE(k, std::string::npos) << key << " missing: " << out;
+    return k == std::string::npos ? std::nan("") : std::stod(chunks.substr(k + key.size()));
+  };
+  const double posterior_mse = value_after("\"posterior\":");
+  const double mode_mse = value_after("\"prior_mode\":");
+  const double best_mse = value_after("\"prior_best_component\":");
+  EXPECT_GT(posterior_mse, 0.0) << out;
+  EXPECT_LE(best_mse, mode_mse) << out;
+  EXPECT_LT(posterior_mse, mode_mse) << out;
+  // One CSV row per chunk of the 4 episodes, each row's best component at most its mode.
+  std::ifstream csv(dir_->File("chunks.csv"));
+  std::string line;
+  ASSERT_TRUE(std::getline(csv, line));
+  EXPECT_EQ(line.rfind("episode,start,", 0), 0u) << line;
+  int rows = 0;
+  while (std::getline(csv, line)) {
+    std::vector<double> v;
+    std::stringstream fields(line);
+    for (std::string f; std::getline(fields, f, ',');) v.push_back(std::stod(f));
+    ASSERT_EQ(v.size(), 10u) << line;
+    EXPECT_LE(v[8], v[7]) << line;
+    ++rows;
+  }
+  const size_t chunks_at_count = chunks.find("\"chunks\":");
+  ASSERT_NE(chunks_at_count, std::string::npos) << out;
+  EXPECT_EQ(rows, std::stoi(chunks.substr(chunks_at_count + 9))) << out;
+  EXPECT_GT(rows, 4);
   out.clear();
   auto closed = learner::Pretrainer::Create(SmallPretrain("closed_loop_skills"), false);
   ASSERT_TRUE(closed.ok() && (*closed)->Run().ok());
