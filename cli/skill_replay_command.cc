@@ -33,7 +33,9 @@ struct SkillReplayFlags {
   std::string dataset;
   std::string skill_model;
   int episodes = 20;
-  std::string chunks_csv;  // per-chunk choice errors, when set
+  std::string chunks_csv;       // per-chunk choice errors, when set
+  std::string squash = "none";  // none: z; tanh: scale tanh(z); scaled-tanh: scale tanh(z / scale)
+  float skill_scale = 2.0f;
 };
 
 // Mean and standard error of per-chunk errors.
@@ -66,6 +68,7 @@ int Fail(int code, const std::string& message) {
 
 int RunSkillReplay(const SkillReplayFlags& flags) {
   if (flags.episodes < 1) return Fail(kExitUsage, "--episodes must be >= 1");
+  if (!(flags.skill_scale > 0.0f)) return Fail(kExitUsage, "--skill-scale must be > 0");
   if (Status s = logging::InitLogging("warn", "skill-replay"); !s.ok())
     return Fail(kExitUsage, s.ToString());
   auto reader = dataset::DatasetReader::Open(flags.dataset);
@@ -115,6 +118,15 @@ int RunSkillReplay(const SkillReplayFlags& flags) {
   auto executor = model::SkillExecutor::Create(&skills, (*env)->observation_spec());
   if (!executor.ok()) return Fail(kExitUsage, executor.status().ToString());
 
+  // The latent a skill is executed with, as a policy whose mean u is z executes it.
+  auto executed = [&](const nn::Vector& z) -> nn::Vector {
+    nn::Vector out = z;
+    if (flags.squash == "none") return out;
+    const float inner = flags.squash == "tanh" ? 1.0f : 1.0f / flags.skill_scale;
+    for (Eigen::Index i = 0; i < out.size(); ++i)
+      out(i) = flags.skill_scale * std::tanh(inner * z(i));
+    return out;
+  };
   train::ModeEvaluation recorded, posterior, prior;
   // The choice of skill on the data's own states, offline (no physics): per H-step chunk, the
   // squared error of the decoded actions against the recorded ones for the posterior mean,
@@ -152,7 +164,7 @@ int RunSkillReplay(const SkillReplayFlags& flags) {
     };
     // Plays one skill z for H steps; true when the episode ended.
     auto play_skill = [&](const nn::Vector& z) {
-      executor->Begin(z);
+      executor->Begin(executed(z));
       for (int t = 0; t < horizon; ++t) {
         const nn::Vector action = executor->Action(t, obs);
         if ((*env)->Step(std::span<const float>(action.data(), action.size()), obs).done)
@@ -170,7 +182,8 @@ int RunSkillReplay(const SkillReplayFlags& flags) {
       }
       auto error_of = [&](const nn::Vector& z) {
         double sum = 0.0;
-        const std::vector<nn::Var> decoded = skills.decoder().Decode(tape, tape.Constant(z), {});
+        const std::vector<nn::Var> decoded =
+            skills.decoder().Decode(tape, tape.Constant(executed(z)), {});
         for (int t = 0; t < horizon; ++t)
           sum += (decoded[t].value() - steps[t].value()).squaredNorm();
         return sum / (horizon * header.action_dim);
@@ -233,7 +246,8 @@ int RunSkillReplay(const SkillReplayFlags& flags) {
   }
   std::ostringstream json;
   json << "{\"dataset\":\"" << flags.dataset << "\",\"skill_model\":\"" << flags.skill_model
-       << "\",\"episodes\":" << recorded.episodes.size();
+       << "\",\"squash\":\"" << flags.squash << "\",\"skill_scale\":" << flags.skill_scale
+       << ",\"episodes\":" << recorded.episodes.size();
   for (auto& [name, way] : {std::pair<const char*, train::ModeEvaluation*>{"recorded", &recorded},
                             {"posterior", &posterior},
                             {"prior_mode", &prior}}) {
@@ -275,6 +289,13 @@ SPIRL_REGISTER_COMMAND(
           ->required()
           ->check(CLI::ExistingDirectory);
       app->add_option("--episodes", flags->episodes, "Episodes from the start of the file (20)");
+      app->add_option("--squash", flags->squash,
+                      "How the posterior and prior skills are executed, as a policy whose mean "
+                      "u is the skill: none (z = u, default), tanh (skill_scale * tanh(u), the "
+                      "reference's and agent.skill_squash SKILL_SQUASH_TANH) or scaled-tanh "
+                      "(skill_scale * tanh(u / skill_scale), SKILL_SQUASH_SCALED_TANH)")
+          ->check(CLI::IsMember({"none", "tanh", "scaled-tanh"}));
+      app->add_option("--skill-scale", flags->skill_scale, "skill_scale of --squash (2)");
       app->add_option("--chunks-csv", flags->chunks_csv,
                       "Also write each H-step chunk's choice errors (the data's state, the "
                       "decoded actions' squared error for the posterior, the prior's mode and "

@@ -28,8 +28,16 @@ std::vector<std::string> SwitchMethod(proto::TrainConfig* config, proto::SacMeth
       agent->method() == proto::SAC_METHOD_DEFAULT ? proto::SPIRL : agent->method();
   agent->set_method(method);
   std::vector<std::string> cleared;
-  if (IsEntropyMethod(before) == IsEntropyMethod(method)) return cleared;
   const std::string from = proto::SacMethod_Name(before), to = proto::SacMethod_Name(method);
+  if (agent->skill_squash() == proto::SKILL_SQUASH_SCALED_TANH &&
+      (!IsSkillMethod(method) || IsEntropyMethod(method))) {
+    cleared.push_back(
+        "agent.skill_squash SKILL_SQUASH_SCALED_TANH applies to the KL skill methods only "
+        "(SPIRL, SSP_NO_PRIOR); cleared for " +
+        to);
+    agent->clear_skill_squash();
+  }
+  if (IsEntropyMethod(before) == IsEntropyMethod(method)) return cleared;
   if (agent->has_target_divergence()) {
     char value[32];
     std::snprintf(value, sizeof(value), "%g", agent->target_divergence());
@@ -95,6 +103,12 @@ void ResolveSacAgentConfig(proto::SacAgentConfig* c, ConfigErrors errors) {
   }
   errors.RequirePositive("kl_clamp", c->kl_clamp());
   errors.RequirePositive("skill_scale", c->skill_scale());
+  if (c->skill_squash() == proto::SKILL_SQUASH_SCALED_TANH &&
+      (!IsSkillMethod(c->method()) || IsEntropyMethod(c->method()))) {
+    errors.Add("skill_squash",
+               "SKILL_SQUASH_SCALED_TANH is for the KL skill methods (SPIRL, SSP_NO_PRIOR), not " +
+                   proto::SacMethod_Name(c->method()));
+  }
   if (c->has_alpha_max()) {
     errors.RequirePositive("alpha_max", c->alpha_max());
     if (c->alpha_max() < c->initial_alpha())

@@ -1,5 +1,6 @@
 #include "common/model/policy_net.h"
 
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -31,6 +32,10 @@ StatusOr<std::unique_ptr<PolicyNet>> PolicyNet::Create(const proto::SacAgentConf
   auto net = std::unique_ptr<PolicyNet>(new PolicyNet());
   net->action_dim_ = action_dim;
   net->action_scale_ = config::IsSkillMethod(method) ? config.skill_scale() : 1.0f;
+  if (config::IsSkillMethod(method) && !config::IsEntropyMethod(method) &&
+      config.skill_squash() == proto::SKILL_SQUASH_SCALED_TANH) {
+    net->inner_scale_ = 1.0f / config.skill_scale();
+  }
   if (config::HasPriorShapedPolicy(method)) {
     if (prior_config == nullptr) {
       return InvalidArgumentError(proto::SacMethod_Name(method) +
@@ -100,7 +105,17 @@ nn::Matrix PolicyNet::Act(const nn::Matrix& obs, nn::Rng* rng, bool deterministi
   nn::Tape tape;
   nn::DiagGaussian pi = Forward(tape, obs);
   nn::Var u = deterministic ? pi.mean : pi.Sample(tape, rng);
-  return nn::Scale(nn::Tanh(u), action_scale_).value();
+  return Execute(u).value();
+}
+
+nn::Var PolicyNet::Execute(const nn::Var& u) const {
+  return nn::Scale(nn::Tanh(inner_scale_ == 1.0f ? u : nn::Scale(u, inner_scale_)), action_scale_);
+}
+
+nn::Matrix PolicyNet::Execute(const nn::Matrix& u) const {
+  nn::Matrix z(u.rows(), u.cols());
+  for (Eigen::Index i = 0; i < u.size(); ++i) z(i) = action_scale_ * std::tanh(inner_scale_ * u(i));
+  return z;
 }
 
 nn::Vector PolicyNet::Act(std::span<const float> obs, nn::Rng* rng, bool deterministic) {
@@ -121,7 +136,7 @@ nn::Vector PolicyNet::ActWithPrior(SkillPriorNet* prior, std::span<const float> 
         prior->Forward(tape, tape.Constant(PriorInput(o)), /*training=*/false);
     u = deterministic ? d.Mode() : d.Sample(tape, rng).value();
   }
-  return (u.array().tanh() * action_scale_).matrix().col(0);
+  return Execute(u).col(0);
 }
 
 }  // namespace spirl::model

@@ -3,7 +3,8 @@
 // actors run. Skill methods and the flat-prior methods use the prior's architecture
 // (SkillPriorNet with a Gaussian head) over the prior's inputs plus optional extra parts;
 // FLAT_SAC uses a plain MLP. The executed action is scale * tanh(u) (scale = skill_scale for
-// skills, 1 for environment actions). Snapshots carry State() by name, so an actor rebuilds
+// skills, 1 for environment actions), or scale * tanh(u / scale) for a KL skill method with
+// skill_squash SKILL_SQUASH_SCALED_TANH. Snapshots carry State() by name, so an actor rebuilds
 // the same PolicyNet from the config and the pretrained spec and loads a snapshot into it.
 // Not thread-safe.
 
@@ -37,15 +38,20 @@ class PolicyNet {
   nn::Matrix PriorInput(const nn::Matrix& obs) const;
   // pi(u | s) on `tape` for full observations.
   nn::DiagGaussian Forward(nn::Tape& tape, const nn::Matrix& obs);
-  // Executed actions (action_dim x B) for full observations: scale * tanh(u), u ~ pi or its
-  // mean when `deterministic`.
+  // Executed actions (action_dim x B) for full observations: Execute(u), u ~ pi or its mean
+  // when `deterministic`.
   nn::Matrix Act(const nn::Matrix& obs, nn::Rng* rng, bool deterministic);
   nn::Vector Act(std::span<const float> obs, nn::Rng* rng, bool deterministic);
-  // The executed action of one full observation with `prior` in the policy's place: scale *
-  // tanh(u), u sampled from prior(PriorInput(obs)) or its mode when `deterministic`; a null
+  // The executed action of one full observation with `prior` in the policy's place:
+  // Execute(u), u sampled from prior(PriorInput(obs)) or its mode when `deterministic`; a null
   // prior is N(0, I) (mode 0). What the prior-initialised policy does before any update.
   nn::Vector ActWithPrior(SkillPriorNet* prior, std::span<const float> obs, nn::Rng* rng,
                           bool deterministic) const;
+
+  // The executed action of pre-squash values u (action_dim x B): scale * tanh(u), or
+  // scale * tanh(u / scale) (SKILL_SQUASH_SCALED_TANH).
+  nn::Var Execute(const nn::Var& u) const;
+  nn::Matrix Execute(const nn::Matrix& u) const;
 
   int action_dim() const { return action_dim_; }
   float action_scale() const { return action_scale_; }
@@ -62,6 +68,7 @@ class PolicyNet {
 
   int action_dim_ = 0;
   float action_scale_ = 1.0f;
+  float inner_scale_ = 1.0f;  // u's factor inside the tanh: 1, or 1 / scale
   ObsSelector prior_select_, extra_select_;
   int prior_dim_ = 0, extra_dim_ = 0;
   std::unique_ptr<nn::Module> module_;

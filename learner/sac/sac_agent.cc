@@ -192,7 +192,7 @@ SacAgent::PolicyOutput SacAgent::EvaluatePolicy(nn::Tape& tape, const nn::Matrix
     return out;
   }
   nn::Var u = pi.Sample(tape, rng);
-  out.action = nn::Scale(nn::Tanh(u), ActionScale());
+  out.action = policy_->Execute(u);
   const bool analytic = config_.kl_estimate() == proto::KL_ANALYTIC;
   if (method == proto::SPIRL || method == proto::FLAT_PRIOR) {
     // The prior is frozen: its outputs come from the cache (the same bits as computing them).

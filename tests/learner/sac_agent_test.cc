@@ -85,6 +85,75 @@ TEST(SacAgentTest, SpirlPolicyStartsEqualToThePrior) {
   EXPECT_LT(agent->Divergence(obs, &rng).cwiseAbs().maxCoeff(), 1e-5f);
 }
 
+// The executed skill of a prior-initialised SPIRL policy: with SKILL_SQUASH_SCALED_TANH its
+// mean action is skill_scale * tanh(mode / skill_scale), the prior's mode itself as the scale
+// grows (the latent the decoder was trained on); with the reference's squash it is
+// skill_scale * tanh(mode).
+TEST(SacAgentTest, TheScaledSquashExecutesThePriorsOwnSkillsAsItsScaleGrows) {
+  Fixture f;
+  auto scaled = [&](float scale) {
+    return f.Agent(proto::SPIRL, 1.0f, 3, std::nullopt, [scale](proto::SacAgentConfig* c) {
+      c->set_skill_squash(proto::SKILL_SQUASH_SCALED_TANH);
+      c->set_skill_scale(scale);
+    });
+  };
+  auto wide = scaled(1000.0f), three = scaled(3.0f);
+  auto reference = f.Agent(proto::SPIRL);
+  nn::Rng rng(4);
+  const nn::Matrix obs = rng.NormalMatrix(f.spec.dim, 1) * 3.0f;  // a mode beyond tanh's bulk
+  const std::span<const float> o(obs.data(), obs.size());
+  nn::Tape tape;
+  const nn::Vector mode =
+      f.skill->prior()
+          .Forward(tape, tape.Constant(wide->PolicyInput(obs).topRows(6)), false)
+          .Mode()
+          .col(0);
+  const nn::Vector z_wide = wide->Act(o, &rng, /*deterministic=*/true);
+  EXPECT_TRUE(z_wide.isApprox(mode, 1e-4f)) << z_wide << "\nvs\n" << mode;
+  const nn::Vector z_three = three->Act(o, &rng, /*deterministic=*/true);
+  const nn::Vector expected_three = 3.0f * (mode / 3.0f).array().tanh();
+  EXPECT_TRUE(z_three.isApprox(expected_three, 1e-5f)) << z_three << "\nvs\n" << expected_three;
+  const nn::Vector z_reference = reference->Act(o, &rng, /*deterministic=*/true);
+  const nn::Vector expected_reference = 2.0f * mode.array().tanh();
+  EXPECT_TRUE(z_reference.isApprox(expected_reference, 1e-5f)) << z_reference << "\nvs\n"
+                                                               << expected_reference;
+  EXPECT_GT((z_wide - z_reference).cwiseAbs().maxCoeff(), 1e-2f);
+  // The update uses the same executed skill: a batch trains with finite losses.
+  const SacMetrics m = three->Update(f.Batch(8, 9, 0.0f), &rng);
+  EXPECT_TRUE(std::isfinite(m.critic_loss) && std::isfinite(m.policy_loss));
+}
+
+// SKILL_SQUASH_SCALED_TANH needs a KL skill method: named in the error for the others, and cleared
+// (with a note) when --method switches to one of them.
+TEST(SacAgentTest, TheScaledSquashIsForTheKlSkillMethodsOnly) {
+  for (proto::SacMethod m : {proto::SSP_ENTROPY, proto::FLAT_SAC, proto::FLAT_PRIOR}) {
+    proto::SacAgentConfig c;
+    c.set_method(m);
+    c.set_skill_squash(proto::SKILL_SQUASH_SCALED_TANH);
+    config::ConfigErrors errors;
+    config::ResolveSacAgentConfig(&c, errors);
+    ASSERT_FALSE(errors.ok()) << proto::SacMethod_Name(m);
+    EXPECT_NE(errors.ToStatus().ToString().find("skill_squash"), std::string::npos)
+        << errors.ToStatus().ToString();
+  }
+  for (proto::SacMethod m : {proto::SPIRL, proto::SSP_NO_PRIOR}) {
+    proto::SacAgentConfig c;
+    c.set_method(m);
+    c.set_skill_squash(proto::SKILL_SQUASH_SCALED_TANH);
+    config::ConfigErrors errors;
+    config::ResolveSacAgentConfig(&c, errors);
+    EXPECT_TRUE(errors.ok()) << proto::SacMethod_Name(m);
+  }
+  proto::TrainConfig t;
+  t.mutable_agent()->set_skill_squash(proto::SKILL_SQUASH_SCALED_TANH);
+  EXPECT_TRUE(config::SwitchMethod(&t, proto::SSP_NO_PRIOR).empty());
+  EXPECT_EQ(t.agent().skill_squash(), proto::SKILL_SQUASH_SCALED_TANH);
+  const std::vector<std::string> cleared = config::SwitchMethod(&t, proto::SSP_ENTROPY);
+  ASSERT_EQ(cleared.size(), 1u);
+  EXPECT_NE(cleared[0].find("skill_squash"), std::string::npos) << cleared[0];
+  EXPECT_EQ(t.agent().skill_squash(), proto::SKILL_SQUASH_DEFAULT);
+}
+
 TEST(SacAgentTest, WithoutThePriorTheDivergenceIsPositive) {
   Fixture f;
   auto agent = f.Agent(proto::SSP_NO_PRIOR);
