@@ -152,6 +152,28 @@ TEST_F(BlockStackSmokeTest, SkillReplayRebuildsTheDatasTowersFromTheirFirstState
   ASSERT_NE(chunks_at_count, std::string::npos) << out;
   EXPECT_EQ(rows, std::stoi(chunks.substr(chunks_at_count + 9))) << out;
   EXPECT_GT(rows, 4);
+  // --squash: the posterior's skills executed as a tanh-squashed policy executes them decode
+  // differently from the skills themselves; an unknown squash is refused.
+  out.clear();
+  ASSERT_EQ(RunShellCommand(std::string(SPIRL_BINARY) + " skill-replay " + Data() + " " +
+                                dir_->File("open_loop_skills") +
+                                " --episodes 4 --squash tanh --skill-scale 2 2>/dev/null",
+                            &out),
+            0)
+      << out;
+  const size_t squashed_at = out.find("\"chunk_action_mse\":{");
+  ASSERT_NE(squashed_at, std::string::npos) << out;
+  const std::string squashed = out.substr(squashed_at);
+  const size_t p = squashed.find("\"posterior\":");
+  ASSERT_NE(p, std::string::npos) << out;
+  EXPECT_NE(std::stod(squashed.substr(p + 12)), posterior_mse) << out;
+  EXPECT_NE(out.find("\"squash\":\"tanh\""), std::string::npos) << out;
+  out.clear();
+  EXPECT_NE(RunShellCommand(std::string(SPIRL_BINARY) + " skill-replay " + Data() + " " +
+                                dir_->File("open_loop_skills") + " --squash cubic 2>&1",
+                            &out),
+            0);
+  EXPECT_NE(out.find("cubic"), std::string::npos) << out;
   out.clear();
   auto closed = learner::Pretrainer::Create(SmallPretrain("closed_loop_skills"), false);
   ASSERT_TRUE(closed.ok() && (*closed)->Run().ok());
