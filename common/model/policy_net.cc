@@ -113,6 +113,8 @@ nn::Var PolicyNet::Execute(const nn::Var& u) const {
 }
 
 nn::Matrix PolicyNet::Execute(const nn::Matrix& u) const {
+  // The reference's squash keeps Eigen's vectorised tanh (the bits from before the option).
+  if (inner_scale_ == 1.0f) return (u.array().tanh() * action_scale_).matrix();
   nn::Matrix z(u.rows(), u.cols());
   for (Eigen::Index i = 0; i < u.size(); ++i) z(i) = action_scale_ * std::tanh(inner_scale_ * u(i));
   return z;
