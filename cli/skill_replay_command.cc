@@ -21,6 +21,7 @@
 #include "cli/command_registry.h"
 #include "common/dataset/dataset_reader.h"
 #include "common/logging/logging.h"
+#include "common/model/policy_net.h"
 #include "common/model/skill_executor.h"
 #include "common/model/skill_model_io.h"
 #include "envs/block_stack/block_stack_env.h"
@@ -120,12 +121,9 @@ int RunSkillReplay(const SkillReplayFlags& flags) {
 
   // The latent a skill is executed with, as a policy whose mean u is z executes it.
   auto executed = [&](const nn::Vector& z) -> nn::Vector {
-    nn::Vector out = z;
-    if (flags.squash == "none") return out;
+    if (flags.squash == "none") return z;
     const float inner = flags.squash == "tanh" ? 1.0f : 1.0f / flags.skill_scale;
-    for (Eigen::Index i = 0; i < out.size(); ++i)
-      out(i) = flags.skill_scale * std::tanh(inner * z(i));
-    return out;
+    return model::PolicyNet::Squash(z, flags.skill_scale, inner).col(0);
   };
   train::ModeEvaluation recorded, posterior, prior;
   // The choice of skill on the data's own states, offline (no physics): per H-step chunk, the
@@ -172,6 +170,8 @@ int RunSkillReplay(const SkillReplayFlags& flags) {
       }
       return false;
     };
+    // Each H-step chunk's posterior mean: scored here, played in way 2 below.
+    std::vector<nn::Vector> posterior_means;
     for (int start = 0; start + horizon <= T; start += horizon) {
       nn::Tape tape;
       std::vector<nn::Var> steps;
@@ -180,6 +180,7 @@ int RunSkillReplay(const SkillReplayFlags& flags) {
         steps.push_back(tape.Constant(
             Eigen::Map<const nn::Matrix>(a.data(), static_cast<Eigen::Index>(a.size()), 1)));
       }
+      posterior_means.push_back(skills.encoder().Forward(tape, steps).mean.value().col(0));
       auto error_of = [&](const nn::Vector& z) {
         double sum = 0.0;
         const std::vector<nn::Var> decoded =
@@ -188,12 +189,12 @@ int RunSkillReplay(const SkillReplayFlags& flags) {
           sum += (decoded[t].value() - steps[t].value()).squaredNorm();
         return sum / (horizon * header.action_dim);
       };
-      posterior_error.Add(error_of(skills.encoder().Forward(tape, steps).mean.value().col(0)));
+      posterior_error.Add(error_of(posterior_means.back()));
       const model::PriorDistribution p = skills.prior().Forward(
           tape, tape.Constant(executor->PriorInput(episode.observation(start, header.obs_dim))),
           /*training=*/false);
       prior_mode_error.Add(error_of(p.Mode().col(0)));
-      double best = error_of(p.Mode().col(0));
+      double best = prior_mode_error.last();
       if (!p.is_gaussian()) {
         for (const nn::DiagGaussian& component : p.mixture().components)
           best = std::min(best, error_of(component.mean.value().col(0)));
@@ -201,14 +202,13 @@ int RunSkillReplay(const SkillReplayFlags& flags) {
       best_component_error.Add(best);
       if (chunks_csv != nullptr) {
         const std::span<const float> s = episode.observation(start, header.obs_dim);
-        double mode_weight = 1.0;  // softmax of the heaviest logit: 1 / sum_k exp(l_k - l_max)
+        double mode_weight = 1.0;  // the heaviest component's weight
         if (!p.is_gaussian()) {
-          const nn::Matrix& logits = p.mixture().logits.value();
-          double heaviest = logits(0, 0), sum = 0.0;
-          for (Eigen::Index k = 1; k < logits.rows(); ++k)
-            heaviest = std::max(heaviest, static_cast<double>(logits(k, 0)));
-          for (Eigen::Index k = 0; k < logits.rows(); ++k) sum += std::exp(logits(k, 0) - heaviest);
-          mode_weight = 1.0 / sum;
+          const nn::Matrix log_weights = p.mixture().LogWeights().value();
+          double heaviest = log_weights(0, 0);
+          for (Eigen::Index k = 1; k < log_weights.rows(); ++k)
+            heaviest = std::max(heaviest, static_cast<double>(log_weights(k, 0)));
+          mode_weight = std::exp(heaviest);
         }
         std::fprintf(chunks_csv, "%d,%d,%.4f,%.4f,%.4f,%.4f,%.5f,%.5f,%.5f,%.4f\n", e, start,
                      s[gripper_offset + 1], s[gripper_offset + 2],
@@ -224,15 +224,8 @@ int RunSkillReplay(const SkillReplayFlags& flags) {
     record(&recorded);
     // 2. Each H-step chunk through the encoder (posterior mean) and the decoder.
     restart();
-    for (int start = 0; start + horizon <= T; start += horizon) {
-      nn::Tape tape;
-      std::vector<nn::Var> steps;
-      for (int t = 0; t < horizon; ++t) {
-        const std::span<const float> a = episode.action(start + t, header.action_dim);
-        steps.push_back(tape.Constant(
-            Eigen::Map<const nn::Matrix>(a.data(), static_cast<Eigen::Index>(a.size()), 1)));
-      }
-      if (play_skill(skills.encoder().Forward(tape, steps).mean.value().col(0))) break;
+    for (const nn::Vector& z : posterior_means) {
+      if (play_skill(z)) break;
     }
     record(&posterior);
     // 3. The prior's mode z every H steps (unsquashed, as the decoder was trained on), for the

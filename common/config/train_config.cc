@@ -21,6 +21,9 @@ bool HasPriorShapedPolicy(proto::SacMethod method) { return method != proto::FLA
 bool IsEntropyMethod(proto::SacMethod method) {
   return method == proto::FLAT_SAC || method == proto::BC_SAC || method == proto::SSP_ENTROPY;
 }
+bool IsKlSkillMethod(proto::SacMethod method) {
+  return IsSkillMethod(method) && !IsEntropyMethod(method);
+}
 
 std::vector<std::string> SwitchMethod(proto::TrainConfig* config, proto::SacMethod method) {
   proto::SacAgentConfig* agent = config->mutable_agent();
@@ -29,8 +32,7 @@ std::vector<std::string> SwitchMethod(proto::TrainConfig* config, proto::SacMeth
   agent->set_method(method);
   std::vector<std::string> cleared;
   const std::string from = proto::SacMethod_Name(before), to = proto::SacMethod_Name(method);
-  if (agent->skill_squash() == proto::SKILL_SQUASH_SCALED_TANH &&
-      (!IsSkillMethod(method) || IsEntropyMethod(method))) {
+  if (agent->skill_squash() == proto::SKILL_SQUASH_SCALED_TANH && !IsKlSkillMethod(method)) {
     cleared.push_back(
         "agent.skill_squash SKILL_SQUASH_SCALED_TANH applies to the KL skill methods only "
         "(SPIRL, SSP_NO_PRIOR); cleared for " +
@@ -103,8 +105,7 @@ void ResolveSacAgentConfig(proto::SacAgentConfig* c, ConfigErrors errors) {
   }
   errors.RequirePositive("kl_clamp", c->kl_clamp());
   errors.RequirePositive("skill_scale", c->skill_scale());
-  if (c->skill_squash() == proto::SKILL_SQUASH_SCALED_TANH &&
-      (!IsSkillMethod(c->method()) || IsEntropyMethod(c->method()))) {
+  if (c->skill_squash() == proto::SKILL_SQUASH_SCALED_TANH && !IsKlSkillMethod(c->method())) {
     errors.Add("skill_squash",
                "SKILL_SQUASH_SCALED_TANH is for the KL skill methods (SPIRL, SSP_NO_PRIOR), not " +
                    proto::SacMethod_Name(c->method()));

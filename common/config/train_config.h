@@ -34,6 +34,7 @@ bool IsSkillMethod(proto::SacMethod method);  // acts in skill space (needs a sk
 bool UsesFlatPrior(proto::SacMethod method);  // needs a flat-mode pretrained p(a|s)
 bool IsSkillMethodWithoutPrior(proto::SacMethod method);  // SSP_NO_PRIOR, SSP_ENTROPY
 bool IsEntropyMethod(proto::SacMethod method);  // D = log pi, not a KL: SAC, BC_SAC, SSP_ENTROPY
+bool IsKlSkillMethod(proto::SacMethod method);  // skill space with a KL: SPIRL, SSP_NO_PRIOR
 bool HasPriorShapedPolicy(proto::SacMethod method);  // policy = prior architecture (BatchNorm MLP)
 
 // Sets agent.method to `method` (a command line's --method over a config file's method).

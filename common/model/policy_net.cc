@@ -32,8 +32,7 @@ StatusOr<std::unique_ptr<PolicyNet>> PolicyNet::Create(const proto::SacAgentConf
   auto net = std::unique_ptr<PolicyNet>(new PolicyNet());
   net->action_dim_ = action_dim;
   net->action_scale_ = config::IsSkillMethod(method) ? config.skill_scale() : 1.0f;
-  if (config::IsSkillMethod(method) && !config::IsEntropyMethod(method) &&
-      config.skill_squash() == proto::SKILL_SQUASH_SCALED_TANH) {
+  if (config::IsKlSkillMethod(method) && config.skill_squash() == proto::SKILL_SQUASH_SCALED_TANH) {
     net->inner_scale_ = 1.0f / config.skill_scale();
   }
   if (config::HasPriorShapedPolicy(method)) {
@@ -113,10 +112,14 @@ nn::Var PolicyNet::Execute(const nn::Var& u) const {
 }
 
 nn::Matrix PolicyNet::Execute(const nn::Matrix& u) const {
+  return Squash(u, action_scale_, inner_scale_);
+}
+
+nn::Matrix PolicyNet::Squash(const nn::Matrix& u, float scale, float inner_scale) {
   // The reference's squash keeps Eigen's vectorised tanh (the bits from before the option).
-  if (inner_scale_ == 1.0f) return (u.array().tanh() * action_scale_).matrix();
+  if (inner_scale == 1.0f) return (u.array().tanh() * scale).matrix();
   nn::Matrix z(u.rows(), u.cols());
-  for (Eigen::Index i = 0; i < u.size(); ++i) z(i) = action_scale_ * std::tanh(inner_scale_ * u(i));
+  for (Eigen::Index i = 0; i < u.size(); ++i) z(i) = scale * std::tanh(inner_scale * u(i));
   return z;
 }
 

@@ -52,6 +52,9 @@ class PolicyNet {
   // scale * tanh(u / scale) (SKILL_SQUASH_SCALED_TANH).
   nn::Var Execute(const nn::Var& u) const;
   nn::Matrix Execute(const nn::Matrix& u) const;
+  // scale * tanh(inner_scale * u): Execute's map with inner_scale 1 (SKILL_SQUASH_TANH) or
+  // 1 / scale (SKILL_SQUASH_SCALED_TANH), for callers without a PolicyNet.
+  static nn::Matrix Squash(const nn::Matrix& u, float scale, float inner_scale);
 
   int action_dim() const { return action_dim_; }
   float action_scale() const { return action_scale_; }

@@ -126,24 +126,21 @@ TEST(SacAgentTest, TheScaledSquashExecutesThePriorsOwnSkillsAsItsScaleGrows) {
 // SKILL_SQUASH_SCALED_TANH needs a KL skill method: named in the error for the others, and cleared
 // (with a note) when --method switches to one of them.
 TEST(SacAgentTest, TheScaledSquashIsForTheKlSkillMethodsOnly) {
+  auto resolve = [](proto::SacMethod m) {
+    proto::SacAgentConfig c;
+    c.set_method(m);
+    c.set_skill_squash(proto::SKILL_SQUASH_SCALED_TANH);
+    config::ConfigErrors errors;
+    config::ResolveSacAgentConfig(&c, errors);
+    return errors.ToStatus();
+  };
   for (proto::SacMethod m : {proto::SSP_ENTROPY, proto::FLAT_SAC, proto::FLAT_PRIOR}) {
-    proto::SacAgentConfig c;
-    c.set_method(m);
-    c.set_skill_squash(proto::SKILL_SQUASH_SCALED_TANH);
-    config::ConfigErrors errors;
-    config::ResolveSacAgentConfig(&c, errors);
-    ASSERT_FALSE(errors.ok()) << proto::SacMethod_Name(m);
-    EXPECT_NE(errors.ToStatus().ToString().find("skill_squash"), std::string::npos)
-        << errors.ToStatus().ToString();
+    const Status s = resolve(m);
+    ASSERT_FALSE(s.ok()) << proto::SacMethod_Name(m);
+    EXPECT_NE(s.ToString().find("skill_squash"), std::string::npos) << s.ToString();
   }
-  for (proto::SacMethod m : {proto::SPIRL, proto::SSP_NO_PRIOR}) {
-    proto::SacAgentConfig c;
-    c.set_method(m);
-    c.set_skill_squash(proto::SKILL_SQUASH_SCALED_TANH);
-    config::ConfigErrors errors;
-    config::ResolveSacAgentConfig(&c, errors);
-    EXPECT_TRUE(errors.ok()) << proto::SacMethod_Name(m);
-  }
+  for (proto::SacMethod m : {proto::SPIRL, proto::SSP_NO_PRIOR})
+    EXPECT_TRUE(resolve(m).ok()) << proto::SacMethod_Name(m);
   proto::TrainConfig t;
   t.mutable_agent()->set_skill_squash(proto::SKILL_SQUASH_SCALED_TANH);
   EXPECT_TRUE(config::SwitchMethod(&t, proto::SSP_NO_PRIOR).empty());
