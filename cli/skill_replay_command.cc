@@ -34,9 +34,11 @@ struct SkillReplayFlags {
   std::string dataset;
   std::string skill_model;
   int episodes = 20;
-  std::string chunks_csv;       // per-chunk choice errors, when set
-  std::string squash = "none";  // none: z; tanh: scale tanh(z); scaled-tanh: scale tanh(z / scale)
+  std::string chunks_csv;  // per-chunk choice errors, when set
+  // none: z; tanh: scale tanh(z); scaled-tanh: scale tanh(z / scale); box: SquashBox(z)
+  std::string squash = "none";
   float skill_scale = 2.0f;
+  std::vector<float> skill_low, skill_high;  // box's, one per latent dimension
 };
 
 // Mean and standard error of per-chunk errors.
@@ -106,6 +108,21 @@ int RunSkillReplay(const SkillReplayFlags& flags) {
   if (gripper_offset < 0 || velocity_offset < 0 || finger_offset < 0)
     return Fail(kExitUsage, flags.dataset + " does not have the block-stacking layout");
   const int horizon = static_cast<int>(skills.config().horizon());
+  const int nz = static_cast<int>(skills.config().latent_dim());
+  const bool box = flags.squash == "box";
+  if (box != !flags.skill_low.empty() || flags.skill_low.size() != flags.skill_high.size() ||
+      (box && static_cast<int>(flags.skill_low.size()) != nz)) {
+    return Fail(kExitUsage, "--squash box takes --skill-low and --skill-high, " +
+                                std::to_string(nz) +
+                                " values each (`spirl skill-range` prints "
+                                "them), and only it does");
+  }
+  const nn::Vector box_low = Eigen::Map<const nn::Vector>(
+      flags.skill_low.data(), static_cast<Eigen::Index>(flags.skill_low.size()));
+  const nn::Vector box_high = Eigen::Map<const nn::Vector>(
+      flags.skill_high.data(), static_cast<Eigen::Index>(flags.skill_high.size()));
+  if (box && !(box_low.array() < box_high.array()).all())
+    return Fail(kExitUsage, "--skill-low must be below --skill-high in every dimension");
 
   // Long enough that no replay is cut short: each plays at most the episode's own length.
   options.episode_length = 1 << 20;
@@ -122,6 +139,7 @@ int RunSkillReplay(const SkillReplayFlags& flags) {
   // The latent a skill is executed with, as a policy whose mean u is z executes it.
   auto executed = [&](const nn::Vector& z) -> nn::Vector {
     if (flags.squash == "none") return z;
+    if (box) return model::PolicyNet::SquashBox(z, box_low, box_high).col(0);
     const float inner = flags.squash == "tanh" ? 1.0f : 1.0f / flags.skill_scale;
     return model::PolicyNet::Squash(z, flags.skill_scale, inner).col(0);
   };
@@ -286,8 +304,14 @@ SPIRL_REGISTER_COMMAND(
                       "How the posterior and prior skills are executed, as a policy whose mean "
                       "u is the skill: none (z = u, default), tanh (skill_scale * tanh(u), the "
                       "reference's and agent.skill_squash SKILL_SQUASH_TANH) or scaled-tanh "
-                      "(skill_scale * tanh(u / skill_scale), SKILL_SQUASH_SCALED_TANH)")
-          ->check(CLI::IsMember({"none", "tanh", "scaled-tanh"}));
+                      "(skill_scale * tanh(u / skill_scale), SKILL_SQUASH_SCALED_TANH) or box "
+                      "(SKILL_SQUASH_BOX with --skill-low / --skill-high)")
+          ->check(CLI::IsMember({"none", "tanh", "scaled-tanh", "box"}));
+      app->add_option("--skill-low", flags->skill_low,
+                      "--squash box's lower ends, one per latent dimension, comma-separated")
+          ->delimiter(',');
+      app->add_option("--skill-high", flags->skill_high, "--squash box's upper ends")
+          ->delimiter(',');
       app->add_option("--skill-scale", flags->skill_scale, "skill_scale of --squash (2)");
       app->add_option("--chunks-csv", flags->chunks_csv,
                       "Also write each H-step chunk's choice errors (the data's state, the "

@@ -1,5 +1,6 @@
 #include "common/config/train_config.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -24,6 +25,9 @@ bool IsEntropyMethod(proto::SacMethod method) {
 bool IsKlSkillMethod(proto::SacMethod method) {
   return IsSkillMethod(method) && !IsEntropyMethod(method);
 }
+bool IsKlOnlySkillSquash(proto::SkillSquash squash) {
+  return squash == proto::SKILL_SQUASH_SCALED_TANH || squash == proto::SKILL_SQUASH_BOX;
+}
 
 std::vector<std::string> SwitchMethod(proto::TrainConfig* config, proto::SacMethod method) {
   proto::SacAgentConfig* agent = config->mutable_agent();
@@ -32,12 +36,13 @@ std::vector<std::string> SwitchMethod(proto::TrainConfig* config, proto::SacMeth
   agent->set_method(method);
   std::vector<std::string> cleared;
   const std::string from = proto::SacMethod_Name(before), to = proto::SacMethod_Name(method);
-  if (agent->skill_squash() == proto::SKILL_SQUASH_SCALED_TANH && !IsKlSkillMethod(method)) {
-    cleared.push_back(
-        "agent.skill_squash SKILL_SQUASH_SCALED_TANH applies to the KL skill methods only "
-        "(SPIRL, SSP_NO_PRIOR); cleared for " +
-        to);
+  if (IsKlOnlySkillSquash(agent->skill_squash()) && !IsKlSkillMethod(method)) {
+    cleared.push_back("agent.skill_squash " + proto::SkillSquash_Name(agent->skill_squash()) +
+                      " applies to the KL skill methods only (SPIRL, SSP_NO_PRIOR); cleared for " +
+                      to);
     agent->clear_skill_squash();
+    agent->clear_skill_low();
+    agent->clear_skill_high();
   }
   if (IsEntropyMethod(before) == IsEntropyMethod(method)) return cleared;
   if (agent->has_target_divergence()) {
@@ -105,10 +110,30 @@ void ResolveSacAgentConfig(proto::SacAgentConfig* c, ConfigErrors errors) {
   }
   errors.RequirePositive("kl_clamp", c->kl_clamp());
   errors.RequirePositive("skill_scale", c->skill_scale());
-  if (c->skill_squash() == proto::SKILL_SQUASH_SCALED_TANH && !IsKlSkillMethod(c->method())) {
-    errors.Add("skill_squash",
-               "SKILL_SQUASH_SCALED_TANH is for the KL skill methods (SPIRL, SSP_NO_PRIOR), not " +
-                   proto::SacMethod_Name(c->method()));
+  if (IsKlOnlySkillSquash(c->skill_squash()) && !IsKlSkillMethod(c->method())) {
+    errors.Add("skill_squash", proto::SkillSquash_Name(c->skill_squash()) +
+                                   " is for the KL skill methods (SPIRL, SSP_NO_PRIOR), not " +
+                                   proto::SacMethod_Name(c->method()));
+  }
+  if (c->skill_squash() == proto::SKILL_SQUASH_BOX) {
+    if (c->skill_low_size() == 0 || c->skill_low_size() != c->skill_high_size()) {
+      errors.Add("skill_low",
+                 "SKILL_SQUASH_BOX needs skill_low and skill_high, one entry per "
+                 "latent dimension each (`spirl skill-range` prints them); got " +
+                     std::to_string(c->skill_low_size()) + " and " +
+                     std::to_string(c->skill_high_size()));
+    }
+    for (int d = 0; d < std::min(c->skill_low_size(), c->skill_high_size()); ++d) {
+      const float lo = c->skill_low(d), hi = c->skill_high(d);
+      if (!std::isfinite(lo) || !std::isfinite(hi) || !(lo < hi)) {
+        errors.Add("skill_low", "dimension " + std::to_string(d) + ": [" + std::to_string(lo) +
+                                    ", " + std::to_string(hi) +
+                                    "] is not a finite interval with skill_low < skill_high");
+      }
+    }
+  } else if (c->skill_low_size() > 0 || c->skill_high_size() > 0) {
+    errors.Add("skill_low", "skill_low / skill_high are SKILL_SQUASH_BOX's box; skill_squash is " +
+                                proto::SkillSquash_Name(c->skill_squash()));
   }
   if (c->has_alpha_max()) {
     errors.RequirePositive("alpha_max", c->alpha_max());

@@ -35,7 +35,8 @@ bool UsesFlatPrior(proto::SacMethod method);  // needs a flat-mode pretrained p(
 bool IsSkillMethodWithoutPrior(proto::SacMethod method);  // SSP_NO_PRIOR, SSP_ENTROPY
 bool IsEntropyMethod(proto::SacMethod method);  // D = log pi, not a KL: SAC, BC_SAC, SSP_ENTROPY
 bool IsKlSkillMethod(proto::SacMethod method);  // skill space with a KL: SPIRL, SSP_NO_PRIOR
-bool HasPriorShapedPolicy(proto::SacMethod method);  // policy = prior architecture (BatchNorm MLP)
+bool IsKlOnlySkillSquash(proto::SkillSquash squash);  // the squashes only a KL skill method may use
+bool HasPriorShapedPolicy(proto::SacMethod method);   // policy = prior architecture (BatchNorm MLP)
 
 // Sets agent.method to `method` (a command line's --method over a config file's method).
 // When the switch crosses between the KL methods and the entropy methods, the settings that

@@ -35,6 +35,16 @@ StatusOr<std::unique_ptr<PolicyNet>> PolicyNet::Create(const proto::SacAgentConf
   if (config::IsKlSkillMethod(method) && config.skill_squash() == proto::SKILL_SQUASH_SCALED_TANH) {
     net->inner_scale_ = 1.0f / config.skill_scale();
   }
+  if (config::IsKlSkillMethod(method) && config.skill_squash() == proto::SKILL_SQUASH_BOX) {
+    if (config.skill_low_size() != action_dim || config.skill_high_size() != action_dim) {
+      return InvalidArgumentError(
+          "agent.skill_low / skill_high have " + std::to_string(config.skill_low_size()) + " / " +
+          std::to_string(config.skill_high_size()) + " entries; the skills have " +
+          std::to_string(action_dim) + " latent dimensions (`spirl skill-range` prints the box)");
+    }
+    net->box_low_ = Eigen::Map<const nn::Vector>(config.skill_low().data(), action_dim);
+    net->box_high_ = Eigen::Map<const nn::Vector>(config.skill_high().data(), action_dim);
+  }
   if (config::HasPriorShapedPolicy(method)) {
     if (prior_config == nullptr) {
       return InvalidArgumentError(proto::SacMethod_Name(method) +
@@ -108,11 +118,28 @@ nn::Matrix PolicyNet::Act(const nn::Matrix& obs, nn::Rng* rng, bool deterministi
 }
 
 nn::Var PolicyNet::Execute(const nn::Var& u) const {
+  if (box_low_.size() > 0) {
+    nn::Tape& tape = *u.tape();
+    const nn::Vector c = 0.5f * (box_low_ + box_high_), h = 0.5f * (box_high_ - box_low_);
+    const nn::Var centre = tape.Constant(c.replicate(1, u.cols()));
+    const nn::Var half = tape.Constant(h.replicate(1, u.cols()));
+    return nn::Add(centre, nn::Mul(half, nn::Tanh(nn::Div(nn::Sub(u, centre), half))));
+  }
   return nn::Scale(nn::Tanh(inner_scale_ == 1.0f ? u : nn::Scale(u, inner_scale_)), action_scale_);
 }
 
 nn::Matrix PolicyNet::Execute(const nn::Matrix& u) const {
+  if (box_low_.size() > 0) return SquashBox(u, box_low_, box_high_);
   return Squash(u, action_scale_, inner_scale_);
+}
+
+nn::Matrix PolicyNet::SquashBox(const nn::Matrix& u, const nn::Vector& low,
+                                const nn::Vector& high) {
+  const nn::Vector c = 0.5f * (low + high), h = 0.5f * (high - low);
+  return ((((u.colwise() - c).array().colwise() / h.array()).tanh().colwise() * h.array())
+              .matrix()
+              .colwise() +
+          c);
 }
 
 nn::Matrix PolicyNet::Squash(const nn::Matrix& u, float scale, float inner_scale) {

@@ -3,8 +3,9 @@
 // actors run. Skill methods and the flat-prior methods use the prior's architecture
 // (SkillPriorNet with a Gaussian head) over the prior's inputs plus optional extra parts;
 // FLAT_SAC uses a plain MLP. The executed action is scale * tanh(u) (scale = skill_scale for
-// skills, 1 for environment actions), or scale * tanh(u / scale) for a KL skill method with
-// skill_squash SKILL_SQUASH_SCALED_TANH. Snapshots carry State() by name, so an actor rebuilds
+// skills, 1 for environment actions), or, for a KL skill method, scale * tanh(u / scale)
+// (SKILL_SQUASH_SCALED_TANH) or c + h tanh((u - c) / h) per dimension (SKILL_SQUASH_BOX).
+// Snapshots carry State() by name, so an actor rebuilds
 // the same PolicyNet from the config and the pretrained spec and loads a snapshot into it.
 // Not thread-safe.
 
@@ -48,13 +49,16 @@ class PolicyNet {
   nn::Vector ActWithPrior(SkillPriorNet* prior, std::span<const float> obs, nn::Rng* rng,
                           bool deterministic) const;
 
-  // The executed action of pre-squash values u (action_dim x B): scale * tanh(u), or
-  // scale * tanh(u / scale) (SKILL_SQUASH_SCALED_TANH).
+  // The executed action of pre-squash values u (action_dim x B): scale * tanh(u),
+  // scale * tanh(u / scale) (SKILL_SQUASH_SCALED_TANH), or SquashBox (SKILL_SQUASH_BOX).
   nn::Var Execute(const nn::Var& u) const;
   nn::Matrix Execute(const nn::Matrix& u) const;
   // scale * tanh(inner_scale * u): Execute's map with inner_scale 1 (SKILL_SQUASH_TANH) or
   // 1 / scale (SKILL_SQUASH_SCALED_TANH), for callers without a PolicyNet.
   static nn::Matrix Squash(const nn::Matrix& u, float scale, float inner_scale);
+  // SKILL_SQUASH_BOX's map, row d of u into (low[d], high[d]): c + h tanh((u - c) / h), c and
+  // h the interval's centre and half-width (slope 1 at c). `low` and `high` have u's rows.
+  static nn::Matrix SquashBox(const nn::Matrix& u, const nn::Vector& low, const nn::Vector& high);
 
   int action_dim() const { return action_dim_; }
   float action_scale() const { return action_scale_; }
@@ -72,6 +76,8 @@ class PolicyNet {
   int action_dim_ = 0;
   float action_scale_ = 1.0f;
   float inner_scale_ = 1.0f;  // u's factor inside the tanh: 1, or 1 / scale
+  // SKILL_SQUASH_BOX's box (empty otherwise): per latent dimension, its lower and upper end.
+  nn::Vector box_low_, box_high_;
   ObsSelector prior_select_, extra_select_;
   int prior_dim_ = 0, extra_dim_ = 0;
   std::unique_ptr<nn::Module> module_;

@@ -45,6 +45,11 @@ std::vector<nn::Var> SkillModel::ActionsAndEncoderInputs(nn::Tape& tape, const S
   return encoder_inputs;
 }
 
+nn::DiagGaussian SkillModel::Posterior(nn::Tape& tape, const SkillBatch& batch) {
+  std::vector<nn::Var> actions, states;
+  return encoder_.Forward(tape, ActionsAndEncoderInputs(tape, batch, &actions, &states));
+}
+
 nn::Var SkillModel::ReconstructionLoss(const std::vector<nn::Var>& decoded,
                                        const std::vector<nn::Var>& actions) {
   return nn::Scale(nn::MseLoss(nn::ConcatRows(decoded), nn::ConcatRows(actions)), 0.5f);

@@ -63,6 +63,9 @@ class SkillModel : public nn::Module {
   SkillLossValues LossAndBackward(const SkillBatch& batch, float beta, nn::Rng* noise,
                                   SideThread* side);
 
+  // The posterior q(z | window) of each of the batch's windows (latent_dim x B).
+  nn::DiagGaussian Posterior(nn::Tape& tape, const SkillBatch& batch);
+
   void CollectParameters(nn::ParameterList* out) override;
   void CollectBuffers(nn::ParameterList* out) override;
 

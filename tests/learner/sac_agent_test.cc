@@ -13,6 +13,7 @@
 #include "common/config/config_errors.h"
 #include "common/config/train_config.h"
 #include "common/model/skill_model_config.h"
+#include "common/nn/gradient_check.h"
 #include "learner/pretrain/flat_prior_trainer.h"
 #include "learner/sac/q_health_monitor.h"
 
@@ -149,6 +150,103 @@ TEST(SacAgentTest, TheScaledSquashIsForTheKlSkillMethodsOnly) {
   ASSERT_EQ(cleared.size(), 1u);
   EXPECT_NE(cleared[0].find("skill_squash"), std::string::npos) << cleared[0];
   EXPECT_EQ(t.agent().skill_squash(), proto::SKILL_SQUASH_DEFAULT);
+}
+
+// SKILL_SQUASH_BOX: each latent dimension squashed into its own interval, slope 1 at its
+// centre (a prior-initialised policy executes nearly the prior's skills there), never outside
+// it, and differentiable as the finite differences say.
+TEST(SacAgentTest, TheBoxSquashKeepsEachDimensionInItsIntervalWithSlopeOneAtItsCentre) {
+  Fixture f;
+  const std::vector<float> low = {-0.5f, 1.0f}, high = {2.5f, 1.2f};
+  auto agent = f.Agent(proto::SPIRL, 1.0f, 3, std::nullopt, [&](proto::SacAgentConfig* c) {
+    c->set_skill_squash(proto::SKILL_SQUASH_BOX);
+    for (float x : low) c->add_skill_low(x);
+    for (float x : high) c->add_skill_high(x);
+  });
+  model::PolicyNet& policy = agent->policy();
+  const nn::Vector centre = nn::Vector{{1.0f, 1.1f}};
+  const nn::Vector at_centre = policy.Execute(nn::Matrix(centre)).col(0);
+  EXPECT_TRUE(at_centre.isApprox(centre, 1e-6f)) << at_centre;
+  const float eps = 1e-3f;
+  for (int d = 0; d < 2; ++d) {
+    nn::Matrix plus = centre, minus = centre;
+    plus(d, 0) += eps;
+    minus(d, 0) -= eps;
+    const float slope = (policy.Execute(plus)(d, 0) - policy.Execute(minus)(d, 0)) / (2 * eps);
+    EXPECT_NEAR(slope, 1.0f, 1e-2f) << "dimension " << d;
+  }
+  nn::Rng rng(3);
+  const nn::Matrix u = rng.NormalMatrix(2, 500) * 20.0f;
+  const nn::Matrix z = policy.Execute(u);
+  for (int d = 0; d < 2; ++d) {
+    EXPECT_GE(z.row(d).minCoeff(), low[d]) << "dimension " << d;
+    EXPECT_LE(z.row(d).maxCoeff(), high[d]) << "dimension " << d;
+    EXPECT_GT(z.row(d).maxCoeff() - z.row(d).minCoeff(), 0.9f * (high[d] - low[d]));
+  }
+  // The Var path gives the Matrix path's values and finite-difference gradients.
+  const nn::Matrix probe = rng.NormalMatrix(2, 4) * 1.5f;
+  nn::Tape tape;
+  EXPECT_TRUE(policy.Execute(tape.Constant(probe)).value().isApprox(policy.Execute(probe), 1e-5f));
+  const nn::GradientCheckResult check = nn::CheckGradients(
+      [&](nn::Tape&, const std::vector<nn::Var>& in) { return policy.Execute(in[0]); }, {probe},
+      {.step = 1e-3f});
+  EXPECT_TRUE(check.ok) << check.worst;
+  // The update trains through it with finite losses.
+  const SacMetrics m = agent->Update(f.Batch(8, 9, 0.0f), &rng);
+  EXPECT_TRUE(std::isfinite(m.critic_loss) && std::isfinite(m.policy_loss));
+}
+
+// SKILL_SQUASH_BOX needs its box, one interval per latent dimension, each non-empty, and a KL
+// skill method; each mistake is named.
+TEST(SacAgentTest, TheBoxSquashRefusesAMissingWrongSizedOrEmptyBox) {
+  auto resolve = [](proto::SacMethod m, std::vector<float> low, std::vector<float> high) {
+    proto::SacAgentConfig c;
+    c.set_method(m);
+    c.set_skill_squash(proto::SKILL_SQUASH_BOX);
+    for (float x : low) c.add_skill_low(x);
+    for (float x : high) c.add_skill_high(x);
+    config::ConfigErrors errors;
+    config::ResolveSacAgentConfig(&c, errors);
+    return errors.ToStatus().ToString();
+  };
+  EXPECT_NE(resolve(proto::SPIRL, {}, {}).find("skill_low"), std::string::npos);
+  EXPECT_NE(resolve(proto::SPIRL, {0, 0}, {1}).find("skill_low"), std::string::npos);
+  EXPECT_NE(resolve(proto::SPIRL, {0, 1}, {1, 1}).find("dimension 1"), std::string::npos);
+  EXPECT_NE(resolve(proto::SPIRL, {0, NAN}, {1, 1}).find("dimension 1"), std::string::npos);
+  EXPECT_NE(resolve(proto::SSP_ENTROPY, {0, 0}, {1, 1}).find("SKILL_SQUASH_BOX is for the KL"),
+            std::string::npos);
+  EXPECT_EQ(resolve(proto::SPIRL, {0, 0}, {1, 1}), "OK");
+  {  // a box without the squash is a mistake too
+    proto::SacAgentConfig c;
+    c.add_skill_low(0);
+    c.add_skill_high(1);
+    config::ConfigErrors errors;
+    config::ResolveSacAgentConfig(&c, errors);
+    EXPECT_NE(errors.ToStatus().ToString().find("skill_low"), std::string::npos);
+  }
+  // The right count is checked against the skills' latent size when the agent is built.
+  Fixture f;
+  proto::SacAgentConfig c;
+  c.set_method(proto::SPIRL);
+  c.set_skill_squash(proto::SKILL_SQUASH_BOX);
+  for (int d = 0; d < 3; ++d) {
+    c.add_skill_low(-1);
+    c.add_skill_high(1);
+  }
+  config::ConfigErrors errors;
+  config::ResolveSacAgentConfig(&c, errors);
+  ASSERT_TRUE(errors.ToStatus().ok()) << errors.ToStatus().ToString();
+  auto agent = SacAgent::Create(c, f.spec, 2, f.skill.get(), 1);
+  ASSERT_FALSE(agent.ok());
+  EXPECT_NE(agent.status().ToString().find("latent dimensions"), std::string::npos)
+      << agent.status().ToString();
+  // --method onto an entropy method clears the squash and its box, with a note.
+  proto::TrainConfig t;
+  *t.mutable_agent() = c;
+  const std::vector<std::string> cleared = config::SwitchMethod(&t, proto::SSP_ENTROPY);
+  ASSERT_FALSE(cleared.empty());
+  EXPECT_NE(cleared[0].find("SKILL_SQUASH_BOX"), std::string::npos) << cleared[0];
+  EXPECT_EQ(t.agent().skill_low_size(), 0);
 }
 
 TEST(SacAgentTest, WithoutThePriorTheDivergenceIsPositive) {

@@ -3,6 +3,7 @@
 // few hundred environment steps on a 6-block task (the data has 5), and find the stacked-blocks
 // metric in metrics.csv; a model pretrained on blocks is refused for the maze. Plumbing only:
 // nothing here has to learn.
+#include <google/protobuf/text_format.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -15,6 +16,8 @@
 #include <vector>
 
 #include "collect/block_stack/block_stack_collector.h"
+#include "common/config/config_errors.h"
+#include "common/config/train_config.h"
 #include "common/dataset/dataset_writer.h"
 #include "common/io/temp_dir.h"
 #include "learner/pretrain/pretrainer.h"
@@ -182,6 +185,76 @@ TEST_F(BlockStackSmokeTest, SkillReplayRebuildsTheDatasTowersFromTheirFirstState
                             &out),
             2);
   EXPECT_NE(out.find("open-loop"), std::string::npos) << out;
+}
+
+// `spirl skill-range` prints SKILL_SQUASH_BOX's box as agent config lines that parse and
+// resolve, one interval per latent dimension, that widen with --margin and --coverage; for
+// open- and closed-loop models. `spirl skill-replay --squash box` executes skills through it
+// and refuses a box of the wrong size.
+TEST_F(BlockStackSmokeTest, SkillRangePrintsAPasteableBoxThatSkillReplayExecutes) {
+  proto::PretrainConfig c = SmallPretrain("range_open_loop");
+  c.mutable_model()->set_decoder(proto::SkillModelConfig::OPEN_LOOP);
+  ASSERT_TRUE(learner::Pretrainer::Create(c, false).value()->Run().ok());
+  ASSERT_TRUE(
+      learner::Pretrainer::Create(SmallPretrain("range_closed_loop"), false).value()->Run().ok());
+  const int nz = static_cast<int>(c.model().latent_dim() ? c.model().latent_dim() : 10);
+  auto box_of = [&](const std::string& model, const std::string& flags) {
+    std::string out;
+    EXPECT_EQ(RunShellCommand(std::string(SPIRL_BINARY) + " skill-range " + dir_->File(model) +
+                                  " --windows 300 " + flags + " 2>/dev/null",
+                              &out),
+              0)
+        << out;
+    proto::SacAgentConfig agent;
+    EXPECT_TRUE(google::protobuf::TextFormat::ParseFromString(out, &agent)) << out;
+    EXPECT_EQ(agent.skill_squash(), proto::SKILL_SQUASH_BOX) << out;
+    EXPECT_EQ(agent.skill_low_size(), nz) << out;
+    EXPECT_EQ(agent.skill_high_size(), nz) << out;
+    agent.set_method(proto::SPIRL);
+    config::ConfigErrors errors;
+    config::ResolveSacAgentConfig(&agent, errors);
+    EXPECT_TRUE(errors.ok()) << errors.ToStatus().ToString();
+    return agent;
+  };
+  for (const std::string model : {"range_open_loop", "range_closed_loop"}) {
+    const proto::SacAgentConfig narrow = box_of(model, "--coverage 0.5 --margin 1");
+    const proto::SacAgentConfig wide = box_of(model, "--coverage 0.99 --margin 3");
+    double narrow_width = 0.0, wide_width = 0.0;
+    for (int d = 0; d < narrow.skill_low_size() && d < wide.skill_low_size(); ++d) {
+      narrow_width += narrow.skill_high(d) - narrow.skill_low(d);
+      wide_width += wide.skill_high(d) - wide.skill_low(d);
+    }
+    EXPECT_GT(wide_width, 2.0 * narrow_width) << model;
+  }
+  // --dataset other than the model's own: the file must exist.
+  std::string out;
+  EXPECT_NE(
+      RunShellCommand(std::string(SPIRL_BINARY) + " skill-range " + dir_->File("range_open_loop") +
+                          " --dataset " + dir_->File("missing.spirlds") + " 2>&1",
+                      &out),
+      0);
+  EXPECT_NE(out.find("missing.spirlds"), std::string::npos) << out;
+  // skill-replay executes through the box; a box of the wrong size is refused by name.
+  const proto::SacAgentConfig box = box_of("range_open_loop", "");
+  std::string low, high;
+  for (int d = 0; d < box.skill_low_size(); ++d) {
+    low += (d ? "," : "") + std::to_string(box.skill_low(d));
+    high += (d ? "," : "") + std::to_string(box.skill_high(d));
+  }
+  const std::string replay = std::string(SPIRL_BINARY) + " skill-replay " + Data() + " " +
+                             dir_->File("range_open_loop") + " --episodes 2 --squash box";
+  out.clear();
+  ASSERT_EQ(RunShellCommand(
+                replay + " --skill-low=" + low + " --skill-high=" + high + " 2>/dev/null", &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("\"squash\":\"box\""), std::string::npos) << out;
+  out.clear();
+  EXPECT_EQ(RunShellCommand(replay + " --skill-low=0,0 --skill-high=1,1 2>&1", &out), 2);
+  EXPECT_NE(out.find("--skill-low"), std::string::npos) << out;
+  out.clear();
+  EXPECT_EQ(RunShellCommand(replay + " 2>&1", &out), 2);
+  EXPECT_NE(out.find("--skill-low"), std::string::npos) << out;
 }
 
 TEST_F(BlockStackSmokeTest, ClosedLoopPretrainingThenSacTrainerLogsStackedBlocks) {
