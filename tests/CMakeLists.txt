@@ -166,7 +166,8 @@ set_tests_properties(LayoutTest PROPERTIES LABELS lint)
 # A shipped agent (results/, docs/results.md) re-scored for a few episodes: the same episodes
 # must come out as published (scripts/rescore_results.py --check; a third may differ by the
 # machine's float rounding). One per method of each domain's headline table.
-foreach(shipped kitchen/spirl_s0 kitchen/spirl-scaled_s1 kitchen/flat-prior_s0 kitchen/sac_s1 kitchen/bc-sac_s1
+foreach(shipped kitchen/spirl_s0 kitchen/spirl-n5_s1 kitchen/spirl-scaled_s1 kitchen/flat-prior_s0
+                kitchen/sac_s1 kitchen/bc-sac_s1
                 maze_demo/spirl_s0 maze_demo_rooms7/spirl_s0
                 maze_demo_rooms7/spirl-n5_s0 maze_rooms304/spirl_s0 maze_rooms304/ssp_s0 maze_rooms304/ssp-entropy_s0
                 maze_corridors405/spirl_s0 maze_rooms305/spirl_s0 maze_rooms306/spirl-n5_s1
