@@ -110,8 +110,8 @@ int RunSkillRange(const SkillRangeFlags& flags) {
                "(central %.3g%%, box = that range x %.3g about its centre, half-width >= %.3g)\n",
                flags.windows, dataset.c_str(), 100.0 * flags.coverage, flags.margin,
                flags.min_half_width);
-  std::fprintf(stderr, "%4s %9s %9s %9s %9s %13s %9s %9s\n", "dim", "mean", "sd", "q_low",
-               "q_high", "posterior_sd", "box_low", "box_high");
+  std::fprintf(stderr, "%4s %9s %9s %9s %9s %13s %9s %9s\n", "dim", "mean", "sd", "q_low", "q_high",
+               "posterior_sd", "box_low", "box_high");
   for (int d = 0; d < nz; ++d) {
     std::vector<float>& v = means[d];
     double sum = 0.0, sum_sq = 0.0;
@@ -131,10 +131,10 @@ int RunSkillRange(const SkillRangeFlags& flags) {
     std::fprintf(stderr, "%4d %9.4f %9.4f %9.4f %9.4f %13.4f %9.4f %9.4f\n", d, mean, sd, q_low,
                  q_high, posterior_std[d] / n, low[d], high[d]);
   }
-  std::printf("# agent { ... } lines: `spirl skill-range %s --windows %d --coverage %g --margin %g"
-              " --min-half-width %g`\n",
-              flags.skill_model.c_str(), flags.windows, flags.coverage, flags.margin,
-              flags.min_half_width);
+  std::printf(
+      "# agent { ... } lines: `spirl skill-range %s --windows %d --coverage %g --margin %g"
+      " --min-half-width %g`\n",
+      flags.skill_model.c_str(), flags.windows, flags.coverage, flags.margin, flags.min_half_width);
   std::printf("skill_squash: SKILL_SQUASH_BOX\nskill_low: [%s]\nskill_high: [%s]\n",
               Joined(low).c_str(), Joined(high).c_str());
   return kExitOk;

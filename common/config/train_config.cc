@@ -25,6 +25,19 @@ bool IsEntropyMethod(proto::SacMethod method) {
 bool IsKlSkillMethod(proto::SacMethod method) {
   return IsSkillMethod(method) && !IsEntropyMethod(method);
 }
+bool IsKlMethod(proto::SacMethod method) { return !IsEntropyMethod(method); }
+
+std::string MethodNames(bool (*holds)(proto::SacMethod)) {
+  std::string names;
+  const google::protobuf::EnumDescriptor* methods = proto::SacMethod_descriptor();
+  for (int i = 0; i < methods->value_count(); ++i) {
+    const auto method = static_cast<proto::SacMethod>(methods->value(i)->number());
+    if (method == proto::SAC_METHOD_DEFAULT || !holds(method)) continue;
+    names += (names.empty() ? "" : ", ") + methods->value(i)->name();
+  }
+  return names;
+}
+
 bool IsKlOnlySkillSquash(proto::SkillSquash squash) {
   return squash == proto::SKILL_SQUASH_SCALED_TANH || squash == proto::SKILL_SQUASH_BOX;
 }
@@ -38,8 +51,8 @@ std::vector<std::string> SwitchMethod(proto::TrainConfig* config, proto::SacMeth
   const std::string from = proto::SacMethod_Name(before), to = proto::SacMethod_Name(method);
   if (IsKlOnlySkillSquash(agent->skill_squash()) && !IsKlSkillMethod(method)) {
     cleared.push_back("agent.skill_squash " + proto::SkillSquash_Name(agent->skill_squash()) +
-                      " applies to the KL skill methods only (SPIRL, SSP_NO_PRIOR); cleared for " +
-                      to);
+                      " applies to the KL skill methods only (" + MethodNames(IsKlSkillMethod) +
+                      "); cleared for " + to);
     agent->clear_skill_squash();
     agent->clear_skill_low();
     agent->clear_skill_high();
@@ -112,8 +125,8 @@ void ResolveSacAgentConfig(proto::SacAgentConfig* c, ConfigErrors errors) {
   errors.RequirePositive("skill_scale", c->skill_scale());
   if (IsKlOnlySkillSquash(c->skill_squash()) && !IsKlSkillMethod(c->method())) {
     errors.Add("skill_squash", proto::SkillSquash_Name(c->skill_squash()) +
-                                   " is for the KL skill methods (SPIRL, SSP_NO_PRIOR), not " +
-                                   proto::SacMethod_Name(c->method()));
+                                   " is for the KL skill methods (" + MethodNames(IsKlSkillMethod) +
+                                   "), not " + proto::SacMethod_Name(c->method()));
   }
   if (c->skill_squash() == proto::SKILL_SQUASH_BOX) {
     if (c->skill_low_size() == 0 || c->skill_low_size() != c->skill_high_size()) {

@@ -36,7 +36,11 @@ bool IsSkillMethodWithoutPrior(proto::SacMethod method);  // SSP_NO_PRIOR, SSP_E
 bool IsEntropyMethod(proto::SacMethod method);  // D = log pi, not a KL: SAC, BC_SAC, SSP_ENTROPY
 bool IsKlSkillMethod(proto::SacMethod method);  // skill space with a KL: SPIRL, SSP_NO_PRIOR
 bool IsKlOnlySkillSquash(proto::SkillSquash squash);  // the squashes only a KL skill method may use
-bool HasPriorShapedPolicy(proto::SacMethod method);   // policy = prior architecture (BatchNorm MLP)
+// The methods a predicate holds for, in the enum's order, e.g. "SPIRL, SSP_NO_PRIOR" for
+// IsKlSkillMethod: error messages name them from the predicate, so the two cannot drift apart.
+std::string MethodNames(bool (*holds)(proto::SacMethod));
+bool IsKlMethod(proto::SacMethod method);  // D is a KL (to a prior or N(0, I)): !IsEntropyMethod
+bool HasPriorShapedPolicy(proto::SacMethod method);  // policy = prior architecture (BatchNorm MLP)
 
 // Sets agent.method to `method` (a command line's --method over a config file's method).
 // When the switch crosses between the KL methods and the entropy methods, the settings that

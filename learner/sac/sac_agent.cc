@@ -89,17 +89,16 @@ StatusOr<std::unique_ptr<SacAgent>> SacAgent::Create(
     // CriticTargetFrom clips only where the soft Q has bounds: with an entropy bonus,
     // -alpha log pi is unbounded below (a sharp policy), so no range follows from the rewards.
     return InvalidArgumentError(
-        "clip_q_target applies to the KL methods (SPIRL, SSP_NO_PRIOR, FLAT_PRIOR), not to " +
-        proto::SacMethod_Name(method) +
+        "clip_q_target applies to the KL methods (" + config::MethodNames(config::IsKlMethod) +
+        "), not to " + proto::SacMethod_Name(method) +
         ": an entropy bonus leaves the soft Q without a lower bound, so its targets would not be "
         "clipped; remove the field");
   }
   if (config.kl_estimate() == proto::KL_ANALYTIC) {
     if (config::IsEntropyMethod(method)) {
-      return InvalidArgumentError(
-          "kl_estimate: KL_ANALYTIC applies to the KL methods (SPIRL, "
-          "SSP_NO_PRIOR, FLAT_PRIOR), not to " +
-          proto::SacMethod_Name(method));
+      return InvalidArgumentError("kl_estimate: KL_ANALYTIC applies to the KL methods (" +
+                                  config::MethodNames(config::IsKlMethod) + "), not to " +
+                                  proto::SacMethod_Name(method));
     }
     if (method != proto::SSP_NO_PRIOR && prior_config->prior() == proto::SkillModelConfig::GMM) {
       return InvalidArgumentError(

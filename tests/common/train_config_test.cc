@@ -19,6 +19,14 @@ proto::TrainConfig Parse(const std::string& text) {
   return c.ok() ? *c : proto::TrainConfig();
 }
 
+// The method lists that error messages name come from the predicates themselves.
+TEST(MethodNamesTest, NamesTheMethodsEachPredicateHoldsForInTheEnumsOrder) {
+  EXPECT_EQ(MethodNames(IsKlSkillMethod), "SPIRL, SSP_NO_PRIOR");
+  EXPECT_EQ(MethodNames(IsKlMethod), "SPIRL, SSP_NO_PRIOR, FLAT_PRIOR");
+  EXPECT_EQ(MethodNames(IsEntropyMethod), "FLAT_SAC, BC_SAC, SSP_ENTROPY");
+  EXPECT_EQ(MethodNames(IsSkillMethod), "SPIRL, SSP_NO_PRIOR, SSP_ENTROPY");
+}
+
 TEST(TrainDomainTest, AMazeConfigResolvesAsBeforeBlockStackingExisted) {
   proto::TrainConfig c = Parse(R"(skill_model: "s" env { layout: "target40" })");
   ASSERT_TRUE(ValidateTrainConfig(&c).ok());
