@@ -19,6 +19,8 @@
 #include <vector>
 
 #include "cli/command_registry.h"
+#include "common/config/config_errors.h"
+#include "common/config/train_config.h"
 #include "common/dataset/dataset_reader.h"
 #include "common/logging/logging.h"
 #include "common/model/policy_net.h"
@@ -117,12 +119,16 @@ int RunSkillReplay(const SkillReplayFlags& flags) {
                                 " values each (`spirl skill-range` prints "
                                 "them), and only it does");
   }
+  if (box) {
+    config::ConfigErrors errors;
+    config::CheckSkillBox(flags.skill_low, flags.skill_high, errors);
+    if (!errors.ok())
+      return Fail(kExitUsage, "--skill-low / --skill-high: " + errors.ToStatus().ToString());
+  }
   const nn::Vector box_low = Eigen::Map<const nn::Vector>(
       flags.skill_low.data(), static_cast<Eigen::Index>(flags.skill_low.size()));
   const nn::Vector box_high = Eigen::Map<const nn::Vector>(
       flags.skill_high.data(), static_cast<Eigen::Index>(flags.skill_high.size()));
-  if (box && !(box_low.array() < box_high.array()).all())
-    return Fail(kExitUsage, "--skill-low must be below --skill-high in every dimension");
 
   // Long enough that no replay is cut short: each plays at most the episode's own length.
   options.episode_length = 1 << 20;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <span>
 #include <string>
 
 #include "common/config/run_config.h"
@@ -36,6 +37,23 @@ std::string MethodNames(bool (*holds)(proto::SacMethod)) {
     names += (names.empty() ? "" : ", ") + methods->value(i)->name();
   }
   return names;
+}
+
+void CheckSkillBox(std::span<const float> low, std::span<const float> high,
+                   const ConfigErrors& errors) {
+  if (low.empty() || low.size() != high.size()) {
+    errors.Add("skill_low",
+               "SKILL_SQUASH_BOX needs skill_low and skill_high, one entry per "
+               "latent dimension each (`spirl skill-range` prints them); got " +
+                   std::to_string(low.size()) + " and " + std::to_string(high.size()));
+  }
+  for (size_t d = 0; d < std::min(low.size(), high.size()); ++d) {
+    if (!std::isfinite(low[d]) || !std::isfinite(high[d]) || !(low[d] < high[d])) {
+      errors.Add("skill_low", "dimension " + std::to_string(d) + ": [" + std::to_string(low[d]) +
+                                  ", " + std::to_string(high[d]) +
+                                  "] is not a finite interval with skill_low < skill_high");
+    }
+  }
 }
 
 bool IsKlOnlySkillSquash(proto::SkillSquash squash) {
@@ -129,21 +147,8 @@ void ResolveSacAgentConfig(proto::SacAgentConfig* c, ConfigErrors errors) {
                                    "), not " + proto::SacMethod_Name(c->method()));
   }
   if (c->skill_squash() == proto::SKILL_SQUASH_BOX) {
-    if (c->skill_low_size() == 0 || c->skill_low_size() != c->skill_high_size()) {
-      errors.Add("skill_low",
-                 "SKILL_SQUASH_BOX needs skill_low and skill_high, one entry per "
-                 "latent dimension each (`spirl skill-range` prints them); got " +
-                     std::to_string(c->skill_low_size()) + " and " +
-                     std::to_string(c->skill_high_size()));
-    }
-    for (int d = 0; d < std::min(c->skill_low_size(), c->skill_high_size()); ++d) {
-      const float lo = c->skill_low(d), hi = c->skill_high(d);
-      if (!std::isfinite(lo) || !std::isfinite(hi) || !(lo < hi)) {
-        errors.Add("skill_low", "dimension " + std::to_string(d) + ": [" + std::to_string(lo) +
-                                    ", " + std::to_string(hi) +
-                                    "] is not a finite interval with skill_low < skill_high");
-      }
-    }
+    CheckSkillBox({c->skill_low().data(), static_cast<size_t>(c->skill_low_size())},
+                  {c->skill_high().data(), static_cast<size_t>(c->skill_high_size())}, errors);
   } else if (c->skill_low_size() > 0 || c->skill_high_size() > 0) {
     errors.Add("skill_low", "skill_low / skill_high are SKILL_SQUASH_BOX's box; skill_squash is " +
                                 proto::SkillSquash_Name(c->skill_squash()));

@@ -1,6 +1,7 @@
 #pragma once
 // Defaults and validation of the downstream-RL configs (proto/sac.proto).
 
+#include <span>
 #include <string>
 #include <vector>
 
@@ -36,6 +37,10 @@ bool IsSkillMethodWithoutPrior(proto::SacMethod method);  // SSP_NO_PRIOR, SSP_E
 bool IsEntropyMethod(proto::SacMethod method);  // D = log pi, not a KL: SAC, BC_SAC, SSP_ENTROPY
 bool IsKlSkillMethod(proto::SacMethod method);  // skill space with a KL: SPIRL, SSP_NO_PRIOR
 bool IsKlOnlySkillSquash(proto::SkillSquash squash);  // the squashes only a KL skill method may use
+// SKILL_SQUASH_BOX's box: at least one dimension, as many lower as upper ends, each interval
+// finite with low < high; each mistake is recorded under "skill_low".
+void CheckSkillBox(std::span<const float> low, std::span<const float> high,
+                   const ConfigErrors& errors);
 // The methods a predicate holds for, in the enum's order, e.g. "SPIRL, SSP_NO_PRIOR" for
 // IsKlSkillMethod: error messages name them from the predicate, so the two cannot drift apart.
 std::string MethodNames(bool (*holds)(proto::SacMethod));

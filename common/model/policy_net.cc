@@ -42,8 +42,10 @@ StatusOr<std::unique_ptr<PolicyNet>> PolicyNet::Create(const proto::SacAgentConf
           std::to_string(config.skill_high_size()) + " entries; the skills have " +
           std::to_string(action_dim) + " latent dimensions (`spirl skill-range` prints the box)");
     }
-    net->box_low_ = Eigen::Map<const nn::Vector>(config.skill_low().data(), action_dim);
-    net->box_high_ = Eigen::Map<const nn::Vector>(config.skill_high().data(), action_dim);
+    const Eigen::Map<const nn::Vector> low(config.skill_low().data(), action_dim);
+    const Eigen::Map<const nn::Vector> high(config.skill_high().data(), action_dim);
+    net->box_centre_ = 0.5f * (low + high);
+    net->box_half_ = 0.5f * (high - low);
   }
   if (config::HasPriorShapedPolicy(method)) {
     if (prior_config == nullptr) {
@@ -118,24 +120,26 @@ nn::Matrix PolicyNet::Act(const nn::Matrix& obs, nn::Rng* rng, bool deterministi
 }
 
 nn::Var PolicyNet::Execute(const nn::Var& u) const {
-  if (box_low_.size() > 0) {
+  if (box_centre_.size() > 0) {
     nn::Tape& tape = *u.tape();
-    const nn::Vector c = 0.5f * (box_low_ + box_high_), h = 0.5f * (box_high_ - box_low_);
-    const nn::Var centre = tape.Constant(c.replicate(1, u.cols()));
-    const nn::Var half = tape.Constant(h.replicate(1, u.cols()));
+    const nn::Var centre = tape.Constant(box_centre_.replicate(1, u.cols()));
+    const nn::Var half = tape.Constant(box_half_.replicate(1, u.cols()));
     return nn::Add(centre, nn::Mul(half, nn::Tanh(nn::Div(nn::Sub(u, centre), half))));
   }
   return nn::Scale(nn::Tanh(inner_scale_ == 1.0f ? u : nn::Scale(u, inner_scale_)), action_scale_);
 }
 
 nn::Matrix PolicyNet::Execute(const nn::Matrix& u) const {
-  if (box_low_.size() > 0) return SquashBox(u, box_low_, box_high_);
+  if (box_centre_.size() > 0) return SquashAbout(u, box_centre_, box_half_);
   return Squash(u, action_scale_, inner_scale_);
 }
 
 nn::Matrix PolicyNet::SquashBox(const nn::Matrix& u, const nn::Vector& low,
                                 const nn::Vector& high) {
-  const nn::Vector c = 0.5f * (low + high), h = 0.5f * (high - low);
+  return SquashAbout(u, 0.5f * (low + high), 0.5f * (high - low));
+}
+
+nn::Matrix PolicyNet::SquashAbout(const nn::Matrix& u, const nn::Vector& c, const nn::Vector& h) {
   return ((((u.colwise() - c).array().colwise() / h.array()).tanh().colwise() * h.array())
               .matrix()
               .colwise() +

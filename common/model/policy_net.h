@@ -76,8 +76,10 @@ class PolicyNet {
   int action_dim_ = 0;
   float action_scale_ = 1.0f;
   float inner_scale_ = 1.0f;  // u's factor inside the tanh: 1, or 1 / scale
-  // SKILL_SQUASH_BOX's box (empty otherwise): per latent dimension, its lower and upper end.
-  nn::Vector box_low_, box_high_;
+  // SKILL_SQUASH_BOX's box (empty otherwise): per latent dimension, its centre and half-width.
+  nn::Vector box_centre_, box_half_;
+  // c + h tanh((u - c) / h), row by row.
+  static nn::Matrix SquashAbout(const nn::Matrix& u, const nn::Vector& c, const nn::Vector& h);
   ObsSelector prior_select_, extra_select_;
   int prior_dim_ = 0, extra_dim_ = 0;
   std::unique_ptr<nn::Module> module_;

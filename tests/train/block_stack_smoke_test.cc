@@ -194,10 +194,11 @@ TEST_F(BlockStackSmokeTest, SkillReplayRebuildsTheDatasTowersFromTheirFirstState
 TEST_F(BlockStackSmokeTest, SkillRangePrintsAPasteableBoxThatSkillReplayExecutes) {
   proto::PretrainConfig c = SmallPretrain("range_open_loop");
   c.mutable_model()->set_decoder(proto::SkillModelConfig::OPEN_LOOP);
-  ASSERT_TRUE(learner::Pretrainer::Create(c, false).value()->Run().ok());
+  auto open_loop = learner::Pretrainer::Create(c, false);
+  ASSERT_TRUE(open_loop.ok() && (*open_loop)->Run().ok());
   ASSERT_TRUE(
       learner::Pretrainer::Create(SmallPretrain("range_closed_loop"), false).value()->Run().ok());
-  const int nz = static_cast<int>(c.model().latent_dim() ? c.model().latent_dim() : 10);
+  const int nz = static_cast<int>((*open_loop)->config().model().latent_dim());
   auto box_of = [&](const std::string& model, const std::string& flags) {
     std::string out;
     EXPECT_EQ(RunShellCommand(std::string(SPIRL_BINARY) + " skill-range " + dir_->File(model) +
