@@ -199,6 +199,8 @@ Status SacTrainer::SaveCheckpoint() {
   // Taken inside an episode (at the budget or on a stop): a resume abandons that episode.
   nn::Matrix mid_episode = nn::Matrix::Constant(1, 1, at_episode_start_ ? 0.0f : 1.0f);
   tensors.push_back({kMidEpisodeTensor, &mid_episode});
+  nn::Matrix alpha_peak = agent_->AlphaPeakTensor();
+  tensors.push_back({learner::SacAgent::kAlphaPeakTensor, &alpha_peak});
   nn::Matrix obs, action, reward, next_obs, done;
   if (config_.checkpoint_replay()) {
     const Eigen::Index n = replay_->size();
@@ -249,9 +251,10 @@ Status SacTrainer::LoadCheckpoint() {
   StatusOr<int64_t> stored_replay_size = io::FindCounter(set, kReplaySizeCounter);
   if (!stored_replay_size.ok()) return stored_replay_size.status().WithContext(path);
   replay_size = *stored_replay_size;
-  bool has_replay = false, has_mid_episode_flag = false;
+  bool has_replay = false, has_mid_episode_flag = false, has_alpha_peak = false;
   for (const proto::Tensor& t : set.tensors()) {
     has_mid_episode_flag = has_mid_episode_flag || t.name() == kMidEpisodeTensor;
+    has_alpha_peak = has_alpha_peak || t.name() == learner::SacAgent::kAlphaPeakTensor;
     has_replay = has_replay || t.name() == "replay/obs";
   }
   if (has_replay != config_.checkpoint_replay()) {
@@ -266,6 +269,8 @@ Status SacTrainer::LoadCheckpoint() {
   tensors.push_back({"trainer/window", &window});
   nn::Matrix mid_episode = nn::Matrix::Zero(1, 1);  // checkpoints before the flag: boundaries
   if (has_mid_episode_flag) tensors.push_back({kMidEpisodeTensor, &mid_episode});
+  nn::Matrix alpha_peak(1, 1);  // checkpoints before it: the resumed alpha
+  if (has_alpha_peak) tensors.push_back({learner::SacAgent::kAlphaPeakTensor, &alpha_peak});
   const int obs_dim = replay_->obs_dim(), action_dim = replay_->action_dim();
   nn::Matrix obs(obs_dim, replay_size), action(action_dim, replay_size), reward(1, replay_size),
       next_obs(obs_dim, replay_size), done(1, replay_size);
@@ -281,6 +286,7 @@ Status SacTrainer::LoadCheckpoint() {
   }
   SPIRL_RETURN_IF_ERROR(io::UnpackTensors(set, tensors).WithContext(path));
   SPIRL_RETURN_IF_ERROR(io::UnpackCounters(set, counters).WithContext(path));
+  agent_->RestoreAlphaPeak(has_alpha_peak ? &alpha_peak : nullptr);
   window_ = learner::SacMetrics{
       .critic_loss = window(0, 1), .q = window(0, 0), .divergence = window(0, 2)};
   if (has_replay) {

@@ -454,6 +454,15 @@ std::vector<io::NamedTensor> SacAgent::CheckpointTensors() {
   return tensors;
 }
 
+nn::Matrix SacAgent::AlphaPeakTensor() const {
+  return nn::Matrix::Constant(1, 1, static_cast<float>(alpha_peak_));
+}
+
+void SacAgent::RestoreAlphaPeak(const nn::Matrix* stored) {
+  const double peak = stored != nullptr && stored->size() == 1 ? (*stored)(0, 0) : 0.0;
+  alpha_peak_ = std::max(peak, alpha());
+}
+
 std::vector<io::NamedCounter> SacAgent::CheckpointCounters() {
   std::vector<io::NamedCounter> counters;
   for (auto [optimizer, prefix] : {std::pair{policy_optimizer_.get(), "optimizer/policy"},

@@ -108,6 +108,14 @@ class SacAgent {
   // CheckpointCounters (the optimisers' step counts, "optimizer/<which>/<param>/step").
   std::vector<io::NamedTensor> CheckpointTensors();
   std::vector<io::NamedCounter> CheckpointCounters();
+  // Checkpoint state that older checkpoints lack, so it is stored beside CheckpointTensors
+  // under its own name and optional on load: the largest alpha so far (the entropy methods'
+  // upper Q bound, SoftQHigh, grows with it), as a 1 x 1 tensor. RestoreAlphaPeak takes the
+  // stored tensor, or null for a checkpoint without one (then the current alpha).
+  static constexpr const char* kAlphaPeakTensor = "alpha/peak";
+  nn::Matrix AlphaPeakTensor() const;
+  void RestoreAlphaPeak(const nn::Matrix* stored);
+  double alpha_peak() const { return alpha_peak_; }
   // Parameters of the policy (what actors need) and of the critics.
   nn::ParameterList PolicyParameters() { return policy_->Parameters(); }
   // The policy network itself (snapshots publish its State()).
@@ -151,7 +159,7 @@ class SacAgent {
   int action_dim_;
   float target_divergence_ = 0;
   QBounds q_bounds_;
-  double alpha_peak_ = 0;  // the largest alpha after any update (SoftQHigh; not checkpointed)
+  double alpha_peak_ = 0;  // the largest alpha after any update (SoftQHigh; kAlphaPeakTensor)
   ObsSelector critic_select_;
   int critic_dim_ = 0;
   std::unique_ptr<model::PolicyNet> policy_;

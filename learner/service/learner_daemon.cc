@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -164,8 +165,11 @@ std::map<std::string, int64_t> LearnerDaemon::CounterValues() {
 
 Status LearnerDaemon::SaveCheckpoint() {
   int64_t has_offset = has_offset_ ? 1 : 0, version = static_cast<int64_t>(version_);
+  std::vector<io::NamedTensor> tensors = agent_->CheckpointTensors();
+  nn::Matrix alpha_peak = agent_->AlphaPeakTensor();
+  tensors.push_back({SacAgent::kAlphaPeakTensor, &alpha_peak});
   proto::TensorSet set;
-  SPIRL_RETURN_IF_ERROR(io::PackTensors(agent_->CheckpointTensors(), &set));
+  SPIRL_RETURN_IF_ERROR(io::PackTensors(tensors, &set));
   SPIRL_RETURN_IF_ERROR(io::PackCounters(CheckpointCounters(&has_offset, &version), &set));
   set.set_model(kCheckpointModelPrefix + fingerprint_);
   set.set_version(static_cast<uint64_t>(updates_));
@@ -200,8 +204,15 @@ Status LearnerDaemon::LoadCheckpoint() {
           .WithContext(path));
   SPIRL_RETURN_IF_ERROR(
       io::UpgradeLegacyCounterTensors(&set, agent_counter_names).WithContext(path));
-  SPIRL_RETURN_IF_ERROR(io::UnpackTensors(set, agent_->CheckpointTensors()).WithContext(path));
+  std::vector<io::NamedTensor> tensors = agent_->CheckpointTensors();
+  nn::Matrix alpha_peak(1, 1);  // checkpoints before it: the resumed alpha
+  const bool has_alpha_peak =
+      std::any_of(set.tensors().begin(), set.tensors().end(),
+                  [](const proto::Tensor& t) { return t.name() == SacAgent::kAlphaPeakTensor; });
+  if (has_alpha_peak) tensors.push_back({SacAgent::kAlphaPeakTensor, &alpha_peak});
+  SPIRL_RETURN_IF_ERROR(io::UnpackTensors(set, tensors).WithContext(path));
   SPIRL_RETURN_IF_ERROR(io::UnpackCounters(set, counters).WithContext(path));
+  agent_->RestoreAlphaPeak(has_alpha_peak ? &alpha_peak : nullptr);
   if (has_offset > 1) {
     return InvalidArgumentError(path + ": counter \"" + kHasOffsetCounter + "\" is " +
                                 std::to_string(has_offset) + ", not 0 or 1");

@@ -1,5 +1,6 @@
 // SacTrainer checkpoints and their counters: every counter is stored by name and exactly
 // (values beyond 2^24 and 2^32 survive), a missing or malformed one is an error naming it,
+// the largest alpha so far resumes as stored (the current alpha for a checkpoint without it),
 // and a checkpoint written before named counters (tests/data, counters in the float tensor
 // "trainer/counters" and optimiser steps in "<param>/step" tensors) still resumes with the
 // same counters and state.
@@ -170,6 +171,47 @@ TEST(SacTrainerCheckpointTest, CheckpointsStoreEveryCounterByNameAndResumeWithTh
   auto resumed = SacTrainer::Create(TinyConfig(dir->File("fresh"), 15), /*resume=*/true);
   ASSERT_TRUE(resumed.ok()) << resumed.status().ToString();
   EXPECT_EQ((*resumed)->CounterValues(), before);
+}
+
+TEST(SacTrainerCheckpointTest, TheLargestAlphaSoFarResumesAsStored) {
+  auto dir = io::TempDirectory::Create("spirl_trainer_ckpt_");
+  ASSERT_TRUE(dir.ok());
+  proto::TensorSet checkpoint;
+  std::map<std::string, int64_t> before;
+  ASSERT_NO_FATAL_FAILURE(RunAndCheckpoint(*dir, &checkpoint, &before));
+  const proto::Tensor* stored = FindTensor(checkpoint, learner::SacAgent::kAlphaPeakTensor);
+  ASSERT_NE(stored, nullptr);
+  ASSERT_EQ(stored->data_size(), 1);
+  {
+    auto resumed =
+        SacTrainer::Create(TinyConfig(RunDirWith(*dir, "as_written", checkpoint), 15), true);
+    ASSERT_TRUE(resumed.ok()) << resumed.status().ToString();
+    // As stored (a float; the current alpha, a double, may round above it by an ulp).
+    EXPECT_NEAR((*resumed)->agent().alpha_peak(), stored->data(0), 1e-6 * stored->data(0));
+    EXPECT_GE((*resumed)->agent().alpha_peak(), (*resumed)->agent().alpha());
+  }
+  // A peak above the current alpha (alpha rose, then fell) is what the bound must remember.
+  proto::TensorSet raised = checkpoint;
+  for (proto::Tensor& t : *raised.mutable_tensors()) {
+    if (t.name() == learner::SacAgent::kAlphaPeakTensor) t.set_data(0, 7.5f);
+  }
+  {
+    auto resumed = SacTrainer::Create(TinyConfig(RunDirWith(*dir, "raised", raised), 15), true);
+    ASSERT_TRUE(resumed.ok()) << resumed.status().ToString();
+    EXPECT_EQ((*resumed)->agent().alpha_peak(), 7.5);
+  }
+  // A checkpoint from before the peak was stored resumes with the current alpha.
+  proto::TensorSet without;
+  without.CopyFrom(checkpoint);
+  without.clear_tensors();
+  for (const proto::Tensor& t : checkpoint.tensors()) {
+    if (t.name() != learner::SacAgent::kAlphaPeakTensor) *without.add_tensors() = t;
+  }
+  {
+    auto resumed = SacTrainer::Create(TinyConfig(RunDirWith(*dir, "without", without), 15), true);
+    ASSERT_TRUE(resumed.ok()) << resumed.status().ToString();
+    EXPECT_EQ((*resumed)->agent().alpha_peak(), (*resumed)->agent().alpha());
+  }
 }
 
 TEST(SacTrainerCheckpointTest, CountersBeyond2To24And2To32SurviveExactly) {

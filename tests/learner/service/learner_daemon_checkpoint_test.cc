@@ -1,7 +1,8 @@
 // LearnerDaemon checkpoints and their counters: stored by name and exactly (beyond 2^24 and
 // 2^32), a missing or malformed counter is an error naming it, and a checkpoint written
 // before named counters (tests/data, counters in the float tensor "learner/counters" and
-// optimiser steps in "<param>/step" tensors) still resumes with the same counters and state.
+// optimiser steps in "<param>/step" tensors) still resumes with the same counters and state;
+// the largest alpha so far resumes as stored (without it, as the current alpha).
 
 #include <gtest/gtest.h>
 
@@ -116,6 +117,8 @@ TEST(LearnerDaemonCheckpointTest, ALegacyCheckpointResumesWithTheSameCountersAnd
   EXPECT_EQ((*daemon)->env_steps(), 30);
   // Above every version the old process could have published (2 more), then published.
   EXPECT_EQ((*daemon)->version(), 3u + 2u + 1u);
+  EXPECT_EQ(FindTensor(*legacy, SacAgent::kAlphaPeakTensor), nullptr);
+  EXPECT_EQ((*daemon)->agent().alpha_peak(), (*daemon)->agent().alpha());
   std::map<std::string, int64_t> counters = (*daemon)->CounterValues();
   EXPECT_EQ(counters["learner/env_step_offset"], 10);
   EXPECT_EQ(counters["learner/has_offset"], 1);
@@ -188,6 +191,24 @@ TEST(LearnerDaemonCheckpointTest, CountersRoundTripByNameAndBeyond2To24And2To32E
   EXPECT_EQ((*resumed)->updates(), above32);
   EXPECT_EQ((*resumed)->env_steps(), above24);
   EXPECT_EQ((*resumed)->version(), (uint64_t{1} << 40) + 3);
+}
+
+TEST(LearnerDaemonCheckpointTest, TheLargestAlphaSoFarResumesAsStored) {
+  auto dir = io::TempDirectory::Create("spirl_daemon_ckpt_");
+  ASSERT_TRUE(dir.ok());
+  proto::TensorSet checkpoint;
+  std::map<std::string, int64_t> before;
+  ASSERT_NO_FATAL_FAILURE(RunAndCheckpoint(*dir, &checkpoint, &before));
+  ASSERT_NE(FindTensor(checkpoint, SacAgent::kAlphaPeakTensor), nullptr);
+  // A peak above the current alpha (alpha rose, then fell) is what the Q bound must remember.
+  for (proto::Tensor& t : *checkpoint.mutable_tensors()) {
+    if (t.name() == SacAgent::kAlphaPeakTensor) t.set_data(0, 7.5f);
+  }
+  FakeReplay replay({.bind = UniqueInproc("replay"), .hold = true});
+  auto resumed = LearnerDaemon::Create(
+      TinyConfig(RunDirWith(*dir, "raised", checkpoint), replay.endpoint(), 30), Resume());
+  ASSERT_TRUE(resumed.ok()) << resumed.status().ToString();
+  EXPECT_EQ((*resumed)->agent().alpha_peak(), 7.5);
 }
 
 TEST(LearnerDaemonCheckpointTest, AMissingOrMalformedCounterIsAnErrorNamingIt) {
