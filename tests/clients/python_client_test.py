@@ -202,7 +202,7 @@ def find_env_spec(sc, replay, endpoint, fingerprint):
     m = log_match(replay, r"env spec (\d+),(\d+),(\d+) \(obs_dim,action_dim,horizon\)", skip=refusal)
     if m:
         return sc.make_env_spec(tuple(int(g) for g in m.groups()))
-    probe = sc.ReplayClient(endpoint, "OBSERVER", "python-spec-probe", (1, 1, 1), fingerprint, timeout_s=5)
+    probe = sc.ReplayClient(endpoint, "OBSERVER", "python-spec-probe", (1, 1, 1), fingerprint, timeout_s=DEADLINE_S)
     try:
         probe.hello()
     except sc.HandshakeRefused as e:
@@ -401,7 +401,7 @@ def test(spirl, source, tmp, daemons):
         return s if ok else None
 
     try:
-        stats = wait_for(stats_settled, "stats counting the inserts and refusals", timeout_s=5)
+        stats = wait_for(stats_settled, "stats counting the inserts and refusals", timeout_s=DEADLINE_S)
     except Failed as e:
         stats = actor.stats()
         check(False, f"{e}; stats: {text_format.MessageToString(stats, as_one_line=True)}")
@@ -449,7 +449,7 @@ def test(spirl, source, tmp, daemons):
     check(first != second and first > 7, f"request ids {first}, {second}")
     check_sample(learner_client.receive_sample(first, timeout_s=DEADLINE_S), first, 5)
     check_sample(learner_client.receive_sample(second, timeout_s=DEADLINE_S), second, 3)
-    expect_error(sc, "sample of batch_size 0", lambda: learner_client.sample(0, timeout_s=5), code="malformed",
+    expect_error(sc, "sample of batch_size 0", lambda: learner_client.sample(0, timeout_s=DEADLINE_S), code="malformed",
                  reason="batch_size")
     check(actor.stats().sampled_transitions >= 16, "stats: sampled_transitions below 16")
     actor.close()
