@@ -251,12 +251,9 @@ Status SacTrainer::LoadCheckpoint() {
   StatusOr<int64_t> stored_replay_size = io::FindCounter(set, kReplaySizeCounter);
   if (!stored_replay_size.ok()) return stored_replay_size.status().WithContext(path);
   replay_size = *stored_replay_size;
-  bool has_replay = false, has_mid_episode_flag = false, has_alpha_peak = false;
-  for (const proto::Tensor& t : set.tensors()) {
-    has_mid_episode_flag = has_mid_episode_flag || t.name() == kMidEpisodeTensor;
-    has_alpha_peak = has_alpha_peak || t.name() == learner::SacAgent::kAlphaPeakTensor;
-    has_replay = has_replay || t.name() == "replay/obs";
-  }
+  const bool has_replay = io::HasTensor(set, "replay/obs");
+  const bool has_mid_episode_flag = io::HasTensor(set, kMidEpisodeTensor);
+  const bool has_alpha_peak = io::HasTensor(set, learner::SacAgent::kAlphaPeakTensor);
   if (has_replay != config_.checkpoint_replay()) {
     return FailedPreconditionError(path + (has_replay ? " holds" : " lacks") +
                                    " replay contents but checkpoint_replay is " +

@@ -96,6 +96,13 @@ proto::TensorSet TensorsNamedIn(const proto::TensorSet& set,
   return subset;
 }
 
+bool HasTensor(const proto::TensorSet& set, std::string_view name) {
+  for (const proto::Tensor& t : set.tensors()) {
+    if (t.name() == name) return true;
+  }
+  return false;
+}
+
 Status UnpackTensors(const proto::TensorSet& set, const std::vector<NamedTensor>& expected) {
   if (set.format_version() != kTensorSetFormatVersion) {
     return InvalidArgumentError("tensor set: unsupported format_version " +

@@ -40,6 +40,10 @@ Status PackTensors(const std::vector<NamedTensor>& tensors, proto::TensorSet* se
 proto::TensorSet TensorsNamedIn(const proto::TensorSet& set,
                                 const std::vector<NamedTensor>& expected);
 
+// Whether `set` holds a tensor of that name: for the optional tensors a reader expects only
+// where a newer writer stored them.
+bool HasTensor(const proto::TensorSet& set, std::string_view name);
+
 // Copies the tensors of `set` into the expected matrices, all or nothing: nothing is written
 // unless every check passes. InvalidArgument (naming the tensor) when the format version is
 // not kTensorSetFormatVersion, an expected name is missing or present more than once, a

@@ -2,7 +2,6 @@
 
 #include <spdlog/spdlog.h>
 
-#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -206,9 +205,7 @@ Status LearnerDaemon::LoadCheckpoint() {
       io::UpgradeLegacyCounterTensors(&set, agent_counter_names).WithContext(path));
   std::vector<io::NamedTensor> tensors = agent_->CheckpointTensors();
   nn::Matrix alpha_peak(1, 1);  // checkpoints before it: the resumed alpha
-  const bool has_alpha_peak =
-      std::any_of(set.tensors().begin(), set.tensors().end(),
-                  [](const proto::Tensor& t) { return t.name() == SacAgent::kAlphaPeakTensor; });
+  const bool has_alpha_peak = io::HasTensor(set, SacAgent::kAlphaPeakTensor);
   if (has_alpha_peak) tensors.push_back({SacAgent::kAlphaPeakTensor, &alpha_peak});
   SPIRL_RETURN_IF_ERROR(io::UnpackTensors(set, tensors).WithContext(path));
   SPIRL_RETURN_IF_ERROR(io::UnpackCounters(set, counters).WithContext(path));

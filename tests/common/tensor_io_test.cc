@@ -93,6 +93,16 @@ TEST(TensorIoTest, UnpackRejectsMissingTensorNamingIt) {
   ExpectUnpackFails(set, "tensor \"layer/bias\": missing");
 }
 
+TEST(TensorIoTest, HasTensorFindsANameOnlyWhereTheSetHoldsIt) {
+  Eigen::MatrixXf a = Eigen::MatrixXf::Ones(1, 1), b = Eigen::MatrixXf::Zero(2, 1);
+  proto::TensorSet set;
+  ASSERT_TRUE(PackTensors({{"a", &a}, {"alpha/peak", &b}}, &set).ok());
+  EXPECT_TRUE(HasTensor(set, "a"));
+  EXPECT_TRUE(HasTensor(set, "alpha/peak"));
+  EXPECT_FALSE(HasTensor(set, "alpha"));
+  EXPECT_FALSE(HasTensor(proto::TensorSet(), "a"));
+}
+
 TEST(TensorIoTest, UnpackRejectsDuplicateTensor) {
   Model source = MakeFilledModel();
   proto::TensorSet set = PackOrDie(&source);
