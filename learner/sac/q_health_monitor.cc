@@ -13,7 +13,7 @@ std::optional<std::string> QHealthMonitor::Record(const SacAgent& agent, const S
   divergence_std_sum_ += m.divergence_std;
   if (!agent.OutOfBounds(m)) {
     consecutive_ = 0;
-    return std::nullopt;
+    return SharpPriorWarning(m, update);
   }
   ++out_of_bounds_;
   ++consecutive_;
@@ -28,13 +28,25 @@ std::optional<std::string> QHealthMonitor::Record(const SacAgent& agent, const S
     what << " (highest soft value with the entropy bonus: " << agent.SoftQHigh() << ")";
   }
   last_ = what.str();
-  if (warned_) return std::nullopt;
+  if (warned_) return SharpPriorWarning(m, update);
   warned_ = true;
   return last_ +
          (kl_method ? ": the critics are diverging (guards: agent { kl_estimate: KL_ANALYTIC "
                       "clip_q_target: true alpha_max: ... }; "
                     : ": the critics overestimate (no policy's entropy bonus pays this much; ") +
          "stop_on_q_out_of_bounds: true stops such a run)";
+}
+
+std::optional<std::string> QHealthMonitor::SharpPriorWarning(const SacMetrics& m, int64_t update) {
+  if (prior_warned_ || !(m.prior_sharp_fraction > 0.01)) return std::nullopt;
+  prior_warned_ = true;
+  std::ostringstream what;
+  what << "update " << update << ": the prior's std is below " << kSharpPriorStd << " in "
+       << 100.0 * m.prior_sharp_fraction
+       << "% of the batch's (state, dimension) entries: a KL to a prior this sharp explodes as "
+          "soon as the policy moves there; pretrain the prior with a floor on its std "
+          "(model.log_std_min, e.g. -2.3 for std >= 0.1)";
+  return what.str();
 }
 
 std::string QHealthMonitor::StopMessage() const {

@@ -197,6 +197,11 @@ SacAgent::PolicyOutput SacAgent::EvaluatePolicy(nn::Tape& tape, const nn::Matrix
     // The prior is frozen: its outputs come from the cache (the same bits as computing them).
     model::PriorDistribution prior =
         prior_->Distribution(tape.Constant(prior_cache_->Outputs(policy_->PriorInput(obs))));
+    if (prior.is_gaussian()) {
+      const nn::Matrix& log_std = prior.gaussian().log_std.value();
+      out.prior_sharp_fraction =
+          (log_std.array() < static_cast<float>(std::log(kSharpPriorStd))).cast<double>().mean();
+    }
     if (analytic) {
       // Checked at Create: the prior is Gaussian.
       out.divergence = nn::Clamp(nn::KlDivergence(pi, prior.gaussian()), clamp.lo, clamp.hi);
@@ -336,6 +341,7 @@ SacMetrics SacAgent::Update(const replay::TransitionBatch& b, nn::Rng* rng) {
     policy_optimizer_->Step();
     m.policy_loss = loss.scalar();
     m.divergence = out.divergence.value().mean();
+    m.prior_sharp_fraction = out.prior_sharp_fraction;
     if (!config_.fixed_alpha()) {
       // loss = alpha (delta - D).detach(); d/d log_alpha = alpha (delta - D).
       alpha_optimizer_->ZeroGrad();

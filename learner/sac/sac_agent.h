@@ -37,11 +37,18 @@
 namespace spirl::learner {
 
 // Scalars of one update, for logs and metrics: means over the batch, and the health
-// signals (Q's range over both critics, the largest target, D's spread over the batch).
+// signals (Q's range over both critics, the largest target, D's spread over the batch, and
+// the share of the batch's (state, dimension) entries where a Gaussian KL target's std is
+// below kSharpPriorStd).
 struct SacMetrics {
   double critic_loss = 0, q = 0, target_q = 0, policy_loss = 0, divergence = 0, alpha = 0;
   double q_min = 0, q_max = 0, target_q_max = 0, divergence_std = 0;
+  double prior_sharp_fraction = 0;
 };
+
+// A prior std below which a KL to it is steep: moving the policy's mean by 0.01 there costs
+// a KL of at least 0.5 (the flat prior's vertical move on block stacking's task states).
+inline constexpr double kSharpPriorStd = 0.01;
 
 // The learner's networks, optimisers and update rule.
 class SacAgent {
@@ -139,8 +146,9 @@ class SacAgent {
       : config_(std::move(config)), action_dim_(action_dim) {}
   struct PolicyOutput {
     nn::DiagGaussian pre_tanh;
-    nn::Var divergence;  // 1 x B
-    nn::Var action;      // executed action, action_dim x B
+    nn::Var divergence;               // 1 x B
+    nn::Var action;                   // executed action, action_dim x B
+    double prior_sharp_fraction = 0;  // SacMetrics::prior_sharp_fraction (Gaussian priors)
   };
   // Samples u ~ pi(s) (reparameterised) and computes D(s) on `tape`.
   PolicyOutput EvaluatePolicy(nn::Tape& tape, const nn::Matrix& obs, nn::Rng* rng);

@@ -23,7 +23,7 @@ namespace {
 struct Fixture {
   ObsSpec spec;
   std::unique_ptr<model::SkillModel> skill;
-  Fixture() {
+  explicit Fixture(const std::function<void(proto::SkillModelConfig*)>& edit_model = nullptr) {
     spec.Add("position", 2);
     spec.Add("velocity", 2);
     spec.Add("walls", 4);
@@ -32,6 +32,7 @@ struct Fixture {
     c.set_latent_dim(2);
     c.set_hidden(8);
     c.set_prior_layers(3);
+    if (edit_model) edit_model(&c);
     config::ConfigErrors errors;
     model::ResolveSkillModelConfig(&c, "maze", errors);
     nn::Rng rng(1);
@@ -673,6 +674,50 @@ TEST(QHealthMonitorTest, WarnsOncePerWindowAndIsExhaustedAfterPatienceUpdatesInA
   monitor.NewWindow();
   EXPECT_TRUE(std::isnan(monitor.q_max()));
   EXPECT_TRUE(monitor.Record(*agent, outside, 2001).has_value());  // warns again
+}
+
+// The update reports where the KL's prior is sharp: a prior whose std is clamped below 0.01
+// (log_std_max -6) is sharp in every entry of the batch; the default prior in none.
+TEST(SacAgentTest, TheUpdateReportsTheShareOfTheBatchWhereThePriorIsSharp) {
+  Fixture sharp([](proto::SkillModelConfig* c) {
+    c->set_log_std_min(-10.0f);
+    c->set_log_std_max(-6.0f);
+  });
+  Fixture broad;
+  nn::Rng rng(21);
+  for (proto::SacMethod method : {proto::SPIRL, proto::SSP_NO_PRIOR}) {
+    SCOPED_TRACE(proto::SacMethod_Name(method));
+    const SacMetrics m = sharp.Agent(method)->Update(sharp.Batch(8, 22, 0.0f), &rng);
+    // SSP_NO_PRIOR's KL is to N(0, I), not to the pretrained prior.
+    EXPECT_DOUBLE_EQ(m.prior_sharp_fraction, method == proto::SPIRL ? 1.0 : 0.0);
+  }
+  const SacMetrics m = broad.Agent(proto::SPIRL)->Update(broad.Batch(8, 22, 0.0f), &rng);
+  EXPECT_DOUBLE_EQ(m.prior_sharp_fraction, 0.0);
+}
+
+TEST(QHealthMonitorTest, SaysOncePerRunThatThePriorIsSharpAfterAnyQWarning) {
+  Fixture f;
+  auto agent = f.Agent(proto::SPIRL);
+  agent->SetQBounds(QBounds{-1.0f, 4.0f});
+  QHealthMonitor monitor;
+  SacMetrics m;
+  m.q_max = 3.0;
+  m.prior_sharp_fraction = 0.01;  // 1%: not yet
+  EXPECT_FALSE(monitor.Record(*agent, m, 0).has_value());
+  m.q_max = 6400.0;  // Q out of bounds as well: its warning comes first
+  m.prior_sharp_fraction = 0.5;
+  std::optional<std::string> warning = monitor.Record(*agent, m, 1);
+  ASSERT_TRUE(warning.has_value());
+  EXPECT_NE(warning->find("6400"), std::string::npos) << *warning;
+  warning = monitor.Record(*agent, m, 2);
+  ASSERT_TRUE(warning.has_value());
+  EXPECT_NE(warning->find("update 2: the prior's std is below 0.01 in 50%"), std::string::npos)
+      << *warning;
+  EXPECT_NE(warning->find("model.log_std_min"), std::string::npos) << *warning;
+  EXPECT_FALSE(monitor.Record(*agent, m, 3).has_value());
+  monitor.NewWindow();
+  m.q_max = 3.0;
+  EXPECT_FALSE(monitor.Record(*agent, m, 4).has_value());  // once per run, not per window
 }
 
 // Sum of |value| x (index + 1) over every checkpoint tensor: a fingerprint of the whole state.
