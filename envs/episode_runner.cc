@@ -42,6 +42,7 @@ Decision EpisodeRunner::Step(const EpisodePolicy& policy, const EpisodeObserver&
     const StepResult r = env_->Step(std::span<const float>(a.data(), a.size()), obs_);
     decision.reward += r.reward;
     decision.done = r.done;
+    decision.truncated = r.done && r.info.truncated;
     ++decision.steps;
     episode_.ret += r.reward;
     episode_.success = episode_.success || r.info.success;

@@ -52,10 +52,11 @@ EpisodeSummary SummarizeEpisodes(std::span<const EpisodeResult> episodes);
 
 // One policy decision played out: its action and the low-level steps it took.
 struct Decision {
-  nn::Vector action;  // what the policy returned (z, or the env action for flat agents)
-  double reward = 0;  // summed over the steps
-  int steps = 0;      // H, or fewer when the episode ended inside the skill; 1 for flat
-  bool done = false;  // the episode ended
+  nn::Vector action;       // what the policy returned (z, or the env action for flat agents)
+  double reward = 0;       // summed over the steps
+  int steps = 0;           // H, or fewer when the episode ended inside the skill; 1 for flat
+  bool done = false;       // the episode ended
+  bool truncated = false;  // ... only because it reached its length (StepInfo.truncated)
 };
 
 // Seed of evaluation episode `episode` of round `round` in one mode: what `spirl train`

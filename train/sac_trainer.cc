@@ -128,9 +128,11 @@ std::pair<int, bool> SacTrainer::CollectTransition(bool with_prior) {
     return with_prior ? agent_->ActWithPrior(obs, &rng)
                       : agent_->Act(obs, &rng, /*deterministic=*/false);
   });
-  // Reaching the time limit ends the episode without bootstrapping (the reference's choice).
+  // Reaching the time limit ends the episode without bootstrapping (the reference's choice),
+  // unless bootstrap_at_time_limit.
+  const bool terminal = d.done && !(config_.bootstrap_at_time_limit() && d.truncated);
   replay_->Insert(start, std::span<const float>(d.action.data(), d.action.size()),
-                  static_cast<float>(d.reward), runner_->obs(), d.done);
+                  static_cast<float>(d.reward), runner_->obs(), terminal);
   ++transitions_;
   at_episode_start_ = d.done;
   if (d.done) {

@@ -40,6 +40,10 @@ uint64_t Fnv1a64(const std::string& bytes) {
 Status ValidateServiceConfig(proto::ServiceConfig* c) {
   ConfigErrors errors;
   if (Status s = ValidateTrainConfig(c->mutable_train()); !s.ok()) errors.Add("train", s.message());
+  if (c->train().bootstrap_at_time_limit()) {
+    errors.Add("train.bootstrap_at_time_limit",
+               "is for `spirl train` only: the service's actors store done as the episode ends");
+  }
   const proto::TrainConfig& t = c->train();
 
   proto::ReplayServiceConfig* r = c->mutable_replay();

@@ -238,6 +238,11 @@ Status ValidateTrainConfig(proto::TrainConfig* c) {
   errors.RequireInRange<uint64_t>("replay_capacity", c->replay_capacity(), 1, 100000000);
   errors.RequireInRange<uint32_t>("updates_per_transition", c->updates_per_transition(), 1, 1000);
   errors.RequireInRange<uint32_t>("n_step_targets", c->n_step_targets(), 0, 100);
+  if (c->bootstrap_at_time_limit() && c->n_step_targets() > 1) {
+    errors.Add("bootstrap_at_time_limit",
+               "needs one-step targets (n_step_targets " + std::to_string(c->n_step_targets()) +
+                   "): a k-step sum would run on past the time limit into the next episode");
+  }
   return errors.ToStatus();
 }
 

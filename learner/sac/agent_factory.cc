@@ -54,8 +54,14 @@ StatusOr<std::unique_ptr<SacAgent>> CreateSacAgent(const proto::TrainConfig& con
   const int horizon = SkillHorizon(config, models);
   SPIRL_RETURN_IF_ERROR(
       agent->SetThreads(static_cast<int>(std::max<uint32_t>(1, config.run().threads()))));
-  agent->SetQBounds(ResolveQBounds(
-      config.agent(), QBoundsFromRewards(task.reward, config.agent().gamma(), horizon)));
+  envs::RewardBounds rewards = task.reward;
+  if (config.bootstrap_at_time_limit()) {
+    // Bootstrapped through the time limit, a value holds more than one episode's rewards.
+    rewards.return_min = -envs::RewardBounds::kInf;
+    rewards.return_max = envs::RewardBounds::kInf;
+  }
+  agent->SetQBounds(
+      ResolveQBounds(config.agent(), QBoundsFromRewards(rewards, config.agent().gamma(), horizon)));
   return agent;
 }
 

@@ -59,6 +59,18 @@ TEST(ServiceConfigTest, TrainSectionErrorsArePrefixed) {
   EXPECT_NE(s.message().find("skill_model"), std::string::npos) << s.ToString();
 }
 
+TEST(ServiceConfigTest, BootstrappingAtTheTimeLimitIsRefusedInTheService) {
+  auto c = ParseTextConfig<proto::ServiceConfig>(
+      R"(train { skill_model: "s" bootstrap_at_time_limit: true })", "<test>");
+  ASSERT_TRUE(c.ok());
+  Status s = ValidateServiceConfig(&*c);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("train.bootstrap_at_time_limit"), std::string::npos) << s.ToString();
+  auto plain = ParseTextConfig<proto::ServiceConfig>(R"(train { skill_model: "s" })", "<test>");
+  ASSERT_TRUE(plain.ok());
+  EXPECT_TRUE(ValidateServiceConfig(&*plain).ok());
+}
+
 TEST(ServiceConfigTest, NStepTargetsAreAcceptedBoundedAndPartOfTheFingerprint) {
   proto::ServiceConfig one = Minimal();
   one.mutable_train()->set_n_step_targets(1);

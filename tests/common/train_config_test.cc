@@ -53,6 +53,17 @@ TEST(TrainDomainTest, NStepTargetsStayUnsetByDefaultAndAreBounded) {
   EXPECT_NE(s.ToString().find("n_step_targets"), std::string::npos) << s.ToString();
 }
 
+TEST(TrainDomainTest, BootstrappingAtTheTimeLimitNeedsOneStepTargets) {
+  proto::TrainConfig one = Parse(R"(skill_model: "s" bootstrap_at_time_limit: true)");
+  EXPECT_TRUE(ValidateTrainConfig(&one).ok());
+  proto::TrainConfig five =
+      Parse(R"(skill_model: "s" bootstrap_at_time_limit: true n_step_targets: 5)");
+  const Status s = ValidateTrainConfig(&five);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.ToString().find("bootstrap_at_time_limit"), std::string::npos) << s.ToString();
+  EXPECT_NE(s.ToString().find("n_step_targets 5"), std::string::npos) << s.ToString();
+}
+
 TEST(TrainDomainTest, ABlockStackConfigGetsTheBlocksAsPolicyExtrasAndNoMazeDefaults) {
   proto::TrainConfig c = Parse(R"(skill_model: "s" block_stack { num_blocks: 11 })");
   Status s = ValidateTrainConfig(&c);

@@ -147,6 +147,7 @@ TEST(EpisodeRunnerTest, AnEpisodeEndingInsideASkillStopsThereAndStepReportsIt) {
   EXPECT_EQ(second.steps, 2);  // steps 5 and 6
   EXPECT_EQ(second.reward, 11.0);
   EXPECT_TRUE(second.done);
+  EXPECT_FALSE(second.truncated);  // a terminal end, not the time limit
   EXPECT_TRUE(runner.done());
   EXPECT_EQ(runner.obs()[0], 6.0f);  // the last observation
   EXPECT_EQ(runner.episode().length, 6);
@@ -159,6 +160,23 @@ TEST(EpisodeRunnerTest, AnEpisodeEndingInsideASkillStopsThereAndStepReportsIt) {
   EXPECT_EQ(again.ret, 21.0);
   EXPECT_EQ(again.decisions, 2);
   EXPECT_EQ(env.seeds, (std::vector<uint64_t>{1, 2}));
+}
+
+// Only the decision that reaches the time limit is truncated, also inside a skill.
+TEST(EpisodeRunnerTest, TheDecisionThatReachesTheTimeLimitIsTruncated) {
+  ScriptedEnv env(/*time_limit=*/6, /*success_step=*/-1, /*end_step=*/-1, /*has_score=*/false);
+  auto model = SmallSkillModel(4);
+  auto executor = model::SkillExecutor::Create(model.get(), env.observation_spec()).value();
+  EpisodeRunner runner(&env, &executor);
+  const EpisodePolicy policy = [](std::span<const float>) { return nn::Vector::Zero(3); };
+  runner.Reset(1);
+  const Decision first = runner.Step(policy);
+  EXPECT_FALSE(first.done);
+  EXPECT_FALSE(first.truncated);
+  const Decision second = runner.Step(policy);
+  EXPECT_EQ(second.steps, 2);
+  EXPECT_TRUE(second.done);
+  EXPECT_TRUE(second.truncated);
 }
 
 TEST(EpisodeRunnerDeathTest, StepAfterTheEpisodeEndedIsAProgrammerError) {
