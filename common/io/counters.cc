@@ -5,6 +5,8 @@
 #include <unordered_map>
 #include <unordered_set>
 
+#include "common/io/tensor_io.h"
+
 namespace spirl::io {
 namespace {
 
@@ -34,14 +36,6 @@ bool HasCounter(const proto::TensorSet& set, std::string_view name) {
     if (c.name() == name) return true;
   }
   return false;
-}
-
-// Index of the tensor called `name` in `set`, or -1.
-int FindTensor(const proto::TensorSet& set, std::string_view name) {
-  for (int i = 0; i < set.tensors_size(); ++i) {
-    if (set.tensors(i).name() == name) return i;
-  }
-  return -1;
 }
 
 bool HasShape(const proto::Tensor& t, int64_t rows, int64_t cols) {
@@ -127,7 +121,7 @@ StatusOr<int64_t> DecodeLegacyCounter(float high, float low) {
 
 Status UpgradeLegacyCounterColumns(proto::TensorSet* set, std::string_view tensor_name,
                                    const std::vector<std::string>& names) {
-  const int index = FindTensor(*set, tensor_name);
+  const int index = TensorIndex(*set, tensor_name);
   if (index < 0) return OkStatus();
   const proto::Tensor& t = set->tensors(index);
   const int64_t n = static_cast<int64_t>(names.size());
@@ -163,7 +157,7 @@ Status UpgradeLegacyCounterColumns(proto::TensorSet* set, std::string_view tenso
 
 Status UpgradeLegacyCounterTensors(proto::TensorSet* set, const std::vector<std::string>& names) {
   for (const std::string& name : names) {
-    const int index = FindTensor(*set, name);
+    const int index = TensorIndex(*set, name);
     if (index < 0) continue;
     const proto::Tensor& t = set->tensors(index);
     if (!HasShape(t, 1, 2)) {

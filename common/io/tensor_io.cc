@@ -96,11 +96,15 @@ proto::TensorSet TensorsNamedIn(const proto::TensorSet& set,
   return subset;
 }
 
-bool HasTensor(const proto::TensorSet& set, std::string_view name) {
-  for (const proto::Tensor& t : set.tensors()) {
-    if (t.name() == name) return true;
+int TensorIndex(const proto::TensorSet& set, std::string_view name) {
+  for (int i = 0; i < set.tensors_size(); ++i) {
+    if (set.tensors(i).name() == name) return i;
   }
-  return false;
+  return -1;
+}
+
+bool HasTensor(const proto::TensorSet& set, std::string_view name) {
+  return TensorIndex(set, name) >= 0;
 }
 
 Status UnpackTensors(const proto::TensorSet& set, const std::vector<NamedTensor>& expected) {

@@ -40,6 +40,8 @@ Status PackTensors(const std::vector<NamedTensor>& tensors, proto::TensorSet* se
 proto::TensorSet TensorsNamedIn(const proto::TensorSet& set,
                                 const std::vector<NamedTensor>& expected);
 
+// The index of the tensor called `name` in `set`, or -1.
+int TensorIndex(const proto::TensorSet& set, std::string_view name);
 // Whether `set` holds a tensor of that name: for the optional tensors a reader expects only
 // where a newer writer stored them.
 bool HasTensor(const proto::TensorSet& set, std::string_view name);

@@ -101,6 +101,9 @@ TEST(TensorIoTest, HasTensorFindsANameOnlyWhereTheSetHoldsIt) {
   EXPECT_TRUE(HasTensor(set, "alpha/peak"));
   EXPECT_FALSE(HasTensor(set, "alpha"));
   EXPECT_FALSE(HasTensor(proto::TensorSet(), "a"));
+  EXPECT_EQ(TensorIndex(set, "a"), 0);
+  EXPECT_EQ(TensorIndex(set, "alpha/peak"), 1);
+  EXPECT_EQ(TensorIndex(set, "alpha"), -1);
 }
 
 TEST(TensorIoTest, UnpackRejectsDuplicateTensor) {

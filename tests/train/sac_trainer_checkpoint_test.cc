@@ -61,10 +61,8 @@ std::string RunDirWith(const io::TempDirectory& dir, const std::string& name,
 }
 
 const proto::Tensor* FindTensor(const proto::TensorSet& set, const std::string& name) {
-  for (const proto::Tensor& t : set.tensors()) {
-    if (t.name() == name) return &t;
-  }
-  return nullptr;
+  const int i = io::TensorIndex(set, name);
+  return i < 0 ? nullptr : &set.tensors(i);
 }
 
 proto::Counter* FindCounter(proto::TensorSet* set, const std::string& name) {
