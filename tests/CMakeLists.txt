@@ -163,6 +163,11 @@ set_tests_properties(PythonClientTest PROPERTIES LABELS "integration;python" SKI
 add_test(NAME LayoutTest COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/check_layout.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(LayoutTest PROPERTIES LABELS lint)
 
+# Issue #19's bar per maze task from the shipped agents' published scores: its verdict rules
+# on a made-up tree of agents (met, each way of failing, a missing seed).
+add_test(NAME MazeFamilyBarTest COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/maze_family_bar.py --self-test)
+set_tests_properties(MazeFamilyBarTest PROPERTIES LABELS results)
+
 # A shipped agent (results/, docs/results.md) re-scored for a few episodes: the same episodes
 # must come out as published (scripts/rescore_results.py --check; a third may differ by the
 # machine's float rounding). One per method of each domain's headline table; block stacking's
