@@ -139,6 +139,14 @@ void ResolveSacAgentConfig(proto::SacAgentConfig* c, ConfigErrors errors) {
       errors.Add("prior_cache_entries",
                  "must be 0 or a power of two up to 16777216, got " + std::to_string(n));
   }
+  if (c->mixture_policy() && c->method() != proto::SPIRL) {
+    errors.Add("mixture_policy", "is for SPIRL with a Gaussian-mixture prior, not " +
+                                     proto::SacMethod_Name(c->method()));
+  }
+  if (c->mixture_policy() && c->kl_estimate() == proto::KL_ANALYTIC) {
+    errors.Add("mixture_policy",
+               "a mixture policy's KL has no closed form; use kl_estimate KL_SAMPLED");
+  }
   errors.RequirePositive("kl_clamp", c->kl_clamp());
   errors.RequirePositive("skill_scale", c->skill_scale());
   if (IsKlOnlySkillSquash(c->skill_squash()) && !IsKlSkillMethod(c->method())) {

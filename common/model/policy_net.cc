@@ -69,7 +69,16 @@ StatusOr<std::unique_ptr<PolicyNet>> PolicyNet::Create(const proto::SacAgentConf
                                   " dims, the agent acts in " + std::to_string(action_dim));
     }
     proto::SkillModelConfig policy_config = *prior_config;
-    policy_config.set_prior(proto::SkillModelConfig::GAUSSIAN);
+    if (config.mixture_policy()) {
+      if (prior_config->prior() != proto::SkillModelConfig::GMM) {
+        return InvalidArgumentError(
+            "agent.mixture_policy copies a Gaussian-mixture prior, but the pretrained prior is "
+            "a single Gaussian (prior: GAUSSIAN); remove the field or pretrain with prior: GMM");
+      }
+      net->mixture_ = true;
+    } else {
+      policy_config.set_prior(proto::SkillModelConfig::GAUSSIAN);
+    }
     auto policy = std::make_unique<SkillPriorNet>("policy", policy_config,
                                                   net->prior_dim_ + net->extra_dim_, init);
     net->skill_policy_ = policy.get();
@@ -104,7 +113,13 @@ nn::Matrix PolicyNet::Input(const nn::Matrix& obs) const {
   return in;
 }
 
+model::PriorDistribution PolicyNet::ForwardDistribution(nn::Tape& tape, const nn::Matrix& obs) {
+  if (mixture_) return skill_policy_->Forward(tape, tape.Constant(Input(obs)), /*training=*/false);
+  return model::PriorDistribution(Forward(tape, obs));
+}
+
 nn::DiagGaussian PolicyNet::Forward(nn::Tape& tape, const nn::Matrix& obs) {
+  SPIRL_CHECK(!mixture_, "PolicyNet::Forward: a mixture policy has no single Gaussian");
   nn::Var in = tape.Constant(Input(obs));
   if (skill_policy_ != nullptr)
     return skill_policy_->Forward(tape, in, /*training=*/false).gaussian();
@@ -114,6 +129,10 @@ nn::DiagGaussian PolicyNet::Forward(nn::Tape& tape, const nn::Matrix& obs) {
 
 nn::Matrix PolicyNet::Act(const nn::Matrix& obs, nn::Rng* rng, bool deterministic) {
   nn::Tape tape;
+  if (mixture_) {
+    model::PriorDistribution pi = ForwardDistribution(tape, obs);
+    return Execute(deterministic ? pi.Mode() : pi.Sample(tape, rng).value());
+  }
   nn::DiagGaussian pi = Forward(tape, obs);
   nn::Var u = deterministic ? pi.mean : pi.Sample(tape, rng);
   return Execute(u).value();

@@ -1,7 +1,8 @@
 #pragma once
 // PolicyNet: the high-level SAC policy pi(u | s), the one network the learner trains and the
 // actors run. Skill methods and the flat-prior methods use the prior's architecture
-// (SkillPriorNet with a Gaussian head) over the prior's inputs plus optional extra parts;
+// (SkillPriorNet with a Gaussian head, or the prior's mixture head with mixture_policy) over
+// the prior's inputs plus optional extra parts;
 // FLAT_SAC uses a plain MLP. The executed action is scale * tanh(u) (scale = skill_scale for
 // skills, 1 for environment actions), or, for a KL skill method, scale * tanh(u / scale)
 // (SKILL_SQUASH_SCALED_TANH) or c + h tanh((u - c) / h) per dimension (SKILL_SQUASH_BOX).
@@ -37,8 +38,13 @@ class PolicyNet {
   nn::Matrix Input(const nn::Matrix& obs) const;
   // Prior input features of full observations (what the frozen prior sees).
   nn::Matrix PriorInput(const nn::Matrix& obs) const;
-  // pi(u | s) on `tape` for full observations.
+  // pi(u | s) on `tape` for full observations; not for a mixture policy.
   nn::DiagGaussian Forward(nn::Tape& tape, const nn::Matrix& obs);
+  // pi(u | s) as a distribution: the mixture (agent.mixture_policy) or the Gaussian.
+  PriorDistribution ForwardDistribution(nn::Tape& tape, const nn::Matrix& obs);
+  // A Gaussian-mixture policy, a copy of a mixture prior (agent.mixture_policy). Act's
+  // deterministic action is then its heaviest component's mean, as the prior's mode.
+  bool is_mixture() const { return mixture_; }
   // Executed actions (action_dim x B) for full observations: Execute(u), u ~ pi or its mean
   // when `deterministic`.
   nn::Matrix Act(const nn::Matrix& obs, nn::Rng* rng, bool deterministic);
@@ -74,6 +80,7 @@ class PolicyNet {
   PolicyNet() = default;
 
   int action_dim_ = 0;
+  bool mixture_ = false;
   float action_scale_ = 1.0f;
   float inner_scale_ = 1.0f;  // u's factor inside the tanh: 1, or 1 / scale
   // SKILL_SQUASH_BOX's box (empty otherwise): per latent dimension, its centre and half-width.

@@ -178,9 +178,10 @@ nn::Matrix SacAgent::CriticInput(const nn::Matrix& obs) const {
 
 SacAgent::PolicyOutput SacAgent::EvaluatePolicy(nn::Tape& tape, const nn::Matrix& obs,
                                                 nn::Rng* rng) {
+  if (policy_->is_mixture()) return EvaluateMixturePolicy(tape, obs, rng);
   nn::DiagGaussian pi = policy_->Forward(tape, obs);
   const nn::KlClamp clamp{true, -config_.kl_clamp(), config_.kl_clamp()};
-  PolicyOutput out{pi, {}, {}};
+  PolicyOutput out;
   const proto::SacMethod method = config_.method();
   if (config::IsEntropyMethod(method)) {
     // Flat methods act in [-1, 1] (ActionScale() is 1); SSP_ENTROPY's skills are 2 tanh(u).
@@ -217,6 +218,42 @@ SacAgent::PolicyOutput SacAgent::EvaluatePolicy(nn::Tape& tape, const nn::Matrix
     out.divergence = nn::SampledKl(pi, unit, static_cast<int>(config_.kl_samples()), rng, clamp);
   }
   return out;
+}
+
+SacAgent::PolicyOutput SacAgent::EvaluateMixturePolicy(nn::Tape& tape, const nn::Matrix& obs,
+                                                       nn::Rng* rng) {
+  // E_pi[f] = sum_k w_k E_{u ~ N_k}[f(u)]: exact over the components (so the weights get
+  // their gradient without a score function), one reparameterised draw within each.
+  const model::PriorDistribution pi_dist = policy_->ForwardDistribution(tape, obs);
+  const nn::GaussianMixture& pi = pi_dist.mixture();
+  const model::PriorDistribution prior =
+      prior_->Distribution(tape.Constant(prior_cache_->Outputs(policy_->PriorInput(obs))));
+  const int k_count = pi.num_components();
+  std::vector<nn::Var> samples, divergences;
+  for (int k = 0; k < k_count; ++k) {
+    nn::Var u = pi.components[k].Sample(tape, rng);
+    divergences.push_back(nn::Clamp(nn::Sub(pi.LogProb(u), prior.LogProb(u)), -config_.kl_clamp(),
+                                    config_.kl_clamp()));
+    samples.push_back(std::move(u));
+  }
+  PolicyOutput out;
+  out.action = policy_->Execute(nn::ConcatCols(samples));
+  out.weights = nn::Exp(pi.LogWeights());
+  out.component_divergence = nn::ConcatCols(divergences);
+  out.divergence = WeightedOverComponents(out.weights, out.component_divergence);
+  return out;
+}
+
+nn::Var SacAgent::WeightedOverComponents(const nn::Var& weights, const nn::Var& values) {
+  const int k_count = static_cast<int>(weights.rows()), batch = static_cast<int>(weights.cols());
+  SPIRL_CHECK(values.rows() == 1 && values.cols() == k_count * batch,
+              "WeightedOverComponents: values must be 1 x (K B)");
+  nn::Var sum;
+  for (int k = 0; k < k_count; ++k) {
+    nn::Var term = nn::Mul(nn::SliceRows(weights, k, 1), nn::SliceCols(values, k * batch, batch));
+    sum = k == 0 ? term : nn::Add(sum, term);
+  }
+  return sum;
 }
 
 nn::Var SacAgent::Q(nn::Tape& tape, nn::Mlp& critic, const nn::Var& critic_in,
@@ -282,8 +319,11 @@ nn::Matrix SacAgent::CriticTarget(const replay::TransitionBatch& b, nn::Rng* rng
 }
 
 nn::Matrix SacAgent::CriticTargetFrom(const replay::TransitionBatch& b, const PolicyOutput& next) {
-  const nn::Matrix critic_in = CriticInput(b.next_obs);
   const nn::Matrix& next_action = next.action.value();
+  const bool mixture = next.weights.valid();
+  // A mixture policy's actions are K blocks of the batch: the states repeat for each block.
+  const nn::Matrix critic_in =
+      CriticInput(b.next_obs).replicate(1, next_action.cols() / b.next_obs.cols());
   // The two target critics are independent: one per thread with SetThreads(2).
   nn::Matrix target_q[2];
   auto evaluate = [&](int i) {
@@ -294,7 +334,16 @@ nn::Matrix SacAgent::CriticTargetFrom(const replay::TransitionBatch& b, const Po
       side_thread_.get(), [&] { evaluate(1); }, [&] { evaluate(0); });
   nn::Matrix min_q = target_q[0].cwiseMin(target_q[1]);
   const float alpha = static_cast<float>(this->alpha());
-  nn::Matrix soft_value = min_q - alpha * next.divergence.value();
+  nn::Matrix soft_value;
+  if (mixture) {  // sum_k w_k (min Qbar(s', a_k) - alpha D_k(s'))
+    const nn::Matrix per_sample = min_q - alpha * next.component_divergence.value();
+    const nn::Matrix& w = next.weights.value();
+    soft_value = nn::Matrix::Zero(1, w.cols());
+    for (Eigen::Index k = 0; k < w.rows(); ++k)
+      soft_value += w.row(k).cwiseProduct(per_sample.middleCols(k * w.cols(), w.cols()));
+  } else {
+    soft_value = min_q - alpha * next.divergence.value();
+  }
   const nn::Matrix bootstrap = (1.0f - b.done.array()).matrix().cwiseProduct(soft_value);
   nn::Matrix y = b.discount.size() == 0 ? nn::Matrix(b.reward + config_.gamma() * bootstrap)
                                         : nn::Matrix(b.reward + b.discount.cwiseProduct(bootstrap));
@@ -334,8 +383,16 @@ SacMetrics SacAgent::Update(const replay::TransitionBatch& b, nn::Rng* rng) {
     nn::Tape tape, critic_tapes[2];
     policy_optimizer_->ZeroGrad();
     PolicyOutput out = EvaluatePolicy(tape, b.obs, rng);
-    nn::Var q = MinQ(tape, critic_tapes, CriticInput(b.obs), out.action);
-    nn::Var loss = nn::Mean(nn::Sub(nn::Scale(out.divergence, alpha), q));
+    nn::Var loss;
+    if (out.weights.valid()) {  // E_pi[alpha D - Q]: the components' weighted terms per state
+      const int k_count = static_cast<int>(out.weights.rows());
+      nn::Var q = MinQ(tape, critic_tapes, CriticInput(b.obs).replicate(1, k_count), out.action);
+      loss = nn::Mean(WeightedOverComponents(
+          out.weights, nn::Sub(nn::Scale(out.component_divergence, alpha), q)));
+    } else {
+      nn::Var q = MinQ(tape, critic_tapes, CriticInput(b.obs), out.action);
+      loss = nn::Mean(nn::Sub(nn::Scale(out.divergence, alpha), q));
+    }
     tape.Backward(loss);
     for (auto& c : critics_) c->SetTrainable(true);
     policy_optimizer_->Step();
@@ -415,7 +472,7 @@ nn::Vector SacAgent::ActWithPrior(std::span<const float> obs, nn::Rng* rng) {
 }
 
 int SacAgent::MixturePriorFitSteps() const {
-  if (!HasMixturePrior()) return 0;
+  if (!HasMixturePrior() || policy_->is_mixture()) return 0;  // a mixture policy copies it
   return config_.has_mixture_prior_fit_steps() ? static_cast<int>(config_.mixture_prior_fit_steps())
                                                : 2000;
 }

@@ -138,6 +138,9 @@ class SacAgent {
   // Both critics' Q(s, a) for full observations and executed actions (action_dim x B), no
   // gradient: 2 x B, row i = critic i.
   nn::Matrix CriticValues(const nn::Matrix& obs, const nn::Matrix& action);
+  // sum_k weights[k, j] values[0, k B + j] per state j (1 x B) for weights K x B and values
+  // 1 x (K B): a mixture policy's expectation over its components.
+  static nn::Var WeightedOverComponents(const nn::Var& weights, const nn::Var& values);
   // The prior-output cache of the KL target (null for methods without a prior KL).
   const model::PriorOutputCache* prior_cache() const { return prior_cache_.get(); }
 
@@ -145,13 +148,19 @@ class SacAgent {
   SacAgent(proto::SacAgentConfig config, int action_dim)
       : config_(std::move(config)), action_dim_(action_dim) {}
   struct PolicyOutput {
-    nn::DiagGaussian pre_tanh;
-    nn::Var divergence;               // 1 x B
-    nn::Var action;                   // executed action, action_dim x B
+    nn::Var divergence;  // 1 x B
+    // Executed actions: action_dim x B, or with a mixture policy action_dim x (K B), column
+    // k B + j the sample of component k for state j.
+    nn::Var action;
+    // Mixture policy only: the component weights (K x B) and each sample's own clamped
+    // log pi(u) - log p(u) (1 x K B, as `action`); divergence = their weighted sum per state.
+    nn::Var weights, component_divergence;
     double prior_sharp_fraction = 0;  // SacMetrics::prior_sharp_fraction (Gaussian priors)
   };
   // Samples u ~ pi(s) (reparameterised) and computes D(s) on `tape`.
   PolicyOutput EvaluatePolicy(nn::Tape& tape, const nn::Matrix& obs, nn::Rng* rng);
+  // EvaluatePolicy for a mixture policy: one reparameterised sample per component.
+  PolicyOutput EvaluateMixturePolicy(nn::Tape& tape, const nn::Matrix& obs, nn::Rng* rng);
   // The critics' target for `b` given the policy's output on b.next_obs.
   nn::Matrix CriticTargetFrom(const replay::TransitionBatch& b, const PolicyOutput& next);
   nn::Var Q(nn::Tape& tape, nn::Mlp& critic, const nn::Var& critic_in, const nn::Var& action);

@@ -496,6 +496,188 @@ TEST(SacAgentTest, WithAMixturePriorThePolicyIsFittedToItsHeaviestComponent) {
   EXPECT_LE(a.cwiseAbs().maxCoeff(), 2.0f);
 }
 
+// A mixture prior of 3 components with pretrained-like BatchNorm statistics, and SPIRL agents
+// on it with agent.mixture_policy.
+struct MixtureFixture {
+  Fixture f;
+  std::unique_ptr<model::SkillModel> gmm;
+  MixtureFixture() {
+    proto::SkillModelConfig m = f.skill->config();
+    m.set_prior(proto::SkillModelConfig::GMM);
+    m.set_gmm_components(3);
+    nn::Rng init(1);
+    gmm = std::make_unique<model::SkillModel>(
+        m, model::SkillModelDims{.action_dim = 2, .prior_input_dim = 6}, &init);
+    nn::Tape stats;
+    for (int i = 0; i < 20; ++i)
+      gmm->prior().Forward(stats, stats.Constant(init.NormalMatrix(6, 32) * 2.0f), true);
+  }
+  std::unique_ptr<SacAgent> Agent(const std::function<void(proto::SacAgentConfig*)>& edit = {}) {
+    proto::SacAgentConfig c;
+    c.set_method(proto::SPIRL);
+    c.set_mixture_policy(true);
+    c.add_critic_hidden(16);
+    c.add_critic_hidden(16);
+    c.set_batch_size(32);
+    if (edit) edit(&c);
+    config::ConfigErrors errors;
+    config::ResolveSacAgentConfig(&c, errors);
+    EXPECT_TRUE(errors.ok()) << errors.ToStatus().ToString();
+    auto agent = SacAgent::Create(c, f.spec, 2, gmm.get(), 3);
+    EXPECT_TRUE(agent.ok()) << agent.status().ToString();
+    return std::move(agent).value();
+  }
+  // The prior's distribution on full observations.
+  model::PriorDistribution Prior(nn::Tape& tape, SacAgent& agent, const nn::Matrix& obs) {
+    return gmm->prior().Forward(tape, tape.Constant(agent.policy().PriorInput(obs)), false);
+  }
+};
+
+// With agent.mixture_policy the policy is the mixture prior itself at the start: the same
+// density everywhere, D = 0 exactly, the prior's mode as its deterministic skill, and no fit.
+TEST(SacAgentTest, AMixturePolicyStartsAsTheMixturePriorItself) {
+  MixtureFixture m;
+  auto agent = m.Agent();
+  ASSERT_TRUE(agent->policy().is_mixture());
+  EXPECT_EQ(agent->MixturePriorFitSteps(), 0);  // nothing to fit: the prior is copied whole
+  nn::Rng rng(4);
+  const nn::Matrix obs = rng.NormalMatrix(m.f.spec.dim, 16);
+  nn::Tape tape;
+  const model::PriorDistribution prior = m.Prior(tape, *agent, obs);
+  const model::PriorDistribution pi = agent->policy().ForwardDistribution(tape, obs);
+  ASSERT_FALSE(pi.is_gaussian());
+  EXPECT_EQ(pi.mixture().num_components(), 3);
+  const nn::Var z = tape.Constant(rng.NormalMatrix(2, 16) * 2.0f);
+  EXPECT_TRUE(pi.LogProb(z).value().isApprox(prior.LogProb(z).value(), 1e-5f));
+  EXPECT_LT(agent->Divergence(obs, &rng).cwiseAbs().maxCoeff(), 1e-5f);
+  const std::span<const float> o(obs.col(0).data(), obs.rows());
+  const nn::Vector mode = prior.Mode().col(0);
+  const nn::Vector expected = 2.0f * mode.array().tanh();  // the reference's squash
+  const nn::Vector z_det = agent->Act(o, &rng, /*deterministic=*/true);
+  EXPECT_TRUE(z_det.isApprox(expected, 1e-5f)) << z_det << "\nvs\n" << expected;
+}
+
+// D(s) = sum_k w_k (log pi(u_k) - log p(u_k)) with u_k ~ component k is an unbiased estimate
+// of KL(pi || prior): its mean over many draws matches a plain Monte-Carlo KL from samples
+// of the whole mixture, once the policy differs from the prior.
+TEST(SacAgentTest, AMixturePolicysDivergenceEstimatesItsKlToThePrior) {
+  MixtureFixture m;
+  auto agent = m.Agent();
+  nn::Rng rng(7);
+  for (nn::Parameter* p : agent->policy().Parameters())
+    p->value += 0.3f * rng.NormalMatrix(p->value.rows(), p->value.cols());
+  const nn::Matrix state = rng.NormalMatrix(m.f.spec.dim, 1);
+  const int draws = 20000;
+  const nn::Matrix states = state.replicate(1, draws);
+  const double stratified = agent->Divergence(states, &rng).mean();
+  nn::Tape tape;
+  const model::PriorDistribution pi = agent->policy().ForwardDistribution(tape, states);
+  const model::PriorDistribution prior = m.Prior(tape, *agent, states);
+  const nn::Var z = pi.Sample(tape, &rng);
+  const double monte_carlo = nn::Sub(pi.LogProb(z), prior.LogProb(z)).value().mean();
+  EXPECT_GT(monte_carlo, 0.05) << "the perturbed policy should differ from the prior";
+  EXPECT_NEAR(stratified, monte_carlo, 0.05 * monte_carlo + 0.02)
+      << "stratified " << stratified << " Monte Carlo " << monte_carlo;
+}
+
+// The expectation over components: per state j, sum_k w[k, j] v[0, k B + j], and its gradient
+// (to the weights and to the values) checked against finite differences.
+TEST(SacAgentTest, TheExpectationOverComponentsWeighsEachComponentsBlockOfTheBatch) {
+  nn::Tape tape;
+  nn::Matrix w(2, 3), v(1, 6);
+  w << 0.2f, 0.5f, 1.0f, 0.8f, 0.5f, 0.0f;
+  v << 1.0f, 2.0f, 3.0f, 10.0f, 20.0f, 30.0f;
+  const nn::Matrix got =
+      SacAgent::WeightedOverComponents(tape.Constant(w), tape.Constant(v)).value();
+  nn::Matrix want(1, 3);
+  want << 0.2f * 1 + 0.8f * 10, 0.5f * 2 + 0.5f * 20, 1.0f * 3 + 0.0f * 30;
+  EXPECT_TRUE(got.isApprox(want)) << got;
+  nn::Rng rng(2);
+  const nn::GradientCheckResult check = nn::CheckGradients(
+      [](nn::Tape&, const std::vector<nn::Var>& in) {
+        return SacAgent::WeightedOverComponents(in[0], in[1]);
+      },
+      {rng.UniformMatrix(3, 4, 0, 1), rng.NormalMatrix(1, 12)});
+  EXPECT_TRUE(check.ok) << check.worst;
+}
+
+// RL reweights the mixture towards what pays: with a reward equal to the executed skill's
+// first coordinate (one-step episodes), updates raise the policy's expected first coordinate,
+// with the KL to the prior held near its target.
+TEST(SacAgentTest, AMixturePolicyLearnsTowardsTheSkillsThatPay) {
+  MixtureFixture m;
+  auto agent = m.Agent([](proto::SacAgentConfig* c) { c->set_target_divergence(0.5f); });
+  nn::Rng rng(11);
+  const nn::Matrix held_out = rng.NormalMatrix(m.f.spec.dim, 64);
+  auto mean_first = [&](SacAgent& a) {
+    nn::Rng act(3);
+    double sum = 0;
+    for (int rep = 0; rep < 20; ++rep) sum += a.policy().Act(held_out, &act, false).row(0).mean();
+    return sum / 20;
+  };
+  auto weights_and_means = [&](SacAgent& a) {  // K x B weights, K x B first coordinates
+    nn::Tape t;
+    const model::PriorDistribution dist = a.policy().ForwardDistribution(t, held_out);
+    const nn::GaussianMixture& pi = dist.mixture();
+    nn::Matrix firsts(pi.num_components(), held_out.cols());
+    for (int k = 0; k < pi.num_components(); ++k)
+      firsts.row(k) = pi.components[k].mean.value().row(0);
+    return std::pair{nn::Matrix(pi.LogWeights().value().array().exp()), firsts};
+  };
+  const double before = mean_first(*agent);
+  const nn::Matrix weights_before = weights_and_means(*agent).first;
+  SacMetrics last;
+  for (int step = 0; step < 600; ++step) {
+    replay::TransitionBatch b = m.f.Batch(32, 100 + step, 1.0f);  // done: Q = r
+    b.reward = b.action.row(0);
+    last = agent->Update(b, &rng);
+  }
+  const double after = mean_first(*agent);
+  EXPECT_GT(after, before + 0.3) << "before " << before << " after " << after;
+  // Not only the components' means move: the weights shift to the component that pays most.
+  const auto [weights_after, firsts] = weights_and_means(*agent);
+  double best_before = 0, best_after = 0;
+  for (Eigen::Index j = 0; j < held_out.cols(); ++j) {
+    Eigen::Index best;
+    firsts.col(j).maxCoeff(&best);
+    best_before += weights_before(best, j) / held_out.cols();
+    best_after += weights_after(best, j) / held_out.cols();
+  }
+  EXPECT_GT(best_after, best_before + 0.05)
+      << "weight of the best-paying component: before " << best_before << " after " << best_after;
+  EXPECT_TRUE(std::isfinite(last.policy_loss) && std::isfinite(last.critic_loss));
+  EXPECT_LT(last.divergence, 5.0) << "the KL should stay near its target of 0.5";
+}
+
+// mixture_policy is for SPIRL with a mixture prior and the sampled KL; each misuse is named.
+TEST(SacAgentTest, AMixturePolicyNeedsSpirlAMixturePriorAndTheSampledKl) {
+  auto resolve = [](proto::SacMethod method, proto::KlEstimate kl) {
+    proto::SacAgentConfig c;
+    c.set_method(method);
+    c.set_mixture_policy(true);
+    c.set_kl_estimate(kl);
+    config::ConfigErrors errors;
+    config::ResolveSacAgentConfig(&c, errors);
+    return errors.ToStatus().ToString();
+  };
+  EXPECT_EQ(resolve(proto::SPIRL, proto::KL_SAMPLED), "OK");
+  EXPECT_NE(resolve(proto::SSP_ENTROPY, proto::KL_SAMPLED).find("mixture_policy"),
+            std::string::npos);
+  EXPECT_NE(resolve(proto::FLAT_PRIOR, proto::KL_SAMPLED).find("mixture_policy"),
+            std::string::npos);
+  EXPECT_NE(resolve(proto::SPIRL, proto::KL_ANALYTIC).find("mixture_policy"), std::string::npos);
+  Fixture f;  // a Gaussian prior
+  proto::SacAgentConfig c;
+  c.set_method(proto::SPIRL);
+  c.set_mixture_policy(true);
+  config::ConfigErrors errors;
+  config::ResolveSacAgentConfig(&c, errors);
+  auto agent = SacAgent::Create(c, f.spec, 2, f.skill.get(), 1);
+  ASSERT_FALSE(agent.ok());
+  EXPECT_NE(agent.status().message().find("mixture_policy"), std::string::npos)
+      << agent.status().ToString();
+}
+
 // An entropy method's soft Q has no lower bound, so its targets are never clipped: asking for
 // it is refused by name rather than ignored.
 TEST(SacAgentTest, ClipQTargetIsRefusedForTheEntropyMethods) {
