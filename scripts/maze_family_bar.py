@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Issue #19's bar on each shipped maze task, from the published scores alone.
 
-  scripts/maze_family_bar.py                 # every results/maze_<task>/ with flat baselines
+  scripts/maze_family_bar.py                 # every results/maze_<task>/ but the demo's
   scripts/maze_family_bar.py --results DIR   # another tree of the same shape
   scripts/maze_family_bar.py --self-test     # the verdict rules on a made-up tree
 
@@ -87,8 +87,8 @@ def report(results):
     rows, tally = [], {name: [0, 0] for name, _, _ in VARIANTS}
     for task_dir in sorted(glob.glob(os.path.join(results, "maze_*"))):
         scores, layout = read_task(task_dir)
-        if not any(m in scores for m in FLAT_METHODS):
-            continue  # the demo's agents, the shared models: not family tasks
+        if os.path.isdir(os.path.join(task_dir, "skill_model")) or not scores:
+            continue  # the demo's agents (with their own skill model), the shared models
         for name, spirl, ssp in VARIANTS:
             if spirl not in scores:
                 continue

@@ -179,7 +179,7 @@ foreach(shipped block_stack/spirl_s0 kitchen/spirl_s0 kitchen/spirl-n5_s1 kitche
                 maze_demo_rooms7/spirl-n5_s0 maze_rooms304/spirl_s0 maze_rooms304/ssp_s0 maze_rooms304/ssp-entropy_s0
                 maze_corridors405/spirl_s0 maze_rooms305/spirl_s0 maze_rooms306/spirl-n5_s1
                 maze_corridors408/flat-prior_s0 maze_corridors409/spirl-n5_s1
-                maze_corridors410/spirl-n5_s2)
+                maze_corridors410/spirl-n5_s2 maze_rooms313/spirl-n5_s1)
   if(EXISTS ${PROJECT_SOURCE_DIR}/results/${shipped}/published.csv)
     string(REPLACE "/" "_" shipped_name ${shipped})
     add_test(NAME PublishedAgentRescoresTest.${shipped_name}
