@@ -29,6 +29,13 @@ nn::Matrix Select(const ObsSelector& selector, const nn::Matrix& obs) {
   return out;
 }
 
+// `m`'s columns side by side `times` times (a mixture policy's K blocks of the batch); `m`
+// itself, moved, for once.
+nn::Matrix RepeatColumns(nn::Matrix m, int times) {
+  if (times == 1) return m;
+  return m.replicate(1, times);
+}
+
 nn::MlpSpec CriticSpec(int input, const proto::SacAgentConfig& c) {
   return nn::MlpSpec{.input = input,
                      .hidden = {c.critic_hidden().begin(), c.critic_hidden().end()},
@@ -320,10 +327,8 @@ nn::Matrix SacAgent::CriticTarget(const replay::TransitionBatch& b, nn::Rng* rng
 
 nn::Matrix SacAgent::CriticTargetFrom(const replay::TransitionBatch& b, const PolicyOutput& next) {
   const nn::Matrix& next_action = next.action.value();
-  const bool mixture = next.weights.valid();
   // A mixture policy's actions are K blocks of the batch: the states repeat for each block.
-  const nn::Matrix critic_in =
-      CriticInput(b.next_obs).replicate(1, next_action.cols() / b.next_obs.cols());
+  const nn::Matrix critic_in = RepeatColumns(CriticInput(b.next_obs), next.SamplesPerState());
   // The two target critics are independent: one per thread with SetThreads(2).
   nn::Matrix target_q[2];
   auto evaluate = [&](int i) {
@@ -334,16 +339,8 @@ nn::Matrix SacAgent::CriticTargetFrom(const replay::TransitionBatch& b, const Po
       side_thread_.get(), [&] { evaluate(1); }, [&] { evaluate(0); });
   nn::Matrix min_q = target_q[0].cwiseMin(target_q[1]);
   const float alpha = static_cast<float>(this->alpha());
-  nn::Matrix soft_value;
-  if (mixture) {  // sum_k w_k (min Qbar(s', a_k) - alpha D_k(s'))
-    const nn::Matrix per_sample = min_q - alpha * next.component_divergence.value();
-    const nn::Matrix& w = next.weights.value();
-    soft_value = nn::Matrix::Zero(1, w.cols());
-    for (Eigen::Index k = 0; k < w.rows(); ++k)
-      soft_value += w.row(k).cwiseProduct(per_sample.middleCols(k * w.cols(), w.cols()));
-  } else {
-    soft_value = min_q - alpha * next.divergence.value();
-  }
+  // E_pi[min Qbar(s', a') - alpha D(s')] per state (a mixture's components weighted).
+  const nn::Matrix soft_value = next.PerState(min_q - alpha * next.SampleDivergence().value());
   const nn::Matrix bootstrap = (1.0f - b.done.array()).matrix().cwiseProduct(soft_value);
   nn::Matrix y = b.discount.size() == 0 ? nn::Matrix(b.reward + config_.gamma() * bootstrap)
                                         : nn::Matrix(b.reward + b.discount.cwiseProduct(bootstrap));
@@ -383,16 +380,10 @@ SacMetrics SacAgent::Update(const replay::TransitionBatch& b, nn::Rng* rng) {
     nn::Tape tape, critic_tapes[2];
     policy_optimizer_->ZeroGrad();
     PolicyOutput out = EvaluatePolicy(tape, b.obs, rng);
-    nn::Var loss;
-    if (out.weights.valid()) {  // E_pi[alpha D - Q]: the components' weighted terms per state
-      const int k_count = static_cast<int>(out.weights.rows());
-      nn::Var q = MinQ(tape, critic_tapes, CriticInput(b.obs).replicate(1, k_count), out.action);
-      loss = nn::Mean(WeightedOverComponents(
-          out.weights, nn::Sub(nn::Scale(out.component_divergence, alpha), q)));
-    } else {
-      nn::Var q = MinQ(tape, critic_tapes, CriticInput(b.obs), out.action);
-      loss = nn::Mean(nn::Sub(nn::Scale(out.divergence, alpha), q));
-    }
+    // E_pi[alpha D - Q] per state (a mixture's components weighted), averaged over the batch.
+    nn::Var q = MinQ(tape, critic_tapes, RepeatColumns(CriticInput(b.obs), out.SamplesPerState()),
+                     out.action);
+    nn::Var loss = nn::Mean(out.PerState(nn::Sub(nn::Scale(out.SampleDivergence(), alpha), q)));
     tape.Backward(loss);
     for (auto& c : critics_) c->SetTrainable(true);
     policy_optimizer_->Step();

@@ -19,6 +19,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "common/io/counters.h"
@@ -156,6 +157,25 @@ class SacAgent {
     // log pi(u) - log p(u) (1 x K B, as `action`); divergence = their weighted sum per state.
     nn::Var weights, component_divergence;
     double prior_sharp_fraction = 0;  // SacMetrics::prior_sharp_fraction (Gaussian priors)
+
+    // Samples per state in `action`: K for a mixture policy, else 1.
+    int SamplesPerState() const { return weights.valid() ? weights.rows() : 1; }
+    // D of each sample in `action`: 1 x (SamplesPerState() B).
+    const nn::Var& SampleDivergence() const {
+      return weights.valid() ? component_divergence : divergence;
+    }
+    // A per-sample quantity (1 x (SamplesPerState() B)) as its expectation per state (1 x B):
+    // the weighted sum over a mixture's components, else itself.
+    nn::Var PerState(const nn::Var& per_sample) const {
+      return weights.valid() ? WeightedOverComponents(weights, per_sample) : per_sample;
+    }
+    // The same for values without a gradient.
+    nn::Matrix PerState(nn::Matrix per_sample) const {
+      if (!weights.valid()) return per_sample;
+      nn::Tape t;
+      return WeightedOverComponents(t.Constant(weights.value()), t.Constant(std::move(per_sample)))
+          .value();
+    }
   };
   // Samples u ~ pi(s) (reparameterised) and computes D(s) on `tape`.
   PolicyOutput EvaluatePolicy(nn::Tape& tape, const nn::Matrix& obs, nn::Rng* rng);

@@ -496,40 +496,23 @@ TEST(SacAgentTest, WithAMixturePriorThePolicyIsFittedToItsHeaviestComponent) {
   EXPECT_LE(a.cwiseAbs().maxCoeff(), 2.0f);
 }
 
-// A mixture prior of 3 components with pretrained-like BatchNorm statistics, and SPIRL agents
-// on it with agent.mixture_policy.
+// A mixture prior of 3 components with pretrained-like BatchNorm statistics (Fixture's skill
+// model with a GMM head), and SPIRL agents on it with agent.mixture_policy.
 struct MixtureFixture {
-  Fixture f;
-  std::unique_ptr<model::SkillModel> gmm;
-  MixtureFixture() {
-    proto::SkillModelConfig m = f.skill->config();
-    m.set_prior(proto::SkillModelConfig::GMM);
-    m.set_gmm_components(3);
-    nn::Rng init(1);
-    gmm = std::make_unique<model::SkillModel>(
-        m, model::SkillModelDims{.action_dim = 2, .prior_input_dim = 6}, &init);
-    nn::Tape stats;
-    for (int i = 0; i < 20; ++i)
-      gmm->prior().Forward(stats, stats.Constant(init.NormalMatrix(6, 32) * 2.0f), true);
-  }
+  Fixture f{[](proto::SkillModelConfig* c) {
+    c->set_prior(proto::SkillModelConfig::GMM);
+    c->set_gmm_components(3);
+  }};
   std::unique_ptr<SacAgent> Agent(const std::function<void(proto::SacAgentConfig*)>& edit = {}) {
-    proto::SacAgentConfig c;
-    c.set_method(proto::SPIRL);
-    c.set_mixture_policy(true);
-    c.add_critic_hidden(16);
-    c.add_critic_hidden(16);
-    c.set_batch_size(32);
-    if (edit) edit(&c);
-    config::ConfigErrors errors;
-    config::ResolveSacAgentConfig(&c, errors);
-    EXPECT_TRUE(errors.ok()) << errors.ToStatus().ToString();
-    auto agent = SacAgent::Create(c, f.spec, 2, gmm.get(), 3);
-    EXPECT_TRUE(agent.ok()) << agent.status().ToString();
-    return std::move(agent).value();
+    return f.Agent(proto::SPIRL, 1.0f, 3, std::nullopt, [&](proto::SacAgentConfig* c) {
+      c->set_mixture_policy(true);
+      c->set_batch_size(32);
+      if (edit) edit(c);
+    });
   }
   // The prior's distribution on full observations.
   model::PriorDistribution Prior(nn::Tape& tape, SacAgent& agent, const nn::Matrix& obs) {
-    return gmm->prior().Forward(tape, tape.Constant(agent.policy().PriorInput(obs)), false);
+    return f.skill->prior().Forward(tape, tape.Constant(agent.policy().PriorInput(obs)), false);
   }
 };
 
