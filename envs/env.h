@@ -8,6 +8,7 @@
 #include <span>
 
 #include "common/obs/obs_spec.h"
+#include "common/status.h"
 #include "env_spec/action_spec.h"
 
 namespace spirl::envs {
@@ -49,6 +50,15 @@ class Env {
   // besides success: stacked blocks for block stacking, subtasks completed for the kitchen;
   // nullopt for environments without one (the maze).
   virtual std::optional<double> episode_score() const { return std::nullopt; }
+
+  // Makes this environment an exact copy of `other`'s current state, so that both continue
+  // identically from here under the same actions (a scene to look ahead in).
+  // kFailedPrecondition where a domain cannot; kInvalidArgument when `other` is another kind or
+  // configuration.
+  virtual Status CopyStateFrom(const Env& other) {
+    (void)other;
+    return FailedPreconditionError("this environment cannot copy another's state");
+  }
 };
 
 }  // namespace spirl::envs

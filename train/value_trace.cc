@@ -16,11 +16,9 @@
 #include "train/run_task_config.h"
 
 namespace spirl::train {
-namespace {
-
 // The tensors of `file` that `agent` checkpoints (a checkpoint also holds the trainer's and
 // the replay's), unpacked into it.
-Status LoadAgentTensors(const std::string& path, learner::SacAgent* agent) {
+Status LoadAgentWithCritics(const std::string& path, learner::SacAgent* agent) {
   SPIRL_ASSIGN_OR_RETURN(proto::TensorSet file, io::LoadTensorSet(path));
   const std::vector<io::NamedTensor> expected = agent->CheckpointTensors();
   return io::UnpackTensors(io::TensorsNamedIn(file, expected), expected)
@@ -28,8 +26,6 @@ Status LoadAgentTensors(const std::string& path, learner::SacAgent* agent) {
                    " (a value trace needs the critics: an agent file or checkpoint of "
                    "`spirl train`, not an exported policy)");
 }
-
-}  // namespace
 
 void ComputeReturns(std::span<TracedDecision> episode, double gamma, double alpha) {
   double discounted = 0, soft = 0, next_divergence = 0;
@@ -55,14 +51,14 @@ StatusOr<std::vector<TracedDecision>> TraceValues(const std::string& run_dir,
   SPIRL_ASSIGN_OR_RETURN(learner::PretrainedModels models, learner::LoadPretrainedModels(config));
   SPIRL_ASSIGN_OR_RETURN(std::unique_ptr<learner::SacAgent> agent,
                          learner::CreateSacAgent(config, models, spec, env->action_spec().dim));
-  SPIRL_RETURN_IF_ERROR(
-      LoadAgentTensors(agent_path.empty() ? run_dir + "/agent.spirlts" : agent_path, agent.get()));
+  SPIRL_RETURN_IF_ERROR(LoadAgentWithCritics(
+      agent_path.empty() ? run_dir + "/agent.spirlts" : agent_path, agent.get()));
   learner::SacAgent* judge = agent.get();
   std::unique_ptr<learner::SacAgent> critic_agent;
   if (!options.critic_agent_path.empty()) {
     SPIRL_ASSIGN_OR_RETURN(critic_agent,
                            learner::CreateSacAgent(config, models, spec, env->action_spec().dim));
-    SPIRL_RETURN_IF_ERROR(LoadAgentTensors(options.critic_agent_path, critic_agent.get()));
+    SPIRL_RETURN_IF_ERROR(LoadAgentWithCritics(options.critic_agent_path, critic_agent.get()));
     judge = critic_agent.get();
   }
   std::unique_ptr<model::SkillExecutor> executor;

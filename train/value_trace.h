@@ -18,8 +18,14 @@
 #include <vector>
 
 #include "common/status.h"
+#include "learner/sac/sac_agent.h"
 
 namespace spirl::train {
+
+// Unpacks the agent file at `path` (agent.spirlts, agents/agent_<steps>.spirlts or
+// checkpoint.spirlts of `spirl train`) into `agent`, critics included; kInvalidArgument naming
+// the first missing tensor (an exported policy has no critics).
+Status LoadAgentWithCritics(const std::string& path, learner::SacAgent* agent);
 
 // One decision of a traced episode.
 struct TracedDecision {

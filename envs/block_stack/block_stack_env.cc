@@ -140,6 +140,32 @@ void BlockStackEnv::Reset(uint64_t seed, std::span<float> obs) {
   WriteObservation(obs);
 }
 
+Status BlockStackEnv::CopyStateFrom(const Env& env) {
+  const auto* scene = dynamic_cast<const BlockStackEnv*>(&env);
+  if (scene == nullptr)
+    return InvalidArgumentError("block_stack: cannot copy another domain's state");
+  const BlockStackEnv& other = *scene;
+  if (model_.get() != other.model_.get() || options_.num_blocks != other.options_.num_blocks ||
+      options_.episode_length != other.options_.episode_length) {
+    return InvalidArgumentError(
+        "block_stack: cannot copy the state of a scene with another model or options");
+  }
+  mj_copyData(data_.get(), model_.get(), other.data_.get());
+  grasped_ = other.grasped_;
+  lift_flag_ = other.lift_flag_;
+  above_flag_ = other.above_flag_;
+  grasp_run_ = other.grasp_run_;
+  step_ = other.step_;
+  stacked_ = other.stacked_;
+  max_stacked_ = other.max_stacked_;
+  success_ = other.success_;
+  done_ = other.done_;
+  physics_failed_ = other.physics_failed_;
+  left_workspace_ = other.left_workspace_;
+  rng_ = other.rng_;
+  return OkStatus();
+}
+
 void BlockStackEnv::PlaceBlock(int i, double y, double z, double angle) {
   SPIRL_CHECK(i >= 0 && i < options_.num_blocks, "PlaceBlock: no block " + std::to_string(i));
   data_->qpos[block_qpos_[i]] = y;

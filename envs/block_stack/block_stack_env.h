@@ -73,6 +73,9 @@ class BlockStackEnv : public Env {
   void PlaceBlock(int i, double y, double z, double angle = 0.0);
   void PlaceGripper(double y, double z, double opening);
   void WriteObservation(std::span<float> obs) const;
+  // Copies the physics, the grasp and lift bookkeeping, the step count and the noise stream.
+  // kInvalidArgument unless `other` is a BlockStackEnv with the same model and block count.
+  Status CopyStateFrom(const Env& other) override;
 
   const BlockStackEnvOptions& options() const { return options_; }
   int num_blocks() const { return options_.num_blocks; }

@@ -349,5 +349,50 @@ TEST(BlockStackEnvTest, ConfigRoundTripsThroughTheOptions) {
   EXPECT_FALSE(BlockStackEnvOptionsFromConfig(bad).ok());
 }
 
+TEST(BlockStackEnvTest, ACopiedSceneContinuesExactlyAsTheOriginalAndLeavesItUntouched) {
+  BlockStackEnvOptions options;
+  options.num_blocks = 5;
+  options.episode_length = 200;
+  options.placement = BlockPlacement::kRandom;
+  options.placement_half_width = 0.3;
+  auto original = MakeEnv(options), reference = MakeEnv(options), copy = MakeEnv(options);
+  const int dim = original->observation_spec().dim;
+  std::vector<float> obs_a(dim), obs_r(dim), obs_c(dim);
+  original->Reset(7, obs_a);
+  reference->Reset(7, obs_r);
+  copy->Reset(99, obs_c);  // another scene, overwritten below
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<float> uniform(-1.0f, 1.0f);
+  auto random_action = [&] { return std::vector<float>{uniform(rng), uniform(rng), uniform(rng)}; };
+  for (int t = 0; t < 60; ++t) {
+    const std::vector<float> a = random_action();
+    original->Step(a, obs_a);
+    reference->Step(a, obs_r);
+  }
+  ASSERT_TRUE(copy->CopyStateFrom(*original).ok());
+  std::vector<std::vector<float>> actions;
+  for (int t = 0; t < 80; ++t) actions.push_back(random_action());
+  // The copy and the original, given the same actions, agree bit for bit.
+  std::vector<float> rewards_copy;
+  for (const std::vector<float>& a : actions) rewards_copy.push_back(copy->Step(a, obs_c).reward);
+  // The copy's steps did not move the original: it still matches the untouched reference.
+  for (size_t t = 0; t < actions.size(); ++t) {
+    const float r = original->Step(actions[t], obs_a).reward;
+    ASSERT_EQ(r, reference->Step(actions[t], obs_r).reward) << "step " << t;
+    ASSERT_EQ(r, rewards_copy[t]) << "step " << t;
+  }
+  EXPECT_EQ(obs_a, obs_r);
+  EXPECT_EQ(obs_a, obs_c);
+  EXPECT_EQ(copy->step_count(), original->step_count());
+  EXPECT_EQ(copy->stacked_blocks(), original->stacked_blocks());
+
+  BlockStackEnvOptions other = options;
+  other.num_blocks = 6;
+  auto six = MakeEnv(other);
+  const Status refused = six->CopyStateFrom(*original);
+  EXPECT_EQ(refused.code(), StatusCode::kInvalidArgument) << refused.ToString();
+  EXPECT_NE(refused.message().find("another model or options"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace spirl::envs

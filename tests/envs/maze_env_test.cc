@@ -90,6 +90,15 @@ TEST(MazeEnvTest, SameSeedGivesTheSameTrajectory) {
   EXPECT_NE(Rollout(*a, 7, 50, 99), Rollout(*a, 8, 50, 99));
 }
 
+TEST(MazeEnvTest, CannotCopyAnotherScenesStateAndSaysSo) {
+  auto layout = std::make_shared<const MazeLayout>(*BuiltinLayout("demo"));
+  auto a = MakeEnv(layout);
+  auto b = MakeEnv(layout);
+  const Status s = b->CopyStateFrom(*a);
+  EXPECT_EQ(s.code(), StatusCode::kFailedPrecondition) << s.ToString();
+  EXPECT_NE(s.message().find("cannot copy"), std::string::npos);
+}
+
 TEST(MazeEnvTest, LocalWallPhysicsMatchesTheFullWallModel) {
   MazeGeneratorOptions maze;
   maze.rows = maze.cols = 12;

@@ -22,6 +22,7 @@
 #include "common/io/temp_dir.h"
 #include "learner/pretrain/pretrainer.h"
 #include "tests/shell_command.h"
+#include "train/candidate_ranking.h"
 #include "train/sac_trainer.h"
 
 namespace spirl::train {
@@ -323,6 +324,33 @@ TEST_F(BlockStackSmokeTest, ClosedLoopPretrainingThenSacTrainerLogsStackedBlocks
   ASSERT_EQ(last.size(), header.size()) << last_line;
   const double stacked = std::stod(last[column - header.begin()]);
   EXPECT_DOUBLE_EQ(stacked, result->mean_score);
+
+  // The trained run's critics rank candidates rolled out in copies of its scene: 100-step
+  // episodes of H = 10 give decisions 0 and 5 with every = 5, each with its candidates, and
+  // the same call gives the same numbers.
+  CandidateRankingOptions ranking;
+  ranking.episodes = 1;
+  ranking.candidates = 3;
+  ranking.every = 5;
+  ranking.rollouts = 2;
+  auto ranked = RankCandidates(dir_->File("train"), "", ranking);
+  ASSERT_TRUE(ranked.ok()) << ranked.status().ToString();
+  ASSERT_EQ(ranked->size(), 2u);
+  EXPECT_EQ((*ranked)[1].decision, 5);
+  EXPECT_EQ((*ranked)[1].step, 50);
+  for (const RankedDecision& d : *ranked) {
+    ASSERT_EQ(d.candidates.size(), 3u);
+    for (const RankedCandidate& c : d.candidates) {
+      EXPECT_TRUE(std::isfinite(c.q_min) && std::isfinite(c.soft_return));
+      EXPECT_GE(c.soft_return_std, 0.0);
+      EXPECT_GE(c.score, 0.0);
+      EXPECT_LE(c.score, 5.0);
+    }
+  }
+  auto again = RankCandidates(dir_->File("train"), "", ranking);
+  ASSERT_TRUE(again.ok());
+  EXPECT_EQ((*again)[1].candidates[2].soft_return, (*ranked)[1].candidates[2].soft_return);
+  EXPECT_EQ((*again)[0].candidates[0].q_min, (*ranked)[0].candidates[0].q_min);
 
   // `spirl render-blocks --run` replays the trained policy on the run's own task (6 blocks,
   // 100 steps). Leak checks are off in the child: Mesa's unloaded GL driver leaks (.ci/run).
