@@ -38,15 +38,17 @@ int RunRankCandidates(const RankCandidatesFlags& flags) {
     std::fprintf(stderr, "spirl rank-candidates: %s\n", s.ToString().c_str());
     return kExitFailure;
   }
-  const train::CandidateRankingSummary sum = train::SummarizeRanking(*ranked, flags.options.rollouts);
-  std::fprintf(stderr,
-               "rank-candidates: %d decisions x %d candidates: Spearman(Q, soft return) %.3f; "
-               "argmax Q has the best return at %.0f%% of decisions (chance %.0f%%)\n"
-               "rank-candidates: soft return over the candidates' mean: best %.1f, argmax Q's "
-               "%.1f (candidates' std %.1f, of which rollout noise %.1f); mean Q - soft return %.1f\n",
-               sum.decisions, flags.options.candidates, sum.spearman, 100.0 * sum.argmax_q_best,
-               100.0 / flags.options.candidates, sum.gain_available, sum.gain_by_q,
-               sum.return_spread, sum.rollout_noise, sum.q_minus_soft);
+  const train::CandidateRankingSummary sum =
+      train::SummarizeRanking(*ranked, flags.options.rollouts);
+  std::fprintf(
+      stderr,
+      "rank-candidates: %d decisions x %d candidates: Spearman(Q, soft return) %.3f; "
+      "argmax Q has the best return at %.0f%% of decisions (chance %.0f%%)\n"
+      "rank-candidates: soft return over the candidates' mean: best %.1f, argmax Q's "
+      "%.1f (candidates' std %.1f, of which rollout noise %.1f); mean Q - soft return %.1f\n",
+      sum.decisions, flags.options.candidates, sum.spearman, 100.0 * sum.argmax_q_best,
+      100.0 / flags.options.candidates, sum.gain_available, sum.gain_by_q, sum.return_spread,
+      sum.rollout_noise, sum.q_minus_soft);
   std::printf(
       "{\"run\":\"%s\",\"decisions\":%d,\"candidates\":%d,\"spearman\":%.4f,\"argmax_q_best\":"
       "%.4f,\"gain_available\":%.3f,\"gain_by_q\":%.3f,\"return_spread\":%.3f,\"q_minus_soft\":"

@@ -82,7 +82,8 @@ int RunSkillOracle(const SkillOracleFlags& flags) {
     if (!model.ok()) return Fail(kExitFailure, model.status().ToString());
     loaded = std::make_unique<model::LoadedSkillModel>(std::move(model).value());
     if (loaded->model->decoder().closed_loop())
-      return Fail(kExitUsage, "the oracle encodes action chunks alone: open-loop skill models only");
+      return Fail(kExitUsage,
+                  "the oracle encodes action chunks alone: open-loop skill models only");
     // The model's prior reads the nearby_blocks / local_view parts it was trained with.
     for (const auto& part : loaded->model->config().prior_obs_parts()) {
       if (part == "local_view") options.local_view_cells = 16;
@@ -131,8 +132,8 @@ int RunSkillOracle(const SkillOracleFlags& flags) {
                  "skill-oracle: %-8s stacked blocks %.3f +- %.3f, return %.0f +- %.0f, placements "
                  "%.2f of %d, plan finished in %.0f%% of %d episodes\n",
                  way.name, way.stacked.mean(), way.stacked.stderr_of_mean(), way.returns.mean(),
-                 way.returns.stderr_of_mean(), way.placements.mean(),
-                 flags.tower - 1, 100.0 * way.finished.mean(), flags.episodes);
+                 way.returns.stderr_of_mean(), way.placements.mean(), flags.tower - 1,
+                 100.0 * way.finished.mean(), flags.episodes);
     json << ",\"" << way.name << "\":{\"stacked_blocks\":" << way.stacked.mean()
          << ",\"stacked_blocks_stderr\":" << way.stacked.stderr_of_mean()
          << ",\"return\":" << way.returns.mean() << ",\"placements\":" << way.placements.mean()
@@ -156,8 +157,8 @@ int RunSkillOracle(const SkillOracleFlags& flags) {
 
 SPIRL_REGISTER_COMMAND(
     skill_oracle, "skill-oracle",
-    "Block stacking's ceiling: the scripted tower builder, and the skills it would choose",
-    24, [](CLI::App* app) {
+    "Block stacking's ceiling: the scripted tower builder, and the skills it would choose", 24,
+    [](CLI::App* app) {
       auto flags = std::make_shared<SkillOracleFlags>();
       app->add_option("skill_model", flags->skill_model,
                       "A `spirl pretrain` run directory of an open-loop skill model (optional: "

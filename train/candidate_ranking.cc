@@ -77,8 +77,7 @@ double Correlation(const std::vector<double>& x, const std::vector<double>& y) {
 StatusOr<std::vector<RankedDecision>> RankCandidates(const std::string& run_dir,
                                                      const std::string& agent_path,
                                                      const CandidateRankingOptions& options) {
-  if (options.episodes < 1 || options.candidates < 2 || options.every < 1 ||
-      options.rollouts < 1) {
+  if (options.episodes < 1 || options.candidates < 2 || options.every < 1 || options.rollouts < 1) {
     return InvalidArgumentError(
         "candidate ranking: need episodes >= 1, candidates >= 2, every >= 1 and rollouts >= 1");
   }
@@ -132,8 +131,7 @@ StatusOr<std::vector<RankedDecision>> RankCandidates(const std::string& run_dir,
             nn::Rng continuation(rollout_seed), divergence_rng(nn::MixSeed(rollout_seed + 1));
             while (!p.done) {
               discount *= gamma;
-              const nn::Matrix next =
-                  Eigen::Map<const nn::Matrix>(scratch_obs.data(), spec.dim, 1);
+              const nn::Matrix next = Eigen::Map<const nn::Matrix>(scratch_obs.data(), spec.dim, 1);
               const double divergence = agent->Divergence(next, &divergence_rng)(0, 0);
               p = PlayDecision(*scratch, executor.get(),
                                agent->Act(scratch_obs, &continuation, /*deterministic=*/false),
@@ -155,8 +153,7 @@ StatusOr<std::vector<RankedDecision>> RankCandidates(const std::string& run_dir,
         }
         ranked.push_back(std::move(d));
       }
-      const Played p =
-          PlayDecision(*env, executor.get(), agent->Act(obs, &act_rng, false), obs);
+      const Played p = PlayDecision(*env, executor.get(), agent->Act(obs, &act_rng, false), obs);
       done = p.done;
       step += executor != nullptr ? executor->horizon() : 1;
     }

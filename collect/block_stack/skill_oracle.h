@@ -43,7 +43,6 @@ struct SkillOracleEpisode {
 SkillOracleEpisode RunSkillOracleEpisode(envs::BlockStackEnv& env, envs::BlockStackEnv& lookahead,
                                          std::vector<TowerPlan> plan,
                                          const PickPlaceOptions& planner, uint64_t seed,
-                                         model::SkillModel* skills,
-                                         model::SkillExecutor* executor);
+                                         model::SkillModel* skills, model::SkillExecutor* executor);
 
 }  // namespace spirl::collect

@@ -141,8 +141,24 @@ StatusOr<std::unique_ptr<SacAgent>> SacAgent::Create(
   agent->target_divergence_ = config.has_target_divergence() ? config.target_divergence()
                               : entropy                      ? entropy_target
                                                              : 1.0f;
+  int decoded_dim = 0;
+  if (config.critic_decoded_actions()) {
+    if (!skills) {
+      return InvalidArgumentError("critic_decoded_actions applies to the skill methods (" +
+                                  config::MethodNames(config::IsSkillMethod) + "), not to " +
+                                  proto::SacMethod_Name(method));
+    }
+    if (skill_model->decoder().closed_loop()) {
+      return InvalidArgumentError(
+          "critic_decoded_actions needs an open-loop skill decoder: a closed-loop decoder's "
+          "actions depend on the states the skill will meet, which the critic cannot know");
+    }
+    agent->critic_decoder_ = &skill_model->decoder();
+    agent->critic_decoder_->SetTrainable(false);
+    decoded_dim = static_cast<int>(skill_model->config().horizon()) * env_action_dim;
+  }
   for (int i = 0; i < 2; ++i) {
-    const int in = agent->critic_dim_ + action_dim;
+    const int in = agent->critic_dim_ + action_dim + decoded_dim;
     agent->critics_.push_back(
         std::make_unique<nn::Mlp>("critic" + std::to_string(i), CriticSpec(in, config), &rng));
     agent->targets_.push_back(
@@ -263,6 +279,19 @@ nn::Var SacAgent::WeightedOverComponents(const nn::Var& weights, const nn::Var& 
   return sum;
 }
 
+nn::Var SacAgent::CriticAction(nn::Tape& tape, const nn::Var& action) const {
+  if (critic_decoder_ == nullptr) return action;
+  std::vector<nn::Var> parts = {action};
+  for (nn::Var& step : critic_decoder_->Decode(tape, action, {})) parts.push_back(std::move(step));
+  return nn::ConcatRows(parts);
+}
+
+nn::Matrix SacAgent::CriticAction(const nn::Matrix& action) const {
+  if (critic_decoder_ == nullptr) return action;
+  nn::Tape tape;
+  return CriticAction(tape, tape.Constant(action)).value();
+}
+
 nn::Var SacAgent::Q(nn::Tape& tape, nn::Mlp& critic, const nn::Var& critic_in,
                     const nn::Var& action) {
   return critic.Forward(tape, nn::ConcatRows({critic_in, action}), /*training=*/false);
@@ -312,10 +341,11 @@ nn::Matrix SacAgent::CriticValues(const nn::Matrix& obs, const nn::Matrix& actio
   SPIRL_CHECK(action.rows() == action_dim_ && action.cols() == obs.cols(),
               "CriticValues: action must be action_dim x (observations)");
   const nn::Matrix critic_in = CriticInput(obs);
+  const nn::Matrix action_in = CriticAction(action);
   nn::Matrix q(2, obs.cols());
   for (int i = 0; i < 2; ++i) {
     nn::Tape t;
-    q.row(i) = Q(t, *critics_[i], t.Constant(critic_in), t.Constant(action)).value();
+    q.row(i) = Q(t, *critics_[i], t.Constant(critic_in), t.Constant(action_in)).value();
   }
   return q;
 }
@@ -326,7 +356,7 @@ nn::Matrix SacAgent::CriticTarget(const replay::TransitionBatch& b, nn::Rng* rng
 }
 
 nn::Matrix SacAgent::CriticTargetFrom(const replay::TransitionBatch& b, const PolicyOutput& next) {
-  const nn::Matrix& next_action = next.action.value();
+  const nn::Matrix next_action = CriticAction(next.action.value());
   // A mixture policy's actions are K blocks of the batch: the states repeat for each block.
   const nn::Matrix critic_in = RepeatColumns(CriticInput(b.next_obs), next.SamplesPerState());
   // The two target critics are independent: one per thread with SetThreads(2).
@@ -382,7 +412,7 @@ SacMetrics SacAgent::Update(const replay::TransitionBatch& b, nn::Rng* rng) {
     PolicyOutput out = EvaluatePolicy(tape, b.obs, rng);
     // E_pi[alpha D - Q] per state (a mixture's components weighted), averaged over the batch.
     nn::Var q = MinQ(tape, critic_tapes, RepeatColumns(CriticInput(b.obs), out.SamplesPerState()),
-                     out.action);
+                     CriticAction(tape, out.action));
     nn::Var loss = nn::Mean(out.PerState(nn::Sub(nn::Scale(out.SampleDivergence(), alpha), q)));
     tape.Backward(loss);
     for (auto& c : critics_) c->SetTrainable(true);
@@ -408,6 +438,7 @@ SacMetrics SacAgent::Update(const replay::TransitionBatch& b, nn::Rng* rng) {
   {
     critic_optimizer_->ZeroGrad();
     const nn::Matrix critic_in = CriticInput(b.obs);
+    const nn::Matrix action_in = CriticAction(b.action);
     // loss = 0.5 MSE(Q0, y) + 0.5 MSE(Q1, y): each term reaches only its own critic, so the
     // two are fitted on their own tapes. Their forward passes need no target: with
     // SetThreads(2) they run beside the policy's pass on s' that the target needs.
@@ -415,7 +446,7 @@ SacMetrics SacAgent::Update(const replay::TransitionBatch& b, nn::Rng* rng) {
     nn::Var q_var[2];
     auto fit_forward = [&](int i) {
       nn::Tape& t = fit_tapes[i];
-      q_var[i] = Q(t, *critics_[i], t.Constant(critic_in), t.Constant(b.action));
+      q_var[i] = Q(t, *critics_[i], t.Constant(critic_in), t.Constant(action_in));
     };
     std::optional<PolicyOutput> next;
     RunPair(

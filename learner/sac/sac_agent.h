@@ -139,6 +139,11 @@ class SacAgent {
   // Both critics' Q(s, a) for full observations and executed actions (action_dim x B), no
   // gradient: 2 x B, row i = critic i.
   nn::Matrix CriticValues(const nn::Matrix& obs, const nn::Matrix& action);
+  // The critics' action input for actions (action_dim x B): the actions themselves, with
+  // critic_decoded_actions stacked over the H actions the frozen decoder makes of them
+  // ((action_dim + H env_action_dim) x B), on `tape` (the gradient flows through the decoder).
+  nn::Var CriticAction(nn::Tape& tape, const nn::Var& action) const;
+  nn::Matrix CriticAction(const nn::Matrix& action) const;
   // sum_k weights[k, j] values[0, k B + j] per state j (1 x B) for weights K x B and values
   // 1 x (K B): a mixture policy's expectation over its components.
   static nn::Var WeightedOverComponents(const nn::Var& weights, const nn::Var& values);
@@ -198,6 +203,7 @@ class SacAgent {
   QBounds q_bounds_;
   double alpha_peak_ = 0;  // the largest alpha after any update (SoftQHigh; kAlphaPeakTensor)
   ObsSelector critic_select_;
+  model::SkillDecoder* critic_decoder_ = nullptr;  // critic_decoded_actions' (frozen), or null
   int critic_dim_ = 0;
   std::unique_ptr<model::PolicyNet> policy_;
   model::SkillPriorNet* prior_ = nullptr;  // frozen KL target / initialisation, owned by the caller

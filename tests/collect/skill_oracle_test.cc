@@ -61,9 +61,8 @@ TEST(SkillOracleTest, TheShippedSkillModelsOracleSkillsPlaceBlocksAndThePriorRat
   ASSERT_TRUE(executor.ok()) << executor.status().ToString();
   std::vector<float> obs(env->observation_spec().dim);
   env->Reset(0, obs);
-  const SkillOracleEpisode out =
-      RunSkillOracleEpisode(*env, *lookahead, {NearestFirstTowerPlan(*env, 3)}, {}, 1,
-                            loaded->model.get(), &*executor);
+  const SkillOracleEpisode out = RunSkillOracleEpisode(
+      *env, *lookahead, {NearestFirstTowerPlan(*env, 3)}, {}, 1, loaded->model.get(), &*executor);
   EXPECT_EQ(out.skills, 50);  // 500 steps, H = 10
   EXPECT_GE(out.placements, 1);
   EXPECT_GE(out.stacked_blocks, 1.0);

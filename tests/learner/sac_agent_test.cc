@@ -369,6 +369,68 @@ TEST(SacAgentTest, EveryMethodUpdatesWithFiniteLossesAndActsInRange) {
   }
 }
 
+void DecodedActionCritics(proto::SacAgentConfig* c) { c->set_critic_decoded_actions(true); }
+
+TEST(SacAgentTest, DecodedActionCriticsReadTheSkillsActionsAndTheGradientFlowsThroughThem) {
+  Fixture f([](proto::SkillModelConfig* m) { m->set_decoder(proto::SkillModelConfig::OPEN_LOOP); });
+  auto agent = f.Agent(proto::SPIRL, 1.0f, 3, std::nullopt, DecodedActionCritics);
+  nn::Rng rng(5);
+  const nn::Matrix z = rng.UniformMatrix(2, 4, -1.5f, 1.5f);
+  // z, then the decoder's H = 3 actions of 2 floats each.
+  const nn::Matrix in = agent->CriticAction(z);
+  ASSERT_EQ(in.rows(), 2 + 3 * 2);
+  EXPECT_EQ(nn::Matrix(in.topRows(2)), z);
+  nn::Tape tape;
+  const std::vector<nn::Var> steps = f.skill->decoder().Decode(tape, tape.Constant(z), {});
+  for (int t = 0; t < 3; ++t)
+    EXPECT_TRUE(nn::Matrix(in.middleRows(2 + 2 * t, 2)).isApprox(steps[t].value())) << t;
+  const nn::GradientCheckResult g = nn::CheckGradients(
+      [&](nn::Tape& t, const std::vector<nn::Var>& x) { return agent->CriticAction(t, x[0]); },
+      {z});
+  EXPECT_TRUE(g.ok) << g.worst;
+  // Updates run, and the policy's gradient through the decoder leaves the decoder as it was.
+  nn::ParameterList decoder = f.skill->decoder().Parameters();
+  std::vector<nn::Matrix> before;
+  for (nn::Parameter* p : decoder) before.push_back(p->value);
+  replay::TransitionBatch b = f.Batch(8, 14, 0.0f);
+  for (int i = 0; i < 5; ++i) {
+    const SacMetrics m = agent->Update(b, &rng);
+    EXPECT_TRUE(std::isfinite(m.critic_loss) && std::isfinite(m.policy_loss));
+  }
+  for (size_t i = 0; i < decoder.size(); ++i) EXPECT_EQ(decoder[i]->value, before[i]) << i;
+  EXPECT_EQ(agent->CriticValues(b.obs, b.action).cols(), 8);
+  // Without the option the critics read the action alone.
+  EXPECT_EQ(f.Agent(proto::SPIRL)->CriticAction(z), z);
+}
+
+TEST(SacAgentTest, DecodedActionCriticsNeedASkillMethodAndAnOpenLoopDecoder) {
+  proto::SacAgentConfig c;
+  c.set_critic_decoded_actions(true);
+  config::ConfigErrors errors;
+  c.set_method(proto::FLAT_SAC);
+  config::ResolveSacAgentConfig(&c, errors);
+  Fixture f;
+  auto flat = SacAgent::Create(c, f.spec, 2, nullptr, 1);
+  ASSERT_FALSE(flat.ok());
+  EXPECT_NE(flat.status().message().find("applies to the skill methods"), std::string::npos)
+      << flat.status().ToString();
+  proto::SkillModelConfig m;
+  m.set_horizon(3);
+  m.set_latent_dim(2);
+  m.set_hidden(8);
+  m.set_decoder(proto::SkillModelConfig::CLOSED_LOOP);
+  model::ResolveSkillModelConfig(&m, "maze", errors);
+  nn::Rng rng(1);
+  model::SkillModel closed(
+      m, model::SkillModelDims{.action_dim = 2, .prior_input_dim = 6, .decoder_state_dim = 6},
+      &rng);
+  c.set_method(proto::SPIRL);
+  auto refused = SacAgent::Create(c, f.spec, 2, &closed, 1);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.status().message().find("open-loop skill decoder"), std::string::npos)
+      << refused.status().ToString();
+}
+
 // Moves every policy weight by N(0, scale^2) noise from `seed`, so that pi differs from the
 // prior (the same way for agents built alike).
 void PerturbPolicy(SacAgent& agent, uint64_t seed, float scale) {
