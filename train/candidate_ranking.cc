@@ -97,7 +97,9 @@ StatusOr<std::vector<RankedDecision>> RankCandidates(const std::string& run_dir,
                            model::SkillExecutor::Create(models.skill.model.get(), spec));
     executor = std::make_unique<model::SkillExecutor>(std::move(e));
   }
-  const double gamma = config.agent().gamma(), alpha = agent->alpha();
+  // Q and alpha in the task's reward units (agent.reward_scale scales both).
+  const double gamma = config.agent().gamma(), units = agent->reward_scale();
+  const double alpha = agent->alpha() / units;
   std::vector<float> obs(spec.dim), scratch_obs(spec.dim);
   std::vector<RankedDecision> ranked;
   for (int e = 0; e < options.episodes; ++e) {
@@ -120,7 +122,7 @@ StatusOr<std::vector<RankedDecision>> RankCandidates(const std::string& run_dir,
           const nn::Vector candidate = agent->Act(obs, &candidate_rng, /*deterministic=*/false);
           RankedCandidate c;
           const nn::Matrix q = agent->CriticValues(s, candidate);
-          c.q_min = std::min(q(0, 0), q(1, 0));
+          c.q_min = std::min(q(0, 0), q(1, 0)) / units;
           double soft_sq = 0;
           for (int r = 0; r < options.rollouts; ++r) {
             SPIRL_RETURN_IF_ERROR(scratch->CopyStateFrom(*env));

@@ -69,7 +69,9 @@ StatusOr<std::vector<TracedDecision>> TraceValues(const std::string& run_dir,
   }
   envs::EpisodeRunner runner(env.get(), executor.get());
   const ObsPart* position = spec.Find("position");
-  const double gamma = config.agent().gamma(), alpha = judge->alpha();
+  // Q and alpha in the task's reward units (agent.reward_scale scales both).
+  const double gamma = config.agent().gamma(), units = judge->reward_scale();
+  const double alpha = judge->alpha() / units;
   std::vector<TracedDecision> trace;
   for (int e = 0; e < options.episodes; ++e) {
     const uint64_t seed = EvaluationEpisodeSeed(options.seed, e, options.stochastic);
@@ -90,8 +92,8 @@ StatusOr<std::vector<TracedDecision>> TraceValues(const std::string& run_dir,
       const nn::Matrix s = Eigen::Map<const nn::Matrix>(obs.data(), spec.dim, 1);
       const nn::Matrix a = Eigen::Map<const nn::Matrix>(step.action.data(), step.action.size(), 1);
       const nn::Matrix q = judge->CriticValues(s, a);
-      d.q0 = q(0, 0);
-      d.q1 = q(1, 0);
+      d.q0 = q(0, 0) / units;
+      d.q1 = q(1, 0) / units;
       d.divergence = judge->Divergence(s, &divergence_rng)(0, 0);
       d.reward = step.reward;
       d.done = step.done;

@@ -350,6 +350,15 @@ nn::Matrix SacAgent::CriticValues(const nn::Matrix& obs, const nn::Matrix& actio
   return q;
 }
 
+void SacAgent::SetQBounds(const QBounds& bounds) {
+  q_bounds_ = bounds;
+  const double scale = reward_scale();
+  if (scale != 1.0) {
+    q_bounds_.low *= scale;
+    q_bounds_.high *= scale;
+  }
+}
+
 nn::Matrix SacAgent::CriticTarget(const replay::TransitionBatch& b, nn::Rng* rng) {
   nn::Tape tape;
   return CriticTargetFrom(b, EvaluatePolicy(tape, b.next_obs, rng));
@@ -372,8 +381,10 @@ nn::Matrix SacAgent::CriticTargetFrom(const replay::TransitionBatch& b, const Po
   // E_pi[min Qbar(s', a') - alpha D(s')] per state (a mixture's components weighted).
   const nn::Matrix soft_value = next.PerState(min_q - alpha * next.SampleDivergence().value());
   const nn::Matrix bootstrap = (1.0f - b.done.array()).matrix().cwiseProduct(soft_value);
-  nn::Matrix y = b.discount.size() == 0 ? nn::Matrix(b.reward + config_.gamma() * bootstrap)
-                                        : nn::Matrix(b.reward + b.discount.cwiseProduct(bootstrap));
+  const float scale = static_cast<float>(reward_scale());
+  const nn::Matrix reward = scale == 1.0f ? b.reward : nn::Matrix(scale * b.reward);
+  nn::Matrix y = b.discount.size() == 0 ? nn::Matrix(reward + config_.gamma() * bootstrap)
+                                        : nn::Matrix(reward + b.discount.cwiseProduct(bootstrap));
   if (config_.clip_q_target() && HasDivergenceCost()) {
     y = y.array().max(static_cast<float>(SoftQLow())).min(q_bounds_.high).matrix();
   }

@@ -85,7 +85,11 @@ class SacAgent {
 
   // The range of Q the task's rewards allow (learner/sac/q_bounds.h): what clip_q_target
   // clamps the targets to and OutOfBounds checks. Unbounded until set.
-  void SetQBounds(const QBounds& bounds) { q_bounds_ = bounds; }
+  // The task's Q bounds in reward units; kept scaled by reward_scale, as Q is.
+  void SetQBounds(const QBounds& bounds);
+  // The critics' units: Q / reward_scale() is in the task's reward units (and so is alpha /
+  // reward_scale() against D).
+  double reward_scale() const { return config_.has_reward_scale() ? config_.reward_scale() : 1.0; }
   const QBounds& q_bounds() const { return q_bounds_; }
   // Whether the method pays a divergence cost (the KL methods), so that the bounds clip its
   // targets; the entropy methods' soft value holds an entropy bonus, unbounded below.

@@ -300,6 +300,30 @@ TEST(SacAgentTest, DoneTransitionsDoNotBootstrap) {
   EXPECT_TRUE(agent->CriticTarget(b, &rng).isApprox(b.reward));
 }
 
+TEST(SacAgentTest, TheRewardScaleScalesTheTargetsRewardAndTheQBounds) {
+  Fixture f;
+  auto plain = f.Agent(proto::SPIRL);
+  auto scaled = f.Agent(proto::SPIRL, 1.0f, 3, std::nullopt,
+                        [](proto::SacAgentConfig* c) { c->set_reward_scale(0.25f); });
+  EXPECT_DOUBLE_EQ(plain->reward_scale(), 1.0);  // the default
+  replay::TransitionBatch b = f.Batch(6, 8, 1.0f);  // done: the target is the reward alone
+  nn::Rng rng(1), rng2(1);
+  EXPECT_TRUE(plain->CriticTarget(b, &rng).isApprox(b.reward));
+  EXPECT_TRUE(scaled->CriticTarget(b, &rng2).isApprox(0.25f * b.reward));
+  QBounds bounds;
+  bounds.low = -8;
+  bounds.high = 40;
+  scaled->SetQBounds(bounds);
+  EXPECT_FLOAT_EQ(scaled->q_bounds().low, -2);
+  EXPECT_FLOAT_EQ(scaled->q_bounds().high, 10);
+  proto::SacAgentConfig c;
+  c.set_reward_scale(-1);
+  config::ConfigErrors errors;
+  config::ResolveSacAgentConfig(&c, errors);
+  ASSERT_FALSE(errors.ok());
+  EXPECT_NE(errors.ToStatus().ToString().find("reward_scale"), std::string::npos);
+}
+
 TEST(SacAgentTest, CriticTargetSubtractsAlphaTimesTheNextStateDivergence) {
   Fixture f;
   // Same seed: identical networks; only alpha differs. y(a1) - y(a2) = -gamma (a1 - a2) D(s').
