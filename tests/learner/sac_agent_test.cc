@@ -305,7 +305,7 @@ TEST(SacAgentTest, TheRewardScaleScalesTheTargetsRewardAndTheQBounds) {
   auto plain = f.Agent(proto::SPIRL);
   auto scaled = f.Agent(proto::SPIRL, 1.0f, 3, std::nullopt,
                         [](proto::SacAgentConfig* c) { c->set_reward_scale(0.25f); });
-  EXPECT_DOUBLE_EQ(plain->reward_scale(), 1.0);  // the default
+  EXPECT_DOUBLE_EQ(plain->reward_scale(), 1.0);     // the default
   replay::TransitionBatch b = f.Batch(6, 8, 1.0f);  // done: the target is the reward alone
   nn::Rng rng(1), rng2(1);
   EXPECT_TRUE(plain->CriticTarget(b, &rng).isApprox(b.reward));
