@@ -116,7 +116,6 @@ void ResolveSacAgentConfig(proto::SacAgentConfig* c, ConfigErrors errors) {
   if (c->initial_alpha() == 0) c->set_initial_alpha(1.0f);
   if (c->kl_samples() == 0) c->set_kl_samples(10);
   if (c->kl_clamp() == 0) c->set_kl_clamp(100.0f);
-  if (!c->has_reward_scale()) c->set_reward_scale(1.0f);
   if (c->skill_scale() == 0) c->set_skill_scale(2.0f);
   // kl_estimate stays KL_ESTIMATE_DEFAULT (= KL_SAMPLED) when unset, so that configs from
   // before the field keep their fingerprint (common/config/service_config.h).
@@ -149,7 +148,8 @@ void ResolveSacAgentConfig(proto::SacAgentConfig* c, ConfigErrors errors) {
                "a mixture policy's KL has no closed form; use kl_estimate KL_SAMPLED");
   }
   errors.RequirePositive("kl_clamp", c->kl_clamp());
-  errors.RequirePositive("reward_scale", c->reward_scale());
+  // Unset stays unset (1): resolving it would change every config's fingerprint.
+  if (c->has_reward_scale()) errors.RequirePositive("reward_scale", c->reward_scale());
   errors.RequirePositive("skill_scale", c->skill_scale());
   if (IsKlOnlySkillSquash(c->skill_squash()) && !IsKlSkillMethod(c->method())) {
     errors.Add("skill_squash", proto::SkillSquash_Name(c->skill_squash()) +
