@@ -23,7 +23,7 @@ Status LoadAgentWithCritics(const std::string& path, learner::SacAgent* agent) {
   const std::vector<io::NamedTensor> expected = agent->CheckpointTensors();
   return io::UnpackTensors(io::TensorsNamedIn(file, expected), expected)
       .WithContext(path +
-                   " (a value trace needs the critics: an agent file or checkpoint of "
+                   " (the critics are needed: an agent file or checkpoint of "
                    "`spirl train`, not an exported policy)");
 }
 
