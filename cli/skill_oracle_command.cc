@@ -40,21 +40,11 @@ int Fail(int code, const std::string& message) {
   return code;
 }
 
-// Mean and standard error of one figure over episodes.
+// One figure's values over episodes.
 struct Figure {
   std::vector<double> values;
-  double mean() const {
-    double s = 0.0;
-    for (double v : values) s += v;
-    return values.empty() ? 0.0 : s / values.size();
-  }
-  double stderr_of_mean() const {
-    if (values.size() < 2) return 0.0;
-    const double m = mean();
-    double ss = 0.0;
-    for (double v : values) ss += (v - m) * (v - m);
-    return std::sqrt(ss / (values.size() - 1) / values.size());
-  }
+  double mean() const { return train::MeanAndStderr(values).first; }
+  double stderr_of_mean() const { return train::MeanAndStderr(values).second; }
 };
 
 struct Way {

@@ -7,13 +7,10 @@
 #include <memory>
 #include <numeric>
 
-#include "common/config/train_config.h"
 #include "common/model/skill_executor.h"
 #include "common/nn/random.h"
 #include "envs/env_factory.h"
-#include "learner/sac/agent_factory.h"
 #include "train/policy_evaluation.h"
-#include "train/run_task_config.h"
 #include "train/value_trace.h"
 
 namespace spirl::train {
@@ -81,22 +78,14 @@ StatusOr<std::vector<RankedDecision>> RankCandidates(const std::string& run_dir,
     return InvalidArgumentError(
         "candidate ranking: need episodes >= 1, candidates >= 2, every >= 1 and rollouts >= 1");
   }
-  SPIRL_ASSIGN_OR_RETURN(proto::TrainConfig config,
-                         LoadValidatedTrainConfig(RunConfigPath(run_dir), run_dir));
-  SPIRL_ASSIGN_OR_RETURN(std::unique_ptr<envs::Env> env, envs::MakeEnv(config));
-  SPIRL_ASSIGN_OR_RETURN(std::unique_ptr<envs::Env> scratch, envs::MakeEnv(config));
+  SPIRL_ASSIGN_OR_RETURN(std::unique_ptr<RunWithCritics> run,
+                         LoadRunWithCritics(run_dir, agent_path));
+  SPIRL_ASSIGN_OR_RETURN(std::unique_ptr<envs::Env> scratch, envs::MakeEnv(run->config));
+  const proto::TrainConfig& config = run->config;
+  envs::Env* env = run->env.get();
+  learner::SacAgent* agent = run->agent.get();
+  model::SkillExecutor* executor = run->executor.get();
   const ObsSpec& spec = env->observation_spec();
-  SPIRL_ASSIGN_OR_RETURN(learner::PretrainedModels models, learner::LoadPretrainedModels(config));
-  SPIRL_ASSIGN_OR_RETURN(std::unique_ptr<learner::SacAgent> agent,
-                         learner::CreateSacAgent(config, models, spec, env->action_spec().dim));
-  SPIRL_RETURN_IF_ERROR(LoadAgentWithCritics(
-      agent_path.empty() ? run_dir + "/agent.spirlts" : agent_path, agent.get()));
-  std::unique_ptr<model::SkillExecutor> executor;
-  if (models.skill.model != nullptr && config::IsSkillMethod(config.agent().method())) {
-    SPIRL_ASSIGN_OR_RETURN(model::SkillExecutor e,
-                           model::SkillExecutor::Create(models.skill.model.get(), spec));
-    executor = std::make_unique<model::SkillExecutor>(std::move(e));
-  }
   // Q and alpha in the task's reward units (agent.reward_scale scales both).
   const double gamma = config.agent().gamma(), units = agent->reward_scale();
   const double alpha = agent->alpha() / units;
@@ -127,7 +116,7 @@ StatusOr<std::vector<RankedDecision>> RankCandidates(const std::string& run_dir,
           for (int r = 0; r < options.rollouts; ++r) {
             SPIRL_RETURN_IF_ERROR(scratch->CopyStateFrom(*env));
             scratch_obs = obs;
-            Played p = PlayDecision(*scratch, executor.get(), candidate, scratch_obs);
+            Played p = PlayDecision(*scratch, executor, candidate, scratch_obs);
             double discounted = p.reward, soft = p.reward, discount = 1.0;
             const uint64_t rollout_seed = nn::MixSeed(continuation_seed + r);
             nn::Rng continuation(rollout_seed), divergence_rng(nn::MixSeed(rollout_seed + 1));
@@ -135,7 +124,7 @@ StatusOr<std::vector<RankedDecision>> RankCandidates(const std::string& run_dir,
               discount *= gamma;
               const nn::Matrix next = Eigen::Map<const nn::Matrix>(scratch_obs.data(), spec.dim, 1);
               const double divergence = agent->Divergence(next, &divergence_rng)(0, 0);
-              p = PlayDecision(*scratch, executor.get(),
+              p = PlayDecision(*scratch, executor,
                                agent->Act(scratch_obs, &continuation, /*deterministic=*/false),
                                scratch_obs);
               discounted += discount * p.reward;
@@ -155,7 +144,7 @@ StatusOr<std::vector<RankedDecision>> RankCandidates(const std::string& run_dir,
         }
         ranked.push_back(std::move(d));
       }
-      const Played p = PlayDecision(*env, executor.get(), agent->Act(obs, &act_rng, false), obs);
+      const Played p = PlayDecision(*env, executor, agent->Act(obs, &act_rng, false), obs);
       done = p.done;
       step += executor != nullptr ? executor->horizon() : 1;
     }

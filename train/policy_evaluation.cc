@@ -5,9 +5,6 @@
 #include "common/nn/random.h"
 
 namespace spirl::train {
-namespace {
-
-// Mean and standard error of the mean of `values`.
 std::pair<double, double> MeanAndStderr(const std::vector<double>& values) {
   const double n = static_cast<double>(values.size());
   if (values.empty()) return {0.0, 0.0};
@@ -19,8 +16,6 @@ std::pair<double, double> MeanAndStderr(const std::vector<double>& values) {
   for (double v : values) squares += (v - mean) * (v - mean);
   return {mean, std::sqrt(squares / (n - 1.0) / n)};
 }
-
-}  // namespace
 
 uint64_t EvaluationEpisodeSeed(uint64_t seed, int episode, bool stochastic) {
   // A stream of its own ("eval" in ASCII), so no training or `spirl train` evaluation

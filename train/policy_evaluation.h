@@ -11,6 +11,7 @@
 #include <functional>
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "common/status.h"
@@ -40,6 +41,10 @@ struct EvaluationOptions {
 
 // The default episode seeds: distinct per (seed, episode, mode).
 uint64_t EvaluationEpisodeSeed(uint64_t seed, int episode, bool stochastic);
+
+// Mean and standard error of the mean of `values` (sample standard deviation / sqrt(n); 0 for
+// one value; {0, 0} for none).
+std::pair<double, double> MeanAndStderr(const std::vector<double>& values);
 
 // Fills a mode's means, standard errors (sample standard deviation / sqrt(n); 0 for one
 // episode) and score counts from its episodes.

@@ -27,6 +27,25 @@ Status LoadAgentWithCritics(const std::string& path, learner::SacAgent* agent) {
                    "`spirl train`, not an exported policy)");
 }
 
+StatusOr<std::unique_ptr<RunWithCritics>> LoadRunWithCritics(const std::string& run_dir,
+                                                             const std::string& agent_path) {
+  auto run = std::make_unique<RunWithCritics>();
+  SPIRL_ASSIGN_OR_RETURN(run->config, LoadValidatedTrainConfig(RunConfigPath(run_dir), run_dir));
+  SPIRL_ASSIGN_OR_RETURN(run->env, envs::MakeEnv(run->config));
+  const ObsSpec& spec = run->env->observation_spec();
+  SPIRL_ASSIGN_OR_RETURN(run->models, learner::LoadPretrainedModels(run->config));
+  SPIRL_ASSIGN_OR_RETURN(run->agent, learner::CreateSacAgent(run->config, run->models, spec,
+                                                             run->env->action_spec().dim));
+  SPIRL_RETURN_IF_ERROR(LoadAgentWithCritics(
+      agent_path.empty() ? run_dir + "/agent.spirlts" : agent_path, run->agent.get()));
+  if (run->models.skill.model != nullptr && config::IsSkillMethod(run->config.agent().method())) {
+    SPIRL_ASSIGN_OR_RETURN(model::SkillExecutor e,
+                           model::SkillExecutor::Create(run->models.skill.model.get(), spec));
+    run->executor = std::make_unique<model::SkillExecutor>(std::move(e));
+  }
+  return run;
+}
+
 void ComputeReturns(std::span<TracedDecision> episode, double gamma, double alpha) {
   double discounted = 0, soft = 0, next_divergence = 0;
   for (size_t k = episode.size(); k-- > 0;) {
@@ -44,30 +63,20 @@ StatusOr<std::vector<TracedDecision>> TraceValues(const std::string& run_dir,
                                                   const std::string& agent_path,
                                                   const ValueTraceOptions& options) {
   if (options.episodes < 1) return InvalidArgumentError("value trace: episodes must be >= 1");
-  SPIRL_ASSIGN_OR_RETURN(proto::TrainConfig config,
-                         LoadValidatedTrainConfig(RunConfigPath(run_dir), run_dir));
-  SPIRL_ASSIGN_OR_RETURN(std::unique_ptr<envs::Env> env, envs::MakeEnv(config));
-  const ObsSpec& spec = env->observation_spec();
-  SPIRL_ASSIGN_OR_RETURN(learner::PretrainedModels models, learner::LoadPretrainedModels(config));
-  SPIRL_ASSIGN_OR_RETURN(std::unique_ptr<learner::SacAgent> agent,
-                         learner::CreateSacAgent(config, models, spec, env->action_spec().dim));
-  SPIRL_RETURN_IF_ERROR(LoadAgentWithCritics(
-      agent_path.empty() ? run_dir + "/agent.spirlts" : agent_path, agent.get()));
-  learner::SacAgent* judge = agent.get();
+  SPIRL_ASSIGN_OR_RETURN(std::unique_ptr<RunWithCritics> run,
+                         LoadRunWithCritics(run_dir, agent_path));
+  const proto::TrainConfig& config = run->config;
+  const ObsSpec& spec = run->env->observation_spec();
+  learner::SacAgent* agent = run->agent.get();
+  learner::SacAgent* judge = agent;
   std::unique_ptr<learner::SacAgent> critic_agent;
   if (!options.critic_agent_path.empty()) {
-    SPIRL_ASSIGN_OR_RETURN(critic_agent,
-                           learner::CreateSacAgent(config, models, spec, env->action_spec().dim));
+    SPIRL_ASSIGN_OR_RETURN(critic_agent, learner::CreateSacAgent(config, run->models, spec,
+                                                                 run->env->action_spec().dim));
     SPIRL_RETURN_IF_ERROR(LoadAgentWithCritics(options.critic_agent_path, critic_agent.get()));
     judge = critic_agent.get();
   }
-  std::unique_ptr<model::SkillExecutor> executor;
-  if (models.skill.model != nullptr && config::IsSkillMethod(config.agent().method())) {
-    SPIRL_ASSIGN_OR_RETURN(model::SkillExecutor e,
-                           model::SkillExecutor::Create(models.skill.model.get(), spec));
-    executor = std::make_unique<model::SkillExecutor>(std::move(e));
-  }
-  envs::EpisodeRunner runner(env.get(), executor.get());
+  envs::EpisodeRunner runner(run->env.get(), run->executor.get());
   const ObsPart* position = spec.Find("position");
   // Q and alpha in the task's reward units (agent.reward_scale scales both).
   const double gamma = config.agent().gamma(), units = judge->reward_scale();

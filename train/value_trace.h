@@ -17,8 +17,12 @@
 #include <string>
 #include <vector>
 
+#include "common/model/skill_executor.h"
 #include "common/status.h"
+#include "envs/env.h"
+#include "learner/sac/agent_factory.h"
 #include "learner/sac/sac_agent.h"
+#include "proto/sac.pb.h"
 
 namespace spirl::train {
 
@@ -26,6 +30,20 @@ namespace spirl::train {
 // checkpoint.spirlts of `spirl train`) into `agent`, critics included; kInvalidArgument naming
 // the first missing tensor (an exported policy has no critics).
 Status LoadAgentWithCritics(const std::string& path, learner::SacAgent* agent);
+
+// A `spirl train` run's task and trained agent, critics included, for the diagnostics that
+// play it (value traces, candidate rankings). Members point into `models`: keep the whole.
+struct RunWithCritics {
+  proto::TrainConfig config;
+  std::unique_ptr<envs::Env> env;
+  learner::PretrainedModels models;
+  std::unique_ptr<learner::SacAgent> agent;
+  std::unique_ptr<model::SkillExecutor> executor;  // skill methods; null for flat agents
+};
+// Loads <run_dir>'s validated config, its environment and pretrained models, and the agent in
+// `agent_path` (default <run_dir>/agent.spirlts) with its critics (LoadAgentWithCritics).
+StatusOr<std::unique_ptr<RunWithCritics>> LoadRunWithCritics(const std::string& run_dir,
+                                                             const std::string& agent_path);
 
 // One decision of a traced episode.
 struct TracedDecision {
