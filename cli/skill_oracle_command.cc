@@ -48,6 +48,7 @@ struct Figure {
 };
 
 struct Way {
+  explicit Way(const char* way_name) : name(way_name) {}
   const char* name;
   Figure stacked, returns, placements, finished, nll_oracle, nll_sampled;
 };
@@ -91,8 +92,8 @@ int RunSkillOracle(const SkillOracleFlags& flags) {
   }
   collect::PickPlaceOptions planner;
   planner.action_noise = flags.noise;
-  std::vector<Way> ways = {{"scripted"}};
-  if (loaded) ways.push_back({"oracle"});
+  std::vector<Way> ways = {Way("scripted")};
+  if (loaded) ways.emplace_back("oracle");
   std::vector<float> obs((*env)->observation_spec().dim);
   for (int e = 0; e < flags.episodes; ++e) {
     const uint64_t seed = envs::DeriveSeed(flags.seed, static_cast<uint64_t>(e));

@@ -46,6 +46,8 @@ struct BlockStackEnvOptions {
   // local_view_cell metre cells centred on the gripper base; 0 = no such part.
   int local_view_cells = 0;
   double local_view_cell = 0.04;
+  // The "time_left" part (last): (episode_length - steps taken) / episode_length.
+  bool time_left = false;
 };
 
 // Limits of the base position (servo targets are clipped to them): the fingertips stay
@@ -65,7 +67,8 @@ Status ValidateBlockStackEnvOptions(const BlockStackEnvOptions& options);
 
 // "gripper_position" (3), "gripper_velocity" (3), "gripper_angle" (1), "finger_opening" (1),
 // "blocks" (3 per block), and "nearby_blocks" (2 per viewed block, min(nearby_blocks,
-// num_blocks) of them) when that view is on.
+// num_blocks) of them) when that view is on, "local_view" (local_view_cells^2) when on, and
+// "time_left" (1) when on.
 ObsSpec BlockStackObservationSpec(const BlockStackEnvOptions& options);
 
 // Gripper servo targets (y, z) and the finger command, in [-1, 1].

@@ -328,6 +328,11 @@ void BlockStackEnv::WriteObservation(std::span<float> obs) const {
   }
   WriteNearbyBlocks(out + 8 + 3 * options_.num_blocks);
   WriteLocalView(out + 8 + 3 * options_.num_blocks + 2 * options_.nearby_blocks);
+  if (options_.time_left) {
+    out[obs_spec_.dim - 1] =
+        static_cast<float>(options_.episode_length - std::min(step_, options_.episode_length)) /
+        static_cast<float>(options_.episode_length);
+  }
 }
 
 void BlockStackEnv::WriteLocalView(float* out) const {

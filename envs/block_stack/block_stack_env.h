@@ -24,6 +24,8 @@
 //                                     gripper base: each cell's covered fraction (blocks as
 //                                     axis-aligned squares, plus the table below z = 0),
 //                                     row-major from the lowest row, y increasing in a row.
+//   [.., +1)      "time_left"         (when time_left) the fraction of the episode's steps
+//                                     still to come: 1 after Reset, 0 after the last step.
 // Reward per step (the reference's HighStackBlockStackEnv): level_reward (4) x the counted
 // tower's height in block sizes (the bottom of its highest block) + for every block: 2 if it
 // is lifted above another block, else 1 if it is lifted. With require_grasp (default) only

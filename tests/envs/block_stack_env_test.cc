@@ -240,6 +240,39 @@ TEST(BlockStackEnvTest, SameSeedAndActionsGiveTheSameObservations) {
   EXPECT_NE(obs_a, obs_c) << "another seed places the blocks elsewhere";
 }
 
+TEST(BlockStackEnvTest, TheTimeLeftPartCountsDownFromOneToZeroAndIsOffByDefault) {
+  EXPECT_EQ(MakeEnv()->observation_spec().Find("time_left"), nullptr);
+  BlockStackEnvOptions options;
+  options.episode_length = 8;
+  options.local_view_cells = 4;
+  options.time_left = true;
+  auto env = MakeEnv(options);
+  const ObsSpec& spec = env->observation_spec();
+  const ObsPart* part = spec.Find("time_left");
+  ASSERT_NE(part, nullptr);
+  EXPECT_EQ(part->size, 1);
+  EXPECT_EQ(part->offset, spec.dim - 1);  // last, after the local view
+  EXPECT_EQ(spec.dim, 41 + 8 + 16 + 1);
+  std::vector<float> obs(spec.dim);
+  env->Reset(3, obs);
+  EXPECT_FLOAT_EQ(obs[part->offset], 1.0f);
+  StepResult r;
+  for (int t = 1; t <= 8; ++t) {
+    r = env->Step(kHold, obs);
+    EXPECT_FLOAT_EQ(obs[part->offset], (8 - t) / 8.0f) << "after step " << t;
+  }
+  EXPECT_TRUE(r.done);
+  EXPECT_TRUE(r.info.truncated);
+  // The other parts are where they are without it.
+  options.time_left = false;
+  auto plain = MakeEnv(options);
+  std::vector<float> plain_obs(plain->observation_spec().dim);
+  plain->Reset(3, plain_obs);
+  env->Reset(3, obs);
+  ASSERT_EQ(plain_obs.size() + 1, obs.size());
+  for (size_t i = 0; i < plain_obs.size(); ++i) EXPECT_EQ(plain_obs[i], obs[i]) << i;
+}
+
 TEST(BlockStackEnvTest, LongRandomActionRolloutsStayFiniteAndEndAtTheTimeLimit) {
   auto env = MakeEnv();  // 11 blocks, 1000-step episodes
   std::vector<float> obs(env->observation_spec().dim);
@@ -333,17 +366,20 @@ TEST(BlockStackEnvTest, ConfigRoundTripsThroughTheOptions) {
   options.placement = BlockPlacement::kRandom;
   options.require_grasp = false;
   options.failure_penalty = -3.0;
+  options.time_left = true;
   auto back = BlockStackEnvOptionsFromConfig(BlockStackEnvConfigFromOptions(options));
   ASSERT_TRUE(back.ok()) << back.status().ToString();
   EXPECT_EQ(back->num_blocks, 5);
   EXPECT_EQ(back->placement, BlockPlacement::kRandom);
   EXPECT_FALSE(back->require_grasp);
   EXPECT_EQ(back->failure_penalty, -3.0);
+  EXPECT_TRUE(back->time_left);
   auto defaults = BlockStackEnvOptionsFromConfig(proto::BlockStackEnvConfig());
   ASSERT_TRUE(defaults.ok());
   EXPECT_EQ(defaults->num_blocks, 11);
   EXPECT_EQ(defaults->episode_length, 1000);
   EXPECT_TRUE(defaults->require_grasp);
+  EXPECT_FALSE(defaults->time_left);
   proto::BlockStackEnvConfig bad;
   bad.set_num_blocks(100);
   EXPECT_FALSE(BlockStackEnvOptionsFromConfig(bad).ok());
