@@ -15,6 +15,7 @@ StatusOr<BlockStackCollectOptions> BlockStackCollectOptionsFromConfig(
   if (c.min_tower_height() > 0) o.min_tower_height = static_cast<int>(c.min_tower_height());
   if (c.max_tower_height() > 0) o.max_tower_height = static_cast<int>(c.max_tower_height());
   if (c.has_action_noise()) o.policy.action_noise = c.action_noise();
+  if (c.has_via_point_offset()) o.policy.via_point_offset = c.via_point_offset();
   if (c.frame_skip() > 0) o.env.frame_skip = static_cast<int>(c.frame_skip());
   if (c.action_scale() != 0.0) o.env.action_scale = c.action_scale();
   if (c.placement_half_width() != 0.0) o.env.placement_half_width = c.placement_half_width();
@@ -46,6 +47,7 @@ proto::BlockStackCollectConfig BlockStackCollectConfigFromOptions(const BlockSta
   c.set_min_tower_height(static_cast<uint32_t>(o.min_tower_height));
   c.set_max_tower_height(static_cast<uint32_t>(o.max_tower_height));
   c.set_action_noise(o.policy.action_noise);
+  if (o.policy.via_point_offset > 0.0) c.set_via_point_offset(o.policy.via_point_offset);
   c.set_frame_skip(static_cast<uint32_t>(o.env.frame_skip));
   c.set_action_scale(o.env.action_scale);
   c.set_placement_half_width(o.env.placement_half_width);

@@ -70,6 +70,8 @@ Status ValidateBlockStackCollectOptions(const BlockStackCollectOptions& o) {
   }
   if (!(o.policy.action_noise >= 0.0 && o.policy.action_noise <= 1.0))
     return InvalidArgumentError("collect: action_noise must be in [0, 1]");
+  if (!(o.policy.via_point_offset >= 0.0 && o.policy.via_point_offset <= 1.0))
+    return InvalidArgumentError("collect: via_point_offset must be in [0, 1]");
   return envs::ValidateBlockStackEnvOptions(EnvOptions(o));
 }
 
@@ -135,7 +137,11 @@ dataset::DatasetHeader BlockStackDatasetHeader(const BlockStackCollectOptions& o
                      std::to_string(options.prestacked_max) +
                      " placements=" + std::to_string(options.placements)
                : std::string())
-       << " action_noise=" << options.policy.action_noise << " frame_skip=" << e.frame_skip
+       << " action_noise=" << options.policy.action_noise
+       << (options.policy.via_point_offset > 0.0
+               ? " via_point_offset=" + std::to_string(options.policy.via_point_offset)
+               : std::string())
+       << " frame_skip=" << e.frame_skip
        << " action_scale=" << e.action_scale << " placement_half_width=" << e.placement_half_width
        << " min_block_gap=" << e.min_block_gap << " layout_id=scene_seed";
   header.generator = line.str();

@@ -61,6 +61,7 @@ std::vector<TowerPlan> PickPlacePolicy::RandomPlan(int num_blocks, int min_heigh
 void PickPlacePolicy::Enter(Phase phase) {
   phase_ = phase;
   phase_steps_ = 0;
+  via_active_ = false;
 }
 
 double PickPlacePolicy::TravelHeight(const envs::BlockStackEnv& env) const {
@@ -189,6 +190,22 @@ void PickPlacePolicy::Act(const envs::BlockStackEnv& env, std::mt19937_64& rng, 
     if (phase_steps_ > options_.phase_timeout) {
       FinishPlacement(env, false);
       return Act(env, rng, action);
+    }
+    const bool travel_move = phase_ == Phase::kOverBlock || phase_ == Phase::kOverTower;
+    if (travel_move && phase_steps_ == 1 && options_.via_point_offset > 0.0) {
+      const double along = 0.2 + 0.6 * envs::UniformUnit(rng);
+      const double length = std::hypot(ty - gy, tz - gz);
+      via_y_ = gy + along * (ty - gy);
+      via_z_ = std::min(gz + along * (tz - gz) +
+                            options_.via_point_offset * envs::UniformUnit(rng) * length,
+                        envs::kGripperMaxZ - 0.02);
+      via_active_ = true;
+    }
+    if (via_active_ && std::hypot(gy - via_y_, gz - via_z_) < options_.via_point_tolerance)
+      via_active_ = false;
+    if (via_active_) {
+      ty = via_y_;
+      tz = via_z_;
     }
   }
   const double scale = env.options().action_scale;

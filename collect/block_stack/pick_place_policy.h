@@ -3,7 +3,9 @@
 // placement of its plan (block b onto block t) it rises to a travel height, moves above b,
 // descends (slowing near the grasp height), closes, lifts, moves above t, lowers b slowly
 // onto t's top, opens and rises again. It reads the true state from the environment and
-// adds Gaussian action noise. Not thread-safe: one policy per environment and thread.
+// varies its paths with Gaussian action noise and/or, as the reference's demonstrations do,
+// with a random via point on each travel move. Not thread-safe: one policy per environment
+// and thread.
 
 #include <cstdint>
 #include <random>
@@ -23,6 +25,12 @@ struct TowerPlan {
 // Settings of the scripted policy.
 struct PickPlaceOptions {
   double action_noise = 0.1;       // Gaussian std added to each action component
+  // > 0: each move at travel height (above the block, above the tower) first heads for a via
+  // point a uniform 20-80% of the way along, raised by a uniform [0, via_point_offset] times
+  // the move's length (the reference's "disturbed subgoals", 0.2, which also lower; here only
+  // up, as the travel height clears the blocks by a few cm); 0 = straight moves.
+  double via_point_offset = 0.0;
+  double via_point_tolerance = 0.01;  // m: a via point counts as reached this close
   double travel_clearance = 0.04;  // carried block's bottom above the highest block top
   double grasp_depth = 0.015;      // fingertips this far below the block centre when closing
   double release_gap = 0.004;      // carried block's bottom above the tower top when opening
@@ -85,6 +93,8 @@ class PickPlacePolicy {
   double hold_y_ = 0.0;  // where kClose / kOpen hold the gripper
   double hold_z_ = 0.0;
   double carry_offset_ = 0.0;  // gripper z minus carried block centre z, measured at lift
+  bool via_active_ = false;    // heading for (via_y_, via_z_) before the phase's own target
+  double via_y_ = 0.0, via_z_ = 0.0;
   int attempted_ = 0, built_ = 0, failed_ = 0, placements_ = 0;
 };
 

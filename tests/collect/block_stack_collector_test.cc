@@ -156,6 +156,11 @@ TEST(BlockStackCollectorTest, RejectsInvalidOptionsNamingTheField) {
   options.policy.action_noise = -0.1;
   EXPECT_FALSE(
       CollectBlockStackEpisodes(options, [](const dataset::Episode&) { return OkStatus(); }).ok());
+  options = Small(1, 1);
+  options.policy.via_point_offset = 1.5;
+  const Status via = ValidateBlockStackCollectOptions(options);
+  EXPECT_FALSE(via.ok());
+  EXPECT_NE(via.message().find("via_point_offset"), std::string::npos) << via.ToString();
 }
 
 using ::spirl::testing_support::RunShellCommand;

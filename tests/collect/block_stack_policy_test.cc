@@ -2,6 +2,7 @@
 // the collection's action noise.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <set>
 
 #include "collect/block_stack/block_stack_collector.h"
@@ -63,6 +64,44 @@ TEST(PickPlacePolicyTest, MostTowersAreBuiltUnderTheCollectionsActionNoise) {
   }
   ASSERT_GE(attempted, 12);
   EXPECT_GE(built, 0.85 * attempted) << built << " of " << attempted;
+}
+
+TEST(PickPlacePolicyTest, ViaPointsRaiseTheTravelMovesAndTheTowersAreStillBuiltWithoutNoise) {
+  // The reference's way of varying demonstrations: no action noise, a random via point on
+  // each travel move. Same scenes with and without: the via points change the paths (the
+  // gripper climbs and descends more on the way), the towers still stand.
+  BlockStackCollectOptions straight;
+  straight.policy.action_noise = 0.0;
+  straight.placements = 2;
+  straight.prestacked_max = 2;
+  straight.env.placement_half_width = 0.3;
+  BlockStackCollectOptions via = straight;
+  via.policy.via_point_offset = 0.2;
+  auto env_options = straight.env;
+  env_options.episode_length = straight.max_steps;
+  auto env = envs::BlockStackEnv::Create(env_options).value();
+  const int obs_dim = env->observation_spec().dim;
+  const int z = env->observation_spec().Find("gripper_position")->offset + 2;
+  int attempted = 0, built = 0, episodes_climbing_higher = 0;
+  for (int e = 0; e < 10; ++e) {
+    const BlockStackEpisodeResult a = RunBlockStackEpisode(straight, e, *env);
+    const BlockStackEpisodeResult b = RunBlockStackEpisode(via, e, *env);
+    EXPECT_FALSE(b.physics_failed);
+    attempted += b.towers_attempted;
+    built += b.towers_built;
+    auto climbed = [&](const BlockStackEpisodeResult& r) {  // total vertical travel (m)
+      float sum = 0.0f;
+      for (int t = 1; t < r.episode.length(); ++t) {
+        sum += std::abs(r.episode.observation(t, obs_dim)[z] -
+                        r.episode.observation(t - 1, obs_dim)[z]);
+      }
+      return sum;
+    };
+    if (climbed(b) > climbed(a) + 0.02f) ++episodes_climbing_higher;
+  }
+  EXPECT_GE(episodes_climbing_higher, 7);
+  ASSERT_GE(attempted, 10);
+  EXPECT_GE(built, 0.9 * attempted) << built << " of " << attempted;
 }
 
 TEST(PickPlacePolicyTest, RandomPlanUsesEachBlockOnceInTowersOfTheAskedHeights) {
