@@ -141,9 +141,9 @@ dataset::DatasetHeader BlockStackDatasetHeader(const BlockStackCollectOptions& o
        << (options.policy.via_point_offset > 0.0
                ? " via_point_offset=" + std::to_string(options.policy.via_point_offset)
                : std::string())
-       << " frame_skip=" << e.frame_skip
-       << " action_scale=" << e.action_scale << " placement_half_width=" << e.placement_half_width
-       << " min_block_gap=" << e.min_block_gap << " layout_id=scene_seed";
+       << " frame_skip=" << e.frame_skip << " action_scale=" << e.action_scale
+       << " placement_half_width=" << e.placement_half_width << " min_block_gap=" << e.min_block_gap
+       << " layout_id=scene_seed";
   header.generator = line.str();
   return header;
 }

@@ -196,9 +196,9 @@ void PickPlacePolicy::Act(const envs::BlockStackEnv& env, std::mt19937_64& rng, 
       const double along = 0.2 + 0.6 * envs::UniformUnit(rng);
       const double length = std::hypot(ty - gy, tz - gz);
       via_y_ = gy + along * (ty - gy);
-      via_z_ = std::min(gz + along * (tz - gz) +
-                            options_.via_point_offset * envs::UniformUnit(rng) * length,
-                        envs::kGripperMaxZ - 0.02);
+      via_z_ = std::min(
+          gz + along * (tz - gz) + options_.via_point_offset * envs::UniformUnit(rng) * length,
+          envs::kGripperMaxZ - 0.02);
       via_active_ = true;
     }
     if (via_active_ && std::hypot(gy - via_y_, gz - via_z_) < options_.via_point_tolerance)

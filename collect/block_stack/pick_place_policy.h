@@ -24,19 +24,19 @@ struct TowerPlan {
 
 // Settings of the scripted policy.
 struct PickPlaceOptions {
-  double action_noise = 0.1;       // Gaussian std added to each action component
+  double action_noise = 0.1;  // Gaussian std added to each action component
   // > 0: each move at travel height (above the block, above the tower) first heads for a via
   // point a uniform 20-80% of the way along, raised by a uniform [0, via_point_offset] times
   // the move's length (the reference's "disturbed subgoals", 0.2, which also lower; here only
   // up, as the travel height clears the blocks by a few cm); 0 = straight moves.
   double via_point_offset = 0.0;
   double via_point_tolerance = 0.01;  // m: a via point counts as reached this close
-  double travel_clearance = 0.04;  // carried block's bottom above the highest block top
-  double grasp_depth = 0.015;      // fingertips this far below the block centre when closing
-  double release_gap = 0.004;      // carried block's bottom above the tower top when opening
-  double slow_zone = 0.04;         // within this distance of a descent target ...
-  double slow_speed = 0.35;        // ... actions are limited to this magnitude
-  double velocity_gain = 0.01;     // s: damping term of the position controller
+  double travel_clearance = 0.04;     // carried block's bottom above the highest block top
+  double grasp_depth = 0.015;         // fingertips this far below the block centre when closing
+  double release_gap = 0.004;         // carried block's bottom above the tower top when opening
+  double slow_zone = 0.04;            // within this distance of a descent target ...
+  double slow_speed = 0.35;           // ... actions are limited to this magnitude
+  double velocity_gain = 0.01;        // s: damping term of the position controller
   int close_steps = 8;
   int open_steps = 6;
   int phase_timeout = 60;  // steps one phase may take before the placement fails
