@@ -48,6 +48,8 @@ struct BlockStackEnvOptions {
   double local_view_cell = 0.04;
   // The "time_left" part (last): (episode_length - steps taken) / episode_length.
   bool time_left = false;
+  // The "reward_flags" part (before "time_left"): grasped, lift flag, above flag per block.
+  bool reward_flags = false;
 };
 
 // Limits of the base position (servo targets are clipped to them): the fingertips stay
@@ -68,7 +70,7 @@ Status ValidateBlockStackEnvOptions(const BlockStackEnvOptions& options);
 // "gripper_position" (3), "gripper_velocity" (3), "gripper_angle" (1), "finger_opening" (1),
 // "blocks" (3 per block), and "nearby_blocks" (2 per viewed block, min(nearby_blocks,
 // num_blocks) of them) when that view is on, "local_view" (local_view_cells^2) when on, and
-// "time_left" (1) when on.
+// "reward_flags" (3 per block) and "time_left" (1) when on.
 ObsSpec BlockStackObservationSpec(const BlockStackEnvOptions& options);
 
 // Gripper servo targets (y, z) and the finger command, in [-1, 1].

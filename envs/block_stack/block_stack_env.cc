@@ -328,6 +328,15 @@ void BlockStackEnv::WriteObservation(std::span<float> obs) const {
   }
   WriteNearbyBlocks(out + 8 + 3 * options_.num_blocks);
   WriteLocalView(out + 8 + 3 * options_.num_blocks + 2 * options_.nearby_blocks);
+  if (options_.reward_flags) {
+    float* flags = out + 8 + 3 * options_.num_blocks + 2 * options_.nearby_blocks +
+                   options_.local_view_cells * options_.local_view_cells;
+    for (int i = 0; i < options_.num_blocks; ++i) {
+      flags[3 * i] = grasped_[i] ? 1.0f : 0.0f;
+      flags[3 * i + 1] = lift_flag_[i] ? 1.0f : 0.0f;
+      flags[3 * i + 2] = above_flag_[i] ? 1.0f : 0.0f;
+    }
+  }
   if (options_.time_left) {
     out[obs_spec_.dim - 1] =
         static_cast<float>(options_.episode_length - std::min(step_, options_.episode_length)) /

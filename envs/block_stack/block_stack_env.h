@@ -24,6 +24,9 @@
 //                                     gripper base: each cell's covered fraction (blocks as
 //                                     axis-aligned squares, plus the table below z = 0),
 //                                     row-major from the lowest row, y increasing in a row.
+//   [.., +3N)     "reward_flags"      (when reward_flags) per block: grasped, sticky lift flag,
+//                                     sticky above-another flag (1 or 0; the flags stay 0
+//                                     without sticky_lift_flags): the reward's hidden state.
 //   [.., +1)      "time_left"         (when time_left) the fraction of the episode's steps
 //                                     still to come: 1 after Reset, 0 after the last step.
 // Reward per step (the reference's HighStackBlockStackEnv): level_reward (4) x the counted

@@ -213,6 +213,39 @@ TEST(BlockStackEnvTest, WithoutTheGraspRuleEachBlockAboveAnotherAddsTwo) {
   EXPECT_NEAR(tower.tower_height, 0.0, 1e-3);
 }
 
+TEST(BlockStackEnvTest, TheRewardFlagsPartShowsTheStickyFlagsThatPositionsNoLongerShow) {
+  BlockStackEnvOptions options;
+  options.require_grasp = false;  // every block is eligible for the lift terms
+  options.reward_flags = true;
+  options.time_left = true;
+  auto env = MakeEnv(options);
+  const ObsSpec& spec = env->observation_spec();
+  const ObsPart* flags = spec.Find("reward_flags");
+  ASSERT_NE(flags, nullptr);
+  EXPECT_EQ(flags->size, 3 * 11);
+  EXPECT_EQ(flags->offset + flags->size, spec.Find("time_left")->offset);  // time_left last
+  EXPECT_EQ(MakeEnv()->observation_spec().Find("reward_flags"), nullptr);  // off by default
+  std::vector<float> obs(spec.dim);
+  env->Reset(0, obs);
+  for (int i = 0; i < 33; ++i) EXPECT_EQ(obs[flags->offset + i], 0.0f) << i;
+  BuildTowerOfThree(*env);  // blocks 0 and 1 on top of each other at y = 0
+  env->Step(kHold, obs);
+  auto flag = [&](int block, int k) { return obs[flags->offset + 3 * block + k]; };
+  for (int b : {0, 1}) {
+    EXPECT_EQ(flag(b, 0), 0.0f) << "block " << b << " was never held";
+    EXPECT_EQ(flag(b, 1), 1.0f) << "block " << b << " lifted";
+    EXPECT_EQ(flag(b, 2), 1.0f) << "block " << b << " above another";
+  }
+  EXPECT_EQ(flag(5, 1), 0.0f);  // the base stays on the table
+  // Put both back on the table: the positions show no tower, the sticky flags still pay 2
+  // each, and the part still shows them.
+  env->PlaceBlock(0, -0.66, 0.025);
+  env->PlaceBlock(1, 0.66, 0.025);
+  const StepResult r = env->Step(kHold, obs);
+  EXPECT_NEAR(r.reward, 2 * 2.0, 1e-3);
+  for (int b : {0, 1}) EXPECT_EQ(flag(b, 2), 1.0f) << "block " << b;
+}
+
 TEST(BlockStackEnvTest, SameSeedAndActionsGiveTheSameObservations) {
   BlockStackEnvOptions options;
   options.placement = BlockPlacement::kRandom;
@@ -367,6 +400,7 @@ TEST(BlockStackEnvTest, ConfigRoundTripsThroughTheOptions) {
   options.require_grasp = false;
   options.failure_penalty = -3.0;
   options.time_left = true;
+  options.reward_flags = true;
   auto back = BlockStackEnvOptionsFromConfig(BlockStackEnvConfigFromOptions(options));
   ASSERT_TRUE(back.ok()) << back.status().ToString();
   EXPECT_EQ(back->num_blocks, 5);
@@ -374,6 +408,7 @@ TEST(BlockStackEnvTest, ConfigRoundTripsThroughTheOptions) {
   EXPECT_FALSE(back->require_grasp);
   EXPECT_EQ(back->failure_penalty, -3.0);
   EXPECT_TRUE(back->time_left);
+  EXPECT_TRUE(back->reward_flags);
   auto defaults = BlockStackEnvOptionsFromConfig(proto::BlockStackEnvConfig());
   ASSERT_TRUE(defaults.ok());
   EXPECT_EQ(defaults->num_blocks, 11);
