@@ -168,6 +168,11 @@ set_tests_properties(LayoutTest PROPERTIES LABELS lint)
 add_test(NAME MazeFamilyBarTest COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/maze_family_bar.py --self-test)
 set_tests_properties(MazeFamilyBarTest PROPERTIES LABELS results)
 
+# The ranking diagnostic's ceiling (scripts/rank_ceiling.py) recovers the true spread and the
+# noise of synthetic rank-candidates CSVs, and reads no spread where there is none.
+add_test(NAME RankCeilingTest COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/rank_ceiling.py --self-test)
+set_tests_properties(RankCeilingTest PROPERTIES LABELS results)
+
 # A shipped agent (results/, docs/results.md) re-scored for a few episodes: the same episodes
 # must come out as published (scripts/rescore_results.py --check; a third may differ by the
 # machine's float rounding). One per method of each domain's headline table; block stacking's
