@@ -326,21 +326,23 @@ void BlockStackEnv::WriteObservation(std::span<float> obs) const {
     out[9 + 3 * i] = static_cast<float>(b.y);
     out[10 + 3 * i] = static_cast<float>(b.z);
   }
-  WriteNearbyBlocks(out + 8 + 3 * options_.num_blocks);
-  WriteLocalView(out + 8 + 3 * options_.num_blocks + 2 * options_.nearby_blocks);
+  // The optional parts follow in BlockStackObservationSpec's order.
+  float* part = out + 8 + 3 * options_.num_blocks;
+  WriteNearbyBlocks(part);
+  part += 2 * options_.nearby_blocks;
+  WriteLocalView(part);
+  part += options_.local_view_cells * options_.local_view_cells;
   if (options_.reward_flags) {
-    float* flags = out + 8 + 3 * options_.num_blocks + 2 * options_.nearby_blocks +
-                   options_.local_view_cells * options_.local_view_cells;
     for (int i = 0; i < options_.num_blocks; ++i) {
-      flags[3 * i] = grasped_[i] ? 1.0f : 0.0f;
-      flags[3 * i + 1] = lift_flag_[i] ? 1.0f : 0.0f;
-      flags[3 * i + 2] = above_flag_[i] ? 1.0f : 0.0f;
+      part[3 * i] = grasped_[i] ? 1.0f : 0.0f;
+      part[3 * i + 1] = lift_flag_[i] ? 1.0f : 0.0f;
+      part[3 * i + 2] = above_flag_[i] ? 1.0f : 0.0f;
     }
+    part += 3 * options_.num_blocks;
   }
   if (options_.time_left) {
-    out[obs_spec_.dim - 1] =
-        static_cast<float>(options_.episode_length - std::min(step_, options_.episode_length)) /
-        static_cast<float>(options_.episode_length);
+    *part = static_cast<float>(options_.episode_length - std::min(step_, options_.episode_length)) /
+            static_cast<float>(options_.episode_length);
   }
 }
 

@@ -82,7 +82,7 @@ TEST(PickPlacePolicyTest, ViaPointsRaiseTheTravelMovesAndTheTowersAreStillBuiltW
   auto env = envs::BlockStackEnv::Create(env_options).value();
   const int obs_dim = env->observation_spec().dim;
   const int z = env->observation_spec().Find("gripper_position")->offset + 2;
-  int attempted = 0, built = 0, episodes_climbing_higher = 0;
+  int attempted = 0, built = 0, episodes_travelling_more = 0;
   for (int e = 0; e < 10; ++e) {
     const BlockStackEpisodeResult a = RunBlockStackEpisode(straight, e, *env);
     const BlockStackEpisodeResult b = RunBlockStackEpisode(via, e, *env);
@@ -97,9 +97,9 @@ TEST(PickPlacePolicyTest, ViaPointsRaiseTheTravelMovesAndTheTowersAreStillBuiltW
       }
       return sum;
     };
-    if (climbed(b) > climbed(a) + 0.02f) ++episodes_climbing_higher;
+    if (climbed(b) > climbed(a) + 0.02f) ++episodes_travelling_more;
   }
-  EXPECT_GE(episodes_climbing_higher, 7);
+  EXPECT_GE(episodes_travelling_more, 7);
   ASSERT_GE(attempted, 10);
   EXPECT_GE(built, 0.9 * attempted) << built << " of " << attempted;
 }
