@@ -75,9 +75,11 @@ int RunSkillOracle(const SkillOracleFlags& flags) {
     if (loaded->model->decoder().closed_loop())
       return Fail(kExitUsage,
                   "the oracle encodes action chunks alone: open-loop skill models only");
-    // The model's prior reads the nearby_blocks / local_view parts it was trained with.
+    // The model's prior reads the nearby_blocks / local_view / tower_top parts it was trained
+    // with.
     for (const auto& part : loaded->model->config().prior_obs_parts()) {
       if (part == "local_view") options.local_view_cells = 16;
+      if (part == "tower_top") options.tower_top = true;
     }
   }
   auto env = envs::BlockStackEnv::Create(options);

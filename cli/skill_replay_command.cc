@@ -105,6 +105,7 @@ int RunSkillReplay(const SkillReplayFlags& flags) {
     if (part.name == "finger_opening") finger_offset = part.offset;
     if (part.name == "local_view")
       options.local_view_cells = static_cast<int>(std::lround(std::sqrt(part.size)));
+    if (part.name == "tower_top") options.tower_top = true;
   }
   if (blocks_offset < 0) return Fail(kExitUsage, flags.dataset + " has no \"blocks\" part");
   if (gripper_offset < 0 || velocity_offset < 0 || finger_offset < 0)

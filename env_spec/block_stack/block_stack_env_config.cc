@@ -71,6 +71,7 @@ StatusOr<BlockStackEnvOptions> BlockStackEnvOptionsFromConfig(const proto::Block
   if (c.local_view_cell() != 0.0) o.local_view_cell = c.local_view_cell();
   if (c.grasp_steps() > 0) o.grasp_steps = static_cast<int>(c.grasp_steps());
   if (c.level_reward() != 0.0) o.level_reward = c.level_reward();
+  o.tower_top = c.tower_top();
   o.time_left = c.time_left();
   o.reward_flags = c.reward_flags();
   SPIRL_RETURN_IF_ERROR(ValidateBlockStackEnvOptions(o));
@@ -100,6 +101,7 @@ proto::BlockStackEnvConfig BlockStackEnvConfigFromOptions(const BlockStackEnvOpt
   c.set_local_view_cell(o.local_view_cell);
   c.set_grasp_steps(static_cast<uint32_t>(o.grasp_steps));
   c.set_level_reward(o.level_reward);
+  c.set_tower_top(o.tower_top);
   c.set_time_left(o.time_left);
   c.set_reward_flags(o.reward_flags);
   return c;
@@ -116,6 +118,7 @@ ObsSpec BlockStackObservationSpec(const BlockStackEnvOptions& options) {
   if (nearby > 0) spec.Add("nearby_blocks", 2 * nearby);
   if (options.local_view_cells > 0)
     spec.Add("local_view", options.local_view_cells * options.local_view_cells);
+  if (options.tower_top) spec.Add("tower_top", 3);
   if (options.reward_flags) spec.Add("reward_flags", 3 * options.num_blocks);
   if (options.time_left) spec.Add("time_left", 1);
   return spec;

@@ -46,6 +46,10 @@ struct BlockStackEnvOptions {
   // local_view_cell metre cells centred on the gripper base; 0 = no such part.
   int local_view_cells = 0;
   double local_view_cell = 0.04;
+  // The "tower_top" part (after "local_view"): dy, dz from the gripper base to the top block
+  // of the highest supported stack (ties: the one nearest the gripper), and that stack's
+  // height in blocks (1 = a block on the table).
+  bool tower_top = false;
   // The "time_left" part (last): (episode_length - steps taken) / episode_length.
   bool time_left = false;
   // The "reward_flags" part (before "time_left"): grasped, lift flag, above flag per block.
@@ -70,7 +74,7 @@ Status ValidateBlockStackEnvOptions(const BlockStackEnvOptions& options);
 // "gripper_position" (3), "gripper_velocity" (3), "gripper_angle" (1), "finger_opening" (1),
 // "blocks" (3 per block), and "nearby_blocks" (2 per viewed block, min(nearby_blocks,
 // num_blocks) of them) when that view is on, "local_view" (local_view_cells^2) when on, and
-// "reward_flags" (3 per block) and "time_left" (1) when on.
+// "tower_top" (3), "reward_flags" (3 per block) and "time_left" (1) when on.
 ObsSpec BlockStackObservationSpec(const BlockStackEnvOptions& options);
 
 // Gripper servo targets (y, z) and the finger command, in [-1, 1].

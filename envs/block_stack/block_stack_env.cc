@@ -332,6 +332,10 @@ void BlockStackEnv::WriteObservation(std::span<float> obs) const {
   part += 2 * options_.nearby_blocks;
   WriteLocalView(part);
   part += options_.local_view_cells * options_.local_view_cells;
+  if (options_.tower_top) {
+    WriteTowerTop(part);
+    part += 3;
+  }
   if (options_.reward_flags) {
     for (int i = 0; i < options_.num_blocks; ++i) {
       part[3 * i] = grasped_[i] ? 1.0f : 0.0f;
@@ -367,6 +371,33 @@ void BlockStackEnv::WriteLocalView(float* out) const {
       out[r * n + c] = static_cast<float>(std::min(1.0, covered / (cell * cell)));
     }
   }
+}
+
+void BlockStackEnv::WriteTowerTop(float* out) const {
+  const std::vector<BlockCentre> b = blocks();
+  const TowerState state = ComputeTowerState(b, tolerances_);
+  const double gy = gripper_y(), gz = gripper_z(), size = tolerances_.block_size;
+  // Heights compare in whole blocks, so blocks on the table tie and the nearest wins.
+  int best = -1;
+  long best_level = -1;
+  double best_d2 = 0.0;
+  for (size_t i = 0; i < b.size(); ++i) {
+    if (!state.supported[i]) continue;
+    const long level = std::lround(state.lift_height[i] / size);
+    const double dy = b[i].y - gy, dz = b[i].z - gz, d2 = dy * dy + dz * dz;
+    if (level > best_level || (level == best_level && d2 < best_d2)) {
+      best = static_cast<int>(i);
+      best_level = level;
+      best_d2 = d2;
+    }
+  }
+  if (best < 0) {  // nothing supported (every block in the air): no tower
+    out[0] = out[1] = out[2] = 0.0f;
+    return;
+  }
+  out[0] = static_cast<float>(b[best].y - gy);
+  out[1] = static_cast<float>(b[best].z - gz);
+  out[2] = static_cast<float>(best_level + 1);
 }
 
 void BlockStackEnv::WriteNearbyBlocks(float* out) const {

@@ -24,6 +24,9 @@
 //                                     gripper base: each cell's covered fraction (blocks as
 //                                     axis-aligned squares, plus the table below z = 0),
 //                                     row-major from the lowest row, y increasing in a row.
+//   [.., +3)      "tower_top"         (when tower_top) dy, dz from the gripper base to the top
+//                                     block of the highest supported stack (ties: nearest the
+//                                     gripper), and the stack's height in blocks.
 //   [.., +3N)     "reward_flags"      (when reward_flags) per block: grasped, sticky lift flag,
 //                                     sticky above-another flag (1 or 0; the flags stay 0
 //                                     without sticky_lift_flags): the reward's hidden state.
@@ -120,6 +123,7 @@ class BlockStackEnv : public Env {
   double CountedStackedBlocks(const TowerState& tower) const;
   void WriteNearbyBlocks(float* out) const;  // 2 * nearby_blocks floats
   void WriteLocalView(float* out) const;     // local_view_cells^2 floats
+  void WriteTowerTop(float* out) const;      // 3 floats
 
   BlockStackEnvOptions options_;
   SharedMjModel model_;

@@ -246,6 +246,43 @@ TEST(BlockStackEnvTest, TheRewardFlagsPartShowsTheStickyFlagsThatPositionsNoLong
   for (int b : {0, 1}) EXPECT_EQ(flag(b, 2), 1.0f) << "block " << b;
 }
 
+TEST(BlockStackEnvTest, TheTowerTopPartPointsAtTheHighestSupportedStackWhereverTheGripperIs) {
+  BlockStackEnvOptions options;
+  options.tower_top = true;
+  options.reward_flags = true;
+  auto env = MakeEnv(options);
+  const ObsSpec& spec = env->observation_spec();
+  const ObsPart* top = spec.Find("tower_top");
+  ASSERT_NE(top, nullptr);
+  EXPECT_EQ(top->size, 3);
+  EXPECT_EQ(top->offset, spec.Find("nearby_blocks")->offset + spec.Find("nearby_blocks")->size);
+  EXPECT_EQ(top->offset + top->size, spec.Find("reward_flags")->offset);
+  EXPECT_EQ(MakeEnv()->observation_spec().Find("tower_top"), nullptr);  // off by default
+  std::vector<float> obs(spec.dim);
+  const ObsPart* gripper = spec.Find("gripper_position");
+  auto expect_top = [&](double y, double z, float height, const char* what) {
+    const float gy = obs[gripper->offset + 1], gz = obs[gripper->offset + 2];
+    EXPECT_NEAR(obs[top->offset], y - gy, 2e-3) << what;
+    EXPECT_NEAR(obs[top->offset + 1], z - gz, 2e-3) << what;
+    EXPECT_EQ(obs[top->offset + 2], height) << what;
+  };
+  // Every block on the table: they tie, and the one nearest the gripper (above y = 0) wins.
+  env->Reset(0, obs);
+  expect_top(0.0, 0.025, 1.0f, "the row at the start");
+  // Blocks 0 and 1 on block 5 (y = 0): the top is block 1, three blocks high, also seen from
+  // the far end of the row, where four other blocks are nearer than the tower.
+  BuildTowerOfThree(*env);
+  env->Step(kHold, obs);
+  expect_top(0.0, 0.125, 3.0f, "the tower, from y = 0.5");
+  env->PlaceGripper(-0.55, 0.3, 0.094);
+  env->Step(kHold, obs);
+  expect_top(0.0, 0.125, 3.0f, "the tower, from y = -0.55");
+  // A block in the air is higher but supported by nothing: not the tower's top.
+  env->PlaceBlock(2, 0.3, 0.35);
+  env->Step(kHold, obs);
+  expect_top(0.0, 0.125, 3.0f, "with a block falling");
+}
+
 TEST(BlockStackEnvTest, SameSeedAndActionsGiveTheSameObservations) {
   BlockStackEnvOptions options;
   options.placement = BlockPlacement::kRandom;
@@ -401,6 +438,7 @@ TEST(BlockStackEnvTest, ConfigRoundTripsThroughTheOptions) {
   options.failure_penalty = -3.0;
   options.time_left = true;
   options.reward_flags = true;
+  options.tower_top = true;
   auto back = BlockStackEnvOptionsFromConfig(BlockStackEnvConfigFromOptions(options));
   ASSERT_TRUE(back.ok()) << back.status().ToString();
   EXPECT_EQ(back->num_blocks, 5);
@@ -409,12 +447,14 @@ TEST(BlockStackEnvTest, ConfigRoundTripsThroughTheOptions) {
   EXPECT_EQ(back->failure_penalty, -3.0);
   EXPECT_TRUE(back->time_left);
   EXPECT_TRUE(back->reward_flags);
+  EXPECT_TRUE(back->tower_top);
   auto defaults = BlockStackEnvOptionsFromConfig(proto::BlockStackEnvConfig());
   ASSERT_TRUE(defaults.ok());
   EXPECT_EQ(defaults->num_blocks, 11);
   EXPECT_EQ(defaults->episode_length, 1000);
   EXPECT_TRUE(defaults->require_grasp);
   EXPECT_FALSE(defaults->time_left);
+  EXPECT_FALSE(defaults->tower_top);
   proto::BlockStackEnvConfig bad;
   bad.set_num_blocks(100);
   EXPECT_FALSE(BlockStackEnvOptionsFromConfig(bad).ok());
