@@ -102,7 +102,8 @@ BlockStackEpisodeResult RunBlockStackEpisode(const BlockStackCollectOptions& opt
     episode.observations.insert(episode.observations.end(), obs.begin(), obs.end());
     float action[3];
     policy.Act(env, rng, action);
-    episode.actions.insert(episode.actions.end(), action, action + 3);
+    const float* recorded = options.record_clean_actions ? policy.clean_action().data() : action;
+    episode.actions.insert(episode.actions.end(), recorded, recorded + 3);
     const envs::StepResult result = env.Step(action, obs);
     episode.rewards.push_back(result.reward);
     if (result.done) break;
@@ -138,6 +139,7 @@ dataset::DatasetHeader BlockStackDatasetHeader(const BlockStackCollectOptions& o
                      " placements=" + std::to_string(options.placements)
                : std::string())
        << " action_noise=" << options.policy.action_noise
+       << (options.record_clean_actions ? " record_clean_actions" : "")
        << (options.policy.via_point_offset > 0.0
                ? " via_point_offset=" + std::to_string(options.policy.via_point_offset)
                : std::string())

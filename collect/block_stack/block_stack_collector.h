@@ -31,6 +31,11 @@ struct BlockStackCollectOptions {
   int placements = 0;
   int prestacked_min = 0;
   int prestacked_max = 2;
+  // Record each step's action before its noise (PickPlacePolicy::clean_action) instead of the
+  // executed one: the scenes and the states visited stay those of the noisy execution (the
+  // same episodes), the recorded actions are the scripted policy's intent in each of them,
+  // as DART (Laskey et al. 2017) labels noise-injected demonstrations. Default false.
+  bool record_clean_actions = false;
   PickPlaceOptions policy;
   envs::BlockStackEnvOptions env = DefaultEnv();  // episode_length is set from max_steps
 

@@ -211,12 +211,13 @@ void PickPlacePolicy::Act(const envs::BlockStackEnv& env, std::mt19937_64& rng, 
   const double scale = env.options().action_scale;
   const double ay = (ty - gy - options_.velocity_gain * vy) / scale;
   const double az = (tz - gz - options_.velocity_gain * vz) / scale;
-  action[0] = static_cast<float>(
-      std::clamp(std::clamp(ay, -limit, limit) + options_.action_noise * Gaussian(rng), -1.0, 1.0));
-  action[1] = static_cast<float>(
-      std::clamp(std::clamp(az, -limit, limit) + options_.action_noise * Gaussian(rng), -1.0, 1.0));
-  action[2] =
-      static_cast<float>(std::clamp(grip + options_.action_noise * Gaussian(rng), -1.0, 1.0));
+  const double clean[3] = {std::clamp(ay, -limit, limit), std::clamp(az, -limit, limit),
+                           std::clamp(grip, -1.0, 1.0)};
+  for (int i = 0; i < 3; ++i) {
+    clean_action_[i] = static_cast<float>(clean[i]);
+    action[i] =
+        static_cast<float>(std::clamp(clean[i] + options_.action_noise * Gaussian(rng), -1.0, 1.0));
+  }
 }
 
 }  // namespace spirl::collect

@@ -8,6 +8,7 @@
 // and thread.
 
 #include <cstdint>
+#include <array>
 #include <random>
 #include <vector>
 
@@ -60,6 +61,9 @@ class PickPlacePolicy {
 
   // The next action (3 floats) for the environment's current state; noise from `rng`.
   void Act(const envs::BlockStackEnv& env, std::mt19937_64& rng, float* action);
+  // The last action Act gave, before its action noise (the same when action_noise is 0):
+  // what the scripted policy meant to do in the state it saw.
+  const std::array<float, 3>& clean_action() const { return clean_action_; }
 
   // True once every tower of the plan has finished (built or failed) and the gripper rose.
   bool finished() const { return tower_ >= static_cast<int>(plan_.size()); }
@@ -96,6 +100,7 @@ class PickPlacePolicy {
   bool via_active_ = false;    // heading for (via_y_, via_z_) before the phase's own target
   double via_y_ = 0.0, via_z_ = 0.0;
   int attempted_ = 0, built_ = 0, failed_ = 0, placements_ = 0;
+  std::array<float, 3> clean_action_ = {0.0f, 0.0f, 0.0f};
 };
 
 }  // namespace spirl::collect

@@ -131,6 +131,41 @@ TEST(BlockStackCollectorTest, ContinuedTowersStartPrestackedAndEndTwoPlacementsT
       << too_small.ToString();
 }
 
+TEST(BlockStackCollectorTest, CleanActionsLabelTheSameEpisodesWithThePolicysIntent) {
+  BlockStackCollectOptions options = Small(4, 1);
+  options.placements = 2;
+  const std::vector<dataset::Episode> executed = Collect(options);
+  options.record_clean_actions = true;
+  const std::vector<dataset::Episode> clean = Collect(options);
+  ASSERT_EQ(executed.size(), clean.size());
+  double sum_sq = 0.0;
+  int64_t n = 0;
+  for (size_t e = 0; e < clean.size(); ++e) {
+    // The same states and rewards: only the recorded actions change.
+    ASSERT_EQ(executed[e].observations, clean[e].observations) << "episode " << e;
+    ASSERT_EQ(executed[e].rewards, clean[e].rewards) << "episode " << e;
+    ASSERT_EQ(executed[e].actions.size(), clean[e].actions.size());
+    for (size_t i = 0; i < clean[e].actions.size(); ++i) {
+      ASSERT_GE(clean[e].actions[i], -1.0f);
+      ASSERT_LE(clean[e].actions[i], 1.0f);
+      if (std::abs(executed[e].actions[i]) < 0.999f) {  // the noise, where it was not clipped
+        const double d = executed[e].actions[i] - clean[e].actions[i];
+        sum_sq += d * d;
+        ++n;
+      }
+    }
+  }
+  ASSERT_GT(n, 1000);
+  EXPECT_NEAR(std::sqrt(sum_sq / n), options.policy.action_noise, 0.01);
+  // Without noise the intent is what was executed.
+  options.policy.action_noise = 0.0;
+  const std::vector<dataset::Episode> quiet_clean = Collect(options);
+  options.record_clean_actions = false;
+  const std::vector<dataset::Episode> quiet = Collect(options);
+  ASSERT_EQ(quiet.size(), quiet_clean.size());
+  for (size_t e = 0; e < quiet.size(); ++e) EXPECT_EQ(quiet[e].actions, quiet_clean[e].actions);
+}
+
 TEST(BlockStackCollectorTest, OutputDoesNotDependOnTheNumberOfWorkers) {
   const std::vector<dataset::Episode> one = Collect(Small(18, 1));
   const std::vector<dataset::Episode> two = Collect(Small(18, 2));
