@@ -7,8 +7,8 @@
 // with a random via point on each travel move. Not thread-safe: one policy per environment
 // and thread.
 
-#include <cstdint>
 #include <array>
+#include <cstdint>
 #include <random>
 #include <vector>
 
