@@ -50,7 +50,8 @@ struct Figure {
 struct Way {
   explicit Way(const char* way_name) : name(way_name) {}
   const char* name;
-  Figure stacked, returns, placements, finished, nll_oracle, nll_sampled;
+  Figure stacked, returns, placements, finished, nll_oracle, nll_sampled, component_is_mode,
+      component_weight;
 };
 
 int RunSkillOracle(const SkillOracleFlags& flags) {
@@ -96,16 +97,22 @@ int RunSkillOracle(const SkillOracleFlags& flags) {
   planner.action_noise = flags.noise;
   std::vector<Way> ways = {Way("scripted")};
   if (loaded) ways.emplace_back("oracle");
+  // With a mixture prior: perfect choices among the prior's own components.
+  const bool mixture = loaded && loaded->model->config().prior() == proto::SkillModelConfig::GMM;
+  if (mixture) ways.emplace_back("component");
   std::vector<float> obs((*env)->observation_spec().dim);
   for (int e = 0; e < flags.episodes; ++e) {
     const uint64_t seed = envs::DeriveSeed(flags.seed, static_cast<uint64_t>(e));
     for (Way& way : ways) {
-      const bool oracle = std::string(way.name) == "oracle";
+      const bool component = std::string(way.name) == "component";
+      const bool oracle = component || std::string(way.name) == "oracle";
       (*env)->Reset(seed, obs);
       const collect::SkillOracleEpisode result = collect::RunSkillOracleEpisode(
           **env, **lookahead, {collect::NearestFirstTowerPlan(**env, flags.tower)}, planner,
           envs::DeriveSeed(seed, 1), oracle ? loaded->model.get() : nullptr,
-          oracle ? executor.get() : nullptr);
+          oracle ? executor.get() : nullptr,
+          component ? collect::OracleSkill::kNearestPriorComponent
+                    : collect::OracleSkill::kPosterior);
       way.stacked.values.push_back(result.stacked_blocks);
       way.returns.values.push_back(result.episode_return);
       way.placements.values.push_back(result.placements);
@@ -113,6 +120,10 @@ int RunSkillOracle(const SkillOracleFlags& flags) {
       if (oracle) {
         way.nll_oracle.values.push_back(result.prior_nll_oracle);
         way.nll_sampled.values.push_back(result.prior_nll_sampled);
+      }
+      if (component) {
+        way.component_is_mode.values.push_back(result.component_is_mode);
+        way.component_weight.values.push_back(result.component_weight);
       }
     }
   }
@@ -138,6 +149,14 @@ int RunSkillOracle(const SkillOracleFlags& flags) {
                    way.nll_oracle.mean(), way.nll_sampled.mean());
       json << ",\"prior_nll_oracle\":" << way.nll_oracle.mean()
            << ",\"prior_nll_sampled\":" << way.nll_sampled.mean();
+    }
+    if (!way.component_is_mode.values.empty()) {
+      std::fprintf(stderr,
+                   "skill-oracle: the nearest component is the prior's heaviest at %.0f%% of the "
+                   "skills; its weight %.2f on average\n",
+                   100.0 * way.component_is_mode.mean(), way.component_weight.mean());
+      json << ",\"component_is_mode\":" << way.component_is_mode.mean()
+           << ",\"component_weight\":" << way.component_weight.mean();
     }
     json << "}";
   }
@@ -176,7 +195,10 @@ SPIRL_REGISTER_COMMAND(
           "first. The scripted way executes the policy's own actions (with --noise); the oracle\n"
           "way (with SKILL_MODEL) plans the policy's next H noise-free actions on a copy of the\n"
           "scene every H steps, encodes them to the posterior mean skill and executes its\n"
-          "decoding, unsquashed. Stacked blocks are the environment's metric (grasp-gated,\n"
+          "decoding, unsquashed. With a mixture prior the component way executes instead the\n"
+          "mean of the prior's component whose decoding is nearest the planned actions: perfect\n"
+          "choices among the prior's own components. Stacked blocks are the environment's metric "
+          "(grasp-gated,\n"
           "at the end of the episode). The prior line compares -log p(z | s) of the oracle's\n"
           "skills with that of the prior's own samples at the same states.");
       return [flags] { return RunSkillOracle(*flags); };

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <random>
 #include <span>
@@ -31,8 +32,8 @@ TowerPlan NearestFirstTowerPlan(const envs::BlockStackEnv& env, int height) {
 SkillOracleEpisode RunSkillOracleEpisode(envs::BlockStackEnv& env, envs::BlockStackEnv& lookahead,
                                          std::vector<TowerPlan> plan,
                                          const PickPlaceOptions& planner, uint64_t seed,
-                                         model::SkillModel* skills,
-                                         model::SkillExecutor* executor) {
+                                         model::SkillModel* skills, model::SkillExecutor* executor,
+                                         OracleSkill choice) {
   SPIRL_CHECK((skills == nullptr) == (executor == nullptr),
               "RunSkillOracleEpisode: a skill model needs its executor");
   const int obs_dim = env.observation_spec().dim;
@@ -56,7 +57,7 @@ SkillOracleEpisode RunSkillOracleEpisode(envs::BlockStackEnv& env, envs::BlockSt
   const int horizon = executor->horizon();
   nn::Rng prior_rng(seed);
   std::mt19937_64 phase_rng(seed);  // the real scene's policy: only its phases are used
-  double nll_oracle = 0.0, nll_sampled = 0.0;
+  double nll_oracle = 0.0, nll_sampled = 0.0, component_is_mode = 0.0, component_weight = 0.0;
   int rated = 0;
   while (!env.done()) {
     // Plan the next H actions on a copy of the scene, with a copy of the policy.
@@ -76,13 +77,37 @@ SkillOracleEpisode RunSkillOracleEpisode(envs::BlockStackEnv& env, envs::BlockSt
       a << action[0], action[1], action[2];  // past the episode's end: hold still
       steps.push_back(tape.Constant(a));
     }
-    const nn::Vector z = skills->encoder().Forward(tape, steps).mean.value().col(0);
+    nn::Vector z = skills->encoder().Forward(tape, steps).mean.value().col(0);
     const model::PriorDistribution prior =
         skills->prior().Forward(tape, tape.Constant(executor->PriorInput(obs)), false);
     if (!policy.finished()) {  // once done the planner holds still, which data never shows
       nll_oracle -= prior.LogProb(tape.Constant(z)).value()(0, 0);
       nll_sampled -= prior.LogProb(prior.Sample(tape, &prior_rng)).value()(0, 0);
       ++rated;
+    }
+    if (choice == OracleSkill::kNearestPriorComponent) {
+      SPIRL_CHECK(!prior.is_gaussian(), "the nearest prior component needs a mixture prior");
+      const nn::GaussianMixture& mixture = prior.mixture();
+      const nn::Matrix weights = mixture.LogWeights().value().array().exp().matrix();
+      Eigen::Index heaviest = 0, nearest = 0;
+      weights.col(0).maxCoeff(&heaviest);
+      double best = std::numeric_limits<double>::infinity();
+      for (size_t k = 0; k < mixture.components.size(); ++k) {
+        const std::vector<nn::Var> decoded =
+            skills->decoder().Decode(tape, mixture.components[k].mean, {});
+        double error = 0.0;
+        for (int t = 0; t < horizon; ++t)
+          error += (decoded[t].value() - steps[t].value()).squaredNorm();
+        if (error < best) {
+          best = error;
+          nearest = static_cast<Eigen::Index>(k);
+        }
+      }
+      z = mixture.components[static_cast<size_t>(nearest)].mean.value().col(0);
+      if (!policy.finished()) {
+        component_is_mode += nearest == heaviest ? 1.0 : 0.0;
+        component_weight += weights(nearest, 0);
+      }
     }
     ++out.skills;
     // Execute it in the real scene; the policy's phases follow what really happens.
@@ -100,6 +125,8 @@ SkillOracleEpisode RunSkillOracleEpisode(envs::BlockStackEnv& env, envs::BlockSt
   out.plan_finished = policy.finished();
   out.prior_nll_oracle = rated ? nll_oracle / rated : 0.0;
   out.prior_nll_sampled = rated ? nll_sampled / rated : 0.0;
+  out.component_is_mode = rated ? component_is_mode / rated : 0.0;
+  out.component_weight = rated ? component_weight / rated : 0.0;
   return out;
 }
 

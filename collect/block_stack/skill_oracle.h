@@ -21,6 +21,15 @@ namespace spirl::collect {
 // the others follow nearest to it first (the 11-block row's neighbours, alternating sides).
 TowerPlan NearestFirstTowerPlan(const envs::BlockStackEnv& env, int height);
 
+// Which skill the oracle executes at each decision.
+enum class OracleSkill {
+  kPosterior,  // the encoder's posterior mean of the planned H actions
+  // The mean of the prior's mixture component whose decoding is nearest the planned actions
+  // (squared error): perfect choices restricted to the prior's own components, the best a
+  // policy that picks one of them per state can do. Needs a mixture prior.
+  kNearestPriorComponent,
+};
+
 // What one oracle episode built.
 struct SkillOracleEpisode {
   double stacked_blocks = 0.0;  // the environment's metric at the end of the episode
@@ -33,6 +42,10 @@ struct SkillOracleEpisode {
   // at the same states: how far outside the prior's choices the perfect choices lie (nats).
   double prior_nll_oracle = 0.0;
   double prior_nll_sampled = 0.0;
+  // kNearestPriorComponent: the share of those skills whose chosen component is the
+  // heaviest one (the prior's mode), and the component's mean weight.
+  double component_is_mode = 0.0;
+  double component_weight = 0.0;
 };
 
 // Runs one episode of `env` (already Reset, and possibly pre-arranged) to its end with the
@@ -43,6 +56,7 @@ struct SkillOracleEpisode {
 SkillOracleEpisode RunSkillOracleEpisode(envs::BlockStackEnv& env, envs::BlockStackEnv& lookahead,
                                          std::vector<TowerPlan> plan,
                                          const PickPlaceOptions& planner, uint64_t seed,
-                                         model::SkillModel* skills, model::SkillExecutor* executor);
+                                         model::SkillModel* skills, model::SkillExecutor* executor,
+                                         OracleSkill choice = OracleSkill::kPosterior);
 
 }  // namespace spirl::collect

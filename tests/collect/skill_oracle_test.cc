@@ -68,6 +68,20 @@ TEST(SkillOracleTest, TheShippedSkillModelsOracleSkillsPlaceBlocksAndThePriorRat
   EXPECT_GE(out.stacked_blocks, 1.0);
   EXPECT_TRUE(std::isfinite(out.prior_nll_oracle));
   EXPECT_TRUE(std::isfinite(out.prior_nll_sampled));
+  EXPECT_EQ(out.component_weight, 0.0);  // only the component way reports these
+  // Perfect choices among the mixture's component means instead: the executed skills are
+  // the components', so their weights are reported (a share of 1 would be the prior's mode
+  // every time), and they place less than the posterior's exact skills.
+  env->Reset(0, obs);
+  const SkillOracleEpisode component = RunSkillOracleEpisode(
+      *env, *lookahead, {NearestFirstTowerPlan(*env, 3)}, {}, 1, loaded->model.get(), &*executor,
+      OracleSkill::kNearestPriorComponent);
+  EXPECT_EQ(component.skills, 50);
+  EXPECT_GT(component.component_weight, 0.0);
+  EXPECT_LE(component.component_weight, 1.0);
+  EXPECT_GE(component.component_is_mode, 0.0);
+  EXPECT_LT(component.component_is_mode, 1.0);
+  EXPECT_LT(component.stacked_blocks, out.stacked_blocks);
 }
 
 }  // namespace
