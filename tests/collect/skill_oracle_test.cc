@@ -73,9 +73,9 @@ TEST(SkillOracleTest, TheShippedSkillModelsOracleSkillsPlaceBlocksAndThePriorRat
   // the components', so their weights are reported (a share of 1 would be the prior's mode
   // every time), and they place less than the posterior's exact skills.
   env->Reset(0, obs);
-  const SkillOracleEpisode component = RunSkillOracleEpisode(
-      *env, *lookahead, {NearestFirstTowerPlan(*env, 3)}, {}, 1, loaded->model.get(), &*executor,
-      OracleSkill::kNearestPriorComponent);
+  const SkillOracleEpisode component =
+      RunSkillOracleEpisode(*env, *lookahead, {NearestFirstTowerPlan(*env, 3)}, {}, 1,
+                            loaded->model.get(), &*executor, OracleSkill::kNearestPriorComponent);
   EXPECT_EQ(component.skills, 50);
   EXPECT_GT(component.component_weight, 0.0);
   EXPECT_LE(component.component_weight, 1.0);
