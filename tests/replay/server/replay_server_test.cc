@@ -605,7 +605,9 @@ TEST_F(ReplayServerTest, SessionsOfManyAbandonedConnectionsAreForgotten) {
 }
 
 TEST_F(ReplayServerTest, ASessionInUseDoesNotExpire) {
-  session_idle_timeout_ = milliseconds(1000);
+  // Long enough that a loaded CI machine (ctest -j, sanitisers, steal time) does not stall
+  // the busy client past it between two of its round trips.
+  session_idle_timeout_ = milliseconds(2000);
   StartServer();
   auto idle = Actor("actor-0");
   auto busy = Actor("actor-1");
