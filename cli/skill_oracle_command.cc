@@ -197,10 +197,10 @@ SPIRL_REGISTER_COMMAND(
           "scene every H steps, encodes them to the posterior mean skill and executes its\n"
           "decoding, unsquashed. With a mixture prior the component way executes instead the\n"
           "mean of the prior's component whose decoding is nearest the planned actions: perfect\n"
-          "choices among the prior's own components. Stacked blocks are the environment's metric "
-          "(grasp-gated,\n"
-          "at the end of the episode). The prior line compares -log p(z | s) of the oracle's\n"
-          "skills with that of the prior's own samples at the same states.");
+          "choices among the prior's own components. Stacked blocks are the environment's\n"
+          "metric (grasp-gated, at the end of the episode). The prior line compares\n"
+          "-log p(z | s) of the oracle's skills with that of the prior's own samples at the\n"
+          "same states.");
       return [flags] { return RunSkillOracle(*flags); };
     });
 

@@ -375,7 +375,7 @@ void BlockStackEnv::WriteLocalView(float* out) const {
 
 void BlockStackEnv::WriteTowerTop(float* out) const {
   const std::vector<BlockCentre> b = blocks();
-  const TowerState state = ComputeTowerState(b, tolerances_);
+  const TowerState state = tower_state();
   const double gy = gripper_y(), gz = gripper_z(), size = tolerances_.block_size;
   // Heights compare in whole blocks, so blocks on the table tie and the nearest wins.
   int best = -1;
