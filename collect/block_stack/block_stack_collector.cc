@@ -1,6 +1,8 @@
 #include "collect/block_stack/block_stack_collector.h"
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <memory>
 #include <sstream>
 #include <vector>
@@ -22,13 +24,26 @@ envs::BlockStackEnvOptions EnvOptions(const BlockStackCollectOptions& options) {
 }
 
 // The reference's scene: a random base with prestacked_min..max random blocks put onto it
-// (centred, resting), and a plan that places `placements` more random blocks on top.
+// (centred, resting), and a plan that places `placements` more random blocks on top (with
+// nearest_first: the base nearest the gripper, the placed blocks nearest the base).
 TowerPlan ContinuedTowerPlan(const BlockStackCollectOptions& options, envs::BlockStackEnv& env,
                              std::mt19937_64& rng) {
-  const std::vector<int> order = PickPlacePolicy::ShuffledBlocks(env.num_blocks(), rng);
+  std::vector<int> order = PickPlacePolicy::ShuffledBlocks(env.num_blocks(), rng);
   const int prestacked =
       options.prestacked_min +
       envs::UniformIndex(rng, options.prestacked_max - options.prestacked_min + 1);
+  if (options.nearest_first) {
+    // Base: nearest the gripper (first of the shuffled order on a tie); the prestacked blocks
+    // stay the shuffled order's next ones; the placements: the rest, nearest the base first.
+    const auto from_gripper = [&](int b) { return std::abs(env.block(b).y - env.gripper_y()); };
+    auto base = std::min_element(order.begin(), order.end(),
+                                 [&](int a, int b) { return from_gripper(a) < from_gripper(b); });
+    std::rotate(order.begin(), base, base + 1);
+    const double base_y = env.block(order[0]).y;
+    std::stable_sort(order.begin() + 1 + prestacked, order.end(), [&](int a, int b) {
+      return std::abs(env.block(a).y - base_y) < std::abs(env.block(b).y - base_y);
+    });
+  }
   TowerPlan plan;
   plan.blocks.assign(order.begin(), order.begin() + 1 + prestacked + options.placements);
   plan.first = 1 + prestacked;
@@ -68,6 +83,9 @@ Status ValidateBlockStackCollectOptions(const BlockStackCollectOptions& o) {
         std::to_string(1 + o.prestacked_max + o.placements) + " blocks, the scene has " +
         std::to_string(o.env.num_blocks));
   }
+  if (o.nearest_first && o.placements == 0)
+    return InvalidArgumentError(
+        "collect: nearest_first chooses a continued tower's blocks; it needs placements > 0");
   if (!(o.policy.action_noise >= 0.0 && o.policy.action_noise <= 1.0))
     return InvalidArgumentError("collect: action_noise must be in [0, 1]");
   if (!(o.policy.via_point_offset >= 0.0 && o.policy.via_point_offset <= 1.0))

@@ -36,6 +36,12 @@ struct BlockStackCollectOptions {
   // same episodes), the recorded actions are the scripted policy's intent in each of them,
   // as DART (Laskey et al. 2017) labels noise-injected demonstrations. Default false.
   bool record_clean_actions = false;
+  // Continued towers only: choose the blocks by what the state shows instead of at random.
+  // The base is the block nearest the gripper's start (as "tower_top" picks among equal
+  // stacks), and each placement fetches the table block nearest the tower, so the data's
+  // next block is a function of the observation the prior reads. The prestacked blocks stay
+  // random. Default false (the reference's random choice).
+  bool nearest_first = false;
   PickPlaceOptions policy;
   envs::BlockStackEnvOptions env = DefaultEnv();  // episode_length is set from max_steps
 
