@@ -26,6 +26,7 @@ StatusOr<BlockStackCollectOptions> BlockStackCollectOptionsFromConfig(
   o.env.tower_top = c.tower_top();
   o.record_clean_actions = c.record_clean_actions();
   o.nearest_first = c.nearest_first();
+  if (c.has_nearest_tie_margin()) o.nearest_tie_margin = c.nearest_tie_margin();
   o.placements = static_cast<int>(std::min<uint32_t>(c.placements(), 64));
   o.prestacked_min = static_cast<int>(std::min<uint32_t>(c.prestacked_min(), 64));
   if (c.has_prestacked_max())
@@ -61,6 +62,7 @@ proto::BlockStackCollectConfig BlockStackCollectConfigFromOptions(const BlockSta
   c.set_tower_top(o.env.tower_top);
   c.set_record_clean_actions(o.record_clean_actions);
   if (o.nearest_first) c.set_nearest_first(true);
+  if (o.nearest_tie_margin > 0.0) c.set_nearest_tie_margin(o.nearest_tie_margin);
   c.set_placements(static_cast<uint32_t>(o.placements));
   c.set_prestacked_min(static_cast<uint32_t>(o.prestacked_min));
   c.set_prestacked_max(static_cast<uint32_t>(o.prestacked_max));

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <sstream>
 #include <vector>
@@ -33,16 +34,24 @@ TowerPlan ContinuedTowerPlan(const BlockStackCollectOptions& options, envs::Bloc
       options.prestacked_min +
       envs::UniformIndex(rng, options.prestacked_max - options.prestacked_min + 1);
   if (options.nearest_first) {
-    // Base: nearest the gripper (first of the shuffled order on a tie); the prestacked blocks
-    // stay the shuffled order's next ones; the placements: the rest, nearest the base first.
-    const auto from_gripper = [&](int b) { return std::abs(env.block(b).y - env.gripper_y()); };
-    auto base = std::min_element(order.begin(), order.end(),
-                                 [&](int a, int b) { return from_gripper(a) < from_gripper(b); });
-    std::rotate(order.begin(), base, base + 1);
+    // Base: nearest the gripper; the prestacked blocks stay the shuffled order's next ones;
+    // the placements: the rest, each the nearest the base of those left. Distances within
+    // nearest_tie_margin of the nearest count as a tie, which goes to the lowest y.
+    const auto take_nearest = [&](std::vector<int>::iterator from, double y0) {
+      double nearest = std::numeric_limits<double>::infinity();
+      for (auto it = from; it != order.end(); ++it)
+        nearest = std::min(nearest, std::abs(env.block(*it).y - y0));
+      auto pick = order.end();
+      for (auto it = from; it != order.end(); ++it) {
+        if (std::abs(env.block(*it).y - y0) > nearest + options.nearest_tie_margin) continue;
+        if (pick == order.end() || env.block(*it).y < env.block(*pick).y) pick = it;
+      }
+      std::rotate(from, pick, pick + 1);
+    };
+    take_nearest(order.begin(), env.gripper_y());
     const double base_y = env.block(order[0]).y;
-    std::stable_sort(order.begin() + 1 + prestacked, order.end(), [&](int a, int b) {
-      return std::abs(env.block(a).y - base_y) < std::abs(env.block(b).y - base_y);
-    });
+    for (auto it = order.begin() + 1 + prestacked; it != order.end(); ++it)
+      take_nearest(it, base_y);
   }
   TowerPlan plan;
   plan.blocks.assign(order.begin(), order.begin() + 1 + prestacked + options.placements);
@@ -83,6 +92,8 @@ Status ValidateBlockStackCollectOptions(const BlockStackCollectOptions& o) {
         std::to_string(1 + o.prestacked_max + o.placements) + " blocks, the scene has " +
         std::to_string(o.env.num_blocks));
   }
+  if (!(o.nearest_tie_margin >= 0.0 && o.nearest_tie_margin <= 1.0))
+    return InvalidArgumentError("collect: nearest_tie_margin must be in [0, 1] m");
   if (o.nearest_first && o.placements == 0)
     return InvalidArgumentError(
         "collect: nearest_first chooses a continued tower's blocks; it needs placements > 0");

@@ -42,6 +42,10 @@ struct BlockStackCollectOptions {
   // next block is a function of the observation the prior reads. The prestacked blocks stay
   // random. Default false (the reference's random choice).
   bool nearest_first = false;
+  // nearest_first: blocks whose distance is within this of the nearest's tie with it, and a
+  // tie goes to the block with the lowest y (a symmetric row's two neighbours: the left one).
+  // Default 0 (exact ties only; those go to the lowest y too).
+  double nearest_tie_margin = 0.0;
   PickPlaceOptions policy;
   envs::BlockStackEnvOptions env = DefaultEnv();  // episode_length is set from max_steps
 

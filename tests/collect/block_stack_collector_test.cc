@@ -147,45 +147,53 @@ TEST(BlockStackCollectorTest, NearestFirstBuildsOnTheBlockNearestTheGripperFromT
   const int dim = env->observation_spec().dim;
   const int n = env->num_blocks();
   const double size = env->tolerances().block_size;
-  int checked = 0;
-  for (int64_t i = 0; i < options.num_episodes; ++i) {
-    const BlockStackEpisodeResult r = RunBlockStackEpisode(options, i, *env);
-    if (r.towers_built != 1) continue;
-    const std::vector<float>& obs = r.episode.observations;
-    const size_t last = obs.size() - dim;
-    const auto y = [&](size_t at, int b) { return obs[at + blocks_at + 3 * b + 1]; };
-    const auto z = [&](size_t at, int b) { return obs[at + blocks_at + 3 * b + 2]; };
-    // The base: nearest the gripper's start (the lowest of its tower: the prestacked blocks
-    // stand on it, as near).
-    int base = 0;
-    for (int b = 1; b < n; ++b) {
-      const double d = std::abs(y(0, b) - obs[gripper_at]);
-      const double best = std::abs(y(0, base) - obs[gripper_at]);
-      if (d < best - 1e-4 || (d < best + 1e-4 && z(0, b) < z(0, base))) base = b;
+  // margin 0: the nearest; margin 1 m: every block ties, and a tie goes to the lowest y.
+  const auto check = [&](double margin) {
+    options.nearest_tie_margin = margin;
+    const bool leftmost = margin > 0.0;
+    int checked = 0;
+    for (int64_t i = 0; i < options.num_episodes; ++i) {
+      const BlockStackEpisodeResult r = RunBlockStackEpisode(options, i, *env);
+      if (r.towers_built != 1) continue;
+      const std::vector<float>& obs = r.episode.observations;
+      const size_t last = obs.size() - dim;
+      const auto y = [&](size_t at, int b) { return obs[at + blocks_at + 3 * b + 1]; };
+      const auto z = [&](size_t at, int b) { return obs[at + blocks_at + 3 * b + 2]; };
+      // The base: nearest the gripper's start (the lowest of its tower: the prestacked blocks
+      // stand on it, as near).
+      int base = 0;
+      for (int b = 1; b < n; ++b) {
+        const double d = leftmost ? y(0, b) : std::abs(y(0, b) - obs[gripper_at]);
+        const double best = leftmost ? y(0, base) : std::abs(y(0, base) - obs[gripper_at]);
+        if (d < best - 1e-4 || (d < best + 1e-4 && z(0, b) < z(0, base))) base = b;
+      }
+      // The two blocks on top of the finished tower ...
+      std::vector<int> tower;
+      for (int b = 0; b < n; ++b) {
+        if (std::abs(y(last, b) - y(last, base)) < 0.5 * size) tower.push_back(b);
+      }
+      std::sort(tower.begin(), tower.end(), [&](int a, int b) { return z(last, a) < z(last, b); });
+      ASSERT_GE(tower.size(), 3u) << "episode " << i;
+      EXPECT_EQ(tower.front(), base) << "episode " << i;
+      // ... were the two blocks on the table nearest the base at the start (not prestacked:
+      // those stand above the table).
+      std::vector<int> table;
+      for (int b = 0; b < n; ++b) {
+        if (b != base && z(0, b) < z(0, base) + 0.5 * size) table.push_back(b);
+      }
+      std::sort(table.begin(), table.end(), [&](int a, int b) {
+        if (leftmost) return y(0, a) < y(0, b);
+        return std::abs(y(0, a) - y(0, base)) < std::abs(y(0, b) - y(0, base));
+      });
+      ASSERT_GE(table.size(), 2u);
+      const std::vector<int> placed(tower.end() - 2, tower.end());
+      EXPECT_TRUE((placed == std::vector<int>{table[0], table[1]})) << "episode " << i;
+      ++checked;
     }
-    // The two blocks on top of the finished tower ...
-    std::vector<int> tower;
-    for (int b = 0; b < n; ++b) {
-      if (std::abs(y(last, b) - y(last, base)) < 0.5 * size) tower.push_back(b);
-    }
-    std::sort(tower.begin(), tower.end(), [&](int a, int b) { return z(last, a) < z(last, b); });
-    ASSERT_GE(tower.size(), 3u) << "episode " << i;
-    EXPECT_EQ(tower.front(), base) << "episode " << i;
-    // ... were the two blocks on the table nearest the base at the start (not prestacked:
-    // those stand above the table).
-    std::vector<int> table;
-    for (int b = 0; b < n; ++b) {
-      if (b != base && z(0, b) < z(0, base) + 0.5 * size) table.push_back(b);
-    }
-    std::sort(table.begin(), table.end(), [&](int a, int b) {
-      return std::abs(y(0, a) - y(0, base)) < std::abs(y(0, b) - y(0, base));
-    });
-    ASSERT_GE(table.size(), 2u);
-    const std::vector<int> placed(tower.end() - 2, tower.end());
-    EXPECT_TRUE((placed == std::vector<int>{table[0], table[1]})) << "episode " << i;
-    ++checked;
-  }
-  EXPECT_GE(checked, 9) << "of 12 built";
+    EXPECT_GE(checked, 9) << "of 12 built, margin " << margin;
+  };
+  check(0.0);
+  check(1.0);
   // The choice belongs to a continued tower.
   options.placements = 0;
   const Status refused = ValidateBlockStackCollectOptions(options);
