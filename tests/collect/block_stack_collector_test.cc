@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "collect/block_stack/block_stack_collect_config.h"
 #include "common/dataset/dataset_reader.h"
 #include "common/dataset/dataset_writer.h"
 #include "common/io/temp_dir.h"
@@ -199,6 +200,27 @@ TEST(BlockStackCollectorTest, NearestFirstBuildsOnTheBlockNearestTheGripperFromT
   const Status refused = ValidateBlockStackCollectOptions(options);
   EXPECT_FALSE(refused.ok());
   EXPECT_NE(refused.message().find("nearest_first"), std::string::npos) << refused.ToString();
+}
+
+TEST(BlockStackCollectorTest, TheNearestFirstSettingsRoundTripAndStayUnsetByDefault) {
+  // Unset by default, so a default config's text (and fingerprint) does not change.
+  BlockStackCollectOptions options = Small(4, 1);
+  options.placements = 2;
+  proto::BlockStackCollectConfig c = BlockStackCollectConfigFromOptions(options, "x.spirlds");
+  EXPECT_FALSE(c.nearest_first());
+  EXPECT_FALSE(c.has_nearest_tie_margin());
+  options.nearest_first = true;
+  options.nearest_tie_margin = 0.03;
+  c = BlockStackCollectConfigFromOptions(options, "x.spirlds");
+  auto back = BlockStackCollectOptionsFromConfig(c);
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  EXPECT_TRUE(back->nearest_first);
+  EXPECT_DOUBLE_EQ(back->nearest_tie_margin, 0.03);
+  // A margin outside [0, 1] m is refused, naming it.
+  c.set_nearest_tie_margin(-0.1);
+  back = BlockStackCollectOptionsFromConfig(c);
+  ASSERT_FALSE(back.ok());
+  EXPECT_NE(back.status().message().find("nearest_tie_margin"), std::string::npos);
 }
 
 TEST(BlockStackCollectorTest, CleanActionsLabelTheSameEpisodesWithThePolicysIntent) {
