@@ -139,9 +139,7 @@ int RunRender(const RenderFlags& flags) {
     options.env.num_blocks = flags.blocks;
     if (Status valid = collect::ValidateBlockStackCollectOptions(options); !valid.ok())
       return Fail(kExitUsage, valid.ToString());
-    envs::BlockStackEnvOptions env_options = options.env;
-    env_options.episode_length = options.max_steps;
-    auto env = envs::BlockStackEnv::Create(env_options);
+    auto env = envs::BlockStackEnv::Create(collect::BlockStackCollectEnvOptions(options));
     if (!env.ok()) return Fail(kExitUsage, env.status().ToString());
     auto renderer = envs::BlockStackRenderer::Create((*env)->model(), render_options);
     if (!renderer.ok()) return Fail(kExitFailure, renderer.status().ToString());

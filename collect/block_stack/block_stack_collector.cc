@@ -18,12 +18,6 @@ namespace {
 constexpr int64_t kChunkEpisodes = 16;      // episodes a worker runs per claim
 constexpr int64_t kLookaheadPerWorker = 3;  // chunks a worker may run ahead of the sink
 
-envs::BlockStackEnvOptions EnvOptions(const BlockStackCollectOptions& options) {
-  envs::BlockStackEnvOptions env = options.env;
-  env.episode_length = options.max_steps;
-  return env;
-}
-
 // The reference's scene: a random base with prestacked_min..max random blocks put onto it
 // (centred, resting), and a plan that places `placements` more random blocks on top (with
 // nearest_first: the base nearest the gripper, the placed blocks nearest the base).
@@ -74,6 +68,12 @@ Chunk RunChunk(const BlockStackCollectOptions& options, int64_t chunk, envs::Blo
 
 }  // namespace
 
+envs::BlockStackEnvOptions BlockStackCollectEnvOptions(const BlockStackCollectOptions& options) {
+  envs::BlockStackEnvOptions env = options.env;
+  env.episode_length = options.max_steps;
+  return env;
+}
+
 Status ValidateBlockStackCollectOptions(const BlockStackCollectOptions& o) {
   if (o.num_episodes <= 0) return InvalidArgumentError("collect: episodes must be positive");
   if (o.num_workers < 1 || o.num_workers > 256)
@@ -101,7 +101,7 @@ Status ValidateBlockStackCollectOptions(const BlockStackCollectOptions& o) {
     return InvalidArgumentError("collect: action_noise must be in [0, 1]");
   if (!(o.policy.via_point_offset >= 0.0 && o.policy.via_point_offset <= 1.0))
     return InvalidArgumentError("collect: via_point_offset must be in [0, 1]");
-  return envs::ValidateBlockStackEnvOptions(EnvOptions(o));
+  return envs::ValidateBlockStackEnvOptions(BlockStackCollectEnvOptions(o));
 }
 
 BlockStackEpisodeResult RunBlockStackEpisode(const BlockStackCollectOptions& options, int64_t index,
@@ -149,7 +149,7 @@ BlockStackEpisodeResult RunBlockStackEpisode(const BlockStackCollectOptions& opt
 }
 
 dataset::DatasetHeader BlockStackDatasetHeader(const BlockStackCollectOptions& options) {
-  auto env = envs::BlockStackEnv::Create(EnvOptions(options));
+  auto env = envs::BlockStackEnv::Create(BlockStackCollectEnvOptions(options));
   SPIRL_CHECK(env.ok(), env.status().ToString());
   dataset::DatasetHeader header;
   header.domain = "block_stack";
@@ -192,7 +192,7 @@ StatusOr<BlockStackCollectSummary> CollectBlockStackEpisodes(
   auto pool = std::make_unique<OrderedWorkPool<Chunk>>(
       options.num_workers, kLookaheadPerWorker * options.num_workers, [&options] {
         auto env = std::make_shared<StatusOr<std::unique_ptr<envs::BlockStackEnv>>>(
-            envs::BlockStackEnv::Create(EnvOptions(options)));
+            envs::BlockStackEnv::Create(BlockStackCollectEnvOptions(options)));
         return [&options, env](int64_t index) {
           return env->ok() ? RunChunk(options, index, *env->value()) : Chunk(env->status());
         };

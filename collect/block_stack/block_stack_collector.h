@@ -89,8 +89,11 @@ using BlockStackCollectProgress = std::function<void(const BlockStackCollectSumm
 // Checks the options (kInvalidArgument naming the field).
 Status ValidateBlockStackCollectOptions(const BlockStackCollectOptions& options);
 
-// Runs episode `index` of a collection on `env` (made from options.env with
-// episode_length = max_steps); deterministic in (options, index).
+// The environment a collection's episodes run in: options.env with episode_length = max_steps.
+envs::BlockStackEnvOptions BlockStackCollectEnvOptions(const BlockStackCollectOptions& options);
+
+// Runs episode `index` of a collection on `env` (made from BlockStackCollectEnvOptions);
+// deterministic in (options, index).
 BlockStackEpisodeResult RunBlockStackEpisode(const BlockStackCollectOptions& options, int64_t index,
                                              envs::BlockStackEnv& env);
 

@@ -90,12 +90,7 @@ TEST(BlockStackCollectorTest, ContinuedTowersStartPrestackedAndEndTwoPlacementsT
   BlockStackCollectOptions options = Small(12, 1);
   options.placements = 2;
   ASSERT_TRUE(ValidateBlockStackCollectOptions(options).ok());
-  auto env = envs::BlockStackEnv::Create([&] {
-               envs::BlockStackEnvOptions e = options.env;
-               e.episode_length = options.max_steps;
-               return e;
-             }())
-                 .value();
+  auto env = envs::BlockStackEnv::Create(BlockStackCollectEnvOptions(options)).value();
   const int blocks_at = env->observation_spec().Find("blocks")->offset;
   std::vector<int> start_heights, end_scores;
   int built = 0;
@@ -137,12 +132,7 @@ TEST(BlockStackCollectorTest, NearestFirstBuildsOnTheBlockNearestTheGripperFromT
   options.placements = 2;
   options.nearest_first = true;
   ASSERT_TRUE(ValidateBlockStackCollectOptions(options).ok());
-  auto env = envs::BlockStackEnv::Create([&] {
-               envs::BlockStackEnvOptions e = options.env;
-               e.episode_length = options.max_steps;
-               return e;
-             }())
-                 .value();
+  auto env = envs::BlockStackEnv::Create(BlockStackCollectEnvOptions(options)).value();
   const int blocks_at = env->observation_spec().Find("blocks")->offset;
   const int gripper_at = env->observation_spec().Find("gripper_position")->offset;
   const int dim = env->observation_spec().dim;

@@ -51,9 +51,7 @@ TEST(PickPlacePolicyTest, BuildsATowerOfThreeInATestSceneAndItKeepsStanding) {
 
 TEST(PickPlacePolicyTest, MostTowersAreBuiltUnderTheCollectionsActionNoise) {
   BlockStackCollectOptions options;  // defaults: 5 random blocks, noise 0.1, towers 2..4
-  auto env_options = options.env;
-  env_options.episode_length = options.max_steps;
-  auto env = envs::BlockStackEnv::Create(env_options).value();
+  auto env = envs::BlockStackEnv::Create(BlockStackCollectEnvOptions(options)).value();
   int attempted = 0, built = 0;
   for (int e = 0; e < 12; ++e) {
     const BlockStackEpisodeResult r = RunBlockStackEpisode(options, e, *env);
@@ -77,9 +75,7 @@ TEST(PickPlacePolicyTest, ViaPointsRaiseTheTravelMovesAndTheTowersAreStillBuiltW
   straight.env.placement_half_width = 0.3;
   BlockStackCollectOptions via = straight;
   via.policy.via_point_offset = 0.2;
-  auto env_options = straight.env;
-  env_options.episode_length = straight.max_steps;
-  auto env = envs::BlockStackEnv::Create(env_options).value();
+  auto env = envs::BlockStackEnv::Create(BlockStackCollectEnvOptions(straight)).value();
   const int obs_dim = env->observation_spec().dim;
   const int z = env->observation_spec().Find("gripper_position")->offset + 2;
   int attempted = 0, built = 0, episodes_travelling_more = 0;
