@@ -27,6 +27,7 @@ struct EvaluateFlags {
   int episodes = 50;
   uint64_t seed = 0;
   bool prior = false;
+  float temperature = 1.0f;
 };
 
 int Fail(int code, const std::string& message) {
@@ -43,6 +44,10 @@ int RunEvaluate(const EvaluateFlags& flags) {
   }
   if (Status s = logging::InitLogging("warn", "evaluate"); !s.ok())
     return Fail(kExitUsage, s.ToString());
+  if (!(flags.temperature >= 0.0f && flags.temperature <= 10.0f)) {
+    return Fail(kExitUsage,
+                "--temperature must be in [0, 10], got " + std::to_string(flags.temperature));
+  }
   if (flags.prior && !flags.agent.empty())
     return Fail(kExitUsage, "--prior acts with the run's prior; it reads no --agent file");
   std::error_code ec;
@@ -58,6 +63,7 @@ int RunEvaluate(const EvaluateFlags& flags) {
     return Fail(policy.status().code() == StatusCode::kInvalidArgument ? kExitUsage : kExitFailure,
                 policy.status().ToString());
   }
+  (*policy)->set_temperature(flags.temperature);
   auto score_name = envs::EpisodeScoreName((*policy)->config());
   if (!score_name.ok()) return Fail(kExitUsage, score_name.status().ToString());
   train::EvaluationOptions options;
@@ -72,6 +78,7 @@ int RunEvaluate(const EvaluateFlags& flags) {
   std::ostringstream json;
   json << "{\"run_dir\":\"" << flags.run << "\",\"policy\":\"" << (flags.prior ? "prior" : "agent")
        << "\",\"episodes\":" << flags.episodes << ",\"seed\":" << flags.seed;
+  if (flags.temperature != 1.0f) json << ",\"temperature\":" << flags.temperature;
   for (const train::ModeEvaluation& m : *modes) {
     const std::string name = ModeName(m.stochastic);
     std::fprintf(stderr, "evaluate: %-13s %d episodes: success %.3f +- %.3f, return %.2f +- %.2f",
@@ -142,6 +149,11 @@ SPIRL_REGISTER_COMMAND(
                     "Act with the run's frozen prior instead of its agent (the skill prior "
                     "p(z|s), N(0,I) for ssp, the flat prior p(a|s)): the policy before any "
                     "update; deterministic = the prior's mode");
+      app->add_option("--temperature", flags->temperature,
+                      "Stochastic mode: scale each sample's spread about its mean (for a "
+                      "mixture, about the drawn component's mean) by this factor in [0, 10]; "
+                      "1 (default) plays the policy as trained, 0 a mixture's drawn "
+                      "components' means. A diagnostic of how much sampling noise costs");
       app->add_option("--csv", flags->csv,
                       "Also write one row per episode (mode, episode, seed, success, "
                       "return, length[, score]) to this file");

@@ -81,8 +81,9 @@ envs::EpisodeResult TrainedPolicy::Play(uint64_t seed, bool stochastic,
   return runner_->Run(
       seed,
       [&](std::span<const float> obs) {
-        return act_with_prior_ ? models_.policy->ActWithPrior(prior_, obs, &rng, !stochastic)
-                               : models_.policy->Act(obs, &rng, !stochastic);
+        return act_with_prior_
+                   ? models_.policy->ActWithPrior(prior_, obs, &rng, !stochastic, temperature_)
+                   : models_.policy->Act(obs, &rng, !stochastic, temperature_);
       },
       observer);
 }

@@ -58,6 +58,9 @@ class TrainedPolicy {
   // observation, the env in its state (e.g. to copy the simulator's joint positions).
   envs::EpisodeResult Play(uint64_t seed, bool stochastic,
                            const envs::EpisodeObserver& observer = {});
+  // The spread of stochastic Play's samples about their (component's) mean, as a factor
+  // (PolicyNet::Act): 1 (default) plays the policy as trained. Must be >= 0.
+  void set_temperature(float temperature) { temperature_ = temperature; }
 
  private:
   TrainedPolicy() = default;
@@ -74,6 +77,7 @@ class TrainedPolicy {
   std::optional<envs::EpisodeRunner> runner_;  // on env_ with executor_
   bool act_with_prior_ = false;
   model::SkillPriorNet* prior_ = nullptr;  // LoadPrior; nullptr = N(0, I)
+  float temperature_ = 1.0f;
 };
 
 }  // namespace spirl::train

@@ -150,6 +150,16 @@ void ResolveSacAgentConfig(proto::SacAgentConfig* c, ConfigErrors errors) {
   errors.RequirePositive("kl_clamp", c->kl_clamp());
   // Unset stays unset (1): resolving it would change every config's fingerprint.
   if (c->has_reward_scale()) errors.RequirePositive("reward_scale", c->reward_scale());
+  if (c->has_policy_init_temperature()) {
+    const float t = c->policy_init_temperature();
+    if (!(t > 0.0f && t <= 1.0f)) {
+      errors.Add("policy_init_temperature", "must be in (0, 1], got " + std::to_string(t));
+    } else if (!HasPriorShapedPolicy(c->method()) || IsSkillMethodWithoutPrior(c->method())) {
+      errors.Add("policy_init_temperature",
+                 "sharpens a prior-initialised policy (SPIRL, FLAT_PRIOR, BC_SAC), not " +
+                     proto::SacMethod_Name(c->method()));
+    }
+  }
   errors.RequirePositive("skill_scale", c->skill_scale());
   if (IsKlOnlySkillSquash(c->skill_squash()) && !IsKlSkillMethod(c->method())) {
     errors.Add("skill_squash", proto::SkillSquash_Name(c->skill_squash()) +

@@ -127,13 +127,18 @@ nn::DiagGaussian PolicyNet::Forward(nn::Tape& tape, const nn::Matrix& obs) {
                                           nn::LogStdBounds{-10.0f, 2.0f});
 }
 
-nn::Matrix PolicyNet::Act(const nn::Matrix& obs, nn::Rng* rng, bool deterministic) {
+nn::Matrix PolicyNet::Act(const nn::Matrix& obs, nn::Rng* rng, bool deterministic,
+                          float temperature) {
   nn::Tape tape;
   if (mixture_) {
     model::PriorDistribution pi = ForwardDistribution(tape, obs);
-    return Execute(deterministic ? pi.Mode() : pi.Sample(tape, rng).value());
+    if (deterministic) return Execute(pi.Mode());
+    return Execute(temperature == 1.0f ? pi.Sample(tape, rng).value()
+                                       : pi.SampleAtTemperature(tape, rng, temperature));
   }
   nn::DiagGaussian pi = Forward(tape, obs);
+  if (!deterministic && temperature != 1.0f)
+    return Execute(PriorDistribution(pi).SampleAtTemperature(tape, rng, temperature));
   nn::Var u = deterministic ? pi.mean : pi.Sample(tape, rng);
   return Execute(u).value();
 }
@@ -173,23 +178,27 @@ nn::Matrix PolicyNet::Squash(const nn::Matrix& u, float scale, float inner_scale
   return z;
 }
 
-nn::Vector PolicyNet::Act(std::span<const float> obs, nn::Rng* rng, bool deterministic) {
+nn::Vector PolicyNet::Act(std::span<const float> obs, nn::Rng* rng, bool deterministic,
+                          float temperature) {
   nn::Matrix o = Eigen::Map<const nn::Matrix>(obs.data(), static_cast<Eigen::Index>(obs.size()), 1);
-  return Act(o, rng, deterministic).col(0);
+  return Act(o, rng, deterministic, temperature).col(0);
 }
 
 nn::Vector PolicyNet::ActWithPrior(SkillPriorNet* prior, std::span<const float> obs, nn::Rng* rng,
-                                   bool deterministic) const {
+                                   bool deterministic, float temperature) const {
   const nn::Matrix o =
       Eigen::Map<const nn::Matrix>(obs.data(), static_cast<Eigen::Index>(obs.size()), 1);
   nn::Matrix u;
   if (prior == nullptr) {
-    u = deterministic ? nn::Matrix::Zero(action_dim_, 1) : rng->NormalMatrix(action_dim_, 1);
+    u = deterministic ? nn::Matrix::Zero(action_dim_, 1)
+                      : nn::Matrix(temperature * rng->NormalMatrix(action_dim_, 1));
   } else {
     nn::Tape tape;
     model::PriorDistribution d =
         prior->Forward(tape, tape.Constant(PriorInput(o)), /*training=*/false);
-    u = deterministic ? d.Mode() : d.Sample(tape, rng).value();
+    u = deterministic         ? d.Mode()
+        : temperature == 1.0f ? d.Sample(tape, rng).value()
+                              : d.SampleAtTemperature(tape, rng, temperature);
   }
   return Execute(u).col(0);
 }

@@ -46,14 +46,17 @@ class PolicyNet {
   // deterministic action is then its heaviest component's mean, as the prior's mode.
   bool is_mixture() const { return mixture_; }
   // Executed actions (action_dim x B) for full observations: Execute(u), u ~ pi or its mean
-  // when `deterministic`.
-  nn::Matrix Act(const nn::Matrix& obs, nn::Rng* rng, bool deterministic);
-  nn::Vector Act(std::span<const float> obs, nn::Rng* rng, bool deterministic);
+  // when `deterministic`. A `temperature` other than 1 scales a sample's spread about its
+  // mean (PriorDistribution::SampleAtTemperature): the evaluation's sharpened policy.
+  nn::Matrix Act(const nn::Matrix& obs, nn::Rng* rng, bool deterministic, float temperature = 1.0f);
+  nn::Vector Act(std::span<const float> obs, nn::Rng* rng, bool deterministic,
+                 float temperature = 1.0f);
   // The executed action of one full observation with `prior` in the policy's place:
   // Execute(u), u sampled from prior(PriorInput(obs)) or its mode when `deterministic`; a null
   // prior is N(0, I) (mode 0). What the prior-initialised policy does before any update.
+  // `temperature` as for Act.
   nn::Vector ActWithPrior(SkillPriorNet* prior, std::span<const float> obs, nn::Rng* rng,
-                          bool deterministic) const;
+                          bool deterministic, float temperature = 1.0f) const;
 
   // The executed action of pre-squash values u (action_dim x B): scale * tanh(u),
   // scale * tanh(u / scale) (SKILL_SQUASH_SCALED_TANH), or SquashBox (SKILL_SQUASH_BOX).

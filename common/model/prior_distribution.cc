@@ -1,5 +1,9 @@
 #include "common/model/prior_distribution.h"
 
+#include <vector>
+
+#include "common/status.h"
+
 namespace spirl::model {
 
 nn::Var PriorDistribution::LogProb(const nn::Var& z) const {
@@ -8,6 +12,21 @@ nn::Var PriorDistribution::LogProb(const nn::Var& z) const {
 
 nn::Var PriorDistribution::Sample(nn::Tape& tape, nn::Rng* rng) const {
   return gaussian_ ? gaussian_->Sample(tape, rng) : mixture_->Sample(tape, rng);
+}
+
+nn::Matrix PriorDistribution::SampleAtTemperature(nn::Tape& tape, nn::Rng* rng,
+                                                  float temperature) const {
+  SPIRL_CHECK(temperature >= 0.0f, "SampleAtTemperature: the temperature must be >= 0");
+  if (gaussian_) {
+    const nn::Matrix& mean = gaussian_->mean.value();
+    return mean + temperature * (gaussian_->Sample(tape, rng).value() - mean);
+  }
+  std::vector<int> chosen;
+  const nn::Matrix z = mixture_->Sample(tape, rng, &chosen).value();
+  nn::Matrix mean(z.rows(), z.cols());
+  for (Eigen::Index col = 0; col < z.cols(); ++col)
+    mean.col(col) = mixture_->components[chosen[static_cast<size_t>(col)]].mean.value().col(col);
+  return mean + temperature * (z - mean);
 }
 
 PriorDistribution::Component PriorDistribution::ModeComponent() const {

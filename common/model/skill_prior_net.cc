@@ -1,6 +1,7 @@
 #include "common/model/skill_prior_net.h"
 
 #include "common/nn/init.h"
+#include "common/status.h"
 
 namespace spirl::model {
 
@@ -29,6 +30,16 @@ PriorDistribution SkillPriorNet::Forward(nn::Tape& tape, const nn::Var& s, bool 
 
 nn::Var SkillPriorNet::Output(nn::Tape& tape, const nn::Var& s, bool training) {
   return mlp_.Forward(tape, s, training);
+}
+
+void SkillPriorNet::ShiftLogStd(float delta) {
+  nn::Linear& head = mlp_.layer(mlp_.num_layers() - 1);
+  SPIRL_CHECK(head.has_bias(), "SkillPriorNet::ShiftLogStd: the head has no bias");
+  nn::Matrix& bias = head.bias().value;
+  const int components = is_mixture() ? static_cast<int>(config_.gmm_components()) : 1;
+  // Component k's rows: [2 k L, (2 k + 1) L) mean, then L of log-std.
+  for (int k = 0; k < components; ++k)
+    bias.middleRows((2 * k + 1) * latent_dim_, latent_dim_).array() += delta;
 }
 
 PriorDistribution SkillPriorNet::Distribution(const nn::Var& out) const {

@@ -34,6 +34,11 @@ class SkillPriorNet : public nn::Module {
   int input_dim() const { return mlp_.spec().input; }
   int latent_dim() const { return latent_dim_; }
   int output_dim() const { return mlp_.spec().output; }
+  // Adds `delta` to the head's log-std outputs (every component's): each Gaussian's std is
+  // then scaled by exp(delta), its means and a mixture's weights unchanged (up to the
+  // log-std bounds, which still clamp). How a policy starts as a sharpened copy of its prior
+  // (agent.policy_init_temperature).
+  void ShiftLogStd(float delta);
   // A Gaussian-mixture head (config prior GMM) rather than one Gaussian.
   bool is_mixture() const { return config_.prior() == proto::SkillModelConfig::GMM; }
 

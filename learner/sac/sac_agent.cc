@@ -126,8 +126,13 @@ StatusOr<std::unique_ptr<SacAgent>> SacAgent::Create(
                               : kDefaultPriorCacheEntries;
       agent->prior_cache_ = std::make_unique<model::PriorOutputCache>(agent->prior_, entries);
     }
-    if (!config::IsSkillMethodWithoutPrior(method))
+    if (!config::IsSkillMethodWithoutPrior(method)) {
       InitialisePolicyFromPrior(agent->prior_, agent->policy_->prior_shaped());
+      // A Gaussian policy of a mixture prior gets its std from FitPolicyToPriorMode instead.
+      if (config.has_policy_init_temperature() &&
+          (agent->policy_->is_mixture() || !agent->prior_->is_mixture()))
+        agent->policy_->prior_shaped()->ShiftLogStd(agent->InitLogStdShift());
+    }
   }
   // Entropy methods: D = log pi(a|s) = -entropy, so SAC's target entropy -dim(A) is a target
   // D of +dim(A). In skill space the reference's log-density of z = s tanh(u) counts log s once,
@@ -510,6 +515,10 @@ int SacAgent::MixturePriorFitSteps() const {
                                                : 2000;
 }
 
+float SacAgent::InitLogStdShift() const {
+  return config_.has_policy_init_temperature() ? std::log(config_.policy_init_temperature()) : 0.0f;
+}
+
 double SacAgent::FitPolicyToPriorMode(const nn::Matrix& obs, nn::Rng* rng) {
   const int steps = MixturePriorFitSteps();
   if (steps == 0 || obs.cols() == 0) return 0.0;
@@ -526,8 +535,10 @@ double SacAgent::FitPolicyToPriorMode(const nn::Matrix& obs, nn::Rng* rng) {
             .ModeComponent();
     adam.ZeroGrad();
     nn::DiagGaussian pi = policy_->Forward(tape, b);
-    nn::Var loss = nn::Add(nn::MseLoss(pi.mean, tape.Constant(mode.mean)),
-                           nn::MseLoss(pi.log_std, tape.Constant(mode.log_std)));
+    nn::Var loss =
+        nn::Add(nn::MseLoss(pi.mean, tape.Constant(mode.mean)),
+                nn::MseLoss(pi.log_std,
+                            tape.Constant(nn::Matrix(mode.log_std.array() + InitLogStdShift()))));
     tape.Backward(loss);
     adam.Step();
     loss_value = loss.scalar();

@@ -747,6 +747,86 @@ TEST(SacAgentTest, AMixturePolicyNeedsSpirlAMixturePriorAndTheSampledKl) {
       << agent.status().ToString();
 }
 
+// agent.policy_init_temperature t: the policy starts as its prior with every Gaussian's std
+// times t and nothing else changed. A Gaussian prior's copy then has the closed-form KL
+// sum_d (-log t + t^2 / 2 - 1/2); a mixture policy keeps the prior's means and weights; a
+// Gaussian policy of a mixture prior is fitted to the heaviest component's log-std + log t.
+TEST(SacAgentTest, ThePolicyInitTemperatureScalesThePriorsStdsAndNothingElse) {
+  const float t = 0.5f;
+  auto sharpened = [&](proto::SacAgentConfig* c) { c->set_policy_init_temperature(t); };
+  nn::Rng rng(9);
+  const nn::Matrix obs = rng.NormalMatrix(8, 16);
+  {
+    Fixture f;  // Gaussian prior: the copied head, checked by the analytic KL
+    auto agent = f.Agent(proto::SPIRL, 1.0f, 3, std::nullopt, [&](proto::SacAgentConfig* c) {
+      sharpened(c);
+      Analytic(c);
+    });
+    nn::Tape tape;
+    const nn::DiagGaussian pi = agent->policy().Forward(tape, obs);
+    const nn::DiagGaussian prior =
+        f.skill->prior()
+            .Forward(tape, tape.Constant(agent->policy().PriorInput(obs)), false)
+            .gaussian();
+    EXPECT_TRUE(pi.mean.value().isApprox(prior.mean.value(), 1e-5f));
+    EXPECT_TRUE(pi.log_std.value().isApprox(nn::Matrix(prior.log_std.value().array() + std::log(t)),
+                                            1e-5f));
+    const double kl = 2.0 * (-std::log(t) + 0.5 * t * t - 0.5);  // 2 latent dims
+    const nn::Matrix d = agent->Divergence(obs, &rng);
+    EXPECT_NEAR(d.minCoeff(), kl, 1e-4);
+    EXPECT_NEAR(d.maxCoeff(), kl, 1e-4);
+  }
+  {
+    MixtureFixture m;  // a mixture policy: every component sharpened, weights kept
+    auto agent = m.Agent(sharpened);
+    nn::Tape tape;
+    const nn::GaussianMixture pi = agent->policy().ForwardDistribution(tape, obs).mixture();
+    const nn::GaussianMixture prior = m.Prior(tape, *agent, obs).mixture();
+    EXPECT_TRUE(pi.logits.value().isApprox(prior.logits.value(), 1e-5f));
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_TRUE(pi.components[k].mean.value().isApprox(prior.components[k].mean.value(), 1e-5f));
+      EXPECT_TRUE(pi.components[k].log_std.value().isApprox(
+          nn::Matrix(prior.components[k].log_std.value().array() + std::log(t)), 1e-5f));
+    }
+    EXPECT_GT(agent->Divergence(obs, &rng).mean(), 0.2);
+  }
+  {
+    Fixture f([](proto::SkillModelConfig* c) {  // a Gaussian policy fitted to a mixture prior
+      c->set_prior(proto::SkillModelConfig::GMM);
+      c->set_gmm_components(3);
+    });
+    auto agent = f.Agent(proto::SPIRL, 1.0f, 3, std::nullopt, sharpened);
+    const nn::Matrix states = rng.NormalMatrix(f.spec.dim, 256);
+    agent->FitPolicyToPriorMode(states, &rng);
+    nn::Tape tape;
+    const nn::Matrix mode_log_std =
+        f.skill->prior()
+            .Forward(tape, tape.Constant(agent->policy().PriorInput(obs)), false)
+            .ModeComponent()
+            .log_std;
+    const nn::Matrix fitted = agent->policy().Forward(tape, obs).log_std.value();
+    const double to_sharpened = (fitted.array() - mode_log_std.array() - std::log(t)).abs().mean();
+    const double to_prior = (fitted - mode_log_std).cwiseAbs().mean();
+    EXPECT_LT(to_sharpened, 0.5 * to_prior) << to_sharpened << " vs " << to_prior;
+  }
+  auto resolve = [](proto::SacMethod method, float temperature) {
+    proto::SacAgentConfig c;
+    c.set_method(method);
+    c.set_policy_init_temperature(temperature);
+    config::ConfigErrors errors;
+    config::ResolveSacAgentConfig(&c, errors);
+    return errors.ToStatus().ToString();
+  };
+  EXPECT_EQ(resolve(proto::SPIRL, 1.0f), "OK");
+  EXPECT_EQ(resolve(proto::FLAT_PRIOR, 0.3f), "OK");
+  for (float bad : {0.0f, -0.5f, 1.5f})
+    EXPECT_NE(resolve(proto::SPIRL, bad).find("policy_init_temperature"), std::string::npos) << bad;
+  for (proto::SacMethod method : {proto::SSP_NO_PRIOR, proto::SSP_ENTROPY, proto::FLAT_SAC}) {
+    EXPECT_NE(resolve(method, 0.5f).find("policy_init_temperature"), std::string::npos)
+        << proto::SacMethod_Name(method);
+  }
+}
+
 // An entropy method's soft Q has no lower bound, so its targets are never clipped: asking for
 // it is refused by name rather than ignored.
 TEST(SacAgentTest, ClipQTargetIsRefusedForTheEntropyMethods) {

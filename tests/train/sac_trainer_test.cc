@@ -299,6 +299,17 @@ TEST_F(SacTrainerTest, EvaluatingTheSavedAgentReproducesTheTrainersEvaluation) {
     // Some of these episodes reach the goal (return > 0), or equal returns would prove little.
     EXPECT_GT(det.mean_return + sto.mean_return, 0.0) << proto::SacMethod_Name(method);
 
+    // Temperature 0: a Gaussian policy's samples are its mean, so stochastic play is the
+    // deterministic episode; 1 is the policy's own sampling, and other values differ.
+    const envs::EpisodeResult mean_play = (*policy)->Play(11, /*stochastic=*/false);
+    const envs::EpisodeResult sampled = (*policy)->Play(11, /*stochastic=*/true);
+    (*policy)->set_temperature(0.0f);
+    EXPECT_EQ((*policy)->Play(11, true).ret, mean_play.ret) << proto::SacMethod_Name(method);
+    EXPECT_EQ((*policy)->Play(11, true).length, mean_play.length);
+    (*policy)->set_temperature(1.0f);
+    EXPECT_EQ((*policy)->Play(11, true).ret, sampled.ret) << proto::SacMethod_Name(method);
+    EXPECT_NE(sampled.ret, mean_play.ret) << "the check needs samples that differ from the mean";
+
     options.episodes = 0;
     EXPECT_EQ(train::EvaluatePolicy(**policy, options).status().code(),
               StatusCode::kInvalidArgument);
@@ -326,6 +337,13 @@ TEST_F(SacTrainerTest, EvaluatingTheSavedAgentReproducesTheTrainersEvaluation) {
       2);
   EXPECT_NE(out.find("--episodes"), std::string::npos) << out;
   out.clear();
+  EXPECT_EQ(
+      testing_support::RunShellCommand(std::string(SPIRL_BINARY) + " evaluate " +
+                                           dir_->File("evaluated_SPIRL") + " --temperature 11 2>&1",
+                                       &out),
+      2);
+  EXPECT_NE(out.find("--temperature"), std::string::npos) << out;
+  out.clear();
   EXPECT_EQ(testing_support::RunShellCommand(
                 std::string(SPIRL_BINARY) + " evaluate " + models_ + "/skills 2>&1", &out),
             2);
@@ -341,6 +359,15 @@ TEST_F(SacTrainerTest, EvaluatingTheSavedAgentReproducesTheTrainersEvaluation) {
       << out;
   EXPECT_NE(out.find("\"policy\":\"prior\""), std::string::npos) << out;
   EXPECT_NE(out.find("\"stochastic\":{\"success_rate\":"), std::string::npos) << out;
+  EXPECT_EQ(out.find("temperature"), std::string::npos) << out;
+  out.clear();
+  ASSERT_EQ(testing_support::RunShellCommand(
+                std::string(SPIRL_BINARY) + " evaluate " + dir_->File("evaluated_SPIRL") +
+                    "/config.pbtxt --prior --episodes 1 --temperature 0.5 2>/dev/null",
+                &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("\"temperature\":0.5"), std::string::npos) << out;
   out.clear();
   EXPECT_EQ(testing_support::RunShellCommand(std::string(SPIRL_BINARY) + " evaluate " +
                                                  dir_->File("evaluated_SPIRL") +
