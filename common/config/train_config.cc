@@ -150,6 +150,11 @@ void ResolveSacAgentConfig(proto::SacAgentConfig* c, ConfigErrors errors) {
   errors.RequirePositive("kl_clamp", c->kl_clamp());
   // Unset stays unset (1): resolving it would change every config's fingerprint.
   if (c->has_reward_scale()) errors.RequirePositive("reward_scale", c->reward_scale());
+  if (c->critic_prior_log_prob() && c->method() != proto::SPIRL) {
+    errors.Add("critic_prior_log_prob",
+               "reads the skill prior's log-density: it is for SPIRL, not " +
+                   proto::SacMethod_Name(c->method()));
+  }
   if (c->has_policy_init_temperature()) {
     const float t = c->policy_init_temperature();
     if (!(t > 0.0f && t <= 1.0f)) {

@@ -162,8 +162,15 @@ StatusOr<std::unique_ptr<SacAgent>> SacAgent::Create(
     agent->critic_decoder_->SetTrainable(false);
     decoded_dim = static_cast<int>(skill_model->config().horizon()) * env_action_dim;
   }
+  if (config.critic_prior_log_prob() && agent->prior_cache_ == nullptr) {
+    return InvalidArgumentError(
+        "critic_prior_log_prob reads the skill prior's log-density of the skill: it applies to "
+        "SPIRL, not " +
+        proto::SacMethod_Name(method));
+  }
+  const int prior_log_prob_dim = config.critic_prior_log_prob() ? 1 : 0;
   for (int i = 0; i < 2; ++i) {
-    const int in = agent->critic_dim_ + action_dim + decoded_dim;
+    const int in = agent->critic_dim_ + action_dim + decoded_dim + prior_log_prob_dim;
     agent->critics_.push_back(
         std::make_unique<nn::Mlp>("critic" + std::to_string(i), CriticSpec(in, config), &rng));
     agent->targets_.push_back(
@@ -284,17 +291,28 @@ nn::Var SacAgent::WeightedOverComponents(const nn::Var& weights, const nn::Var& 
   return sum;
 }
 
-nn::Var SacAgent::CriticAction(nn::Tape& tape, const nn::Var& action) const {
-  if (critic_decoder_ == nullptr) return action;
+nn::Var SacAgent::CriticAction(nn::Tape& tape, const nn::Matrix& obs, const nn::Var& action) const {
+  if (critic_decoder_ == nullptr && !config_.critic_prior_log_prob()) return action;
   std::vector<nn::Var> parts = {action};
-  for (nn::Var& step : critic_decoder_->Decode(tape, action, {})) parts.push_back(std::move(step));
+  if (critic_decoder_ != nullptr) {
+    for (nn::Var& step : critic_decoder_->Decode(tape, action, {}))
+      parts.push_back(std::move(step));
+  }
+  if (config_.critic_prior_log_prob()) {
+    SPIRL_CHECK(obs.cols() == action.cols(), "CriticAction: one observation per action");
+    const model::PriorDistribution prior =
+        prior_->Distribution(tape.Constant(prior_cache_->Outputs(policy_->PriorInput(obs))));
+    parts.push_back(
+        nn::Scale(nn::Clamp(prior.LogProb(action), -config_.kl_clamp(), config_.kl_clamp()),
+                  1.0f / static_cast<float>(action_dim_)));
+  }
   return nn::ConcatRows(parts);
 }
 
-nn::Matrix SacAgent::CriticAction(const nn::Matrix& action) const {
-  if (critic_decoder_ == nullptr) return action;
+nn::Matrix SacAgent::CriticAction(const nn::Matrix& obs, const nn::Matrix& action) const {
+  if (critic_decoder_ == nullptr && !config_.critic_prior_log_prob()) return action;
   nn::Tape tape;
-  return CriticAction(tape, tape.Constant(action)).value();
+  return CriticAction(tape, obs, tape.Constant(action)).value();
 }
 
 nn::Var SacAgent::Q(nn::Tape& tape, nn::Mlp& critic, const nn::Var& critic_in,
@@ -346,7 +364,7 @@ nn::Matrix SacAgent::CriticValues(const nn::Matrix& obs, const nn::Matrix& actio
   SPIRL_CHECK(action.rows() == action_dim_ && action.cols() == obs.cols(),
               "CriticValues: action must be action_dim x (observations)");
   const nn::Matrix critic_in = CriticInput(obs);
-  const nn::Matrix action_in = CriticAction(action);
+  const nn::Matrix action_in = CriticAction(obs, action);
   nn::Matrix q(2, obs.cols());
   for (int i = 0; i < 2; ++i) {
     nn::Tape t;
@@ -370,8 +388,9 @@ nn::Matrix SacAgent::CriticTarget(const replay::TransitionBatch& b, nn::Rng* rng
 }
 
 nn::Matrix SacAgent::CriticTargetFrom(const replay::TransitionBatch& b, const PolicyOutput& next) {
-  const nn::Matrix next_action = CriticAction(next.action.value());
   // A mixture policy's actions are K blocks of the batch: the states repeat for each block.
+  const nn::Matrix next_action =
+      CriticAction(RepeatColumns(b.next_obs, next.SamplesPerState()), next.action.value());
   const nn::Matrix critic_in = RepeatColumns(CriticInput(b.next_obs), next.SamplesPerState());
   // The two target critics are independent: one per thread with SetThreads(2).
   nn::Matrix target_q[2];
@@ -428,7 +447,7 @@ SacMetrics SacAgent::Update(const replay::TransitionBatch& b, nn::Rng* rng) {
     PolicyOutput out = EvaluatePolicy(tape, b.obs, rng);
     // E_pi[alpha D - Q] per state (a mixture's components weighted), averaged over the batch.
     nn::Var q = MinQ(tape, critic_tapes, RepeatColumns(CriticInput(b.obs), out.SamplesPerState()),
-                     CriticAction(tape, out.action));
+                     CriticAction(tape, RepeatColumns(b.obs, out.SamplesPerState()), out.action));
     nn::Var loss = nn::Mean(out.PerState(nn::Sub(nn::Scale(out.SampleDivergence(), alpha), q)));
     tape.Backward(loss);
     for (auto& c : critics_) c->SetTrainable(true);
@@ -454,7 +473,7 @@ SacMetrics SacAgent::Update(const replay::TransitionBatch& b, nn::Rng* rng) {
   {
     critic_optimizer_->ZeroGrad();
     const nn::Matrix critic_in = CriticInput(b.obs);
-    const nn::Matrix action_in = CriticAction(b.action);
+    const nn::Matrix action_in = CriticAction(b.obs, b.action);
     // loss = 0.5 MSE(Q0, y) + 0.5 MSE(Q1, y): each term reaches only its own critic, so the
     // two are fitted on their own tapes. Their forward passes need no target: with
     // SetThreads(2) they run beside the policy's pass on s' that the target needs.

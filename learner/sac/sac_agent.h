@@ -146,11 +146,13 @@ class SacAgent {
   // Both critics' Q(s, a) for full observations and executed actions (action_dim x B), no
   // gradient: 2 x B, row i = critic i.
   nn::Matrix CriticValues(const nn::Matrix& obs, const nn::Matrix& action);
-  // The critics' action input for actions (action_dim x B): the actions themselves, with
-  // critic_decoded_actions stacked over the H actions the frozen decoder makes of them
-  // ((action_dim + H env_action_dim) x B), on `tape` (the gradient flows through the decoder).
-  nn::Var CriticAction(nn::Tape& tape, const nn::Var& action) const;
-  nn::Matrix CriticAction(const nn::Matrix& action) const;
+  // The critics' action input for actions (action_dim x B) taken in full observations `obs`
+  // (one column each): the actions themselves, with critic_decoded_actions stacked over the H
+  // actions the frozen decoder makes of them (+ H env_action_dim rows), and with
+  // critic_prior_log_prob over the frozen prior's log p(a | s), clamped to +-kl_clamp and
+  // divided by action_dim (+ 1 row), on `tape` (the gradient flows through both).
+  nn::Var CriticAction(nn::Tape& tape, const nn::Matrix& obs, const nn::Var& action) const;
+  nn::Matrix CriticAction(const nn::Matrix& obs, const nn::Matrix& action) const;
   // sum_k weights[k, j] values[0, k B + j] per state j (1 x B) for weights K x B and values
   // 1 x (K B): a mixture policy's expectation over its components.
   static nn::Var WeightedOverComponents(const nn::Var& weights, const nn::Var& values);

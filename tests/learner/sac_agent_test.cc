@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <functional>
 #include <iomanip>
 #include <optional>
@@ -401,7 +402,8 @@ TEST(SacAgentTest, DecodedActionCriticsReadTheSkillsActionsAndTheGradientFlowsTh
   nn::Rng rng(5);
   const nn::Matrix z = rng.UniformMatrix(2, 4, -1.5f, 1.5f);
   // z, then the decoder's H = 3 actions of 2 floats each.
-  const nn::Matrix in = agent->CriticAction(z);
+  const nn::Matrix obs = rng.NormalMatrix(f.spec.dim, 4);
+  const nn::Matrix in = agent->CriticAction(obs, z);
   ASSERT_EQ(in.rows(), 2 + 3 * 2);
   EXPECT_EQ(nn::Matrix(in.topRows(2)), z);
   nn::Tape tape;
@@ -409,7 +411,7 @@ TEST(SacAgentTest, DecodedActionCriticsReadTheSkillsActionsAndTheGradientFlowsTh
   for (int t = 0; t < 3; ++t)
     EXPECT_TRUE(nn::Matrix(in.middleRows(2 + 2 * t, 2)).isApprox(steps[t].value())) << t;
   const nn::GradientCheckResult g = nn::CheckGradients(
-      [&](nn::Tape& t, const std::vector<nn::Var>& x) { return agent->CriticAction(t, x[0]); },
+      [&](nn::Tape& t, const std::vector<nn::Var>& x) { return agent->CriticAction(t, obs, x[0]); },
       {z});
   EXPECT_TRUE(g.ok) << g.worst;
   // Updates run, and the policy's gradient through the decoder leaves the decoder as it was.
@@ -424,7 +426,7 @@ TEST(SacAgentTest, DecodedActionCriticsReadTheSkillsActionsAndTheGradientFlowsTh
   for (size_t i = 0; i < decoder.size(); ++i) EXPECT_EQ(decoder[i]->value, before[i]) << i;
   EXPECT_EQ(agent->CriticValues(b.obs, b.action).cols(), 8);
   // Without the option the critics read the action alone.
-  EXPECT_EQ(f.Agent(proto::SPIRL)->CriticAction(z), z);
+  EXPECT_EQ(f.Agent(proto::SPIRL)->CriticAction(obs, z), z);
 }
 
 TEST(SacAgentTest, DecodedActionCriticsNeedASkillMethodAndAnOpenLoopDecoder) {
@@ -745,6 +747,63 @@ TEST(SacAgentTest, AMixturePolicyNeedsSpirlAMixturePriorAndTheSampledKl) {
   ASSERT_FALSE(agent.ok());
   EXPECT_NE(agent.status().message().find("mixture_policy"), std::string::npos)
       << agent.status().ToString();
+}
+
+// critic_prior_log_prob: the critics' action input ends with log p(z | s) / dim(z) of the
+// frozen prior (clamped to +-kl_clamp), for a Gaussian and a mixture prior, with its gradient
+// in z; the updates run with it, for a Gaussian and a mixture policy; other methods refuse it.
+TEST(SacAgentTest, PriorLogProbCriticsReadThePriorsDensityOfTheSkill) {
+  auto prior_log_prob = [](proto::SacAgentConfig* c) {
+    c->set_critic_prior_log_prob(true);
+    c->set_kl_clamp(6.0f);
+  };
+  for (bool mixture : {false, true}) {
+    SCOPED_TRACE(mixture ? "mixture" : "gaussian");
+    MixtureFixture m;
+    Fixture gaussian;
+    Fixture& f = mixture ? m.f : gaussian;
+    auto agent = mixture ? m.Agent(prior_log_prob)
+                         : f.Agent(proto::SPIRL, 1.0f, 3, std::nullopt, prior_log_prob);
+    nn::Rng rng(8);
+    const nn::Matrix obs = rng.NormalMatrix(f.spec.dim, 6);
+    nn::Matrix z = rng.UniformMatrix(2, 6, -1.5f, 1.5f);
+    z.col(5).setConstant(40.0f);  // far outside the prior: log p is clamped at -6
+    const nn::Matrix in = agent->CriticAction(obs, z);
+    ASSERT_EQ(in.rows(), 2 + 1);
+    EXPECT_EQ(nn::Matrix(in.topRows(2)), z);
+    nn::Tape tape;
+    const nn::Matrix log_p =
+        f.skill->prior()
+            .Forward(tape, tape.Constant(agent->policy().PriorInput(obs)), false)
+            .LogProb(tape.Constant(z))
+            .value();
+    for (int j = 0; j < 5; ++j) {
+      EXPECT_NEAR(in(2, j), std::clamp(log_p(0, j), -6.0f, 6.0f) / 2.0f, 1e-5f) << j;
+      EXPECT_GT(log_p(0, j), -6.0f) << "the check needs unclamped columns";
+    }
+    EXPECT_FLOAT_EQ(in(2, 5), -3.0f);
+    const nn::GradientCheckResult g = nn::CheckGradients(
+        [&](nn::Tape& t, const std::vector<nn::Var>& x) {
+          return agent->CriticAction(t, nn::Matrix(obs.leftCols(5)), x[0]);
+        },
+        {nn::Matrix(z.leftCols(5))});
+    EXPECT_TRUE(g.ok) << g.worst;
+    replay::TransitionBatch b = f.Batch(8, 14, 0.0f);
+    for (int i = 0; i < 3; ++i) {
+      const SacMetrics metrics = agent->Update(b, &rng);
+      EXPECT_TRUE(std::isfinite(metrics.critic_loss) && std::isfinite(metrics.policy_loss));
+    }
+    EXPECT_EQ(agent->CriticValues(b.obs, b.action).cols(), 8);
+  }
+  for (proto::SacMethod method : {proto::FLAT_PRIOR, proto::SSP_NO_PRIOR, proto::FLAT_SAC}) {
+    proto::SacAgentConfig c;
+    c.set_method(method);
+    c.set_critic_prior_log_prob(true);
+    config::ConfigErrors errors;
+    config::ResolveSacAgentConfig(&c, errors);
+    EXPECT_NE(errors.ToStatus().ToString().find("critic_prior_log_prob"), std::string::npos)
+        << proto::SacMethod_Name(method);
+  }
 }
 
 // agent.policy_init_temperature t: the policy starts as its prior with every Gaussian's std
