@@ -19,6 +19,10 @@ bool IsSkillMethodWithoutPrior(proto::SacMethod method) {
 bool UsesFlatPrior(proto::SacMethod method) {
   return method == proto::FLAT_PRIOR || method == proto::BC_SAC;
 }
+float PolicyInitLogStdShift(const proto::SacAgentConfig& agent) {
+  return agent.has_policy_init_temperature() ? std::log(agent.policy_init_temperature()) : 0.0f;
+}
+
 bool HasPriorShapedPolicy(proto::SacMethod method) { return method != proto::FLAT_SAC; }
 bool IsEntropyMethod(proto::SacMethod method) {
   return method == proto::FLAT_SAC || method == proto::BC_SAC || method == proto::SSP_ENTROPY;
@@ -154,6 +158,10 @@ void ResolveSacAgentConfig(proto::SacAgentConfig* c, ConfigErrors errors) {
     errors.Add("critic_prior_log_prob",
                "reads the skill prior's log-density: it is for SPIRL, not " +
                    proto::SacMethod_Name(c->method()));
+  }
+  if (c->policy_spread_from_prior() && !c->mixture_policy()) {
+    errors.Add("policy_spread_from_prior",
+               "keeps a mixture policy's components at the prior's spread: set mixture_policy");
   }
   if (c->has_policy_init_temperature()) {
     const float t = c->policy_init_temperature();

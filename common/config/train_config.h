@@ -46,6 +46,9 @@ void CheckSkillBox(std::span<const float> low, std::span<const float> high,
 std::string MethodNames(bool (*holds)(proto::SacMethod));
 bool IsKlMethod(proto::SacMethod method);  // D is a KL (to a prior or N(0, I)): !IsEntropyMethod
 bool HasPriorShapedPolicy(proto::SacMethod method);  // policy = prior architecture (BatchNorm MLP)
+// log(agent.policy_init_temperature), 0 when unset: what a prior-initialised policy adds to
+// its prior's log-stds.
+float PolicyInitLogStdShift(const proto::SacAgentConfig& agent);
 
 // Sets agent.method to `method` (a command line's --method over a config file's method).
 // When the switch crosses between the KL methods and the entropy methods, the settings that

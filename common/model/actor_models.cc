@@ -31,6 +31,9 @@ StatusOr<ActorModels> BuildActorModels(const proto::TrainConfig& train, const Ob
   nn::Rng init(train.run().seed());
   SPIRL_ASSIGN_OR_RETURN(
       m.policy, model::PolicyNet::Create(train.agent(), spec, action_dim, prior_config, &init));
+  if (train.agent().policy_spread_from_prior() && m.skill.model != nullptr) {
+    m.policy->UseSpreadOf(&m.skill.model->prior(), config::PolicyInitLogStdShift(train.agent()));
+  }
   m.env_spec.set_obs_dim(static_cast<uint32_t>(spec.dim));
   m.env_spec.set_action_dim(static_cast<uint32_t>(action_dim));
   return m;

@@ -113,9 +113,31 @@ nn::Matrix PolicyNet::Input(const nn::Matrix& obs) const {
   return in;
 }
 
-model::PriorDistribution PolicyNet::ForwardDistribution(nn::Tape& tape, const nn::Matrix& obs) {
-  if (mixture_) return skill_policy_->Forward(tape, tape.Constant(Input(obs)), /*training=*/false);
-  return model::PriorDistribution(Forward(tape, obs));
+void PolicyNet::UseSpreadOf(SkillPriorNet* prior, float log_shift) {
+  SPIRL_CHECK(mixture_ && prior != nullptr && prior->is_mixture() &&
+                  prior->output_dim() == skill_policy_->output_dim(),
+              "UseSpreadOf: a mixture policy and a prior with the same components");
+  spread_source_ = prior;
+  spread_log_shift_ = log_shift;
+}
+
+model::PriorDistribution PolicyNet::ForwardDistribution(nn::Tape& tape, const nn::Matrix& obs,
+                                                        const nn::Matrix* spread_output) {
+  if (!mixture_) return model::PriorDistribution(Forward(tape, obs));
+  model::PriorDistribution pi =
+      skill_policy_->Forward(tape, tape.Constant(Input(obs)), /*training=*/false);
+  if (spread_source_ == nullptr) return pi;
+  const nn::Var source_out =
+      spread_output != nullptr
+          ? tape.Constant(*spread_output)
+          : spread_source_->Output(tape, tape.Constant(PriorInput(obs)), /*training=*/false);
+  const model::PriorDistribution source = spread_source_->Distribution(source_out);
+  nn::GaussianMixture mixture = pi.mixture();
+  for (size_t k = 0; k < mixture.components.size(); ++k) {
+    mixture.components[k].log_std = tape.Constant(
+        nn::Matrix(source.mixture().components[k].log_std.value().array() + spread_log_shift_));
+  }
+  return model::PriorDistribution(std::move(mixture));
 }
 
 nn::DiagGaussian PolicyNet::Forward(nn::Tape& tape, const nn::Matrix& obs) {

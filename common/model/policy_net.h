@@ -40,8 +40,16 @@ class PolicyNet {
   nn::Matrix PriorInput(const nn::Matrix& obs) const;
   // pi(u | s) on `tape` for full observations; not for a mixture policy.
   nn::DiagGaussian Forward(nn::Tape& tape, const nn::Matrix& obs);
-  // pi(u | s) as a distribution: the mixture (agent.mixture_policy) or the Gaussian.
-  PriorDistribution ForwardDistribution(nn::Tape& tape, const nn::Matrix& obs);
+  // pi(u | s) as a distribution: the mixture (agent.mixture_policy) or the Gaussian. With a
+  // spread source (UseSpreadOf) a mixture's log-stds are the source's at the same states;
+  // `spread_output` may carry the source's raw outputs for `obs` (SkillPriorNet::Output, e.g.
+  // from a PriorOutputCache), or the source is run here.
+  PriorDistribution ForwardDistribution(nn::Tape& tape, const nn::Matrix& obs,
+                                        const nn::Matrix* spread_output = nullptr);
+  // agent.policy_spread_from_prior: a mixture policy whose components' log-stds are not its
+  // own but `prior`'s (frozen, the same components) plus `log_shift` at every state, so RL
+  // moves only its means and weights. `prior` must outlive the policy.
+  void UseSpreadOf(SkillPriorNet* prior, float log_shift);
   // A Gaussian-mixture policy, a copy of a mixture prior (agent.mixture_policy). Act's
   // deterministic action is then its heaviest component's mean, as the prior's mode.
   bool is_mixture() const { return mixture_; }
@@ -95,6 +103,8 @@ class PolicyNet {
   std::unique_ptr<nn::Module> module_;
   SkillPriorNet* skill_policy_ = nullptr;
   nn::Mlp* flat_policy_ = nullptr;
+  SkillPriorNet* spread_source_ = nullptr;  // UseSpreadOf's prior, or null
+  float spread_log_shift_ = 0.0f;
 };
 
 }  // namespace spirl::model

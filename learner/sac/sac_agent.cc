@@ -132,6 +132,8 @@ StatusOr<std::unique_ptr<SacAgent>> SacAgent::Create(
       if (config.has_policy_init_temperature() &&
           (agent->policy_->is_mixture() || !agent->prior_->is_mixture()))
         agent->policy_->prior_shaped()->ShiftLogStd(agent->InitLogStdShift());
+      if (config.policy_spread_from_prior())
+        agent->policy_->UseSpreadOf(agent->prior_, agent->InitLogStdShift());
     }
   }
   // Entropy methods: D = log pi(a|s) = -entropy, so SAC's target entropy -dim(A) is a target
@@ -259,10 +261,10 @@ SacAgent::PolicyOutput SacAgent::EvaluateMixturePolicy(nn::Tape& tape, const nn:
                                                        nn::Rng* rng) {
   // E_pi[f] = sum_k w_k E_{u ~ N_k}[f(u)]: exact over the components (so the weights get
   // their gradient without a score function), one reparameterised draw within each.
-  const model::PriorDistribution pi_dist = policy_->ForwardDistribution(tape, obs);
+  const nn::Matrix prior_out = prior_cache_->Outputs(policy_->PriorInput(obs));
+  const model::PriorDistribution pi_dist = policy_->ForwardDistribution(tape, obs, &prior_out);
   const nn::GaussianMixture& pi = pi_dist.mixture();
-  const model::PriorDistribution prior =
-      prior_->Distribution(tape.Constant(prior_cache_->Outputs(policy_->PriorInput(obs))));
+  const model::PriorDistribution prior = prior_->Distribution(tape.Constant(prior_out));
   const int k_count = pi.num_components();
   std::vector<nn::Var> samples, divergences;
   for (int k = 0; k < k_count; ++k) {
@@ -534,9 +536,7 @@ int SacAgent::MixturePriorFitSteps() const {
                                                : 2000;
 }
 
-float SacAgent::InitLogStdShift() const {
-  return config_.has_policy_init_temperature() ? std::log(config_.policy_init_temperature()) : 0.0f;
-}
+float SacAgent::InitLogStdShift() const { return config::PolicyInitLogStdShift(config_); }
 
 double SacAgent::FitPolicyToPriorMode(const nn::Matrix& obs, nn::Rng* rng) {
   const int steps = MixturePriorFitSteps();

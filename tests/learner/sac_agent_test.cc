@@ -886,6 +886,47 @@ TEST(SacAgentTest, ThePolicyInitTemperatureScalesThePriorsStdsAndNothingElse) {
   }
 }
 
+// agent.policy_spread_from_prior: whatever the policy's weights, its components' log-stds are
+// the prior's at the same states plus log(policy_init_temperature); its means and weights are
+// its own, and updates leave the spread where it is. It needs mixture_policy.
+TEST(SacAgentTest, ASpreadFromThePriorKeepsThePolicysStdsAtThePriorsTempered) {
+  MixtureFixture m;
+  auto agent = m.Agent([](proto::SacAgentConfig* c) {
+    c->set_policy_spread_from_prior(true);
+    c->set_policy_init_temperature(0.5f);
+  });
+  nn::Rng rng(12);
+  for (nn::Parameter* p : agent->policy().Parameters())
+    p->value += 0.3f * rng.NormalMatrix(p->value.rows(), p->value.cols());
+  replay::TransitionBatch b = m.f.Batch(32, 15, 0.0f);
+  for (int i = 0; i < 3; ++i) agent->Update(b, &rng);
+  const nn::Matrix obs = rng.NormalMatrix(m.f.spec.dim, 16);
+  nn::Tape tape;
+  const nn::GaussianMixture pi = agent->policy().ForwardDistribution(tape, obs).mixture();
+  const nn::GaussianMixture prior = m.Prior(tape, *agent, obs).mixture();
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_TRUE(pi.components[k].log_std.value().isApprox(
+        nn::Matrix(prior.components[k].log_std.value().array() + std::log(0.5f)), 1e-5f))
+        << k;
+    EXPECT_FALSE(pi.components[k].mean.value().isApprox(prior.components[k].mean.value(), 1e-2f))
+        << "the perturbed policy's means are its own";
+  }
+  EXPECT_FALSE(pi.logits.value().isApprox(prior.logits.value(), 1e-2f));
+  // Without the option the same perturbation moves the log-stds too.
+  auto free_spread = m.Agent();
+  for (nn::Parameter* p : free_spread->policy().Parameters())
+    p->value += 0.3f * rng.NormalMatrix(p->value.rows(), p->value.cols());
+  const nn::GaussianMixture own = free_spread->policy().ForwardDistribution(tape, obs).mixture();
+  EXPECT_FALSE(
+      own.components[0].log_std.value().isApprox(prior.components[0].log_std.value(), 1e-2f));
+  proto::SacAgentConfig c;
+  c.set_method(proto::SPIRL);
+  c.set_policy_spread_from_prior(true);
+  config::ConfigErrors errors;
+  config::ResolveSacAgentConfig(&c, errors);
+  EXPECT_NE(errors.ToStatus().ToString().find("policy_spread_from_prior"), std::string::npos);
+}
+
 // An entropy method's soft Q has no lower bound, so its targets are never clipped: asking for
 // it is refused by name rather than ignored.
 TEST(SacAgentTest, ClipQTargetIsRefusedForTheEntropyMethods) {
