@@ -424,7 +424,7 @@ StatusOr<envs::EpisodeSummary> SacTrainer::Run(const std::atomic<bool>* stop) {
               ? replay_->SampleNStep(batch_size, static_cast<int>(config_.n_step_targets()),
                                      config_.agent().gamma(), &rng)
               : replay_->Sample(batch_size, &rng);
-      learner::SacMetrics m = agent_->Update(batch, &rng);
+      learner::SacMetrics m = agent_->Update(batch, &rng, agent_->PolicyUpdates(updates_));
       if (!std::isfinite(m.critic_loss) || !std::isfinite(m.policy_loss)) {
         return InternalError("SAC update " + std::to_string(updates_) +
                              " produced a non-finite loss");

@@ -438,11 +438,11 @@ bool SacAgent::OutOfBounds(const SacMetrics& m) const {
   return q_bounds_.Excludes(m.q_min, m.q_max, soft_low, SoftQHigh());
 }
 
-SacMetrics SacAgent::Update(const replay::TransitionBatch& b, nn::Rng* rng) {
+SacMetrics SacAgent::Update(const replay::TransitionBatch& b, nn::Rng* rng, bool update_policy) {
   SacMetrics m;
   const float alpha = static_cast<float>(this->alpha());
   // Policy (and alpha) on the current critics, which are held fixed for this step.
-  {
+  if (update_policy) {
     for (auto& c : critics_) c->SetTrainable(false);
     nn::Tape tape, critic_tapes[2];
     policy_optimizer_->ZeroGrad();

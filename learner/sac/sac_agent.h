@@ -65,8 +65,15 @@ class SacAgent {
   // The action to execute for one full observation: the skill z (skill methods) or the
   // environment action (flat); deterministic = the policy mean, squashed.
   nn::Vector Act(std::span<const float> obs, nn::Rng* rng, bool deterministic);
-  // One gradient update on a batch of full observations.
-  SacMetrics Update(const replay::TransitionBatch& batch, nn::Rng* rng);
+  // One gradient update on a batch of full observations. Without `update_policy` only the
+  // critics (and their targets) are updated: the policy and alpha stay as they are
+  // (agent.policy_update_delay's first updates; see PolicyUpdates).
+  SacMetrics Update(const replay::TransitionBatch& batch, nn::Rng* rng, bool update_policy = true);
+  // Whether update number `update` (0-based) of a run also updates the policy:
+  // update >= agent.policy_update_delay.
+  bool PolicyUpdates(int64_t update) const {
+    return update >= static_cast<int64_t>(config_.policy_update_delay());
+  }
 
   // A Gaussian-mixture prior (SPIRL or FLAT_PRIOR with a GMM prior) is not copied into the
   // Gaussian policy: the warm-up acts with ActWithPrior instead, and FitPolicyToPriorMode runs

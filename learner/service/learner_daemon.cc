@@ -298,7 +298,7 @@ StatusOr<LearnerRunResult> LearnerDaemon::Run(const std::atomic<bool>* stop) {
       spdlog::info("learner: first batch; {} env steps of warm-up in the replay", env_step_offset_);
     }
     nn::Rng rng = root_.Fork("update").Fork(static_cast<uint64_t>(updates_));
-    SacMetrics m = agent_->Update(b.batch, &rng);
+    SacMetrics m = agent_->Update(b.batch, &rng, agent_->PolicyUpdates(updates_));
     if (!std::isfinite(m.critic_loss) || !std::isfinite(m.policy_loss)) {
       return InternalError("SAC update " + std::to_string(updates_) +
                            " produced a non-finite loss");

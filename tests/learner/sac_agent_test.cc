@@ -927,6 +927,35 @@ TEST(SacAgentTest, ASpreadFromThePriorKeepsThePolicysStdsAtThePriorsTempered) {
   EXPECT_NE(errors.ToStatus().ToString().find("policy_spread_from_prior"), std::string::npos);
 }
 
+// agent.policy_update_delay: the first updates move the critics only; the policy and alpha
+// stay bit for bit until the delay has passed.
+TEST(SacAgentTest, APolicyUpdateDelayTrainsTheCriticsAloneFirst) {
+  Fixture f;
+  auto agent = f.Agent(proto::SPIRL, 1.0f, 3, 2.0f,
+                       [](proto::SacAgentConfig* c) { c->set_policy_update_delay(2); });
+  EXPECT_FALSE(agent->PolicyUpdates(0));
+  EXPECT_FALSE(agent->PolicyUpdates(1));
+  EXPECT_TRUE(agent->PolicyUpdates(2));
+  EXPECT_TRUE(f.Agent(proto::SPIRL)->PolicyUpdates(0));  // no delay by default
+  auto values = [](nn::ParameterList params) {
+    std::vector<nn::Matrix> v;
+    for (nn::Parameter* p : params) v.push_back(p->value);
+    return v;
+  };
+  nn::Rng rng(3);
+  const replay::TransitionBatch b = f.Batch(8, 21, 0.0f);
+  const std::vector<nn::Matrix> policy = values(agent->policy().Parameters());
+  const nn::Matrix q_before = agent->CriticValues(b.obs, b.action);
+  const double alpha = agent->alpha();
+  for (int64_t u = 0; u < 2; ++u) agent->Update(b, &rng, agent->PolicyUpdates(u));
+  EXPECT_EQ(values(agent->policy().Parameters()), policy);
+  EXPECT_EQ(agent->alpha(), alpha);
+  EXPECT_FALSE(agent->CriticValues(b.obs, b.action).isApprox(q_before, 1e-4f));
+  agent->Update(b, &rng, agent->PolicyUpdates(2));
+  EXPECT_NE(values(agent->policy().Parameters()), policy);
+  EXPECT_NE(agent->alpha(), alpha);
+}
+
 // An entropy method's soft Q has no lower bound, so its targets are never clipped: asking for
 // it is refused by name rather than ignored.
 TEST(SacAgentTest, ClipQTargetIsRefusedForTheEntropyMethods) {
