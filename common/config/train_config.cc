@@ -130,6 +130,8 @@ void ResolveSacAgentConfig(proto::SacAgentConfig* c, ConfigErrors errors) {
   errors.RequireInRange("gamma", c->gamma(), 0.0f, 1.0f);
   errors.RequireInRange("tau", c->tau(), 0.0f, 1.0f);
   errors.RequireInRange("learning_rate", c->learning_rate(), 1e-7f, 1.0f);
+  if (c->has_policy_learning_rate())
+    errors.RequireInRange("policy_learning_rate", c->policy_learning_rate(), 1e-7f, 1.0f);
   errors.RequireInRange<uint32_t>("batch_size", c->batch_size(), 1, 1 << 16);
   errors.RequirePositive("initial_alpha", c->initial_alpha());
   errors.RequireInRange<uint32_t>("kl_samples", c->kl_samples(), 1, 1000);

@@ -182,7 +182,10 @@ StatusOr<std::unique_ptr<SacAgent>> SacAgent::Create(
   }
   agent->log_alpha_.value(0, 0) = std::log(config.initial_alpha());
   const optim::AdamOptions adam{.lr = config.learning_rate()};
-  agent->policy_optimizer_ = std::make_unique<optim::Adam>(agent->policy_->Parameters(), adam);
+  agent->policy_optimizer_ = std::make_unique<optim::Adam>(
+      agent->policy_->Parameters(),
+      optim::AdamOptions{.lr = config.has_policy_learning_rate() ? config.policy_learning_rate()
+                                                                 : config.learning_rate()});
   agent->critic_optimizer_ = std::make_unique<optim::Adam>(agent->CriticParameters(), adam);
   agent->alpha_optimizer_ =
       std::make_unique<optim::Adam>(nn::ParameterList{&agent->log_alpha_}, adam);

@@ -956,6 +956,41 @@ TEST(SacAgentTest, APolicyUpdateDelayTrainsTheCriticsAloneFirst) {
   EXPECT_NE(agent->alpha(), alpha);
 }
 
+// agent.policy_learning_rate: Adam's first step moves each parameter by about its learning
+// rate, so the policy's first update is a tenth as large with a tenth of the rate, and the
+// critics' is the same.
+TEST(SacAgentTest, ThePolicysOwnLearningRateScalesOnlyThePolicysSteps) {
+  Fixture f;
+  auto step = [&](std::optional<float> policy_lr) {
+    auto agent = f.Agent(proto::SPIRL, 1.0f, 3, std::nullopt, [&](proto::SacAgentConfig* c) {
+      c->set_learning_rate(1e-3f);
+      if (policy_lr) c->set_policy_learning_rate(*policy_lr);
+    });
+    std::vector<nn::Matrix> policy, critics;
+    for (nn::Parameter* p : agent->policy().Parameters()) policy.push_back(p->value);
+    const replay::TransitionBatch b = f.Batch(8, 22, 0.0f);
+    const nn::Matrix q = agent->CriticValues(b.obs, b.action);
+    nn::Rng rng(4);
+    agent->Update(b, &rng);
+    double moved = 0.0;
+    size_t i = 0;
+    for (nn::Parameter* p : agent->policy().Parameters())
+      moved = std::max(moved, static_cast<double>((p->value - policy[i++]).cwiseAbs().maxCoeff()));
+    return std::pair{moved, (agent->CriticValues(b.obs, b.action) - q).cwiseAbs().maxCoeff()};
+  };
+  const auto [shared, shared_q] = step(std::nullopt);
+  const auto [slow, slow_q] = step(1e-4f);
+  EXPECT_NEAR(shared, 1e-3, 2e-4);
+  EXPECT_NEAR(slow, 1e-4, 2e-5);
+  EXPECT_NEAR(slow_q, shared_q, 1e-4 * shared_q) << "the critics' step does not change";
+  proto::SacAgentConfig c;
+  c.set_method(proto::SPIRL);
+  c.set_policy_learning_rate(0.0f);
+  config::ConfigErrors errors;
+  config::ResolveSacAgentConfig(&c, errors);
+  EXPECT_NE(errors.ToStatus().ToString().find("policy_learning_rate"), std::string::npos);
+}
+
 // An entropy method's soft Q has no lower bound, so its targets are never clipped: asking for
 // it is refused by name rather than ignored.
 TEST(SacAgentTest, ClipQTargetIsRefusedForTheEntropyMethods) {
