@@ -154,9 +154,7 @@ nn::Matrix PolicyNet::Act(const nn::Matrix& obs, nn::Rng* rng, bool deterministi
   nn::Tape tape;
   if (mixture_) {
     model::PriorDistribution pi = ForwardDistribution(tape, obs);
-    if (deterministic) return Execute(pi.Mode());
-    return Execute(temperature == 1.0f ? pi.Sample(tape, rng).value()
-                                       : pi.SampleAtTemperature(tape, rng, temperature));
+    return Execute(deterministic ? pi.Mode() : pi.SampleAtTemperature(tape, rng, temperature));
   }
   nn::DiagGaussian pi = Forward(tape, obs);
   if (!deterministic && temperature != 1.0f)
@@ -218,9 +216,7 @@ nn::Vector PolicyNet::ActWithPrior(SkillPriorNet* prior, std::span<const float> 
     nn::Tape tape;
     model::PriorDistribution d =
         prior->Forward(tape, tape.Constant(PriorInput(o)), /*training=*/false);
-    u = deterministic         ? d.Mode()
-        : temperature == 1.0f ? d.Sample(tape, rng).value()
-                              : d.SampleAtTemperature(tape, rng, temperature);
+    u = deterministic ? d.Mode() : d.SampleAtTemperature(tape, rng, temperature);
   }
   return Execute(u).col(0);
 }

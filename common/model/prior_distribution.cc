@@ -17,6 +17,7 @@ nn::Var PriorDistribution::Sample(nn::Tape& tape, nn::Rng* rng) const {
 nn::Matrix PriorDistribution::SampleAtTemperature(nn::Tape& tape, nn::Rng* rng,
                                                   float temperature) const {
   SPIRL_CHECK(temperature >= 0.0f, "SampleAtTemperature: the temperature must be >= 0");
+  if (temperature == 1.0f) return Sample(tape, rng).value();  // Sample's bits exactly
   if (gaussian_) {
     const nn::Matrix& mean = gaussian_->mean.value();
     return mean + temperature * (gaussian_->Sample(tape, rng).value() - mean);

@@ -26,8 +26,8 @@ class PriorDistribution {
   nn::Var Sample(nn::Tape& tape, nn::Rng* rng) const;
   // A sample with its spread about its component's mean scaled by `temperature` (>= 0):
   // m + temperature * (z - m), z drawn as Sample draws it (the same stream) and m the mean of
-  // the Gaussian or of the mixture component z was drawn from. 1: Sample's value; 0: that
-  // mean (for a mixture still a random component's, not the Mode()). No gradient.
+  // the Gaussian or of the mixture component z was drawn from. 1: Sample's value, bit for bit; 0:
+  // that mean (for a mixture still a random component's, not the Mode()). No gradient.
   nn::Matrix SampleAtTemperature(nn::Tape& tape, nn::Rng* rng, float temperature) const;
   // The most likely single point per column: the mean (Gaussian) or the heaviest
   // component's mean (mixture).

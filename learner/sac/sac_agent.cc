@@ -131,9 +131,9 @@ StatusOr<std::unique_ptr<SacAgent>> SacAgent::Create(
       // A Gaussian policy of a mixture prior gets its std from FitPolicyToPriorMode instead.
       if (config.has_policy_init_temperature() &&
           (agent->policy_->is_mixture() || !agent->prior_->is_mixture()))
-        agent->policy_->prior_shaped()->ShiftLogStd(agent->InitLogStdShift());
+        agent->policy_->prior_shaped()->ShiftLogStd(config::PolicyInitLogStdShift(config));
       if (config.policy_spread_from_prior())
-        agent->policy_->UseSpreadOf(agent->prior_, agent->InitLogStdShift());
+        agent->policy_->UseSpreadOf(agent->prior_, config::PolicyInitLogStdShift(config));
     }
   }
   // Entropy methods: D = log pi(a|s) = -entropy, so SAC's target entropy -dim(A) is a target
@@ -539,8 +539,6 @@ int SacAgent::MixturePriorFitSteps() const {
                                                : 2000;
 }
 
-float SacAgent::InitLogStdShift() const { return config::PolicyInitLogStdShift(config_); }
-
 double SacAgent::FitPolicyToPriorMode(const nn::Matrix& obs, nn::Rng* rng) {
   const int steps = MixturePriorFitSteps();
   if (steps == 0 || obs.cols() == 0) return 0.0;
@@ -557,10 +555,10 @@ double SacAgent::FitPolicyToPriorMode(const nn::Matrix& obs, nn::Rng* rng) {
             .ModeComponent();
     adam.ZeroGrad();
     nn::DiagGaussian pi = policy_->Forward(tape, b);
-    nn::Var loss =
-        nn::Add(nn::MseLoss(pi.mean, tape.Constant(mode.mean)),
-                nn::MseLoss(pi.log_std,
-                            tape.Constant(nn::Matrix(mode.log_std.array() + InitLogStdShift()))));
+    nn::Var loss = nn::Add(
+        nn::MseLoss(pi.mean, tape.Constant(mode.mean)),
+        nn::MseLoss(pi.log_std, tape.Constant(nn::Matrix(mode.log_std.array() +
+                                                         config::PolicyInitLogStdShift(config_)))));
     tape.Backward(loss);
     adam.Step();
     loss_value = loss.scalar();

@@ -84,9 +84,6 @@ class SacAgent {
   // Steps of FitPolicyToPriorMode: agent.mixture_prior_fit_steps, default 2000 with a mixture
   // prior, 0 without one.
   int MixturePriorFitSteps() const;
-  // log(agent.policy_init_temperature), 0 when unset: what the initial policy adds to its
-  // prior's log-std (copied, or fitted by FitPolicyToPriorMode).
-  float InitLogStdShift() const;
   // Fits the policy's mean and log std to the prior's heaviest component (its mode, as
   // `spirl evaluate --prior` acts) on batches of batch_size random columns of `obs` (full
   // observations), MixturePriorFitSteps() Adam steps at lr 1e-3 with their own moments.

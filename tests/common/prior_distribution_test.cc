@@ -46,7 +46,7 @@ TEST(PriorDistributionTest, TemperatureOneIsSampleAndTheSpreadScalesWithTheTempe
         mixture ? PriorDistribution(FarApartMixture(tape)) : PriorDistribution(Gaussian(tape));
     nn::Rng a(11), b(11), c(11);
     const nn::Matrix z = d.Sample(tape, &a).value();
-    EXPECT_TRUE(d.SampleAtTemperature(tape, &b, 1.0f).isApprox(z, 1e-6f));
+    EXPECT_EQ(d.SampleAtTemperature(tape, &b, 1.0f), z);
     const nn::Matrix half = d.SampleAtTemperature(tape, &c, 0.5f);
     // The same draw, its deviation from the drawn component's mean halved.
     nn::Matrix mean(kLatent, kBatch);
