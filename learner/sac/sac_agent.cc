@@ -304,9 +304,11 @@ nn::Var SacAgent::CriticAction(nn::Tape& tape, const nn::Matrix& obs, const nn::
       parts.push_back(std::move(step));
   }
   if (config_.critic_prior_log_prob()) {
-    SPIRL_CHECK(obs.cols() == action.cols(), "CriticAction: one observation per action");
-    const model::PriorDistribution prior =
-        prior_->Distribution(tape.Constant(prior_cache_->Outputs(policy_->PriorInput(obs))));
+    SPIRL_CHECK(obs.cols() > 0 && action.cols() % obs.cols() == 0,
+                "CriticAction: the actions must be whole blocks of one per observation");
+    const int blocks = static_cast<int>(action.cols() / obs.cols());
+    const model::PriorDistribution prior = prior_->Distribution(
+        tape.Constant(RepeatColumns(prior_cache_->Outputs(policy_->PriorInput(obs)), blocks)));
     parts.push_back(
         nn::Scale(nn::Clamp(prior.LogProb(action), -config_.kl_clamp(), config_.kl_clamp()),
                   1.0f / static_cast<float>(action_dim_)));
@@ -394,8 +396,7 @@ nn::Matrix SacAgent::CriticTarget(const replay::TransitionBatch& b, nn::Rng* rng
 
 nn::Matrix SacAgent::CriticTargetFrom(const replay::TransitionBatch& b, const PolicyOutput& next) {
   // A mixture policy's actions are K blocks of the batch: the states repeat for each block.
-  const nn::Matrix next_action =
-      CriticAction(RepeatColumns(b.next_obs, next.SamplesPerState()), next.action.value());
+  const nn::Matrix next_action = CriticAction(b.next_obs, next.action.value());
   const nn::Matrix critic_in = RepeatColumns(CriticInput(b.next_obs), next.SamplesPerState());
   // The two target critics are independent: one per thread with SetThreads(2).
   nn::Matrix target_q[2];
@@ -452,7 +453,7 @@ SacMetrics SacAgent::Update(const replay::TransitionBatch& b, nn::Rng* rng, bool
     PolicyOutput out = EvaluatePolicy(tape, b.obs, rng);
     // E_pi[alpha D - Q] per state (a mixture's components weighted), averaged over the batch.
     nn::Var q = MinQ(tape, critic_tapes, RepeatColumns(CriticInput(b.obs), out.SamplesPerState()),
-                     CriticAction(tape, RepeatColumns(b.obs, out.SamplesPerState()), out.action));
+                     CriticAction(tape, b.obs, out.action));
     nn::Var loss = nn::Mean(out.PerState(nn::Sub(nn::Scale(out.SampleDivergence(), alpha), q)));
     tape.Backward(loss);
     for (auto& c : critics_) c->SetTrainable(true);

@@ -151,8 +151,9 @@ class SacAgent {
   // gradient: 2 x B, row i = critic i.
   nn::Matrix CriticValues(const nn::Matrix& obs, const nn::Matrix& action);
   // The critics' action input for actions (action_dim x B) taken in full observations `obs`
-  // (one column each): the actions themselves, with critic_decoded_actions stacked over the H
-  // actions the frozen decoder makes of them (+ H env_action_dim rows), and with
+  // (one column per action, or per column of each block of a mixture policy's K blocks of
+  // the batch, B = K obs.cols()): the actions themselves, with critic_decoded_actions stacked over
+  // the H actions the frozen decoder makes of them (+ H env_action_dim rows), and with
   // critic_prior_log_prob over the frozen prior's log p(a | s), clamped to +-kl_clamp and
   // divided by action_dim (+ 1 row), on `tape` (the gradient flows through both).
   nn::Var CriticAction(nn::Tape& tape, const nn::Matrix& obs, const nn::Var& action) const;
