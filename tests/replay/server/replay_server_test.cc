@@ -923,19 +923,22 @@ TEST_F(ReplayServerTest, QueuedBytesStayWithinTheBudgetAndComeBackAfterTheBurst)
   // ~100 KB batches, 40 of them: 4 MB, four times the budget.
   constexpr uint32_t kPerBatch = 1300;
   for (uint64_t s = 2; s <= 41; ++s) actor->Send(Batch(s, kPerBatch));
+  // The replay answers one connection's messages in order, refusals at once: the stats it
+  // returns after the 40th batch count every refusal sent before them, however slow the machine.
+  proto::Message stats_request;
+  stats_request.mutable_stats_request();
+  actor->Send(stats_request);
   int over_budget = 0;
-  for (int i = 0; i < 40; ++i) {
-    std::optional<net::Received> r = actor->socket().Receive(milliseconds(2000));
-    if (!r) break;  // the rest are queued, waiting for samples
-    ASSERT_TRUE(r->message.has_error()) << r->message.DebugString();
-    EXPECT_EQ(r->message.error().code(), "over_budget");
-    EXPECT_GE(r->message.error().sequence(), 2u);
+  proto::Message reply = actor->Next();
+  for (; reply.has_error() && over_budget <= 40; reply = actor->Next()) {
+    EXPECT_EQ(reply.error().code(), "over_budget");
+    EXPECT_GE(reply.error().sequence(), 2u);
     ++over_budget;
   }
+  ASSERT_TRUE(reply.has_stats()) << reply.DebugString();
+  const proto::Stats& stats = reply.stats();
   EXPECT_GE(over_budget, 25);  // at most ~10 fit in 1 MiB
-  // The server's own count decides what is queued (a slow machine may answer late).
-  over_budget = static_cast<int>(server_->GetStats().rejected().at("over_budget"));
-  proto::Stats stats = actor->Stats();
+  EXPECT_EQ(stats.rejected().at("over_budget"), static_cast<uint64_t>(over_budget));
   EXPECT_LE(stats.peak_queued_bytes(), stats.max_queued_bytes());
   EXPECT_EQ(stats.max_queued_bytes(), 1u << 20);
   EXPECT_GT(stats.queued_bytes(), 0u);
