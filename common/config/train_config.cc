@@ -19,11 +19,18 @@ bool IsSkillMethodWithoutPrior(proto::SacMethod method) {
 bool UsesFlatPrior(proto::SacMethod method) {
   return method == proto::FLAT_PRIOR || method == proto::BC_SAC;
 }
+float PriorLogStdShift(const proto::SacAgentConfig& agent) {
+  return agent.has_prior_temperature() ? std::log(agent.prior_temperature()) : 0.0f;
+}
+
 float PolicyInitLogStdShift(const proto::SacAgentConfig& agent) {
   return agent.has_policy_init_temperature() ? std::log(agent.policy_init_temperature()) : 0.0f;
 }
 
 bool HasPriorShapedPolicy(proto::SacMethod method) { return method != proto::FLAT_SAC; }
+bool HasPretrainedPrior(proto::SacMethod method) {
+  return HasPriorShapedPolicy(method) && !IsSkillMethodWithoutPrior(method);
+}
 bool IsEntropyMethod(proto::SacMethod method) {
   return method == proto::FLAT_SAC || method == proto::BC_SAC || method == proto::SSP_ENTROPY;
 }
@@ -169,10 +176,20 @@ void ResolveSacAgentConfig(proto::SacAgentConfig* c, ConfigErrors errors) {
     const float t = c->policy_init_temperature();
     if (!(t > 0.0f && t <= 1.0f)) {
       errors.Add("policy_init_temperature", "must be in (0, 1], got " + std::to_string(t));
-    } else if (!HasPriorShapedPolicy(c->method()) || IsSkillMethodWithoutPrior(c->method())) {
+    } else if (!HasPretrainedPrior(c->method())) {
       errors.Add("policy_init_temperature",
                  "sharpens a prior-initialised policy (SPIRL, FLAT_PRIOR, BC_SAC), not " +
                      proto::SacMethod_Name(c->method()));
+    }
+  }
+  if (c->has_prior_temperature()) {
+    const float t = c->prior_temperature();
+    if (!(t > 0.0f && t <= 1.0f)) {
+      errors.Add("prior_temperature", "must be in (0, 1], got " + std::to_string(t));
+    } else if (!HasPretrainedPrior(c->method())) {
+      errors.Add("prior_temperature", "sharpens a pretrained prior (" +
+                                          MethodNames(HasPretrainedPrior) + "); " +
+                                          proto::SacMethod_Name(c->method()) + " has none");
     }
   }
   errors.RequirePositive("skill_scale", c->skill_scale());

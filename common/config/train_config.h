@@ -46,6 +46,12 @@ void CheckSkillBox(std::span<const float> low, std::span<const float> high,
 std::string MethodNames(bool (*holds)(proto::SacMethod));
 bool IsKlMethod(proto::SacMethod method);  // D is a KL (to a prior or N(0, I)): !IsEntropyMethod
 bool HasPriorShapedPolicy(proto::SacMethod method);  // policy = prior architecture (BatchNorm MLP)
+// SPIRL, FLAT_PRIOR, BC_SAC: the methods that load a pretrained prior (the skill prior or the
+// flat p(a|s)) and initialise their policy from it.
+bool HasPretrainedPrior(proto::SacMethod method);
+// log(agent.prior_temperature), 0 when unset: what the run adds to its pretrained prior's
+// log-stds.
+float PriorLogStdShift(const proto::SacAgentConfig& agent);
 // log(agent.policy_init_temperature), 0 when unset: what a prior-initialised policy adds to
 // its prior's log-stds.
 float PolicyInitLogStdShift(const proto::SacAgentConfig& agent);

@@ -1,6 +1,7 @@
 #include "common/model/actor_models.h"
 
 #include "common/config/train_config.h"
+#include "common/model/prior_temperature.h"
 
 namespace spirl::model {
 
@@ -26,6 +27,7 @@ StatusOr<ActorModels> BuildActorModels(const proto::TrainConfig& train, const Ob
     m.flat_prior = std::move(*flat);
     prior_config = &m.flat_prior.spec.model();
   }
+  ApplyPriorTemperature(train.agent(), &m.skill, &m.flat_prior);
   if (!config::HasPriorShapedPolicy(method)) prior_config = nullptr;
   // The initial values do not matter: the actor waits for the learner's first snapshot.
   nn::Rng init(train.run().seed());

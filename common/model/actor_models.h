@@ -24,7 +24,8 @@ struct ActorModels {
 };
 
 // `train` must be validated (config::ValidateTrainConfig). Loads train.skill_model or
-// train.flat_prior as the method needs. Errors: the model files are missing or do not fit
+// train.flat_prior as the method needs, its prior at agent.prior_temperature
+// (ApplyPriorTemperature). Errors: the model files are missing or do not fit
 // the environment (`spec`, `env_action_dim`), naming the path.
 StatusOr<ActorModels> BuildActorModels(const proto::TrainConfig& train, const ObsSpec& spec,
                                        int env_action_dim);

@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "common/config/train_config.h"
+#include "common/model/prior_temperature.h"
 #include "env_spec/env_spec.h"
 
 namespace spirl::learner {
@@ -39,6 +40,7 @@ StatusOr<PretrainedModels> LoadPretrainedModels(const proto::TrainConfig& config
     SPIRL_RETURN_IF_ERROR(CheckModelDomain("flat_prior", config.flat_prior(),
                                            models.flat_prior.spec.domain(), domain));
   }
+  model::ApplyPriorTemperature(config.agent(), &models.skill, &models.flat_prior);
   return models;
 }
 

@@ -24,10 +24,10 @@ struct PretrainedModels {
   model::LoadedFlatPrior flat_prior;  // set for FLAT_PRIOR and BC_SAC
 };
 
-// Loads what `config.agent().method()` needs. `config` must be validated
-// (config::ValidateTrainConfig). Errors: those of LoadSkillModel / LoadFlatPrior (NotFound
-// for a missing directory, ...); InvalidArgument when a model was pretrained on another
-// domain's data than the task's (config::TrainDomain).
+// Loads what `config.agent().method()` needs, its prior at agent.prior_temperature
+// (model::ApplyPriorTemperature). `config` must be validated (config::ValidateTrainConfig). Errors:
+// those of LoadSkillModel / LoadFlatPrior (NotFound for a missing directory, ...); InvalidArgument
+// when a model was pretrained on another domain's data than the task's (config::TrainDomain).
 StatusOr<PretrainedModels> LoadPretrainedModels(const proto::TrainConfig& config);
 
 // SacAgent::Create for `config` on an environment with `obs_spec` and `env_action_dim`, with
