@@ -192,6 +192,11 @@ void ResolveSacAgentConfig(proto::SacAgentConfig* c, ConfigErrors errors) {
                                           proto::SacMethod_Name(c->method()) + " has none");
     }
   }
+  if (c->has_policy_critic_pessimism()) {
+    const float k = c->policy_critic_pessimism();
+    if (!(k >= 0.0f && k <= 10.0f))
+      errors.Add("policy_critic_pessimism", "must be in [0, 10], got " + std::to_string(k));
+  }
   errors.RequirePositive("skill_scale", c->skill_scale());
   if (IsKlOnlySkillSquash(c->skill_squash()) && !IsKlSkillMethod(c->method())) {
     errors.Add("skill_squash", proto::SkillSquash_Name(c->skill_squash()) +

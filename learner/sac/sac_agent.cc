@@ -10,6 +10,7 @@
 #include "common/nn/distributions/tanh_gaussian.h"
 #include "common/nn/parameter_io.h"
 #include "common/optim/polyak.h"
+#include "learner/sac/critic_pessimism.h"
 
 namespace spirl::learner {
 namespace {
@@ -327,8 +328,12 @@ nn::Var SacAgent::Q(nn::Tape& tape, nn::Mlp& critic, const nn::Var& critic_in,
   return critic.Forward(tape, nn::ConcatRows({critic_in, action}), /*training=*/false);
 }
 
-nn::Var SacAgent::MinQ(nn::Tape& tape, nn::Tape (&critic_tapes)[2], const nn::Matrix& critic_in,
-                       const nn::Var& action) {
+float SacAgent::PolicyCriticPessimism() const {
+  return config_.has_policy_critic_pessimism() ? config_.policy_critic_pessimism() : 1.0f;
+}
+
+nn::Var SacAgent::PolicyQ(nn::Tape& tape, nn::Tape (&critic_tapes)[2], const nn::Matrix& critic_in,
+                          const nn::Var& action) {
   nn::Var action_in[2], q[2];
   auto forward = [&](int i) {
     nn::Tape& t = critic_tapes[i];
@@ -337,17 +342,12 @@ nn::Var SacAgent::MinQ(nn::Tape& tape, nn::Tape (&critic_tapes)[2], const nn::Ma
   };
   RunPair(
       side_thread_.get(), [&] { forward(1); }, [&] { forward(0); });
-  // As nn::Min: mask = 1 where Q0 is taken (ties go to Q0).
-  const nn::Matrix& q0 = q[0].value();
-  const nn::Matrix& q1 = q[1].value();
-  nn::Matrix mask = (q0.array() <= q1.array()).cast<float>().matrix();
-  nn::Matrix y = mask.cwiseProduct(q0) + (1.0f - mask.array()).matrix().cwiseProduct(q1);
-  return tape.Record(std::move(y), {action},
-                     [this, &critic_tapes, action, action_in, q, mask = std::move(mask)](
-                         nn::Tape& t, const nn::Var& out) {
-                       const nn::Matrix seed0 = out.grad().cwiseProduct(mask);
-                       const nn::Matrix seed1 =
-                           out.grad().cwiseProduct((1.0f - mask.array()).matrix());
+  PessimisticQ combined = CombineCritics(q[0].value(), q[1].value(), PolicyCriticPessimism());
+  return tape.Record(std::move(combined.value), {action},
+                     [this, &critic_tapes, action, action_in, q, w0 = std::move(combined.weight0),
+                      w1 = std::move(combined.weight1)](nn::Tape& t, const nn::Var& out) {
+                       const nn::Matrix seed0 = out.grad().cwiseProduct(w0);
+                       const nn::Matrix seed1 = out.grad().cwiseProduct(w1);
                        RunPair(
                            side_thread_.get(), [&] { critic_tapes[1].Backward(q[1], seed1); },
                            [&] { critic_tapes[0].Backward(q[0], seed0); });
@@ -452,8 +452,9 @@ SacMetrics SacAgent::Update(const replay::TransitionBatch& b, nn::Rng* rng, bool
     policy_optimizer_->ZeroGrad();
     PolicyOutput out = EvaluatePolicy(tape, b.obs, rng);
     // E_pi[alpha D - Q] per state (a mixture's components weighted), averaged over the batch.
-    nn::Var q = MinQ(tape, critic_tapes, RepeatColumns(CriticInput(b.obs), out.SamplesPerState()),
-                     CriticAction(tape, b.obs, out.action));
+    nn::Var q =
+        PolicyQ(tape, critic_tapes, RepeatColumns(CriticInput(b.obs), out.SamplesPerState()),
+                CriticAction(tape, b.obs, out.action));
     nn::Var loss = nn::Mean(out.PerState(nn::Sub(nn::Scale(out.SampleDivergence(), alpha), q)));
     tape.Backward(loss);
     for (auto& c : critics_) c->SetTrainable(true);

@@ -203,11 +203,14 @@ class SacAgent {
   // The critics' target for `b` given the policy's output on b.next_obs.
   nn::Matrix CriticTargetFrom(const replay::TransitionBatch& b, const PolicyOutput& next);
   nn::Var Q(nn::Tape& tape, nn::Mlp& critic, const nn::Var& critic_in, const nn::Var& action);
-  // min(Q0, Q1)(s, a) as one node on `tape`, the critics' own passes on `critic_tapes` (one
-  // per thread with SetThreads(2)); the same values and action gradient as nn::Min of the
-  // two on `tape`. The critic tapes must outlive tape.Backward.
-  nn::Var MinQ(nn::Tape& tape, nn::Tape (&critic_tapes)[2], const nn::Matrix& critic_in,
-               const nn::Var& action);
+  // The Q the policy maximises at (s, a), CombineCritics of the two critics (min(Q0, Q1)
+  // unless agent.policy_critic_pessimism is set), as one node on `tape`, the critics' own
+  // passes on `critic_tapes` (one per thread with SetThreads(2)); at pessimism 1 the same
+  // values and action gradient as nn::Min of the two on `tape`. The critic tapes must
+  // outlive tape.Backward.
+  nn::Var PolicyQ(nn::Tape& tape, nn::Tape (&critic_tapes)[2], const nn::Matrix& critic_in,
+                  const nn::Var& action);
+  float PolicyCriticPessimism() const;  // agent.policy_critic_pessimism, 1 when unset
   // Executed action = scale * tanh(u): the skill scale, or 1 for environment actions.
   float ActionScale() const;
 

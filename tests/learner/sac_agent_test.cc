@@ -991,6 +991,41 @@ TEST(SacAgentTest, ThePolicysOwnLearningRateScalesOnlyThePolicysSteps) {
   EXPECT_NE(errors.ToStatus().ToString().find("policy_learning_rate"), std::string::npos);
 }
 
+// agent.policy_critic_pessimism k: the policy's loss E[alpha D - Q_k] with Q_k = mean(Q0, Q1) -
+// k |Q0 - Q1| / 2 rises by (k - 1) / 2 E|Q0 - Q1| over SAC's min (the same samples: the same
+// seed), so L(3) - L(1) = 2 (L(1) - L(0)); k = 1 set is the unset update bit for bit.
+TEST(SacAgentTest, ThePolicysCriticPessimismPenalisesTheCriticsDisagreement) {
+  Fixture f;
+  const replay::TransitionBatch b = f.Batch(8, 23, 0.0f);
+  auto losses = [&](std::optional<float> pessimism, int updates) {
+    auto agent = f.Agent(proto::SPIRL, 1.0f, 3, std::nullopt, [&](proto::SacAgentConfig* c) {
+      if (pessimism) c->set_policy_critic_pessimism(*pessimism);
+    });
+    nn::Rng rng(5);
+    std::vector<double> out;
+    for (int i = 0; i < updates; ++i) {
+      const SacMetrics m = agent->Update(b, &rng);
+      out.push_back(m.policy_loss);
+      out.push_back(m.critic_loss);
+    }
+    return out;
+  };
+  EXPECT_EQ(losses(1.0f, 5), losses(std::nullopt, 5));
+  const double l0 = losses(0.0f, 1)[0], l1 = losses(1.0f, 1)[0], l3 = losses(3.0f, 1)[0];
+  EXPECT_GT(l1 - l0, 1e-4) << "the fresh critics disagree";
+  EXPECT_NEAR(l3 - l1, 2.0 * (l1 - l0), 1e-3 * std::abs(l1 - l0) + 1e-5);
+  for (float bad : {-0.5f, 10.5f, std::nanf("")}) {
+    proto::SacAgentConfig c;
+    c.set_method(proto::SPIRL);
+    c.set_policy_critic_pessimism(bad);
+    config::ConfigErrors errors;
+    config::ResolveSacAgentConfig(&c, errors);
+    EXPECT_NE(errors.ToStatus().ToString().find("policy_critic_pessimism: must be in [0, 10]"),
+              std::string::npos)
+        << bad;
+  }
+}
+
 // An entropy method's soft Q has no lower bound, so its targets are never clipped: asking for
 // it is refused by name rather than ignored.
 TEST(SacAgentTest, ClipQTargetIsRefusedForTheEntropyMethods) {
