@@ -13,6 +13,7 @@
 #include "common/io/temp_dir.h"
 #include "common/model/actor_models.h"
 #include "learner/sac/agent_factory.h"
+#include "tests/learner/agent_config_errors.h"
 #include "tests/learner/service/test_support.h"
 
 namespace spirl::learner {
@@ -133,12 +134,8 @@ TEST(PriorTemperatureTest, SharpensOnlyThePriorTheMethodUses) {
 
 TEST(PriorTemperatureTest, IsInZeroOneAndOnlyForMethodsWithAPretrainedPrior) {
   auto resolve = [](proto::SacMethod method, float temperature) {
-    proto::SacAgentConfig c;
-    c.set_method(method);
-    c.set_prior_temperature(temperature);
-    config::ConfigErrors errors;
-    config::ResolveSacAgentConfig(&c, errors);
-    return errors.ToStatus().ToString();
+    return testing::AgentConfigErrors(
+        method, [&](proto::SacAgentConfig* c) { c->set_prior_temperature(temperature); });
   };
   for (proto::SacMethod method : {proto::SPIRL, proto::FLAT_PRIOR, proto::BC_SAC})
     EXPECT_EQ(resolve(method, 0.5f), "OK") << proto::SacMethod_Name(method);

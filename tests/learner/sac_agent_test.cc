@@ -17,6 +17,7 @@
 #include "common/nn/gradient_check.h"
 #include "learner/pretrain/flat_prior_trainer.h"
 #include "learner/sac/q_health_monitor.h"
+#include "tests/learner/agent_config_errors.h"
 
 namespace spirl::learner {
 namespace {
@@ -796,12 +797,10 @@ TEST(SacAgentTest, PriorLogProbCriticsReadThePriorsDensityOfTheSkill) {
     EXPECT_EQ(agent->CriticValues(b.obs, b.action).cols(), 8);
   }
   for (proto::SacMethod method : {proto::FLAT_PRIOR, proto::SSP_NO_PRIOR, proto::FLAT_SAC}) {
-    proto::SacAgentConfig c;
-    c.set_method(method);
-    c.set_critic_prior_log_prob(true);
-    config::ConfigErrors errors;
-    config::ResolveSacAgentConfig(&c, errors);
-    EXPECT_NE(errors.ToStatus().ToString().find("critic_prior_log_prob"), std::string::npos)
+    EXPECT_NE(testing::AgentConfigErrors(
+                  method, [](proto::SacAgentConfig* c) { c->set_critic_prior_log_prob(true); })
+                  .find("critic_prior_log_prob"),
+              std::string::npos)
         << proto::SacMethod_Name(method);
   }
 }
@@ -869,12 +868,8 @@ TEST(SacAgentTest, ThePolicyInitTemperatureScalesThePriorsStdsAndNothingElse) {
     EXPECT_LT(to_sharpened, 0.5 * to_prior) << to_sharpened << " vs " << to_prior;
   }
   auto resolve = [](proto::SacMethod method, float temperature) {
-    proto::SacAgentConfig c;
-    c.set_method(method);
-    c.set_policy_init_temperature(temperature);
-    config::ConfigErrors errors;
-    config::ResolveSacAgentConfig(&c, errors);
-    return errors.ToStatus().ToString();
+    return testing::AgentConfigErrors(
+        method, [&](proto::SacAgentConfig* c) { c->set_policy_init_temperature(temperature); });
   };
   EXPECT_EQ(resolve(proto::SPIRL, 1.0f), "OK");
   EXPECT_EQ(resolve(proto::FLAT_PRIOR, 0.3f), "OK");
@@ -919,12 +914,11 @@ TEST(SacAgentTest, ASpreadFromThePriorKeepsThePolicysStdsAtThePriorsTempered) {
   const nn::GaussianMixture own = free_spread->policy().ForwardDistribution(tape, obs).mixture();
   EXPECT_FALSE(
       own.components[0].log_std.value().isApprox(prior.components[0].log_std.value(), 1e-2f));
-  proto::SacAgentConfig c;
-  c.set_method(proto::SPIRL);
-  c.set_policy_spread_from_prior(true);
-  config::ConfigErrors errors;
-  config::ResolveSacAgentConfig(&c, errors);
-  EXPECT_NE(errors.ToStatus().ToString().find("policy_spread_from_prior"), std::string::npos);
+  EXPECT_NE(
+      testing::AgentConfigErrors(
+          proto::SPIRL, [](proto::SacAgentConfig* c) { c->set_policy_spread_from_prior(true); })
+          .find("policy_spread_from_prior"),
+      std::string::npos);
 }
 
 // agent.policy_update_delay: the first updates move the critics only; the policy and alpha
@@ -983,12 +977,10 @@ TEST(SacAgentTest, ThePolicysOwnLearningRateScalesOnlyThePolicysSteps) {
   EXPECT_NEAR(shared, 1e-3, 2e-4);
   EXPECT_NEAR(slow, 1e-4, 2e-5);
   EXPECT_NEAR(slow_q, shared_q, 1e-4 * shared_q) << "the critics' step does not change";
-  proto::SacAgentConfig c;
-  c.set_method(proto::SPIRL);
-  c.set_policy_learning_rate(0.0f);
-  config::ConfigErrors errors;
-  config::ResolveSacAgentConfig(&c, errors);
-  EXPECT_NE(errors.ToStatus().ToString().find("policy_learning_rate"), std::string::npos);
+  EXPECT_NE(testing::AgentConfigErrors(
+                proto::SPIRL, [](proto::SacAgentConfig* c) { c->set_policy_learning_rate(0.0f); })
+                .find("policy_learning_rate"),
+            std::string::npos);
 }
 
 // agent.policy_critic_pessimism k: the policy's loss E[alpha D - Q_k] with Q_k = mean(Q0, Q1) -
@@ -1015,13 +1007,11 @@ TEST(SacAgentTest, ThePolicysCriticPessimismPenalisesTheCriticsDisagreement) {
   EXPECT_GT(l1 - l0, 1e-4) << "the fresh critics disagree";
   EXPECT_NEAR(l3 - l1, 2.0 * (l1 - l0), 1e-3 * std::abs(l1 - l0) + 1e-5);
   for (float bad : {-0.5f, 10.5f, std::nanf("")}) {
-    proto::SacAgentConfig c;
-    c.set_method(proto::SPIRL);
-    c.set_policy_critic_pessimism(bad);
-    config::ConfigErrors errors;
-    config::ResolveSacAgentConfig(&c, errors);
-    EXPECT_NE(errors.ToStatus().ToString().find("policy_critic_pessimism: must be in [0, 10]"),
-              std::string::npos)
+    EXPECT_NE(
+        testing::AgentConfigErrors(
+            proto::SPIRL, [&](proto::SacAgentConfig* c) { c->set_policy_critic_pessimism(bad); })
+            .find("policy_critic_pessimism: must be in [0, 10]"),
+        std::string::npos)
         << bad;
   }
 }
