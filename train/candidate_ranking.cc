@@ -111,7 +111,7 @@ StatusOr<std::vector<RankedDecision>> RankCandidates(const std::string& run_dir,
           const nn::Vector candidate = agent->Act(obs, &candidate_rng, /*deterministic=*/false);
           RankedCandidate c;
           const nn::Matrix q = agent->CriticValues(s, candidate);
-          c.q_min = std::min(q(0, 0), q(1, 0)) / units;
+          c.q_min = q.col(0).minCoeff() / units;  // over every critic
           double soft_sq = 0;
           for (int r = 0; r < options.rollouts; ++r) {
             SPIRL_RETURN_IF_ERROR(scratch->CopyStateFrom(*env));

@@ -21,7 +21,7 @@ namespace spirl::train {
 
 // One candidate choice at a decision.
 struct RankedCandidate {
-  double q_min = 0;              // min of the two critics' Q(s, candidate)
+  double q_min = 0;              // min of the critics' Q(s, candidate)
   double discounted_return = 0;  // sum over decisions k of gamma^k r_k, the candidate's first
   double soft_return = 0;        // ... minus alpha sum_{k >= 1} gamma^k D(s_k): what Q fits
   double score = 0;              // the episode's score at its end (stacked blocks)

@@ -103,6 +103,7 @@ StatusOr<std::vector<TracedDecision>> TraceValues(const std::string& run_dir,
       const nn::Matrix q = judge->CriticValues(s, a);
       d.q0 = q(0, 0) / units;
       d.q1 = q(1, 0) / units;
+      d.q_min = q.col(0).minCoeff() / units;
       d.divergence = judge->Divergence(s, &divergence_rng)(0, 0);
       d.reward = step.reward;
       d.done = step.done;
@@ -128,7 +129,7 @@ Status WriteValueTraceCsv(const std::string& path, std::span<const TracedDecisio
   for (const TracedDecision& d : trace) {
     out << d.episode << ',' << d.step;
     for (float p : d.position) out << ',' << number(p);
-    out << ',' << number(d.q0) << ',' << number(d.q1) << ',' << number(std::min(d.q0, d.q1)) << ','
+    out << ',' << number(d.q0) << ',' << number(d.q1) << ',' << number(d.q_min) << ','
         << number(d.divergence) << ',' << number(d.reward) << ',' << (d.done ? 1 : 0) << ','
         << number(d.discounted_return) << ',' << number(d.soft_return) << '\n';
   }

@@ -50,7 +50,8 @@ struct TracedDecision {
   int episode = 0;
   int step = 0;                 // low-level steps taken before this decision
   std::vector<float> position;  // the observation's "position" part (empty without one)
-  double q0 = 0, q1 = 0;        // the two critics' Q(s, a)
+  double q0 = 0, q1 = 0;        // the first two critics' Q(s, a)
+  double q_min = 0;             // min over every critic's Q(s, a)
   double divergence = 0;        // D(s): the KL to the prior, or log pi for entropy methods
   double reward = 0;            // summed over the decision's low-level steps
   bool done = false;            // the episode ended within this decision

@@ -197,6 +197,8 @@ void ResolveSacAgentConfig(proto::SacAgentConfig* c, ConfigErrors errors) {
     if (!(k >= 0.0f && k <= 10.0f))
       errors.Add("policy_critic_pessimism", "must be in [0, 10], got " + std::to_string(k));
   }
+  if (c->has_num_critics() && (c->num_critics() < 2 || c->num_critics() > 10))
+    errors.Add("num_critics", "must be in [2, 10], got " + std::to_string(c->num_critics()));
   errors.RequirePositive("skill_scale", c->skill_scale());
   if (IsKlOnlySkillSquash(c->skill_squash()) && !IsKlSkillMethod(c->method())) {
     errors.Add("skill_squash", proto::SkillSquash_Name(c->skill_squash()) +

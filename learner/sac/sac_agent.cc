@@ -172,7 +172,8 @@ StatusOr<std::unique_ptr<SacAgent>> SacAgent::Create(
         proto::SacMethod_Name(method));
   }
   const int prior_log_prob_dim = config.critic_prior_log_prob() ? 1 : 0;
-  for (int i = 0; i < 2; ++i) {
+  const int num_critics = config.has_num_critics() ? static_cast<int>(config.num_critics()) : 2;
+  for (int i = 0; i < num_critics; ++i) {
     const int in = agent->critic_dim_ + action_dim + decoded_dim + prior_log_prob_dim;
     agent->critics_.push_back(
         std::make_unique<nn::Mlp>("critic" + std::to_string(i), CriticSpec(in, config), &rng));
@@ -332,28 +333,50 @@ float SacAgent::PolicyCriticPessimism() const {
   return config_.has_policy_critic_pessimism() ? config_.policy_critic_pessimism() : 1.0f;
 }
 
-nn::Var SacAgent::PolicyQ(nn::Tape& tape, nn::Tape (&critic_tapes)[2], const nn::Matrix& critic_in,
-                          const nn::Var& action) {
-  nn::Var action_in[2], q[2];
-  auto forward = [&](int i) {
+void SacAgent::ForEachCritic(const std::function<void(int)>& f) {
+  const int n = num_critics();
+  auto half = [&](int parity) {
+    for (int i = n - 1; i >= 0; --i)
+      if (i % 2 == parity) f(i);
+  };
+  RunPair(
+      side_thread_.get(), [&] { half(1); }, [&] { half(0); });
+}
+
+std::pair<int, int> SacAgent::DrawTargetPair(nn::Rng* rng) const {
+  const int n = num_critics();
+  if (n == 2) return {0, 1};
+  const int first = rng->UniformInt(0, n - 1);
+  int second = rng->UniformInt(0, n - 2);
+  if (second >= first) ++second;
+  return {first, second};
+}
+
+nn::Var SacAgent::PolicyQ(nn::Tape& tape, std::vector<nn::Tape>& critic_tapes,
+                          const nn::Matrix& critic_in, const nn::Var& action) {
+  const int n = num_critics();
+  SPIRL_CHECK(static_cast<int>(critic_tapes.size()) == n, "PolicyQ: one tape per critic");
+  std::vector<nn::Var> action_in(n), q(n);
+  ForEachCritic([&](int i) {
     nn::Tape& t = critic_tapes[i];
     action_in[i] = t.Input(action.value());
     q[i] = Q(t, *critics_[i], t.Constant(critic_in), action_in[i]);
-  };
-  RunPair(
-      side_thread_.get(), [&] { forward(1); }, [&] { forward(0); });
-  PessimisticQ combined = CombineCritics(q[0].value(), q[1].value(), PolicyCriticPessimism());
+  });
+  std::vector<nn::Matrix> values;
+  values.reserve(n);
+  for (const nn::Var& qi : q) values.push_back(qi.value());
+  PessimisticQ combined = CombineCritics(values, PolicyCriticPessimism());
   return tape.Record(std::move(combined.value), {action},
-                     [this, &critic_tapes, action, action_in, q, w0 = std::move(combined.weight0),
-                      w1 = std::move(combined.weight1)](nn::Tape& t, const nn::Var& out) {
-                       const nn::Matrix seed0 = out.grad().cwiseProduct(w0);
-                       const nn::Matrix seed1 = out.grad().cwiseProduct(w1);
-                       RunPair(
-                           side_thread_.get(), [&] { critic_tapes[1].Backward(q[1], seed1); },
-                           [&] { critic_tapes[0].Backward(q[0], seed0); });
-                       // One tape would have added critic 1's part first, then critic 0's.
-                       nn::Matrix grad = action_in[1].grad();
-                       grad += action_in[0].grad();
+                     [this, &critic_tapes, action, action_in, q,
+                      weights = std::move(combined.weights)](nn::Tape& t, const nn::Var& out) {
+                       ForEachCritic([&](int i) {
+                         critic_tapes[i].Backward(q[i], out.grad().cwiseProduct(weights[i]));
+                       });
+                       // One tape would have added the last critic's part first, then the
+                       // others' down to critic 0's.
+                       nn::Matrix grad = action_in.back().grad();
+                       for (int i = static_cast<int>(action_in.size()) - 2; i >= 0; --i)
+                         grad += action_in[i].grad();
                        t.AccumulateGrad(action, std::move(grad));
                      });
 }
@@ -372,8 +395,8 @@ nn::Matrix SacAgent::CriticValues(const nn::Matrix& obs, const nn::Matrix& actio
               "CriticValues: action must be action_dim x (observations)");
   const nn::Matrix critic_in = CriticInput(obs);
   const nn::Matrix action_in = CriticAction(obs, action);
-  nn::Matrix q(2, obs.cols());
-  for (int i = 0; i < 2; ++i) {
+  nn::Matrix q(num_critics(), obs.cols());
+  for (int i = 0; i < num_critics(); ++i) {
     nn::Tape t;
     q.row(i) = Q(t, *critics_[i], t.Constant(critic_in), t.Constant(action_in)).value();
   }
@@ -391,21 +414,32 @@ void SacAgent::SetQBounds(const QBounds& bounds) {
 
 nn::Matrix SacAgent::CriticTarget(const replay::TransitionBatch& b, nn::Rng* rng) {
   nn::Tape tape;
-  return CriticTargetFrom(b, EvaluatePolicy(tape, b.next_obs, rng));
+  const std::pair<int, int> pair = DrawTargetPair(rng);
+  return CriticTargetFrom(b, EvaluatePolicy(tape, b.next_obs, rng), pair);
 }
 
-nn::Matrix SacAgent::CriticTargetFrom(const replay::TransitionBatch& b, const PolicyOutput& next) {
+nn::Matrix SacAgent::CriticTarget(const replay::TransitionBatch& b, nn::Rng* rng,
+                                  std::pair<int, int> pair) {
+  SPIRL_CHECK(pair.first != pair.second && pair.first >= 0 && pair.second >= 0 &&
+                  pair.first < num_critics() && pair.second < num_critics(),
+              "CriticTarget: the pair must be two different critics");
+  nn::Tape tape;
+  return CriticTargetFrom(b, EvaluatePolicy(tape, b.next_obs, rng), pair);
+}
+
+nn::Matrix SacAgent::CriticTargetFrom(const replay::TransitionBatch& b, const PolicyOutput& next,
+                                      std::pair<int, int> pair) {
   // A mixture policy's actions are K blocks of the batch: the states repeat for each block.
   const nn::Matrix next_action = CriticAction(b.next_obs, next.action.value());
   const nn::Matrix critic_in = RepeatColumns(CriticInput(b.next_obs), next.SamplesPerState());
   // The two target critics are independent: one per thread with SetThreads(2).
   nn::Matrix target_q[2];
-  auto evaluate = [&](int i) {
+  auto evaluate = [&](int slot, int i) {
     nn::Tape t;
-    target_q[i] = Q(t, *targets_[i], t.Constant(critic_in), t.Constant(next_action)).value();
+    target_q[slot] = Q(t, *targets_[i], t.Constant(critic_in), t.Constant(next_action)).value();
   };
   RunPair(
-      side_thread_.get(), [&] { evaluate(1); }, [&] { evaluate(0); });
+      side_thread_.get(), [&] { evaluate(1, pair.second); }, [&] { evaluate(0, pair.first); });
   nn::Matrix min_q = target_q[0].cwiseMin(target_q[1]);
   const float alpha = static_cast<float>(this->alpha());
   // E_pi[min Qbar(s', a') - alpha D(s')] per state (a mixture's components weighted).
@@ -448,7 +482,8 @@ SacMetrics SacAgent::Update(const replay::TransitionBatch& b, nn::Rng* rng, bool
   // Policy (and alpha) on the current critics, which are held fixed for this step.
   if (update_policy) {
     for (auto& c : critics_) c->SetTrainable(false);
-    nn::Tape tape, critic_tapes[2];
+    nn::Tape tape;
+    std::vector<nn::Tape> critic_tapes(num_critics());
     policy_optimizer_->ZeroGrad();
     PolicyOutput out = EvaluatePolicy(tape, b.obs, rng);
     // E_pi[alpha D - Q] per state (a mixture's components weighted), averaged over the batch.
@@ -479,13 +514,16 @@ SacMetrics SacAgent::Update(const replay::TransitionBatch& b, nn::Rng* rng, bool
   // Critics towards the soft target.
   {
     critic_optimizer_->ZeroGrad();
+    const int n = num_critics();
+    const std::pair<int, int> pair = DrawTargetPair(rng);
     const nn::Matrix critic_in = CriticInput(b.obs);
     const nn::Matrix action_in = CriticAction(b.obs, b.action);
-    // loss = 0.5 MSE(Q0, y) + 0.5 MSE(Q1, y): each term reaches only its own critic, so the
-    // two are fitted on their own tapes. Their forward passes need no target: with
-    // SetThreads(2) they run beside the policy's pass on s' that the target needs.
-    nn::Tape fit_tapes[2], next_tape;
-    nn::Var q_var[2];
+    // loss = sum_i 0.5 MSE(Q_i, y): each term reaches only its own critic, so each is fitted
+    // on its own tape. Their forward passes need no target: with SetThreads(2) they run
+    // beside the policy's pass on s' that the target needs.
+    std::vector<nn::Tape> fit_tapes(n);
+    nn::Tape next_tape;
+    std::vector<nn::Var> q_var(n);
     auto fit_forward = [&](int i) {
       nn::Tape& t = fit_tapes[i];
       q_var[i] = Q(t, *critics_[i], t.Constant(critic_in), t.Constant(action_in));
@@ -494,31 +532,32 @@ SacMetrics SacAgent::Update(const replay::TransitionBatch& b, nn::Rng* rng, bool
     RunPair(
         side_thread_.get(),
         [&] {
-          fit_forward(1);
-          fit_forward(0);
+          for (int i = n - 1; i >= 0; --i) fit_forward(i);
         },
         [&] { next = EvaluatePolicy(next_tape, b.next_obs, rng); });
-    const nn::Matrix y = CriticTargetFrom(b, *next);
-    nn::Matrix q[2];
-    float loss[2] = {0, 0};
-    auto fit = [&](int i) {
+    const nn::Matrix y = CriticTargetFrom(b, *next, pair);
+    std::vector<float> loss(n, 0.0f);
+    ForEachCritic([&](int i) {
       nn::Tape& t = fit_tapes[i];
       nn::Var li = nn::Scale(nn::MseLoss(q_var[i], t.Constant(y)), 0.5f);
       t.Backward(li);
-      q[i] = q_var[i].value();
       loss[i] = li.scalar();
-    };
-    RunPair(
-        side_thread_.get(), [&] { fit(1); }, [&] { fit(0); });
+    });
     critic_optimizer_->Step();
-    m.critic_loss = loss[0] + loss[1];
-    m.q = q[0].mean();
-    m.q_min = std::min(q[0].minCoeff(), q[1].minCoeff());
-    m.q_max = std::max(q[0].maxCoeff(), q[1].maxCoeff());
+    float critic_loss = loss[0];
+    for (int i = 1; i < n; ++i) critic_loss += loss[i];
+    m.critic_loss = critic_loss;
+    m.q = q_var[0].value().mean();
+    m.q_min = q_var[0].value().minCoeff();
+    m.q_max = q_var[0].value().maxCoeff();
+    for (int i = 1; i < n; ++i) {
+      m.q_min = std::min<double>(m.q_min, q_var[i].value().minCoeff());
+      m.q_max = std::max<double>(m.q_max, q_var[i].value().maxCoeff());
+    }
     m.target_q = y.mean();
     m.target_q_max = y.maxCoeff();
   }
-  for (int i = 0; i < 2; ++i) {
+  for (int i = 0; i < num_critics(); ++i) {
     optim::PolyakUpdate(targets_[i]->Parameters(), critics_[i]->Parameters(), config_.tau());
   }
   m.alpha = this->alpha();

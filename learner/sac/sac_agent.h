@@ -9,13 +9,17 @@
 //     D(s) = KL(pi || p(a|s)) in u-space, estimated as for skills.
 // Update (one batch): alpha <- towards target divergence; policy: E[-min Q(s, a~pi) +
 // alpha D(s)]; critics: 0.5 MSE to y = R + gamma (1 - done)(min Qbar(s', a') - alpha D(s'))
+// (agent.num_critics above 2: REDQ's ensemble, min over two target critics drawn per update,
+// the policy on agent.policy_critic_pessimism's combination of all of them)
 // (gamma^k instead of gamma where the batch carries a k-step discount: n-step targets);
 // then Polyak targets; with clip_q_target, y is clamped to the Q bounds (SetQBounds); alpha
 // stays at or below alpha_max where set. The update does not care where its batch came from.
-// With SetThreads(2) the two critics' halves of the update (the target critics' forward
-// passes, the critics' fits) run on two threads: the same numbers, bit for bit.
+// With SetThreads(2) the critics' halves of the update (the target critics' forward passes,
+// the critics' fits; odd-numbered critics on the side thread) run on two threads: the same
+// numbers, bit for bit.
 // Not thread-safe (the side thread is internal).
 
+#include <functional>
 #include <memory>
 #include <span>
 #include <string>
@@ -145,11 +149,20 @@ class SacAgent {
   nn::Matrix PolicyInput(const nn::Matrix& obs) const;
   nn::Matrix CriticInput(const nn::Matrix& obs) const;
   nn::Matrix CriticTarget(const replay::TransitionBatch& batch, nn::Rng* rng);
+  // The same with the target critics' pair given instead of drawn (the policy's sample of a'
+  // then comes first from `rng`).
+  nn::Matrix CriticTarget(const replay::TransitionBatch& batch, nn::Rng* rng,
+                          std::pair<int, int> pair);
   // D(s) per column for the given full observations (no gradient).
   nn::Matrix Divergence(const nn::Matrix& obs, nn::Rng* rng);
-  // Both critics' Q(s, a) for full observations and executed actions (action_dim x B), no
-  // gradient: 2 x B, row i = critic i.
+  // Every critic's Q(s, a) for full observations and executed actions (action_dim x B), no
+  // gradient: num_critics() x B, row i = critic i.
   nn::Matrix CriticValues(const nn::Matrix& obs, const nn::Matrix& action);
+  // agent.num_critics, 2 when unset.
+  int num_critics() const { return static_cast<int>(critics_.size()); }
+  // The two target critics whose min is an update's target: {0, 1} for two critics (no draw
+  // from `rng`), else two distinct ones drawn uniformly (REDQ's subset of two).
+  std::pair<int, int> DrawTargetPair(nn::Rng* rng) const;
   // The critics' action input for actions (action_dim x B) taken in full observations `obs`
   // (one column per action, or per column of each block of a mixture policy's K blocks of
   // the batch, B = K obs.cols()): the actions themselves, with critic_decoded_actions stacked over
@@ -200,15 +213,20 @@ class SacAgent {
   PolicyOutput EvaluatePolicy(nn::Tape& tape, const nn::Matrix& obs, nn::Rng* rng);
   // EvaluatePolicy for a mixture policy: one reparameterised sample per component.
   PolicyOutput EvaluateMixturePolicy(nn::Tape& tape, const nn::Matrix& obs, nn::Rng* rng);
-  // The critics' target for `b` given the policy's output on b.next_obs.
-  nn::Matrix CriticTargetFrom(const replay::TransitionBatch& b, const PolicyOutput& next);
+  // The critics' target for `b` given the policy's output on b.next_obs, from the min of the
+  // target critics `pair` (DrawTargetPair).
+  nn::Matrix CriticTargetFrom(const replay::TransitionBatch& b, const PolicyOutput& next,
+                              std::pair<int, int> pair);
+  // Runs f(i) for every critic i: the odd ones on the side thread with SetThreads(2), each
+  // half in descending order (f(1) and f(0) for two critics, as RunPair).
+  void ForEachCritic(const std::function<void(int)>& f);
   nn::Var Q(nn::Tape& tape, nn::Mlp& critic, const nn::Var& critic_in, const nn::Var& action);
-  // The Q the policy maximises at (s, a), CombineCritics of the two critics (min(Q0, Q1)
+  // The Q the policy maximises at (s, a), CombineCritics of the critics (for two, min(Q0, Q1)
   // unless agent.policy_critic_pessimism is set), as one node on `tape`, the critics' own
-  // passes on `critic_tapes` (one per thread with SetThreads(2)); at pessimism 1 the same
-  // values and action gradient as nn::Min of the two on `tape`. The critic tapes must
-  // outlive tape.Backward.
-  nn::Var PolicyQ(nn::Tape& tape, nn::Tape (&critic_tapes)[2], const nn::Matrix& critic_in,
+  // passes on `critic_tapes` (one per critic, num_critics() of them); for two critics at
+  // pessimism 1 the same values and action gradient as nn::Min of the two on `tape`. The
+  // critic tapes must outlive tape.Backward.
+  nn::Var PolicyQ(nn::Tape& tape, std::vector<nn::Tape>& critic_tapes, const nn::Matrix& critic_in,
                   const nn::Var& action);
   float PolicyCriticPessimism() const;  // agent.policy_critic_pessimism, 1 when unset
   // Executed action = scale * tanh(u): the skill scale, or 1 for environment actions.

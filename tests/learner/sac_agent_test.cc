@@ -9,7 +9,9 @@
 #include <functional>
 #include <iomanip>
 #include <optional>
+#include <set>
 #include <span>
+#include <string>
 
 #include "common/config/config_errors.h"
 #include "common/config/train_config.h"
@@ -1016,6 +1018,98 @@ TEST(SacAgentTest, ThePolicysCriticPessimismPenalisesTheCriticsDisagreement) {
   }
 }
 
+// agent.num_critics: 2 spelled out is the default bit for bit; above 2 every critic is fitted,
+// the target is the min of a drawn pair (REDQ), and the policy's value is linear in k.
+TEST(SacAgentTest, TwoCriticsSpelledOutAreTheDefaultBitForBit) {
+  Fixture f;
+  auto run = [&](bool spelled_out) {
+    auto agent = f.Agent(proto::SPIRL, 1.0f, 3, std::nullopt, [&](proto::SacAgentConfig* c) {
+      if (spelled_out) c->set_num_critics(2);
+    });
+    EXPECT_EQ(agent->num_critics(), 2);
+    nn::Rng rng(6);
+    std::vector<double> out;
+    for (int i = 0; i < 5; ++i) {
+      const SacMetrics m = agent->Update(f.Batch(8, 30 + static_cast<uint64_t>(i), 0.0f), &rng);
+      out.insert(out.end(), {m.policy_loss, m.critic_loss, m.q_min, m.q_max});
+    }
+    return out;
+  };
+  EXPECT_EQ(run(true), run(false));
+}
+
+TEST(SacAgentTest, ACriticEnsembleFitsEveryCriticAndTargetsTheMinOfADrawnPair) {
+  Fixture f;
+  auto agent = f.Agent(proto::SPIRL, 1.0f, 3, std::nullopt,
+                       [](proto::SacAgentConfig* c) { c->set_num_critics(4); });
+  ASSERT_EQ(agent->num_critics(), 4);
+  const replay::TransitionBatch b = f.Batch(8, 24, 0.0f);
+  const nn::Matrix before = agent->CriticValues(b.obs, b.action);
+  ASSERT_EQ(before.rows(), 4);
+  // Pairs: two different critics, every one of the 6 drawn.
+  nn::Rng draw(7);
+  std::set<std::pair<int, int>> seen;
+  for (int i = 0; i < 500; ++i) {
+    const auto [a, c] = agent->DrawTargetPair(&draw);
+    ASSERT_NE(a, c);
+    ASSERT_TRUE(a >= 0 && a < 4 && c >= 0 && c < 4) << a << " " << c;
+    seen.insert({std::min(a, c), std::max(a, c)});
+  }
+  EXPECT_EQ(seen.size(), 6u);
+  // For one a' (the same rng seed), the target from a pair is the min over the pair: per state,
+  // the 3 pairs holding the lowest target critic give the lowest target, the others more.
+  std::vector<nn::Matrix> y;
+  for (int a = 0; a < 4; ++a) {
+    for (int c = a + 1; c < 4; ++c) {
+      nn::Rng rng(8);
+      y.push_back(agent->CriticTarget(b, &rng, {a, c}));
+    }
+  }
+  for (int j = 0; j < 8; ++j) {
+    float lowest = y[0](0, j);
+    for (const nn::Matrix& yi : y) lowest = std::min(lowest, yi(0, j));
+    int at_lowest = 0;
+    for (const nn::Matrix& yi : y) at_lowest += yi(0, j) == lowest ? 1 : 0;
+    EXPECT_EQ(at_lowest, 3) << "state " << j;  // 6 if the pair were ignored
+  }
+  // One update moves every critic.
+  nn::Rng rng(9);
+  agent->Update(b, &rng);
+  const nn::Matrix after = agent->CriticValues(b.obs, b.action);
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_GT((after.row(i) - before.row(i)).cwiseAbs().maxCoeff(), 1e-6f) << "critic " << i;
+  }
+  // Two critics draw no pair: the rng is untouched.
+  auto pair_agent = f.Agent(proto::SPIRL);
+  nn::Rng r1(10), r2(10);
+  EXPECT_EQ(pair_agent->DrawTargetPair(&r1), std::make_pair(0, 1));
+  EXPECT_EQ(r1.UniformInt(0, 1000000), r2.UniformInt(0, 1000000));
+}
+
+TEST(SacAgentTest, AnEnsemblesPolicyValueIsItsMeanLessKSdsAndItsSizeIsChecked) {
+  Fixture f;
+  const replay::TransitionBatch b = f.Batch(8, 25, 0.0f);
+  auto policy_loss = [&](float pessimism) {
+    auto agent = f.Agent(proto::SPIRL, 1.0f, 3, std::nullopt, [&](proto::SacAgentConfig* c) {
+      c->set_num_critics(5);
+      c->set_policy_critic_pessimism(pessimism);
+    });
+    nn::Rng rng(5);
+    return agent->Update(b, &rng).policy_loss;
+  };
+  // The first update's policy loss is E[alpha D - (mean - k sd)]: linear in k, rising with it.
+  const double l0 = policy_loss(0.0f), l1 = policy_loss(1.0f), l3 = policy_loss(3.0f);
+  EXPECT_GT(l1 - l0, 1e-4) << "the fresh critics disagree";
+  EXPECT_NEAR(l3 - l1, 2.0 * (l1 - l0), 1e-3 * std::abs(l1 - l0) + 1e-5);
+  for (uint32_t bad : {0u, 1u, 11u}) {
+    EXPECT_NE(testing::AgentConfigErrors(proto::SPIRL,
+                                         [&](proto::SacAgentConfig* c) { c->set_num_critics(bad); })
+                  .find("num_critics: must be in [2, 10]"),
+              std::string::npos)
+        << bad;
+  }
+}
+
 // An entropy method's soft Q has no lower bound, so its targets are never clipped: asking for
 // it is refused by name rather than ignored.
 TEST(SacAgentTest, ClipQTargetIsRefusedForTheEntropyMethods) {
@@ -1253,9 +1347,16 @@ double Fingerprint(SacAgent& agent) {
 
 TEST(SacAgentTest, TwoThreadsGiveTheSameUpdatesBitForBit) {
   Fixture f;
-  for (proto::SacMethod method : {proto::SPIRL, proto::FLAT_SAC}) {
-    SCOPED_TRACE(proto::SacMethod_Name(method));
-    auto one = f.Agent(method), two = f.Agent(method);
+  // SPIRL with 3 critics: an odd ensemble splits 1 and 2 over the threads.
+  for (int variant = 0; variant < 3; ++variant) {
+    const proto::SacMethod method = variant == 1 ? proto::FLAT_SAC : proto::SPIRL;
+    const int critics = variant == 2 ? 3 : 2;
+    SCOPED_TRACE(proto::SacMethod_Name(method) + " with " + std::to_string(critics) + " critics");
+    auto edit = [&](proto::SacAgentConfig* c) {
+      if (critics != 2) c->set_num_critics(critics);
+    };
+    auto one = f.Agent(method, 1.0f, 3, std::nullopt, edit),
+         two = f.Agent(method, 1.0f, 3, std::nullopt, edit);
     ASSERT_TRUE(two->SetThreads(2).ok());
     EXPECT_EQ(two->threads(), 2);
     EXPECT_FALSE(two->SetThreads(3).ok());
