@@ -7,6 +7,8 @@
 //     cache already holding what it would hold by then (counter prior_hit_rate).
 //   BM_PriorSacUpdateNoCache/BATCH/THREADS: the same with prior_cache_entries 0 (the prior
 //     evaluated on every batch, as before the cache; PyTorch's reference does that too).
+//   BM_PriorSacUpdateEnsemble/BATCH/THREADS/CRITICS: BM_PriorSacUpdate with agent.num_critics
+//     CRITICS (REDQ's ensemble: every critic fitted, two target critics evaluated).
 //   BM_PriorSacUpdateKitchen/BATCH/THREADS: the same at the kitchen's sizes (critics 5 x 256).
 //   BM_SkillDecode: decoding one skill into H actions for a batch of 16 environments.
 
@@ -89,7 +91,7 @@ void RunUpdates(benchmark::State& state, SacAgent& agent, ReplayStream& stream, 
 
 constexpr int64_t kReplayCapacity = 100000;  // TrainConfig.replay_capacity's default
 
-void MazeUpdate(benchmark::State& state, bool cache) {
+void MazeUpdate(benchmark::State& state, bool cache, int critics = 2) {
   const int batch = static_cast<int>(state.range(0));
   MazeSizes sizes;
   nn::Rng rng(1);
@@ -98,6 +100,7 @@ void MazeUpdate(benchmark::State& state, bool cache) {
   proto::SacAgentConfig config;
   config.set_batch_size(batch);
   if (!cache) config.set_prior_cache_entries(0);
+  if (critics != 2) config.set_num_critics(critics);
   config::ConfigErrors errors;
   config::ResolveSacAgentConfig(&config, errors);
   auto agent = SacAgent::Create(config, sizes.spec, 2, &skill, 1);
@@ -111,6 +114,15 @@ void MazeUpdate(benchmark::State& state, bool cache) {
 
 void BM_PriorSacUpdate(benchmark::State& state) { MazeUpdate(state, /*cache=*/true); }
 BENCHMARK(BM_PriorSacUpdate)->Args({256, 1})->Args({256, 2})->Unit(benchmark::kMillisecond);
+
+void BM_PriorSacUpdateEnsemble(benchmark::State& state) {
+  MazeUpdate(state, /*cache=*/true, static_cast<int>(state.range(2)));
+}
+BENCHMARK(BM_PriorSacUpdateEnsemble)
+    ->Args({256, 1, 5})
+    ->Args({256, 2, 5})
+    ->Args({256, 1, 10})
+    ->Unit(benchmark::kMillisecond);
 
 void BM_PriorSacUpdateNoCache(benchmark::State& state) { MazeUpdate(state, /*cache=*/false); }
 BENCHMARK(BM_PriorSacUpdateNoCache)->Args({256, 1})->Args({256, 2})->Unit(benchmark::kMillisecond);
