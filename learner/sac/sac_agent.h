@@ -42,7 +42,7 @@
 namespace spirl::learner {
 
 // Scalars of one update, for logs and metrics: means over the batch, and the health
-// signals (Q's range over both critics, the largest target, D's spread over the batch, and
+// signals (Q's range over every critic, the largest target, D's spread over the batch, and
 // the share of the batch's (state, dimension) entries where a Gaussian KL target's std is
 // below kSharpPriorStd).
 struct SacMetrics {
