@@ -125,7 +125,7 @@ SPIRL_REGISTER_COMMAND(
       app->add_option("--run-dir", flags->run_dir, "Override train.run.run_dir");
       app->add_option("--threads", flags->threads,
                       "Override train.run.threads: 1 or 2 threads for the SAC update (2 fits "
-                      "the two critics in parallel; same results; default 1)")
+                      "the critics in two halves in parallel; same results; default 1)")
           ->check(CLI::Range(1, 2));
       app->add_flag("--insecure", flags->insecure,
                     "Allow binding non-loopback addresses without CURVE (security.insecure)");

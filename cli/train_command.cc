@@ -148,8 +148,8 @@ SPIRL_REGISTER_COMMAND(
                       "Warm-up transitions before updates (default 5000)");
       app->add_option("--seed", flags->seed, "Override run.seed");
       app->add_option("--threads", flags->threads,
-                      "Override run.threads: 1 or 2 threads for the SAC update (2 fits the two "
-                      "critics in parallel; same results; default 1)")
+                      "Override run.threads: 1 or 2 threads for the SAC update (2 fits the "
+                      "critics in two halves in parallel; same results; default 1)")
           ->check(CLI::Range(1, 2));
       app->add_flag("--keep-agents", flags->keep_agents,
                     "Also keep the agent of every evaluation, as "
