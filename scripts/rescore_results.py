@@ -68,8 +68,12 @@ def check(args):
     # of another instruction set while the episode's outcome does not).
     column = key if key in now[0] else "success" if key == "success_rate" and "success" in now[0] else "return"
     # The score and the episode's length (which depends on the whole trajectory) must match.
+    # Block stacking's score is the tower's height in blocks: another instruction set's float
+    # rounding moves the same tower's height by ~1e-4 (2.99523 against 2.99519), a different
+    # tower moves it by 0.5 or more.
+    tolerance = 1e-3 if column == "stacked_blocks" else 1e-6
     differ = [i for i, (a, b) in enumerate(zip(now, before))
-              if abs(float(a[column]) - float(b[column])) > 1e-6 or a["length"] != b["length"]
+              if abs(float(a[column]) - float(b[column])) > tolerance or a["length"] != b["length"]
               or a["seed"] != b["seed"]]
     for i, (a, b) in enumerate(zip(now, before)):
         mark = "  <- differs" if i in differ else ""

@@ -177,8 +177,8 @@ set_tests_properties(RankCeilingTest PROPERTIES LABELS results)
 # must come out as published (scripts/rescore_results.py --check; a third may differ by the
 # machine's float rounding). One per method of each domain's headline table; block stacking's
 # fixed-start deterministic episode flips with the instruction set for some agents (docs/results.md
-# 4.00), so its check is an agent whose episode is the same under x86-64-v3 and -v4.
-foreach(shipped block_stack/spirl_s0 kitchen/spirl_s0 kitchen/spirl-n5_s1 kitchen/spirl-scaled_s1 kitchen/flat-prior_s0
+# 4.00), so its checks are agents whose episode is the same tower under x86-64-v3 and -v4.
+foreach(shipped block_stack/spirl_s0 block_stack/spirl-tempered-1m_s0 kitchen/spirl_s0 kitchen/spirl-n5_s1 kitchen/spirl-scaled_s1 kitchen/flat-prior_s0
                 kitchen/sac_s1 kitchen/bc-sac_s1
                 maze_demo/spirl_s0 maze_demo_rooms7/spirl_s0
                 maze_demo_rooms7/spirl-n5_s0 maze_rooms304/spirl_s0 maze_rooms304/ssp_s0 maze_rooms304/ssp-entropy_s0
