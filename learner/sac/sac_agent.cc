@@ -413,9 +413,8 @@ void SacAgent::SetQBounds(const QBounds& bounds) {
 }
 
 nn::Matrix SacAgent::CriticTarget(const replay::TransitionBatch& b, nn::Rng* rng) {
-  nn::Tape tape;
-  const std::pair<int, int> pair = DrawTargetPair(rng);
-  return CriticTargetFrom(b, EvaluatePolicy(tape, b.next_obs, rng), pair);
+  const std::pair<int, int> pair = DrawTargetPair(rng);  // before a', as Update draws it
+  return CriticTarget(b, rng, pair);
 }
 
 nn::Matrix SacAgent::CriticTarget(const replay::TransitionBatch& b, nn::Rng* rng,
