@@ -942,15 +942,19 @@ TEST_F(ReplayServerTest, QueuedBytesStayWithinTheBudgetAndComeBackAfterTheBurst)
   EXPECT_LE(stats.peak_queued_bytes(), stats.max_queued_bytes());
   EXPECT_EQ(stats.max_queued_bytes(), 1u << 20);
   EXPECT_GT(stats.queued_bytes(), 0u);
-  // Once the learner lets the queued batches in, the bytes come back. The rate limiter
-  // (samples_per_insert 1, min_size_to_sample 10, error_buffer 2) lets an item in while
-  // inserts - samples <= 12, so the last one goes in once expected - 12 items are drawn.
-  // The learner stops there: drawing on could wait for inserts that never come (the server's
-  // insert count, bumped after a whole batch, may lag the table and is no stopping rule).
+  // Once the learner lets the queued batches in, the bytes come back. The rate limiter lets
+  // an item in while inserts * spi - samples <= spi * min_size_to_sample + error_buffer (12
+  // here), so the last one goes in once expected - 12 items are drawn. The learner stops
+  // there: drawing on could wait for inserts that never come (the server's insert count,
+  // bumped after a whole batch, may lag the table and is no stopping rule).
+  const proto::ReplayServiceConfig& limiter = config_.replay();
+  ASSERT_EQ(limiter.samples_per_insert(), 1.0);  // so items drawn and inserted compare 1:1
+  const auto max_lead =
+      static_cast<uint64_t>(limiter.min_size_to_sample() + limiter.error_buffer());
   const uint64_t expected = 12 + static_cast<uint64_t>(40 - over_budget) * kPerBatch;
   auto learner = Learner();
   uint64_t drawn = 0;
-  for (uint64_t id = 1; drawn + 12 < expected; ++id) {
+  for (uint64_t id = 1; drawn + max_lead < expected; ++id) {
     learner->Send(SampleRequest(id, 2));
     const proto::Message sampled = learner->Next();
     ASSERT_TRUE(sampled.has_sample_batch())
