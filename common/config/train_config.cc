@@ -27,6 +27,12 @@ float PolicyInitLogStdShift(const proto::SacAgentConfig& agent) {
   return agent.has_policy_init_temperature() ? std::log(agent.policy_init_temperature()) : 0.0f;
 }
 
+double PolicyInitKl(const proto::SacAgentConfig& agent, int latent_dim) {
+  if (!agent.has_policy_init_temperature()) return 0.0;
+  const double t = agent.policy_init_temperature();
+  return latent_dim * (t * t / 2.0 - std::log(t) - 0.5);
+}
+
 bool HasPriorShapedPolicy(proto::SacMethod method) { return method != proto::FLAT_SAC; }
 bool HasPretrainedPrior(proto::SacMethod method) {
   return HasPriorShapedPolicy(method) && !IsSkillMethodWithoutPrior(method);

@@ -55,6 +55,13 @@ float PriorLogStdShift(const proto::SacAgentConfig& agent);
 // log(agent.policy_init_temperature), 0 when unset: what a prior-initialised policy adds to
 // its prior's log-stds.
 float PolicyInitLogStdShift(const proto::SacAgentConfig& agent);
+// KL(pi || p) in nats of a prior-initialised policy at its start, policy_init_temperature T
+// over latent_dim dimensions: latent_dim (T^2 / 2 - log T - 1/2), the closed form for a
+// Gaussian whose std is T times its prior's at the same mean (and, nearly, for a mixture copy
+// of a mixture prior whose components do not overlap); 0 when T is unset. With
+// policy_spread_from_prior the policy keeps that spread, so it is a floor under the KL that a
+// target_divergence at or below it cannot reach.
+double PolicyInitKl(const proto::SacAgentConfig& agent, int latent_dim);
 
 // Sets agent.method to `method` (a command line's --method over a config file's method).
 // When the switch crosses between the KL methods and the entropy methods, the settings that

@@ -1,5 +1,7 @@
 #include "learner/sac/agent_factory.h"
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
 
 #include "common/config/train_config.h"
@@ -23,6 +25,33 @@ int SkillHorizon(const proto::TrainConfig& config, const PretrainedModels& model
   const bool skills =
       config::IsSkillMethod(config.agent().method()) && models.skill.model != nullptr;
   return skills ? static_cast<int>(models.skill.spec.model().horizon()) : 1;
+}
+
+// A sharpened start (policy_init_temperature) puts the policy a known KL from its prior; held
+// there (policy_spread_from_prior), that KL is a floor, and a target at or below it makes
+// alpha grow for the whole run. Say what the target leaves for the means and weights.
+void LogPolicyInitKl(const proto::SacAgentConfig& agent, int latent_dim, double target) {
+  if (!agent.has_policy_init_temperature() || !config::HasPretrainedPrior(agent.method())) return;
+  const double start = config::PolicyInitKl(agent, latent_dim);
+  if (!agent.policy_spread_from_prior()) {
+    spdlog::info(
+        "policy_init_temperature {}: the policy starts {:.2f} nats of KL from its prior "
+        "({} latent dims); target_divergence {}",
+        agent.policy_init_temperature(), start, latent_dim, target);
+  } else if (target > start) {
+    spdlog::info(
+        "policy_spread_from_prior at policy_init_temperature {}: the held spread costs "
+        "{:.2f} nats of KL ({} latent dims); target_divergence {} leaves {:.2f} for "
+        "the means and weights",
+        agent.policy_init_temperature(), start, latent_dim, target, target - start);
+  } else {
+    spdlog::warn(
+        "policy_spread_from_prior at policy_init_temperature {}: the held spread alone "
+        "costs {:.2f} nats of KL ({} latent dims), and target_divergence {} is not above "
+        "it: alpha will rise for the whole run. Set target_divergence above {:.2f} "
+        "(+1 leaves about 1 nat for the means and weights)",
+        agent.policy_init_temperature(), start, latent_dim, target, start);
+  }
 }
 
 }  // namespace
@@ -64,6 +93,7 @@ StatusOr<std::unique_ptr<SacAgent>> CreateSacAgent(const proto::TrainConfig& con
   }
   agent->SetQBounds(
       ResolveQBounds(config.agent(), QBoundsFromRewards(rewards, config.agent().gamma(), horizon)));
+  LogPolicyInitKl(config.agent(), agent->action_dim(), agent->target_divergence());
   return agent;
 }
 

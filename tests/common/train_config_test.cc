@@ -7,6 +7,8 @@
 
 #include "common/config/service_config.h"
 #include "common/config/text_config.h"
+#include "common/nn/distributions/gaussian_math.h"
+#include "common/nn/random.h"
 #include "proto/sac.pb.h"
 #include "proto/service.pb.h"
 
@@ -155,6 +157,27 @@ TEST(SacAgentConfigTest, PriorCacheEntriesArePowersOfTwoOrZeroAndStayUnsetWhenUn
   proto::TrainConfig c = Parse(R"(skill_model: "s")");
   ASSERT_TRUE(ValidateTrainConfig(&c).ok());
   EXPECT_FALSE(c.agent().has_prior_cache_entries());
+}
+
+// A sharpened start's KL is the closed-form KL of a Gaussian whose std is T times its prior's
+// at the same mean, over every latent dimension; unset, the policy is its prior (0).
+TEST(SacAgentConfigTest, PolicyInitKlIsTheClosedFormKlOfTheSharpenedGaussian) {
+  proto::SacAgentConfig agent;
+  EXPECT_EQ(PolicyInitKl(agent, 10), 0.0);
+  nn::Rng rng(3);
+  for (const float t : {1.0f, 0.5f, 0.25f, 0.1f}) {
+    agent.set_policy_init_temperature(t);
+    for (const int dims : {1, 10}) {
+      const nn::Matrix mean = rng.NormalMatrix(dims, 4);
+      const nn::Matrix log_std = rng.NormalMatrix(dims, 4);
+      const nn::RowVector kl =
+          nn::GaussianKl(mean, nn::Matrix(log_std.array() + std::log(t)), mean, log_std);
+      EXPECT_NEAR(PolicyInitKl(agent, dims), kl.minCoeff(), 1e-4) << t << " " << dims;
+      EXPECT_NEAR(PolicyInitKl(agent, dims), kl.maxCoeff(), 1e-4) << t << " " << dims;
+    }
+  }
+  agent.set_policy_init_temperature(0.5f);
+  EXPECT_NEAR(PolicyInitKl(agent, 10), 3.18147, 1e-4);  // 10 (1/8 + log 2 - 1/2)
 }
 
 // --method over a config's method: crossing between the KL and the entropy methods clears

@@ -832,6 +832,9 @@ TEST(SacAgentTest, ThePolicyInitTemperatureScalesThePriorsStdsAndNothingElse) {
     EXPECT_TRUE(pi.log_std.value().isApprox(nn::Matrix(prior.log_std.value().array() + std::log(t)),
                                             1e-5f));
     const double kl = 2.0 * (-std::log(t) + 0.5 * t * t - 0.5);  // 2 latent dims
+    proto::SacAgentConfig start;
+    start.set_policy_init_temperature(t);
+    EXPECT_NEAR(config::PolicyInitKl(start, 2), kl, 1e-6);
     const nn::Matrix d = agent->Divergence(obs, &rng);
     EXPECT_NEAR(d.minCoeff(), kl, 1e-4);
     EXPECT_NEAR(d.maxCoeff(), kl, 1e-4);
