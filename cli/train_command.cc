@@ -163,7 +163,8 @@ SPIRL_REGISTER_COMMAND(
           "every\n"
           "checkpoint_every env steps, at the end and on Ctrl-C) and agent.spirlts. Ctrl-C stops;\n"
           "--resume continues from the checkpoint (with --env-steps, a finished run trains "
-          "longer).");
+          "longer;\n"
+          "with --run-dir, a copy of a run directory continues apart from the original).");
       return [flags] { return RunTrain(*flags); };
     });
 

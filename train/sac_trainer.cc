@@ -1,7 +1,9 @@
 #include "train/sac_trainer.h"
 
+#include <google/protobuf/util/message_differencer.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <map>
@@ -89,10 +91,17 @@ StatusOr<std::unique_ptr<SacTrainer>> SacTrainer::Create(proto::TrainConfig conf
     stored.set_env_steps(t->config_.env_steps());
     stored.mutable_run()->set_threads(t->config_.run().threads());  // does not change results
     stored.set_keep_eval_agents(t->config_.keep_eval_agents());     // nor does this
+    stored.mutable_run()->set_run_dir(t->config_.run().run_dir());  // a copied or moved run
     if (config::PrintTextConfig(stored) != config::PrintTextConfig(t->config_)) {
+      std::string differences;
+      google::protobuf::util::MessageDifferencer differencer;
+      differencer.ReportDifferencesToString(&differences);
+      differencer.Compare(stored, t->config_);
+      if (!differences.empty() && differences.back() == '\n') differences.pop_back();
+      std::replace(differences.begin(), differences.end(), '\n', ';');
       return FailedPreconditionError(
-          "--resume: the config differs from the run's " + config_path +
-          " (only env_steps, run.threads and keep_eval_agents may change)");
+          "--resume: the config differs from the run's " + config_path + " (" + differences +
+          "; only env_steps, run.threads, run.run_dir and keep_eval_agents may change)");
     }
   }
   if (t->config_.keep_eval_agents()) {

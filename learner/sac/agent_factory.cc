@@ -36,18 +36,18 @@ void LogPolicyInitKl(const proto::SacAgentConfig& agent, int latent_dim, double 
   if (!agent.policy_spread_from_prior()) {
     spdlog::info(
         "policy_init_temperature {}: the policy starts {:.2f} nats of KL from its prior "
-        "({} latent dims); target_divergence {}",
+        "({} latent dims); target_divergence {:.3g}",
         agent.policy_init_temperature(), start, latent_dim, target);
   } else if (target > start) {
     spdlog::info(
         "policy_spread_from_prior at policy_init_temperature {}: the held spread costs "
-        "{:.2f} nats of KL ({} latent dims); target_divergence {} leaves {:.2f} for "
+        "{:.2f} nats of KL ({} latent dims); target_divergence {:.3g} leaves {:.2f} for "
         "the means and weights",
         agent.policy_init_temperature(), start, latent_dim, target, target - start);
   } else {
     spdlog::warn(
         "policy_spread_from_prior at policy_init_temperature {}: the held spread alone "
-        "costs {:.2f} nats of KL ({} latent dims), and target_divergence {} is not above "
+        "costs {:.2f} nats of KL ({} latent dims), and target_divergence {:.3g} is not above "
         "it: alpha will rise for the whole run. Set target_divergence above {:.2f} "
         "(+1 leaves about 1 nat for the means and weights)",
         agent.policy_init_temperature(), start, latent_dim, target, start);

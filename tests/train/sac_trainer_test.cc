@@ -242,6 +242,24 @@ TEST_F(SacTrainerTest, ARunEndingOrStoppedInsideAnEpisodeCanBeExtended) {
     ASSERT_TRUE(first.ok()) << first.status().ToString();
     ASSERT_TRUE((*first)->Run().ok());
   }
+  // A copy of the run directory continues on its own, from the same checkpoint.
+  std::filesystem::copy(dir_->File("extended"), dir_->File("extended_copy"),
+                        std::filesystem::copy_options::recursive);
+  proto::TrainConfig copied = config(3000);
+  copied.mutable_run()->set_run_dir(dir_->File("extended_copy"));
+  auto from_copy = SacTrainer::Create(copied, /*resume=*/true);
+  ASSERT_TRUE(from_copy.ok()) << from_copy.status().ToString();
+  EXPECT_EQ((*from_copy)->env_steps(), 2100);
+  ASSERT_TRUE((*from_copy)->Run().ok());
+  EXPECT_EQ((*from_copy)->env_steps(), 3000);
+  // Anything else changed is refused, naming the field.
+  proto::TrainConfig changed = config(4000);
+  changed.mutable_agent()->set_tau(0.5f);
+  auto refused = SacTrainer::Create(changed, /*resume=*/true);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.status().message().find("agent.tau"), std::string::npos)
+      << refused.status().ToString();
+
   auto longer = SacTrainer::Create(config(4000), /*resume=*/true);
   ASSERT_TRUE(longer.ok()) << longer.status().ToString();
   EXPECT_EQ((*longer)->env_steps(), 2100);
