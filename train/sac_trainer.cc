@@ -1,9 +1,7 @@
 #include "train/sac_trainer.h"
 
-#include <google/protobuf/util/message_differencer.h>
 #include <spdlog/spdlog.h>
 
-#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <map>
@@ -93,14 +91,9 @@ StatusOr<std::unique_ptr<SacTrainer>> SacTrainer::Create(proto::TrainConfig conf
     stored.set_keep_eval_agents(t->config_.keep_eval_agents());     // nor does this
     stored.mutable_run()->set_run_dir(t->config_.run().run_dir());  // a copied or moved run
     if (config::PrintTextConfig(stored) != config::PrintTextConfig(t->config_)) {
-      std::string differences;
-      google::protobuf::util::MessageDifferencer differencer;
-      differencer.ReportDifferencesToString(&differences);
-      differencer.Compare(stored, t->config_);
-      if (!differences.empty() && differences.back() == '\n') differences.pop_back();
-      std::replace(differences.begin(), differences.end(), '\n', ';');
       return FailedPreconditionError(
-          "--resume: the config differs from the run's " + config_path + " (" + differences +
+          "--resume: the config differs from the run's " + config_path + " (" +
+          config::DescribeConfigDifferences(stored, t->config_) +
           "; only env_steps, run.threads, run.run_dir and keep_eval_agents may change)");
     }
   }

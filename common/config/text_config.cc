@@ -2,6 +2,7 @@
 
 #include <google/protobuf/io/tokenizer.h>
 #include <google/protobuf/text_format.h>
+#include <google/protobuf/util/message_differencer.h>
 
 #include <vector>
 
@@ -67,6 +68,22 @@ std::string PrintTextConfig(const google::protobuf::Message& message) {
   printer.SetUseUtf8StringEscaping(true);
   printer.PrintToString(message, &text);
   return text;
+}
+
+std::string DescribeConfigDifferences(const google::protobuf::Message& stored,
+                                      const google::protobuf::Message& given) {
+  std::string differences;
+  {
+    // The reporter writes into `differences` through a buffered stream that is complete only
+    // once the differencer (which owns the reporter) is destroyed.
+    google::protobuf::util::MessageDifferencer differencer;
+    differencer.ReportDifferencesToString(&differences);
+    differencer.Compare(stored, given);
+  }
+  while (!differences.empty() && differences.back() == '\n') differences.pop_back();
+  std::string joined;
+  for (const char c : differences) joined += c == '\n' ? std::string("; ") : std::string(1, c);
+  return joined;
 }
 
 Status SaveTextConfig(const std::string& path, const google::protobuf::Message& message) {

@@ -46,6 +46,12 @@ StatusOr<Msg> LoadAndValidateTextConfig(const std::string& path, Validate valida
 // Text format of `message`, one field per line, as a .pbtxt file would hold it.
 std::string PrintTextConfig(const google::protobuf::Message& message);
 
+// The fields in which `given` differs from `stored` (same message type), one per difference,
+// joined by "; " (e.g. "modified: agent.tau: 0.005 -> 0.5"); empty when they are equal. For
+// errors that refuse a changed config, such as a --resume with another config than the run's.
+std::string DescribeConfigDifferences(const google::protobuf::Message& stored,
+                                      const google::protobuf::Message& given);
+
 // Writes PrintTextConfig(message) to `path` atomically (e.g. the resolved config of a run).
 Status SaveTextConfig(const std::string& path, const google::protobuf::Message& message);
 

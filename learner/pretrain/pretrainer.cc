@@ -111,7 +111,8 @@ StatusOr<std::unique_ptr<Pretrainer>> Pretrainer::Create(proto::PretrainConfig c
     stored.mutable_run()->set_threads(config.run().threads());
     if (config::PrintTextConfig(stored) != config::PrintTextConfig(config)) {
       return FailedPreconditionError("--resume: the config differs from the run's " + config_path +
-                                     " (only `steps` and `run.threads` may change)");
+                                     " (" + config::DescribeConfigDifferences(stored, config) +
+                                     "; only `steps` and `run.threads` may change)");
     }
     SPIRL_RETURN_IF_ERROR(trainer->LoadCheckpoint());
   }

@@ -79,6 +79,23 @@ TEST(TextConfigTest, PrintedConfigParsesBackToTheSameMessage) {
   EXPECT_EQ(back->SerializeAsString(), config.SerializeAsString());
 }
 
+// A refused config names every field that differs, on one line, and nothing when equal.
+TEST(TextConfigTest, DescribedDifferencesNameEachChangedFieldOnOneLine) {
+  proto::RunConfig stored;
+  stored.set_run_dir("runs/a");
+  stored.set_seed(1);
+  EXPECT_EQ(DescribeConfigDifferences(stored, stored), "");
+  proto::RunConfig given = stored;
+  given.set_seed(2);
+  given.set_log_level("warn");
+  const std::string described = DescribeConfigDifferences(stored, given);
+  EXPECT_THAT(described, HasSubstr("seed: 1 -> 2"));
+  EXPECT_THAT(described, HasSubstr("log_level"));
+  EXPECT_THAT(described, HasSubstr("; "));
+  EXPECT_EQ(described.find('\n'), std::string::npos) << described;
+  EXPECT_EQ(described.find('\0'), std::string::npos) << described;
+}
+
 TEST(TextConfigTest, LoadsSavedFileAndReportsMissingFile) {
   auto dir = io::TempDirectory::Create("config_test_", ::testing::TempDir());
   ASSERT_TRUE(dir.ok());

@@ -109,6 +109,8 @@ TEST(PretrainerTest, ResumedRunReproducesAnUninterruptedRunExactly) {
   auto refused = Pretrainer::Create(changed, /*resume=*/true);
   ASSERT_FALSE(refused.ok());
   EXPECT_NE(refused.status().message().find("config differs"), std::string::npos);
+  EXPECT_NE(refused.status().message().find("beta"), std::string::npos)
+      << refused.status().ToString();
   // ...while the same config with more steps resumes.
   auto second_half =
       Pretrainer::Create(SmallConfig(data, dir->File("resumed"), 60), /*resume=*/true);
